@@ -1,0 +1,61 @@
+"""The ``uuvlab`` command line: parses, calls the library, prints.
+
+Every ``UuvlabError`` becomes one line on stderr and exit status 2; no
+traceback reaches the user.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Callable, Dict, List, Optional
+
+from uuvlab.errors import UuvlabError
+
+Handler = Callable[[argparse.Namespace], int]
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from uuvlab.demo import run_demo
+
+    run_demo(sys.stdout, target_deg=args.target)
+    return 0
+
+
+def _add_demo(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("demo", help="run the onboard controller over a scripted scenario and print plans and thrusts")
+    p.add_argument("--target", type=float, default=0.0, help="target heading in degrees (default 0)")
+    p.set_defaults(handler=_cmd_demo)
+
+
+# Each entry adds one verb; modules are imported only when their verb runs.
+REGISTRARS: List[Callable[[argparse._SubParsersAction], None]] = [_add_demo]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every verb."""
+    parser = argparse.ArgumentParser(prog="uuvlab", description="Log replay and post-mission analysis for tunnel UUVs.")
+    sub = parser.add_subparsers(dest="verb", metavar="VERB")
+    sub.required = True
+    for add in REGISTRARS:
+        add(sub)
+    return parser
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    """Entry point of the ``uuvlab`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler: Handler = args.handler
+    try:
+        return handler(args)
+    except UuvlabError as err:
+        print(f"uuvlab {args.verb}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"uuvlab {args.verb}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

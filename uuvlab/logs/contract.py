@@ -1,0 +1,92 @@
+"""The vehicle's topic contract (DESIGN 4) and the records a recorder stores.
+
+A ``Record`` is one message as a recorder sees it: the topic, the log time
+(when it would have been received) and the message, whose own ``stamp_ns`` is
+the sensor's time. The simulator produces records, the writers serialize
+them, the readers turn files back into signals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Tuple, Union
+
+from uuvlab.onboard import PROBES, HeadingPlan, ThrusterCommand, YawControl
+
+SONAR_TOPICS: Dict[str, str] = {probe: f"/sonar/{probe}" for probe in PROBES}
+COMPASS_TOPIC = "/compass/heading"
+TARGET_TOPIC = "/heading/target"
+PLAN_TOPIC = "/heading/plan"
+CONTROL_TOPIC = "/heading/control"
+THRUSTER_TOPIC = "/thrusters/command"
+GROUND_TRUTH_TOPIC = "/sim/ground_truth"
+CONFIG_TOPIC = "/uuvlab/config"
+
+#: ROS 2 style type names of each contract topic (ROS 1: drop the "/msg").
+TOPIC_TYPES: Dict[str, str] = {
+    **{topic: "sensor_msgs/msg/Range" for topic in SONAR_TOPICS.values()},
+    COMPASS_TOPIC: "uuv_msgs/msg/Heading",
+    TARGET_TOPIC: "uuv_msgs/msg/Heading",
+    PLAN_TOPIC: "uuv_msgs/msg/HeadingPlan",
+    CONTROL_TOPIC: "uuv_msgs/msg/YawControl",
+    THRUSTER_TOPIC: "uuv_msgs/msg/ThrusterCommand",
+    GROUND_TRUTH_TOPIC: "uuv_msgs/msg/GroundTruth",
+    CONFIG_TOPIC: "std_msgs/msg/String",
+}
+
+#: Topics published latched (transient local): late subscribers still get them.
+LATCHED_TOPICS: Tuple[str, ...] = (TARGET_TOPIC, CONFIG_TOPIC)
+
+
+@dataclass(frozen=True)
+class RangeReading:
+    """One probe reading, as a sensor_msgs/Range carries it."""
+
+    stamp_ns: int
+    probe: str
+    range_m: float
+    min_range_m: float
+    max_range_m: float
+    field_of_view_rad: float = 0.1
+
+
+@dataclass(frozen=True)
+class HeadingReading:
+    """A compass heading, or a target heading on /heading/target."""
+
+    stamp_ns: int
+    heading_deg: float
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """The simulated vehicle's true state (/sim/ground_truth)."""
+
+    stamp_ns: int
+    x_m: float
+    y_m: float
+    heading_deg: float
+    lateral_offset_m: float
+    station_m: float
+    surge_mps: float
+    sway_mps: float
+    yaw_rate_dps: float
+
+
+@dataclass(frozen=True)
+class ConfigText:
+    """The JSON on /uuvlab/config: controller config and software version."""
+
+    json: str
+
+
+Message = Union[RangeReading, HeadingReading, HeadingPlan, YawControl, ThrusterCommand, GroundTruth, ConfigText]
+
+
+@dataclass(frozen=True)
+class Record:
+    """One stored message: topic, log time (receive time, ns) and the message."""
+
+    topic: str
+    log_time_ns: int
+    message: Message

@@ -1,0 +1,117 @@
+"""Messages in and out of the onboard package, as frozen dataclasses.
+
+Times are integer nanoseconds (``*_ns``), angles degrees, lengths metres,
+forces newtons, moments newton-metres. Stamps of 0 mean "none".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+#: Probe names in the order used by every 4-tuple (l1, l2, l3, l4 of the paper).
+PROBES: Tuple[str, str, str, str] = ("bow_right", "stern_right", "bow_left", "stern_left")
+
+
+class PlanStatus:
+    """Values of ``HeadingPlan.status`` (plain strings, so they serialize as is)."""
+
+    OK = "OK"
+    ONE_SIDE = "ONE_SIDE"
+    NO_WALLS = "NO_WALLS"
+    NO_HEADING = "NO_HEADING"
+    ALL = (OK, ONE_SIDE, NO_WALLS, NO_HEADING)
+
+
+@dataclass(frozen=True)
+class SonarFrame:
+    """One reading of each probe, stamped with the newest of them.
+
+    A range of ``None`` or NaN means the probe gave no usable reading.
+    ``range_stamps_ns`` holds each reading's own stamp (probe order of
+    ``PROBES``); ``None`` means all four were taken at ``stamp_ns``.
+    """
+
+    bow_right: Optional[float]
+    stern_right: Optional[float]
+    bow_left: Optional[float]
+    stern_left: Optional[float]
+    stamp_ns: int
+    range_stamps_ns: Optional[Tuple[int, int, int, int]] = None
+
+    def ranges_m(self) -> Tuple[float, float, float, float]:
+        """The four ranges in probe order, ``None`` turned into NaN."""
+        nan = math.nan
+        return (
+            nan if self.bow_right is None else float(self.bow_right),
+            nan if self.stern_right is None else float(self.stern_right),
+            nan if self.bow_left is None else float(self.bow_left),
+            nan if self.stern_left is None else float(self.stern_left),
+        )
+
+    def stamps_ns(self) -> Tuple[int, int, int, int]:
+        """The four readings' stamps in probe order."""
+        if self.range_stamps_ns is None:
+            s = self.stamp_ns
+            return (s, s, s, s)
+        return self.range_stamps_ns
+
+
+@dataclass(frozen=True)
+class HeadingPlan:
+    """The planner's output for one sonar frame (DESIGN 3.1, topic /heading/plan)."""
+
+    stamp_ns: int
+    heading_stamp_ns: int
+    range_stamps_ns: Tuple[int, int, int, int]
+    ranges_m: Tuple[float, float, float, float]
+    alpha1_deg: float
+    alpha2_deg: float
+    alpha3_deg: float
+    desired_heading_deg: float
+    target_heading_deg: float
+    lateral_offset_m: float
+    status: str
+
+
+@dataclass(frozen=True)
+class PidTerms:
+    """One PID step: the three terms and the limited output, all in N·m."""
+
+    p: float
+    i: float
+    d: float
+    output: float
+
+
+@dataclass(frozen=True)
+class YawControl:
+    """The heading controller's output for one compass reading (/heading/control)."""
+
+    stamp_ns: int
+    plan_stamp_ns: int
+    desired_heading_deg: float
+    error_deg: float
+    yaw_moment_nm: float
+    surge_force_n: float
+    sway_force_n: float
+    p_term: float
+    i_term: float
+    d_term: float
+
+
+@dataclass(frozen=True)
+class ThrusterCommand:
+    """Thrusts T1..T4 after heading-priority allocation (/thrusters/command).
+
+    ``scale`` is the factor applied to the surge and sway forces; ``saturated``
+    is set whenever anything was scaled, ``yaw_saturated`` when the yaw moment
+    alone did not fit and was scaled down too.
+    """
+
+    thrust_n: Tuple[float, float, float, float]
+    scale: float
+    saturated: bool
+    yaw_saturated: bool
+    stamp_ns: int = 0
