@@ -1,0 +1,31 @@
+"""Errors of the log layer: every message names the file and the problem."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Union
+
+from uuvlab.onboard.errors import UuvlabError
+
+PathLike = Union[str, Path]
+
+
+class LogError(UuvlabError):
+    """A log that cannot be read or written as asked."""
+
+    def __init__(self, path: PathLike, problem: str) -> None:
+        self.path = Path(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")
+
+
+class LogFormatError(LogError, ValueError):
+    """The file is not a log of a format uuvlab reads, or of the format it claims."""
+
+
+class LogCorruptError(LogError):
+    """The file is a log, but damaged where it was read."""
+
+
+class OutputExistsError(LogError, FileExistsError):
+    """An output path exists already; uuvlab never overwrites silently."""
