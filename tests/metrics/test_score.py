@@ -1,0 +1,216 @@
+"""score_run against hand-computed cases (expectations worked out in the comments)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from uuvlab.metrics import MetricsError, ScoreSettings, SettingsError, Thresholds, Window, heading_deviation, score_run
+from uuvlab.onboard import ControllerConfig
+
+from .helpers import FakeLog, headings, table, targets
+
+
+def test_known_series_table6_figures():
+    # Deviations 4, -2, 1, 3, 0 (358 is -2 from 0): max 4, mean 6/5 = 1.2,
+    # population variance (2.8^2 + 3.2^2 + 0.2^2 + 1.8^2 + 1.2^2) / 5 = 22.8 / 5 = 4.56.
+    log = FakeLog(heading=headings([0.1, 0.2, 0.3, 0.4, 0.5], [4, 358, 1, 3, 0]), target=targets([(0.0, 0.0)]))
+    s = score_run(log, window=Window.whole())
+    assert s.max_abs_deviation_deg == pytest.approx(4.0)
+    assert s.mean_deviation_deg == pytest.approx(1.2)
+    assert s.std_deviation_deg == pytest.approx(math.sqrt(4.56))
+    # RMS: sqrt((16 + 4 + 1 + 9 + 0) / 5) = sqrt(6)
+    assert s.rms_deviation_deg == pytest.approx(math.sqrt(6.0))
+    # IAE trapezoid, dt 0.1: 0.05 * ((4+2) + (2+1) + (1+3) + (3+0)) = 0.05 * 16 = 0.8
+    assert s.iae_deg_s == pytest.approx(0.8)
+    # |e| <= 2: -2, 1, 0 -> 3/5; |e| <= 5: all.
+    assert s.within_2deg_share == pytest.approx(0.6)
+    assert s.within_5deg_share == pytest.approx(1.0)
+    assert s.window_samples == 5 and s.passed  # std 2.135 <= 3
+
+
+def test_wrap_across_north():
+    log = FakeLog(heading=headings([1.0, 2.0], [359.0, 1.0]), target=targets([(0.0, 0.0)]))
+    s = score_run(log, window=Window.whole())
+    assert s.deviation["deviation_deg"].tolist() == pytest.approx([-1.0, 1.0])
+    assert s.max_abs_deviation_deg == pytest.approx(1.0)
+    assert s.mean_deviation_deg == pytest.approx(0.0)
+    assert s.std_deviation_deg == pytest.approx(1.0)
+
+
+def test_target_change_mid_run_uses_target_active_at_each_instant():
+    # Target 10 from t=0, 350 from t=2 (a bend); a reading at exactly t=2 already uses the new target.
+    log = FakeLog(heading=headings([1.0, 1.5, 2.0, 3.0, 4.0], [12.0, 9.0, 355.0, 348.0, 2.0]),
+                  target=targets([(0.0, 10.0), (2.0, 350.0)]))
+    s = score_run(log, window=Window.whole())
+    # 12-10 = 2, 9-10 = -1, 355-350 = 5, 348-350 = -2, 2-350 = wrap(-348) = 12
+    assert s.deviation["deviation_deg"].tolist() == pytest.approx([2.0, -1.0, 5.0, -2.0, 12.0])
+    assert s.deviation["target_deg"].tolist() == [10.0, 10.0, 350.0, 350.0, 350.0]
+    assert s.target_changes == 1
+    assert s.max_abs_deviation_deg == pytest.approx(12.0)
+
+
+def test_target_given_by_stamp_not_file_order():
+    # The target message is stored late (log time) but stamped before the reading.
+    tgt = table("target", [{"t_s": 0.5, "heading_deg": 90.0, "log_time_ns": 9_000_000_000}])
+    log = FakeLog(heading=headings([1.0], [91.0]), target=tgt)
+    assert score_run(log, window=Window.whole()).mean_deviation_deg == pytest.approx(1.0)
+
+
+def test_nan_and_gaps_in_heading():
+    # 10 Hz readings from 0.1 to 2.0 s; readings 0.5 and 0.6 are NaN, 1.1..1.5 are missing.
+    t = [round(0.1 * k, 1) for k in range(1, 21)]
+    t = [x for x in t if not (1.05 < x < 1.55)]
+    h = [np.nan if x in (0.5, 0.6) else 1.0 for x in t]
+    log = FakeLog(heading=headings(t, h), target=targets([(0.0, 0.0)]))
+    s = score_run(log, window=Window.whole())
+    assert s.nan_samples == 2
+    assert s.heading_samples == len(t) - 2 == 13
+    # Kept intervals: 0.1 s nominal; 0.4 -> 0.7 (0.3 s) is 3x nominal, not more: not a gap;
+    # 1.0 -> 1.6 (0.6 s) is a gap.
+    assert s.gap_count == 1
+    assert s.gaps[0].start_s == pytest.approx(1.0) and s.gaps[0].duration_s == pytest.approx(0.6)
+    # IAE of |e| = 1 over time, without the gap: (2.0 - 0.1) - 0.6 = 1.3 deg s
+    assert s.iae_deg_s == pytest.approx(1.3)
+    assert s.std_deviation_deg == pytest.approx(0.0)
+
+
+def test_arrival_window_settling_and_overshoot():
+    # Deviation: 10, 6, 3, 1.5 (first within 2 deg at t=4), -3 (overshoot), -1, 0.5, 0
+    e = [10, 6, 3, 1.5, -3, -1, 0.5, 0]
+    t = [1, 2, 3, 4, 5, 6, 7, 8]
+    log = FakeLog(heading=headings(t, [100 + x for x in e]), target=targets([(0.0, 100.0)]))
+    s = score_run(log)
+    assert s.window_start_s == 4.0 and s.window_end_s == 8.0 and s.window_samples == 5
+    w = np.array([1.5, -3, -1, 0.5, 0])
+    assert s.max_abs_deviation_deg == pytest.approx(3.0)
+    assert s.mean_deviation_deg == pytest.approx(w.mean())
+    assert s.std_deviation_deg == pytest.approx(math.sqrt(((w - w.mean()) ** 2).mean()))
+    # |e| <= 5 from t=3 on (3, 1.5, -3, ...); at t=2 it is 6.
+    assert s.settling_time_s == 3.0
+    # First out-of-band error is +10, the largest excursion to the other side is -3.
+    assert s.overshoot_deg == pytest.approx(3.0)
+
+
+def test_run_that_never_settles_or_arrives():
+    e = [8, -7, 9, -6, 7]
+    log = FakeLog(heading=headings([1, 2, 3, 4, 5], [x % 360 for x in e]), target=targets([(0.0, 0.0)]))
+    s = score_run(log)
+    assert s.settling_time_s is None
+    assert s.window_samples == 0 and s.window_start_s is None
+    assert s.max_abs_deviation_deg is None and s.std_deviation_deg is None
+    assert not s.passed and "window is empty" in s.failures[0]
+    # The whole-run window still gives figures; 7 at the end is outside 5 deg: never settles.
+    w = score_run(log, window=Window.whole())
+    assert w.max_abs_deviation_deg == pytest.approx(9.0) and w.settling_time_s is None
+
+
+def test_window_from_time_and_interval():
+    t = list(range(0, 31))
+    e = [20.0 if x < 20 else (1.0 if x % 2 else -1.0) for x in t]
+    log = FakeLog(heading=headings(t, [x % 360 for x in e]), target=targets([(0.0, 0.0)]))
+    s = score_run(log, window=Window.from_time(20))
+    # t = 20..30: 11 samples, -1 at even t (6 of them), +1 at odd (5): mean -1/11
+    assert s.window_samples == 11 and s.mean_deviation_deg == pytest.approx(-1 / 11)
+    assert s.max_abs_deviation_deg == pytest.approx(1.0)
+    iv = score_run(log, window=Window.interval(21, 22))
+    assert iv.window_samples == 2 and iv.mean_deviation_deg == pytest.approx(0.0)
+    assert iv.std_deviation_deg == pytest.approx(1.0)
+    assert Window.parse("from:20") == Window.from_time(20)
+    assert Window.parse("interval:21:22") == Window.interval(21, 22)
+    assert Window.parse("arrival:1.5").band_deg == 1.5
+    with pytest.raises(SettingsError):
+        Window.parse("since:3")
+    with pytest.raises(SettingsError):
+        Window.interval(5, 1)
+
+
+def test_target_fallbacks_before_first_target():
+    h = headings([1.0, 2.0, 3.0], [5.0, 6.0, 7.0])
+    # Config's initial target covers readings before the first target message.
+    cfg = ControllerConfig(initial_target_heading_deg=4.0)
+    s = score_run(FakeLog(heading=h, target=targets([(2.5, 8.0)]), config=cfg), window=Window.whole())
+    assert s.deviation["deviation_deg"].tolist() == pytest.approx([1.0, 2.0, -1.0])
+    assert s.target_source == "topic"
+    # No target topic, no config: the recorded plans' target, latest at or before each reading.
+    plans = table("plan", [{"t_s": 1.5, "target_heading_deg": 3.0, "alpha3_deg": 0.0, "status": "OK"},
+                           {"t_s": 2.5, "target_heading_deg": 10.0, "alpha3_deg": 0.0, "status": "OK"}])
+    p = score_run(FakeLog(heading=h, plan=plans), window=Window.whole())
+    assert p.target_source == "plans"
+    assert p.deviation["deviation_deg"].tolist() == pytest.approx([2.0, 3.0, -3.0])
+    # Target topic, no fallback: the reading before the first target is dropped and counted.
+    d = score_run(FakeLog(heading=h, target=targets([(1.5, 6.0)])), window=Window.whole())
+    assert d.untargeted_samples == 1 and d.heading_samples == 2
+    # Nothing at all: a clear error naming the file.
+    with pytest.raises(MetricsError, match=r"run\.bag: no target heading"):
+        heading_deviation(FakeLog(heading=h))
+    with pytest.raises(MetricsError, match="no compass heading"):
+        score_run(FakeLog(target=targets([(0.0, 0.0)])))
+
+
+def test_alpha3_lateral_saturation_and_sonar_validity():
+    h = headings([1, 2, 3, 4], [0, 0, 0, 0])
+    plans = table("plan", [
+        {"t_s": 0.5, "alpha3_deg": 25.0, "lateral_offset_m": -1.0, "status": "OK", "target_heading_deg": 0.0},
+        {"t_s": 1.5, "alpha3_deg": 0.5, "lateral_offset_m": 0.3, "status": "OK", "target_heading_deg": 0.0},
+        {"t_s": 2.5, "alpha3_deg": 1.2, "lateral_offset_m": 0.05, "status": "ONE_SIDE", "target_heading_deg": 0.0},
+        {"t_s": 3.0, "alpha3_deg": 40.0, "lateral_offset_m": 5.0, "status": "NO_WALLS", "target_heading_deg": 0.0},
+        {"t_s": 3.5, "alpha3_deg": -0.5, "lateral_offset_m": -0.05, "status": "OK", "target_heading_deg": 0.0},
+    ])
+    gt = table("ground_truth", [{"t_s": x, "lateral_offset_m": v} for x, v in [(0.5, 2.0), (1.0, 0.2), (4.0, 0.0)]])
+    thr = table("thrusters", [{"t_s": x, "saturated": sat, "yaw_saturated": ys, "scale": 1.0}
+                              for x, sat, ys in [(1, True, False), (2, True, True), (3, False, False), (4, False, False)]])
+    rng = table("ranges", [
+        {"t_s": 1, "probe": "bow_right", "range_m": 3.0, "min_range_m": 0.2, "max_range_m": 10.0},
+        {"t_s": 2, "probe": "bow_right", "range_m": 12.0, "min_range_m": 0.2, "max_range_m": 10.0},
+        {"t_s": 3, "probe": "bow_right", "range_m": np.nan, "min_range_m": 0.2, "max_range_m": 10.0},
+        {"t_s": 4, "probe": "bow_right", "range_m": 0.2, "min_range_m": 0.2, "max_range_m": 10.0},
+        {"t_s": 1, "probe": "stern_left", "range_m": 0.1, "min_range_m": 0.2, "max_range_m": 10.0},
+    ])
+    s = score_run(FakeLog(heading=h, target=targets([(0, 0)]), plan=plans, ground_truth=gt, thrusters=thr, ranges=rng))
+    # alpha3 of OK/ONE_SIDE plans: 25, 0.5, 1.2, -0.5 -> initial 25, under 1 deg for good from t=3.5.
+    assert s.alpha3_initial_deg == 25.0 and s.alpha3_settle_time_s == 3.5 and s.alpha3_samples == 4
+    # Window: arrival at t=1 (deviation 0) to t=4; plans in it with good status: 0.3, 0.05, -0.05
+    assert s.lateral_samples == 3
+    assert s.lateral_mean_m == pytest.approx(0.1)
+    assert s.lateral_max_abs_m == pytest.approx(0.3)
+    assert s.lateral_within_band_share == pytest.approx(2 / 3)
+    assert s.lateral_final_m == pytest.approx(-0.05)
+    # Ground truth in the window: 0.2 (t=1) and 0.0 (t=4)
+    assert s.gt_lateral_samples == 2 and s.gt_lateral_mean_m == pytest.approx(0.1)
+    assert s.gt_lateral_within_band_share == pytest.approx(0.5)
+    assert s.saturation_share == pytest.approx(0.5) and s.yaw_saturation_share == pytest.approx(0.25)
+    # bow_right: 3.0 valid, 12 over max, NaN, 0.2 at min (valid) -> 2/4; stern_left 0.1 < min -> 0
+    assert s.sonar_valid_share_bow_right == pytest.approx(0.5)
+    assert s.sonar_valid_share_stern_left == pytest.approx(0.0)
+    assert s.sonar_valid_share_bow_left is None
+
+
+def test_thresholds_and_serialization():
+    # Deviations alternate +4 / -4: std 4 > 3 -> fails the paper's reference; passes with 5.
+    e = [0, 4, -4, 4, -4]
+    log = FakeLog(heading=headings([1, 2, 3, 4, 5], [x % 360 for x in e]), target=targets([(0, 0)]))
+    w = Window.interval(2, 5)
+    s = score_run(log, window=w)
+    assert s.std_deviation_deg == pytest.approx(4.0) and not s.passed
+    assert "std deviation" in s.failures[0]
+    assert score_run(log, window=w, thresholds=Thresholds(max_std_deviation_deg=5.0)).passed
+    assert not score_run(log, window=w, thresholds=Thresholds(max_std_deviation_deg=5.0,
+                                                               max_abs_deviation_deg=3.5)).passed
+    d = s.to_dict()
+    text = json.dumps(d, allow_nan=False)
+    assert json.loads(text)["std_deviation_deg"] == pytest.approx(4.0)
+    assert d["series"]["deviation"]["samples"] == 5 and d["passed"] is False
+    row = s.to_pandas()
+    assert len(row) == 1 and row.loc[0, "std_deviation_deg"] == pytest.approx(4.0)
+    dev = s.to_pandas("deviation")
+    assert dev["in_window"].tolist() == [False, True, True, True, True]
+    with pytest.raises(SettingsError):
+        Thresholds.from_dict({"max_std": 3})
+    with pytest.raises(SettingsError):
+        Thresholds(max_std_deviation_deg=-1)
+    a = ScoreSettings(window=Window.from_time(20)).config_hash()
+    assert a != ScoreSettings().config_hash() and a == ScoreSettings(window=Window.from_time(20.0)).config_hash()

@@ -1,0 +1,37 @@
+"""Errors of the metrics layer: every message names the run (file) and the problem."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional, Union
+
+from uuvlab.onboard.errors import UuvlabError
+
+PathLike = Union[str, Path]
+
+
+class MetricsError(UuvlabError, ValueError):
+    """A run that cannot be scored as asked (no target heading, no compass, ...)."""
+
+    def __init__(self, path: Optional[PathLike], problem: str) -> None:
+        self.path = None if path is None else Path(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}" if self.path is not None else problem)
+
+
+class SettingsError(UuvlabError, ValueError):
+    """A scoring setting (window, threshold, campaign.toml entry) is unknown or impossible."""
+
+    def __init__(self, where: str, problem: str) -> None:
+        self.where = where
+        self.problem = problem
+        super().__init__(f"{where}: {problem}")
+
+
+class StoreError(UuvlabError):
+    """The results database cannot be opened, read or written."""
+
+    def __init__(self, path: PathLike, problem: str) -> None:
+        self.path = Path(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")

@@ -1,0 +1,138 @@
+"""Evaluation windows: which heading samples the Table 6 figures are taken over.
+
+Rules (all times are ``t_s``, seconds from the log's start):
+
+* ``arrival`` (default): from the first compass sample whose deviation is
+  within ``band_deg`` (2 deg) of the target active at that instant, to the end
+  of the run. A run that never comes within the band has an empty window: its
+  Table 6 figures are None and it fails.
+* ``whole``: every sample.
+* ``from``: samples with ``t_s >= start_s`` (the paper reads its Table 6 after
+  about 20 s).
+* ``interval``: samples with ``start_s <= t_s <= end_s``.
+
+The first arrival is taken once per run, not again after a target change.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Dict, Optional, Tuple
+
+import numpy as np
+
+from .errors import SettingsError
+
+KINDS = ("arrival", "whole", "from", "interval")
+
+
+@dataclass(frozen=True)
+class Window:
+    """An evaluation window rule (see the module docstring)."""
+
+    kind: str = "arrival"
+    start_s: Optional[float] = None
+    end_s: Optional[float] = None
+    band_deg: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise SettingsError("window", f"unknown kind {self.kind!r} (one of {', '.join(KINDS)})")
+        if not (math.isfinite(self.band_deg) and self.band_deg > 0):
+            raise SettingsError("window.band_deg", f"must be a positive number, got {self.band_deg!r}")
+        if self.kind in ("from", "interval") and (self.start_s is None or not math.isfinite(self.start_s)):
+            raise SettingsError("window.start_s", f"a {self.kind!r} window needs a finite start time")
+        if self.kind == "interval":
+            if self.end_s is None or not math.isfinite(self.end_s) or self.end_s < self.start_s:  # type: ignore[operator]
+                raise SettingsError("window.end_s", f"an interval needs a finite end >= start, got {self.end_s!r}")
+
+    @classmethod
+    def arrival(cls, band_deg: float = 2.0) -> "Window":
+        """From the first arrival within ``band_deg`` to the end (the default)."""
+        return cls("arrival", band_deg=band_deg)
+
+    @classmethod
+    def whole(cls) -> "Window":
+        """The whole run."""
+        return cls("whole")
+
+    @classmethod
+    def from_time(cls, start_s: float) -> "Window":
+        """From ``start_s`` seconds after the log's start to the end."""
+        return cls("from", start_s=float(start_s))
+
+    @classmethod
+    def interval(cls, start_s: float, end_s: float) -> "Window":
+        """An explicit interval ``[start_s, end_s]``."""
+        return cls("interval", start_s=float(start_s), end_s=float(end_s))
+
+    @classmethod
+    def parse(cls, text: str) -> "Window":
+        """Parse the command-line form: ``arrival``, ``arrival:1.5``, ``whole``,
+        ``from:20`` or ``interval:20:60``."""
+        parts = text.strip().split(":")
+        try:
+            if parts[0] == "arrival" and len(parts) <= 2:
+                return cls.arrival(float(parts[1])) if len(parts) == 2 else cls.arrival()
+            if parts[0] == "whole" and len(parts) == 1:
+                return cls.whole()
+            if parts[0] == "from" and len(parts) == 2:
+                return cls.from_time(float(parts[1]))
+            if parts[0] == "interval" and len(parts) == 3:
+                return cls.interval(float(parts[1]), float(parts[2]))
+        except ValueError as err:
+            if isinstance(err, SettingsError):
+                raise
+            raise SettingsError("window", f"cannot read {text!r}: {err}") from err
+        raise SettingsError("window", f"cannot read {text!r} (arrival[:BAND], whole, from:T, interval:T0:T1)")
+
+    @classmethod
+    def from_dict(cls, data: Any) -> "Window":
+        """Build from a campaign.toml ``[window]`` table."""
+        if not isinstance(data, dict):
+            raise SettingsError("window", f"expected a table, got {type(data).__name__}")
+        known = {"kind", "start_s", "end_s", "band_deg"}
+        for key in data:
+            if key not in known:
+                raise SettingsError(f"window.{key}", "unknown key")
+        try:
+            return cls(**data)
+        except TypeError as err:
+            raise SettingsError("window", str(err)) from err
+
+    def to_dict(self) -> Dict[str, Any]:
+        """JSON-ready form (part of the scoring config hash)."""
+        return {"kind": self.kind, "start_s": self.start_s, "end_s": self.end_s, "band_deg": self.band_deg}
+
+    def describe(self) -> str:
+        """A short human form, e.g. ``from first arrival within 2 deg``."""
+        if self.kind == "arrival":
+            return f"from first arrival within {self.band_deg:g} deg"
+        if self.kind == "whole":
+            return "whole run"
+        if self.kind == "from":
+            return f"from t = {self.start_s:g} s"
+        return f"t = {self.start_s:g} .. {self.end_s:g} s"
+
+    def mask(self, t_s: np.ndarray, deviation_deg: np.ndarray) -> Tuple[np.ndarray, Optional[float], Optional[float]]:
+        """Boolean mask of the samples in the window, and its first and last sample times.
+
+        The times are None when the window holds no sample.
+        """
+        t_s = np.asarray(t_s, dtype=float)
+        if self.kind == "whole":
+            mask = np.ones(t_s.shape, dtype=bool)
+        elif self.kind == "from":
+            mask = t_s >= self.start_s
+        elif self.kind == "interval":
+            mask = (t_s >= self.start_s) & (t_s <= self.end_s)
+        else:
+            inside = np.flatnonzero(np.abs(np.asarray(deviation_deg, dtype=float)) <= self.band_deg)
+            mask = np.zeros(t_s.shape, dtype=bool)
+            if inside.size:
+                mask[inside[0]:] = True
+        if not mask.any():
+            return mask, None, None
+        sel = t_s[mask]
+        return mask, float(sel[0]), float(sel[-1])
