@@ -69,7 +69,13 @@ class ThrustAllocator:
             n = [v * shrink for v in n]
             yaw_saturated = True
 
-        if cfg.mode == "exact":
+        full = t_max * (1.0 - 1e-12)
+        if any(abs(ni) >= full and fi * ni > 0.0 for fi, ni in zip(f, n)):
+            # A thruster is at its limit on yaw alone and surge/sway would push it
+            # further: no k > 0 fits (halving would only "fit" by rounding).
+            scale = 0.0
+            t = list(n)
+        elif cfg.mode == "exact":
             scale = 1.0
             for fi, ni in zip(f, n):
                 if fi > 0.0:

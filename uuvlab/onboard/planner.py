@@ -60,11 +60,18 @@ def _alpha3_geometric(a1: float, x: float, y: float, p: float) -> Tuple[float, f
 
 
 def _alpha3_paper(a1: float, x: float, y: float, p: float) -> Tuple[float, float]:
-    """Eq. 19 for alpha2, Eq. 20 for beta, Eq. 21 for the size, Table 3 for the sign."""
+    """Eq. 19 for alpha2, Eq. 20 for beta, Eq. 21 for the size, Table 3 for the sign.
+
+    Eqs. 19 and 20 are arccos of normalised dot products; they are evaluated
+    here as atan2(|cross|, dot) of the same vectors, which is the same angle
+    but keeps full precision near 0 and 180 deg, where arccos loses half the
+    digits.
+    """
     ahead = p - y
-    hyp = math.hypot(x, ahead)
-    a2 = math.acos(max(-1.0, min(1.0, ahead / hyp)))
-    beta = math.acos(max(-1.0, min(1.0, (-x * math.sin(a1) - ahead * math.cos(a1)) / hyp)))
+    a2 = math.atan2(abs(x), ahead)  # angle between A2->A3 and O->A3 (Eq. 19)
+    # beta: angle between A2->A1 = (d sin a1, -d cos a1) and A2->A3 = (-x, ahead) (Eq. 20)
+    sa, ca = math.sin(a1), math.cos(a1)
+    beta = math.atan2(abs(sa * ahead - ca * x), -sa * x - ca * ahead)
     abs_a1 = abs(a1)
     size = abs_a1 + a2 if beta <= math.pi - abs_a1 else abs(abs_a1 - a2)
     # Table 3, read consistently (DESIGN 3.1): bow left of (or on) the axis.
