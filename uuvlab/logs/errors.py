@@ -29,3 +29,8 @@ class LogCorruptError(LogError):
 
 class OutputExistsError(LogError, FileExistsError):
     """An output path exists already; uuvlab never overwrites silently."""
+
+
+class LogWriteError(LogError, ValueError):
+    """Records that cannot be written as asked: an unknown topic, a value the format cannot hold,
+    or a failure of the underlying writer. Nothing is left at the output path."""

@@ -1,0 +1,74 @@
+"""Writing the vehicle's topic contract (DESIGN 4) to ROS 1, ROS 2 and MCAP logs.
+
+``write_log(records, path, fmt)`` streams ``Record``s (uuvlab.logs.contract)
+into one of ``FORMATS``:
+
+========================  ==================================================
+``"ros1"``                ROS 1 bag (.bag), chunk compression None/bz2/lz4
+``"ros2-mcap"``           rosbag2 directory, mcap storage
+``"ros2-sqlite3"``        rosbag2 directory, sqlite3 storage
+``"mcap"``                plain MCAP file, ros2 profile (cdr)
+``"mcap-ros1"``           plain MCAP file, ros1 profile
+========================  ==================================================
+
+Records are written in the order given with their log times (the recorder's
+receive times); header stamps are the messages' own ``stamp_ns``. The
+uuv_msgs definitions are embedded in every format. The output appears only
+when complete (see ``staging``); an existing path raises OutputExistsError,
+bad records LogWriteError, and neither leaves anything behind.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Dict, Iterable, Optional, Tuple, Union
+
+from uuvlab.logs.contract import Record
+from uuvlab.logs.errors import LogWriteError
+from uuvlab.logs.writers import mcap_file, ros1, ros2
+from uuvlab.logs.writers.staging import check_free, staged_output
+
+FORMATS: Tuple[str, ...] = ("ros1", "ros2-mcap", "ros2-sqlite3", "mcap", "mcap-ros1")
+
+#: The compressions each format accepts (None: uncompressed).
+COMPRESSIONS: Dict[str, Tuple[Optional[str], ...]] = {
+    "ros1": ros1.COMPRESSIONS,
+    "ros2-mcap": ros2.COMPRESSIONS["mcap"],
+    "ros2-sqlite3": ros2.COMPRESSIONS["sqlite3"],
+    "mcap": mcap_file.COMPRESSIONS,
+    "mcap-ros1": mcap_file.COMPRESSIONS,
+}
+
+
+def write_log(
+    records: Iterable[Record], path: Union[str, Path], fmt: str, *, compression: Optional[str] = None
+) -> Path:
+    """Write ``records`` to a new log at ``path`` in format ``fmt``; return the path.
+
+    ``path`` is the bag file (ros1), the bag directory (ros2-*) or the MCAP
+    file. ``compression`` must be one of ``COMPRESSIONS[fmt]``. Raises
+    OutputExistsError if ``path`` exists, LogWriteError for an unknown format
+    or compression, a record whose topic is not in the contract or whose
+    values the format cannot hold, or a failing writer; in every error case
+    nothing is left at ``path`` or beside it.
+    """
+    path = Path(path)
+    if fmt not in FORMATS:
+        raise LogWriteError(path, f"unknown log format {fmt!r}; choose one of {', '.join(FORMATS)}")
+    if compression not in COMPRESSIONS[fmt]:
+        offered = ", ".join(str(c) for c in COMPRESSIONS[fmt] if c is not None)
+        raise LogWriteError(path, f"format {fmt} offers compression {offered} (or none), not {compression!r}")
+    check_free(path)
+    with staged_output(path) as staged:
+        if fmt == "ros1":
+            ros1.write_ros1(records, staged, path, compression)
+        elif fmt == "ros2-mcap":
+            ros2.write_rosbag2(records, staged, path, "mcap", compression)
+        elif fmt == "ros2-sqlite3":
+            ros2.write_rosbag2(records, staged, path, "sqlite3", compression)
+        else:
+            mcap_file.write_mcap(records, staged, path, "ros1" if fmt == "mcap-ros1" else "ros2", compression)
+    return path
+
+
+__all__ = ["COMPRESSIONS", "FORMATS", "write_log"]

@@ -1,0 +1,62 @@
+"""ROS 1 bags (format 2.0) through rosbags' rosbag1 writer.
+
+Each connection header carries the full message definition (the type and
+every type it uses, as ``rosbag record`` stores it) and its md5sum, so any
+ROS 1 tool decodes the uuv_msgs types without having them installed.
+Latched topics get ``latching=1``, others ``latching=0``, as a rospy
+publisher announces them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Dict, Iterable, Optional
+
+from rosbags.interfaces import Connection
+from rosbags.rosbag1 import Writer, WriterError
+
+from uuvlab.logs.contract import LATCHED_TOPICS
+from uuvlab.logs.errors import LogWriteError
+from uuvlab.logs.types import typestore
+from uuvlab.logs.writers.convert import Encoder
+
+#: Chunk compressions a ROS 1 bag offers (None: uncompressed chunks).
+COMPRESSIONS = (None, "bz2", "lz4")
+
+
+def write_ros1(records: Iterable[object], staged: Path, path: Path, compression: Optional[str]) -> int:
+    """Write ``records`` as a ROS 1 bag at ``staged``; errors name ``path``. Returns the message count."""
+    store = typestore("ros1")
+    encoder = Encoder(store, "ros1", path)
+    try:
+        writer = Writer(staged)
+        if compression is not None:
+            writer.set_compression(Writer.CompressionFormat[compression.upper()])
+        writer.open()
+    except (WriterError, OSError) as err:
+        raise LogWriteError(path, f"cannot start the ROS 1 bag: {err}") from err
+    connections: Dict[str, Connection] = {}
+    count = 0
+    try:
+        for index, record in enumerate(records):
+            enc = encoder.encode(index, record)
+            conn = connections.get(enc.topic)
+            if conn is None:
+                conn = writer.add_connection(
+                    enc.topic,
+                    enc.msgtype,
+                    typestore=store,
+                    latching=1 if enc.topic in LATCHED_TOPICS else 0,
+                )
+                connections[enc.topic] = conn
+            writer.write(conn, enc.log_time_ns, enc.data)
+            count += 1
+        writer.close()
+    except (WriterError, OSError) as err:
+        raise LogWriteError(path, f"writing the ROS 1 bag failed: {err}") from err
+    finally:
+        # rosbag1.Writer has no abort(): release the file so the staged copy can be removed.
+        if writer.bio is not None and not writer.bio.closed:
+            writer.bio.close()
+    return count
+

@@ -1,0 +1,107 @@
+"""ROS 2 bags (a rosbag2 directory, mcap or sqlite3 storage) through rosbags.
+
+rosbags 0.11.9 writes metadata version 9 (the Jazzy layout: QoS profiles as
+a YAML list, ``type_description_hash`` per topic). Both storages keep the
+message definitions: the mcap storage as ``ros2msg`` schema records, the
+sqlite3 storage in its ``message_definitions`` table (schema version 4, as
+rosbag2 since Iron). Every topic also carries its RIHS01 type hash, which
+rosbags' AnyReader checks against the stored definition. Latched topics
+offer a transient_local QoS (depth 1), the others volatile (depth 10).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Dict, Iterable, Optional, Tuple
+
+from rosbags.interfaces import (
+    Connection,
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, WriterError
+
+from uuvlab.logs.contract import LATCHED_TOPICS
+from uuvlab.logs.errors import LogWriteError
+from uuvlab.logs.types import typestore
+from uuvlab.logs.writers.convert import Encoder
+
+#: rosbag2 metadata version written (rosbags supports 8 and 9).
+METADATA_VERSION = 9
+
+#: Compression name -> rosbag2 compression mode. "zstd-file" compresses the
+#: storage file whole (the reader must unpack it first), "zstd-message" each
+#: message's bytes; "zstd" (mcap storage only) compresses the MCAP chunks, so
+#: the bag stays a plain, seekable MCAP file.
+_MODES: Dict[str, CompressionMode] = {
+    "zstd": CompressionMode.STORAGE,
+    "zstd-file": CompressionMode.FILE,
+    "zstd-message": CompressionMode.MESSAGE,
+}
+
+#: Compressions each storage offers (None: uncompressed).
+COMPRESSIONS: Dict[str, Tuple[Optional[str], ...]] = {
+    "mcap": (None, "zstd", "zstd-file", "zstd-message"),
+    "sqlite3": (None, "zstd-file", "zstd-message"),
+}
+
+_NO_TIME = QosTime(0, 0)  # rmw's "unspecified": the defaults (infinite)
+
+
+def offered_qos(topic: str) -> Qos:
+    """The QoS a publisher of ``topic`` offers: transient_local for latched topics."""
+    latched = topic in LATCHED_TOPICS
+    return Qos(
+        history=QosHistory.KEEP_LAST,
+        depth=1 if latched else 10,
+        reliability=QosReliability.RELIABLE,
+        durability=QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+        deadline=_NO_TIME,
+        lifespan=_NO_TIME,
+        liveliness=QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration=_NO_TIME,
+        avoid_ros_namespace_conventions=False,
+    )
+
+
+def write_rosbag2(
+    records: Iterable[object], staged: Path, path: Path, storage: str, compression: Optional[str]
+) -> int:
+    """Write ``records`` as a rosbag2 directory at ``staged`` with ``storage`` ("mcap" or "sqlite3").
+
+    Errors name ``path``. Returns the message count.
+    """
+    store = typestore("ros2")
+    encoder = Encoder(store, "ros2", path)
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    try:
+        writer = Writer(staged, version=METADATA_VERSION, storage_plugin=plugin)
+        if compression is not None:
+            writer.set_compression(_MODES[compression], CompressionFormat.ZSTD)
+        writer.open()
+    except (WriterError, OSError) as err:
+        raise LogWriteError(path, f"cannot start the ROS 2 bag: {err}") from err
+    connections: Dict[str, Connection] = {}
+    count = 0
+    try:
+        for index, record in enumerate(records):
+            enc = encoder.encode(index, record)
+            conn = connections.get(enc.topic)
+            if conn is None:
+                conn = writer.add_connection(
+                    enc.topic, enc.msgtype, typestore=store, offered_qos_profiles=[offered_qos(enc.topic)]
+                )
+                connections[enc.topic] = conn
+            writer.write(conn, enc.log_time_ns, enc.data)
+            count += 1
+        writer.close()
+    except BaseException as err:
+        writer.abort()
+        if isinstance(err, (WriterError, OSError)):
+            raise LogWriteError(path, f"writing the ROS 2 bag failed: {err}") from err
+        raise
+    return count
