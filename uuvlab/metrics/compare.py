@@ -1,0 +1,107 @@
+"""Two campaigns side by side: the same test matrix under two software versions or settings.
+
+Runs are matched by their run key (the campaign.toml ``case`` when given,
+else the log's path relative to the folder that was scored), so
+``uuvlab score v1/ --campaign A`` and ``uuvlab score v2/ --campaign B`` line
+up file by file. Per run: the metric in A and B, B - A, and whether B is
+better, worse or the same (within ``tolerance``); in aggregate: the means,
+the counts, the pass counts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Dict
+
+import numpy as np
+import pandas as pd
+
+from .errors import SettingsError, StoreError
+from .store import latest_per_run
+
+#: Metrics a comparison can rank by, and whether a larger value is better.
+RANKABLE: Dict[str, bool] = {
+    "std_deviation_deg": False, "max_abs_deviation_deg": False, "mean_deviation_deg": False,
+    "rms_deviation_deg": False, "iae_deg_s": False, "settling_time_s": False, "overshoot_deg": False,
+    "lateral_max_abs_m": False, "gt_lateral_max_abs_m": False, "saturation_share": False,
+    "within_2deg_share": True, "within_5deg_share": True, "lateral_within_band_share": True,
+    "gt_lateral_within_band_share": True,
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """Result of ``compare_campaigns``: ``table`` has one row per run key
+    (``run_key, a, b, delta, change, passed_a, passed_b``), ``summary`` the aggregate."""
+
+    campaign_a: str
+    campaign_b: str
+    metric: str
+    table: pd.DataFrame
+    summary: Dict[str, Any]
+
+
+def _score(metric: str, value: float) -> float:
+    """The value on a lower-is-better scale (|mean|: a mean near zero is what is wanted)."""
+    if metric == "mean_deviation_deg":
+        return abs(value)
+    return -value if RANKABLE[metric] else value
+
+
+def compare_campaigns(store: Any, campaign_a: str, campaign_b: str, metric: str = "std_deviation_deg",
+                      tolerance: float = 1e-9) -> Comparison:
+    """Compare two campaigns of ``store`` (a ``ResultStore``) by ``metric``."""
+    if metric not in RANKABLE:
+        raise SettingsError("metric", f"cannot rank by {metric!r} (one of {', '.join(sorted(RANKABLE))})")
+    known = store.campaigns()
+    for name in (campaign_a, campaign_b):
+        if name not in known:
+            raise StoreError(store.path, f"no campaign {name!r} (known: {', '.join(known) or 'none'})")
+    a = latest_per_run(store.runs(campaign_a)).set_index("run_key")
+    b = latest_per_run(store.runs(campaign_b)).set_index("run_key")
+    keys = sorted(set(a.index) | set(b.index))
+    rows = []
+    for key in keys:
+        ra = a.loc[key] if key in a.index else None
+        rb = b.loc[key] if key in b.index else None
+        va = _value(ra, metric)
+        vb = _value(rb, metric)
+        if ra is None or rb is None:
+            change = "only in A" if rb is None else "only in B"
+        elif va is None or vb is None:
+            change = "not comparable"
+        else:
+            d = _score(metric, vb) - _score(metric, va)
+            change = "same" if abs(d) <= tolerance else ("better" if d < 0 else "worse")
+        rows.append({"run_key": key, "a": va, "b": vb,
+                     "delta": None if va is None or vb is None else vb - va, "change": change,
+                     "passed_a": _passed(ra), "passed_b": _passed(rb)})
+    table = pd.DataFrame(rows, columns=["run_key", "a", "b", "delta", "change", "passed_a", "passed_b"])
+    both = table[table["change"].isin(["better", "worse", "same"])]
+    summary = {
+        "runs_a": int(len(a)), "runs_b": int(len(b)), "matched": int(len(both)),
+        "better": int((table["change"] == "better").sum()), "worse": int((table["change"] == "worse").sum()),
+        "same": int((table["change"] == "same").sum()),
+        "mean_a": _mean(both["a"]), "mean_b": _mean(both["b"]),
+        "passed_a": int(table["passed_a"].eq(True).sum()), "passed_b": int(table["passed_b"].eq(True).sum()),
+    }
+    return Comparison(campaign_a, campaign_b, metric, table, summary)
+
+
+def _value(row: Any, metric: str) -> Any:
+    if row is None or row["status"] != "ok":
+        return None
+    v = row[metric]
+    return None if v is None or (isinstance(v, float) and math.isnan(v)) or pd.isna(v) else float(v)
+
+
+def _passed(row: Any) -> Any:
+    if row is None or row["status"] != "ok" or pd.isna(row["passed"]):
+        return None
+    return bool(row["passed"])
+
+
+def _mean(values: pd.Series) -> Any:
+    v = pd.to_numeric(values, errors="coerce").to_numpy(dtype=float)
+    return float(np.nanmean(v)) if np.isfinite(v).any() else None

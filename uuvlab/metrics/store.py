@@ -1,0 +1,167 @@
+"""The campaign results store: an embedded DuckDB database (default ``uuvlab.duckdb``).
+
+Tables:
+
+* ``runs``: one row per (campaign, sha256, config_hash, code_version): the
+  run's path and key, campaign.toml metadata, status (``ok`` / ``error``) and
+  error, time spent reading and scoring, every figure of ``score.FIGURES``,
+  the failures and the full ``RunScore.to_dict()`` as JSON.
+* ``issues``: the log layer's issues of each run (code, message, topic).
+
+Each run is written in one transaction (its row and its issues together), so
+a campaign killed at any point leaves only complete runs. Only the process
+that owns the ``ResultStore`` writes; Dask workers return results to it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Iterable, List, Mapping, Optional, Set, Union
+
+import pandas as pd
+
+from .errors import StoreError
+from .score import FIGURES
+
+DEFAULT_DB = "uuvlab.duckdb"
+
+KEY_COLUMNS = ("campaign", "sha256", "config_hash", "code_version")
+
+#: Columns of ``runs`` besides the figures, with their DuckDB types.
+RUN_COLUMNS = (
+    ("campaign", "VARCHAR NOT NULL"), ("sha256", "VARCHAR NOT NULL"), ("config_hash", "VARCHAR NOT NULL"),
+    ("code_version", "VARCHAR NOT NULL"), ("run_key", "VARCHAR"), ("path", "VARCHAR"),
+    ("case_name", "VARCHAR"), ("target_deg", "DOUBLE"), ("expected", "VARCHAR"),
+    ("status", "VARCHAR NOT NULL"), ("error", "VARCHAR"), ("log_format", "VARCHAR"),
+    ("software_version", "VARCHAR"), ("controller_config_hash", "VARCHAR"),
+    ("read_s", "DOUBLE"), ("score_s", "DOUBLE"), ("scored_at", "TIMESTAMP"),
+)
+TAIL_COLUMNS = (("failures", "VARCHAR"), ("score_json", "VARCHAR"))
+ISSUE_COLUMNS = (
+    ("campaign", "VARCHAR"), ("sha256", "VARCHAR"), ("config_hash", "VARCHAR"), ("code_version", "VARCHAR"),
+    ("code", "VARCHAR"), ("message", "VARCHAR"), ("topic", "VARCHAR"),
+)
+ALL_RUN_COLUMNS = tuple(name for name, _ in RUN_COLUMNS + FIGURES + TAIL_COLUMNS)
+
+
+class ResultStore:
+    """Read and write campaign results in a DuckDB file (a context manager)."""
+
+    def __init__(self, path: Union[str, Path] = DEFAULT_DB, read_only: bool = False) -> None:
+        import duckdb
+
+        self.path = Path(path)
+        if read_only and not self.path.exists():
+            raise StoreError(self.path, "no such results database (score a campaign first)")
+        try:
+            self._con = duckdb.connect(str(self.path), read_only=read_only)
+        except duckdb.Error as err:
+            raise StoreError(self.path, f"cannot open the results database: {err}") from err
+        if not read_only:
+            self._create()
+
+    def __enter__(self) -> "ResultStore":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the database (idempotent)."""
+        con, self._con = getattr(self, "_con", None), None
+        if con is not None:
+            con.close()
+
+    def _create(self) -> None:
+        cols = ", ".join(f"{n} {t}" for n, t in RUN_COLUMNS + FIGURES + TAIL_COLUMNS)
+        self._exec(f"CREATE TABLE IF NOT EXISTS runs ({cols}, PRIMARY KEY ({', '.join(KEY_COLUMNS)}))")
+        self._exec("CREATE TABLE IF NOT EXISTS issues (" + ", ".join(f"{n} {t}" for n, t in ISSUE_COLUMNS) + ")")
+        # A database made by an older uuvlab lacks newer figures: add them (NULL for old rows).
+        have = {r[0] for r in self._exec("SELECT column_name FROM information_schema.columns "
+                                         "WHERE table_name = 'runs'").fetchall()}
+        for name, kind in FIGURES + TAIL_COLUMNS:
+            if name not in have:
+                self._exec(f"ALTER TABLE runs ADD COLUMN {name} {kind}")
+
+    def _exec(self, sql: str, params: Optional[Iterable[Any]] = None) -> Any:
+        import duckdb
+
+        if self._con is None:
+            raise StoreError(self.path, "the results database is closed")
+        try:
+            return self._con.execute(sql, list(params) if params is not None else None)
+        except duckdb.Error as err:
+            raise StoreError(self.path, f"database error: {err}") from err
+
+    def scored_sha256s(self, campaign: str, config_hash: str, code_version: str) -> Set[str]:
+        """sha256 of the runs already stored under these keys (scored or failed)."""
+        rows = self._exec("SELECT sha256 FROM runs WHERE campaign = ? AND config_hash = ? AND code_version = ?",
+                          [campaign, config_hash, code_version]).fetchall()
+        return {r[0] for r in rows}
+
+    def write_run(self, row: Mapping[str, Any], issues: Iterable[Mapping[str, Any]] = ()) -> None:
+        """Store one run (replacing an older row with the same key) in one transaction."""
+        for key in KEY_COLUMNS + ("status",):
+            if not row.get(key):
+                raise StoreError(self.path, f"run row without {key!r}")
+        values = [_db_value(row.get(name)) for name in ALL_RUN_COLUMNS]
+        key = [row[k] for k in KEY_COLUMNS]
+        where = " AND ".join(f"{k} = ?" for k in KEY_COLUMNS)
+        self._exec("BEGIN TRANSACTION")
+        try:
+            self._exec(f"DELETE FROM runs WHERE {where}", key)
+            self._exec(f"DELETE FROM issues WHERE {where}", key)
+            self._exec(f"INSERT INTO runs ({', '.join(ALL_RUN_COLUMNS)}) VALUES "
+                       f"({', '.join('?' for _ in ALL_RUN_COLUMNS)})", values)
+            for issue in issues:
+                self._exec("INSERT INTO issues VALUES (?, ?, ?, ?, ?, ?, ?)",
+                           key + [issue.get("code"), issue.get("message"), issue.get("topic")])
+            self._exec("COMMIT")
+        except BaseException:
+            if self._con is not None:
+                try:
+                    self._con.execute("ROLLBACK")
+                except Exception:  # noqa: BLE001 - the original error is the one to report
+                    pass
+            raise
+
+    def runs(self, campaign: Optional[str] = None) -> pd.DataFrame:
+        """The ``runs`` table (of one campaign), ordered by campaign, run key and time scored."""
+        sql = "SELECT * FROM runs"
+        params: List[Any] = []
+        if campaign is not None:
+            sql += " WHERE campaign = ?"
+            params.append(campaign)
+        return self._exec(sql + " ORDER BY campaign, run_key, scored_at", params).df()
+
+    def issues(self, campaign: Optional[str] = None) -> pd.DataFrame:
+        """The ``issues`` table (of one campaign)."""
+        sql, params = "SELECT * FROM issues", []
+        if campaign is not None:
+            sql, params = sql + " WHERE campaign = ?", [campaign]
+        return self._exec(sql, params).df()
+
+    def campaigns(self) -> List[str]:
+        """Names of the campaigns in the database."""
+        return [r[0] for r in self._exec("SELECT DISTINCT campaign FROM runs ORDER BY campaign").fetchall()]
+
+
+def _db_value(value: Any) -> Any:
+    """Python value for a DuckDB parameter (lists and dicts as JSON text)."""
+    if isinstance(value, (list, tuple, dict)):
+        return json.dumps(value)
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
+        return value.item()
+    return value
+
+
+def latest_per_run(runs: pd.DataFrame) -> pd.DataFrame:
+    """One row per run key: the one scored last (a campaign re-scored with new settings keeps old rows)."""
+    if runs.empty:
+        return runs
+    return (runs.sort_values(["run_key", "scored_at"], kind="stable")
+            .drop_duplicates("run_key", keep="last").reset_index(drop=True))
+
+
+__all__ = ["DEFAULT_DB", "ResultStore", "latest_per_run", "ALL_RUN_COLUMNS"]
