@@ -1,0 +1,108 @@
+"""Turning a connection's bytes into message objects (rosbags typestores).
+
+Definitions embedded in the file come first (ROS 1 connection headers, MCAP
+schemas, rosbag2 ``message_definitions``); types the file does not define
+come from the stock ROS 1 Noetic / ROS 2 Humble stores plus uuv_msgs, plus
+any ``.msg`` folders the caller gives (``msg_dirs``, laid out
+``<pkg>/msg/<Name>.msg`` or ``<dir>/<Name>.msg`` with the package the dir's
+parent's name).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable, Dict, Optional, Sequence, Tuple
+
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
+from rosbags.typesys.base import TypesysError
+from rosbags.typesys.store import Typestore
+
+from .errors import PathLike
+from .readers.base import Connection
+from .types import typestore, uuv_types
+
+Deserializer = Callable[[bytes], object]
+
+
+def _msg_dir_types(msg_dirs: Sequence[PathLike]) -> Dict[str, object]:
+    """Types of every ``.msg`` file under the given folders."""
+    out: Dict[str, object] = {}
+    for d in msg_dirs:
+        for f in sorted(Path(d).rglob("*.msg")):
+            pkg = f.parent.parent.name if f.parent.name == "msg" else f.parent.name
+            out.update(get_types_from_msg(f.read_text(encoding="utf-8"), f"{pkg}/msg/{f.stem}"))
+    return out
+
+
+def _embedded(conn: Connection) -> Dict[str, object]:
+    """The types a connection's embedded definition declares (may raise TypesysError)."""
+    if conn.msgdef_format == "msg":
+        return dict(get_types_from_msg(conn.msgdef, conn.msgtype))
+    sep = "=" * 80 + "\n"
+    typs: Dict[str, object] = {}
+    if conn.msgdef.startswith(f"{sep}IDL: "):
+        for part in conn.msgdef.split(sep)[1:]:
+            _, idl = part.split("\n", 1)
+            typs.update(get_types_from_idl(idl))
+    else:
+        typs.update(get_types_from_idl(conn.msgdef))
+    return typs
+
+
+class Decoders:
+    """Deserializers per connection, built on first use; failures are kept as reasons."""
+
+    def __init__(self, msg_dirs: Sequence[PathLike] = ()) -> None:
+        self._extra = _msg_dir_types(msg_dirs) if msg_dirs else {}
+        self._bases: Dict[str, Typestore] = {}
+        self._embedded: Dict[str, Typestore] = {}
+
+    def _base(self, flavour: str) -> Typestore:
+        """Stock store + uuv_msgs (+ msg_dirs) for connections that carry no definition."""
+        if flavour not in self._bases:
+            if not self._extra:
+                self._bases[flavour] = typestore("ros1" if flavour == "ros1" else "ros2")  # type: ignore[arg-type]
+            else:
+                store = get_typestore(Stores.ROS1_NOETIC if flavour == "ros1" else Stores.ROS2_HUMBLE)
+                store.register(uuv_types())  # type: ignore[arg-type]
+                store.register(self._extra)  # type: ignore[arg-type]
+                self._bases[flavour] = store
+        return self._bases[flavour]
+
+    def _store_for(self, conn: Connection, flavour: str) -> Typestore:
+        if not conn.msgdef_format or not conn.msgdef.strip():
+            return self._base(flavour)
+        typs = _embedded(conn)
+        store = self._embedded.get(flavour)
+        if store is None:
+            store = self._embedded[flavour] = get_typestore(Stores.EMPTY)
+        try:
+            store.register(typs)  # type: ignore[arg-type]
+        except TypesysError:
+            # two connections define one type differently: give this one its own store
+            store = get_typestore(Stores.EMPTY)
+            store.register(typs)  # type: ignore[arg-type]
+        return store
+
+    def make(self, conn: Connection) -> Tuple[Optional[Deserializer], str]:
+        """A deserializer for ``conn``, or (None, the reason it cannot be decoded)."""
+        if conn.serialization not in ("cdr", "ros1"):
+            return None, f"serialization {conn.serialization!r} is not cdr or ros1"
+        if not conn.msgtype:
+            return None, "the channel has no message type (schemaless)"
+        flavour = conn.serialization
+        try:
+            store = self._store_for(conn, flavour)
+            if conn.msgtype not in store.fielddefs:
+                return None, f"no definition of message type {conn.msgtype!r} in the file, the stock types or msg_dirs"
+            store.get_msgdef(conn.msgtype)  # resolve dependencies now, not mid-loop
+        except (TypesysError, KeyError, ValueError, AssertionError) as err:
+            return None, f"definition of {conn.msgtype!r} unusable: {type(err).__name__}: {err}"
+        name = conn.msgtype
+        if flavour == "ros1":
+            des = store.deserialize_ros1
+        else:
+            des = store.deserialize_cdr
+        return (lambda data, _d=des, _n=name: _d(data, _n)), ""
+
+

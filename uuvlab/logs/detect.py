@@ -1,0 +1,91 @@
+"""Which log format a path holds, decided by content (magic bytes), not by suffix.
+
+A suffix only breaks ties the content cannot: a directory is a rosbag2 bag
+when it holds ``metadata.yaml`` or storage files.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Tuple
+
+from .errors import LogFormatError, PathLike
+
+ROS1_MAGIC = b"#ROSBAG V2.0\n"
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+SQLITE_MAGIC = b"SQLite format 3\x00"
+ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
+ZIP_MAGICS: Tuple[bytes, ...] = (b"PK\x03\x04", b"PK\x05\x06")
+
+#: Kinds ``detect`` returns.
+ROS1 = "ros1"
+MCAP = "mcap"
+SQLITE = "sqlite3"
+ZSTD = "zstd"
+ZIP = "zip"
+ROS2_DIR = "ros2-dir"
+
+STORAGE_SUFFIXES = (".db3", ".mcap", ".db3.zstd", ".mcap.zstd")
+
+
+def read_magic(path: Path, size: int = 16) -> bytes:
+    """The first ``size`` bytes of a file (fewer when the file is shorter)."""
+    try:
+        with path.open("rb") as f:
+            return f.read(size)
+    except OSError as err:
+        raise LogFormatError(path, f"cannot be read: {err.strerror or err}") from err
+
+
+def kind_of_bytes(head: bytes) -> str | None:
+    """The kind of a file whose first bytes are ``head``, or None if unknown."""
+    if head.startswith(ROS1_MAGIC):
+        return ROS1
+    if head.startswith(MCAP_MAGIC):
+        return MCAP
+    if head.startswith(SQLITE_MAGIC):
+        return SQLITE
+    if head.startswith(ZSTD_MAGIC):
+        return ZSTD
+    if any(head.startswith(m) for m in ZIP_MAGICS):
+        return ZIP
+    return None
+
+
+def storage_files(folder: Path) -> list[Path]:
+    """The rosbag2 storage files directly inside ``folder``, in split order."""
+
+    def split_key(p: Path) -> Tuple[str, int, str]:
+        # name_0.db3, name_1.db3, ..., name_10.db3: numeric order, not text order
+        stem = p.name.split(".", 1)[0]
+        base, _, num = stem.rpartition("_")
+        return (base, int(num), p.name) if num.isdigit() else (stem, -1, p.name)
+
+    found = [p for p in folder.iterdir() if p.is_file() and p.name.endswith(STORAGE_SUFFIXES)]
+    return sorted(found, key=split_key)
+
+
+def detect(path: PathLike) -> str:
+    """The kind of log at ``path``: one of ros1, mcap, sqlite3, zstd, zip, ros2-dir.
+
+    Raises ``LogFormatError`` naming the path when it is missing, empty, or of
+    no kind uuvlab reads.
+    """
+    p = Path(path)
+    if p.is_dir():
+        if (p / "metadata.yaml").is_file() or storage_files(p):
+            return ROS2_DIR
+        raise LogFormatError(p, "is a folder without metadata.yaml or rosbag2 storage files (.db3, .mcap)")
+    if not p.exists():
+        raise LogFormatError(p, "does not exist")
+    if not p.is_file():
+        raise LogFormatError(p, "is not a regular file")
+    head = read_magic(p)
+    if not head:
+        raise LogFormatError(p, "is empty (0 bytes)")
+    kind = kind_of_bytes(head)
+    if kind is None:
+        shown = head[:8]
+        raise LogFormatError(
+            p, f"is not a ROS 1 bag, rosbag2 storage, MCAP or zip file (starts with {shown!r})")
+    return kind

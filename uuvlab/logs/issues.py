@@ -1,0 +1,19 @@
+"""LogIssue: a warning about a log that was still read (gaps, damage, lost signals)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+
+@dataclass(frozen=True)
+class LogIssue:
+    """One finding about a log: a short code, a sentence, and the topic it concerns."""
+
+    code: str
+    message: str
+    topic: Optional[str] = None
+
+    def __str__(self) -> str:
+        where = f" [{self.topic}]" if self.topic else ""
+        return f"{self.code}{where}: {self.message}"

@@ -1,0 +1,536 @@
+"""MissionLog: a log's signals as pandas tables (``columns.py``), its metadata and issues.
+
+``build_mission`` walks a ``RawLog`` once: every message's log time is kept
+(for ``seq`` and the per-topic statistics), only the mapped topics are
+decoded, straight into column lists; each DataFrame is built once at the end.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import operator
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import pandas as pd
+
+from uuvlab.onboard import PROBES, wrap360
+
+from . import columns
+from .decode import Decoders
+from .errors import LogFormatError, MissingTypeError, PathLike
+from .issues import LogIssue
+from .readers.base import Connection, RawLog
+from .topicmap import FIXED, SignalSource, TopicMap, guess_map
+
+# --- columns and dtypes ----------------------------------------------------------
+
+_STR_COLS = {"probe", "status"}
+_BOOL_COLS = {"saturated", "yaw_saturated"}
+
+
+def column_dtype(name: str) -> str:
+    """The dtype of a MissionLog column: int64 stamps/seq, bool flags, str labels, float64 values."""
+    if name.endswith("_ns") or name == "seq":
+        return "int64"
+    if name in _STR_COLS:
+        return "str"
+    if name in _BOOL_COLS:
+        return "bool"
+    return "float64"
+
+
+def empty_table(table: str) -> pd.DataFrame:
+    """An empty table with the columns and dtypes of ``columns.TABLES[table]``."""
+    return pd.DataFrame({c: pd.Series([], dtype=column_dtype(c)) for c in columns.TABLES[table]})
+
+
+# --- metadata --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """One topic of a log: name, type, messages read and mean rate over its span."""
+
+    name: str
+    msgtype: str
+    count: int
+    rate_hz: float
+
+
+@dataclass(frozen=True)
+class LogMeta:
+    """What a log is: where, which format, its digest, time span and topics."""
+
+    path: str
+    format: str
+    sha256: str
+    start_ns: int
+    end_ns: int
+    duration_s: float
+    topics: Tuple[TopicInfo, ...]
+    message_count: int
+
+
+class MissionLog:
+    """The signals of one log (DataFrames of ``columns.TABLES``), its metadata and issues."""
+
+    ranges: pd.DataFrame
+    heading: pd.DataFrame
+    target: pd.DataFrame
+    plan: pd.DataFrame
+    control: pd.DataFrame
+    thrusters: pd.DataFrame
+    ground_truth: pd.DataFrame
+
+    def __init__(self, meta: LogMeta, tables: Dict[str, pd.DataFrame], issues: List[LogIssue],
+                 config_json: Optional[str], signal_map: TopicMap) -> None:
+        self.meta = meta
+        for name in columns.TABLES:
+            setattr(self, name, tables.get(name, empty_table(name)))
+        self.issues = issues
+        self.config_json = config_json
+        self.signal_map = signal_map
+        self.software_version: Optional[str] = None
+        self._config: Any = None
+        self._config_done = False
+        if config_json is not None:
+            try:
+                doc = json.loads(config_json)
+                sv = doc.get("software_version") if isinstance(doc, dict) else None
+                self.software_version = str(sv) if sv is not None else None
+            except ValueError as err:
+                self._add_issue(LogIssue("config", f"/uuvlab/config is not valid JSON: {err}"))
+
+    def _add_issue(self, issue: LogIssue) -> None:
+        if issue not in self.issues:
+            self.issues.append(issue)
+
+    @property
+    def tables(self) -> Dict[str, pd.DataFrame]:
+        """Every signal table by name."""
+        return {name: getattr(self, name) for name in columns.TABLES}
+
+    def controller_config(self) -> Any:
+        """The recorded ``ControllerConfig``, or None (absent or bad: then a LogIssue says why)."""
+        if self._config_done:
+            return self._config
+        self._config_done = True
+        if self.config_json is None:
+            return None
+        from uuvlab.onboard import ControllerConfig
+        from uuvlab.onboard.errors import UuvlabError
+
+        try:
+            doc = json.loads(self.config_json)
+        except ValueError:
+            return None  # reported when the log was opened
+        ctl = doc.get("controller") if isinstance(doc, dict) else None
+        if ctl is None:
+            self._add_issue(LogIssue("config", "/uuvlab/config has no \"controller\" key"))
+            return None
+        try:
+            self._config = ControllerConfig.from_dict(ctl)
+        except (UuvlabError, TypeError, ValueError, KeyError, AttributeError) as err:
+            self._add_issue(LogIssue("config", f"recorded controller config unusable: {err}"))
+        return self._config
+
+    def __repr__(self) -> str:
+        m = self.meta
+        return (f"MissionLog({m.path!r}, {m.format}, {m.duration_s:.1f} s, {m.message_count} messages, "
+                f"{len(self.issues)} issues)")
+
+
+# --- field access and converters --------------------------------------------------
+
+_INDEX = re.compile(r"^(.*)\[(\d+)\]$")
+
+
+def field_getter(path: str) -> Callable[[Any], Any]:
+    """A getter for a dotted field path with an optional trailing ``[i]`` index."""
+    m = _INDEX.match(path)
+    if m:
+        inner, idx = field_getter(m.group(1)), int(m.group(2))
+        return lambda msg: inner(msg)[idx]
+    return operator.attrgetter(path)
+
+
+def _quat_yaw(q: Any) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+CONVERT: Dict[str, Callable[[Any], float]] = {
+    "none": float,
+    "rad_to_deg": lambda v: wrap360(math.degrees(float(v))),
+    # ENU yaw: 0 = east, counter-clockwise; compass: 0 = north, clockwise
+    "enu_yaw_deg_to_heading": lambda v: wrap360(90.0 - float(v)),
+    "enu_yaw_rad_to_heading": lambda v: wrap360(90.0 - math.degrees(float(v))),
+    "enu_quat_to_heading": lambda q: wrap360(90.0 - math.degrees(_quat_yaw(q))),
+    # NED yaw: 0 = north, clockwise (already a compass heading)
+    "ned_quat_to_heading": lambda q: wrap360(math.degrees(_quat_yaw(q))),
+}
+
+
+def _header_ns(msg: Any) -> int:
+    s = msg.header.stamp
+    return s.sec * 1_000_000_000 + s.nanosec
+
+
+# --- the table builders -------------------------------------------------------------
+
+
+class _Table:
+    """Column lists of one MissionLog table being filled."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.cols: Dict[str, list] = {c: [] for c in columns.TABLES[name] if c not in ("t_s", "seq")}
+        # fixed-size arrays are kept whole per message and split into columns at the end
+        if name == "plan":
+            self.cols["_range_stamps"], self.cols["_ranges"] = [], []
+        elif name == "thrusters":
+            self.cols["_thrust"] = []
+        self.idx: List[int] = []
+        self.topic_of_row: List[str] = []  # only for ranges (per-probe checks)
+
+
+Handler = Callable[[Any, int, int], None]
+
+
+def _make_handler(src: SignalSource, table: _Table) -> Handler:
+    """A function (msg, log_time_ns, file_index) -> None appending one message's rows."""
+    c = table.cols
+    stamp, log, idx = c["stamp_ns"].append, c["log_time_ns"].append, table.idx.append
+    use_log_time = src.stamp == "log_time"
+    sig = src.signal
+    if sig == "ranges":
+        get = field_getter(src.field or "range")
+        gmin = field_getter(src.min_field) if src.min_field else None
+        gmax = field_getter(src.max_field) if src.max_field else None
+        cmin = math.nan if src.min_range_m is None else float(src.min_range_m)
+        cmax = math.nan if src.max_range_m is None else float(src.max_range_m)
+        probe, rng, mn, mx = c["probe"].append, c["range_m"].append, c["min_range_m"].append, c["max_range_m"].append
+        if src.probe:
+            p = src.probe
+
+            def h(msg: Any, t: int, i: int) -> None:
+                v = float(get(msg))
+                lo = float(gmin(msg)) if gmin else cmin
+                hi = float(gmax(msg)) if gmax else cmax
+                stamp(t if use_log_time else _header_ns(msg))
+                log(t); idx(i); probe(p); rng(v); mn(lo); mx(hi)
+            return h
+        probes = src.probes
+
+        def h_all(msg: Any, t: int, i: int) -> None:
+            arr = get(msg)
+            lo = float(gmin(msg)) if gmin else cmin
+            hi = float(gmax(msg)) if gmax else cmax
+            s = t if use_log_time else _header_ns(msg)
+            vals = [float(arr[k]) for k in range(len(probes))]
+            for p, v in zip(probes, vals):
+                stamp(s); log(t); idx(i); probe(p); rng(v); mn(lo); mx(hi)
+        return h_all
+    if sig in ("heading", "target"):
+        get = field_getter(src.field or "heading_deg")
+        conv = CONVERT[src.convert]
+        val = c["heading_deg"].append
+
+        def hv(msg: Any, t: int, i: int) -> None:
+            v = conv(get(msg))
+            stamp(t if use_log_time else _header_ns(msg))
+            log(t); idx(i); val(v)
+        return hv
+    if sig == "plan":
+        hs, rs, rr = c["heading_stamp_ns"].append, c["_range_stamps"].append, c["_ranges"].append
+        names = ("alpha1_deg", "alpha2_deg", "alpha3_deg", "desired_heading_deg", "target_heading_deg",
+                 "lateral_offset_m", "status")
+        apps = [c[n].append for n in names]
+        get = operator.attrgetter(*names)
+
+        def hp(msg: Any, t: int, i: int) -> None:
+            vals = get(msg)
+            rs(msg.range_stamps_ns); rr(msg.ranges_m); hs(msg.heading_stamp_ns)
+            stamp(_header_ns(msg)); log(t); idx(i)
+            for a, v in zip(apps, vals):
+                a(v)
+        return hp
+    if sig == "thrusters":
+        th = c["_thrust"].append
+        names = ("scale", "saturated", "yaw_saturated")
+        apps = [c[n].append for n in names]
+        get = operator.attrgetter(*names)
+
+        def ht(msg: Any, t: int, i: int) -> None:
+            vals = get(msg)
+            th(msg.thrust_n); stamp(_header_ns(msg)); log(t); idx(i)
+            for a, v in zip(apps, vals):
+                a(v)
+        return ht
+    if sig in ("control", "ground_truth"):
+        names = tuple(n for n in columns.TABLES[sig] if n not in columns.COMMON)
+        apps = [c[n].append for n in names]
+        get = operator.attrgetter(*names)
+
+        def hf(msg: Any, t: int, i: int) -> None:
+            vals = get(msg)
+            stamp(_header_ns(msg)); log(t); idx(i)
+            for a, v in zip(apps, vals):
+                a(v)
+        return hf
+    raise AssertionError(sig)
+
+
+def _finish(table: _Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
+    """Build the DataFrame once, sorted by seq."""
+    c = table.cols
+    n = len(table.idx)
+    if n == 0:
+        return empty_table(table.name)
+    seq = rank[np.asarray(table.idx, dtype=np.int64)] if len(rank) else np.arange(n, dtype=np.int64)
+    data: Dict[str, Any] = {}
+    if "_ranges" in c:
+        rs = np.asarray(c.pop("_range_stamps"), dtype=np.int64).reshape(n, 4)
+        rr = np.asarray(c.pop("_ranges"), dtype=np.float64).reshape(n, 4)
+        for k, p in enumerate(PROBES):
+            c[f"{p}_stamp_ns"] = rs[:, k]
+            c[f"{p}_range_m"] = rr[:, k]
+    if "_thrust" in c:
+        th = np.asarray(c.pop("_thrust"), dtype=np.float64).reshape(n, 4)
+        for k in range(4):
+            c[f"t{k + 1}_n"] = th[:, k]
+    stamp = np.asarray(c["stamp_ns"], dtype=np.int64)
+    for col in columns.TABLES[table.name]:
+        if col == "t_s":
+            data[col] = (stamp - start_ns) / 1e9
+        elif col == "seq":
+            data[col] = seq
+        else:
+            dt = column_dtype(col)
+            data[col] = pd.Series(c[col], dtype="str") if dt == "str" else np.asarray(c[col], dtype=dt)
+    df = pd.DataFrame(data)
+    order = np.argsort(seq, kind="stable")
+    if not np.array_equal(order, np.arange(n)):
+        df = df.iloc[order].reset_index(drop=True)
+    return df
+
+
+_TABLE_OF = {"ranges": "ranges", "heading": "heading", "target": "target", "plan": "plan",
+             "control": "control", "thrusters": "thrusters", "ground_truth": "ground_truth"}
+
+
+def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs: Sequence[PathLike] = (),
+                  shown_path: Optional[Path] = None, fmt: Optional[str] = None) -> MissionLog:
+    """Read every message of ``raw`` once and build its MissionLog."""
+    path = shown_path or raw.path
+    decoders = Decoders(msg_dirs)
+    issues: List[LogIssue] = []
+    tables = {name: _Table(name) for name in columns.TABLES}
+    config_texts: List[str] = []
+
+    # the map is settled once every connection is known; for streamed formats
+    # (MCAP) connections appear while reading, so sources resolve lazily by topic
+    chosen: Optional[TopicMap] = topic_map
+    by_topic: Dict[str, List[SignalSource]] = {}
+
+    def settle_map() -> None:
+        nonlocal chosen, by_topic
+        if topic_map is None:
+            chosen = guess_map({c.topic: c.msgtype for c in raw.connections.values()})
+        else:
+            present = {c.topic for c in raw.connections.values()}
+            missing = tuple(f"{s.signal}{' ' + s.probe if s.probe else ''}: {s.topic} not in the log"
+                            for s in topic_map.sources if s.topic not in present)
+            chosen = TopicMap(topic_map.sources, topic_map.guessed, missing)
+        by_topic = {}
+        for s in chosen.sources:
+            by_topic.setdefault(s.topic, []).append(s)
+
+    settle_map()
+    known = len(raw.connections)
+    # per connection: (deserializer, [handlers]) or None (not mapped / undecodable)
+    plan_of: Dict[int, Optional[Tuple[Callable[[bytes], Any], List[Tuple[SignalSource, Handler]]]]] = {}
+    failures: Dict[int, List[Any]] = {}  # cid -> [count, first error]
+    lost: Dict[str, str] = {}
+
+    def setup(cid: int) -> None:
+        nonlocal known
+        if len(raw.connections) != known:
+            known = len(raw.connections)
+            settle_map()
+        conn = raw.connections.get(cid)
+        srcs = by_topic.get(conn.topic, []) if conn else []
+        if not srcs:
+            plan_of[cid] = None
+            return
+        des, why = decoders.make(conn)
+        if des is None:
+            err = MissingTypeError(path, conn.topic, conn.msgtype or "?", why)
+            issues.append(LogIssue("missing-type", f"{err.problem}; signal(s) {', '.join(sorted({s.signal for s in srcs}))} lost",
+                                   conn.topic))
+            lost[conn.topic] = why
+            plan_of[cid] = None
+            return
+        hs: List[Tuple[SignalSource, Handler]] = []
+        for s in srcs:
+            want = FIXED.get(s.signal)
+            if want and conn.msgtype.replace("/msg/", "/") != want.replace("/msg/", "/"):
+                issues.append(LogIssue("wrong-type", f"{s.signal} needs {want}, the topic has {conn.msgtype}", conn.topic))
+                continue
+            if s.signal == "config":
+                hs.append((s, lambda msg, t, i: config_texts.append(msg.data)))
+            else:
+                hs.append((s, _make_handler(s, tables[_TABLE_OF[s.signal]])))
+        plan_of[cid] = (des, hs) if hs else None
+
+    log_times: List[int] = []
+    cids: List[int] = []
+    lt_append, cid_append = log_times.append, cids.append
+    i = 0
+    for cid, t, data in raw.iterate():
+        lt_append(t)
+        cid_append(cid)
+        try:
+            p = plan_of[cid]
+        except KeyError:
+            setup(cid)
+            p = plan_of[cid]
+        if p is not None:
+            try:
+                msg = p[0](data)
+                for _, h in p[1]:
+                    h(msg, t, i)
+            except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
+                _fail(failures, cid, err)
+        i += 1
+    if len(raw.connections) != known:
+        settle_map()
+    assert chosen is not None
+
+    lt = np.asarray(log_times, dtype=np.int64)
+    ca = np.asarray(cids, dtype=np.int64)
+    n = len(lt)
+    rank = np.empty(n, dtype=np.int64)
+    if n:
+        rank[np.argsort(lt, kind="stable")] = np.arange(n, dtype=np.int64)
+    start_ns = int(lt.min()) if n else 0
+    end_ns = int(lt.max()) if n else 0
+
+    issues[:0] = raw.issues  # reader findings first
+    topics, counts = _topic_stats(raw.connections, lt, ca, issues)
+    _check_promised(raw, counts, issues)
+    for cid, (count, err) in failures.items():
+        c = raw.connections.get(cid)
+        issues.append(LogIssue("undecodable", f"{count} message(s) could not be decoded or mapped "
+                               f"(first: {type(err).__name__}: {err})", c.topic if c else None))
+    if n == 0:
+        issues.append(LogIssue("no-messages", "the log holds no messages"))
+    elif not any(t.idx for t in tables.values()) and not config_texts:
+        _refuse_if_unreadable(path, raw, decoders, counts, lost)
+    for m in chosen.missing:
+        issues.append(LogIssue("signal-missing", m))
+
+    frames = {name: _finish(tab, rank, start_ns) for name, tab in tables.items()}
+    _check_series(frames, issues, chosen)
+    meta = LogMeta(path=str(path), format=fmt or raw.format, sha256=sha256, start_ns=start_ns, end_ns=end_ns,
+                   duration_s=(end_ns - start_ns) / 1e9, topics=topics, message_count=n)
+    return MissionLog(meta, frames, issues, config_texts[-1] if config_texts else None, chosen)
+
+
+def _fail(failures: Dict[int, List[Any]], cid: int, err: BaseException) -> None:
+    f = failures.setdefault(cid, [0, err])
+    f[0] += 1
+
+
+def _topic_stats(conns: Dict[int, Connection], lt: np.ndarray, ca: np.ndarray,
+                 issues: List[LogIssue]) -> Tuple[Tuple[TopicInfo, ...], Dict[str, int]]:
+    """TopicInfo per topic, and gap findings on log time."""
+    by_topic: Dict[str, List[int]] = {}
+    for cid, c in conns.items():
+        by_topic.setdefault(c.topic, []).append(cid)
+    infos: List[TopicInfo] = []
+    counts: Dict[str, int] = {}
+    for topic in sorted(by_topic):
+        cids = by_topic[topic]
+        mask = np.isin(ca, cids) if len(cids) > 1 else (ca == cids[0])
+        times = lt[mask]
+        n = int(len(times))
+        counts[topic] = n
+        rate = 0.0
+        if n >= 2:
+            ts = np.sort(times)
+            span = (int(ts[-1]) - int(ts[0])) / 1e9
+            rate = (n - 1) / span if span > 0 else 0.0
+            if n >= 10:
+                dt = np.diff(ts)
+                med = float(np.median(dt))
+                limit = max(5.0 * med, 0.2e9)
+                gaps = dt[dt > limit]
+                if len(gaps):
+                    k = int(np.argmax(dt))
+                    issues.append(LogIssue("gap", f"{len(gaps)} gap(s) in log time longer than {limit / 1e9:.3g} s "
+                                           f"(typical period {med / 1e9:.3g} s); longest {dt[k] / 1e9:.3f} s after "
+                                           f"{(int(ts[k]) - int(lt.min())) / 1e9:.3f} s", topic))
+        infos.append(TopicInfo(topic, conns[cids[0]].msgtype, n, rate))
+    return tuple(infos), counts
+
+
+def _check_promised(raw: RawLog, counts: Dict[str, int], issues: List[LogIssue]) -> None:
+    for topic, want in sorted(raw.promised.items()):
+        have = counts.get(topic, 0)
+        if have < want:
+            where = "" if topic in counts else " (the storage has no such topic)"
+            issues.append(LogIssue("fewer-messages", f"read {have} of the {want} messages the index/metadata "
+                                   f"promises{where}: {want - have} stored messages were not read", topic))
+        elif have > want:
+            issues.append(LogIssue("more-messages", f"read {have} messages, the index/metadata promises {want}", topic))
+
+
+def _refuse_if_unreadable(path: Path, raw: RawLog, decoders: Decoders, counts: Dict[str, int],
+                          lost: Dict[str, str]) -> None:
+    """A log with messages of which nothing at all can be decoded is an error, not an empty result."""
+    reasons: List[Tuple[Connection, str]] = []
+    for c in raw.connections.values():
+        if counts.get(c.topic, 0) == 0:
+            continue
+        if c.topic in lost:
+            reasons.append((c, lost[c.topic]))
+            continue
+        des, why = decoders.make(c)
+        if des is not None:
+            return  # something is readable: the empty signals are reported as missing
+        reasons.append((c, why))
+    if not reasons:
+        return
+    c, why = reasons[0]
+    more = f" (and {len(reasons) - 1} more topic(s))" if len(reasons) > 1 else ""
+    if "serialization" in why:
+        raise LogFormatError(path, f"no topic can be decoded: topic {c.topic}: {why}{more}")
+    raise MissingTypeError(path, c.topic, c.msgtype or "?", f"no topic can be decoded{more}")
+
+
+def _check_series(frames: Dict[str, pd.DataFrame], issues: List[LogIssue], chosen: TopicMap) -> None:
+    """Non-monotonic and duplicate header stamps, per topic."""
+    topic_of = {s.signal if s.signal != "ranges" else f"ranges:{s.probe}": s.topic for s in chosen.sources}
+    groups: List[Tuple[str, np.ndarray]] = []
+    for name, df in frames.items():
+        if df.empty:
+            continue
+        if name == "ranges":
+            for p, g in df.groupby("probe", sort=False):
+                groups.append((topic_of.get(f"ranges:{p}", f"ranges {p}"), g["stamp_ns"].to_numpy()))
+        else:
+            groups.append((topic_of.get(name, name), df["stamp_ns"].to_numpy()))
+    for topic, st in groups:
+        if len(st) < 2:
+            continue
+        d = np.diff(st)
+        back, dup = int((d < 0).sum()), int((d == 0).sum())
+        if back:
+            issues.append(LogIssue("non-monotonic", f"{back} header stamp(s) earlier than the one before", topic))
+        if dup:
+            issues.append(LogIssue("duplicate", f"{dup} message(s) with the same header stamp as the one before", topic))

@@ -1,0 +1,103 @@
+"""``open_log`` and ``open_raw``: dispatch by content to the readers, then build or load a MissionLog."""
+
+from __future__ import annotations
+
+import hashlib
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator, Optional, Sequence, Union
+
+from . import cache as _cache
+from .detect import MCAP, ROS1, ROS2_DIR, SQLITE, ZIP, ZSTD, detect
+from .errors import LogFormatError, PathLike
+from .mission import MissionLog, build_mission
+from .readers.base import RawLog
+from .readers.mcap import open_mcap
+from .readers.ros1 import open_ros1
+from .readers.rosbag2 import open_rosbag2
+from .safezip import extracted
+from .topicmap import TopicMap, as_map
+
+
+def sha256_of(path: PathLike) -> str:
+    """sha256 of a file, or of a folder (its files' relative names and digests, sorted)."""
+    p = Path(path)
+    if p.is_dir():
+        h = hashlib.sha256()
+        for f in sorted(x for x in p.rglob("*") if x.is_file()):
+            h.update(str(f.relative_to(p)).encode() + b"\0" + sha256_of(f).encode() + b"\n")
+        return h.hexdigest()
+    h = hashlib.sha256()
+    try:
+        with p.open("rb") as fh:
+            while chunk := fh.read(1 << 22):
+                h.update(chunk)
+    except OSError as err:
+        raise LogFormatError(p, f"cannot be read: {err.strerror or err}") from err
+    return h.hexdigest()
+
+
+def _open_kind(p: Path, kind: str) -> RawLog:
+    if kind == ROS1:
+        return open_ros1(p)
+    if kind == MCAP:
+        return open_mcap(p)
+    if kind in (SQLITE, ZSTD, ROS2_DIR):
+        return open_rosbag2(p)
+    raise LogFormatError(p, f"cannot be opened as {kind}")
+
+
+@contextmanager
+def open_raw(path: PathLike) -> Iterator[RawLog]:
+    """The raw layer of any log (zip included): connections and undecoded messages in file order."""
+    p = Path(path)
+    kind = detect(p)
+    if kind == ZIP:
+        with extracted(p) as inner:
+            raw = _open_kind(inner, detect(inner))
+            try:
+                yield raw
+            finally:
+                raw.close()
+        return
+    raw = _open_kind(p, kind)
+    try:
+        yield raw
+    finally:
+        raw.close()
+
+
+def open_log(path: PathLike, topic_map: Union[TopicMap, PathLike, None] = None, *, cache: bool = True,
+             msg_dirs: Sequence[PathLike] = ()) -> MissionLog:
+    """Read any ROS 1 / ROS 2 / MCAP log (or a zip of one) into a MissionLog.
+
+    ``topic_map``: a TopicMap, a TOML file, or None (the vehicle contract,
+    with guesses for what the log lacks). ``cache=False`` bypasses the
+    Parquet cache. ``msg_dirs``: extra ``.msg`` folders for ROS 2 bags that
+    carry no definitions.
+    """
+    p = Path(path)
+    kind = detect(p)
+    tm = as_map(topic_map)
+    sha = sha256_of(p)
+    key = _cache.cache_key(sha, tm, msg_dirs) if cache else ""
+    if cache:
+        hit = _cache.load(key, p)
+        if hit is not None:
+            return hit
+    if kind == ZIP:
+        with extracted(p) as inner:
+            raw = _open_kind(inner, detect(inner))
+            try:
+                log = build_mission(raw, tm, sha256=sha, msg_dirs=msg_dirs, shown_path=p, fmt=f"zip:{raw.format}")
+            finally:
+                raw.close()
+    else:
+        raw = _open_kind(p, kind)
+        try:
+            log = build_mission(raw, tm, sha256=sha, msg_dirs=msg_dirs)
+        finally:
+            raw.close()
+    if cache:
+        _cache.store(key, log)
+    return log

@@ -1,0 +1,1 @@
+"""Readers: one module per storage format, all producing a RawLog."""

@@ -1,0 +1,221 @@
+"""ROS 1 bags (v2.0; uncompressed, bz2 and lz4 chunks), read sequentially in file order.
+
+The index at the end of the bag only tells how many messages each connection
+should hold; messages are read by walking the records, so a bag whose
+recorder was killed before it wrote the index (``index_pos`` 0) or whose tail
+is damaged still yields every message before the damage.
+"""
+
+from __future__ import annotations
+
+import bz2
+import struct
+from pathlib import Path
+from typing import Dict, Iterator, List, Optional, Tuple
+
+import lz4.frame
+from rosbags.typesys.msg import normalize_msgtype
+
+from ..errors import LogCorruptError, LogFormatError
+from ..issues import LogIssue
+from .base import Connection, RawLog, RawMessageTuple, salvage
+
+MAGIC = b"#ROSBAG V2.0\n"
+OP_MSGDATA, OP_BAGHEADER, OP_IDXDATA, OP_CHUNK, OP_CHUNK_INFO, OP_CONNECTION = 2, 3, 4, 5, 6, 7
+_U32 = struct.Struct("<I")
+_TIME = struct.Struct("<II")
+# a record header or chunk bigger than this is damage, not data
+_MAX_RECORD = 1 << 31
+
+_DECOMPRESS = {"none": lambda b: b, "bz2": bz2.decompress, "lz4": lz4.frame.decompress}
+
+
+class _Damage(Exception):
+    """Internal: the record walk hit bytes that are not a valid record."""
+
+
+def _fields(blob: bytes) -> Dict[str, bytes]:
+    """Parse a record header (``len name=value`` fields) into a dict."""
+    out: Dict[str, bytes] = {}
+    pos, end = 0, len(blob)
+    while pos < end:
+        if pos + 4 > end:
+            raise _Damage("header field size cut short")
+        (size,) = _U32.unpack_from(blob, pos)
+        pos += 4
+        if pos + size > end:
+            raise _Damage("header field longer than its header")
+        name, sep, value = blob[pos:pos + size].partition(b"=")
+        if not sep:
+            raise _Damage("header field without '='")
+        out[name.decode("ascii", "replace")] = value
+        pos += size
+    return out
+
+
+def _record(buf: memoryview, pos: int) -> Tuple[Dict[str, bytes], int, int, int]:
+    """Parse the record at ``pos``: (header fields, data start, data end, next pos)."""
+    end = len(buf)
+    if pos + 4 > end:
+        raise _Damage("record cut short")
+    (hlen,) = _U32.unpack_from(buf, pos)
+    if hlen > _MAX_RECORD or pos + 4 + hlen + 4 > end:
+        raise _Damage("record header cut short")
+    header = _fields(bytes(buf[pos + 4:pos + 4 + hlen]))
+    dpos = pos + 4 + hlen
+    (dlen,) = _U32.unpack_from(buf, dpos)
+    if dpos + 4 + dlen > end:
+        raise _Damage("record data cut short")
+    return header, dpos + 4, dpos + 4 + dlen, dpos + 4 + dlen
+
+
+def _op(header: Dict[str, bytes]) -> int:
+    op = header.get("op")
+    if op is None or len(op) != 1:
+        raise _Damage("record without an op code")
+    return op[0]
+
+
+def _u32(header: Dict[str, bytes], name: str) -> int:
+    value = header.get(name)
+    if value is None or len(value) != 4:
+        raise _Damage(f"record field {name!r} missing or malformed")
+    return _U32.unpack(value)[0]
+
+
+def _connection(header: Dict[str, bytes], data: bytes) -> Connection:
+    """A Connection from a connection record (header + its data header)."""
+    cid = _u32(header, "conn")
+    topic = header.get("topic", b"").decode("utf-8", "replace")
+    info = _fields(data)
+    msgtype = normalize_msgtype(info.get("type", b"").decode("utf-8", "replace"))
+    msgdef = info.get("message_definition", b"").decode("utf-8", "replace")
+    return Connection(cid, topic, msgtype, msgdef, "msg" if msgdef else "", "ros1")
+
+
+def _read_index(buf: memoryview, path: Path) -> Tuple[Optional[Dict[int, int]], List[LogIssue], Dict[int, Connection]]:
+    """Message counts per connection from the bag's index, and the index's connections."""
+    issues: List[LogIssue] = []
+    header, _, _, _ = _record(buf, len(MAGIC))
+    if _op(header) != OP_BAGHEADER:
+        raise _Damage("first record is not the bag header")
+    index_pos = struct.unpack("<Q", header.get("index_pos", b"\0" * 8))[0]
+    if index_pos == 0:
+        issues.append(LogIssue("unindexed", "the bag has no index (recording not closed?): messages read by walking the file"))
+        return None, issues, {}
+    counts: Dict[int, int] = {}
+    conns: Dict[int, Connection] = {}
+    try:
+        pos = index_pos
+        while pos < len(buf):
+            header, d0, d1, pos = _record(buf, pos)
+            op = _op(header)
+            if op == OP_CONNECTION:
+                conn = _connection(header, bytes(buf[d0:d1]))
+                conns[conn.cid] = conn
+            elif op == OP_CHUNK_INFO:
+                data = bytes(buf[d0:d1])
+                for i in range(0, len(data) - 7, 8):
+                    cid, n = struct.unpack_from("<II", data, i)
+                    counts[cid] = counts.get(cid, 0) + n
+    except _Damage as err:
+        issues.append(LogIssue("index-damaged", f"the bag's index is damaged ({err}): counts not checked"))
+        return None, issues, conns
+    return counts, issues, conns
+
+
+def open_ros1(path: Path) -> RawLog:
+    """Open a ROS 1 bag; messages are yielded in file order."""
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise LogFormatError(path, f"cannot be read: {err.strerror or err}") from err
+    if not data.startswith(MAGIC):
+        raise LogFormatError(path, "is not a ROS 1 bag v2.0 (bad magic line)")
+    buf = memoryview(data)
+    try:
+        promised, issues, index_conns = _read_index(buf, path)
+    except _Damage as err:
+        raise LogCorruptError(path, f"bag header unreadable: {err}") from err
+    conns: Dict[int, Connection] = dict(index_conns)
+    raw = RawLog(path=path, format="ros1", connections=conns, iterate=lambda: iter(()), issues=issues)
+    if promised is not None:
+        for cid, n in promised.items():
+            if cid in conns:
+                raw.promised[conns[cid].topic] = raw.promised.get(conns[cid].topic, 0) + n
+
+    def iterate() -> Iterator[RawMessageTuple]:
+        read = 0
+        pos = len(MAGIC)
+        where = "at the start"
+        try:
+            header, _, _, pos = _record(buf, pos)  # bag header (padded to 4 KiB)
+            while pos < len(buf):
+                where = f"at byte {pos}"
+                header, d0, d1, pos = _record(buf, pos)
+                op = _op(header)
+                if op == OP_CHUNK:
+                    comp = header.get("compression", b"none").decode("ascii", "replace")
+                    if comp not in _DECOMPRESS:
+                        raise _Damage(f"chunk compression {comp!r} is not supported")
+                    chunk = memoryview(_DECOMPRESS[comp](bytes(buf[d0:d1])))
+                    if "size" in header and len(chunk) != _u32(header, "size"):
+                        raise _Damage("chunk size differs from its header")
+                    cpos = 0
+                    while cpos < len(chunk):
+                        h, c0, c1, cpos = _record(chunk, cpos)
+                        cop = _op(h)
+                        if cop == OP_MSGDATA:
+                            cid = _u32(h, "conn")
+                            t = h.get("time")
+                            if t is None or len(t) != 8:
+                                raise _Damage("message without a valid time")
+                            sec, nsec = _TIME.unpack(t)
+                            read += 1
+                            yield cid, sec * 1_000_000_000 + nsec, bytes(chunk[c0:c1])
+                        elif cop == OP_CONNECTION:
+                            conn = _connection(h, bytes(chunk[c0:c1]))
+                            conns.setdefault(conn.cid, conn)
+                elif op == OP_CONNECTION:
+                    conn = _connection(header, bytes(buf[d0:d1]))
+                    conns.setdefault(conn.cid, conn)
+                elif op == OP_MSGDATA:
+                    sec, nsec = _TIME.unpack(header["time"])
+                    read += 1
+                    yield _u32(header, "conn"), sec * 1_000_000_000 + nsec, bytes(buf[d0:d1])
+                # index data and chunk info records carry nothing new
+        except (_Damage, OSError, ValueError, KeyError, struct.error, EOFError, RuntimeError) as err:
+            # lz4/bz2 raise RuntimeError/OSError/ValueError on damaged chunks
+            salvage(path, issues, read, err, where)
+
+    raw.iterate = iterate
+    # an unindexed bag keeps its connection records inside the chunks: find
+    # them up front so that inspect and the decoder know every topic
+    _collect_connections(buf, conns)
+    return raw
+
+
+def _collect_connections(buf: memoryview, conns: Dict[int, Connection]) -> None:
+    """Find connection records (in the index, or inside chunks) without reading messages."""
+    if conns:
+        return
+    pos = len(MAGIC)
+    try:
+        _, _, _, pos = _record(buf, pos)
+        while pos < len(buf):
+            header, d0, d1, pos = _record(buf, pos)
+            op = _op(header)
+            if op == OP_CONNECTION:
+                conn = _connection(header, bytes(buf[d0:d1]))
+                conns.setdefault(conn.cid, conn)
+            elif op == OP_CHUNK:
+                comp = header.get("compression", b"none").decode("ascii", "replace")
+                chunk = memoryview(_DECOMPRESS[comp](bytes(buf[d0:d1])))
+                cpos = 0
+                while cpos < len(chunk):
+                    h, c0, c1, cpos = _record(chunk, cpos)
+                    if _op(h) == OP_CONNECTION:
+                        conn = _connection(h, bytes(chunk[c0:c1]))
+                        conns.setdefault(conn.cid, conn)
+    except Exception:  # noqa: BLE001 - damage is reported by the message walk itself
+        return

@@ -1,0 +1,238 @@
+"""rosbag2 bags: a folder (metadata.yaml + storage files) or a bare .db3 / .db3.zstd file.
+
+The storage is read directly (the sqlite3 ``topics``/``messages`` tables,
+or MCAP channels), not through metadata.yaml's topic list: a bag whose
+metadata disagrees with its storage (QoS, types) still yields every stored
+message, and the metadata's counts are only used to check what was read.
+
+sqlite3 files are opened ``mode=ro&immutable=1``, so no ``-shm``/``-wal``
+file ever appears next to an input; a database with a non-empty ``-wal``
+(not checkpointed) is copied with it to a temporary folder and read there.
+Compressed files (``.db3.zstd``, ``.mcap.zstd``) are decompressed to a
+temporary folder; per-message zstd compression is undone message by message.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sqlite3
+import tempfile
+import urllib.parse
+from pathlib import Path
+from typing import Any, Dict, Iterator, List, Optional, Tuple
+
+import zstandard
+from ruamel.yaml import YAML
+from ruamel.yaml.error import YAMLError
+
+from ..detect import MCAP, SQLITE, ZSTD, kind_of_bytes, read_magic, storage_files
+from ..errors import LogCorruptError, LogFormatError
+from ..issues import LogIssue
+from .base import Connection, RawLog, RawMessageTuple, salvage
+from .mcap import open_mcap
+
+ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
+SERIALIZATIONS = ("cdr", "ros1")
+
+
+def _load_metadata(path: Path) -> Dict[str, Any]:
+    try:
+        doc = YAML(typ="safe", pure=True).load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, YAMLError) as err:
+        raise LogFormatError(path, f"metadata.yaml unreadable: {err}") from err
+    info = doc.get("rosbag2_bagfile_information") if isinstance(doc, dict) else None
+    if not isinstance(info, dict):
+        raise LogFormatError(path, "metadata.yaml has no rosbag2_bagfile_information section")
+    return info
+
+
+def _decompress_file(src: Path, tmp: Path) -> Path:
+    """Decompress one zstd storage file into ``tmp``."""
+    out = tmp / src.name[: -len(".zstd")] if src.name.endswith(".zstd") else tmp / (src.name + ".raw")
+    try:
+        with src.open("rb") as fi, out.open("wb") as fo:
+            zstandard.ZstdDecompressor().copy_stream(fi, fo)
+    except (OSError, zstandard.ZstdError) as err:
+        raise LogCorruptError(src, f"zstd-compressed storage file cannot be decompressed: {err}") from err
+    return out
+
+
+def _sqlite_connect(db: Path, tmp_holder: List[Path]) -> sqlite3.Connection:
+    """Open a .db3 read-only without touching the folder it is in."""
+    wal = db.with_name(db.name + "-wal")
+    if wal.is_file() and wal.stat().st_size > 0:
+        # immutable=1 would ignore the un-checkpointed pages: read a copy instead
+        tmp = Path(tempfile.mkdtemp(prefix="uuvlab-db3-"))
+        tmp_holder.append(tmp)
+        shutil.copy2(db, tmp / db.name)
+        shutil.copy2(wal, tmp / wal.name)
+        return sqlite3.connect(str(tmp / db.name))
+    uri = "file:" + urllib.parse.quote(str(db.resolve())) + "?mode=ro&immutable=1"
+    return sqlite3.connect(uri, uri=True)
+
+
+class _Sqlite:
+    """One sqlite3 storage file: its topics and a message iterator."""
+
+    def __init__(self, db: Path, shown: Path, tmp_holder: List[Path]) -> None:
+        self.shown = shown
+        try:
+            self.con = _sqlite_connect(db, tmp_holder)
+            tables = {r[0] for r in self.con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        except sqlite3.Error as err:
+            raise LogCorruptError(shown, f"sqlite3 storage unreadable: {err}") from err
+        if not {"topics", "messages"} <= tables:
+            raise LogFormatError(shown, "sqlite3 file is not rosbag2 storage (no topics/messages tables)")
+        try:
+            self.topics = list(self.con.execute("SELECT id, name, type, serialization_format FROM topics ORDER BY id"))
+            self.defs: Dict[str, Tuple[str, str]] = {}
+            if "message_definitions" in tables:
+                for typ, enc, text in self.con.execute(
+                        "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions"):
+                    fmt = {"ros2msg": "msg", "ros2idl": "idl"}.get(enc, "")
+                    if fmt and text:
+                        self.defs[typ] = (text, fmt)
+            self.unknown = self.con.execute(
+                "SELECT COUNT(*) FROM messages WHERE topic_id NOT IN (SELECT id FROM topics)").fetchone()[0]
+        except sqlite3.Error as err:
+            raise LogCorruptError(shown, f"sqlite3 storage unreadable: {err}") from err
+
+    def messages(self) -> Iterator[Tuple[int, int, bytes]]:
+        # rowid order is the order the recorder inserted them: file order
+        return self.con.execute("SELECT topic_id, timestamp, data FROM messages ORDER BY id")
+
+
+def open_rosbag2(path: Path) -> RawLog:
+    """Open a rosbag2 folder or a bare storage file (.db3, .db3.zstd, .mcap.zstd)."""
+    issues: List[LogIssue] = []
+    tmp_holder: List[Path] = []
+    meta: Optional[Dict[str, Any]] = None
+    if path.is_dir():
+        folder = path
+        mfile = path / "metadata.yaml"
+        if mfile.is_file():
+            meta = _load_metadata(mfile)
+            rels = meta.get("relative_file_paths") or []
+            files = [folder / str(r) for r in rels]
+            missing = [f for f in files if not f.is_file()]
+            if missing or not files:
+                found = storage_files(folder)
+                if not found:
+                    what = ", ".join(str(m.name) for m in missing) or "no relative_file_paths"
+                    raise LogFormatError(path, f"storage files named in metadata.yaml are missing ({what})")
+                issues.append(LogIssue("metadata", "storage files named in metadata.yaml are missing "
+                                       f"({', '.join(m.name for m in missing)}): read {', '.join(f.name for f in found)} instead"))
+                files = found
+        else:
+            files = storage_files(folder)
+            issues.append(LogIssue("no-metadata", "no metadata.yaml: storage files read directly "
+                                   f"({', '.join(f.name for f in files)}); message counts not checked"))
+    else:
+        files = [path]
+    if meta is not None:
+        _check_metadata(path, meta)
+
+    kinds = [(f, kind_of_bytes(read_magic(f))) for f in files]
+    sources: List[Tuple[Path, Path, Optional[str]]] = []  # (shown, readable path, kind)
+    for f, kind in kinds:
+        if kind == ZSTD:
+            if not tmp_holder:
+                tmp_holder.append(Path(tempfile.mkdtemp(prefix="uuvlab-zstd-")))
+            plain = _decompress_file(f, tmp_holder[0])
+            sources.append((f, plain, kind_of_bytes(read_magic(plain))))
+        else:
+            sources.append((f, f, kind))
+    for shown, _, kind in sources:
+        if kind not in (SQLITE, MCAP):
+            raise LogFormatError(shown, "is neither sqlite3 nor MCAP rosbag2 storage")
+    storage = {k for _, _, k in sources}
+    fmt = "ros2-sqlite3" if storage == {SQLITE} else "ros2-mcap" if storage == {MCAP} else "ros2-mixed"
+
+    raw = RawLog(path=path, format=fmt, connections={}, iterate=lambda: iter(()), issues=issues)
+    raw.closers.append(lambda: [shutil.rmtree(t, ignore_errors=True) for t in tmp_holder])
+    if meta is not None:
+        for entry in meta.get("topics_with_message_count") or []:
+            tm = entry.get("topic_metadata") or {}
+            if tm.get("name") is not None:
+                raw.promised[str(tm["name"])] = raw.promised.get(str(tm["name"]), 0) + int(entry.get("message_count") or 0)
+        ser = {str((e.get("topic_metadata") or {}).get("name")): str((e.get("topic_metadata") or {}).get("serialization_format", ""))
+               for e in meta.get("topics_with_message_count") or []}
+    else:
+        ser = {}
+
+    # Connection ids must be unique across the split files: topic name -> one id.
+    by_topic: Dict[Tuple[str, str], int] = {}
+
+    def conn_id(topic: str, msgtype: str, text: str, fmt_: str, serialization: str) -> int:
+        key = (topic, msgtype)
+        if key not in by_topic:
+            cid = len(by_topic) + 1
+            by_topic[key] = cid
+            # metadata.yaml's serialization_format wins when the storage leaves it empty
+            raw.connections[cid] = Connection(cid, topic, msgtype, text, fmt_, serialization or ser.get(topic, "cdr"))
+        return by_topic[key]
+
+    opened: List[Any] = []
+    for shown, real, kind in sources:
+        if kind == SQLITE:
+            db = _Sqlite(real, shown, tmp_holder)
+            raw.closers.append(db.con.close)
+            if db.unknown:
+                issues.append(LogIssue("unknown-topic-id", f"{shown.name} holds {db.unknown} messages whose topic id is "
+                                       "not in its topics table: they cannot be read"))
+            idmap = {}
+            for tid, name, typ, serialization in db.topics:
+                text, dfmt = db.defs.get(typ, ("", ""))
+                idmap[tid] = conn_id(name, typ, text, dfmt, serialization)
+            opened.append(("sqlite", db, idmap, shown))
+        else:
+            sub = open_mcap(real, fmt, source=shown)
+            raw.closers.append(sub.close)
+            opened.append(("mcap", sub, None, shown))
+
+    def iterate() -> Iterator[RawMessageTuple]:
+        read = 0
+        dctx = zstandard.ZstdDecompressor()
+        for kind, src, idmap, shown in opened:
+            if kind == "sqlite":
+                try:
+                    for tid, t, data in src.messages():
+                        cid = idmap.get(tid)
+                        if cid is None:
+                            continue
+                        if data[:4] == ZSTD_MAGIC:  # rosbag2 per-message compression
+                            data = dctx.decompress(data)
+                        read += 1
+                        yield cid, t, data
+                except (sqlite3.Error, zstandard.ZstdError) as err:
+                    salvage(shown, raw.issues, read, err, "in its messages table")
+            else:
+                remap: Dict[int, int] = {}
+                for ccid, t, data in src.iterate():
+                    cid = remap.get(ccid)
+                    if cid is None:
+                        c = src.connections[ccid]
+                        cid = remap[ccid] = conn_id(c.topic, c.msgtype, c.msgdef, c.msgdef_format, c.serialization)
+                    if data[:4] == ZSTD_MAGIC:
+                        try:
+                            data = dctx.decompress(data)
+                        except zstandard.ZstdError as err:
+                            salvage(shown, raw.issues, read, err, "in a compressed message")
+                            break
+                    read += 1
+                    yield cid, t, data
+                raw.issues.extend(src.issues)
+
+    raw.iterate = iterate
+    return raw
+
+
+def _check_metadata(path: Path, meta: Dict[str, Any]) -> None:
+    """Refuse bags whose metadata says no topic is serialized in a format uuvlab reads."""
+    entries = [e.get("topic_metadata") or {} for e in meta.get("topics_with_message_count") or []]
+    bad = [(str(tm.get("name")), str(tm.get("serialization_format", ""))) for tm in entries
+           if str(tm.get("serialization_format", "cdr")) not in SERIALIZATIONS]
+    if entries and len(bad) == len(entries):
+        topic, ser = bad[0]
+        raise LogFormatError(path, f"topics are serialized as {ser!r} (e.g. {topic}); uuvlab reads "
+                             f"{' and '.join(SERIALIZATIONS)} only")

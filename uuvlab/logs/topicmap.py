@@ -1,0 +1,358 @@
+"""Topic maps: where each MissionLog signal lives in a log, as TOML.
+
+A map has one table per signal (``heading``, ``target``, ``plan``,
+``control``, ``thrusters``, ``ground_truth``, ``config``) and an array of
+tables ``[[ranges]]`` (one per probe topic, or one topic carrying all
+probes). Each names a ``topic`` and, for the value signals, a ``field``
+path (``heading_deg``, ``orientation``, ``data[2]``), a ``convert``er and
+where the ``stamp`` comes from (``header`` or ``log_time``). The default is
+the vehicle contract (DESIGN 4); ``guess_map`` fills what a foreign log
+lacks from types and names and says what it guessed.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
+
+from uuvlab.onboard import PROBES
+
+from . import contract
+from .errors import PathLike, TopicMapError
+
+#: value converters for heading-like signals
+CONVERTERS = ("none", "rad_to_deg", "enu_yaw_deg_to_heading", "enu_yaw_rad_to_heading",
+              "enu_quat_to_heading", "ned_quat_to_heading")
+STAMPS = ("header", "log_time")
+#: signals whose messages are uuv_msgs (fixed fields), and their types
+FIXED = {"plan": "uuv_msgs/msg/HeadingPlan", "control": "uuv_msgs/msg/YawControl",
+         "thrusters": "uuv_msgs/msg/ThrusterCommand", "ground_truth": "uuv_msgs/msg/GroundTruth",
+         "config": "std_msgs/msg/String"}
+VALUE_SIGNALS = ("heading", "target")
+SIGNALS = ("ranges",) + VALUE_SIGNALS + tuple(FIXED)
+
+
+@dataclass(frozen=True)
+class SignalSource:
+    """One place a signal is read from.
+
+    ranges: ``probe`` for a per-probe topic, or ``probes`` (names in the order
+    of the array ``field``) for all probes in one message; ``min_range_m`` /
+    ``max_range_m`` are constants for messages that do not carry them
+    (otherwise ``min_field`` / ``max_field``).
+    """
+
+    signal: str
+    topic: str
+    field: str = ""
+    convert: str = "none"
+    stamp: str = "header"
+    probe: str = ""
+    probes: Tuple[str, ...] = ()
+    min_field: str = ""
+    max_field: str = ""
+    min_range_m: Optional[float] = None
+    max_range_m: Optional[float] = None
+
+    def check(self, where: Path) -> None:
+        """Raise TopicMapError when this entry is impossible."""
+        name = f"[{self.signal}] topic {self.topic!r}"
+        if self.signal not in SIGNALS:
+            raise TopicMapError(where, f"unknown signal {self.signal!r} (known: {', '.join(SIGNALS)})")
+        if not self.topic.startswith("/"):
+            raise TopicMapError(where, f"{name}: topic must start with '/'")
+        if self.convert not in CONVERTERS:
+            raise TopicMapError(where, f"{name}: convert {self.convert!r} is not one of {', '.join(CONVERTERS)}")
+        if self.stamp not in STAMPS:
+            raise TopicMapError(where, f"{name}: stamp {self.stamp!r} is not one of {', '.join(STAMPS)}")
+        if self.signal == "ranges":
+            if bool(self.probe) == bool(self.probes):
+                raise TopicMapError(where, f"{name}: give either probe = \"...\" or probes = [...]")
+            for p in (self.probe,) if self.probe else self.probes:
+                if p and p not in PROBES:
+                    raise TopicMapError(where, f"{name}: probe {p!r} is not one of {', '.join(PROBES)}")
+        elif self.probe or self.probes:
+            raise TopicMapError(where, f"{name}: probe/probes only apply to [[ranges]]")
+
+
+@dataclass(frozen=True)
+class TopicMap:
+    """The signal sources of a log, plus what was guessed and what is missing."""
+
+    sources: Tuple[SignalSource, ...]
+    guessed: Tuple[str, ...] = ()
+    missing: Tuple[str, ...] = ()
+
+    def for_signal(self, signal: str) -> Tuple[SignalSource, ...]:
+        """The sources of one signal."""
+        return tuple(s for s in self.sources if s.signal == signal)
+
+    def topics(self) -> Tuple[str, ...]:
+        """Every topic the map reads."""
+        return tuple(dict.fromkeys(s.topic for s in self.sources))
+
+    def key(self) -> str:
+        """A stable text of the sources only (the cache key part)."""
+        return json.dumps([_entry(s) for s in self.sources], sort_keys=True)
+
+    def to_toml(self) -> str:
+        """The map as TOML (what ``load_map`` reads back); guesses and gaps as comments."""
+        lines: List[str] = ["# uuvlab topic map"]
+        lines += [f"# guessed: {g}" for g in self.guessed]
+        lines += [f"# missing: {m}" for m in self.missing]
+        for s in self.sources:
+            lines.append("")
+            lines.append(f"[[{s.signal}]]" if s.signal == "ranges" else f"[{s.signal}]")
+            for k, v in _entry(s).items():
+                if k != "signal":
+                    lines.append(f"{k} = {_toml_value(v)}")
+        return "\n".join(lines) + "\n"
+
+
+def _entry(s: SignalSource) -> Dict[str, object]:
+    """The non-default fields of a source, in a fixed order."""
+    out: Dict[str, object] = {"signal": s.signal, "topic": s.topic}
+    for name, default in (("field", ""), ("convert", "none"), ("stamp", "header"), ("probe", ""),
+                          ("probes", ()), ("min_field", ""), ("max_field", ""),
+                          ("min_range_m", None), ("max_range_m", None)):
+        v = getattr(s, name)
+        if v != default:
+            out[name] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def _toml_value(v: object) -> str:
+    if isinstance(v, str):
+        return json.dumps(v)  # a JSON string is a valid TOML basic string
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def parse_map(text: str, where: PathLike = "<topic map>") -> TopicMap:
+    """Parse a TOML topic map; unknown keys and impossible entries raise TopicMapError."""
+    wpath = Path(where)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise TopicMapError(wpath, f"not valid TOML: {err}") from err
+    known = {f for f in SignalSource.__dataclass_fields__ if f != "signal"}
+    sources: List[SignalSource] = []
+    for signal, body in doc.items():
+        if signal not in SIGNALS:
+            raise TopicMapError(wpath, f"unknown signal table [{signal}] (known: {', '.join(SIGNALS)})")
+        entries = body if isinstance(body, list) else [body]
+        if signal != "ranges" and len(entries) != 1:
+            raise TopicMapError(wpath, f"[{signal}] must be a single table")
+        for e in entries:
+            if not isinstance(e, dict) or "topic" not in e:
+                raise TopicMapError(wpath, f"[{signal}] needs topic = \"/...\"")
+            bad = set(e) - known
+            if bad:
+                raise TopicMapError(wpath, f"[{signal}] unknown key(s): {', '.join(sorted(bad))}")
+            kw = dict(e)
+            if "probes" in kw:
+                kw["probes"] = tuple(kw["probes"])
+            for k in ("min_range_m", "max_range_m"):
+                if k in kw:
+                    kw[k] = float(kw[k])
+            try:
+                src = SignalSource(signal=signal, **kw)
+            except TypeError as err:
+                raise TopicMapError(wpath, f"[{signal}] {err}") from err
+            src.check(wpath)
+            sources.append(src)
+    return TopicMap(tuple(sources))
+
+
+def load_map(path: PathLike) -> TopicMap:
+    """Read a TOML topic map file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise TopicMapError(p, f"cannot be read: {err}") from err
+    return parse_map(text, p)
+
+
+def default_map() -> TopicMap:
+    """The vehicle contract of DESIGN 4."""
+    src: List[SignalSource] = [
+        SignalSource("ranges", contract.SONAR_TOPICS[p], field="range", probe=p,
+                     min_field="min_range", max_field="max_range") for p in PROBES
+    ]
+    src.append(SignalSource("heading", contract.COMPASS_TOPIC, field="heading_deg"))
+    src.append(SignalSource("target", contract.TARGET_TOPIC, field="heading_deg"))
+    src.append(SignalSource("plan", contract.PLAN_TOPIC))
+    src.append(SignalSource("control", contract.CONTROL_TOPIC))
+    src.append(SignalSource("thrusters", contract.THRUSTER_TOPIC))
+    src.append(SignalSource("ground_truth", contract.GROUND_TRUTH_TOPIC))
+    src.append(SignalSource("config", contract.CONFIG_TOPIC))
+    return TopicMap(tuple(src))
+
+
+# --- the guesser -----------------------------------------------------------------
+
+_PROBE_WORDS = {
+    "bow_right": (("bow", "front", "fore", "fwd"), ("right", "starboard", "stbd")),
+    "stern_right": (("stern", "rear", "aft", "back"), ("right", "starboard", "stbd")),
+    "bow_left": (("bow", "front", "fore", "fwd"), ("left", "port")),
+    "stern_left": (("stern", "rear", "aft", "back"), ("left", "port")),
+}
+_SHORT = {"bow_right": ("fr", "br"), "stern_right": ("rr", "sr"), "bow_left": ("fl", "bl"), "stern_left": ("rl", "sl")}
+
+
+def _words(topic: str) -> List[str]:
+    out, cur = [], ""
+    for ch in topic.lower():
+        if ch.isalnum():
+            cur += ch
+        else:
+            if cur:
+                out.append(cur)
+            cur = ""
+    return out + ([cur] if cur else [])
+
+
+def _probe_of(topic: str) -> Optional[str]:
+    words = _words(topic)
+    joined = "_".join(words)
+    for probe, (fore_aft, side) in _PROBE_WORDS.items():
+        if any(w in joined for w in fore_aft) and any(w in words or w in joined for w in side):
+            return probe
+    for probe, shorts in _SHORT.items():
+        if any(s in words for s in shorts):
+            return probe
+    return None
+
+
+def _strip(msgtype: str) -> str:
+    return msgtype.replace("/msg/", "/")
+
+
+def guess_map(topics: Mapping[str, str], base: Optional[TopicMap] = None) -> TopicMap:
+    """The map to use for a log with ``topics`` (name -> type, ROS 2 style or ROS 1).
+
+    Starts from ``base`` (default: the contract); every signal whose topic is
+    absent from the log (or of the wrong type) is guessed from types and names.
+    Returns the map with the guesses and the still-missing signals listed.
+    """
+    base = base or default_map()
+    types = {t: _strip(m) for t, m in topics.items()}
+    kept: List[SignalSource] = []
+    guessed: List[str] = []
+    missing: List[str] = []
+    need: Dict[str, List[SignalSource]] = {}
+    for s in base.sources:
+        if s.topic in types and _type_fits(s, types[s.topic]):
+            kept.append(s)
+        else:
+            if s.topic in types:
+                guessed.append(f"{s.signal}: {s.topic} has type {types[s.topic]}, not usable as is")
+            need.setdefault(s.signal, []).append(s)
+    used = {s.topic for s in kept}
+
+    def free(pred) -> List[str]:
+        return sorted(t for t, m in types.items() if t not in used and pred(t, m))
+
+    if "ranges" in need:
+        have = {s.probe for s in kept if s.signal == "ranges"} | {p for s in kept for p in s.probes}
+        for s in need["ranges"]:
+            if s.probe in have:
+                continue
+            cands = [t for t in free(lambda t, m: m == "sensor_msgs/Range") if _probe_of(t) == s.probe]
+            if len(cands) == 1:
+                kept.append(SignalSource("ranges", cands[0], field="range", probe=s.probe,
+                                         min_field="min_range", max_field="max_range"))
+                used.add(cands[0])
+                guessed.append(f"ranges {s.probe}: {cands[0]} (sensor_msgs/Range, name matches)")
+            else:
+                missing.append(f"ranges {s.probe}" + (f" (candidates: {', '.join(cands)})" if cands else ""))
+    for signal in VALUE_SIGNALS:
+        if signal not in need:
+            continue
+        found = _guess_value(signal, free)
+        if found:
+            kept.append(found[0])
+            used.add(found[0].topic)
+            guessed.append(f"{signal}: {found[0].topic} ({found[1]})")
+        else:
+            missing.append(signal)
+    for signal, typ in FIXED.items():
+        if signal not in need:
+            continue
+        cands = free(lambda t, m, _typ=_strip(typ): m == _typ)
+        if signal == "config":
+            cands = [t for t in cands if "config" in t.lower()]
+        if len(cands) == 1:
+            kept.append(SignalSource(signal, cands[0]))
+            used.add(cands[0])
+            guessed.append(f"{signal}: {cands[0]} (type {_strip(typ)})")
+        else:
+            missing.append(signal + (f" (candidates: {', '.join(cands)})" if cands else ""))
+    order = {s: i for i, s in enumerate(SIGNALS)}
+    kept.sort(key=lambda s: order[s.signal])
+    return TopicMap(tuple(kept), tuple(guessed), tuple(missing))
+
+
+def _type_fits(s: SignalSource, msgtype: str) -> bool:
+    if s.signal in FIXED:
+        return msgtype == _strip(FIXED[s.signal])
+    return True  # value signals: the field path is checked when decoding
+
+
+def _guess_value(signal: str, free) -> Optional[Tuple[SignalSource, str]]:
+    """A heading or target source from types and names."""
+    is_target = signal == "target"
+
+    def named(t: str) -> bool:
+        w = t.lower()
+        has_target = any(k in w for k in ("target", "setpoint", "desired", "goal"))
+        if is_target:
+            return has_target
+        return not has_target and any(k in w for k in ("heading", "compass", "yaw"))
+
+    c = free(lambda t, m: m == "uuv_msgs/Heading" and named(t))
+    if len(c) == 1:
+        return SignalSource(signal, c[0], field="heading_deg"), "uuv_msgs/Heading"
+    for typ in ("std_msgs/Float64", "std_msgs/Float32"):
+        c = free(lambda t, m, _typ=typ: m == _typ and named(t))
+        if len(c) == 1:
+            rad = "rad" in c[0].lower()
+            conv = "rad_to_deg" if rad else "none"
+            return (SignalSource(signal, c[0], field="data", convert=conv, stamp="log_time"),
+                    f"{typ} in {'radians' if rad else 'degrees'}, stamped with log time")
+    if not is_target:
+        for typ, fld, stamp in (("sensor_msgs/Imu", "orientation", "header"),
+                                ("nav_msgs/Odometry", "pose.pose.orientation", "header"),
+                                ("geometry_msgs/PoseStamped", "pose.orientation", "header")):
+            c = free(lambda t, m, _typ=typ: m == _typ)
+            if len(c) == 1:
+                return (SignalSource(signal, c[0], field=fld, convert="enu_quat_to_heading", stamp=stamp),
+                        f"{typ} orientation, ENU quaternion -> compass heading")
+    return None
+
+
+def with_overrides(base: TopicMap, extra: Iterable[SignalSource]) -> TopicMap:
+    """``base`` with every signal named in ``extra`` replaced by ``extra``'s sources."""
+    extra = tuple(extra)
+    names = {s.signal for s in extra}
+    return replace(base, sources=tuple(s for s in base.sources if s.signal not in names) + extra)
+
+
+def as_map(topic_map: object) -> Optional[TopicMap]:
+    """Accept a TopicMap, a TOML file path, or None."""
+    if topic_map is None or isinstance(topic_map, TopicMap):
+        return topic_map
+    if isinstance(topic_map, (str, Path)):
+        return load_map(topic_map)
+    raise TypeError(f"topic_map must be a TopicMap, a TOML path or None, not {type(topic_map).__name__}")
+
+
+__all__ = ["SignalSource", "TopicMap", "parse_map", "load_map", "default_map", "guess_map", "as_map",
+           "CONVERTERS", "SIGNALS"]
