@@ -1,0 +1,255 @@
+"""The closed loop: world -> sensors -> the onboard controller -> thrusters -> world.
+
+A discrete-event simulation in integer nanoseconds. Sensor samples are taken
+from the true state at their stamps; each message reaches the node (and,
+separately, the recorder) after a transport latency; the node is the real
+``HeadingController``, called once per message exactly as the vehicle's
+callbacks would (``on_range`` per probe reading, ``on_heading`` per compass
+reading, ``on_target`` per target message); its thrust command acts on the
+dynamics from the moment it is published (input arrival + compute latency)
+until the next one. Between events the dynamics advance in fixed RK4 steps
+(``internal_step_s``, cut at event times).
+
+Randomness comes from one ``numpy.random.SeedSequence(seed)`` spawned into
+independent streams per source, so the same scenario and seed give the same
+records, and switching one disturbance on does not reshuffle the others.
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+import math
+from dataclasses import dataclass, replace
+from typing import Any, List, Optional, Tuple
+
+import numpy as np
+
+from uuvlab.logs.contract import (COMPASS_TOPIC, CONFIG_TOPIC, CONTROL_TOPIC, GROUND_TRUTH_TOPIC, PLAN_TOPIC,
+                                  SONAR_TOPICS, TARGET_TOPIC, THRUSTER_TOPIC, ConfigText, GroundTruth,
+                                  HeadingReading, RangeReading, Record)
+from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrench
+
+from .scenarios import Scenario
+from .tunnel import heading_unit
+from .vehicle import VehicleState, rk4_step
+
+_NS = 1_000_000_000
+
+# Event kinds, in the order they are handled when they fall on the same nanosecond:
+# a thrust change first, then what the node consumes, then new sensor samples.
+_APPLY, _CONSUME, _TARGET, _COMPASS, _PROBE = range(5)
+
+
+@dataclass(frozen=True)
+class SimRun:
+    """The outcome of one simulated run."""
+
+    scenario: Scenario
+    config: ControllerConfig
+    records: Tuple[Record, ...]
+
+    def topic(self, name: str) -> List[Record]:
+        """The records of one topic, in record order."""
+        return [r for r in self.records if r.topic == name]
+
+
+def _ns(t_s: float) -> int:
+    return int(round(t_s * _NS))
+
+
+class _Gusts:
+    """First-order Gauss-Markov yaw moment, piecewise constant per internal step."""
+
+    def __init__(self, std_nm: float, tau_s: float, step_s: float, rng: np.random.Generator) -> None:
+        self._a = math.exp(-step_s / tau_s) if tau_s > 0 else 0.0
+        self._b = std_nm * math.sqrt(1.0 - self._a * self._a)
+        self._value = std_nm * rng.standard_normal()
+        self._cell = 0
+        self._rng = rng
+
+    def at(self, cell: int) -> float:
+        """The moment during internal step number ``cell`` (cells are visited in order)."""
+        while self._cell < cell:
+            self._value = self._a * self._value + self._b * self._rng.standard_normal()
+            self._cell += 1
+        return self._value
+
+
+def simulate(scenario: Scenario, *, seed: Optional[int] = None, duration_s: Optional[float] = None) -> SimRun:
+    """Run a scenario in closed loop and return every record the vehicle's recorder would store."""
+    sc = scenario.with_options(seed=seed, duration_s=duration_s)
+    return _Loop(sc).run()
+
+
+class _Loop:
+    """One run's mutable state (kept out of the frozen scenario)."""
+
+    def __init__(self, sc: Scenario) -> None:
+        self.sc = sc
+        self.config = sc.controller_config()
+        self.tunnel = sc.tunnel()
+        self.ctl = HeadingController(self.config)
+        streams = np.random.SeedSequence(sc.seed).spawn(6)
+        self.rng_sonar, self.rng_drop, self.rng_compass, self.rng_gust, self.rng_node, self.rng_rec = (
+            np.random.default_rng(s) for s in streams)
+        self.gusts = _Gusts(sc.gust_std_nm, sc.gust_time_constant_s, sc.internal_step_s, self.rng_gust)
+        self.t0 = sc.start_time_ns
+        self.end_ns = _ns(sc.duration_s)
+        self.step_ns = _ns(sc.internal_step_s)
+        self.paper = sc.mode == "paper"
+        hold = sc.paper_speed_mps if self.paper else math.nan
+        self.hold = hold
+        x, y = self.tunnel.point_at(sc.start_station_m, sc.start_offset_m)
+        surge = sc.paper_speed_mps if self.paper else sc.initial_surge_mps
+        self.state = VehicleState(x, y, sc.initial_heading_deg % 360.0, surge, 0.0, 0.0)
+        self.now_ns = 0  # simulation time, from the start
+        self.wrench = (0.0, 0.0, 0.0)
+        self.queue: List[Tuple[int, int, int, Any]] = []
+        self.seq = 0
+        self.out: List[Tuple[int, int, Record]] = []
+        self.target = sc.target_heading_deg
+
+    # --- plumbing -------------------------------------------------------------------
+
+    def push(self, t_ns: int, kind: int, payload: Any) -> None:
+        self.seq += 1
+        heapq.heappush(self.queue, (t_ns, kind, self.seq, payload))
+
+    def record(self, topic: str, log_ns: int, message: Any) -> None:
+        """Store a record; the running counter keeps ties in the order the node saw them."""
+        self.out.append((log_ns, len(self.out), Record(topic, self.t0 + log_ns, message)))
+
+    def latency(self, rng: np.random.Generator) -> int:
+        jitter = self.sc.recorder_jitter_s
+        draw = rng.random() * jitter if jitter > 0 else 0.0
+        return _ns(self.sc.transport_latency_s + draw)
+
+    def output_delay(self) -> int:
+        jitter = self.sc.recorder_jitter_s
+        return _ns(self.rng_rec.random() * jitter) if jitter > 0 else 0
+
+    # --- the world ------------------------------------------------------------------
+
+    def current_en(self) -> Tuple[float, float]:
+        """Water velocity (east, north) at the vehicle: cross and along the local axis."""
+        sc = self.sc
+        if sc.current_cross_mps == 0.0 and sc.current_along_mps == 0.0 and sc.current_variation_mps == 0.0:
+            return (0.0, 0.0)
+        t_s = self.now_ns / _NS
+        cross = sc.current_cross_mps + sc.current_variation_mps * math.sin(2.0 * math.pi * t_s / sc.current_period_s)
+        axis = self.tunnel.locate((self.state.x_m, self.state.y_m)).axis_heading_deg
+        ax, ay = heading_unit(axis)
+        rx, ry = ay, -ax  # right of the axis
+        return (cross * rx + sc.current_along_mps * ax, cross * ry + sc.current_along_mps * ay)
+
+    def advance(self, to_ns: int) -> None:
+        """Integrate the dynamics to ``to_ns``: fixed steps on a global grid, cut at events."""
+        while self.now_ns < to_ns:
+            cell = self.now_ns // self.step_ns
+            stop = min(to_ns, (cell + 1) * self.step_ns)
+            fx, fy, n = self.wrench
+            w = (fx, fy, n + self.gusts.at(cell))
+            self.state = rk4_step(self.sc.vehicle, self.state, (stop - self.now_ns) / _NS, w,
+                                  self.current_en(), self.hold)
+            self.now_ns = stop
+
+    # --- the run --------------------------------------------------------------------
+
+    def schedule_samples(self) -> None:
+        sc = self.sc
+        period_c = 1.0 / sc.compass_rate_hz
+        k = 0
+        while _ns(k * period_c) <= self.end_ns:
+            self.push(_ns(k * period_c), _COMPASS, None)
+            k += 1
+        period_s = 1.0 / sc.sonar_rate_hz
+        k = 0
+        while True:
+            frame_ns = _ns(k * period_s)
+            if frame_ns > self.end_ns:
+                break
+            for i, probe in enumerate(PROBES):
+                # Probes fire in sequence so they do not hear each other's pings.
+                t_ns = frame_ns + _ns((i + 0.5) * period_s / 4.0)
+                if t_ns <= self.end_ns:
+                    self.push(t_ns, _PROBE, probe)
+            k += 1
+        for t_s, heading in sc.target_changes:
+            self.push(_ns(t_s), _TARGET, heading)
+
+    def run(self) -> "SimRun":
+        sc = self.sc
+        cfg_json = json.dumps({"software_version": __version__, "controller": self.config.to_dict(),
+                               "scenario": sc.to_dict()}, sort_keys=True)
+        self.record(CONFIG_TOPIC, 0, ConfigText(cfg_json))
+        self.push(0, _TARGET, sc.target_heading_deg)
+        self.schedule_samples()
+        while self.queue:
+            t_ns, kind, _seq, payload = heapq.heappop(self.queue)
+            self.advance(t_ns)
+            if kind == _APPLY:
+                self.wrench = wrench(payload.thrust_n, self.config.allocator)
+            elif kind == _TARGET:
+                self.publish_target(t_ns, payload)
+            elif kind == _COMPASS:
+                self.sample_compass(t_ns)
+            elif kind == _PROBE:
+                self.sample_probe(t_ns, payload)
+            else:
+                self.consume(t_ns, payload)
+        self.out.sort(key=lambda item: (item[0], item[1]))
+        return SimRun(sc, self.config, tuple(r for _t, _i, r in self.out))
+
+    def publish_target(self, t_ns: int, heading_deg: float) -> None:
+        self.target = heading_deg
+        msg = HeadingReading(self.t0 + t_ns, heading_deg % 360.0)
+        # The operator's console publishes latched; the node takes it at once.
+        self.push(t_ns, _CONSUME, (TARGET_TOPIC, msg, t_ns))
+
+    def sample_compass(self, t_ns: int) -> None:
+        st = self.state
+        stamp = self.t0 + t_ns
+        msg = HeadingReading(stamp, self.sc.compass.measure(st.heading_deg, self.rng_compass))
+        self.deliver(t_ns, COMPASS_TOPIC, msg)
+        loc = self.tunnel.locate((st.x_m, st.y_m))
+        truth = GroundTruth(stamp, st.x_m, st.y_m, st.heading_deg, loc.lateral_offset_m, loc.station_m,
+                            st.surge_mps, st.sway_mps, st.yaw_rate_dps)
+        self.record(GROUND_TRUTH_TOPIC, t_ns + _ns(self.sc.transport_latency_s), truth)
+        if self.sc.target_follows_axis and abs(wrap180(loc.axis_heading_deg - self.target)) > 0.5:
+            self.push(t_ns, _TARGET, loc.axis_heading_deg)
+
+    def sample_probe(self, t_ns: int, probe: str) -> None:
+        sonar = self.sc.sonar
+        true_m = sonar.true_range_m(self.tunnel, self.state, probe)
+        reported = sonar.measure(true_m, self.rng_sonar)
+        if not sonar.publishes(probe, t_ns / _NS, self.rng_drop):
+            return
+        msg = RangeReading(self.t0 + t_ns, probe, reported, sonar.min_range_m, sonar.max_range_m,
+                           sonar.field_of_view_rad)
+        self.deliver(t_ns, SONAR_TOPICS[probe], msg)
+
+    def deliver(self, t_ns: int, topic: str, msg: Any) -> None:
+        """Send a sensor message to the node and to the recorder, each after its own latency."""
+        node_ns = t_ns + self.latency(self.rng_node)
+        rec_ns = t_ns + self.latency(self.rng_rec) if self.sc.recorder_jitter_s > 0 else node_ns
+        self.push(node_ns, _CONSUME, (topic, msg, rec_ns))
+
+    def consume(self, t_ns: int, payload: Tuple[str, Any, int]) -> None:
+        """The node's callback for one message (and the recorder storing that message)."""
+        topic, msg, rec_ns = payload
+        self.record(topic, rec_ns, msg)
+        publish_ns = t_ns + _ns(self.sc.compute_latency_s)
+        if topic == TARGET_TOPIC:
+            self.ctl.on_target(msg.stamp_ns, msg.heading_deg)
+        elif topic == COMPASS_TOPIC:
+            result = self.ctl.on_heading(msg.stamp_ns, msg.heading_deg)
+            if result is not None:
+                control, cmd = result
+                self.record(CONTROL_TOPIC, publish_ns + self.output_delay(), control)
+                self.record(THRUSTER_TOPIC, publish_ns + self.output_delay(), cmd)
+                self.push(publish_ns, _APPLY, cmd)
+        else:
+            plan = self.ctl.on_range(msg.stamp_ns, msg.probe, msg.range_m, msg.min_range_m, msg.max_range_m)
+            if plan is not None:
+                self.record(PLAN_TOPIC, publish_ns + self.output_delay(), plan)
