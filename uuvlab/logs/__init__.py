@@ -1,16 +1,31 @@
 """Reading and writing ROS 1 / ROS 2 / MCAP logs (DESIGN 4).
 
 ``open_log(path)`` reads any supported log into a ``MissionLog``;
-``open_raw(path)`` gives the undecoded messages underneath.
+``open_raw(path)`` gives the undecoded messages underneath. Names are
+imported on first use, so ``uuvlab.logs.contract`` (and the CLI) stay light.
 """
 
 from __future__ import annotations
 
-from .issues import LogIssue
-from .mission import LogMeta, MissionLog, TopicInfo, column_dtype, empty_table
-from .open import open_log, open_raw, sha256_of
-from .topicmap import SignalSource, TopicMap, default_map, guess_map, load_map, parse_map
+import importlib
+from typing import Any
 
-__all__ = ["open_log", "open_raw", "sha256_of", "MissionLog", "LogMeta", "LogIssue", "TopicInfo",
-           "TopicMap", "SignalSource", "default_map", "guess_map", "load_map", "parse_map",
-           "column_dtype", "empty_table"]
+_LAZY = {
+    "LogIssue": "issues",
+    "LogMeta": "mission", "MissionLog": "mission", "TopicInfo": "mission", "column_dtype": "mission",
+    "empty_table": "mission",
+    "open_log": "open", "open_raw": "open", "sha256_of": "open",
+    "SignalSource": "topicmap", "TopicMap": "topicmap", "default_map": "topicmap", "guess_map": "topicmap",
+    "load_map": "topicmap", "parse_map": "topicmap",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'uuvlab.logs' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"uuvlab.logs.{mod}"), name)
+    globals()[name] = value
+    return value

@@ -172,6 +172,8 @@ CONVERT: Dict[str, Callable[[Any], float]] = {
     "enu_quat_to_heading": lambda q: wrap360(90.0 - math.degrees(_quat_yaw(q))),
     # NED yaw: 0 = north, clockwise (already a compass heading)
     "ned_quat_to_heading": lambda q: wrap360(math.degrees(_quat_yaw(q))),
+    # body frame x forward, y left, level: north lies at angle atan2(m_y, m_x) to the left of the bow
+    "magnetic_field_to_heading": lambda m: wrap360(math.degrees(math.atan2(m.y, m.x))),
 }
 
 

@@ -25,7 +25,7 @@ from .errors import PathLike, TopicMapError
 
 #: value converters for heading-like signals
 CONVERTERS = ("none", "rad_to_deg", "enu_yaw_deg_to_heading", "enu_yaw_rad_to_heading",
-              "enu_quat_to_heading", "ned_quat_to_heading")
+              "enu_quat_to_heading", "ned_quat_to_heading", "magnetic_field_to_heading")
 STAMPS = ("header", "log_time")
 #: signals whose messages are uuv_msgs (fixed fields), and their types
 FIXED = {"plan": "uuv_msgs/msg/HeadingPlan", "control": "uuv_msgs/msg/YawControl",
@@ -335,6 +335,10 @@ def _guess_value(signal: str, free) -> Optional[Tuple[SignalSource, str]]:
             if len(c) == 1:
                 return (SignalSource(signal, c[0], field=fld, convert="enu_quat_to_heading", stamp=stamp),
                         f"{typ} orientation, ENU quaternion -> compass heading")
+        c = free(lambda t, m: m == "sensor_msgs/MagneticField")
+        if len(c) == 1:
+            return (SignalSource(signal, c[0], field="magnetic_field", convert="magnetic_field_to_heading"),
+                    "sensor_msgs/MagneticField in a level body frame (x forward, y left), no declination")
     return None
 
 

@@ -105,6 +105,10 @@ def _read_index(buf: memoryview, path: Path) -> Tuple[Optional[Dict[int, int]], 
         return None, issues, {}
     counts: Dict[int, int] = {}
     conns: Dict[int, Connection] = {}
+    if index_pos >= len(buf):
+        issues.append(LogIssue("index-damaged", f"the bag's index position {index_pos} lies beyond its end "
+                               f"({len(buf)} bytes, truncated?): messages read by walking the file"))
+        return None, issues, {}
     try:
         pos = index_pos
         while pos < len(buf):
