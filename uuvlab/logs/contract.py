@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Dict, Tuple, Union
 
+import numpy as np
+
 from uuvlab.onboard import PROBES, HeadingPlan, ThrusterCommand, YawControl
 
 SONAR_TOPICS: Dict[str, str] = {probe: f"/sonar/{probe}" for probe in PROBES}
@@ -38,9 +40,20 @@ TOPIC_TYPES: Dict[str, str] = {
 LATCHED_TOPICS: Tuple[str, ...] = (TARGET_TOPIC, CONFIG_TOPIC)
 
 
+def float32(value: float) -> float:
+    """The value a float32 message field holds (out of range -> inf, NaN stays NaN)."""
+    with np.errstate(over="ignore"):
+        return float(np.float32(value))
+
+
 @dataclass(frozen=True)
 class RangeReading:
-    """One probe reading, as a sensor_msgs/Range carries it."""
+    """One probe reading, as a sensor_msgs/Range carries it.
+
+    sensor_msgs/Range's fields are float32: the values are rounded to float32
+    on construction, so the node (live or simulated) consumes exactly what the
+    log will hold, and replay sees the same bits.
+    """
 
     stamp_ns: int
     probe: str
@@ -48,6 +61,10 @@ class RangeReading:
     min_range_m: float
     max_range_m: float
     field_of_view_rad: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in ("range_m", "min_range_m", "max_range_m", "field_of_view_rad"):
+            object.__setattr__(self, name, float32(getattr(self, name)))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,151 @@
+"""Recorded vs re-run outputs: matched by stamp (then by order), compared per signal."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Dict, List, Mapping, Optional, Tuple
+
+import numpy as np
+import pandas as pd
+
+from uuvlab.onboard import wrap180
+
+#: Compared signals per table, and which of them are compass angles (differences wrapped).
+SIGNALS: Dict[str, Tuple[str, ...]] = {
+    "plan": ("alpha1_deg", "alpha2_deg", "alpha3_deg", "desired_heading_deg", "target_heading_deg",
+             "lateral_offset_m", "status", "heading_stamp_ns"),
+    "control": ("desired_heading_deg", "error_deg", "yaw_moment_nm", "p_term", "i_term", "d_term",
+                "surge_force_n", "sway_force_n", "plan_stamp_ns"),
+    "thrusters": ("t1_n", "t2_n", "t3_n", "t4_n", "scale", "saturated", "yaw_saturated"),
+}
+HEADINGS = {"desired_heading_deg", "target_heading_deg"}
+
+IDENTICAL = "IDENTICAL"
+WITHIN_TOLERANCE = "WITHIN_TOLERANCE"
+DIVERGED = "DIVERGED"
+NOTHING_TO_COMPARE = "NOTHING_TO_COMPARE"
+
+_wrap = np.frompyfunc(wrap180, 1, 1)
+
+
+@dataclass(frozen=True)
+class Divergence:
+    """Where a signal first left its tolerance, and the input behind it."""
+
+    table: str
+    signal: str
+    t_s: float
+    stamp_ns: int
+    recorded: Any
+    rerun: Any
+    input_seq: int
+    input: str
+
+
+@dataclass(frozen=True)
+class SignalComparison:
+    """One signal of one table over every matched output."""
+
+    table: str
+    signal: str
+    matched: int
+    identical: int
+    within_tolerance: int
+    max_abs_diff: float
+    rms_diff: float
+    tolerance: float
+    first_divergence: Optional[Divergence]
+
+    @property
+    def name(self) -> str:
+        """``table.signal``."""
+        return f"{self.table}.{self.signal}"
+
+    def to_dict(self) -> Dict[str, Any]:
+        """JSON-ready."""
+        d = asdict(self)
+        d["name"] = self.name
+        return d
+
+
+def _with_rank(df: pd.DataFrame) -> pd.DataFrame:
+    df = df.sort_values(["stamp_ns", "seq"], kind="stable").reset_index(drop=True)
+    return df.assign(_k=df.groupby("stamp_ns").cumcount())
+
+
+def align(recorded: pd.DataFrame, rerun: pd.DataFrame, table: str) -> pd.DataFrame:
+    """One row per output stamp on either side: ``{signal}_recorded``, ``{signal}_rerun``,
+    ``_side`` ("both", "recorded", "rerun") and the re-run input's ``seq``."""
+    keep = ["stamp_ns", "_k", "t_s", "seq", *SIGNALS[table]]
+    a = _with_rank(recorded)[keep]
+    b = _with_rank(rerun)[keep]
+    merged = a.merge(b, on=["stamp_ns", "_k"], how="outer", suffixes=("_recorded", "_rerun"), indicator=True)
+    merged["_side"] = merged.pop("_merge").map({"both": "both", "left_only": "recorded", "right_only": "rerun"}).astype(str)
+    merged["t_s"] = merged["t_s_recorded"].fillna(merged["t_s_rerun"])
+    return merged.sort_values(["stamp_ns", "_k"], kind="stable").reset_index(drop=True)
+
+
+def _bits_equal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    if a.dtype.kind == "f" and b.dtype.kind == "f":
+        return a.astype(np.float64).view(np.int64) == b.astype(np.float64).view(np.int64)
+    return a == b
+
+
+def compare_signal(both: pd.DataFrame, table: str, signal: str, tolerance: float,
+                   describe_input: Any) -> SignalComparison:
+    """Compare one signal over the matched rows of an aligned table."""
+    rec = both[f"{signal}_recorded"].to_numpy()
+    new = both[f"{signal}_rerun"].to_numpy()
+    n = len(both)
+    if n == 0:
+        return SignalComparison(table, signal, 0, 0, 0, 0.0, 0.0, tolerance, None)
+    identical = _bits_equal(rec, new)
+    if rec.dtype.kind == "f":
+        diff = new - rec
+        if signal in HEADINGS:
+            diff = _wrap(diff).astype(np.float64)
+        both_nan = np.isnan(rec) & np.isnan(new)
+        absdiff = np.where(both_nan, 0.0, np.abs(diff))
+        absdiff = np.where(np.isnan(absdiff), np.inf, absdiff)
+        within = identical | (absdiff <= tolerance)
+        max_abs = float(absdiff.max())
+        rms = float(math.sqrt(float(np.mean(np.square(np.where(np.isinf(absdiff), 0.0, absdiff))))))
+    else:
+        within = identical
+        wrong = ~identical
+        max_abs = float(wrong.any())  # 1.0 where a flag/status/link differs
+        rms = float(math.sqrt(wrong.mean()))
+    first = None
+    if not within.all():
+        i = int(np.argmin(within))
+        row = both.iloc[i]
+        seq = int(row["seq_rerun"])
+        first = Divergence(table, signal, float(row["t_s"]), int(row["stamp_ns"]), _plain(rec[i]), _plain(new[i]),
+                           seq, describe_input(seq))
+    return SignalComparison(table, signal, n, int(identical.sum()), int(within.sum()), max_abs, rms, tolerance, first)
+
+
+def _plain(v: Any) -> Any:
+    return v.item() if hasattr(v, "item") else v
+
+
+def tolerance_for(tolerances: Mapping[str, float], table: str, signal: str) -> float:
+    """Tolerance of a signal: ``table.signal``, then ``signal``, then ``"*"``, else 0 (exact)."""
+    for key in (f"{table}.{signal}", signal, "*"):
+        if key in tolerances:
+            return float(tolerances[key])
+    return 0.0
+
+
+def verdict_of(signals: List[SignalComparison], unmatched: Mapping[str, Tuple[int, int]], recorded_any: bool) -> str:
+    """IDENTICAL / WITHIN_TOLERANCE / DIVERGED / NOTHING_TO_COMPARE."""
+    if not recorded_any:
+        return NOTHING_TO_COMPARE
+    if any(a or b for a, b in unmatched.values()):
+        return DIVERGED
+    if all(s.identical == s.matched for s in signals):
+        return IDENTICAL
+    if all(s.within_tolerance == s.matched for s in signals):
+        return WITHIN_TOLERANCE
+    return DIVERGED
