@@ -214,20 +214,6 @@ def _inside(path: Path, folder: Path) -> bool:
         return False
 
 
-def content_sha256(path: str) -> str:
-    """sha256 of a log file, or of a ROS 2 bag folder (its files' names and bytes, sorted)."""
-    h = hashlib.sha256()
-    p = Path(path)
-    files = [p] if p.is_file() else sorted(f for f in p.rglob("*") if f.is_file())
-    for f in files:
-        if p.is_dir():
-            h.update(f.relative_to(p).as_posix().encode() + b"\0")
-        with open(f, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                h.update(chunk)
-    return h.hexdigest()
-
-
 def _base_row(task: RunTask) -> Dict[str, Any]:
     return {"campaign": task.campaign, "config_hash": task.config_hash, "code_version": CODE_VERSION,
             "run_key": task.run_key, "path": task.path, "case_name": task.case, "target_deg": task.target_deg,
@@ -240,15 +226,15 @@ def score_task(task: RunTask) -> Dict[str, Any]:
     ``status`` is ``ok``, ``error`` (with ``error``) or ``skipped`` (already in
     the store). ``row`` is the ``runs`` row, ``issues`` the log's issues.
     """
-    from uuvlab.logs import open_log  # in the worker: the log layer is the heavy import
+    from uuvlab.logs import open_log, sha256_of  # in the worker: the log layer is the heavy import
 
     from .score import score_run
 
     row = _base_row(task)
     try:
-        row["sha256"] = content_sha256(task.path)
-    except OSError as err:
-        row.update(sha256="unreadable:" + task.path, status="error", error=f"{task.path}: cannot read: {err}")
+        row["sha256"] = sha256_of(task.path)
+    except Exception as err:  # noqa: BLE001 - an unreadable file is recorded like any failing run
+        row.update(sha256="unreadable:" + task.path, status="error", error=str(err))
         return {"status": "error", "row": row, "issues": []}
     if row["sha256"] in task.known_sha256:
         return {"status": "skipped", "row": row, "issues": []}

@@ -1,0 +1,206 @@
+"""Campaign scoring end to end: real logs, the real CLI, Dask, DuckDB."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import duckdb
+import pytest
+
+from uuvlab.logs import open_log
+from uuvlab.metrics import ScoreSettings, SettingsError, score_run
+from uuvlab.metrics.campaign import find_runs, plan_campaign
+from uuvlab.metrics.score import FIGURE_NAMES
+from uuvlab.metrics.store import ResultStore
+
+from .conftest import CAMPAIGN, figures_by_key
+
+UUVLAB = [sys.executable, "-m", "uuvlab.cli"]
+
+
+def run_cli(*args: str, cwd: Path, timeout: float = 240) -> subprocess.CompletedProcess:
+    return subprocess.run(UUVLAB + list(args), cwd=cwd, capture_output=True, text=True, timeout=timeout)
+
+
+def db_rows(db: Path, sql: str = "SELECT * FROM runs ORDER BY run_key") -> list:
+    con = duckdb.connect(str(db), read_only=True)
+    try:
+        cur = con.execute(sql)
+        names = [d[0] for d in cur.description]
+        return [dict(zip(names, r)) for r in cur.fetchall()]
+    finally:
+        con.close()
+
+
+def test_find_runs_and_plan(campaign_dir: Path):
+    runs = find_runs([str(campaign_dir)])
+    names = sorted(p.relative_to(campaign_dir).as_posix() for _, p in runs)
+    # The rosbag2 folders are runs as a whole; the hidden folder is skipped.
+    assert names == ["broken.bag", "calm/pool-calm", "case1.bag", "case2.mcap", "case3"]
+    tasks = {t.run_key: t for t in plan_campaign([str(campaign_dir)])}
+    assert set(tasks) == {"I", "II", "broken.bag", "calm/pool-calm", "case3"}
+    assert tasks["I"].campaign == "pool-week" and tasks["I"].expected == "pass" and tasks["I"].target_deg == 15.0
+    assert len(plan_campaign([str(campaign_dir / "case*")])) == 3
+    with pytest.raises(SettingsError, match="no such file"):
+        find_runs([str(campaign_dir / "nothing-*.bag")])
+
+
+def test_bad_campaign_toml_is_a_clear_error(tmp_path: Path, campaign_dir: Path):
+    folder = tmp_path / "c"
+    folder.mkdir()
+    (folder / "a.bag").write_bytes((campaign_dir / "case1.bag").read_bytes())
+    (folder / "campaign.toml").write_text('[thresholds]\nmax_std = 3\n')
+    r = run_cli("score", str(folder), "--db", str(tmp_path / "x.duckdb"), "--workers", "0", cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "campaign.toml: thresholds.max_std" in r.stderr and "unknown key" in r.stderr
+    assert not (tmp_path / "x.duckdb").exists()
+
+
+def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Path):
+    db = tmp_path / "uuvlab.duckdb"
+    r = run_cli("score", str(campaign_dir), "--workers", "2", "--csv", "out.csv", "--html", "out.html", cwd=tmp_path)
+    # The damaged bag is recorded with its error; the others are scored: exit 1.
+    assert r.returncode == 1, r.stderr
+    assert "5 runs: 4 scored, 0 already in the database, 1 could not be scored" in r.stdout
+    rows = db_rows(db)
+    assert len(rows) == 5
+    by_key = {row["run_key"]: row for row in rows}
+    broken = by_key["broken.bag"]
+    assert broken["status"] == "error" and "broken.bag" in broken["error"] and broken["std_deviation_deg"] is None
+    # Every scored row equals scoring the same file directly, in this process, without the campaign machinery.
+    for name, *_ in CAMPAIGN:
+        direct = score_run(open_log(campaign_dir / name, cache=False)).to_dict()
+        row = next(x for x in rows if x["path"] == str(campaign_dir / name))
+        assert row["status"] == "ok" and row["code_version"] and row["config_hash"] == ScoreSettings().config_hash()
+        assert row["sha256"] == direct["sha256"]
+        for k in FIGURE_NAMES:
+            assert row[k] == pytest.approx(direct[k]) if isinstance(direct[k], float) else row[k] == direct[k], k
+        assert json.loads(row["score_json"])["std_deviation_deg"] == pytest.approx(direct["std_deviation_deg"])
+    # Table 6 is printed per run.
+    assert "max|e| deg" in r.stdout and "ERROR" in r.stdout
+    with open(tmp_path / "out.csv", newline="") as fh:
+        table = list(csv.DictReader(fh))
+    assert len(table) == 5
+    for col in ("path", "sha256", "max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg",
+                "settling_time_s", "passed"):
+        assert col in table[0]
+    case1 = next(t for t in table if t["run_key"] == "I")
+    assert float(case1["std_deviation_deg"]) == pytest.approx(by_key["I"]["std_deviation_deg"])
+    page = (tmp_path / "out.html").read_text()
+    assert page.startswith("<!DOCTYPE html>") and "PASS" in page and "ERROR" in page
+    assert "<script" not in page and "http" not in page.split("</style>")[1].replace("http-equiv", "")
+    # Again: nothing is re-scored (the damaged file neither: same bytes, same error).
+    again = run_cli("score", str(campaign_dir), "--workers", "1", cwd=tmp_path)
+    assert "5 runs: 0 scored, 5 already in the database, 0 could not be scored" in again.stdout, again.stderr
+    assert again.returncode == 0
+    assert [(x["run_key"], x["scored_at"]) for x in db_rows(db)] == [(x["run_key"], x["scored_at"]) for x in rows]
+    # Outputs are never overwritten silently.
+    third = run_cli("score", str(campaign_dir), "--workers", "0", "--csv", "out.csv", cwd=tmp_path)
+    assert third.returncode == 2 and "out.csv: exists already" in third.stderr
+
+
+def test_sigkill_mid_campaign_leaves_only_complete_rows(tmp_path: Path, many_logs: list):
+    folder = many_logs[0].parent
+    db = tmp_path / "kill.duckdb"
+    proc = subprocess.Popen(UUVLAB + ["score", str(folder), "--db", str(db), "--workers", "1", "--quiet"],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            start_new_session=True)
+    try:
+        seen = 0
+        deadline = time.monotonic() + 180
+        while seen < 3 and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if not line:
+                break
+            seen += line.startswith("scored")
+        assert seen == 3, "the campaign did not get going"
+    finally:
+        # The CLI and its Dask worker processes share the new session: kill them all at once.
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        proc.stdout.close()
+    assert proc.returncode == -signal.SIGKILL
+    rows = db_rows(db)
+    assert 3 <= len(rows) < len(many_logs), "killed after the end, not in the middle"
+    for row in rows:
+        assert row["status"] == "ok" and row["score_json"] is not None
+        assert all(row[k] is not None for k in ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg",
+                                                "passed", "sonar_valid_share_bow_left"))
+    done = len(rows)
+    r = run_cli("score", str(folder), "--db", str(db), "--workers", "1", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert f"{len(many_logs)} runs: {len(many_logs) - done} scored, {done} already in the database" in r.stdout
+    after = db_rows(db)
+    assert sorted(x["run_key"] for x in after) == sorted(p.name for p in many_logs)
+    assert len({x["sha256"] for x in after}) == len(many_logs)
+
+
+def _wait_for(path: Path, timeout: float = 60) -> None:
+    deadline = time.monotonic() + timeout
+    while not path.exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert path.exists(), f"{path} did not appear"
+
+
+def test_scoring_through_an_existing_dask_cluster_matches_the_default_path(tmp_path: Path, campaign_dir: Path):
+    sched_file = tmp_path / "scheduler.json"
+    dask = str(Path(sys.executable).with_name("dask"))
+    procs = []
+    try:
+        procs.append(subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                                       "--scheduler-file", str(sched_file)], cwd=tmp_path,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
+        _wait_for(sched_file)
+        address = json.loads(sched_file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        procs.append(subprocess.Popen([dask, "worker", address, "--host", "127.0.0.1", "--nworkers", "2",
+                                       "--nthreads", "1", "--no-dashboard"], cwd=tmp_path,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
+        via_cluster = run_cli("score", str(campaign_dir), "--db", "cluster.duckdb", "--scheduler", address, cwd=tmp_path)
+        assert via_cluster.returncode == 1, via_cluster.stderr
+        default = run_cli("score", str(campaign_dir), "--db", "local.duckdb", cwd=tmp_path)
+        assert default.returncode == 1, default.stderr
+    finally:
+        for p in reversed(procs):
+            os.killpg(p.pid, signal.SIGTERM)
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(timeout=10)
+    a = figures_by_key(db_rows(tmp_path / "cluster.duckdb"))
+    b = figures_by_key(db_rows(tmp_path / "local.duckdb"))
+    assert len(a) == 5 and a == b
+
+
+def test_compare_two_campaigns(tmp_path: Path, campaign_dir: Path):
+    db = str(tmp_path / "c.duckdb")
+    paths = [str(campaign_dir / "case1.bag"), str(campaign_dir / "case2.mcap")]
+    for name, window in (("whole", "whole"), ("settled", "from:5")):
+        r = run_cli("score", *paths, "--db", db, "--campaign", name, "--window", window, "--workers", "0",
+                    cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+    with ResultStore(db, read_only=True) as store:
+        from uuvlab.metrics import compare_campaigns
+
+        cmp = compare_campaigns(store, "whole", "settled")
+        runs = {c: store.runs(c).set_index("run_key") for c in ("whole", "settled")}
+    t = cmp.table.set_index("run_key")
+    for key in ("I", "II"):
+        a, b = runs["whole"].loc[key, "std_deviation_deg"], runs["settled"].loc[key, "std_deviation_deg"]
+        assert t.loc[key, "a"] == pytest.approx(a) and t.loc[key, "delta"] == pytest.approx(b - a)
+        # The whole run holds the initial turn (|e| up to 25 deg): from 5 s on the spread is smaller.
+        assert b < a and t.loc[key, "change"] == "better"
+    assert cmp.summary["better"] == 2 and cmp.summary["matched"] == 2
+    out = run_cli("compare", "whole", "settled", "--db", db, cwd=tmp_path)
+    assert out.returncode == 0 and "2 better, 0 worse" in out.stdout
+    missing = run_cli("compare", "whole", "nope", "--db", db, cwd=tmp_path)
+    assert missing.returncode == 2 and "no campaign 'nope'" in missing.stderr
