@@ -21,6 +21,7 @@ from ..errors import LogFormatError
 from ..issues import LogIssue
 from .base import Connection, RawLog, RawMessageTuple, salvage
 
+_MAX_NS = 2**63 - 1
 _SCHEMA_FORMATS = {"ros1msg": "msg", "ros2msg": "msg", "ros2idl": "idl"}
 # What the mcap package (and the zstd/lz4 codecs under it) raise on damaged input.
 _DAMAGE = (McapError, CRCValidationError, struct.error, EOFError, ValueError, KeyError, IndexError,
@@ -66,6 +67,8 @@ def open_mcap(path: Path, fmt: Optional[str] = None, *, source: Optional[Path] =
         try:
             for rec in reader.records:
                 if isinstance(rec, Message):
+                    if rec.log_time > _MAX_NS:
+                        raise ValueError(f"message log time {rec.log_time} ns is past year 2262 (not int64)")
                     read += 1
                     yield rec.channel_id, rec.log_time, rec.data
                 elif isinstance(rec, Channel):

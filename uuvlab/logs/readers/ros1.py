@@ -53,8 +53,12 @@ def _fields(blob: bytes) -> Dict[str, bytes]:
     return out
 
 
-def _record(buf: memoryview, pos: int) -> Tuple[Dict[str, bytes], int, int, int]:
-    """Parse the record at ``pos``: (header fields, data start, data end, next pos)."""
+def _record(buf: memoryview, pos: int, allow_short: bool = False) -> Tuple[Dict[str, bytes], int, int, int]:
+    """Parse the record at ``pos``: (header fields, data start, data end, next pos).
+
+    ``allow_short``: a record whose data runs past the end of ``buf`` is
+    returned cut at the end (for salvaging an uncompressed chunk).
+    """
     end = len(buf)
     if pos + 4 > end:
         raise _Damage("record cut short")
@@ -65,6 +69,8 @@ def _record(buf: memoryview, pos: int) -> Tuple[Dict[str, bytes], int, int, int]
     dpos = pos + 4 + hlen
     (dlen,) = _U32.unpack_from(buf, dpos)
     if dpos + 4 + dlen > end:
+        if allow_short:
+            return header, dpos + 4, end, end
         raise _Damage("record data cut short")
     return header, dpos + 4, dpos + 4 + dlen, dpos + 4 + dlen
 
@@ -156,18 +162,25 @@ def open_ros1(path: Path) -> RawLog:
             header, _, _, pos = _record(buf, pos)  # bag header (padded to 4 KiB)
             while pos < len(buf):
                 where = f"at byte {pos}"
-                header, d0, d1, pos = _record(buf, pos)
+                header, d0, d1, pos = _record(buf, pos, allow_short=True)
+                cut = d1 == len(buf) and pos == len(buf)
                 op = _op(header)
                 if op == OP_CHUNK:
                     comp = header.get("compression", b"none").decode("ascii", "replace")
                     if comp not in _DECOMPRESS:
                         raise _Damage(f"chunk compression {comp!r} is not supported")
                     chunk = memoryview(_DECOMPRESS[comp](bytes(buf[d0:d1])))
-                    if "size" in header and len(chunk) != _u32(header, "size"):
+                    short = "size" in header and len(chunk) != _u32(header, "size")
+                    if short and not (cut and comp == "none"):
                         raise _Damage("chunk size differs from its header")
                     cpos = 0
                     while cpos < len(chunk):
-                        h, c0, c1, cpos = _record(chunk, cpos)
+                        try:
+                            h, c0, c1, cpos = _record(chunk, cpos)
+                        except _Damage:
+                            if short:  # an uncompressed chunk cut by truncation: keep its whole records
+                                raise _Damage("file ends inside a chunk") from None
+                            raise
                         cop = _op(h)
                         if cop == OP_MSGDATA:
                             cid = _u32(h, "conn")

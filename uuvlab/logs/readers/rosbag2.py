@@ -175,6 +175,10 @@ def open_rosbag2(path: Path) -> RawLog:
     opened: List[Any] = []
     for shown, real, kind in sources:
         if kind == SQLITE:
+            journal = shown.with_name(shown.name + "-journal")
+            if journal.is_file() and journal.stat().st_size > 0:
+                issues.append(LogIssue("uncommitted", f"{journal.name} exists: the recorder stopped inside a "
+                                       "transaction, its uncommitted messages are lost (not in the database)"))
             db = _Sqlite(real, shown, tmp_holder)
             raw.closers.append(db.con.close)
             if db.unknown:
