@@ -48,7 +48,6 @@ def out_path(tmp_path: Path, fmt: str, name: str = "run") -> Path:
 def read_anyreader(path: Path) -> List[Record]:
     """All messages through rosbags' AnyReader, types only from the file (no default typestore)."""
     with AnyReader([path]) as reader:
-        assert any(t.startswith("uuv_msgs/") for t in reader.typestore.fielddefs)
         return [
             Record(conn.topic, log_time, to_message(conn.topic, reader.deserialize(raw, conn.msgtype)))
             for conn, log_time, raw in reader.messages()
@@ -72,6 +71,10 @@ def test_anyreader_decodes_every_message_bit_for_bit(tmp_path, fmt, compression)
     path = write_log(iter(records), out_path(tmp_path, fmt), fmt, compression=compression)
     assert path == out_path(tmp_path, fmt)
     assert_same(read_anyreader(path), records)
+    with AnyReader([path]) as reader:  # the uuv_msgs types it decoded came from the file
+        assert {t for t in reader.typestore.fielddefs if t.startswith("uuv_msgs/")} == {
+            t for t in TOPIC_TYPES.values() if t.startswith("uuv_msgs/")
+        }
     # nothing left beside the output
     assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
 
@@ -261,7 +264,6 @@ def test_failing_input_iterator_leaves_nothing(tmp_path, fmt):
         (Record(COMPASS_TOPIC, T0, HeadingReading(-5, 1.0)), "header stamp -5"),
         (Record(COMPASS_TOPIC, 1.5e18, HeadingReading(T0, 1.0)), "integer nanoseconds"),
         (Record(COMPASS_TOPIC, 2**31 * 1_000_000_000, HeadingReading(T0, 1.0)), "log time .* time range"),
-        (Record("/sonar/bow_left", T0, RangeReading(T0, "bow_left", 1e39, 0.2, 10.0)), "float32"),
         (("/compass/heading", T0, HeadingReading(T0, 1.0)), "expected a Record"),
     ],
 )
@@ -314,3 +316,15 @@ def test_no_temp_left_beside_outputs_on_success(tmp_path):
     leftovers = [p.name for p in tmp_path.iterdir() if ".partial-" in p.name]
     assert leftovers == []
     assert len(os.listdir(tmp_path)) == len(FORMATS)
+
+
+@pytest.mark.parametrize("fmt", BAG_FORMATS)
+def test_ranges_read_back_as_float32(tmp_path, fmt):
+    # 3.1 m is stored as float32(3.1); beyond float32's range it is +inf (RangeReading rounds on
+    # construction, so the record and the file agree).
+    recs = [
+        Record("/sonar/bow_left", T0, RangeReading(T0, "bow_left", 3.1, 0.2, 10.0)),
+        Record("/sonar/bow_left", T0 + 1, RangeReading(T0 + 1, "bow_left", 1e39, 0.2, 10.0)),
+    ]
+    got = read_anyreader(write_log(recs, out_path(tmp_path, fmt), fmt))
+    assert [r.message.range_m for r in got] == [3.0999999046325684, float("inf")]

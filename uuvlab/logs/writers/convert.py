@@ -6,16 +6,16 @@ function builds both flavours.
 
 Precision: uuv_msgs fields are float64 and round-trip bit for bit (NaN
 included). ``sensor_msgs/Range`` stores ``field_of_view``, ``min_range``,
-``max_range`` and ``range`` as float32, as ROS defines it: a range written as
-3.1 m is read back as ``float32(3.1)`` = 3.0999999046325684 m (about 7
-significant digits, an error below 1e-7 relative, 0.1 um at 1 m). NaN and
-+-inf survive; a finite value beyond float32's range (~3.4e38) cannot be
-written and is an error. Readers see the float32 value widened to float64.
+``max_range`` and ``range`` as float32, as ROS defines it: a range of 3.1 m
+is read back as ``float32(3.1)`` = 3.0999999046325684 m (about 7 significant
+digits, a relative error below 6e-8, 0.2 um at 3 m). ``RangeReading`` rounds
+to float32 on construction (``contract.float32``: NaN stays NaN, a value
+beyond float32's range becomes +-inf), so what a reader sees is exactly the
+record's value widened to float64.
 """
 
 from __future__ import annotations
 
-import math
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -62,7 +62,6 @@ MESSAGE_CLASSES: Dict[str, Type[object]] = {
 }
 
 _PROBE_OF_TOPIC = {topic: probe for probe, topic in SONAR_TOPICS.items()}
-_FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 @dataclass(frozen=True)
@@ -98,14 +97,6 @@ def check_time(path: Path, index: int, what: str, value_ns: object, flavour: Fla
         raise LogWriteError(
             path, f"record {index}: {what} {value} ns is outside the {flavour} time range [0, {MAX_STAMP_NS[flavour]}]"
         )
-    return value
-
-
-def _float32(path: Path, index: int, name: str, value: float) -> float:
-    """A float for a float32 field; a finite value too large for float32 is an error."""
-    value = float(value)
-    if math.isfinite(value) and abs(value) > _FLOAT32_MAX:
-        raise LogWriteError(path, f"record {index}: {name} = {value!r} does not fit sensor_msgs/Range's float32")
     return value
 
 
@@ -151,19 +142,15 @@ class _Builder:
         assert isinstance(m, RangeReading)
         if m.probe != _PROBE_OF_TOPIC[topic]:
             raise LogWriteError(self.path, f"record {index}: a reading of probe {m.probe!r} on {topic}")
-        f32 = self._float32_of(index)
         return self._msg(
             "sensor_msgs/msg/Range",
             header=self.header(index, topic, m.stamp_ns),
             radiation_type=0,  # ULTRASOUND: the four probes are ultrasonic
-            field_of_view=f32("field_of_view_rad", m.field_of_view_rad),
-            min_range=f32("min_range_m", m.min_range_m),
-            max_range=f32("max_range_m", m.max_range_m),
-            range=f32("range_m", m.range_m),
+            field_of_view=float(m.field_of_view_rad),
+            min_range=float(m.min_range_m),
+            max_range=float(m.max_range_m),
+            range=float(m.range_m),
         )
-
-    def _float32_of(self, index: int) -> Callable[[str, float], float]:
-        return lambda name, value: _float32(self.path, index, name, value)
 
     def _heading(self, index: int, topic: str, m: object) -> object:
         assert isinstance(m, HeadingReading)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Dict, Iterable, Optional
 
+import lz4.frame as lz4_frame
 from rosbags.interfaces import Connection
 from rosbags.rosbag1 import Writer, WriterError
 
@@ -24,6 +25,25 @@ from uuvlab.logs.writers.convert import Encoder
 COMPRESSIONS = (None, "bz2", "lz4")
 
 
+def ros_lz4(data: bytes) -> bytes:
+    """An LZ4 frame that ROS 1's own roslz4 decodes.
+
+    roslz4 (rosbag.Bag, rosbag play) accepts only frames with a content
+    checksum, no content-size field and independent blocks (what roslz4
+    itself writes); rosbags 0.11.9 writes the python-lz4 defaults (no
+    checksum, size stored, linked blocks), which roslz4 rejects as
+    "malformed data to decompress". rosbags reads both kinds.
+    """
+    return lz4_frame.compress(
+        data,
+        compression_level=0,
+        content_checksum=True,
+        store_size=False,
+        block_linked=False,
+        block_size=lz4_frame.BLOCKSIZE_MAX1MB,
+    )
+
+
 def write_ros1(records: Iterable[object], staged: Path, path: Path, compression: Optional[str]) -> int:
     """Write ``records`` as a ROS 1 bag at ``staged``; errors name ``path``. Returns the message count."""
     store = typestore("ros1")
@@ -32,6 +52,8 @@ def write_ros1(records: Iterable[object], staged: Path, path: Path, compression:
         writer = Writer(staged)
         if compression is not None:
             writer.set_compression(Writer.CompressionFormat[compression.upper()])
+            if compression == "lz4":
+                writer.compressor = ros_lz4
         writer.open()
     except (WriterError, OSError) as err:
         raise LogWriteError(path, f"cannot start the ROS 1 bag: {err}") from err
