@@ -204,3 +204,21 @@ def test_compare_two_campaigns(tmp_path: Path, campaign_dir: Path):
     assert out.returncode == 0 and "2 better, 0 worse" in out.stdout
     missing = run_cli("compare", "whole", "nope", "--db", db, cwd=tmp_path)
     assert missing.returncode == 2 and "no campaign 'nope'" in missing.stderr
+
+
+def test_score_with_replay_records_the_rerun(tmp_path: Path, campaign_dir: Path):
+    log = str(campaign_dir / "case1.bag")
+    db = str(tmp_path / "r.duckdb")
+    r = run_cli("score", log, "--db", db, "--replay", "--workers", "0", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    w = run_cli("score", log, "--db", db, "--replay", "--set", "planner.planning_distance_m=5", "--workers", "0",
+                cwd=tmp_path)
+    assert w.returncode == 0, w.stderr
+    rows = db_rows(db, "SELECT * FROM runs ORDER BY scored_at")
+    # Two settings, two config hashes, two rows of the same file.
+    assert len(rows) == 2 and rows[0]["config_hash"] != rows[1]["config_hash"]
+    assert rows[0]["replay_verdict"] == "IDENTICAL" and rows[1]["replay_verdict"] == "DIVERGED"
+    assert rows[0]["rerun_alpha3_initial_deg"] == rows[0]["alpha3_initial_deg"]
+    assert rows[1]["rerun_alpha3_initial_deg"] > rows[1]["alpha3_initial_deg"]
+    bad = run_cli("score", log, "--db", db, "--set", "pid.kp=1", cwd=tmp_path)
+    assert bad.returncode == 2 and "--set" in bad.stderr

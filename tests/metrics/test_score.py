@@ -214,3 +214,24 @@ def test_thresholds_and_serialization():
         Thresholds(max_std_deviation_deg=-1)
     a = ScoreSettings(window=Window.from_time(20)).config_hash()
     assert a != ScoreSettings().config_hash() and a == ScoreSettings(window=Window.from_time(20.0)).config_hash()
+
+
+def test_rerun_alpha3_through_replay(tmp_path):
+    # A real simulated log replays bit for bit: the re-run alpha3 history is the recorded one.
+    from uuvlab.logs import open_log
+    from uuvlab.logs.writers import write_log
+    from uuvlab.sim.runner import simulate
+    from uuvlab.sim.scenarios import get_scenario
+
+    path = write_log(simulate(get_scenario("paper-case-1"), duration_s=8.0).records, tmp_path / "r.bag", "ros1")
+    log = open_log(path, cache=False)
+    same = score_run(log, settings=ScoreSettings(replay=True))
+    assert same.replay_verdict == "IDENTICAL"
+    assert same.rerun_alpha3["alpha3_deg"].tolist() == same.alpha3["alpha3_deg"].tolist()
+    assert same.rerun_alpha3_initial_deg == same.alpha3_initial_deg
+    # What-if: a planning distance of 5 m instead of 10 m aims closer, so the first alpha3
+    # (same recorded sonar and compass inputs) is larger; the heading figures do not change.
+    what_if = score_run(log, settings=ScoreSettings(replay=True, replay_overrides=(("planner.planning_distance_m", 5.0),)))
+    assert what_if.rerun_alpha3_initial_deg > what_if.alpha3_initial_deg > 0
+    assert what_if.replay_verdict == "DIVERGED"
+    assert what_if.std_deviation_deg == same.std_deviation_deg

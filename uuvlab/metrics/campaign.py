@@ -231,8 +231,10 @@ def score_task(task: RunTask) -> Dict[str, Any]:
     from .score import score_run
 
     row = _base_row(task)
+    t_hash = time.perf_counter()
     try:
         row["sha256"] = sha256_of(task.path)
+        row["hash_s"] = time.perf_counter() - t_hash
     except Exception as err:  # noqa: BLE001 - an unreadable file is recorded like any failing run
         row.update(sha256="unreadable:" + task.path, status="error", error=str(err))
         return {"status": "error", "row": row, "issues": []}

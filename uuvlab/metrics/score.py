@@ -22,6 +22,8 @@ What each figure means (times ``t_s`` are seconds from the log's start):
 * Lateral offset, over the window's time span: from the sonar plans (status
   OK / ONE_SIDE only) and from ground truth when the log has it: mean, std,
   max |offset|, share within +-``lateral_band_m`` (0.1 m), final value.
+* ``replay_verdict``: with ``replay=True``, the replay engine's verdict on the
+  re-run against the recorded outputs (IDENTICAL, WITHIN_TOLERANCE, DIVERGED, ...).
 * Over the whole run: ``saturation_share`` / ``yaw_saturation_share`` of the
   thruster commands; per probe ``sonar_valid_share_<probe>`` (a reading is
   valid when finite and within its own [min, max] range; None with no reading).
@@ -151,7 +153,7 @@ FIGURES: Tuple[Tuple[str, str], ...] = (
     ("gap_count", "BIGINT"), ("longest_gap_s", "DOUBLE"), ("target_source", "VARCHAR"),
     ("target_changes", "BIGINT"),
     ("alpha3_initial_deg", "DOUBLE"), ("alpha3_settle_time_s", "DOUBLE"), ("alpha3_samples", "BIGINT"),
-    ("rerun_alpha3_initial_deg", "DOUBLE"), ("rerun_alpha3_settle_time_s", "DOUBLE"),
+    ("rerun_alpha3_initial_deg", "DOUBLE"), ("rerun_alpha3_settle_time_s", "DOUBLE"), ("replay_verdict", "VARCHAR"),
     ("lateral_mean_m", "DOUBLE"), ("lateral_std_m", "DOUBLE"), ("lateral_max_abs_m", "DOUBLE"),
     ("lateral_within_band_share", "DOUBLE"), ("lateral_final_m", "DOUBLE"), ("lateral_samples", "BIGINT"),
     ("gt_lateral_mean_m", "DOUBLE"), ("gt_lateral_std_m", "DOUBLE"), ("gt_lateral_max_abs_m", "DOUBLE"),
@@ -337,11 +339,11 @@ def sonar_validity(ranges: pd.DataFrame) -> Dict[str, Optional[float]]:
     return out
 
 
-def _rerun_plans(log: Any, settings: ScoreSettings) -> pd.DataFrame:
+def _rerun(log: Any, settings: ScoreSettings) -> Any:
     from uuvlab.replay import replay  # imported only when asked: replay is the heavy part
 
     overrides = dict(settings.replay_overrides) or None
-    return replay(log, overrides=overrides).plan
+    return replay(log, overrides=overrides)
 
 
 def score_run(log: Any, window: Optional[Window] = None, thresholds: Optional[Thresholds] = None, *,
@@ -390,7 +392,9 @@ def score_run(log: Any, window: Optional[Window] = None, thresholds: Optional[Th
     f["alpha3_samples"] = int(len(hist))
     rerun_hist: Optional[pd.DataFrame] = None
     if rerun_plan is None and s.replay:
-        rerun_plan = _rerun_plans(log, s)
+        rerun = _rerun(log, s)
+        rerun_plan = rerun.plan
+        f["replay_verdict"] = rerun.verdict
     if rerun_plan is not None:
         rerun_hist = alpha3_history(rerun_plan)
         f["rerun_alpha3_initial_deg"], f["rerun_alpha3_settle_time_s"] = _alpha3_summary(rerun_hist)

@@ -35,7 +35,7 @@ RUN_COLUMNS = (
     ("case_name", "VARCHAR"), ("target_deg", "DOUBLE"), ("expected", "VARCHAR"),
     ("status", "VARCHAR NOT NULL"), ("error", "VARCHAR"), ("log_format", "VARCHAR"),
     ("software_version", "VARCHAR"), ("controller_config_hash", "VARCHAR"),
-    ("read_s", "DOUBLE"), ("score_s", "DOUBLE"), ("scored_at", "TIMESTAMP"),
+    ("hash_s", "DOUBLE"), ("read_s", "DOUBLE"), ("score_s", "DOUBLE"), ("scored_at", "TIMESTAMP"),
 )
 TAIL_COLUMNS = (("failures", "VARCHAR"), ("score_json", "VARCHAR"))
 ISSUE_COLUMNS = (
@@ -80,8 +80,8 @@ class ResultStore:
         # A database made by an older uuvlab lacks newer figures: add them (NULL for old rows).
         have = {r[0] for r in self._exec("SELECT column_name FROM information_schema.columns "
                                          "WHERE table_name = 'runs'").fetchall()}
-        for name, kind in FIGURES + TAIL_COLUMNS:
-            if name not in have:
+        for name, kind in RUN_COLUMNS + FIGURES + TAIL_COLUMNS:
+            if name not in have and "NOT NULL" not in kind:
                 self._exec(f"ALTER TABLE runs ADD COLUMN {name} {kind}")
 
     def _exec(self, sql: str, params: Optional[Iterable[Any]] = None) -> Any:
