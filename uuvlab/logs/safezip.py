@@ -37,7 +37,8 @@ def _check(zf: zipfile.ZipFile, src: Path, max_files: int, max_bytes: int) -> No
         mode = info.external_attr >> 16
         if stat.S_ISLNK(mode):
             raise UnsafeArchiveError(src, f"zip entry {name!r} is a symbolic link")
-        if mode and not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        kind = stat.S_IFMT(mode)  # 0 when the archiver stored permissions only
+        if kind and kind not in (stat.S_IFREG, stat.S_IFDIR):
             raise UnsafeArchiveError(src, f"zip entry {name!r} is not a regular file or folder")
         total += info.file_size
         if info.compress_size and info.file_size > MAX_RATIO * max(info.compress_size, 1024):
