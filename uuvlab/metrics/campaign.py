@@ -323,7 +323,8 @@ def run_campaign(tasks: Sequence[RunTask], store: Any, *, workers: Optional[int]
 
     from tqdm import tqdm
 
-    bar = tqdm(total=len(keyed), unit="run", disable=not progress, dynamic_ncols=True)
+    # disable=None: a bar only when stderr is a terminal, never in pipes and log files.
+    bar = tqdm(total=len(keyed), unit="run", disable=None if progress else True, dynamic_ncols=True)
     try:
         if workers == 0 and scheduler is None:
             for task in keyed:
