@@ -12,7 +12,10 @@ into one of ``FORMATS``:
 ========================  ==================================================
 
 Records are written in the order given with their log times (the recorder's
-receive times); header stamps are the messages' own ``stamp_ns``. The
+receive times); header stamps are the messages' own ``stamp_ns``. Readers
+return messages by log time, so give them in non-decreasing log time, as a
+recorder stores them, when the read order must be the given one (ROS 1
+index-based readers return equal log times in connection order). The
 uuv_msgs definitions are embedded in every format. The output appears only
 when complete (see ``staging``); an existing path raises OutputExistsError,
 bad records LogWriteError, and neither leaves anything behind.
