@@ -328,3 +328,19 @@ def test_ranges_read_back_as_float32(tmp_path, fmt):
     ]
     got = read_anyreader(write_log(recs, out_path(tmp_path, fmt), fmt))
     assert [r.message.range_m for r in got] == [3.0999999046325684, float("inf")]
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_path_appearing_during_the_write_is_not_overwritten(tmp_path, fmt):
+    target = out_path(tmp_path, fmt)
+
+    def records() -> Iterator[Record]:
+        recs = sample_records()
+        yield from recs[:5]
+        target.write_bytes(b"someone else's")  # another process takes the name meanwhile
+        yield from recs[5:]
+
+    with pytest.raises(OutputExistsError):
+        write_log(records(), target, fmt)
+    assert target.read_bytes() == b"someone else's"
+    assert [p.name for p in tmp_path.iterdir()] == [target.name]
