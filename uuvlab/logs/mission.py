@@ -334,8 +334,8 @@ def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, ms
     tables = {name: _Table(name) for name in columns.TABLES}
     config_texts: List[str] = []
 
-    # the map is settled once every connection is known; for streamed formats
-    # (MCAP) connections appear while reading, so sources resolve lazily by topic
+    # the map is settled from the connections the reader knows up front (every
+    # reader lists them before the messages: index, summary or a pre-pass)
     chosen: Optional[TopicMap] = topic_map
     by_topic: Dict[str, List[SignalSource]] = {}
 
@@ -353,17 +353,14 @@ def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, ms
             by_topic.setdefault(s.topic, []).append(s)
 
     settle_map()
-    known = len(raw.connections)
     # per connection: (deserializer, [handlers]) or None (not mapped / undecodable)
     plan_of: Dict[int, Optional[Tuple[Callable[[bytes], Any], List[Tuple[SignalSource, Handler]]]]] = {}
     failures: Dict[int, List[Any]] = {}  # cid -> [count, first error]
     lost: Dict[str, str] = {}
 
     def setup(cid: int) -> None:
-        nonlocal known
-        if len(raw.connections) != known:
-            known = len(raw.connections)
-            settle_map()
+        # a connection first seen mid-stream (no summary) is mapped by the map
+        # settled up front; the map is not re-guessed once decoding has begun
         conn = raw.connections.get(cid)
         srcs = by_topic.get(conn.topic, []) if conn else []
         if not srcs:
@@ -409,8 +406,6 @@ def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, ms
             except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
                 _fail(failures, cid, err)
         i += 1
-    if len(raw.connections) != known:
-        settle_map()
     assert chosen is not None
 
     lt = np.asarray(log_times, dtype=np.int64)

@@ -14,6 +14,7 @@ from typing import BinaryIO, Dict, Iterator, Optional
 
 from mcap.exceptions import McapError
 from mcap.records import Channel, Header, Message, Schema, Statistics
+from mcap.reader import SeekingReader
 from mcap.stream_reader import CRCValidationError, StreamReader
 from rosbags.typesys.msg import normalize_msgtype
 
@@ -57,6 +58,7 @@ def open_mcap(path: Path, fmt: Optional[str] = None, *, source: Optional[Path] =
     raw = RawLog(path=shown, format=fmt or "mcap", connections={}, iterate=lambda: iter(()))
     raw.closers.append(f.close)
     _scan_header(f, raw, shown)
+    _prescan(f, raw)
 
     def iterate() -> Iterator[RawMessageTuple]:
         schemas: Dict[int, Schema] = {}
@@ -88,6 +90,35 @@ def open_mcap(path: Path, fmt: Optional[str] = None, *, source: Optional[Path] =
 
     raw.iterate = iterate
     return raw
+
+
+def _prescan(f: BinaryIO, raw: RawLog) -> None:
+    """Know every channel before the messages: from the summary, else from a pass over the records.
+
+    The topic map is chosen from the full topic list, so it must be known
+    before the first message is decoded.
+    """
+    schemas: Dict[int, Schema] = {}
+    channels: Dict[int, Channel] = {}
+    try:
+        summary = SeekingReader(f).get_summary()
+    except _DAMAGE:
+        summary = None
+    if summary is not None and summary.channels:
+        schemas, channels = dict(summary.schemas), dict(summary.channels)
+    else:
+        f.seek(0)
+        try:
+            for rec in StreamReader(f, record_size_limit=1 << 30).records:
+                if isinstance(rec, Schema):
+                    schemas.setdefault(rec.id, rec)
+                elif isinstance(rec, Channel):
+                    channels.setdefault(rec.id, rec)
+        except _DAMAGE:
+            pass  # the message pass reports the damage
+    for cid, ch in channels.items():
+        raw.connections.setdefault(cid, _connection(ch, schemas))
+    f.seek(0)
 
 
 def _scan_header(f: BinaryIO, raw: RawLog, shown: Path) -> None:

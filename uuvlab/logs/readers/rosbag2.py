@@ -192,7 +192,9 @@ def open_rosbag2(path: Path) -> RawLog:
         else:
             sub = open_mcap(real, fmt, source=shown)
             raw.closers.append(sub.close)
-            opened.append(("mcap", sub, None, shown))
+            idmap = {ccid: conn_id(c.topic, c.msgtype, c.msgdef, c.msgdef_format, c.serialization)
+                     for ccid, c in sub.connections.items()}
+            opened.append(("mcap", sub, idmap, shown))
 
     def iterate() -> Iterator[RawMessageTuple]:
         read = 0
@@ -211,7 +213,7 @@ def open_rosbag2(path: Path) -> RawLog:
                 except (sqlite3.Error, zstandard.ZstdError) as err:
                     salvage(shown, raw.issues, read, err, "in its messages table")
             else:
-                remap: Dict[int, int] = {}
+                remap = idmap
                 for ccid, t, data in src.iterate():
                     cid = remap.get(ccid)
                     if cid is None:
