@@ -1,0 +1,79 @@
+"""The Parquet cache: a second open gives the same MissionLog without reading the log; damage is rebuilt."""
+
+from __future__ import annotations
+
+import pytest
+
+import uuvlab.logs.open as opener
+from uuvlab.logs import columns, open_log, parse_map
+from uuvlab.logs.cache import cache_dir
+from uuvlab.logs.writers import write_log
+from uuvlab.sim.runner import simulate
+from uuvlab.sim.scenarios import get_scenario
+
+
+@pytest.fixture()
+def log_path(tmp_path, monkeypatch):
+    monkeypatch.setenv("UUVLAB_CACHE_DIR", str(tmp_path / "cache"))
+    run = simulate(get_scenario("pool-case-1"), seed=4, duration_s=3.0)
+    return write_log(run.records, tmp_path / "run.mcap", "mcap")
+
+
+def _same(a, b):
+    assert a.meta == b.meta
+    for t in columns.TABLES:
+        assert getattr(a, t).equals(getattr(b, t)), t
+        assert list(getattr(a, t).dtypes) == list(getattr(b, t).dtypes), t
+    assert a.issues == b.issues and a.config_json == b.config_json
+    assert a.signal_map == b.signal_map and a.software_version == b.software_version
+
+
+def _no_reading(*args, **kwargs):
+    raise AssertionError("the log was read although a cache entry exists")
+
+
+def test_second_open_comes_from_the_cache(log_path, monkeypatch):
+    first = open_log(log_path)
+    entries = list(cache_dir().iterdir())
+    assert len(entries) == 1 and (entries[0] / "meta.json").is_file()
+    monkeypatch.setattr(opener, "build_mission", _no_reading)
+    second = open_log(log_path)
+    _same(first, second)
+    assert second.controller_config() == first.controller_config()
+
+
+def test_cache_false_neither_reads_nor_writes_it(log_path):
+    open_log(log_path, cache=False)
+    assert not cache_dir().exists() or not list(cache_dir().iterdir())
+
+
+@pytest.mark.parametrize("damage", ["truncate_parquet", "bad_json", "drop_file", "wrong_columns"])
+def test_damaged_entry_is_discarded_and_rebuilt(log_path, damage):
+    fresh = open_log(log_path, cache=False)
+    open_log(log_path)
+    entry = next(cache_dir().iterdir())
+    if damage == "truncate_parquet":
+        f = entry / "heading.parquet"
+        f.write_bytes(f.read_bytes()[:50])
+    elif damage == "bad_json":
+        (entry / "meta.json").write_text("{not json")
+    elif damage == "drop_file":
+        (entry / "plan.parquet").unlink()
+    else:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        pq.write_table(pa.table({"x": [1, 2]}), entry / "ranges.parquet")
+    again = open_log(log_path)
+    _same(fresh, again)
+    # rebuilt: a third open is served from a valid entry again
+    assert (entry / "heading.parquet").stat().st_size > 50
+    _same(fresh, open_log(log_path))
+
+
+def test_another_topic_map_is_another_entry(log_path):
+    open_log(log_path)
+    m = parse_map('[heading]\ntopic = "/compass/heading"\nfield = "heading_deg"\n')
+    only = open_log(log_path, m)
+    assert len(list(cache_dir().iterdir())) == 2
+    assert only.plan.empty and not open_log(log_path).plan.empty
