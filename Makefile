@@ -26,6 +26,9 @@ run: setup
 test: setup
 	$(PY) -m pytest
 
+datasets: setup
+	$(PY) -m uuvlab.sim.datasets datasets
+
 bench: setup
 	@for f in bench/*.py; do echo "== $$f"; $(PY) $$f || exit 1; done
 
