@@ -28,7 +28,7 @@ import numpy as np
 from uuvlab.logs.contract import (COMPASS_TOPIC, CONFIG_TOPIC, CONTROL_TOPIC, GROUND_TRUTH_TOPIC, PLAN_TOPIC,
                                   SONAR_TOPICS, TARGET_TOPIC, THRUSTER_TOPIC, ConfigText, GroundTruth,
                                   HeadingReading, RangeReading, Record)
-from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrench
+from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrap360, wrench
 
 from .scenarios import Scenario
 from .tunnel import heading_unit
@@ -102,7 +102,7 @@ class _Loop:
         self.hold = hold
         x, y = self.tunnel.point_at(sc.start_station_m, sc.start_offset_m)
         surge = sc.paper_speed_mps if self.paper else sc.initial_surge_mps
-        self.state = VehicleState(x, y, sc.initial_heading_deg % 360.0, surge, 0.0, 0.0)
+        self.state = VehicleState(x, y, wrap360(sc.initial_heading_deg), surge, 0.0, 0.0)
         self.now_ns = 0  # simulation time, from the start
         self.wrench = (0.0, 0.0, 0.0)
         self.queue: List[Tuple[int, int, int, Any]] = []
@@ -203,7 +203,7 @@ class _Loop:
 
     def publish_target(self, t_ns: int, heading_deg: float) -> None:
         self.target = heading_deg
-        msg = HeadingReading(self.t0 + t_ns, heading_deg % 360.0)
+        msg = HeadingReading(self.t0 + t_ns, wrap360(heading_deg))
         # The operator's console publishes latched; the node takes it at once.
         self.push(t_ns, _CONSUME, (TARGET_TOPIC, msg, t_ns))
 
