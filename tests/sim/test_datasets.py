@@ -59,3 +59,14 @@ def test_regeneration_replaces_and_decodes_to_the_same_content(tmp_path: Path) -
         for name, table in again.items():
             assert table.equals(first[d.filename][name]), (d.filename, name)
     assert sorted(p.name for p in (tmp_path / "x").iterdir()) == ["a.bag", "b"]  # no staging left behind
+
+
+def test_replay_engine_reruns_the_datasets_exactly_and_jitter_needs_the_links() -> None:
+    from uuvlab.replay import replay
+
+    jitter = open_log(ROOT / "pool-campaign" / "12-recorder-jitter", cache=False)
+    calm = open_log(ROOT / "paper" / "case-3", cache=False)
+    assert replay(jitter, order="links").verdict == "IDENTICAL"
+    assert replay(jitter, order="log").verdict == "DIVERGED"  # the recorder's order is not the node's
+    assert replay(calm, order="links").verdict == "IDENTICAL"
+    assert replay(calm, order="log").verdict == "IDENTICAL"   # no jitter: log order is consumption order
