@@ -1,0 +1,156 @@
+"""Ingestion throughput of ``open_log`` on a one-hour mission log, per format.
+
+The log: the simulator's ``pool-compass-10hz`` scenario for an hour (10 Hz
+sonar per probe and compass, plus plan, control, thrusters and ground truth:
+~360k messages), written by ``uuvlab.logs.writers`` in every format.
+
+Per format, side by side (best of ``--repeat``):
+- floor: a bare loop that reads and deserializes every message of the mapped
+  topics with rosbags (``AnyReader`` for bags; for plain MCAP files, which
+  AnyReader does not open, mcap's reader + the same rosbags typestore);
+- ``open_log(cache=False)``: the whole MissionLog (all tables, issues, stats);
+- ``rosbags-dataframe``'s ``get_dataframe`` per topic (what a user would write
+  instead), bags only;
+- a second, cached ``open_log``.
+
+Targets (issue 4): open_log within 1.3x of the floor; a cached open under 0.2 s.
+
+    .venv/bin/python bench/ingest.py [--hours 1] [--workdir DIR] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+from typing import Callable, Dict, List, Tuple
+
+TOPIC_KEYS: Dict[str, List[str]] = {
+    **{f"/sonar/{p}": ["header.stamp.sec", "range", "min_range", "max_range"]
+       for p in ("bow_right", "stern_right", "bow_left", "stern_left")},
+    "/compass/heading": ["header.stamp.sec", "heading_deg"],
+    "/heading/target": ["header.stamp.sec", "heading_deg"],
+    "/heading/plan": ["header.stamp.sec", "alpha1_deg", "alpha3_deg", "desired_heading_deg", "status"],
+    "/heading/control": ["header.stamp.sec", "error_deg", "yaw_moment_nm", "p_term"],
+    "/thrusters/command": ["header.stamp.sec", "thrust_n", "scale", "saturated"],
+    "/sim/ground_truth": ["header.stamp.sec", "x_m", "y_m", "heading_deg"],
+}
+
+
+def best_of(n: int, fn: Callable[[], object]) -> Tuple[float, object]:
+    times, result = [], None
+    for _ in range(n):
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), result
+
+
+def make_logs(workdir: Path, hours: float) -> Dict[str, Path]:
+    from uuvlab.logs.writers import FORMATS, write_log
+    from uuvlab.sim.runner import simulate
+    from uuvlab.sim.scenarios import get_scenario
+
+    suffix = {"ros1": ".bag", "mcap": ".mcap", "mcap-ros1": ".mcap"}
+    paths = {fmt: workdir / f"hours-{hours:g}-{fmt}{suffix.get(fmt, '')}" for fmt in FORMATS}
+    if all(p.exists() for p in paths.values()):
+        return paths
+    t0 = time.perf_counter()
+    run = simulate(get_scenario("pool-compass-10hz"), seed=1, duration_s=hours * 3600.0)
+    print(f"simulated {len(run.records)} records in {time.perf_counter() - t0:.1f} s")
+    for fmt, p in paths.items():
+        if not p.exists():
+            t0 = time.perf_counter()
+            write_log(run.records, p, fmt)
+            print(f"wrote {fmt} in {time.perf_counter() - t0:.1f} s")
+    return paths
+
+
+def floor_anyreader(path: Path) -> int:
+    from rosbags.highlevel import AnyReader
+
+    from uuvlab.logs.types import typestore
+
+    n = 0
+    with AnyReader([path], default_typestore=typestore("ros2")) as reader:
+        conns = [c for c in reader.connections if c.topic in TOPIC_KEYS or c.topic == "/uuvlab/config"]
+        for conn, _t, data in reader.messages(connections=conns):
+            reader.deserialize(data, conn.msgtype)
+            n += 1
+    return n
+
+
+def floor_mcap(path: Path) -> int:
+    from mcap.reader import make_reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    from rosbags.typesys.msg import normalize_msgtype
+
+    store = get_typestore(Stores.EMPTY)
+    n = 0
+    with path.open("rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        typs = {}
+        for s in summary.schemas.values():
+            typs.update(get_types_from_msg(s.data.decode(), normalize_msgtype(s.name)))
+        store.register(typs)
+        ros1 = any(c.message_encoding == "ros1" for c in summary.channels.values())
+        des = store.deserialize_ros1 if ros1 else store.deserialize_cdr
+        for schema, _channel, message in reader.iter_messages():
+            des(message.data, normalize_msgtype(schema.name))
+            n += 1
+    return n
+
+
+def with_dataframe(path: Path) -> int:
+    from rosbags.dataframe import get_dataframe
+    from rosbags.highlevel import AnyReader
+
+    from uuvlab.logs.types import typestore
+
+    n = 0
+    with AnyReader([path], default_typestore=typestore("ros2")) as reader:
+        for topic, keys in TOPIC_KEYS.items():
+            if topic in reader.topics:
+                n += len(get_dataframe(reader, topic, keys))
+    return n
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--hours", type=float, default=1.0)
+    ap.add_argument("--workdir", type=Path, default=Path(tempfile.gettempdir()) / "uuvlab-bench-ingest")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    args.workdir.mkdir(parents=True, exist_ok=True)
+    os.environ["UUVLAB_CACHE_DIR"] = str(args.workdir / "cache")
+    from uuvlab.logs import open_log
+    from uuvlab.logs.cache import cache_dir
+
+    paths = make_logs(args.workdir, args.hours)
+    rows = []
+    for fmt, path in paths.items():
+        plain_mcap = fmt in ("mcap", "mcap-ros1")
+        floor_s, n_floor = best_of(args.repeat, lambda: (floor_mcap if plain_mcap else floor_anyreader)(path))
+        open_s, log = best_of(args.repeat, lambda: open_log(path, cache=False))
+        df_s = best_of(1, lambda: with_dataframe(path))[0] if not plain_mcap else float("nan")
+        import shutil
+
+        shutil.rmtree(cache_dir(), ignore_errors=True)
+        open_log(path)  # fills the cache
+        cached_s, _ = best_of(args.repeat, lambda: open_log(path))
+        n = log.meta.message_count
+        rows.append((fmt, n, n_floor, floor_s, open_s, df_s, cached_s))
+    print()
+    print(f"{'format':<13} {'messages':>9} {'floor s':>8} {'floor msg/s':>12} {'open_log s':>10} "
+          f"{'msg/s':>10} {'ratio':>6} {'dataframe s':>11} {'cached s':>8}")
+    for fmt, n, n_floor, floor_s, open_s, df_s, cached_s in rows:
+        print(f"{fmt:<13} {n:>9} {floor_s:>8.3f} {n_floor / floor_s:>12,.0f} {open_s:>10.3f} "
+              f"{n / open_s:>10,.0f} {open_s / floor_s:>6.2f} {df_s:>11.3f} {cached_s:>8.3f}")
+    print("\ntargets: ratio <= 1.3, cached < 0.2 s  (floor: rosbags deserialize loop over the mapped topics)")
+
+
+if __name__ == "__main__":
+    main()
