@@ -56,7 +56,7 @@ DATASETS: Tuple[Dataset, ...] = (
     Dataset("pool-campaign", "09-compass-bias", "pool-compass-bias", "ros2-mcap", "zstd", 60.0),
     Dataset("pool-campaign", "10-uncompensated-temperature.bag", "pool-uncompensated-temperature", "ros1", "bz2",
             60.0),
-    Dataset("pool-campaign", "11-paper-rule.mcap", "pool-paper-rule", "mcap-ros1", "zstd", 60.0),
+    Dataset("pool-campaign", "11-paper-rule", "pool-paper-rule", "ros2-sqlite3", "zstd-message", 60.0),
     Dataset("pool-campaign", "12-recorder-jitter", "pool-recorder-jitter", "ros2-mcap", "zstd", 60.0),
     Dataset("pool-campaign", "13-bend.mcap", "tunnel-bend", "mcap", "zstd", 90.0),
 )
