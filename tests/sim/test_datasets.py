@@ -70,3 +70,21 @@ def test_replay_engine_reruns_the_datasets_exactly_and_jitter_needs_the_links() 
     assert replay(jitter, order="log").verdict == "DIVERGED"  # the recorder's order is not the node's
     assert replay(calm, order="links").verdict == "IDENTICAL"
     assert replay(calm, order="log").verdict == "IDENTICAL"   # no jitter: log order is consumption order
+
+
+def test_rosbags_anyreader_decodes_every_message_of_every_dataset() -> None:
+    from rosbags.highlevel import AnyReader
+
+    from uuvlab.logs.types import typestore
+
+    for ds in DATASETS:
+        path = ROOT / ds.folder / ds.filename
+        run_topics = set()
+        with AnyReader([path], default_typestore=typestore("ros2")) as reader:
+            count = 0
+            for conn, _t, raw in reader.messages():
+                reader.deserialize(raw, conn.msgtype)
+                run_topics.add(conn.topic)
+                count += 1
+            assert count == reader.message_count > 1000, ds.filename
+        assert "/uuvlab/config" in run_topics and "/sim/ground_truth" in run_topics, ds.filename
