@@ -215,3 +215,13 @@ def test_unknown_scenario_and_bad_rates_are_clear_errors() -> None:
         replace(get_scenario("pool-calm"), compass_rate_hz=5.0)
     with pytest.raises(ScenarioError, match="pid.kp"):
         replace(get_scenario("pool-calm"), controller_overrides=(("pid.kp", "fast"),)).controller_config()
+
+
+def test_impossible_scenarios_are_refused() -> None:
+    base = get_scenario("pool-calm")
+    with pytest.raises(ScenarioError, match="not inside the tunnel"):
+        replace(base, start_offset_m=3.5)
+    with pytest.raises(ScenarioError, match="recorder_jitter_s"):
+        replace(base, recorder_jitter_s=-0.01)
+    with pytest.raises(ScenarioError, match="duration"):
+        base.with_options(duration_s=0.0)

@@ -8,7 +8,8 @@ callbacks would (``on_range`` per probe reading, ``on_heading`` per compass
 reading, ``on_target`` per target message); its thrust command acts on the
 dynamics from the moment it is published (input arrival + compute latency)
 until the next one. Between events the dynamics advance in fixed RK4 steps
-(``internal_step_s``, cut at event times).
+(``internal_step_s``, cut at event times). The walls reflect sound, not the
+vehicle: a run that leaves the tunnel is not stopped (ground truth shows it).
 
 Randomness comes from one ``numpy.random.SeedSequence(seed)`` spawned into
 independent streams per source, so the same scenario and seed give the same

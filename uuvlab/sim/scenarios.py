@@ -101,6 +101,14 @@ class Scenario:
             raise ScenarioError(f"scenario {self.name!r}: duration must be > 0 s, got {self.duration_s!r}")
         if not 0 < self.internal_step_s <= 0.05:
             raise ScenarioError(f"scenario {self.name!r}: internal step must be in (0, 0.05] s")
+        for key in ("transport_latency_s", "compute_latency_s", "recorder_jitter_s", "gust_std_nm",
+                    "current_variation_mps", "initial_surge_mps"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value >= 0):
+                raise ScenarioError(f"scenario {self.name!r}: {key} must be a finite number >= 0, got {value!r}")
+        if not abs(self.start_offset_m) < self.half_width_m:
+            raise ScenarioError(f"scenario {self.name!r}: the start ({self.start_offset_m:g} m off the axis) "
+                                f"is not inside the tunnel (half-width {self.half_width_m:g} m)")
         for dotted, _value in self.controller_overrides:
             if not isinstance(dotted, str):
                 raise ScenarioError(f"scenario {self.name!r}: bad controller override key {dotted!r}")
