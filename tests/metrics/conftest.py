@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Dict, List
+from typing import Dict
 
 import pytest
 
@@ -52,18 +52,6 @@ def campaign_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (root / ".hidden").mkdir()
     (root / ".hidden" / "ignored.bag").write_bytes(b"not looked at")
     return root
-
-
-@pytest.fixture(scope="session")
-def many_logs(tmp_path_factory: pytest.TempPathFactory) -> List[Path]:
-    """Twelve distinct small logs (different lengths) for the kill test."""
-    root = tmp_path_factory.mktemp("many")
-    out = []
-    for k in range(12):
-        path = root / f"run{k:02d}.bag"
-        write_log(simulate(get_scenario("paper-case-3"), duration_s=10.0 + k).records, path, "ros1")
-        out.append(path)
-    return out
 
 
 def figures_by_key(rows) -> Dict[str, dict]:

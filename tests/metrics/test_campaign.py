@@ -106,40 +106,60 @@ def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Pa
     assert third.returncode == 2 and "out.csv: exists already" in third.stderr
 
 
-def test_sigkill_mid_campaign_leaves_only_complete_rows(tmp_path: Path, many_logs: list):
-    folder = many_logs[0].parent
-    db = tmp_path / "kill.duckdb"
-    proc = subprocess.Popen(UUVLAB + ["score", str(folder), "--db", str(db), "--workers", "1", "--quiet"],
-                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+DATASETS = Path(__file__).resolve().parents[2] / "datasets"
+
+
+def _kill_after(args: list, cwd: Path, lines: int) -> None:
+    """Start ``uuvlab`` and SIGKILL it (and its Dask workers) after ``lines`` scored runs."""
+    proc = subprocess.Popen(UUVLAB + args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                             start_new_session=True)
     try:
         seen = 0
         deadline = time.monotonic() + 180
-        while seen < 3 and time.monotonic() < deadline:
+        while seen < lines and time.monotonic() < deadline:
             line = proc.stdout.readline()
             if not line:
                 break
             seen += line.startswith("scored")
-        assert seen == 3, "the campaign did not get going"
+        assert seen == lines, "the campaign did not get going"
     finally:
         # The CLI and its Dask worker processes share the new session: kill them all at once.
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
         proc.stdout.close()
     assert proc.returncode == -signal.SIGKILL
+
+
+def test_datasets_campaign_rescored_skipped_killed_and_finished(tmp_path: Path):
+    logs = find_runs([str(DATASETS)])
+    n = len(logs)
+    assert n >= 10
+    first = run_cli("score", str(DATASETS), cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert f"{n} runs: {n} scored, 0 already in the database, 0 could not be scored" in first.stdout
+    assert "paper/case-1.bag" in first.stdout and "max|e| deg" in first.stdout
+    again = run_cli("score", str(DATASETS), "--workers", "1", cwd=tmp_path)
+    assert f"{n} runs: 0 scored, {n} already in the database" in again.stdout, again.stderr
+    assert len(db_rows(tmp_path / "uuvlab.duckdb")) == n
+
+    # A fresh scoring into a new database, killed with SIGKILL after three runs.
+    db = tmp_path / "fresh.duckdb"
+    _kill_after(["score", str(DATASETS), "--db", str(db), "--workers", "1", "--quiet"], tmp_path, 3)
     rows = db_rows(db)
-    assert 3 <= len(rows) < len(many_logs), "killed after the end, not in the middle"
+    assert 3 <= len(rows) < n, "killed after the end, not in the middle"
     for row in rows:
         assert row["status"] == "ok" and row["score_json"] is not None
         assert all(row[k] is not None for k in ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg",
-                                                "passed", "sonar_valid_share_bow_left"))
+                                                "passed", "sonar_valid_share_bow_left", "read_s"))
     done = len(rows)
-    r = run_cli("score", str(folder), "--db", str(db), "--workers", "1", cwd=tmp_path)
+    r = run_cli("score", str(DATASETS), "--db", str(db), "--workers", "1", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert f"{len(many_logs)} runs: {len(many_logs) - done} scored, {done} already in the database" in r.stdout
+    assert f"{n} runs: {n - done} scored, {done} already in the database" in r.stdout
     after = db_rows(db)
-    assert sorted(x["run_key"] for x in after) == sorted(p.name for p in many_logs)
-    assert len({x["sha256"] for x in after}) == len(many_logs)
+    assert sorted(x["run_key"] for x in after) == sorted(p.relative_to(DATASETS).as_posix() for _, p in logs)
+    assert len({x["sha256"] for x in after}) == n
+    # Same figures as the uninterrupted campaign.
+    assert figures_by_key(after) == figures_by_key(db_rows(tmp_path / "uuvlab.duckdb"))
 
 
 def _wait_for(path: Path, timeout: float = 60) -> None:

@@ -39,7 +39,8 @@ def _parse_overrides(items: Iterable[str]) -> tuple:
 
 def print_table6(runs: Any, out: TextIO) -> None:
     """The per-run Table 6 (max |e|, mean e, std e) with settling time and verdict."""
-    header = f"{'run':<34} {'case':<8} {'max|e| deg':>10} {'mean e deg':>10} {'std e deg':>10} {'settle s':>9}  result"
+    w = min(60, max([3] + [len(str(k)) for k in runs["run_key"]]))
+    header = f"{'run':<{w}} {'case':<8} {'max|e| deg':>10} {'mean e deg':>10} {'std e deg':>10} {'settle s':>9}  result"
     print(header, file=out)
     print("-" * len(header), file=out)
     for r in runs.itertuples():
@@ -50,7 +51,7 @@ def print_table6(runs: Any, out: TextIO) -> None:
             if isinstance(r.expected, str) and r.expected in ("pass", "fail") and (r.expected == "pass") != bool(r.passed):
                 verdict += f" (expected {r.expected})"
         case = r.case_name if isinstance(r.case_name, str) else ""
-        print(f"{str(r.run_key)[:34]:<34} {case[:8]:<8} {_fmt(r.max_abs_deviation_deg):>10} "
+        print(f"{str(r.run_key)[:w]:<{w}} {case[:8]:<8} {_fmt(r.max_abs_deviation_deg):>10} "
               f"{_fmt(r.mean_deviation_deg):>10} {_fmt(r.std_deviation_deg):>10} {_fmt(r.settling_time_s, 1):>9}  "
               f"{verdict}", file=out)
 
