@@ -13,6 +13,7 @@ from typing import Callable, Dict, List, Optional
 from uuvlab.errors import UuvlabError
 from uuvlab.logs.inspect import add_inspect as _add_inspect
 from uuvlab.metrics.cli import register as _add_metrics
+from uuvlab.replay.cli import register as _add_replay
 from uuvlab.sim.cli import register as _add_simulate
 
 Handler = Callable[[argparse.Namespace], int]
@@ -32,7 +33,7 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
 
 
 # Each entry adds one verb; modules are imported only when their verb runs.
-REGISTRARS: List[Callable[[argparse._SubParsersAction], None]] = [_add_demo, _add_metrics, _add_inspect, _add_simulate]
+REGISTRARS: List[Callable[[argparse._SubParsersAction], None]] = [_add_demo, _add_metrics, _add_inspect, _add_simulate, _add_replay]
 
 
 def build_parser() -> argparse.ArgumentParser:

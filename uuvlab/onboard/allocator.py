@@ -63,19 +63,29 @@ class ThrustAllocator:
         f = [cx * fx_n + cy * fy_n for cx, cy in self._force]
         n = [cn * yaw_moment_nm for cn in self._yaw]
         yaw_saturated = False
-        n_peak = max(abs(v) for v in n)
+        n_peak = max(map(abs, n))
         if n_peak > t_max:
             shrink = t_max / n_peak
             n = [v * shrink for v in n]
+            n_peak = t_max
             yaw_saturated = True
+        t = [fi + ni for fi, ni in zip(f, n)]
+        scale = 1.0
+        if max(map(abs, t)) > t_max:
+            t, scale = self._reduce(f, n, n_peak, t_max)
+        saturated = yaw_saturated or scale < 1.0
+        return ThrusterCommand((t[0], t[1], t[2], t[3]), scale, saturated, yaw_saturated, stamp_ns)
 
-        full = t_max * (1.0 - 1e-12)
-        if any(abs(ni) >= full and fi * ni > 0.0 for fi, ni in zip(f, n)):
-            # A thruster is at its limit on yaw alone and surge/sway would push it
-            # further: no k > 0 fits (halving would only "fit" by rounding).
-            scale = 0.0
-            t = list(n)
-        elif cfg.mode == "exact":
+    def _reduce(self, f: List[float], n: List[float], n_peak: float, t_max: float) -> Tuple[List[float], float]:
+        """Heading priority (Eq. 12): scale surge and sway until every thrust fits."""
+        cfg = self.config
+        if n_peak >= t_max * (1.0 - 1e-12):
+            for fi, ni in zip(f, n):
+                if fi * ni > 0.0 and abs(ni) >= t_max * (1.0 - 1e-12):
+                    # A thruster is at its limit on yaw alone and surge/sway would push
+                    # it further: no k > 0 fits (halving would only "fit" by rounding).
+                    return list(n), 0.0
+        if cfg.mode == "exact":
             scale = 1.0
             for fi, ni in zip(f, n):
                 if fi > 0.0:
@@ -88,18 +98,14 @@ class ThrustAllocator:
             scale = 1.0
             t = [fi + ni for fi, ni in zip(f, n)]
             reductions = 0
-            while max(abs(v) for v in t) > t_max:
+            while max(map(abs, t)) > t_max:
                 if reductions == cfg.max_reductions:
-                    scale = 0.0
-                    t = list(n)
-                    break
+                    return list(n), 0.0
                 scale *= cfg.reduction_k
                 reductions += 1
                 t = [scale * fi + ni for fi, ni in zip(f, n)]
         # Rounding guard only: the closed forms above can overshoot by an ulp.
-        t = [t_max if v > t_max else (-t_max if v < -t_max else v) for v in t]
-        saturated = yaw_saturated or scale < 1.0
-        return ThrusterCommand((t[0], t[1], t[2], t[3]), scale, saturated, yaw_saturated, stamp_ns)
+        return [t_max if v > t_max else (-t_max if v < -t_max else v) for v in t], scale
 
 
 @lru_cache(maxsize=32)

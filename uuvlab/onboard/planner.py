@@ -19,14 +19,17 @@ from .messages import HeadingPlan, PlanStatus, SonarFrame
 _DEG = 180.0 / math.pi
 
 
-def _usable(ranges: Tuple[float, ...], stamps: Tuple[int, ...], frame_ns: int,
-            config: PlannerConfig) -> Tuple[bool, bool, bool, bool]:
-    """Which readings pass the range window and the age limit (assumption 5)."""
+def _sides(ranges: Tuple[float, ...], stamps: Tuple[int, ...], frame_ns: int,
+           config: PlannerConfig) -> Tuple[bool, bool]:
+    """Whether each side has two usable readings: inside [min, max] range, not NaN,
+    and not older than max_age_s (assumption 5). Unrolled: it runs 10-50 times a second."""
     lo, hi = config.min_range_m, config.max_range_m
-    max_age_ns = config.max_age_s * 1e9
-    return tuple(  # type: ignore[return-value]
-        (lo <= r <= hi) and (frame_ns - s) <= max_age_ns for r, s in zip(ranges, stamps)
-    )
+    oldest = frame_ns - config.max_age_s * 1e9
+    r0, r1, r2, r3 = ranges
+    s0, s1, s2, s3 = stamps
+    right = lo <= r0 <= hi and lo <= r1 <= hi and s0 >= oldest and s1 >= oldest
+    left = lo <= r2 <= hi and lo <= r3 <= hi and s2 >= oldest and s3 >= oldest
+    return right, left
 
 
 def _pose(l1: float, l2: float, l3: float, l4: float, right: bool, left: bool,
@@ -94,8 +97,7 @@ def plan_heading(frame: SonarFrame, heading_deg: Optional[float], target_heading
     """
     ranges = frame.ranges_m()
     stamps = frame.stamps_ns()
-    ok = _usable(ranges, stamps, frame.stamp_ns, config)
-    right, left = ok[0] and ok[1], ok[2] and ok[3]
+    right, left = _sides(ranges, stamps, frame.stamp_ns, config)
     have_heading = heading_deg is not None and math.isfinite(heading_deg)
 
     if target_heading_deg is not None and math.isfinite(target_heading_deg):

@@ -9,6 +9,7 @@ plans, controls and thrust commands with the recorded ones.
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -18,13 +19,13 @@ from uuvlab.onboard import ControllerConfig
 
 from .compare import (DIVERGED, IDENTICAL, NOTHING_TO_COMPARE, SIGNALS, WITHIN_TOLERANCE, Divergence,
                       SignalComparison, align, compare_signal, tolerance_for, verdict_of)
-from .engine import outputs_to_frames, prepare, resolve_config, run_events
+from .engine import LogTimes, no_gc, outputs_to_frames, prepare, resolve_config, run_events
 from .errors import ReplayError
 from .events import RANGE, TARGET, EventStream, Order, build_events
 from .result import ReplayResult
 
 __all__ = ["DIVERGED", "IDENTICAL", "NOTHING_TO_COMPARE", "WITHIN_TOLERANCE", "Divergence", "ReplayError",
-           "ReplayResult", "SignalComparison", "build_events", "replay", "sweep"]
+           "ReplayResult", "Rerun", "SignalComparison", "build_events", "compare", "replay", "rerun", "sweep"]
 
 _TABLE_ORDER = {"plan": 0, "control": 1, "thrusters": 2}
 
@@ -52,6 +53,40 @@ def _describer(stream: EventStream):
     return describe
 
 
+@dataclass(frozen=True, eq=False)
+class Rerun:
+    """Re-run outputs of a log, before any comparison: what the replay loop makes."""
+
+    stream: EventStream
+    config: ControllerConfig
+    config_source: str
+    recorded_config: Optional[ControllerConfig]
+    plan: pd.DataFrame
+    control: pd.DataFrame
+    thrusters: pd.DataFrame
+
+
+def rerun(log: Any, config: Optional[ControllerConfig] = None, overrides: Optional[Mapping[str, Any]] = None,
+          *, order: Order = "auto") -> Rerun:
+    """Re-run the onboard controller on ``log``'s recorded inputs (no comparison).
+
+    Arguments as for ``replay``. Raises ``ReplayError`` when the log lacks sonar
+    or compass data.
+    """
+    stream = prepare(log, order)
+    used, recorded_cfg, source = resolve_config(log, config, overrides)
+    return _rerun_with(log, stream, used, recorded_cfg, source, LogTimes.of(log))
+
+
+def _rerun_with(log: Any, stream: EventStream, used: ControllerConfig, recorded_cfg: Optional[ControllerConfig],
+                source: str, log_times: LogTimes) -> Rerun:
+    with no_gc():
+        out = run_events(used, stream)
+        plan, control, thrusters = outputs_to_frames(out, _start_ns(log), log_times)
+        del out
+    return Rerun(stream, used, source, recorded_cfg, plan, control, thrusters)
+
+
 def replay(log: Any, config: Optional[ControllerConfig] = None, overrides: Optional[Mapping[str, Any]] = None,
            *, order: Order = "auto", tolerances: Optional[Mapping[str, float]] = None) -> ReplayResult:
     """Re-run the onboard controller on ``log``'s recorded inputs and compare.
@@ -63,20 +98,13 @@ def replay(log: Any, config: Optional[ControllerConfig] = None, overrides: Optio
     signal (``"yaw_moment_nm"``, ``"control.error_deg"`` or ``"*"``), exact by
     default. Raises ``ReplayError`` when the log lacks sonar or compass data.
     """
-    stream = prepare(log, order)
-    used, recorded_cfg, source = resolve_config(log, config, overrides)
-    out = run_events(used, stream)
-    seq_to_time = _seq_log_times(log)
-    plan, control, thrusters = outputs_to_frames(out, _start_ns(log), seq_to_time)
-    return _compare(log, stream, used, recorded_cfg, source, plan, control, thrusters, tolerances or {})
+    return compare(log, rerun(log, config, overrides, order=order), tolerances)
 
 
-def _seq_log_times(log: Any) -> Mapping[int, int]:
-    parts = [df[["seq", "log_time_ns"]] for df in (log.ranges, log.heading) if len(df)]
-    if not parts:
-        return {}
-    both = pd.concat(parts)
-    return dict(zip(both["seq"].tolist(), both["log_time_ns"].tolist()))
+def compare(log: Any, run: Rerun, tolerances: Optional[Mapping[str, float]] = None) -> ReplayResult:
+    """Compare a re-run with the outputs recorded in ``log``."""
+    return _compare(log, run.stream, run.config, run.recorded_config, run.config_source,
+                    run.plan, run.control, run.thrusters, tolerances or {})
 
 
 def _compare(log: Any, stream: EventStream, used: ControllerConfig, recorded_cfg: Optional[ControllerConfig],
@@ -132,14 +160,13 @@ def sweep(log: Any, grid: Grid, *, config: Optional[ControllerConfig] = None, or
     and ordered once for the whole sweep.
     """
     stream = prepare(log, order)
-    start = _start_ns(log)
-    seq_to_time = _seq_log_times(log)
+    log_times = LogTimes.of(log)
     rows = []
     for setting in _settings(grid):
         used, recorded_cfg, source = resolve_config(log, config, setting)
-        out = run_events(used, stream)
-        plan, control, thrusters = outputs_to_frames(out, start, seq_to_time)
-        result = _compare(log, stream, used, recorded_cfg, source, plan, control, thrusters, {})
+        run = _rerun_with(log, stream, used, recorded_cfg, source, log_times)
+        result = compare(log, run)
+        plan, control, thrusters = run.plan, run.control, run.thrusters
         yaw = control["yaw_moment_nm"].to_numpy(np.float64)
         row: Dict[str, Any] = dict(setting)
         row.update({

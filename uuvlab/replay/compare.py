@@ -74,9 +74,29 @@ def _with_rank(df: pd.DataFrame) -> pd.DataFrame:
     return df.assign(_k=df.groupby("stamp_ns").cumcount())
 
 
+def _by_stamp(df: pd.DataFrame) -> pd.DataFrame:
+    stamps = df["stamp_ns"].to_numpy(np.int64)
+    if len(stamps) < 2 or bool(np.all(stamps[1:] >= stamps[:-1])):
+        return df
+    return df.sort_values(["stamp_ns", "seq"], kind="stable").reset_index(drop=True)
+
+
 def align(recorded: pd.DataFrame, rerun: pd.DataFrame, table: str) -> pd.DataFrame:
     """One row per output stamp on either side: ``{signal}_recorded``, ``{signal}_rerun``,
     ``_side`` ("both", "recorded", "rerun") and the re-run input's ``seq``."""
+    recorded, rerun = _by_stamp(recorded), _by_stamp(rerun)
+    a_stamps = recorded["stamp_ns"].to_numpy(np.int64)
+    b_stamps = rerun["stamp_ns"].to_numpy(np.int64)
+    if (len(a_stamps) == len(b_stamps) and np.all(a_stamps[1:] > a_stamps[:-1])
+            and np.array_equal(a_stamps, b_stamps)):
+        # The usual case: the same unique, sorted stamps on both sides; pair by position.
+        data = {"stamp_ns": a_stamps, "_k": np.zeros(len(a_stamps), np.int64)}
+        for name in ("t_s", "seq", *SIGNALS[table]):
+            data[f"{name}_recorded"] = recorded[name].to_numpy()
+            data[f"{name}_rerun"] = rerun[name].to_numpy()
+        data["_side"] = np.full(len(a_stamps), "both", dtype=object)
+        data["t_s"] = data["t_s_recorded"]
+        return pd.DataFrame(data)
     keep = ["stamp_ns", "_k", "t_s", "seq", *SIGNALS[table]]
     a = _with_rank(recorded)[keep]
     b = _with_rank(rerun)[keep]
@@ -104,7 +124,10 @@ def compare_signal(both: pd.DataFrame, table: str, signal: str, tolerance: float
     if rec.dtype.kind == "f":
         diff = new - rec
         if signal in HEADINGS:
-            diff = _wrap(diff).astype(np.float64)
+            far = np.abs(diff) > 180.0  # only those need wrapping (the scalar helper is slow)
+            if far.any():
+                diff = diff.copy()
+                diff[far] = _wrap(diff[far]).astype(np.float64)
         both_nan = np.isnan(rec) & np.isnan(new)
         absdiff = np.where(both_nan, 0.0, np.abs(diff))
         absdiff = np.where(np.isnan(absdiff), np.inf, absdiff)

@@ -6,9 +6,12 @@ to the very methods the vehicle's node calls.
 
 from __future__ import annotations
 
+import gc
 import json
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, List, Mapping, Optional, Tuple
+from operator import attrgetter
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Tuple
 
 import numpy as np
 import pandas as pd
@@ -29,6 +32,23 @@ class RunOutputs:
     controls: List[YawControl]
     commands: List[ThrusterCommand]
     control_inputs: List[int]
+
+
+@contextmanager
+def no_gc() -> Iterator[None]:
+    """Pause the cyclic garbage collector while bulk-building acyclic objects.
+
+    Replay keeps every output alive; with the collector on, each of its passes
+    rescans that growing heap, which costs more than the controller itself.
+    Nothing built here forms a cycle, so reference counting frees it all.
+    """
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 def run_events(config: ControllerConfig, stream: EventStream) -> RunOutputs:
@@ -57,54 +77,74 @@ def run_events(config: ControllerConfig, stream: EventStream) -> RunOutputs:
     return RunOutputs(plans, plan_in, controls, commands, control_in)
 
 
-def _frame(data: dict, names: Tuple[str, ...], start_ns: int) -> pd.DataFrame:
-    df = pd.DataFrame(data, columns=list(names))
-    df["t_s"] = (df["stamp_ns"] - start_ns) / 1e9
-    return df
+_PLAN_FIELDS = ("stamp_ns", "heading_stamp_ns", "alpha1_deg", "alpha2_deg", "alpha3_deg", "desired_heading_deg",
+                "target_heading_deg", "lateral_offset_m", "status", "range_stamps_ns", "ranges_m")
+_CONTROL_FIELDS = ("stamp_ns", "plan_stamp_ns", "desired_heading_deg", "error_deg", "yaw_moment_nm", "surge_force_n",
+                   "sway_force_n", "p_term", "i_term", "d_term")
+_COMMAND_FIELDS = ("stamp_ns", "thrust_n", "scale", "saturated", "yaw_saturated")
 
 
-def outputs_to_frames(out: RunOutputs, start_ns: int, seq_to_log_time: Mapping[int, int]) -> Tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+def _columns(objs: List[Any], names: Tuple[str, ...]) -> Dict[str, Any]:
+    """Transpose dataclass objects into columns (attrgetter and zip run in C)."""
+    if not objs:
+        return {name: [] for name in names}
+    return dict(zip(names, zip(*map(attrgetter(*names), objs))))
+
+
+@dataclass(frozen=True)
+class LogTimes:
+    """seq -> log_time_ns of the log's input rows, as two sorted arrays."""
+
+    seq: np.ndarray
+    log_time_ns: np.ndarray
+
+    @classmethod
+    def of(cls, log: Any) -> "LogTimes":
+        """From the log's sonar and compass tables."""
+        seq = np.concatenate([log.ranges["seq"].to_numpy(np.int64), log.heading["seq"].to_numpy(np.int64)])
+        t = np.concatenate([log.ranges["log_time_ns"].to_numpy(np.int64), log.heading["log_time_ns"].to_numpy(np.int64)])
+        order = np.argsort(seq, kind="stable")
+        return cls(seq[order], t[order])
+
+    def lookup(self, seqs: np.ndarray) -> np.ndarray:
+        """Log times of the given seqs (0 where unknown)."""
+        if len(self.seq) == 0:
+            return np.zeros(len(seqs), np.int64)
+        k = np.minimum(np.searchsorted(self.seq, seqs), len(self.seq) - 1)
+        return np.where(self.seq[k] == seqs, self.log_time_ns[k], 0)
+
+
+def outputs_to_frames(out: RunOutputs, start_ns: int, log_times: LogTimes) -> Tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """Re-run outputs as tables with the recorded tables' columns (columns.py).
 
     ``log_time_ns`` is the log time of the input that produced the output and
     ``seq`` that input's ``seq``: the re-run has no recorder of its own.
     """
-    p = out.plans
-    plan = {
-        "stamp_ns": np.fromiter((x.stamp_ns for x in p), np.int64, len(p)),
-        "seq": np.asarray(out.plan_inputs, np.int64),
-        "heading_stamp_ns": np.fromiter((x.heading_stamp_ns for x in p), np.int64, len(p)),
-        "alpha1_deg": [x.alpha1_deg for x in p], "alpha2_deg": [x.alpha2_deg for x in p],
-        "alpha3_deg": [x.alpha3_deg for x in p], "desired_heading_deg": [x.desired_heading_deg for x in p],
-        "target_heading_deg": [x.target_heading_deg for x in p], "lateral_offset_m": [x.lateral_offset_m for x in p],
-        "status": [x.status for x in p],
-    }
+    plan = _columns(out.plans, _PLAN_FIELDS)
+    stamps = np.array(plan.pop("range_stamps_ns"), np.int64).reshape(-1, 4)
+    ranges = np.array(plan.pop("ranges_m"), np.float64).reshape(-1, 4)
     for i, probe in enumerate(PROBES):
-        plan[f"{probe}_stamp_ns"] = np.fromiter((x.range_stamps_ns[i] for x in p), np.int64, len(p))
-        plan[f"{probe}_range_m"] = [x.ranges_m[i] for x in p]
-    c = out.controls
-    control = {
-        "stamp_ns": np.fromiter((x.stamp_ns for x in c), np.int64, len(c)),
-        "seq": np.asarray(out.control_inputs, np.int64),
-        "plan_stamp_ns": np.fromiter((x.plan_stamp_ns for x in c), np.int64, len(c)),
-        "desired_heading_deg": [x.desired_heading_deg for x in c], "error_deg": [x.error_deg for x in c],
-        "yaw_moment_nm": [x.yaw_moment_nm for x in c], "surge_force_n": [x.surge_force_n for x in c],
-        "sway_force_n": [x.sway_force_n for x in c], "p_term": [x.p_term for x in c],
-        "i_term": [x.i_term for x in c], "d_term": [x.d_term for x in c],
-    }
-    t = out.commands
-    thrusters = {
-        "stamp_ns": np.fromiter((x.stamp_ns for x in t), np.int64, len(t)),
-        "seq": np.asarray(out.control_inputs, np.int64),
-        **{f"t{i + 1}_n": [x.thrust_n[i] for x in t] for i in range(4)},
-        "scale": [x.scale for x in t], "saturated": [x.saturated for x in t], "yaw_saturated": [x.yaw_saturated for x in t],
-    }
+        plan[f"{probe}_stamp_ns"] = stamps[:, i]
+        plan[f"{probe}_range_m"] = ranges[:, i]
+    plan["seq"] = out.plan_inputs
+    control = _columns(out.controls, _CONTROL_FIELDS)
+    control["seq"] = out.control_inputs
+    thrusters = _columns(out.commands, _COMMAND_FIELDS)
+    thrust = np.array(thrusters.pop("thrust_n"), np.float64).reshape(-1, 4)
+    for i in range(4):
+        thrusters[f"t{i + 1}_n"] = thrust[:, i]
+    thrusters["seq"] = out.control_inputs
     frames = []
     for data, names in ((plan, columns.PLAN), (control, columns.CONTROL), (thrusters, columns.THRUSTERS)):
-        seqs = data["seq"]
-        data["log_time_ns"] = np.fromiter((seq_to_log_time.get(int(s), 0) for s in seqs), np.int64, len(seqs))
-        data["t_s"] = 0.0
-        frames.append(_frame(data, names, start_ns))
+        stamp = np.asarray(data["stamp_ns"], np.int64)
+        data["stamp_ns"] = stamp
+        data["t_s"] = (stamp - start_ns) / 1e9
+        data["seq"] = np.asarray(data["seq"], np.int64)
+        data["log_time_ns"] = log_times.lookup(data["seq"])
+        for key, value in data.items():
+            if isinstance(value, tuple):
+                data[key] = np.asarray(value, dtype=object if key == "status" else None)
+        frames.append(pd.DataFrame({name: data[name] for name in names}))
     return frames[0], frames[1], frames[2]
 
 
@@ -160,4 +200,5 @@ def check_inputs(log: Any) -> None:
 def prepare(log: Any, order: Order) -> EventStream:
     """Check the inputs and build the event stream."""
     check_inputs(log)
-    return build_events(log, order)
+    with no_gc():
+        return build_events(log, order)

@@ -120,11 +120,12 @@ def link_order(log: Any) -> EventStream:
     # Merge keys: sonar event i -> 2i+1; a compass reading before sonar event s -> 2s.
     keys = np.concatenate([np.arange(len(r), dtype=np.int64) * 2 + 1, slots * 2])
     merged = _range_events(r) + _value_events(heading, HEADING)
-    events = [merged[i] for i in np.argsort(keys, kind="stable").tolist()]
+    order = np.argsort(keys, kind="stable")
+    events = [merged[i] for i in order.tolist()]
     targets = log.target.sort_values(["stamp_ns", "seq"], kind="stable")
     if len(targets):
         # Targets (latched, rare) go before the first input stamped at or after them.
-        stamps = np.maximum.accumulate(np.fromiter((e[1] for e in events), np.int64, len(events)))
+        stamps = np.maximum.accumulate(np.concatenate([r_stamps, heading["stamp_ns"].to_numpy(np.int64)])[order])
         where = np.searchsorted(stamps, targets["stamp_ns"].to_numpy(np.int64), side="left")
         for pos, ev in sorted(zip(where.tolist(), _value_events(targets, TARGET)), key=lambda x: -x[0]):
             events.insert(pos, ev)

@@ -1,0 +1,149 @@
+"""``uuvlab replay``: re-run a log through the onboard package, CI-friendly exit codes.
+
+Exit 0 for IDENTICAL or WITHIN_TOLERANCE (and NOTHING_TO_COMPARE, which it
+says loudly), 1 for DIVERGED, 2 for a log that cannot be replayed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import tomllib
+from pathlib import Path
+from typing import Any, Dict, List, Optional, TextIO
+
+from uuvlab.errors import UsageError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``replay`` verb."""
+    p = sub.add_parser("replay", help="re-run a log through the onboard controller and compare with the recorded commands",
+                       description="Re-run LOG's recorded sonar/compass/target inputs through uuvlab.onboard and "
+                                   "compare the re-run plans, controls and thrusts with the recorded ones. "
+                                   "Exit 0: IDENTICAL or WITHIN_TOLERANCE; 1: DIVERGED; 2: unusable log.")
+    p.add_argument("log", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap or .zip")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="change one config key (what-if), e.g. pid.kp=0.6 or planner.rule=paper; repeatable")
+    p.add_argument("--config", type=Path, help="controller config (JSON or TOML) replacing the recorded one")
+    p.add_argument("--tolerance", action="append", default=[], metavar="[SIGNAL=]ABS",
+                   help="absolute tolerance for all signals (1e-9) or one (control.yaw_moment_nm=1e-6); repeatable")
+    p.add_argument("--order", choices=("auto", "links", "log"), default="auto",
+                   help="event order: follow recorded causal links (auto: when present) or log time")
+    p.add_argument("--topic-map", type=Path, help="TOML topic map for logs with other topic names")
+    p.add_argument("--json", type=Path, metavar="OUT", help="write the full result as JSON")
+    p.set_defaults(handler=run)
+
+
+def _value(text: str) -> Any:
+    try:
+        return json.loads(text)
+    except ValueError:
+        return text  # a bare word such as paper or exact
+
+
+def parse_overrides(items: List[str]) -> Dict[str, Any]:
+    """``["pid.kp=0.6", "planner.rule=paper"]`` -> ``{"pid.kp": 0.6, "planner.rule": "paper"}``."""
+    out: Dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise UsageError(f"--set {item!r}: expected KEY=VALUE, e.g. pid.kp=0.6")
+        out[key.strip()] = _value(value.strip())
+    return out
+
+
+def parse_tolerances(items: List[str]) -> Dict[str, float]:
+    """``["1e-9", "yaw_moment_nm=1e-6"]`` -> ``{"*": 1e-9, "yaw_moment_nm": 1e-6}``."""
+    out: Dict[str, float] = {}
+    for item in items:
+        key, sep, value = item.rpartition("=")
+        name = key.strip() if sep else "*"
+        try:
+            tol = float(value)
+        except ValueError:
+            raise UsageError(f"--tolerance {item!r}: {value!r} is not a number") from None
+        if not tol >= 0:
+            raise UsageError(f"--tolerance {item!r}: must be >= 0")
+        out[name] = tol
+    return out
+
+
+def load_config_file(path: Path) -> Any:
+    """A ControllerConfig from a JSON or TOML file (bare, or under a "controller" key)."""
+    from uuvlab.onboard import ConfigError, ControllerConfig
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise UsageError(f"--config {path}: cannot read: {err.strerror or err}") from err
+    try:
+        data = tomllib.loads(text) if path.suffix.lower() == ".toml" else json.loads(text)
+    except (ValueError, tomllib.TOMLDecodeError) as err:
+        raise UsageError(f"--config {path}: not valid {'TOML' if path.suffix.lower() == '.toml' else 'JSON'}: {err}") from err
+    if isinstance(data, dict) and "controller" in data:
+        data = data["controller"]
+    try:
+        return ControllerConfig.from_dict(data)
+    except ConfigError as err:
+        raise UsageError(f"--config {path}: {err}") from err
+
+
+def write_json_atomically(path: Path, data: Any) -> None:
+    """Write JSON to a temp file beside ``path`` and rename it into place."""
+    path = path.resolve()
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(data, f, indent=2, default=str)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def print_result(result: Any, out: TextIO, order_asked: str = "auto") -> None:
+    """The verdict and the per-signal table, for a terminal."""
+    out.write(f"{result.log_path}\n")
+    out.write(f"verdict: {result.verdict}\n")
+    if result.order == "links":
+        out.write(f"order: recorded causal links ({result.links_used} compass readings placed by their links; "
+                  f"log-time order would differ for {result.order_differences})\n")
+    else:
+        why = "as asked" if order_asked == "log" else "the log records no causal links"
+        out.write(f"order: log time ({why})\n")
+    out.write(f"config: {result.config_source}; {result.events} input events\n")
+    for table, (rec_only, new_only) in result.unmatched.items():
+        if rec_only or new_only:
+            out.write(f"unmatched {table}: {rec_only} recorded only, {new_only} re-run only\n")
+    if result.verdict == "NOTHING_TO_COMPARE":
+        out.write("the log records no plans, controls or thrust commands: outputs re-run, nothing compared\n")
+        return
+    out.write(f"\n{'signal':<30} {'matched':>8} {'identical':>9} {'max |diff|':>12} {'rms diff':>11}  first divergence\n")
+    for s in result.signals:
+        d = s.first_divergence
+        where = "-" if d is None else f"t={d.t_s:.3f} s: {d.recorded!r} -> {d.rerun!r}"
+        out.write(f"{s.name:<30} {s.matched:>8} {s.identical:>9} {s.max_abs_diff:>12.4g} {s.rms_diff:>11.4g}  {where}\n")
+    d = result.first_divergence
+    if d is not None:
+        out.write(f"\nfirst divergence: {d.table}.{d.signal} at t={d.t_s:.6f} s (stamp {d.stamp_ns}); "
+                  f"recorded {d.recorded!r}, re-run {d.rerun!r}; input: {d.input}\n")
+
+
+def run(args: argparse.Namespace, out: Optional[TextIO] = None) -> int:
+    """Handler of ``uuvlab replay``."""
+    from uuvlab.logs import open_log
+    from uuvlab.replay import replay
+
+    out = out or sys.stdout
+    overrides = parse_overrides(args.overrides)
+    tolerances = parse_tolerances(args.tolerance)
+    config = load_config_file(args.config) if args.config else None
+    log = open_log(args.log, topic_map=args.topic_map)
+    result = replay(log, config=config, overrides=overrides or None, order=args.order, tolerances=tolerances)
+    print_result(result, out, args.order)
+    if args.json:
+        write_json_atomically(args.json, result.to_dict())
+    return 1 if result.verdict == "DIVERGED" else 0
