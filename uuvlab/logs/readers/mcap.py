@@ -1,24 +1,27 @@
-"""MCAP files (ros1 and ros2 profiles; also rosbag2's mcap storage), read as a stream.
+"""MCAP files (ros1 and ros2 profiles; also rosbag2's mcap storage), read in file order.
 
-Records are read in file order with ``mcap.stream_reader.StreamReader``, so a
-file without summary or index still reads, and a truncated file yields the
-messages before the damage (the summary's Statistics, when they arrive, say
-how many messages each channel should hold).
+The records are walked front to back (the summary only tells the channels
+up front and, in its Statistics, how many messages each should hold), so a
+file without summary or index still reads, and a truncated or damaged file
+yields the messages before the damage. Chunk CRCs are checked.
 """
 
 from __future__ import annotations
 
 import struct
+import zlib
 from pathlib import Path
-from typing import BinaryIO, Dict, Iterator, Optional
+from typing import BinaryIO, Dict, Iterator, Optional, Tuple
+
+import lz4.frame
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Header, Message, Schema, Statistics
+from mcap.records import Channel, Header, Schema
 from mcap.reader import SeekingReader
 from mcap.stream_reader import CRCValidationError, StreamReader
 from rosbags.typesys.msg import normalize_msgtype
 
-from ..errors import LogFormatError
+from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
 from .base import Connection, RawLog, RawMessageTuple, salvage
 
@@ -27,12 +30,9 @@ _SCHEMA_FORMATS = {"ros1msg": "msg", "ros2msg": "msg", "ros2idl": "idl"}
 # What the mcap package (and the zstd/lz4 codecs under it) raise on damaged input.
 _DAMAGE = (McapError, CRCValidationError, struct.error, EOFError, ValueError, KeyError, IndexError,
            UnicodeDecodeError, OSError, RuntimeError, MemoryError, OverflowError, AssertionError)
-try:  # zstandard's error type is not an OSError/ValueError
-    import zstandard
+import zstandard
 
-    _DAMAGE = _DAMAGE + (zstandard.ZstdError,)
-except ImportError:  # pragma: no cover
-    pass
+_DAMAGE = _DAMAGE + (zstandard.ZstdError,)
 
 
 def _connection(channel: Channel, schemas: Dict[int, Schema]) -> Connection:
@@ -61,35 +61,161 @@ def open_mcap(path: Path, fmt: Optional[str] = None, *, source: Optional[Path] =
     _prescan(f, raw)
 
     def iterate() -> Iterator[RawMessageTuple]:
-        schemas: Dict[int, Schema] = {}
-        conns = raw.connections
-        read = 0
         f.seek(0)
-        reader = StreamReader(f, validate_crcs=True, record_size_limit=1 << 30)
-        try:
-            for rec in reader.records:
-                if isinstance(rec, Message):
-                    if rec.log_time > _MAX_NS:
-                        raise ValueError(f"message log time {rec.log_time} ns is past year 2262 (not int64)")
-                    read += 1
-                    yield rec.channel_id, rec.log_time, rec.data
-                elif isinstance(rec, Channel):
-                    if rec.id not in conns:
-                        conns[rec.id] = _connection(rec, schemas)
-                elif isinstance(rec, Schema):
-                    schemas.setdefault(rec.id, rec)
-                elif isinstance(rec, Statistics):
-                    promised: Dict[str, int] = {}
-                    for cid, n in rec.channel_message_counts.items():
-                        c = conns.get(cid)
-                        if c is not None:
-                            promised[c.topic] = promised.get(c.topic, 0) + n
-                    raw.promised.update(promised)
-        except _DAMAGE as err:
-            salvage(shown, raw.issues, read, err, f"at byte {f.tell()}")
+        data = f.read()
+        yield from _walk(memoryview(data), raw, shown)
 
     raw.iterate = iterate
     return raw
+
+
+_OP_HEADER, _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06
+_OP_STATISTICS = 0x0B
+_REC = struct.Struct("<BQ")
+_MSG = struct.Struct("<HIQQ")
+_CHUNK_HEAD = struct.Struct("<QQQI")
+_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+_MAGIC = b"\x89MCAP0\r\n"
+
+
+class _Cut(Exception):
+    """Internal: a record runs past the end of its buffer or is malformed."""
+
+
+def _string(buf: memoryview, pos: int) -> Tuple[str, int]:
+    (n,) = _U32.unpack_from(buf, pos)
+    end = pos + 4 + n
+    if end > len(buf):
+        raise _Cut("string past the end of its record")
+    return bytes(buf[pos + 4:end]).decode("utf-8"), end
+
+
+def _decompress(kind: str, body: bytes, size: int) -> bytes:
+    if kind == "":
+        return body
+    if kind == "zstd":
+        return zstandard.ZstdDecompressor().decompress(body, max_output_size=size)
+    if kind == "lz4":
+        return lz4.frame.decompress(body)
+    raise _Cut(f"chunk compression {kind!r} is not supported")
+
+
+def _walk(buf: memoryview, raw: RawLog, shown: Path, issues: Optional[list] = None,
+          emit: bool = True) -> Iterator[RawMessageTuple]:
+    """The messages of an MCAP file in file order, chunks opened in place.
+
+    A direct walk over the records (the mcap package's StreamReader builds an
+    object per record, several times slower); every record is skipped by its
+    declared length, so unknown and padded records read as the spec asks.
+    """
+    conns = raw.connections
+    schemas: Dict[int, Tuple[str, str, bytes]] = {}
+    read = 0
+    pos = len(_MAGIC)
+    end = len(buf)
+    where = "at the start"
+    try:
+        if bytes(buf[:8]) != _MAGIC:
+            raise _Cut("bad magic")
+        while True:
+            where = f"at byte {pos}"
+            if pos + 9 > end:
+                raise _Cut("file ends before its footer")
+            op, length = _REC.unpack_from(buf, pos)
+            body = pos + 9
+            nxt = body + length
+            if nxt > end:
+                raise _Cut("record runs past the end of the file")
+            if op == _OP_MESSAGE:
+                cid, _seq, log_time, _pub = _MSG.unpack_from(buf, body)
+                if log_time > _MAX_NS:
+                    raise _Cut(f"message log time {log_time} ns is not an int64")
+                read += 1
+                if emit:
+                    yield cid, log_time, bytes(buf[body + 22:nxt])
+            elif op == _OP_CHUNK:
+                _st, _et, size, crc = _CHUNK_HEAD.unpack_from(buf, body)
+                kind, p = _string(buf, body + 28)
+                (rlen,) = _U64.unpack_from(buf, p)
+                if p + 8 + rlen > nxt:
+                    raise _Cut("chunk records run past the chunk")
+                inner = _decompress(kind, bytes(buf[p + 8:p + 8 + rlen]), size)
+                if len(inner) != size:
+                    raise _Cut("chunk size differs from its header")
+                if crc and zlib.crc32(inner) != crc:
+                    raise _Cut("chunk CRC mismatch")
+                ib = memoryview(inner)
+                ipos, iend = 0, len(ib)
+                while ipos < iend:
+                    if ipos + 9 > iend:
+                        raise _Cut("record cut inside a chunk")
+                    iop, ilen = _REC.unpack_from(ib, ipos)
+                    ibody = ipos + 9
+                    inxt = ibody + ilen
+                    if inxt > iend:
+                        raise _Cut("record runs past its chunk")
+                    if iop == _OP_MESSAGE:
+                        cid, _seq, log_time, _pub = _MSG.unpack_from(ib, ibody)
+                        if log_time > _MAX_NS:
+                            raise _Cut(f"message log time {log_time} ns is not an int64")
+                        read += 1
+                        if emit:
+                            yield cid, log_time, bytes(ib[ibody + 22:inxt])
+                    elif iop == _OP_CHANNEL:
+                        _channel(ib, ibody, conns, schemas)
+                    elif iop == _OP_SCHEMA:
+                        _schema(ib, ibody, schemas)
+                    ipos = inxt
+            elif op == _OP_CHANNEL:
+                _channel(buf, body, conns, schemas)
+            elif op == _OP_SCHEMA:
+                _schema(buf, body, schemas)
+            elif op == _OP_STATISTICS:
+                _statistics(buf, body, raw)
+            elif op == _OP_FOOTER:
+                if bytes(buf[nxt:nxt + 8]) != _MAGIC:
+                    raise _Cut("no closing magic after the footer")
+                return
+            pos = nxt
+    except (_Cut, struct.error, UnicodeDecodeError, zstandard.ZstdError, RuntimeError, ValueError) as err:
+        # lz4 raises RuntimeError on damaged frames
+        salvage(shown, raw.issues if issues is None else issues, read, err, where)
+
+
+def _schema(buf: memoryview, pos: int, schemas: Dict[int, Tuple[str, str, bytes]]) -> None:
+    (sid,) = _U16.unpack_from(buf, pos)
+    name, p = _string(buf, pos + 2)
+    enc, p = _string(buf, p)
+    (n,) = _U32.unpack_from(buf, p)
+    schemas.setdefault(sid, (name, enc, bytes(buf[p + 4:p + 4 + n])))
+
+
+def _channel(buf: memoryview, pos: int, conns: Dict[int, Connection], schemas: Dict[int, Tuple[str, str, bytes]]) -> None:
+    cid, sid = struct.unpack_from("<HH", buf, pos)
+    if cid in conns:
+        return
+    topic, p = _string(buf, pos + 4)
+    enc, p = _string(buf, p)
+    name, senc, sdata = schemas.get(sid, ("", "", b""))
+    fmt = _SCHEMA_FORMATS.get(senc, "")
+    conns[cid] = Connection(cid, topic, normalize_msgtype(name) if name else "",
+                            sdata.decode("utf-8", "replace") if fmt else "", fmt, enc)
+
+
+def _statistics(buf: memoryview, pos: int, raw: RawLog) -> None:
+    # message_count u64, schema_count u16, channel_count u32, attachment_count u32,
+    # metadata_count u32, chunk_count u32, start u64, end u64, then map<u16, u64>
+    p = pos + 8 + 2 + 4 + 4 + 4 + 4 + 8 + 8
+    (n,) = _U32.unpack_from(buf, p)
+    p += 4
+    promised: Dict[str, int] = {}
+    for _ in range(n // 10):
+        cid, count = struct.unpack_from("<HQ", buf, p)
+        p += 10
+        c = raw.connections.get(cid)
+        if c is not None:
+            promised[c.topic] = promised.get(c.topic, 0) + count
+    raw.promised.update(promised)
 
 
 def _prescan(f: BinaryIO, raw: RawLog) -> None:
@@ -107,14 +233,12 @@ def _prescan(f: BinaryIO, raw: RawLog) -> None:
     if summary is not None and summary.channels:
         schemas, channels = dict(summary.schemas), dict(summary.channels)
     else:
+        # no summary: one quick pass over the records for the Channel records
         f.seek(0)
         try:
-            for rec in StreamReader(f, record_size_limit=1 << 30).records:
-                if isinstance(rec, Schema):
-                    schemas.setdefault(rec.id, rec)
-                elif isinstance(rec, Channel):
-                    channels.setdefault(rec.id, rec)
-        except _DAMAGE:
+            for _ in _walk(memoryview(f.read()), raw, raw.path, issues=[], emit=False):
+                pass
+        except LogCorruptError:
             pass  # the message pass reports the damage
     for cid, ch in channels.items():
         raw.connections.setdefault(cid, _connection(ch, schemas))
