@@ -48,6 +48,9 @@ def test_find_runs_and_plan(campaign_dir: Path):
     assert set(tasks) == {"I", "II", "broken.bag", "calm/pool-calm", "case3"}
     assert tasks["I"].campaign == "pool-week" and tasks["I"].expected == "pass" and tasks["I"].target_deg == 15.0
     assert len(plan_campaign([str(campaign_dir / "case*")])) == 3
+    # A recursive glob; the mcap file inside the case3 bag folder stands for the bag.
+    deep = find_runs([str(campaign_dir / "**" / "*.mcap")])
+    assert sorted(p.name for _, p in deep) == ["case2.mcap", "case3"]
     with pytest.raises(SettingsError, match="no such file"):
         find_runs([str(campaign_dir / "nothing-*.bag")])
 
@@ -242,3 +245,22 @@ def test_score_with_replay_records_the_rerun(tmp_path: Path, campaign_dir: Path)
     assert rows[1]["rerun_alpha3_initial_deg"] > rows[1]["alpha3_initial_deg"]
     bad = run_cli("score", log, "--db", db, "--set", "pid.kp=1", cwd=tmp_path)
     assert bad.returncode == 2 and "--set" in bad.stderr
+
+
+def test_campaign_toml_window_and_thresholds_and_command_line_override(tmp_path: Path, campaign_dir: Path):
+    from uuvlab.metrics import Thresholds, Window
+
+    folder = tmp_path / "w"
+    (folder / "sub").mkdir(parents=True)
+    (folder / "sub" / "a.bag").write_bytes((campaign_dir / "case1.bag").read_bytes())
+    (folder / "campaign.toml").write_text('name = "wk"\n[window]\nkind = "from"\nstart_s = 20.0\n'
+                                          '[thresholds]\nmax_std_deviation_deg = 0.1\n'
+                                          '[runs."sub/a.bag"]\ncase = "A1"\nexpected = "fail"\n')
+    (task,) = plan_campaign([str(folder)])
+    # The toml in a parent folder applies; its run entry is relative to the toml's folder.
+    assert task.campaign == "wk" and task.case == "A1" and task.expected == "fail"
+    assert task.settings.window == Window.from_time(20.0)
+    assert task.settings.thresholds == Thresholds(max_std_deviation_deg=0.1)
+    (over,) = plan_campaign([str(folder)], "other", window=Window.whole())
+    assert over.campaign == "other" and over.settings.window == Window.whole()
+    assert over.config_hash != task.config_hash

@@ -141,12 +141,14 @@ def find_runs(paths: Sequence[str]) -> List[Tuple[Path, Path]]:
     found: List[Tuple[Path, Path]] = []
     seen = set()
     for text in paths:
-        matches = sorted(glob.glob(text)) if glob.has_magic(text) else [text]
+        matches = sorted(glob.glob(text, recursive=True)) if glob.has_magic(text) else [text]
         matches = [m for m in matches if os.path.exists(m)]
         if not matches:
             raise SettingsError(text, "no such file or folder")
         for m in matches:
             p = Path(m)
+            if p.is_file() and _is_ros2_dir(p.parent):
+                p = p.parent  # a storage file of a ROS 2 bag: the bag is the run
             if p.is_dir() and not _is_ros2_dir(p):
                 logs = list(_walk(p))
                 if not logs:
