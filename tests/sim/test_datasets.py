@@ -88,3 +88,19 @@ def test_rosbags_anyreader_decodes_every_message_of_every_dataset() -> None:
                 count += 1
             assert count == reader.message_count > 1000, ds.filename
         assert "/uuvlab/config" in run_topics and "/sim/ground_truth" in run_topics, ds.filename
+
+
+def test_campaign_files_name_every_run_and_the_expected_verdicts_hold() -> None:
+    import tomllib
+
+    from uuvlab.metrics import Window, score_run
+    from uuvlab.sim.datasets import CAMPAIGN_WINDOW_FROM_S
+
+    for folder, start in CAMPAIGN_WINDOW_FROM_S.items():
+        toml = tomllib.loads((ROOT / folder / "campaign.toml").read_text())
+        runs = [d for d in DATASETS if d.folder == folder]
+        assert sorted(toml["runs"]) == sorted(d.filename for d in runs)
+        window = Window.from_time(start) if start is not None else Window.arrival()
+        for ds in runs:
+            score = score_run(open_log(ROOT / folder / ds.filename, cache=False), window=window)
+            assert score.passed == (toml["runs"][ds.filename]["expected"] == "pass"), ds.filename
