@@ -148,3 +148,15 @@ def test_guess_keeps_contract_topics_and_reports_wrong_types():
     assert [s.topic for s in m.for_signal("heading")] == ["/compass/heading"]
     assert not m.for_signal("plan")
     assert any("/heading/plan has type std_msgs/String" in g for g in m.guessed)
+
+
+def test_the_readme_example_map_is_valid():
+    import re
+
+    from tests.logs.paths import REPO
+
+    text = (REPO / "README.md").read_text().split("### Topic maps", 1)[1]
+    toml = re.search(r"```toml\n(.*?)```", text, re.S).group(1)
+    m = parse_map(toml)
+    assert {s.signal for s in m.sources} == {"heading", "target", "ranges", "plan", "control", "thrusters", "config"}
+    assert parse_map(m.to_toml()).sources == m.sources
