@@ -58,7 +58,7 @@ def test_regeneration_replaces_and_decodes_to_the_same_content(tmp_path: Path) -
         assert again.keys() == first[d.filename].keys()
         for name, table in again.items():
             assert table.equals(first[d.filename][name]), (d.filename, name)
-    assert sorted(p.name for p in (tmp_path / "x").iterdir()) == ["a.bag", "b"]  # no staging left behind
+    assert sorted(p.name for p in (tmp_path / "x").iterdir()) == ["a.bag", "b", "campaign.toml"]  # no staging left
 
 
 def test_replay_engine_reruns_the_datasets_exactly_and_jitter_needs_the_links() -> None:
