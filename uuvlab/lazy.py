@@ -1,0 +1,24 @@
+"""Lazy package exports (PEP 562), so that importing a package's CLI registrar
+or a light submodule does not import pandas and friends."""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any, Callable, Dict, Mapping
+
+
+def lazy_exports(package: str, names: Mapping[str, str], namespace: Dict[str, Any]) -> Callable[[str], Any]:
+    """A module ``__getattr__`` importing ``name`` from ``package.<names[name]>`` on first use.
+
+    Use as ``__getattr__ = lazy_exports(__name__, {"replay": "api"}, globals())``.
+    """
+
+    def __getattr__(name: str) -> Any:
+        module = names.get(name)
+        if module is None:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        value = getattr(importlib.import_module(f"{package}.{module}"), name)
+        namespace[name] = value
+        return value
+
+    return __getattr__
