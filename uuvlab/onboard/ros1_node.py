@@ -1,0 +1,262 @@
+"""The heading node: ``HeadingController`` as a rospy node (DESIGN 3.4 and 4).
+
+This is the thin ROS 1 adapter the vehicle runs. It subscribes to the four
+probe topics, the compass and the target, hands every message to one
+``HeadingController`` under one lock (one event at a time, in the order the
+node consumes them), and publishes each plan, control and thrust command with
+the causal-link stamps the controller puts in them, so a log recorded live
+replays bit for bit. ``/uuvlab/config`` is published latched at start.
+
+It imports nothing but the standard library, rospy/genpy and uuvlab.onboard,
+and runs with Debian's system Python (``python3-rospy``): the uuv_msgs types
+are generated at run time from ``uuvlab/onboard/msg`` with genpy's dynamic
+generation, so no catkin build is needed.
+
+Run it on a vehicle (the master must be up)::
+
+    python3 -m uuvlab.onboard.ros1_node --config heading.json \
+        /compass/heading:=/mavros/compass_hdg   # ROS remapping renames any topic
+
+Configuration: ``--config FILE`` (JSON, or TOML on Python >= 3.11; the
+settings bare or under a ``"controller"`` key), else the private ROS
+parameter ``~config`` (a dict, same layout) or ``~config_file``, else the
+paper's defaults. A malformed config stops the node before it connects, with
+one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import threading
+from typing import Any, Dict, List, Optional, Sequence
+
+from uuvlab.onboard import PROBES, ConfigError, ControllerConfig, HeadingController, UuvlabError, __version__
+
+NODE_NAME = "uuvlab_heading"
+
+#: The default topic contract (DESIGN 4); rename with ROS remapping (``old:=new``).
+SONAR_TOPICS: Dict[str, str] = {probe: "/sonar/" + probe for probe in PROBES}
+COMPASS_TOPIC = "/compass/heading"
+TARGET_TOPIC = "/heading/target"
+PLAN_TOPIC = "/heading/plan"
+CONTROL_TOPIC = "/heading/control"
+THRUSTER_TOPIC = "/thrusters/command"
+CONFIG_TOPIC = "/uuvlab/config"
+
+MSG_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "msg")
+_NS = 1_000_000_000
+_SEPARATOR = "\n" + "=" * 80 + "\n"
+
+
+class NodeConfigError(UuvlabError):
+    """The node's configuration cannot be used (file unreadable, not JSON/TOML, bad keys)."""
+
+    def __init__(self, source: str, problem: str) -> None:
+        self.source = source
+        self.problem = problem
+        super().__init__(f"config {source}: {problem}")
+
+
+def config_from_data(data: Any, source: str) -> ControllerConfig:
+    """A ControllerConfig from parsed settings, bare or under a ``"controller"`` key."""
+    if isinstance(data, dict) and "controller" in data:
+        data = data["controller"]
+    try:
+        return ControllerConfig.from_dict(data)
+    except ConfigError as err:
+        raise NodeConfigError(source, str(err)) from err
+
+
+def load_config(path: str) -> ControllerConfig:
+    """Read a controller config file (``.toml`` as TOML, anything else as JSON)."""
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except OSError as err:
+        raise NodeConfigError(path, f"cannot read it ({err.strerror or err})") from err
+    if path.endswith(".toml"):
+        try:
+            import tomllib
+        except ImportError as err:  # Python < 3.11 on an old vehicle computer
+            raise NodeConfigError(path, "TOML needs Python >= 3.11; use a JSON file") from err
+        try:
+            data = tomllib.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+            raise NodeConfigError(path, f"not valid TOML ({err})") from err
+    else:
+        try:
+            data = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError) as err:
+            raise NodeConfigError(path, f"not valid JSON ({err})") from err
+    return config_from_data(data, path)
+
+
+def message_classes(msg_dir: str = MSG_DIR) -> Dict[str, Any]:
+    """Generate the uuv_msgs classes from the package's .msg files (genpy, no catkin).
+
+    Returns ``{"Heading": cls, "HeadingPlan": cls, ...}``. Each definition is
+    handed to genpy with its dependency (std_msgs/Header) appended, as
+    ``gendeps --cat`` would, so the md5sums are the ones catkin would compute.
+    """
+    import genpy.dynamic
+    from std_msgs.msg import Header
+
+    header_dep = _SEPARATOR + "MSG: std_msgs/Header\n" + Header._full_text
+    classes: Dict[str, Any] = {}
+    for name in sorted(os.listdir(msg_dir)):
+        if not name.endswith(".msg"):
+            continue
+        base = name[:-4]
+        with open(os.path.join(msg_dir, name), encoding="utf-8") as fh:
+            text = fh.read()
+        full = text + (header_dep if "Header header" in text else "")
+        classes[base] = genpy.dynamic.generate_dynamic("uuv_msgs/" + base, full)["uuv_msgs/" + base]
+    return classes
+
+
+def _stamp_ns(header: Any) -> int:
+    return int(header.stamp.secs) * _NS + int(header.stamp.nsecs)
+
+
+class HeadingNode:
+    """The subscriptions, the one controller behind one lock, and the publishers."""
+
+    def __init__(self, config: ControllerConfig, msgs: Dict[str, Any], queue_size: int = 1000) -> None:
+        import rospy
+        from sensor_msgs.msg import Range
+        from std_msgs.msg import String
+
+        self._rospy = rospy
+        self._msgs = msgs
+        self.config = config
+        self._ctl = HeadingController(config)
+        self._lock = threading.Lock()
+        self.consumed = 0
+        # Large queues: a dropped output would be missing from the log and break replay.
+        self._pub_plan = rospy.Publisher(PLAN_TOPIC, msgs["HeadingPlan"], queue_size=queue_size)
+        self._pub_control = rospy.Publisher(CONTROL_TOPIC, msgs["YawControl"], queue_size=queue_size)
+        self._pub_thrust = rospy.Publisher(THRUSTER_TOPIC, msgs["ThrusterCommand"], queue_size=queue_size)
+        self._pub_config = rospy.Publisher(CONFIG_TOPIC, String, queue_size=1, latch=True)
+        self._pub_config.publish(String(data=json.dumps(
+            {"software_version": __version__, "controller": config.to_dict(), "node": NODE_NAME},
+            sort_keys=True)))
+        self._subs: List[Any] = [
+            rospy.Subscriber(SONAR_TOPICS[p], Range, self._on_range, callback_args=p, queue_size=queue_size)
+            for p in PROBES]
+        self._subs.append(rospy.Subscriber(COMPASS_TOPIC, msgs["Heading"], self._on_heading, queue_size=queue_size))
+        self._subs.append(rospy.Subscriber(TARGET_TOPIC, msgs["Heading"], self._on_target, queue_size=queue_size))
+
+    def _time(self, ns: int) -> Any:
+        return self._rospy.Time(ns // _NS, ns % _NS)
+
+    def _on_target(self, msg: Any) -> None:
+        with self._lock:
+            self.consumed += 1
+            self._ctl.on_target(_stamp_ns(msg.header), msg.heading_deg)
+
+    def _on_range(self, msg: Any, probe: str) -> None:
+        with self._lock:
+            self.consumed += 1
+            plan = self._ctl.on_range(_stamp_ns(msg.header), probe, msg.range, msg.min_range, msg.max_range)
+            if plan is None:
+                return
+            out = self._msgs["HeadingPlan"]()
+            out.header.stamp = self._time(plan.stamp_ns)
+            out.heading_stamp_ns = plan.heading_stamp_ns
+            out.range_stamps_ns = list(plan.range_stamps_ns)
+            out.ranges_m = list(plan.ranges_m)
+            out.alpha1_deg = plan.alpha1_deg
+            out.alpha2_deg = plan.alpha2_deg
+            out.alpha3_deg = plan.alpha3_deg
+            out.desired_heading_deg = plan.desired_heading_deg
+            out.target_heading_deg = plan.target_heading_deg
+            out.lateral_offset_m = plan.lateral_offset_m
+            out.status = plan.status
+            # Published under the lock, so outputs leave in the order they were made.
+            self._pub_plan.publish(out)
+
+    def _on_heading(self, msg: Any) -> None:
+        with self._lock:
+            self.consumed += 1
+            result = self._ctl.on_heading(_stamp_ns(msg.header), msg.heading_deg)
+            if result is None:
+                return  # a non-finite heading: nothing new to command, and nothing stale repeated
+            control, cmd = result
+            c = self._msgs["YawControl"]()
+            c.header.stamp = self._time(control.stamp_ns)
+            c.plan_stamp_ns = control.plan_stamp_ns
+            c.desired_heading_deg = control.desired_heading_deg
+            c.error_deg = control.error_deg
+            c.yaw_moment_nm = control.yaw_moment_nm
+            c.surge_force_n = control.surge_force_n
+            c.sway_force_n = control.sway_force_n
+            c.p_term = control.p_term
+            c.i_term = control.i_term
+            c.d_term = control.d_term
+            t = self._msgs["ThrusterCommand"]()
+            t.header.stamp = self._time(control.stamp_ns)
+            t.thrust_n = list(cmd.thrust_n)
+            t.scale = cmd.scale
+            t.saturated = cmd.saturated
+            t.yaw_saturated = cmd.yaw_saturated
+            self._pub_control.publish(c)
+            self._pub_thrust.publish(t)
+
+
+def _parse(argv: Sequence[str]) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="uuvlab-heading-node",
+                                description="uuvlab's heading planner, PID and thrust allocator as a ROS 1 node. "
+                                            "Rename topics with ROS remapping (old:=new).")
+    p.add_argument("--config", help="controller config, JSON or TOML (default: ~config / ~config_file params, "
+                                    "else the paper's defaults)")
+    p.add_argument("--check-config", action="store_true",
+                   help="only load and validate the config, print it as JSON and exit (no master needed)")
+    p.add_argument("--version", action="version", version=__version__)
+    return p.parse_args(list(argv))
+
+
+def _fail(problem: str) -> int:
+    print(f"uuvlab-heading-node: error: {problem}", file=sys.stderr)
+    return 2
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of ``uuvlab-heading-node`` / ``python3 -m uuvlab.onboard.ros1_node``."""
+    raw = list(sys.argv if argv is None else [sys.argv[0], *argv])
+    try:
+        import rospy
+    except ImportError as err:
+        return _fail(f"rospy is not importable ({err}); run with the system Python that has python3-rospy")
+    args = _parse(rospy.myargv(raw)[1:])
+    config: Optional[ControllerConfig] = None
+    try:
+        if args.config:
+            # Before connecting: a bad file must not leave a half-started node behind.
+            config = load_config(args.config)
+        if args.check_config:
+            print(json.dumps((config or ControllerConfig()).to_dict(), sort_keys=True))
+            return 0
+        msgs = message_classes()
+        rospy.init_node(NODE_NAME, argv=raw)
+        if config is None:
+            if rospy.has_param("~config"):
+                config = config_from_data(rospy.get_param("~config"), "parameter ~config")
+            elif rospy.has_param("~config_file"):
+                config = load_config(str(rospy.get_param("~config_file")))
+            else:
+                config = ControllerConfig()
+        node = HeadingNode(config, msgs)
+    except UuvlabError as err:
+        return _fail(str(err))
+    rospy.loginfo("uuvlab heading node %s up (rule %s, kp %g ki %g kd %g)", __version__, config.planner.rule,
+                  config.pid.kp, config.pid.ki, config.pid.kd)
+    rospy.spin()
+    rospy.loginfo("uuvlab heading node down after %d messages", node.consumed)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
