@@ -11,6 +11,7 @@ import sys
 from typing import Callable, Dict, List, Optional
 
 from uuvlab.errors import UuvlabError
+from uuvlab.live.cli import register as _add_live_test
 from uuvlab.logs.inspect import add_inspect as _add_inspect
 from uuvlab.metrics.cli import register as _add_metrics
 from uuvlab.replay.cli import register as _add_replay
@@ -33,7 +34,7 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
 
 
 # Each entry adds one verb; modules are imported only when their verb runs.
-REGISTRARS: List[Callable[[argparse._SubParsersAction], None]] = [_add_demo, _add_metrics, _add_inspect, _add_simulate, _add_replay]
+REGISTRARS: List[Callable[[argparse._SubParsersAction], None]] = [_add_demo, _add_metrics, _add_inspect, _add_simulate, _add_replay, _add_live_test]
 
 
 def build_parser() -> argparse.ArgumentParser:
