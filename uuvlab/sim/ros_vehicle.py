@@ -44,7 +44,7 @@ from uuvlab.logs.contract import (COMPASS_TOPIC, GROUND_TRUTH_TOPIC, PLAN_TOPIC,
 from uuvlab.onboard import PROBES, SonarFrameAssembler, ThrusterCommand, UuvlabError, wrap360, wrench
 
 from .errors import ScenarioError
-from .runner import _APPLY, _COMPASS, _PROBE, _TARGET, _Loop, _ns
+from .runner import _APPLY, _COMPASS, _CONSUME, _PROBE, _TARGET, _Loop, _ns
 from .scenarios import Scenario, get_scenario
 
 NODE_NAME = "uuvlab_vehicle"
@@ -194,6 +194,7 @@ class RosVehicle(_Loop):
         self.reply_timeout_s = reply_timeout_s
         self.compass_silence = compass_silence
         self.apply_delay_ns = _ns(sc.transport_latency_s + sc.compute_latency_s)
+        self.consume_delay_ns = _ns(sc.transport_latency_s)
         self.last_command_ns: Optional[int] = None
         self.zeroed_at_ns: List[int] = []
         self.missed = 0
@@ -218,6 +219,9 @@ class RosVehicle(_Loop):
         if topic == COMPASS_TOPIC and self._silent(t_ns):
             return  # the reading was drawn (noise streams stay aligned) but never sent
         self.io.publish(topic, msg)
+        # The runner cuts its RK4 steps where the node consumes a message; cut at the same
+        # instants (a no-op event), so the same commands give the same path to the last bit.
+        self.push(t_ns + self.consume_delay_ns, _CONSUME, None)
         if topic != COMPASS_TOPIC:
             frame = self.frames.add(msg.stamp_ns, msg.probe, msg.range_m, msg.min_range_m, msg.max_range_m)
             if frame is not None and not self.io.wait_plan(frame.stamp_ns, self.reply_timeout_s):
