@@ -117,17 +117,23 @@ def main() -> int:
               f"in {folder}")
         work = Path(tempfile.mkdtemp(prefix="uuvlab-bench-db-"))
         try:
-            base = bare_read(paths)
-            print(f"baseline: bare read of the {len(paths)} logs, one process: {base:.1f} s "
-                  f"({len(paths) / base:.3f} runs/s)")
+            # The machine is shared: the bare read is measured before and after the scoring
+            # passes, and the scoring cost is compared with their mean.
+            base_before = bare_read(paths)
+            print(f"baseline: bare read of the {len(paths)} logs, one process: {base_before:.1f} s "
+                  f"({len(paths) / base_before:.3f} runs/s)", flush=True)
             walls = {}
             for workers in (1, 2):
                 wall, parts = score(paths, workers, work / f"w{workers}.duckdb")
                 walls[workers] = wall
                 busy = sum(parts.values())
-                print(f"{workers} worker(s): {wall:.1f} s, {len(paths) / wall:.3f} runs/s; worker time: "
-                      f"reading {100 * parts['read_s'] / busy:.1f} %, hashing {100 * parts['hash_s'] / busy:.1f} %, "
-                      f"computing metrics {100 * parts['score_s'] / busy:.1f} %")
+                print(f"{workers} worker(s): {wall:.1f} s wall (cluster start included), {len(paths) / wall:.3f} runs/s; "
+                      f"worker time: reading {100 * parts['read_s'] / busy:.1f} %, hashing "
+                      f"{100 * parts['hash_s'] / busy:.1f} %, computing metrics {100 * parts['score_s'] / busy:.1f} %",
+                      flush=True)
+            base_after = bare_read(paths)
+            base = (base_before + base_after) / 2
+            print(f"baseline again after the scoring passes: {base_after:.1f} s (mean {base:.1f} s)")
             speedup = walls[1] / walls[2]
             cost = walls[1] / base
             print(f"speed-up 1 -> 2 workers: {speedup:.2f}x (target >= 1.7x) "

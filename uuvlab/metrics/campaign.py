@@ -45,8 +45,8 @@ from .score import FIGURE_NAMES, ScoreSettings, Thresholds
 from .windows import Window
 
 #: File suffixes taken as logs when a folder is searched (a folder with a
-#: metadata.yaml is a ROS 2 bag and taken whole).
-LOG_SUFFIXES = (".bag", ".mcap", ".db3")
+#: metadata.yaml is a ROS 2 bag and taken whole; open_log reads zips of logs).
+LOG_SUFFIXES = (".bag", ".mcap", ".db3", ".zip")
 TOML_NAME = "campaign.toml"
 _RUN_META_KEYS = {"case", "target_deg", "expected"}
 _TOML_KEYS = {"name", "window", "thresholds", "runs"}
@@ -166,7 +166,7 @@ def find_runs(paths: Sequence[str]) -> List[Tuple[Path, Path]]:
 
 def _toml_for(log: Path, root: Path, cache: Dict[Path, Optional[CampaignToml]]) -> Optional[CampaignToml]:
     """The nearest campaign.toml from the log's folder up to ``root``."""
-    folder = log.parent if log != root else log.parent
+    folder = log.parent
     root_r = root.resolve()
     while True:
         if folder not in cache:
