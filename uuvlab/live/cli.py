@@ -10,8 +10,17 @@ import argparse
 from pathlib import Path
 
 
+def _terminate(signum: int, frame: object) -> None:
+    # SIGTERM would otherwise end us without stopping the master, recorder and nodes.
+    raise KeyboardInterrupt
+
+
 def _cmd_live_test(args: argparse.Namespace) -> int:
+    import signal
+
     from uuvlab.live.run import live_test
+
+    signal.signal(signal.SIGTERM, _terminate)
 
     run = live_test(args.scenario, args.duration, Path(args.out), seed=args.seed,
                     compass_silence=args.compass_silence, probe_silence=args.probe_silence,
@@ -48,8 +57,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, metavar="BAG", help="the ROS 1 bag to write (name.bag; must not exist)")
     p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     p.add_argument("--compass-silence", metavar="START:END", help="fault: no compass readings over this window (s)")
-    p.add_argument("--probe-silence", metavar="PROBES@START:END",
-                   help="fault: these probes publish nothing over the window, e.g. bow_left,stern_left@20:40")
+    p.add_argument("--probe-silence", metavar="PROBES@START:END", action="append", default=[],
+                   help="fault: these probes publish nothing over the window, e.g. bow_left,stern_left@20:40; repeatable")
     p.add_argument("--command-timeout", type=float, default=0.5, metavar="S",
                    help="the vehicle zeroes thrust after this long without a command (simulated s, default 0.5)")
     p.add_argument("--timeout", type=float, default=300.0, metavar="S", help="wall-time bound of the whole run")

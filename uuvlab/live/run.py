@@ -161,16 +161,29 @@ def _recorder_connected(port: int, node: str, topics: Sequence[str]) -> List[str
     return [t for t in topics if t not in have]
 
 
+def _discard_partial(out: Path, keep_logs: Optional[Path]) -> None:
+    """A failed run's bag is not a result: move it to ``keep_logs`` (if given) or delete it."""
+    for p in (out, Path(str(out) + ".active")):
+        if p.exists():
+            if keep_logs is not None:
+                shutil.move(str(p), str(keep_logs / p.name))
+            else:
+                p.unlink()
+
+
 def live_test(scenario: str, duration_s: float, out: Path, *, seed: Optional[int] = None,
-              compass_silence: Optional[str] = None, probe_silence: Optional[str] = None,
+              compass_silence: Optional[str] = None, probe_silence: Sequence[str] = (),
               command_timeout_s: float = 0.5, config: Optional[Dict[str, Any]] = None,
               timeout_s: float = 300.0, keep_logs: Optional[Path] = None) -> LiveRun:
     """Run ``scenario`` for ``duration_s`` simulated seconds live and leave the bag at ``out``.
 
-    ``config`` (a ControllerConfig dict) replaces the scenario's controller
+    ``compass_silence`` (``"START:END"``) and ``probe_silence``
+    (``["PROBES@START:END", ...]``) are the vehicle's faults (simulated
+    seconds). ``config`` (a ControllerConfig dict) replaces the scenario's controller
     config for the heading node (tests use it to feed a malformed one).
     Raises ``LiveError`` naming the step that failed; every process started
-    is stopped before it returns or raises.
+    is stopped before it returns or raises, and a failed run leaves no bag
+    at ``out`` (with ``keep_logs`` it is moved there, beside the logs).
     """
     from uuvlab.logs.errors import OutputExistsError
     from uuvlab.sim.scenarios import get_scenario
@@ -231,8 +244,8 @@ def live_test(scenario: str, duration_s: float, out: Path, *, seed: Optional[int
                         "--start-timeout", repr(max(1.0, timeout_s))]
         if compass_silence:
             vehicle_argv += ["--compass-silence", compass_silence]
-        if probe_silence:
-            vehicle_argv += ["--probe-silence", probe_silence]
+        for text in probe_silence:
+            vehicle_argv += ["--probe-silence", text]
         procs["vehicle node"] = _Proc("vehicle", vehicle_argv, env, work)
         wait_for("starting the vehicle node",
                  lambda: _call(_master(port), "lookupNode", "/uuvlab_vehicle") is not None, 30.0)
@@ -263,7 +276,10 @@ def live_test(scenario: str, duration_s: float, out: Path, *, seed: Optional[int
                 if name.endswith(".log"):
                     shutil.copy(os.path.join(work, name), keep_logs / name)
         shutil.rmtree(work, ignore_errors=True)
-    if ok and codes.get("recorder") not in (0, -signal.SIGINT):
+        if not ok:
+            _discard_partial(out, keep_logs)
+    if codes.get("recorder") not in (0, -signal.SIGINT):
+        _discard_partial(out, keep_logs)
         raise LiveError(f"the recorder exited with status {codes.get('recorder')}: {failed_tails.get('recorder')}")
     if not out.exists():
         raise LiveError(f"{out}: the recorder left no bag ({failed_tails.get('recorder')})")

@@ -18,7 +18,8 @@ Like the paper's STM32 drive board, it zeroes thrust when no command has
 arrived for ``command_timeout_s`` of simulated time; each change of the
 applied thrust is published on ``/sim/thrust_applied``. Faults for the
 robustness tests: a compass silent over a window, probes silent over a
-window (the scenario's dropout burst).
+window (their readings are drawn, so the noise streams stay the
+runner's, but not sent).
 
 The sensor models, dynamics and random streams are the runner's own
 (``_Loop`` is subclassed, its private loop reused): the same scenario and seed
@@ -65,14 +66,16 @@ def parse_window(text: str, what: str) -> Tuple[float, float]:
     return lo, hi
 
 
-def with_probe_silence(sc: Scenario, probes: Sequence[str], window: Tuple[float, float]) -> Scenario:
-    """The scenario with ``probes`` publishing nothing over ``window`` (the sonar's dropout burst)."""
+def parse_probe_silence(text: str) -> Tuple[Tuple[str, ...], Tuple[float, float]]:
+    """``"bow_left,stern_left@20:35"`` -> (("bow_left", "stern_left"), (20.0, 35.0))."""
+    names, sep, window = text.partition("@")
+    probes = tuple(p.strip() for p in names.split(",") if p.strip())
+    if not sep or not probes:
+        raise ScenarioError(f"--probe-silence {text!r}: expected PROBES@START:END, e.g. bow_left,stern_left@20:35")
     for p in probes:
         if p not in PROBES:
-            raise ScenarioError(f"unknown probe {p!r}; expected one of {', '.join(PROBES)}")
-    sonar = replace(sc.sonar, burst_start_s=window[0], burst_end_s=None if math.isinf(window[1]) else window[1],
-                    burst_probes=tuple(probes))
-    return replace(sc, sonar=sonar)
+            raise ScenarioError(f"--probe-silence {text!r}: unknown probe {p!r}; expected {', '.join(PROBES)}")
+    return probes, parse_window(window, "--probe-silence")
 
 
 class _RosIO:
@@ -187,12 +190,14 @@ class RosVehicle(_Loop):
     """The runner's closed loop with the node replaced by ROS topics (see the module docstring)."""
 
     def __init__(self, sc: Scenario, io: _RosIO, *, command_timeout_s: float = 0.5, reply_timeout_s: float = 2.0,
-                 compass_silence: Optional[Tuple[float, float]] = None) -> None:
+                 compass_silence: Optional[Tuple[float, float]] = None,
+                 probe_silences: Sequence[Tuple[Tuple[str, ...], Tuple[float, float]]] = ()) -> None:
         super().__init__(sc)
         self.io = io
         self.command_timeout_ns = _ns(command_timeout_s)
         self.reply_timeout_s = reply_timeout_s
         self.compass_silence = compass_silence
+        self.probe_silences = tuple(probe_silences)
         self.apply_delay_ns = _ns(sc.transport_latency_s + sc.compute_latency_s)
         self.consume_delay_ns = _ns(sc.transport_latency_s)
         self.last_command_ns: Optional[int] = None
@@ -216,7 +221,7 @@ class RosVehicle(_Loop):
         self.io.publish(TARGET_TOPIC, HeadingReading(self.t0 + t_ns, wrap360(heading_deg)))
 
     def deliver(self, t_ns: int, topic: str, msg: Any) -> None:
-        if topic == COMPASS_TOPIC and self._silent(t_ns):
+        if self._silent(t_ns, topic, msg):
             return  # the reading was drawn (noise streams stay aligned) but never sent
         self.io.publish(topic, msg)
         # The runner cuts its RK4 steps where the node consumes a message; cut at the same
@@ -233,9 +238,12 @@ class RosVehicle(_Loop):
             else:
                 self.push(t_ns + self.apply_delay_ns, _APPLY, cmd)
 
-    def _silent(self, t_ns: int) -> bool:
-        w = self.compass_silence
-        return w is not None and w[0] <= t_ns / _NS < w[1]
+    def _silent(self, t_ns: int, topic: str, msg: Any) -> bool:
+        t_s = t_ns / _NS
+        if topic == COMPASS_TOPIC:
+            w = self.compass_silence
+            return w is not None and w[0] <= t_s < w[1]
+        return any(msg.probe in probes and lo <= t_s < hi for probes, (lo, hi) in self.probe_silences)
 
     # --- the loop -------------------------------------------------------------------
 
@@ -295,6 +303,7 @@ class RosVehicle(_Loop):
             "thrust_zeroed_s": [z / _NS for z in self.zeroed_at_ns],
             "command_timeout_s": self.command_timeout_ns / _NS,
             "compass_silence_s": None if self.compass_silence is None else list(self.compass_silence),
+            "probe_silences": [[list(p), list(w)] for p, w in self.probe_silences],
         }
 
 
@@ -317,8 +326,9 @@ def _parse(argv: Sequence[str]) -> argparse.Namespace:
     p.add_argument("--reply-timeout", type=float, default=2.0,
                    help="wall seconds to wait for the command answering each compass reading (default 2)")
     p.add_argument("--compass-silence", metavar="START:END", help="no compass readings over this window (s)")
-    p.add_argument("--probe-silence", metavar="PROBES@START:END",
-                   help="these probes (comma-separated) publish nothing over the window, e.g. bow_left,stern_left@20:40")
+    p.add_argument("--probe-silence", metavar="PROBES@START:END", action="append", default=[],
+                   help="these probes (comma-separated) publish nothing over the window, e.g. bow_left,stern_left@20:40;"
+                        " repeatable")
     p.add_argument("--subscribers", type=int, default=1,
                    help="wait until every sensor topic has this many subscribers (default 1)")
     p.add_argument("--wait-param", help="then wait until this ROS parameter is true (set by uuvlab live-test)")
@@ -327,19 +337,16 @@ def _parse(argv: Sequence[str]) -> argparse.Namespace:
     return p.parse_args(list(argv))
 
 
-def build_scenario(args: argparse.Namespace) -> Tuple[Scenario, Optional[Tuple[float, float]]]:
-    """The scenario with the command line's options and faults; ScenarioError when any is wrong."""
+def build_scenario(args: argparse.Namespace) -> Tuple[Scenario, Dict[str, Any]]:
+    """The scenario with the command line's options, and the faults; ScenarioError when any is wrong."""
     sc = get_scenario(args.scenario).with_options(seed=args.seed, duration_s=args.duration)
-    if args.probe_silence:
-        probes, sep, window = args.probe_silence.partition("@")
-        if not sep:
-            raise ScenarioError(f"--probe-silence {args.probe_silence!r}: expected PROBES@START:END")
-        sc = with_probe_silence(sc, [p.strip() for p in probes.split(",") if p.strip()],
-                                parse_window(window, "--probe-silence"))
-    compass = parse_window(args.compass_silence, "--compass-silence") if args.compass_silence else None
     if not args.command_timeout > 0:
         raise ScenarioError("--command-timeout must be > 0")
-    return sc, compass
+    faults = {
+        "compass_silence": parse_window(args.compass_silence, "--compass-silence") if args.compass_silence else None,
+        "probe_silences": [parse_probe_silence(text) for text in args.probe_silence],
+    }
+    return sc, faults
 
 
 def _wait_ready(io: _RosIO, args: argparse.Namespace) -> None:
@@ -369,12 +376,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
     args = _parse(rospy.myargv(raw)[1:])
     try:
-        sc, compass = build_scenario(args)
+        sc, faults = build_scenario(args)
         msgs = message_classes()
         rospy.init_node(NODE_NAME, argv=raw, disable_rosout=False)
         io = _RosIO(msgs)
         vehicle = RosVehicle(sc, io, command_timeout_s=args.command_timeout, reply_timeout_s=args.reply_timeout,
-                             compass_silence=compass)
+                             **faults)
         vehicle.start()
         _wait_ready(io, args)
         wall0 = time.monotonic()
