@@ -98,11 +98,36 @@ class Decoders:
             store.get_msgdef(conn.msgtype)  # resolve dependencies now, not mid-loop
         except (TypesysError, KeyError, ValueError, AssertionError) as err:
             return None, f"definition of {conn.msgtype!r} unusable: {type(err).__name__}: {err}"
-        name = conn.msgtype
-        if flavour == "ros1":
-            des = store.deserialize_ros1
-        else:
-            des = store.deserialize_cdr
-        return (lambda data, _d=des, _n=name: _d(data, _n)), ""
+        return _lean(store, conn.msgtype, flavour), ""
+
+
+def _lean(store: Typestore, name: str, flavour: str) -> Deserializer:
+    """The typestore's generated deserializer for one type, bound once.
+
+    Does what ``Typestore.deserialize_cdr`` / ``deserialize_ros1`` do (the
+    same generated functions, the same size checks) without looking the type
+    up again for every message, and without copying the payload.
+    """
+    md = store.get_msgdef(name)
+    cls = md.cls
+    if flavour == "ros1":
+        fn = md.deserialize_ros1
+
+        def ros1(data: bytes) -> object:
+            msg, pos = fn(data, 0, cls, store)
+            if pos != len(data):
+                raise ValueError(f"ROS1 message size mismatch for {name!r}")
+            return msg
+        return ros1
+    le, be = md.deserialize_cdr_le, md.deserialize_cdr_be
+
+    def cdr(data: bytes) -> object:
+        if len(data) < 4 or data[0] != 0 or data[1] > 1:
+            raise ValueError("invalid or unsupported CDR encapsulation")
+        msg, pos = (le if data[1] else be)(memoryview(data)[4:], 0, cls, store)
+        if pos + 4 + 3 < len(data):
+            raise ValueError(f"CDR message size mismatch for {name!r}")
+        return msg
+    return cdr
 
 

@@ -7,6 +7,7 @@ decoded, straight into column lists; each DataFrame is built once at the end.
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import operator
@@ -185,28 +186,39 @@ def _header_ns(msg: Any) -> int:
 # --- the table builders -------------------------------------------------------------
 
 
+_PLAN_FIELDS = ("alpha1_deg", "alpha2_deg", "alpha3_deg", "desired_heading_deg", "target_heading_deg",
+                "lateral_offset_m", "status")
+_THRUST_FIELDS = ("scale", "saturated", "yaw_saturated")
+_FLAT = {sig: tuple(n for n in columns.TABLES[sig] if n not in columns.COMMON) for sig in ("control", "ground_truth")}
+#: the order of the values in one row tuple, per table (after stamp_ns, log_time_ns, file index)
+_LAYOUT = {
+    "ranges": ("probe", "range_m", "min_range_m", "max_range_m"),
+    "heading": ("heading_deg",),
+    "target": ("heading_deg",),
+    "plan": ("heading_stamp_ns", "_range_stamps", "_ranges") + _PLAN_FIELDS,
+    "thrusters": ("_thrust",) + _THRUST_FIELDS,
+    **_FLAT,
+}
+
+
 class _Table:
-    """Column lists of one MissionLog table being filled."""
+    """The rows of one MissionLog table being filled: one tuple per row, columns built at the end."""
 
     def __init__(self, name: str) -> None:
         self.name = name
-        self.cols: Dict[str, list] = {c: [] for c in columns.TABLES[name] if c not in ("t_s", "seq")}
-        # fixed-size arrays are kept whole per message and split into columns at the end
-        if name == "plan":
-            self.cols["_range_stamps"], self.cols["_ranges"] = [], []
-        elif name == "thrusters":
-            self.cols["_thrust"] = []
-        self.idx: List[int] = []
-        self.topic_of_row: List[str] = []  # only for ranges (per-probe checks)
+        self.rows: List[tuple] = []
 
 
 Handler = Callable[[Any, int, int], None]
 
 
 def _make_handler(src: SignalSource, table: _Table) -> Handler:
-    """A function (msg, log_time_ns, file_index) -> None appending one message's rows."""
-    c = table.cols
-    stamp, log, idx = c["stamp_ns"].append, c["log_time_ns"].append, table.idx.append
+    """A function (msg, log_time_ns, file_index) -> None appending one message's row(s).
+
+    One tuple per row keeps the per-message cost at one append; fixed-size
+    arrays (ranges_m[4], thrust_n[4]) are kept whole and split at the end.
+    """
+    add = table.rows.append
     use_log_time = src.stamp == "log_time"
     sig = src.signal
     if sig == "ranges":
@@ -215,16 +227,18 @@ def _make_handler(src: SignalSource, table: _Table) -> Handler:
         gmax = field_getter(src.max_field) if src.max_field else None
         cmin = math.nan if src.min_range_m is None else float(src.min_range_m)
         cmax = math.nan if src.max_range_m is None else float(src.max_range_m)
-        probe, rng, mn, mx = c["probe"].append, c["range_m"].append, c["min_range_m"].append, c["max_range_m"].append
         if src.probe:
             p = src.probe
+            if gmin and gmax and not use_log_time:
+                def h_fast(msg: Any, t: int, i: int) -> None:
+                    s = msg.header.stamp
+                    add((s.sec * 1_000_000_000 + s.nanosec, t, i, p, float(get(msg)), float(gmin(msg)),
+                         float(gmax(msg))))
+                return h_fast
 
             def h(msg: Any, t: int, i: int) -> None:
-                v = float(get(msg))
-                lo = float(gmin(msg)) if gmin else cmin
-                hi = float(gmax(msg)) if gmax else cmax
-                stamp(t if use_log_time else _header_ns(msg))
-                log(t); idx(i); probe(p); rng(v); mn(lo); mx(hi)
+                add((t if use_log_time else _header_ns(msg), t, i, p, float(get(msg)),
+                     float(gmin(msg)) if gmin else cmin, float(gmax(msg)) if gmax else cmax))
             return h
         probes = src.probes
 
@@ -232,88 +246,82 @@ def _make_handler(src: SignalSource, table: _Table) -> Handler:
             arr = get(msg)
             lo = float(gmin(msg)) if gmin else cmin
             hi = float(gmax(msg)) if gmax else cmax
-            s = t if use_log_time else _header_ns(msg)
+            st = t if use_log_time else _header_ns(msg)
             vals = [float(arr[k]) for k in range(len(probes))]
             for p, v in zip(probes, vals):
-                stamp(s); log(t); idx(i); probe(p); rng(v); mn(lo); mx(hi)
+                add((st, t, i, p, v, lo, hi))
         return h_all
     if sig in ("heading", "target"):
         get = field_getter(src.field or "heading_deg")
         conv = CONVERT[src.convert]
-        val = c["heading_deg"].append
 
         def hv(msg: Any, t: int, i: int) -> None:
-            v = conv(get(msg))
-            stamp(t if use_log_time else _header_ns(msg))
-            log(t); idx(i); val(v)
+            add((t if use_log_time else _header_ns(msg), t, i, conv(get(msg))))
         return hv
     if sig == "plan":
-        hs, rs, rr = c["heading_stamp_ns"].append, c["_range_stamps"].append, c["_ranges"].append
-        names = ("alpha1_deg", "alpha2_deg", "alpha3_deg", "desired_heading_deg", "target_heading_deg",
-                 "lateral_offset_m", "status")
-        apps = [c[n].append for n in names]
-        get = operator.attrgetter(*names)
+        get = operator.attrgetter("heading_stamp_ns", "range_stamps_ns", "ranges_m", *_PLAN_FIELDS)
 
         def hp(msg: Any, t: int, i: int) -> None:
-            vals = get(msg)
-            rs(msg.range_stamps_ns); rr(msg.ranges_m); hs(msg.heading_stamp_ns)
-            stamp(_header_ns(msg)); log(t); idx(i)
-            for a, v in zip(apps, vals):
-                a(v)
+            s = msg.header.stamp
+            add((s.sec * 1_000_000_000 + s.nanosec, t, i) + get(msg))
         return hp
     if sig == "thrusters":
-        th = c["_thrust"].append
-        names = ("scale", "saturated", "yaw_saturated")
-        apps = [c[n].append for n in names]
-        get = operator.attrgetter(*names)
+        get = operator.attrgetter("thrust_n", *_THRUST_FIELDS)
+    elif sig in _FLAT:
+        get = operator.attrgetter(*_FLAT[sig])
+    else:
+        raise AssertionError(sig)
 
-        def ht(msg: Any, t: int, i: int) -> None:
-            vals = get(msg)
-            th(msg.thrust_n); stamp(_header_ns(msg)); log(t); idx(i)
-            for a, v in zip(apps, vals):
-                a(v)
-        return ht
-    if sig in ("control", "ground_truth"):
-        names = tuple(n for n in columns.TABLES[sig] if n not in columns.COMMON)
-        apps = [c[n].append for n in names]
-        get = operator.attrgetter(*names)
+    def hf(msg: Any, t: int, i: int) -> None:
+        s = msg.header.stamp
+        add((s.sec * 1_000_000_000 + s.nanosec, t, i) + get(msg))
+    return hf
 
-        def hf(msg: Any, t: int, i: int) -> None:
-            vals = get(msg)
-            stamp(_header_ns(msg)); log(t); idx(i)
-            for a, v in zip(apps, vals):
-                a(v)
-        return hf
-    raise AssertionError(sig)
+
+def _stack4(arrays: Sequence[Any], dtype: Any) -> np.ndarray:
+    """n fixed-size arrays of 4 (numpy arrays or lists) as an (n, 4) array."""
+    if arrays and isinstance(arrays[0], np.ndarray):
+        return np.concatenate(arrays).astype(dtype, copy=False).reshape(-1, 4)
+    return np.asarray(arrays, dtype=dtype).reshape(-1, 4)
 
 
 def _finish(table: _Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
     """Build the DataFrame once, sorted by seq."""
-    c = table.cols
-    n = len(table.idx)
+    n = len(table.rows)
     if n == 0:
         return empty_table(table.name)
-    seq = rank[np.asarray(table.idx, dtype=np.int64)] if len(rank) else np.arange(n, dtype=np.int64)
-    data: Dict[str, Any] = {}
+    cols = list(zip(*table.rows))
+    table.rows = []
+    c: Dict[str, Any] = dict(zip(("stamp_ns", "log_time_ns", "_idx") + _LAYOUT[table.name], cols))
+    seq = rank[np.fromiter(c.pop("_idx"), dtype=np.int64, count=n)]
     if "_ranges" in c:
-        rs = np.asarray(c.pop("_range_stamps"), dtype=np.int64).reshape(n, 4)
-        rr = np.asarray(c.pop("_ranges"), dtype=np.float64).reshape(n, 4)
+        rs = _stack4(c.pop("_range_stamps"), np.int64)
+        rr = _stack4(c.pop("_ranges"), np.float64)
         for k, p in enumerate(PROBES):
             c[f"{p}_stamp_ns"] = rs[:, k]
             c[f"{p}_range_m"] = rr[:, k]
     if "_thrust" in c:
-        th = np.asarray(c.pop("_thrust"), dtype=np.float64).reshape(n, 4)
+        th = _stack4(c.pop("_thrust"), np.float64)
         for k in range(4):
             c[f"t{k + 1}_n"] = th[:, k]
-    stamp = np.asarray(c["stamp_ns"], dtype=np.int64)
+    stamp = np.fromiter(c["stamp_ns"], dtype=np.int64, count=n)
+    data: Dict[str, Any] = {}
     for col in columns.TABLES[table.name]:
         if col == "t_s":
             data[col] = (stamp - start_ns) / 1e9
         elif col == "seq":
             data[col] = seq
+        elif col == "stamp_ns":
+            data[col] = stamp
         else:
             dt = column_dtype(col)
-            data[col] = pd.Series(c[col], dtype="str") if dt == "str" else np.asarray(c[col], dtype=dt)
+            v = c[col]
+            if dt == "str":
+                data[col] = pd.Series(v, dtype="str")
+            elif isinstance(v, np.ndarray):
+                data[col] = v.astype(dt, copy=False)
+            else:
+                data[col] = np.fromiter(v, dtype=dt, count=n)
     df = pd.DataFrame(data)
     order = np.argsort(seq, kind="stable")
     if not np.array_equal(order, np.arange(n)):
@@ -354,7 +362,7 @@ def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, ms
 
     settle_map()
     # per connection: (deserializer, [handlers]) or None (not mapped / undecodable)
-    plan_of: Dict[int, Optional[Tuple[Callable[[bytes], Any], List[Tuple[SignalSource, Handler]]]]] = {}
+    plan_of: Dict[int, Optional[Tuple[Callable[[bytes], Any], Handler]]] = {}
     failures: Dict[int, List[Any]] = {}  # cid -> [count, first error]
     lost: Dict[str, str] = {}
 
@@ -384,11 +392,71 @@ def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, ms
                 hs.append((s, lambda msg, t, i: config_texts.append(msg.data)))
             else:
                 hs.append((s, _make_handler(s, tables[_TABLE_OF[s.signal]])))
-        plan_of[cid] = (des, hs) if hs else None
+        if not hs:
+            plan_of[cid] = None
+        elif len(hs) == 1:
+            plan_of[cid] = (des, hs[0][1])
+        else:
+            fns = [h for _, h in hs]
+
+            def fan_out(msg: Any, t: int, i: int) -> None:
+                for h in fns:
+                    h(msg, t, i)
+            plan_of[cid] = (des, fan_out)
 
     log_times: List[int] = []
     cids: List[int] = []
     lt_append, cid_append = log_times.append, cids.append
+    i = 0
+    # The loop keeps hundreds of thousands of row tuples alive; the cyclic GC
+    # would rescan them all every few thousand allocations (measured: 2.5x the
+    # decode time on a one-hour log). Nothing here makes reference cycles.
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        _loop(raw, plan_of, setup, failures, lt_append, cid_append)
+        lt = np.asarray(log_times, dtype=np.int64)
+        n = len(lt)
+        start_ns = int(lt.min()) if n else 0
+        end_ns = int(lt.max()) if n else 0
+        rank = _rank(lt)
+        frames = {name: _finish(tab, rank, start_ns) for name, tab in tables.items()}
+    finally:
+        if gc_was_enabled:
+            gc.enable()
+    assert chosen is not None
+    ca = np.asarray(cids, dtype=np.int64)
+
+    issues[:0] = raw.issues  # reader findings first
+    topics, counts = _topic_stats(raw.connections, lt, ca, issues)
+    _check_promised(raw, counts, issues)
+    for cid, (count, err) in failures.items():
+        c = raw.connections.get(cid)
+        issues.append(LogIssue("undecodable", f"{count} message(s) could not be decoded or mapped "
+                               f"(first: {type(err).__name__}: {err})", c.topic if c else None))
+    if n == 0:
+        issues.append(LogIssue("no-messages", "the log holds no messages"))
+    elif not any(len(f) for f in frames.values()) and not config_texts:
+        _refuse_if_unreadable(path, raw, decoders, counts, lost)
+    for m in chosen.missing:
+        issues.append(LogIssue("signal-missing", m))
+
+    _check_series(frames, issues, chosen)
+    meta = LogMeta(path=str(path), format=fmt or raw.format, sha256=sha256, start_ns=start_ns, end_ns=end_ns,
+                   duration_s=(end_ns - start_ns) / 1e9, topics=topics, message_count=n)
+    return MissionLog(meta, frames, issues, config_texts[-1] if config_texts else None, chosen)
+
+
+def _rank(lt: np.ndarray) -> np.ndarray:
+    """seq of every message: its position in a stable sort by log time (ties in file order)."""
+    rank = np.empty(len(lt), dtype=np.int64)
+    rank[np.argsort(lt, kind="stable")] = np.arange(len(lt), dtype=np.int64)
+    return rank
+
+
+def _loop(raw: RawLog, plan_of: Dict[int, Any], setup: Callable[[int], None], failures: Dict[int, List[Any]],
+          lt_append: Callable[[int], None], cid_append: Callable[[int], None]) -> None:
+    """The per-message loop: keep every log time, decode and dispatch the mapped topics."""
     i = 0
     for cid, t, data in raw.iterate():
         lt_append(t)
@@ -400,42 +468,10 @@ def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, ms
             p = plan_of[cid]
         if p is not None:
             try:
-                msg = p[0](data)
-                for _, h in p[1]:
-                    h(msg, t, i)
+                p[1](p[0](data), t, i)
             except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
                 _fail(failures, cid, err)
         i += 1
-    assert chosen is not None
-
-    lt = np.asarray(log_times, dtype=np.int64)
-    ca = np.asarray(cids, dtype=np.int64)
-    n = len(lt)
-    rank = np.empty(n, dtype=np.int64)
-    if n:
-        rank[np.argsort(lt, kind="stable")] = np.arange(n, dtype=np.int64)
-    start_ns = int(lt.min()) if n else 0
-    end_ns = int(lt.max()) if n else 0
-
-    issues[:0] = raw.issues  # reader findings first
-    topics, counts = _topic_stats(raw.connections, lt, ca, issues)
-    _check_promised(raw, counts, issues)
-    for cid, (count, err) in failures.items():
-        c = raw.connections.get(cid)
-        issues.append(LogIssue("undecodable", f"{count} message(s) could not be decoded or mapped "
-                               f"(first: {type(err).__name__}: {err})", c.topic if c else None))
-    if n == 0:
-        issues.append(LogIssue("no-messages", "the log holds no messages"))
-    elif not any(t.idx for t in tables.values()) and not config_texts:
-        _refuse_if_unreadable(path, raw, decoders, counts, lost)
-    for m in chosen.missing:
-        issues.append(LogIssue("signal-missing", m))
-
-    frames = {name: _finish(tab, rank, start_ns) for name, tab in tables.items()}
-    _check_series(frames, issues, chosen)
-    meta = LogMeta(path=str(path), format=fmt or raw.format, sha256=sha256, start_ns=start_ns, end_ns=end_ns,
-                   duration_s=(end_ns - start_ns) / 1e9, topics=topics, message_count=n)
-    return MissionLog(meta, frames, issues, config_texts[-1] if config_texts else None, chosen)
 
 
 def _fail(failures: Dict[int, List[Any]], cid: int, err: BaseException) -> None:
@@ -449,17 +485,26 @@ def _topic_stats(conns: Dict[int, Connection], lt: np.ndarray, ca: np.ndarray,
     by_topic: Dict[str, List[int]] = {}
     for cid, c in conns.items():
         by_topic.setdefault(c.topic, []).append(cid)
+    # one sort by (topic, log time) instead of a mask and a sort per topic
+    topic_ids = {t: k for k, t in enumerate(sorted(by_topic))}
+    lut = np.full(int(ca.max()) + 1 if len(ca) else 1, -1, dtype=np.int64)
+    for topic, cids in by_topic.items():
+        for cid in cids:
+            if 0 <= cid < len(lut):
+                lut[cid] = topic_ids[topic]
+    tid = lut[ca] if len(ca) else ca
+    order = np.lexsort((lt, tid))
+    st, sl = tid[order], lt[order]
+    bounds = np.searchsorted(st, np.arange(len(topic_ids) + 1))
+    t0 = int(lt.min()) if len(lt) else 0
     infos: List[TopicInfo] = []
     counts: Dict[str, int] = {}
-    for topic in sorted(by_topic):
-        cids = by_topic[topic]
-        mask = np.isin(ca, cids) if len(cids) > 1 else (ca == cids[0])
-        times = lt[mask]
-        n = int(len(times))
+    for topic, k in topic_ids.items():
+        ts = sl[bounds[k]:bounds[k + 1]]
+        n = int(len(ts))
         counts[topic] = n
         rate = 0.0
         if n >= 2:
-            ts = np.sort(times)
             span = (int(ts[-1]) - int(ts[0])) / 1e9
             rate = (n - 1) / span if span > 0 else 0.0
             if n >= 10:
@@ -468,11 +513,11 @@ def _topic_stats(conns: Dict[int, Connection], lt: np.ndarray, ca: np.ndarray,
                 limit = max(5.0 * med, 0.2e9)
                 gaps = dt[dt > limit]
                 if len(gaps):
-                    k = int(np.argmax(dt))
+                    j = int(np.argmax(dt))
                     issues.append(LogIssue("gap", f"{len(gaps)} gap(s) in log time longer than {limit / 1e9:.3g} s "
-                                           f"(typical period {med / 1e9:.3g} s); longest {dt[k] / 1e9:.3f} s after "
-                                           f"{(int(ts[k]) - int(lt.min())) / 1e9:.3f} s", topic))
-        infos.append(TopicInfo(topic, conns[cids[0]].msgtype, n, rate))
+                                           f"(typical period {med / 1e9:.3g} s); longest {dt[j] / 1e9:.3f} s after "
+                                           f"{(int(ts[j]) - t0) / 1e9:.3f} s", topic))
+        infos.append(TopicInfo(topic, conns[by_topic[topic][0]].msgtype, n, rate))
     return tuple(infos), counts
 
 
