@@ -1,0 +1,194 @@
+"""What every page shares: the workspace, cached loaders over uuvlab's API, and ``*_ui`` helpers.
+
+Caching: a ``MissionLog`` holds several DataFrames and is read-only once
+built, so it is kept with ``st.cache_resource`` (one object shared by every
+session, no pickling) keyed by the log's path, sha256 and topic map text.
+Scores and replays are cached the same way, keyed by what decides them.
+Nothing here computes anything itself: every number comes from uuvlab.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Tuple
+
+import streamlit as st
+
+from uuvlab.onboard.errors import UuvlabError
+from uuvlab.workspace import LogEntry, Workspace, repo_root
+
+LOG_KEY = "log_sha"  # the sidebar's selected log (sha256)
+NEXT_LOG = "_next_log"  # a page asks for another log; applied before the sidebar is drawn
+PAGES: Dict[str, Any] = {}  # filled by the entry script: name -> st.Page
+
+
+def datasets_root() -> Path:
+    """``$UUVLAB_DATASETS``, else the repository's ``datasets/``."""
+    env = os.environ.get("UUVLAB_DATASETS")
+    return Path(env) if env else repo_root() / "datasets"
+
+
+@st.cache_resource(show_spinner=False)
+def _workspace(root: str, max_upload_bytes: int) -> Workspace:
+    ws = Workspace(root or None, max_upload_bytes=max_upload_bytes)
+    ds = datasets_root()
+    if ds.is_dir():
+        try:
+            ws.preload(ds)
+        except UuvlabError:
+            pass  # an empty or odd datasets folder leaves the library to uploads
+    return ws
+
+
+def workspace() -> Workspace:
+    """The workspace of this server (datasets preloaded once)."""
+    limit_mb = float(st.get_option("server.maxUploadSize") or 1024)
+    return _workspace(os.environ.get("UUVLAB_WORKSPACE", ""), int(limit_mb * 1024 * 1024))
+
+
+def _map_text(ws: Workspace, sha: str) -> str:
+    p = ws.map_path(sha)
+    return p.read_text(encoding="utf-8") if p else ""
+
+
+@st.cache_resource(show_spinner="Reading the log...", max_entries=16)
+def _load_log(path: str, sha: str, map_text: str) -> Any:
+    from uuvlab.logs import open_log, parse_map
+
+    tm = parse_map(map_text, f"topic map of {Path(path).name}") if map_text else None
+    return open_log(path, tm)
+
+
+def load_log(entry: LogEntry) -> Any:
+    """The MissionLog of a library entry, read with its saved topic map (if any)."""
+    return _load_log(entry.path, entry.sha256, _map_text(workspace(), entry.sha256))
+
+
+def default_settings(path: str) -> Any:
+    """The scoring settings ``uuvlab score PATH`` would use (campaign.toml beside the log included)."""
+    from uuvlab.metrics.campaign import plan_campaign
+
+    return plan_campaign([path])[0].settings
+
+
+@st.cache_resource(show_spinner="Scoring...", max_entries=32)
+def _score(path: str, sha: str, map_text: str, window_json: str) -> Any:
+    from dataclasses import replace
+
+    from uuvlab.metrics import Window, score_run
+
+    settings = default_settings(path)
+    if window_json:
+        settings = replace(settings, window=Window.from_dict(json.loads(window_json)))
+    return score_run(_load_log(path, sha, map_text), settings=settings)
+
+
+def load_score(entry: LogEntry, window: Optional[Any] = None) -> Any:
+    """``score_run`` of a library log with the settings of ``uuvlab score`` (window overridable)."""
+    wj = json.dumps(window.to_dict(), sort_keys=True) if window is not None else ""
+    return _score(entry.path, entry.sha256, _map_text(workspace(), entry.sha256), wj)
+
+
+@st.cache_resource(show_spinner="Replaying through the onboard code...", max_entries=16)
+def _replay(path: str, sha: str, map_text: str, overrides_json: str) -> Any:
+    from uuvlab.replay import replay
+
+    overrides = json.loads(overrides_json) or None
+    return replay(_load_log(path, sha, map_text), overrides=overrides)
+
+
+def load_replay(entry: LogEntry, overrides: Optional[Dict[str, Any]] = None) -> Any:
+    """``uuvlab.replay.replay`` of a library log (with what-if overrides)."""
+    return _replay(entry.path, entry.sha256, _map_text(workspace(), entry.sha256),
+                   json.dumps(overrides or {}, sort_keys=True))
+
+
+# --- selection ----------------------------------------------------------------------
+
+
+def request_log(sha: str) -> None:
+    """Make ``sha`` the selected log from the next run on (safe after the sidebar was drawn)."""
+    st.session_state[NEXT_LOG] = sha
+
+
+def log_picker_ui() -> Optional[LogEntry]:
+    """The sidebar's log selector: returns the library entry the user picked (or None)."""
+    ws = workspace()
+    entries = ws.entries()
+    by_sha = {e.sha256: e for e in entries}
+    if NEXT_LOG in st.session_state:
+        want = st.session_state.pop(NEXT_LOG)
+        if want in by_sha:
+            st.session_state[LOG_KEY] = want
+    if not entries:
+        st.sidebar.info("The library is empty: upload a log on the Logs page.")
+        return None
+    if st.session_state.get(LOG_KEY) not in by_sha:
+        st.session_state[LOG_KEY] = entries[0].sha256
+    sha = st.sidebar.selectbox("Log", list(by_sha), key=LOG_KEY, format_func=lambda s: _short(by_sha[s]),
+                               help="Every dataset and every earlier upload (the library).")
+    e = by_sha.get(sha)
+    if e is not None:
+        st.sidebar.caption(f"{e.source}: `{_shown_path(e)}`  \nsha256 {e.sha256[:16]}…")
+    return e
+
+
+def _short(e: LogEntry) -> str:
+    p = _shown_path(e)
+    return f"{p}" if e.source == "dataset" else f"upload: {e.name}"
+
+
+def _shown_path(e: LogEntry) -> str:
+    if e.source != "dataset":
+        return e.name
+    try:
+        return str(Path(e.path).resolve().relative_to(datasets_root().resolve().parent))
+    except ValueError:
+        return e.name
+
+
+def selected_entry() -> Optional[LogEntry]:
+    """The entry picked in the sidebar during this run."""
+    sha = st.session_state.get(LOG_KEY)
+    if not sha:
+        return None
+    try:
+        return workspace().get(sha)
+    except UuvlabError:
+        return None
+
+
+def time_range_ui(duration_s: float, key: str) -> Tuple[float, float]:
+    """A time-range slider (seconds from the log's start) that every plot of the page follows."""
+    end = max(float(duration_s), 0.1)
+    step = 0.1 if end <= 600 else 1.0
+    t0, t1 = st.slider("Time range (s): every plot follows", 0.0, round(end + step, 1), (0.0, round(end + step, 1)),
+                       step=step, key=key)
+    return float(t0), float(t1)
+
+
+def fmt3(value: Any) -> str:
+    """A figure as ``uuvlab score`` prints it (3 decimals, '-' for none)."""
+    from uuvlab.metrics.cli import _fmt
+
+    return _fmt(value)
+
+
+def show_error(err: BaseException, what: str) -> None:
+    """A uuvlab error as a message on the page (never a traceback)."""
+    st.error(f"{what}: {err}")
+
+
+def page_link(name: str, label: str) -> None:
+    """A link to another page of the app (when it is registered)."""
+    page = PAGES.get(name)
+    if page is not None:
+        st.page_link(page, label=label)
+
+
+def issue_rows(log: Any) -> List[Dict[str, Any]]:
+    """The log's issues as table rows."""
+    return [{"code": getattr(i, "code", ""), "topic": getattr(i, "topic", None) or "",
+             "message": getattr(i, "message", str(i))} for i in log.issues]

@@ -1,0 +1,212 @@
+"""Campaign page: score folders (or pick a scored campaign), scoreboard, distributions, comparison, export."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, List, Optional
+
+import pandas as pd
+import streamlit as st
+
+import appkit
+from uuvlab.onboard.errors import UuvlabError
+from uuvlab.plots.campaign import distributions_figure
+
+BOARD_COLUMNS = ["campaign", "run_key", "case_name", "result", "expected", "max_abs_deviation_deg",
+                 "mean_deviation_deg", "std_deviation_deg", "settling_time_s", "log_format", "path", "error"]
+SHOWN_COLUMNS = [c for c in BOARD_COLUMNS if c != "path"] + ["file"]
+
+
+def _store() -> Any:
+    from uuvlab.metrics import ResultStore
+
+    return ResultStore(appkit.workspace().db_path)
+
+
+def folder_choices() -> List[str]:
+    """The datasets' campaign folders, then the uploads folder."""
+    root = appkit.datasets_root()
+    out = [str(p) for p in sorted(root.iterdir()) if p.is_dir() and not p.name.startswith(".")] if root.is_dir() else []
+    out.append(str(appkit.workspace().root / "logs"))
+    return out
+
+
+def source_ui() -> Optional[dict]:
+    """Where the runs come from: folders to score now, or a campaign in the database."""
+    with _store() as store:
+        known = store.campaigns()
+    mode = st.radio("Runs", ["Score folders", "A campaign already in the database"], horizontal=True,
+                    key="camp_mode", index=0 if not known else 0)
+    if mode == "Score folders":
+        folders = st.multiselect("Folders (each is one campaign, named by its campaign.toml)", folder_choices(),
+                                 default=folder_choices()[:-1], key="camp_folders",
+                                 format_func=lambda p: _rel(p))
+        extra = st.text_input("Another folder on this machine (optional)", key="camp_extra")
+        rescore = st.checkbox("Score again runs already in the database", key="camp_rescore")
+        if st.button("Score", type="primary", key="camp_go"):
+            return {"mode": "score", "folders": folders + ([extra.strip()] if extra.strip() else []),
+                    "rescore": rescore}
+        return {"mode": "last"}
+    if not known:
+        st.info("The database holds no campaign yet: score some folders first.")
+        return None
+    return {"mode": "db", "campaigns": st.multiselect("Campaigns", known, default=known[:1], key="camp_pick")}
+
+
+def _rel(p: str) -> str:
+    """A path as a person reads it: datasets/..., uploads/<name>, else as given."""
+    path = Path(p).resolve()
+    uploads = (appkit.workspace().root / "logs").resolve()
+    if path == uploads:
+        return "uploads"
+    if uploads in path.parents:
+        return f"uploads/{path.name}"
+    try:
+        return str(path.relative_to(appkit.datasets_root().resolve().parent))
+    except ValueError:
+        return p
+
+
+def score_folders(folders: List[str], rescore: bool) -> List[str]:
+    """Score each folder as a campaign with a progress bar; returns the campaign names."""
+    from uuvlab.metrics import plan_campaign, run_campaign
+
+    plans = []
+    for folder in folders:
+        try:
+            plans.append(plan_campaign([folder]))
+        except UuvlabError as err:
+            appkit.show_error(err, f"{_rel(folder)} not scored")
+    total = sum(len(p) for p in plans)
+    if not total:
+        return []
+    bar = st.progress(0.0, text=f"scoring {total} runs...")
+    done = [0]
+
+    def tick(res: dict) -> None:
+        done[0] += 1
+        bar.progress(done[0] / total, text=f"{done[0]} / {total}: {res['row']['path']} ({res['status']})")
+
+    names = []
+    with _store() as store:
+        for tasks in plans:
+            run_campaign(tasks, store, workers=0, progress=False, rescore=rescore, on_result=tick)
+            names.append(tasks[0].campaign)
+    bar.progress(1.0, text=f"{total} runs scored or already in the database")
+    return names
+
+
+def latest_per_file(runs: pd.DataFrame) -> pd.DataFrame:
+    """The row scored last per log file (run keys, taken from campaign.toml cases, may repeat)."""
+    if runs.empty:
+        return runs
+    return (runs.sort_values(["path", "scored_at"], kind="stable").drop_duplicates("path", keep="last")
+            .sort_values(["run_key", "path"], kind="stable").reset_index(drop=True))
+
+
+def board(campaigns: List[str]) -> pd.DataFrame:
+    """The latest row per run of each campaign, with a readable result column."""
+    with _store() as store:
+        frames = [latest_per_file(store.runs(c)) for c in campaigns]
+    frames = [f for f in frames if not f.empty]
+    if not frames:
+        return pd.DataFrame(columns=BOARD_COLUMNS)
+    runs = pd.concat(frames, ignore_index=True)
+    runs["result"] = ["ERROR" if s != "ok" else ("PASS" if bool(p) else "FAIL")
+                      for s, p in zip(runs["status"], runs["passed"])]
+    return runs
+
+
+def _colour(v: Any) -> str:
+    return {"PASS": "background-color: #d9f2d9", "FAIL": "background-color: #f8d0d0",
+            "ERROR": "background-color: #fde9c8"}.get(v, "")
+
+
+def scoreboard_ui(runs: pd.DataFrame) -> Optional[str]:
+    """The filterable, sortable scoreboard; returns the path of a run the user opens, if any."""
+    c1, c2 = st.columns([2, 1])
+    text = c1.text_input("Filter (run, case or path contains)", key="camp_filter")
+    results = c2.multiselect("Result", ["PASS", "FAIL", "ERROR"], default=["PASS", "FAIL", "ERROR"], key="camp_res")
+    shown = runs[runs["result"].isin(results)]
+    if text:
+        hay = shown["run_key"].astype(str) + " " + shown["case_name"].astype(str) + " " + shown["path"].astype(str)
+        shown = shown[hay.str.contains(text, case=False, regex=False)]
+    shown = shown[BOARD_COLUMNS].reset_index(drop=True)
+    shown["case_name"] = shown["case_name"].fillna("")
+    shown["error"] = shown["error"].fillna("")
+    for c in ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg", "settling_time_s"):
+        shown[c] = pd.to_numeric(shown[c], errors="coerce")
+    shown["file"] = [_rel(p) for p in shown["path"]]
+    st.caption(f"{len(shown)} of {len(runs)} runs · click a row, then open it in the Mission page")
+    event = st.dataframe(shown[SHOWN_COLUMNS].style.map(_colour, subset=["result"]).format(
+        {c: "{:.3f}" for c in ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")} |
+        {"settling_time_s": "{:.1f}"}, na_rep="-"),
+        hide_index=True, width="stretch", on_select="rerun", selection_mode="single-row", key="camp_board",
+        column_config={"max_abs_deviation_deg": "max |e| (deg)", "mean_deviation_deg": "mean e (deg)",
+                       "std_deviation_deg": "std e (deg)", "settling_time_s": "settling (s)", "run_key": "run",
+                       "case_name": "case"})
+    rows = list(getattr(getattr(event, "selection", None), "rows", []) or [])
+    picked = shown.iloc[rows[0]]["path"] if rows else None
+    options = list(shown["path"])
+    choice = st.selectbox("Run to open", options, index=options.index(picked) if picked in options else 0,
+                          format_func=lambda p: _rel(p), key="camp_open_pick") if options else None
+    if choice and st.button("Open in the Mission page", key="camp_open"):
+        return str(choice)
+    return None
+
+
+def compare_ui() -> None:
+    """Two campaigns of the database, run by run."""
+    from uuvlab.metrics import compare_campaigns
+    from uuvlab.metrics.compare import RANKABLE
+
+    with _store() as store:
+        known = store.campaigns()
+    if len(known) < 2:
+        st.caption("Comparison needs two campaigns in the database.")
+        return
+    c = st.columns(3)
+    a = c[0].selectbox("Campaign A", known, index=0, key="cmp_a")
+    b = c[1].selectbox("Campaign B", known, index=1, key="cmp_b")
+    metric = c[2].selectbox("by", sorted(RANKABLE), index=sorted(RANKABLE).index("std_deviation_deg"), key="cmp_m")
+    with _store() as store:
+        cmp = compare_campaigns(store, a, b, metric=metric)
+    s = cmp.summary
+    st.markdown(f"matched {s['matched']} runs: **{s['better']} better, {s['worse']} worse, {s['same']} same**; "
+                f"mean {appkit.fmt3(s['mean_a'])} → {appkit.fmt3(s['mean_b'])}; passed {s['passed_a']} → {s['passed_b']}")
+    st.dataframe(cmp.table, hide_index=True, width="stretch")
+
+
+def export_ui(runs: pd.DataFrame, title: str) -> None:
+    """CSV and HTML downloads of the scoreboard (the same files ``uuvlab score --csv/--html`` writes)."""
+    from uuvlab.metrics.report import csv_frame, html_report
+
+    c1, c2 = st.columns(2)
+    c1.download_button("Download CSV", csv_frame(runs).to_csv(index=False), file_name="scoreboard.csv",
+                       mime="text/csv", key="dl_csv")
+    c2.download_button("Download HTML", html_report(runs, title), file_name="scoreboard.html", mime="text/html",
+                       key="dl_html")
+
+
+st.title("Campaign")
+try:
+    src = source_ui()
+    if src and src["mode"] == "score":
+        st.session_state["camp_shown"] = score_folders(src["folders"], src["rescore"])
+    elif src and src["mode"] == "db":
+        st.session_state["camp_shown"] = src["campaigns"]
+    shown_names = st.session_state.get("camp_shown") or []
+    if shown_names:
+        runs = board(shown_names)
+        st.subheader("Scoreboard: " + ", ".join(shown_names))
+        path = scoreboard_ui(runs)
+        if path:
+            entry = appkit.workspace().register(path)
+            appkit.request_log(entry.sha256)
+            st.switch_page(appkit.PAGES["mission"])
+        st.plotly_chart(distributions_figure(runs), key="camp_dist")
+        export_ui(runs, "uuvlab scoreboard: " + ", ".join(shown_names))
+    st.subheader("Compare two campaigns")
+    compare_ui()
+except UuvlabError as err:
+    appkit.show_error(err, "Campaign")

@@ -1,0 +1,130 @@
+"""Logs page: upload logs or pick one of the library; format, duration, topics, signal map, issues."""
+
+from __future__ import annotations
+
+from typing import Any, List
+
+import pandas as pd
+import streamlit as st
+
+import appkit
+from uuvlab.onboard.errors import UuvlabError
+from uuvlab.workspace import UPLOAD_SUFFIXES, LogEntry
+
+
+def upload_ui() -> List[Any]:
+    """The uploader: returns the files the user dropped (Streamlit UploadedFile objects)."""
+    limit = st.get_option("server.maxUploadSize")
+    files = st.file_uploader(
+        f"Upload logs: ROS 1 .bag, .mcap, ROS 2 .db3, or a .zip of a ROS 2 bag folder (up to {limit} MB each)",
+        type=[s.lstrip(".") for s in UPLOAD_SUFFIXES], accept_multiple_files=True, key="uploads")
+    return list(files or [])
+
+
+def handle_uploads(files: List[Any]) -> List[LogEntry]:
+    """Store each upload in the workspace and read it once; a bad one is removed and reported."""
+    ws = appkit.workspace()
+    done: List[LogEntry] = []
+    seen = st.session_state.setdefault("_uploads_seen", {})
+    for f in files:
+        fid = getattr(f, "file_id", None) or f"{f.name}:{f.size}"
+        if fid in seen:
+            if seen[fid]:
+                done.append(ws.get(seen[fid]))
+            continue
+        if f.size > ws.max_upload_bytes:
+            st.error(f"{f.name}: refused, larger than the upload limit of {ws.max_upload_bytes // 2**20} MB")
+            seen[fid] = ""
+            continue
+        known = {e.sha256 for e in ws.entries()}
+        try:
+            entry = ws.add_upload(f.name, f)
+        except UuvlabError as err:
+            appkit.show_error(err, "Upload refused")
+            seen[fid] = ""
+            continue
+        try:
+            appkit.load_log(entry)
+        except UuvlabError as err:
+            if entry.sha256 not in known:
+                ws.remove(entry.sha256)
+            appkit.show_error(err, f"{f.name} is not a readable log")
+            seen[fid] = ""
+            continue
+        if entry.sha256 in known:
+            st.info(f"{f.name}: already in the library as {entry.name} (one copy kept).")
+        else:
+            st.success(f"{f.name}: added to the library.")
+        seen[fid] = entry.sha256
+        done.append(entry)
+    return done
+
+
+def details(entry: LogEntry) -> None:
+    """Format, duration, topics, signal map (editable) and issues of one log."""
+    ws = appkit.workspace()
+    try:
+        log = appkit.load_log(entry)
+    except UuvlabError as err:
+        appkit.show_error(err, f"{entry.name} cannot be read")
+        return
+    m = log.meta
+    st.subheader(entry.name)
+    c = st.columns(4)
+    c[0].metric("format", m.format)
+    c[1].metric("duration", f"{m.duration_s:.1f} s")
+    c[2].metric("messages", f"{m.message_count}")
+    c[3].metric("issues", f"{len(log.issues)}")
+    st.caption(f"`{m.path}` · sha256 `{m.sha256}` · software {log.software_version or 'not recorded'}")
+    st.markdown("**Topics**")
+    st.table(pd.DataFrame([{"topic": t.name, "type": t.msgtype, "messages": t.count, "rate (Hz)": f"{t.rate_hz:.2f}"}
+                           for t in m.topics]).set_index("topic"))
+    st.markdown("**Issues**")
+    rows = appkit.issue_rows(log)
+    if rows:
+        st.dataframe(pd.DataFrame(rows), hide_index=True, width="stretch")
+    else:
+        st.caption("No issues found.")
+    with st.expander("Signal map (topic map TOML): where each signal was read from", expanded=False):
+        sm = log.signal_map
+        if sm.guessed:
+            st.caption("Guessed: " + "; ".join(sm.guessed))
+        if sm.missing:
+            st.warning("Missing: " + "; ".join(sm.missing))
+        saved = ws.map_path(entry.sha256)
+        text = st.text_area("Edit and save to read this log with another map", sm.to_toml(), height=260,
+                            key=f"map_{entry.sha256}")
+        b1, b2 = st.columns(2)
+        if b1.button("Save topic map and re-read", key=f"save_{entry.sha256}"):
+            try:
+                ws.save_map(entry.sha256, text)
+                appkit.load_log(entry)
+                st.success("Topic map saved; the log was read with it.")
+                st.rerun()
+            except UuvlabError as err:
+                ws.clear_map(entry.sha256)
+                appkit.show_error(err, "Topic map not saved")
+        if saved is not None and b2.button("Forget the saved map (use the guess)", key=f"clear_{entry.sha256}"):
+            ws.clear_map(entry.sha256)
+            st.rerun()
+        if saved is not None:
+            st.caption(f"Saved map: `{saved.name}` in the workspace")
+
+
+st.title("Logs")
+st.caption("Upload logs or pick one from the library (sidebar). Uploads are stored once per content "
+           "(sha256) in the workspace.")
+new = handle_uploads(upload_ui())
+if new and st.session_state.get(appkit.LOG_KEY) != new[-1].sha256:
+    appkit.request_log(new[-1].sha256)
+    st.rerun()
+
+entry = appkit.selected_entry()
+if entry is not None:
+    details(entry)
+    appkit.page_link("mission", "Open this run in the Mission page →")
+
+with st.expander("Library", expanded=entry is None):
+    lib = appkit.workspace().entries()
+    st.dataframe(pd.DataFrame([{"name": e.name, "source": e.source, "size (kB)": round(e.size_bytes / 1024, 1),
+                                "sha256": e.sha256[:16]} for e in lib]), hide_index=True, width="stretch")

@@ -1,0 +1,98 @@
+"""Mission page: the deviation dashboard of one run (Table 6 card, Figs. 4, 12, 15, 16, 17)."""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+import streamlit as st
+
+import appkit
+from uuvlab.onboard.errors import UuvlabError
+from uuvlab.plots import mission as figs
+
+
+def window_ui(default: Any) -> Optional[Any]:
+    """The evaluation window: the one ``uuvlab score`` uses, or another rule. None = the default."""
+    from uuvlab.metrics import Window
+
+    choice = st.selectbox("Evaluation window", ["as `uuvlab score` (" + default.describe() + ")",
+                                                "from first arrival within 2 deg", "whole run", "from a time"],
+                          key="mission_window")
+    if choice.startswith("as "):
+        return None
+    if choice == "whole run":
+        return Window.whole()
+    if choice == "from a time":
+        return Window.from_time(st.number_input("window start (s)", 0.0, value=20.0, step=1.0, key="mission_from"))
+    return Window.arrival()
+
+
+def table6_card(score: Any) -> None:
+    """max / mean / std of the deviation over the window, the window and pass/fail."""
+    f = score.figures
+    with st.container(border=True, key="table6"):
+        st.markdown("#### Table 6: heading deviation over the evaluation window")
+        c = st.columns([1, 1, 1, 1.2])
+        c[0].metric("max |e| (deg)", appkit.fmt3(f["max_abs_deviation_deg"]))
+        c[1].metric("mean e (deg)", appkit.fmt3(f["mean_deviation_deg"]))
+        c[2].metric("std e (deg)", appkit.fmt3(f["std_deviation_deg"]))
+        c[3].metric("result", "PASS" if score.passed else "FAIL")
+        if f["window_start_s"] is None:
+            win = "empty (the heading never came within the band)"
+        else:
+            win = f"{f['window_start_s']:.2f} s .. {f['window_end_s']:.2f} s, {f['window_samples']} compass readings"
+        st.caption(f"Window: {score.settings.window.describe()}: {win}. "
+                   f"Settling time {appkit.fmt3(f['settling_time_s'])} s; "
+                   f"pass rule: {_thresholds(score.settings.thresholds)}. Paper (pool, Cases I-III): "
+                   "max 5.925 / 4.428 / 4.583, mean 1.049 / 1.688 / -1.081, std 1.829 / 1.512 / 1.249 deg.")
+        if score.failures:
+            st.error("Failed: " + "; ".join(score.failures))
+
+
+def _thresholds(t: Any) -> str:
+    parts = [f"{k} <= {v:g}" for k, v in t.to_dict().items() if v is not None]
+    return ", ".join(parts) or "none"
+
+
+def _half_width(log: Any) -> Optional[float]:
+    cfg = log.controller_config()
+    return None if cfg is None else cfg.planner.tunnel_half_width_m
+
+
+def _max_thrust(log: Any) -> Optional[float]:
+    cfg = log.controller_config()
+    return None if cfg is None else cfg.allocator.max_thrust_n
+
+
+def render(entry: Any) -> None:
+    """The whole page for one library log."""
+    log = appkit.load_log(entry)
+    st.caption(f"{entry.name} · {log.meta.format} · {log.meta.duration_s:.1f} s")
+    window = window_ui(appkit.default_settings(entry.path).window)
+    score = appkit.load_score(entry, window)
+    table6_card(score)
+    t0, t1 = appkit.time_range_ui(log.meta.duration_s, key=f"mission_range_{entry.sha256}")
+    ws0 = score.figures["window_start_s"]
+    dev = score.deviation
+    st.plotly_chart(figs.heading_figure(dev, t0, t1, window_start_s=ws0), key="fig_heading")
+    st.plotly_chart(figs.deviation_figure(dev, t0, t1, window_start_s=ws0), key="fig_deviation")
+    st.plotly_chart(figs.alpha3_figure(log.plan, t0, t1), key="fig_alpha3")
+    st.plotly_chart(figs.ranges_figure(log.ranges, t0, t1), key="fig_ranges")
+    st.plotly_chart(figs.lateral_figure(log.plan, log.ground_truth, t0, t1), key="fig_lateral")
+    if not log.ground_truth.empty:
+        st.plotly_chart(figs.path_figure(log.ground_truth, _half_width(log), t0, t1), key="fig_path")
+    else:
+        st.caption("No ground truth in this log (not a simulated run): no path in the tunnel.")
+    st.plotly_chart(figs.thrust_figure(log.control, log.thrusters, t0, t1, max_thrust_n=_max_thrust(log)),
+                    key="fig_thrust")
+
+
+st.title("Mission")
+entry = appkit.selected_entry()
+if entry is None:
+    st.info("Pick a log in the sidebar, or upload one on the Logs page.")
+else:
+    try:
+        render(entry)
+    except UuvlabError as err:
+        appkit.show_error(err, f"{entry.name} cannot be scored")

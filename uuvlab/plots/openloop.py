@@ -1,0 +1,78 @@
+"""Table 6 of the commands, open-loop: what a re-run's desired headings would have scored.
+
+A replay cannot move the vehicle: the recorded compass headings stay what
+they were, so the heading Table 6 of a what-if re-run is the recorded one.
+What changes is the command. This module scores the *commanded* heading
+(the ``desired_heading_deg`` of every control output, one per compass
+reading) against the target, with ``uuvlab.metrics.score_run`` itself: the
+control outputs stand in for the compass readings of a view of the log,
+everything else (target, window rule, thresholds) is the log's. Read it as
+"Table 6 if the vehicle had tracked these commands perfectly".
+
+(The metrics package has no function for re-run outputs yet; this goes
+through its public API only, so the figures mean exactly what Table 6 means.)
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional
+
+import pandas as pd
+
+from uuvlab.metrics import RunScore, ScoreSettings, score_run
+
+TABLE6 = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
+
+
+class CommandView:
+    """A MissionLog look-alike whose compass readings are a control table's desired headings."""
+
+    def __init__(self, log: Any, control: pd.DataFrame, plan: Optional[pd.DataFrame] = None) -> None:
+        self._log = log
+        self.heading = pd.DataFrame({
+            "t_s": control["t_s"].to_numpy(), "stamp_ns": control["stamp_ns"].to_numpy(),
+            "log_time_ns": control["log_time_ns"].to_numpy() if "log_time_ns" in control else control["stamp_ns"].to_numpy(),
+            "seq": control["seq"].to_numpy() if "seq" in control else range(len(control)),
+            "heading_deg": control["desired_heading_deg"].to_numpy(),
+        })
+        self.plan = log.plan if plan is None else plan
+        self.control = control
+        self.target, self.ranges, self.thrusters = log.target, log.ranges, log.thrusters
+        self.ground_truth = log.ground_truth
+        self.meta = getattr(log, "meta", None)
+
+    def controller_config(self) -> Any:
+        """The recorded config (its initial target is part of the target rule)."""
+        return self._log.controller_config()
+
+
+def command_score(log: Any, control: pd.DataFrame, settings: Optional[ScoreSettings] = None,
+                  plan: Optional[pd.DataFrame] = None) -> RunScore:
+    """``score_run`` of the desired headings in ``control`` as if they were the compass readings."""
+    return score_run(CommandView(log, control, plan), settings=settings)
+
+
+def open_loop_table6(log: Any, result: Any, settings: Optional[ScoreSettings] = None) -> pd.DataFrame:
+    """Table 6 rows: the vehicle's heading (recorded), the recorded commands, the re-run commands.
+
+    ``result`` is a ``ReplayResult`` (or ``Rerun``) of ``log``. Columns:
+    ``what``, the three Table 6 figures, ``window``, ``passed``.
+    """
+    rows: List[Dict[str, Any]] = []
+    s = settings or ScoreSettings()
+    cases = [("heading, recorded (unchanged open-loop)", lambda: score_run(log, settings=s))]
+    if len(log.control):
+        cases.append(("commanded heading, recorded", lambda: command_score(log, log.control, s)))
+    cases.append(("commanded heading, re-run", lambda: command_score(log, result.control, s, result.plan)))
+    for what, make in cases:
+        sc = make()
+        f = sc.figures
+        rows.append({"what": what, **{k: f[k] for k in TABLE6},
+                     "window": _window_text(f), "passed": sc.passed})
+    return pd.DataFrame(rows)
+
+
+def _window_text(f: Dict[str, Any]) -> str:
+    if f.get("window_start_s") is None:
+        return "empty"
+    return f"{f['window_start_s']:.2f} .. {f['window_end_s']:.2f} s ({f['window_samples']} samples)"

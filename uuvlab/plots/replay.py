@@ -1,0 +1,88 @@
+"""Figures and tables of the Replay page: recorded vs re-run per signal, residuals, configs."""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Mapping, Optional
+
+import numpy as np
+import pandas as pd
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from uuvlab.metrics.deviation import wrap180_array
+from uuvlab.replay.compare import HEADINGS, SIGNALS
+
+from .downsample import DEFAULT_POINTS, visible
+from .mission import _LAYOUT
+
+#: ``table.signal`` names that can be drawn (numbers and flags; the plan status is text).
+PLOTTABLE = tuple(f"{t}.{s}" for t, names in SIGNALS.items() for s in names if s != "status")
+DEFAULT_SIGNALS = ("plan.alpha3_deg", "plan.desired_heading_deg", "control.yaw_moment_nm", "thrusters.t1_n")
+
+
+def residual(table: str, signal: str, recorded: np.ndarray, rerun: np.ndarray) -> np.ndarray:
+    """re-run - recorded, wrapped to (-180, 180] for compass angles."""
+    d = np.asarray(rerun, dtype=float) - np.asarray(recorded, dtype=float)
+    return wrap180_array(d) if signal in HEADINGS else d
+
+
+def overlay_figure(aligned: pd.DataFrame, name: str, first_divergence_t_s: Optional[float] = None,
+                   t0: Optional[float] = None, t1: Optional[float] = None,
+                   max_points: int = DEFAULT_POINTS) -> go.Figure:
+    """Recorded and re-run values of one signal overlaid (top) and their residual (bottom).
+
+    ``aligned`` is ``ReplayResult.aligned[table]``; the first divergence of the
+    whole replay is marked on both rows.
+    """
+    table, signal = name.split(".", 1)
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.07, row_heights=[0.65, 0.35])
+    if not aligned.empty:
+        both = aligned[aligned["_side"] == "both"]
+        t = both["t_s"].to_numpy(dtype=float)
+        rec = both[f"{signal}_recorded"].to_numpy(dtype=float)
+        new = both[f"{signal}_rerun"].to_numpy(dtype=float)
+        res = residual(table, signal, rec, new)
+        # the residual picks the samples: a divergence must survive downsampling
+        idx = visible(t, res, t0, t1, max_points)
+        x = t[idx].astype(np.float32)
+        fig.add_trace(go.Scattergl(x=x, y=rec[idx].astype(np.float32), name="recorded", mode="lines",
+                                   line=dict(color="#1f77b4")), row=1, col=1)
+        fig.add_trace(go.Scattergl(x=x, y=new[idx].astype(np.float32), name="re-run", mode="lines",
+                                   line=dict(color="#ff7f0e", dash="dash")), row=1, col=1)
+        fig.add_trace(go.Scattergl(x=x, y=res[idx].astype(np.float32), name="re-run - recorded", mode="lines",
+                                   line=dict(color="#d62728")), row=2, col=1)
+    if first_divergence_t_s is not None:
+        for row in (1, 2):
+            fig.add_vline(x=float(first_divergence_t_s), line_dash="dash", line_color="#d62728", row=row, col=1,
+                          annotation_text="first divergence" if row == 1 else None, annotation_position="top left")
+    fig.update_layout(**{**_LAYOUT, "height": 380})
+    fig.update_layout(title_text=name)
+    fig.update_yaxes(title_text=signal, row=1, col=1)
+    fig.update_yaxes(title_text="residual", row=2, col=1)
+    fig.update_xaxes(title_text="time (s)", row=2, col=1)
+    if t0 is not None and t1 is not None:
+        fig.update_xaxes(range=[t0, t1])
+    return fig
+
+
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
+    out: Dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def config_table(recorded: Optional[Mapping[str, Any]], used: Mapping[str, Any]) -> pd.DataFrame:
+    """Recorded and used controller configs side by side: ``key, recorded, used, changed``."""
+    rec = _flatten(recorded) if recorded is not None else {}
+    new = _flatten(used)
+    rows: List[Dict[str, Any]] = []
+    for key in list(dict.fromkeys(list(rec) + list(new))):
+        a, b = rec.get(key), new.get(key)
+        rows.append({"key": key, "recorded": "-" if recorded is None else str(a), "used": str(b),
+                     "changed": recorded is not None and a != b})
+    return pd.DataFrame(rows, columns=["key", "recorded", "used", "changed"])
