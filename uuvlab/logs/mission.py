@@ -336,6 +336,20 @@ _TABLE_OF = {"ranges": "ranges", "heading": "heading", "target": "target", "plan
 def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs: Sequence[PathLike] = (),
                   shown_path: Optional[Path] = None, fmt: Optional[str] = None) -> MissionLog:
     """Read every message of ``raw`` once and build its MissionLog."""
+    # The build keeps hundreds of thousands of row tuples alive; the cyclic GC
+    # would rescan them all every few thousand allocations (measured: 2.5x the
+    # decode time on a one-hour log). Nothing here makes reference cycles.
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _build(raw, topic_map, sha256=sha256, msg_dirs=msg_dirs, shown_path=shown_path, fmt=fmt)
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs: Sequence[PathLike],
+           shown_path: Optional[Path], fmt: Optional[str]) -> MissionLog:
     path = shown_path or raw.path
     decoders = Decoders(msg_dirs)
     issues: List[LogIssue] = []
@@ -408,22 +422,13 @@ def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, ms
     cids: List[int] = []
     lt_append, cid_append = log_times.append, cids.append
     i = 0
-    # The loop keeps hundreds of thousands of row tuples alive; the cyclic GC
-    # would rescan them all every few thousand allocations (measured: 2.5x the
-    # decode time on a one-hour log). Nothing here makes reference cycles.
-    gc_was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        _loop(raw, plan_of, setup, failures, lt_append, cid_append)
-        lt = np.asarray(log_times, dtype=np.int64)
-        n = len(lt)
-        start_ns = int(lt.min()) if n else 0
-        end_ns = int(lt.max()) if n else 0
-        rank = _rank(lt)
-        frames = {name: _finish(tab, rank, start_ns) for name, tab in tables.items()}
-    finally:
-        if gc_was_enabled:
-            gc.enable()
+    _loop(raw, plan_of, setup, failures, lt_append, cid_append)
+    lt = np.asarray(log_times, dtype=np.int64)
+    n = len(lt)
+    start_ns = int(lt.min()) if n else 0
+    end_ns = int(lt.max()) if n else 0
+    rank = _rank(lt)
+    frames = {name: _finish(tab, rank, start_ns) for name, tab in tables.items()}
     assert chosen is not None
     ca = np.asarray(cids, dtype=np.int64)
 
