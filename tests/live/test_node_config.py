@@ -140,3 +140,17 @@ def test_cli_refuses_bad_outputs_without_starting_anything(tmp_path: Path, capsy
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "unknown scenario 'nope'" in err
     assert not (tmp_path / "x.bag").exists()
+
+
+def test_without_rospy_the_entry_point_says_so(capsys: pytest.CaptureFixture[str]) -> None:
+    try:
+        import rospy  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        pytest.skip("rospy is importable here; the node would try to connect")
+    from uuvlab.onboard.ros1_node import main
+
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "rospy is not importable" in err and "python3-rospy" in err
