@@ -79,7 +79,7 @@ def load_config(path: str) -> ControllerConfig:
         raise NodeConfigError(path, f"cannot read it ({err.strerror or err})") from err
     if path.endswith(".toml"):
         try:
-            import tomllib
+            import tomllib  # novermin (guarded: JSON works on the vehicle's Python 3.8)
         except ImportError as err:  # Python < 3.11 on an old vehicle computer
             raise NodeConfigError(path, "TOML needs Python >= 3.11; use a JSON file") from err
         try:
