@@ -154,3 +154,24 @@ def test_without_rospy_the_entry_point_says_so(capsys: pytest.CaptureFixture[str
     assert main([]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "rospy is not importable" in err and "python3-rospy" in err
+
+
+@pytest.mark.parametrize("text, problem", [
+    ("bow_left@x:3", "expected START:END"), ("bow_left@5:3", "need 0 <= START < END"),
+    ("@3:5", "expected PROBES@START:END"), ("bow_leftt@3:5", "unknown probe 'bow_leftt'"),
+    ("bow_left,stern_left", "expected PROBES@START:END"),
+])
+def test_malformed_fault_windows_are_refused(text: str, problem: str) -> None:
+    from uuvlab.sim.errors import ScenarioError
+    from uuvlab.sim.ros_vehicle import parse_probe_silence
+
+    with pytest.raises(ScenarioError, match=problem):
+        parse_probe_silence(text)
+
+
+def test_fault_windows_parse() -> None:
+    from uuvlab.sim.ros_vehicle import parse_probe_silence, parse_window
+
+    assert parse_probe_silence("bow_left, stern_left@3:6.5") == (("bow_left", "stern_left"), (3.0, 6.5))
+    assert parse_window("13:15", "--compass-silence") == (13.0, 15.0)
+    assert parse_window("13", "--compass-silence") == (13.0, float("inf"))  # silent to the end

@@ -55,7 +55,7 @@ _NS = 1_000_000_000
 
 
 def parse_window(text: str, what: str) -> Tuple[float, float]:
-    """``"20:35"`` -> (20.0, 35.0) seconds of simulated time; ScenarioError when malformed."""
+    """``"20:35"`` -> (20.0, 35.0) seconds of simulated time (``"20"``: to the end); ScenarioError when malformed."""
     start, sep, end = text.partition(":")
     try:
         lo, hi = float(start), float(end) if sep else math.inf
@@ -85,7 +85,6 @@ class _RosIO:
         import rospy
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import Range
-        from std_msgs.msg import String  # noqa: F401  (keeps the std_msgs dependency explicit)
 
         self.rospy = rospy
         self.msgs = msgs
