@@ -28,13 +28,17 @@ def _same(a, b):
     assert a.signal_map == b.signal_map and a.software_version == b.software_version
 
 
+def _entries():
+    return [e for e in cache_dir().iterdir() if e.name != "digests"]
+
+
 def _no_reading(*args, **kwargs):
     raise AssertionError("the log was read although a cache entry exists")
 
 
 def test_second_open_comes_from_the_cache(log_path, monkeypatch):
     first = open_log(log_path)
-    entries = list(cache_dir().iterdir())
+    entries = _entries()
     assert len(entries) == 1 and (entries[0] / "meta.json").is_file()
     monkeypatch.setattr(opener, "build_mission", _no_reading)
     second = open_log(log_path)
@@ -44,14 +48,14 @@ def test_second_open_comes_from_the_cache(log_path, monkeypatch):
 
 def test_cache_false_neither_reads_nor_writes_it(log_path):
     open_log(log_path, cache=False)
-    assert not cache_dir().exists() or not list(cache_dir().iterdir())
+    assert not cache_dir().exists() or not list(cache_dir().iterdir())  # not even a digest
 
 
 @pytest.mark.parametrize("damage", ["truncate_parquet", "bad_json", "drop_file", "wrong_columns"])
 def test_damaged_entry_is_discarded_and_rebuilt(log_path, damage):
     fresh = open_log(log_path, cache=False)
     open_log(log_path)
-    entry = next(cache_dir().iterdir())
+    entry = _entries()[0]
     if damage == "truncate_parquet":
         f = entry / "heading.parquet"
         f.write_bytes(f.read_bytes()[:50])
@@ -75,5 +79,19 @@ def test_another_topic_map_is_another_entry(log_path):
     open_log(log_path)
     m = parse_map('[heading]\ntopic = "/compass/heading"\nfield = "heading_deg"\n')
     only = open_log(log_path, m)
-    assert len(list(cache_dir().iterdir())) == 2
+    assert len(_entries()) == 2
     assert only.plan.empty and not open_log(log_path).plan.empty
+
+
+def test_a_rewritten_log_is_hashed_and_read_again(log_path, tmp_path):
+    from uuvlab.logs.writers import write_log as _write
+
+    first = open_log(log_path)
+    # the same path rewritten with another run: a new ctime, so it is hashed again
+    other = simulate(get_scenario("pool-case-2"), seed=9, duration_s=3.0)
+    tmp = _write(other.records, tmp_path / "other.mcap", "mcap")
+    log_path.write_bytes(tmp.read_bytes())
+    second = open_log(log_path)
+    assert second.meta.sha256 != first.meta.sha256
+    assert not second.heading.equals(first.heading)
+    assert second.meta.sha256 == open_log(log_path, cache=False).meta.sha256

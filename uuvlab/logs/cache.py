@@ -28,7 +28,7 @@ from .mission import LogMeta, MissionLog, TopicInfo, column_dtype
 from .topicmap import TopicMap, parse_map
 
 #: bump when the decoded content of a log would change
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 def cache_dir() -> Path:
@@ -50,6 +50,34 @@ def cache_key(sha256: str, topic_map: Optional[TopicMap], msg_dirs: Sequence[Any
     for d in msg_dirs:
         h.update(b"|" + str(Path(d).resolve()).encode())
     return h.hexdigest()[:40]
+
+
+def _stat_key(p: Path) -> str:
+    st = p.stat()
+    return f"{st.st_dev}:{st.st_ino}:{st.st_size}:{st.st_mtime_ns}:{st.st_ctime_ns}"
+
+
+def known_digest(path: Path) -> Optional[str]:
+    """The sha256 recorded for ``path`` when its inode, size, mtime and ctime are unchanged."""
+    try:
+        f = cache_dir() / "digests" / hashlib.sha256(str(path.resolve()).encode()).hexdigest()
+        stat_key, digest = f.read_text(encoding="utf-8").split()
+        return digest if stat_key == _stat_key(path) and len(digest) == 64 else None
+    except (OSError, ValueError):
+        return None
+
+
+def remember_digest(path: Path, digest: str) -> None:
+    """Record ``path``'s sha256 with its stat (a changed file gets a new ctime, so it is re-hashed)."""
+    try:
+        d = cache_dir() / "digests"
+        d.mkdir(parents=True, exist_ok=True)
+        f = d / hashlib.sha256(str(path.resolve()).encode()).hexdigest()
+        tmp = f.with_name(f.name + f".{os.getpid()}.tmp")
+        tmp.write_text(f"{_stat_key(path)} {digest}", encoding="utf-8")
+        os.replace(tmp, f)
+    except OSError:
+        return
 
 
 def load(key: str, path: Path) -> Optional[MissionLog]:
@@ -89,7 +117,7 @@ def store(key: str, log: MissionLog) -> None:
         tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root))
         for name in columns.TABLES:
             table = pa.Table.from_pandas(getattr(log, name), preserve_index=False)
-            pq.write_table(table, tmp / f"{name}.parquet", compression="zstd")
+            pq.write_table(table, tmp / f"{name}.parquet", compression="lz4")  # fastest to read back
         meta = dataclasses.asdict(log.meta)
         doc = {
             "key": key, "version": CACHE_VERSION, "meta": meta,

@@ -92,7 +92,7 @@ class MissionLog:
                  config_json: Optional[str], signal_map: TopicMap) -> None:
         self.meta = meta
         for name in columns.TABLES:
-            setattr(self, name, tables.get(name, empty_table(name)))
+            setattr(self, name, tables[name] if name in tables else empty_table(name))
         self.issues = issues
         self.config_json = config_json
         self.signal_map = signal_map

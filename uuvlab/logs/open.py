@@ -19,14 +19,26 @@ from .safezip import extracted
 from .topicmap import TopicMap, as_map
 
 
-def sha256_of(path: PathLike) -> str:
-    """sha256 of a file, or of a folder (its files' relative names and digests, sorted)."""
+def sha256_of(path: PathLike, *, remember: bool = False) -> str:
+    """sha256 of a file, or of a folder (its files' relative names and digests, sorted).
+
+    ``remember``: reuse / record digests in the cache folder, keyed by each
+    file's inode, size, mtime and ctime (any write changes the ctime), so a
+    cached open does not re-read a large log just to name it.
+    """
     p = Path(path)
     if p.is_dir():
         h = hashlib.sha256()
         for f in sorted(x for x in p.rglob("*") if x.is_file()):
-            h.update(str(f.relative_to(p)).encode() + b"\0" + sha256_of(f).encode() + b"\n")
+            h.update(str(f.relative_to(p)).encode() + b"\0" + sha256_of(f, remember=remember).encode() + b"\n")
         return h.hexdigest()
+    if remember:
+        known = _cache.known_digest(p)
+        if known is not None:
+            return known
+        digest = sha256_of(p)
+        _cache.remember_digest(p, digest)
+        return digest
     h = hashlib.sha256()
     try:
         with p.open("rb") as fh:
@@ -79,7 +91,7 @@ def open_log(path: PathLike, topic_map: Union[TopicMap, PathLike, None] = None, 
     p = Path(path)
     kind = detect(p)
     tm = as_map(topic_map)
-    sha = sha256_of(p)
+    sha = sha256_of(p, remember=cache)
     key = _cache.cache_key(sha, tm, msg_dirs) if cache else ""
     if cache:
         hit = _cache.load(key, p)
