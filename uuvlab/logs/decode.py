@@ -96,7 +96,7 @@ class Decoders:
             if conn.msgtype not in store.fielddefs:
                 return None, f"no definition of message type {conn.msgtype!r} in the file, the stock types or msg_dirs"
             store.get_msgdef(conn.msgtype)  # resolve dependencies now, not mid-loop
-        except (TypesysError, KeyError, ValueError, AssertionError) as err:
+        except Exception as err:  # noqa: BLE001 - a damaged definition can make rosbags' code generator raise anything
             return None, f"definition of {conn.msgtype!r} unusable: {type(err).__name__}: {err}"
         return _lean(store, conn.msgtype, flavour), ""
 
