@@ -20,8 +20,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e '.[test]'
 	@touch $(STAMP)
 
+# The dashboard on http://127.0.0.1:8501, its library preloaded with datasets/ and its campaign
+# database the embedded DuckDB file in the workspace (.uuvlab-workspace/, or $$UUVLAB_WORKSPACE).
 run: setup
-	$(VENV)/bin/uuvlab demo
+	$(VENV)/bin/streamlit run app/streamlit_app.py --server.address 127.0.0.1 --server.port 8501 --server.headless true
 
 test: setup
 	$(PY) -m pytest
