@@ -12,12 +12,13 @@ each is over (and the plan back to OK) before the next:
 
 from __future__ import annotations
 
+import json
 from typing import Any, Dict
 
 import numpy as np
 import pytest
 
-from uuvlab.live.run import live_test
+from uuvlab.cli import main as cli_main
 from uuvlab.logs import open_log
 from uuvlab.onboard import ControllerConfig
 from uuvlab.replay import replay
@@ -31,11 +32,15 @@ START_NS = get_scenario("paper-case-1").start_time_ns
 
 @pytest.fixture(scope="module")
 def faulty(ros: None, tmp_path_factory: pytest.TempPathFactory) -> Dict[str, Any]:
-    bag = tmp_path_factory.mktemp("live-faults") / "faults.bag"
-    run = live_test("paper-case-1", 18.0, bag, probe_silence=["bow_left,stern_left@3:6",
-                                                             "bow_right,stern_right,bow_left@8:11"],
-                    compass_silence="13:15", command_timeout_s=COMMAND_TIMEOUT_S)
-    return {"run": run, "bag": bag, "log": open_log(bag)}
+    # Through the command line this time, as an operator would run it.
+    root = tmp_path_factory.mktemp("live-faults")
+    bag, summary = root / "faults.bag", root / "faults.json"
+    code = cli_main(["live-test", "--scenario", "paper-case-1", "--duration", "18", "--out", str(bag),
+                     "--probe-silence", "bow_left,stern_left@3:6", "--probe-silence", "bow_right,stern_right,bow_left@8:11",
+                     "--compass-silence", "13:15", "--command-timeout", str(COMMAND_TIMEOUT_S), "--check",
+                     "--json", str(summary)])
+    assert code == 0
+    return {"run": json.loads(summary.read_text()), "bag": bag, "log": open_log(bag)}
 
 
 def _t(ns: Any) -> Any:
@@ -49,9 +54,10 @@ def _plans(log: Any, lo: float, hi: float) -> Any:
 
 def test_the_node_kept_running_and_replays_bit_for_bit(faulty: Dict[str, Any]) -> None:
     run, log = faulty["run"], faulty["log"]
-    assert run.exit_codes["heading node"] == 0  # alive to the end, stopped by our SIGINT
+    assert run["exit_codes"]["heading node"] == 0  # alive to the end, stopped by our SIGINT
     assert set(_plans(log, 16.0, 18.0)["status"]) == {"OK"}
     assert replay(log).verdict == "IDENTICAL"
+    assert run["replay"]["links"] == "IDENTICAL"  # what --check found
 
 
 def test_left_pair_silent_plans_from_one_side(faulty: Dict[str, Any]) -> None:
@@ -111,5 +117,5 @@ def test_vehicle_zeroes_thrust_after_the_command_timeout(faulty: Dict[str, Any])
     after = [t for t, _ in applied if t > zero_at]
     assert before[-1] == round(12.95 + delay_s, 6)
     assert after[0] == round(15.0 + delay_s, 6)  # the first command after the silence
-    assert run.vehicle["thrust_zeroed_s"] == [pytest.approx(zero_at, abs=1e-9)]
-    assert run.vehicle["command_timeout_s"] == COMMAND_TIMEOUT_S
+    assert run["vehicle"]["thrust_zeroed_s"] == [pytest.approx(zero_at, abs=1e-9)]
+    assert run["vehicle"]["command_timeout_s"] == COMMAND_TIMEOUT_S

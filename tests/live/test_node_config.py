@@ -81,6 +81,14 @@ def test_live_run_with_a_malformed_config_stops_everything(ros: None, tmp_path: 
     # (the autouse fixture checks that no master, recorder or node is left running)
 
 
+def test_a_run_past_its_wall_time_bound_is_stopped(ros: None, tmp_path: Path) -> None:
+    bag = tmp_path / "long.bag"
+    with pytest.raises(LiveError, match="running the scenario: .*(wall-time bound|gave up)"):
+        live_test("paper-case-1", 3600.0, bag, timeout_s=12.0)
+    assert not bag.exists() and not Path(str(bag) + ".active").exists()
+    # (the autouse fixture checks that the master, recorder and both nodes were stopped)
+
+
 def test_generated_types_have_catkins_md5sums(ros: None) -> None:
     code = ("import json; from uuvlab.onboard.ros1_node import message_classes; "
             "print(json.dumps({k: [v._type, v._md5sum] for k, v in message_classes().items()}))")

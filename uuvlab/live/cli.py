@@ -20,29 +20,49 @@ def _cmd_live_test(args: argparse.Namespace) -> int:
 
     from uuvlab.live.run import live_test
 
-    signal.signal(signal.SIGTERM, _terminate)
-
-    run = live_test(args.scenario, args.duration, Path(args.out), seed=args.seed,
-                    compass_silence=args.compass_silence, probe_silence=args.probe_silence,
-                    command_timeout_s=args.command_timeout, timeout_s=args.timeout,
-                    keep_logs=Path(args.keep_logs) if args.keep_logs else None)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        run = live_test(args.scenario, args.duration, Path(args.out), seed=args.seed,
+                        compass_silence=args.compass_silence, probe_silence=args.probe_silence,
+                        command_timeout_s=args.command_timeout, timeout_s=args.timeout,
+                        keep_logs=Path(args.keep_logs) if args.keep_logs else None)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     v = run.vehicle
     sent = sum(v["published"].values())
     print(f"{run.bag}: {run.scenario} (seed {run.seed}), {run.duration_s:g} s simulated in {v['wall_s']:.1f} s "
           f"of loop ({run.wall_s:.1f} s with start and stop), {sent} messages sent by the vehicle, "
           f"{v['commands_received']} commands ({v['commands_missed']} missed, {v['commands_late']} late), "
           f"thrust zeroed at {v['thrust_zeroed_s'] or 'never'}")
-    if not args.check:
-        return 0
-    from uuvlab.logs import open_log
-    from uuvlab.replay import replay
+    summary = run.to_dict()
+    code = 0
+    if args.check:
+        from uuvlab.logs import open_log
+        from uuvlab.replay import replay
 
-    log = open_log(run.bag)
-    linked = replay(log)
-    by_log = replay(log, order="log")
-    print(f"replay (causal links): {linked.verdict}; log-time order: {by_log.verdict}, "
-          f"{linked.order_differences} of {len(log.heading)} compass readings placed differently")
-    return 0 if linked.verdict == "IDENTICAL" else 1
+        log = open_log(run.bag)
+        linked = replay(log)
+        by_log = replay(log, order="log")
+        print(f"replay (causal links): {linked.verdict}; log-time order: {by_log.verdict}, "
+              f"{linked.order_differences} of {len(log.heading)} compass readings placed differently")
+        summary["replay"] = {"links": linked.verdict, "log_order": by_log.verdict,
+                             "order_differences": linked.order_differences, "compass_readings": len(log.heading)}
+        code = 0 if linked.verdict == "IDENTICAL" else 1
+    if args.json:
+        _write_json(Path(args.json), summary)
+    return code
+
+
+def _write_json(path: Path, data: object) -> None:
+    """Whole or not at all: a temp name in the same folder, then os.replace."""
+    import json
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        json.dump(data, fh, indent=1, sort_keys=True)
+    os.replace(tmp, path)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -63,6 +83,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the vehicle zeroes thrust after this long without a command (simulated s, default 0.5)")
     p.add_argument("--timeout", type=float, default=300.0, metavar="S", help="wall-time bound of the whole run")
     p.add_argument("--keep-logs", metavar="DIR", help="copy the processes' logs here")
+    p.add_argument("--json", metavar="OUT", help="write the run's summary (and --check's verdicts) as JSON")
     p.add_argument("--check", action="store_true",
                    help="then replay the bag (links, and log-time order) and exit 1 unless IDENTICAL")
     p.set_defaults(handler=_cmd_live_test)

@@ -69,6 +69,11 @@ class LiveRun:
     vehicle: Dict[str, Any]   # the vehicle node's summary (messages published, commands, watchdog)
     exit_codes: Dict[str, Optional[int]]
 
+    def to_dict(self) -> Dict[str, Any]:
+        """JSON-ready summary."""
+        return {"bag": str(self.bag), "scenario": self.scenario, "seed": self.seed, "duration_s": self.duration_s,
+                "wall_s": self.wall_s, "port": self.port, "vehicle": self.vehicle, "exit_codes": self.exit_codes}
+
 
 def free_port() -> int:
     """A TCP port on 127.0.0.1 that nothing listens on right now."""

@@ -202,6 +202,7 @@ class RosVehicle(_Loop):
         self.last_command_ns: Optional[int] = None
         self.zeroed_at_ns: List[int] = []
         self.missed = 0
+        self.unanswered = 0
         self.plans_missed = 0
         # The node's own frame rule, fed what we publish in the order we publish it: it says
         # which reading completes a frame, so we wait for that plan before sending the next frame.
@@ -228,14 +229,25 @@ class RosVehicle(_Loop):
         self.push(t_ns + self.consume_delay_ns, _CONSUME, None)
         if topic != COMPASS_TOPIC:
             frame = self.frames.add(msg.stamp_ns, msg.probe, msg.range_m, msg.min_range_m, msg.max_range_m)
-            if frame is not None and not self.io.wait_plan(frame.stamp_ns, self.reply_timeout_s):
-                self.plans_missed += 1
+            if frame is not None:
+                if self.io.wait_plan(frame.stamp_ns, self._wait_s()):
+                    self.unanswered = 0
+                else:
+                    self.plans_missed += 1
+                    self.unanswered += 1
         else:
-            cmd = self.io.wait_command(msg.stamp_ns, self.reply_timeout_s)
+            cmd = self.io.wait_command(msg.stamp_ns, self._wait_s())
             if cmd is None:
                 self.missed += 1
+                self.unanswered += 1
             else:
+                self.unanswered = 0
                 self.push(t_ns + self.apply_delay_ns, _APPLY, cmd)
+
+    def _wait_s(self) -> float:
+        # After a few unanswered messages the node is taken for gone: stop waiting (the
+        # watchdog zeroes thrust) until an answer shows it is back.
+        return self.reply_timeout_s if self.unanswered < 3 else 0.0
 
     def _silent(self, t_ns: int, topic: str, msg: Any) -> bool:
         t_s = t_ns / _NS
@@ -275,11 +287,17 @@ class RosVehicle(_Loop):
         import heapq
 
         self.schedule_samples()
+        is_shutdown = self.io.rospy.is_shutdown
+        interrupted = False
         while self.queue:
+            if is_shutdown():
+                interrupted = True  # SIGINT/SIGTERM mid-run: stop at once, the orchestrator is tearing down
+                break
             t_ns, kind, _seq, payload = heapq.heappop(self.queue)
             for cmd in self.io.take_late():
                 # Answered after its wait gave up: applied now, as a late packet would be.
                 self.late += 1
+                self.unanswered = 0
                 self._apply(self.now_ns, cmd)
             self._watchdog(t_ns)
             self.advance(t_ns)
@@ -296,6 +314,7 @@ class RosVehicle(_Loop):
                 self.sample_probe(t_ns, payload)
         return {
             "scenario": self.sc.name, "seed": self.sc.seed, "duration_s": self.sc.duration_s,
+            "interrupted": interrupted, "simulated_s": self.now_ns / _NS,
             "start_ns": self.t0, "published": dict(self.io.published), "commands_received": self.io.received,
             "commands_missed": self.missed, "commands_late": self.late, "plans_received": self.io.plans_received,
             "plans_missed": self.plans_missed,
