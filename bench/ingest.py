@@ -48,6 +48,24 @@ def best_of(n: int, fn: Callable[[], object]) -> Tuple[float, object]:
     return min(times), result
 
 
+def interleaved(n: int, fns: Dict[str, Callable[[], object]]) -> Dict[str, Tuple[float, float, object]]:
+    """Run the functions in turn ``n`` times; per function the best wall and CPU seconds and a result.
+
+    On a shared machine the wall clock of two runs minutes apart measures the
+    neighbours as much as the code: alternating the contenders and keeping
+    the best of each (and the process CPU time) compares them fairly.
+    """
+    best: Dict[str, list] = {k: [float("inf"), float("inf"), None] for k in fns}
+    for _ in range(n):
+        for k, fn in fns.items():
+            w0, c0 = time.perf_counter(), time.process_time()
+            r = fn()
+            w, c = time.perf_counter() - w0, time.process_time() - c0
+            b = best[k]
+            b[0], b[1], b[2] = min(b[0], w), min(b[1], c), r
+    return {k: (v[0], v[1], v[2]) for k, v in best.items()}
+
+
 def make_logs(workdir: Path, hours: float) -> Dict[str, Path]:
     from uuvlab.logs.writers import FORMATS, write_log
     from uuvlab.sim.runner import simulate
@@ -131,25 +149,26 @@ def main() -> None:
 
     paths = make_logs(args.workdir, args.hours)
     rows = []
+    import shutil
+
     for fmt, path in paths.items():
         plain_mcap = fmt in ("mcap", "mcap-ros1")
-        floor_s, n_floor = best_of(args.repeat, lambda: (floor_mcap if plain_mcap else floor_anyreader)(path))
-        open_s, log = best_of(args.repeat, lambda: open_log(path, cache=False))
+        floor = floor_mcap if plain_mcap else floor_anyreader
+        got = interleaved(args.repeat, {"floor": lambda: floor(path), "open": lambda: open_log(path, cache=False)})
         df_s = best_of(1, lambda: with_dataframe(path))[0] if not plain_mcap else float("nan")
-        import shutil
-
         shutil.rmtree(cache_dir(), ignore_errors=True)
         open_log(path)  # fills the cache
         cached_s, _ = best_of(args.repeat, lambda: open_log(path))
-        n = log.meta.message_count
-        rows.append((fmt, n, n_floor, floor_s, open_s, df_s, cached_s))
+        log = got["open"][2]
+        rows.append((fmt, log.meta.message_count, got["floor"][2], got["floor"][:2], got["open"][:2], df_s, cached_s))
     print()
-    print(f"{'format':<13} {'messages':>9} {'floor s':>8} {'floor msg/s':>12} {'open_log s':>10} "
-          f"{'msg/s':>10} {'ratio':>6} {'dataframe s':>11} {'cached s':>8}")
-    for fmt, n, n_floor, floor_s, open_s, df_s, cached_s in rows:
-        print(f"{fmt:<13} {n:>9} {floor_s:>8.3f} {n_floor / floor_s:>12,.0f} {open_s:>10.3f} "
-              f"{n / open_s:>10,.0f} {open_s / floor_s:>6.2f} {df_s:>11.3f} {cached_s:>8.3f}")
-    print("\ntargets: ratio <= 1.3, cached < 0.2 s  (floor: rosbags deserialize loop over the mapped topics)")
+    print(f"{'format':<13} {'messages':>9} {'floor s':>8} {'(cpu)':>6} {'floor msg/s':>12} {'open_log s':>10} "
+          f"{'(cpu)':>6} {'msg/s':>9} {'ratio':>6} {'cpu ratio':>9} {'dataframe s':>11} {'cached s':>8}")
+    for fmt, n, n_floor, (fw, fc), (ow, oc), df_s, cached_s in rows:
+        print(f"{fmt:<13} {n:>9} {fw:>8.3f} {fc:>6.2f} {n_floor / fw:>12,.0f} {ow:>10.3f} {oc:>6.2f} "
+              f"{n / ow:>9,.0f} {ow / fw:>6.2f} {oc / fc:>9.2f} {df_s:>11.3f} {cached_s:>8.3f}")
+    print("\ntargets: ratio <= 1.3, cached < 0.2 s  (floor: rosbags deserialize loop over the mapped topics;"
+          " best of --repeat, floor and open_log alternating)")
 
 
 if __name__ == "__main__":
