@@ -5,7 +5,7 @@ from __future__ import annotations
 import hashlib
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator, Optional, Sequence, Union
+from typing import Iterator, Sequence, Union
 
 from . import cache as _cache
 from .detect import MCAP, ROS1, ROS2_DIR, SQLITE, ZIP, ZSTD, detect
