@@ -92,6 +92,8 @@ def ros_env(port: int, ros_home: str) -> Dict[str, str]:
         "ROS_HOME": ros_home, "ROS_LOG_DIR": os.path.join(ros_home, "log"),
         "PYTHONPATH": REPO_ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else ""),
         "PYTHONUNBUFFERED": "1", "PYTHONDONTWRITEBYTECODE": "1",
+        # genpy writes the generated uuv_msgs modules to a temp folder: keep it inside ours.
+        "TMPDIR": ros_home,
     })
     return env
 
