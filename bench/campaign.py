@@ -78,13 +78,14 @@ def generate(folder: Path, runs: int, hours: float) -> List[Path]:
     return paths
 
 
-def bare_read(paths: List[Path]) -> float:
+def bare_read(paths: List[Path]) -> Tuple[float, float]:
+    """Wall and CPU seconds of reading every log once, in this process."""
     from uuvlab.logs import open_log
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for p in paths:
         open_log(p, cache=False)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def score(paths: List[Path], workers: int, db: Path) -> Tuple[float, dict]:
@@ -98,7 +99,7 @@ def score(paths: List[Path], workers: int, db: Path) -> Tuple[float, dict]:
         wall = time.perf_counter() - t0
         runs = store.runs("bench")
     assert result.scored == len(paths) and result.failed == 0, result
-    return wall, {k: float(runs[k].sum()) for k in ("hash_s", "read_s", "score_s")}
+    return wall, {k: float(runs[k].sum()) for k in ("hash_s", "read_s", "score_s", "cpu_s")}
 
 
 def main() -> int:
@@ -119,26 +120,32 @@ def main() -> int:
         try:
             # The machine is shared: the bare read is measured before and after the scoring
             # passes, and the scoring cost is compared with their mean.
-            base_before = bare_read(paths)
-            print(f"baseline: bare read of the {len(paths)} logs, one process: {base_before:.1f} s "
-                  f"({len(paths) / base_before:.3f} runs/s)", flush=True)
-            walls = {}
+            print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
+            base_before, base_cpu = bare_read(paths)
+            print(f"baseline: bare read of the {len(paths)} logs, one process: {base_before:.1f} s wall, "
+                  f"{base_cpu:.1f} s CPU ({len(paths) / base_before:.3f} runs/s)", flush=True)
+            walls, cpus = {}, {}
             for workers in (1, 2):
                 wall, parts = score(paths, workers, work / f"w{workers}.duckdb")
                 walls[workers] = wall
-                busy = sum(parts.values())
+                busy = parts["hash_s"] + parts["read_s"] + parts["score_s"]
+                cpus[workers] = parts["cpu_s"]
                 print(f"{workers} worker(s): {wall:.1f} s wall (cluster start included), {len(paths) / wall:.3f} runs/s; "
                       f"worker time: reading {100 * parts['read_s'] / busy:.1f} %, hashing "
-                      f"{100 * parts['hash_s'] / busy:.1f} %, computing metrics {100 * parts['score_s'] / busy:.1f} %",
+                      f"{100 * parts['hash_s'] / busy:.1f} %, computing metrics {100 * parts['score_s'] / busy:.1f} %; "
+                      f"worker CPU {parts['cpu_s']:.1f} s; load average {os.getloadavg()[0]:.2f}",
                       flush=True)
-            base_after = bare_read(paths)
+            base_after, _ = bare_read(paths)
             base = (base_before + base_after) / 2
             print(f"baseline again after the scoring passes: {base_after:.1f} s (mean {base:.1f} s)")
             speedup = walls[1] / walls[2]
             cost = walls[1] / base
             print(f"speed-up 1 -> 2 workers: {speedup:.2f}x (target >= 1.7x) "
                   f"{'OK' if speedup >= 1.7 else 'MISSED'}")
-            print(f"scoring with 1 worker / bare read: {cost:.2f}x (target <= 1.2x) {'OK' if cost <= 1.2 else 'MISSED'}")
+            print(f"scoring with 1 worker / bare read: {cost:.2f}x wall, {cpus[1] / base_cpu:.2f}x CPU "
+                  f"(target <= 1.2x) {'OK' if cost <= 1.2 else 'MISSED'}")
+            print("(the machine is shared: with a load average above the core count the wall figures, "
+                  "the speed-up above all, measure the neighbours too; the CPU ratio does not)")
         finally:
             shutil.rmtree(work, ignore_errors=True)
     finally:

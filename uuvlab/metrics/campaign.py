@@ -233,6 +233,7 @@ def score_task(task: RunTask) -> Dict[str, Any]:
     from .score import score_run
 
     row = _base_row(task)
+    cpu0 = time.process_time()
     t_hash = time.perf_counter()
     try:
         row["sha256"] = sha256_of(task.path)
@@ -256,6 +257,7 @@ def score_task(task: RunTask) -> Dict[str, Any]:
         row["controller_config_hash"] = _controller_hash(log)
         score = score_run(log, settings=task.settings)
         row["score_s"] = time.perf_counter() - t1
+        row["cpu_s"] = time.process_time() - cpu0
     except Exception as err:  # noqa: BLE001 - one bad run must not stop the campaign; recorded with its error
         from uuvlab.onboard.errors import UuvlabError
 

@@ -24,7 +24,7 @@ from .score import FIGURE_NAMES
 CSV_LEAD = ("campaign", "run_key", "path", "sha256", "case_name", "expected", "status", "error", "passed",
             "max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg", "settling_time_s")
 CSV_TAIL = ("failures", "config_hash", "code_version", "software_version", "controller_config_hash",
-            "log_format", "hash_s", "read_s", "score_s", "scored_at")
+            "log_format", "hash_s", "read_s", "score_s", "cpu_s", "scored_at")
 
 
 def csv_frame(runs: pd.DataFrame) -> pd.DataFrame:

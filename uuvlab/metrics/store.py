@@ -35,7 +35,7 @@ RUN_COLUMNS = (
     ("case_name", "VARCHAR"), ("target_deg", "DOUBLE"), ("expected", "VARCHAR"),
     ("status", "VARCHAR NOT NULL"), ("error", "VARCHAR"), ("log_format", "VARCHAR"),
     ("software_version", "VARCHAR"), ("controller_config_hash", "VARCHAR"),
-    ("hash_s", "DOUBLE"), ("read_s", "DOUBLE"), ("score_s", "DOUBLE"), ("scored_at", "TIMESTAMP"),
+    ("hash_s", "DOUBLE"), ("read_s", "DOUBLE"), ("score_s", "DOUBLE"), ("cpu_s", "DOUBLE"), ("scored_at", "TIMESTAMP"),
 )
 TAIL_COLUMNS = (("failures", "VARCHAR"), ("score_json", "VARCHAR"))
 ISSUE_COLUMNS = (
