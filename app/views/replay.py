@@ -84,7 +84,11 @@ def render(entry: Any) -> None:
     c1, c2 = st.columns([3, 2])
     with c1:
         st.markdown("**Per signal** (re-run vs recorded)")
-        st.dataframe(result.to_pandas(), hide_index=True, width="stretch", height=260)
+        per = result.to_pandas()
+        per["identical"] = [f"{i} / {m}" for i, m in zip(per["identical"], per["matched"])]
+        st.dataframe(per[["signal", "identical", "max_abs_diff", "rms_diff", "first_divergence_t_s"]],
+                     hide_index=True, width="stretch", height=260,
+                     column_config={"identical": "identical / matched", "first_divergence_t_s": "first divergence (s)"})
     with c2:
         st.markdown("**Recorded config beside the one used**")
         rec = result.recorded_config.to_dict() if result.recorded_config is not None else None

@@ -64,6 +64,17 @@ def test_residual_wraps_compass_angles_only():
     assert rplots.residual("control", "yaw_moment_nm", np.array([359.0]), np.array([1.0])).tolist() == [-358.0]
 
 
+def test_heading_overlays_do_not_jump_at_north():
+    a = pd.DataFrame({"t_s": [0.0, 1.0, 2.0], "_side": ["both"] * 3,
+                      "desired_heading_deg_recorded": [1.0, 359.0, 0.5],
+                      "desired_heading_deg_rerun": [2.0, 358.0, 359.5]})
+    fig = rplots.overlay_figure(a, "plan.desired_heading_deg")
+    rec, new, res = (next(t for t in fig.data if t.name == n) for n in ("recorded", "re-run", "re-run - recorded"))
+    assert _xy(rec)[1].tolist() == [1.0, -1.0, 0.5]
+    assert _xy(new)[1].tolist() == [2.0, -2.0, -0.5]
+    assert _xy(res)[1].tolist() == [1.0, -1.0, -1.0]
+
+
 def test_config_table_marks_changes():
     rec = {"pid": {"kp": 0.53, "ki": 0.4}, "cruise_surge_n": 20.0}
     used = {"pid": {"kp": 0.6, "ki": 0.4}, "cruise_surge_n": 20.0}

@@ -55,7 +55,7 @@ def mark_time(fig: go.Figure, t_s: Optional[float], text: str, colour: str = "#d
     """A dashed vertical line at ``t_s`` across every subplot (no-op for None)."""
     if t_s is not None and np.isfinite(t_s):
         fig.add_vline(x=float(t_s), line_dash="dash", line_color=colour, annotation_text=text,
-                      annotation_position="top left")
+                      annotation_position="top right")
     return fig
 
 

@@ -42,6 +42,10 @@ def overlay_figure(aligned: pd.DataFrame, name: str, first_divergence_t_s: Optio
         rec = both[f"{signal}_recorded"].to_numpy(dtype=float)
         new = both[f"{signal}_rerun"].to_numpy(dtype=float)
         res = residual(table, signal, rec, new)
+        if signal in HEADINGS and rec.size:
+            # drawn around the first recorded value, so a run near north does not jump 0 <-> 360
+            ref = float(rec[np.isfinite(rec)][0]) if np.isfinite(rec).any() else 0.0
+            rec, new = ref + wrap180_array(rec - ref), ref + wrap180_array(new - ref)
         # the residual picks the samples: a divergence must survive downsampling
         idx = visible(t, res, t0, t1, max_points)
         x = t[idx].astype(np.float32)
@@ -52,9 +56,10 @@ def overlay_figure(aligned: pd.DataFrame, name: str, first_divergence_t_s: Optio
         fig.add_trace(go.Scattergl(x=x, y=res[idx].astype(np.float32), name="re-run - recorded", mode="lines",
                                    line=dict(color="#d62728")), row=2, col=1)
     if first_divergence_t_s is not None:
-        for row in (1, 2):
-            fig.add_vline(x=float(first_divergence_t_s), line_dash="dash", line_color="#d62728", row=row, col=1,
-                          annotation_text="first divergence" if row == 1 else None, annotation_position="top left")
+        x = float(first_divergence_t_s)
+        fig.add_vline(x=x, line_dash="dash", line_color="#d62728", row=1, col=1,
+                      annotation_text=f"first divergence {x:.2f} s", annotation_position="top right")
+        fig.add_vline(x=x, line_dash="dash", line_color="#d62728", row=2, col=1)
     fig.update_layout(**{**_LAYOUT, "height": 380})
     fig.update_layout(title_text=name)
     fig.update_yaxes(title_text=signal, row=1, col=1)
