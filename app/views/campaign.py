@@ -147,6 +147,9 @@ def scoreboard_ui(runs: pd.DataFrame) -> Optional[str]:
                        "case_name": "case"})
     rows = list(getattr(getattr(event, "selection", None), "rows", []) or [])
     picked = shown.iloc[rows[0]]["path"] if rows else None
+    if picked is not None and picked != st.session_state.get("_camp_clicked"):
+        st.session_state["_camp_clicked"] = picked  # a click on a row goes straight to its Mission page
+        return str(picked)
     options = list(shown["path"])
     choice = st.selectbox("Run to open", options, index=options.index(picked) if picked in options else 0,
                           format_func=lambda p: _rel(p), key="camp_open_pick") if options else None

@@ -123,6 +123,9 @@ entry = appkit.selected_entry()
 if entry is not None:
     details(entry)
     appkit.page_link("mission", "Open this run in the Mission page →")
+for other in [e for e in new if entry is None or e.sha256 != entry.sha256]:
+    with st.expander(f"Also uploaded: {other.name}"):  # several files dropped at once: each one's details
+        details(other)
 
 with st.expander("Library", expanded=entry is None):
     lib = appkit.workspace().entries()

@@ -53,6 +53,18 @@ def test_logs_upload_shows_topics_and_keeps_one_copy(workspace_env, tmp_path, mo
     assert [p.name for p in stored[0].iterdir()] == ["case-1.bag"]
 
 
+def test_logs_several_uploads_at_once_each_shown(workspace_env, tmp_path, monkeypatch):
+    monkeypatch.setenv("UUVLAB_DATASETS", str(tmp_path / "no-datasets"))
+    at = _app()
+    mcap = DATASETS / "paper" / "case-2.mcap"
+    at.file_uploader(key="uploads").set_value([("case-1.bag", CASE1.read_bytes(), "x"),
+                                               ("case-2.mcap", mcap.read_bytes(), "x")]).run()
+    assert not at.exception and not at.error
+    assert sorted(p.name for p in (workspace_env / "logs").iterdir()) == sorted([sha256_of(CASE1), sha256_of(mcap)])
+    assert len(at.table) == 2  # the selected log's topics, and the other upload's in its expander
+    assert sorted(m.value for m in at.metric if m.label == "format") == ["mcap", "ros1"]
+
+
 def test_logs_malformed_upload_is_an_error_message(workspace_env, tmp_path, monkeypatch):
     monkeypatch.setenv("UUVLAB_DATASETS", str(tmp_path / "no-datasets"))
     at = _app()
@@ -67,6 +79,29 @@ def test_logs_malformed_upload_is_an_error_message(workspace_env, tmp_path, monk
     assert any("outside the archive" in e.value for e in at.error)
     assert not (tmp_path / "outside.bag").exists() and not (workspace_env / "outside.bag").exists()
     assert [p for p in (workspace_env / "logs").iterdir()] == []  # nothing refused stays in the library
+
+
+def test_logs_refuses_a_file_over_the_upload_limit(workspace_env, tmp_path, monkeypatch):
+    from streamlit import config
+
+    monkeypatch.setenv("UUVLAB_DATASETS", str(tmp_path / "no-datasets"))
+    before = config.get_option("server.maxUploadSize")
+    config.set_option("server.maxUploadSize", 1)  # MB
+    try:
+        at = _app()
+        at.file_uploader(key="uploads").set_value(("big.bag", b"#ROSBAG V2.0\n" + bytes(1_200_000), "x")).run()
+    finally:
+        config.set_option("server.maxUploadSize", before)
+    assert not at.exception
+    assert at.error and "big.bag: refused, larger than the upload limit of 1 MB" in at.error[0].value
+    assert list((workspace_env / "logs").iterdir()) == []
+
+
+def test_server_settings_bind_loopback_with_xsrf_and_1gb_uploads():
+    import tomllib
+
+    cfg = tomllib.loads((APP.parents[1] / ".streamlit" / "config.toml").read_text())["server"]
+    assert cfg["address"] == "127.0.0.1" and cfg["enableXsrfProtection"] is True and cfg["maxUploadSize"] == 1024
 
 
 def test_logs_zip_of_a_ros2_bag_folder(workspace_env, tmp_path, monkeypatch):
