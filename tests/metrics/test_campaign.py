@@ -45,8 +45,10 @@ def test_find_runs_and_plan(campaign_dir: Path):
     # The rosbag2 folders are runs as a whole; the hidden folder is skipped.
     assert names == ["broken.bag", "calm/pool-calm", "case1.bag", "case2.mcap", "case3"]
     tasks = {t.run_key: t for t in plan_campaign([str(campaign_dir)])}
-    assert set(tasks) == {"I", "II", "broken.bag", "calm/pool-calm", "case3"}
-    assert tasks["I"].campaign == "pool-week" and tasks["I"].expected == "pass" and tasks["I"].target_deg == 15.0
+    assert set(tasks) == {"case1.bag", "case2.mcap", "broken.bag", "calm/pool-calm", "case3"}
+    t1 = tasks["case1.bag"]
+    assert t1.campaign == "pool-week" and t1.case == "I" and t1.expected == "pass" and t1.target_deg == 15.0
+    assert tasks["case2.mcap"].case == "II" and tasks["case3"].case is None
     assert len(plan_campaign([str(campaign_dir / "case*")])) == 3
     # A recursive glob; the mcap file inside the case3 bag folder stands for the bag.
     deep = find_runs([str(campaign_dir / "**" / "*.mcap")])
@@ -94,8 +96,9 @@ def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Pa
     for col in ("path", "sha256", "max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg",
                 "settling_time_s", "passed"):
         assert col in table[0]
-    case1 = next(t for t in table if t["run_key"] == "I")
-    assert float(case1["std_deviation_deg"]) == pytest.approx(by_key["I"]["std_deviation_deg"])
+    case1 = next(t for t in table if t["run_key"] == "case1.bag")
+    assert case1["case_name"] == "I" and case1["as_expected"] in ("True", "False")
+    assert float(case1["std_deviation_deg"]) == pytest.approx(by_key["case1.bag"]["std_deviation_deg"])
     page = (tmp_path / "out.html").read_text()
     assert page.startswith("<!DOCTYPE html>") and "PASS" in page and "ERROR" in page
     assert "<script" not in page and "http" not in page.split("</style>")[1].replace("http-equiv", "")
@@ -138,7 +141,9 @@ def test_datasets_campaign_rescored_skipped_killed_and_finished(tmp_path: Path):
     n = len(logs)
     assert n >= 10
     first = run_cli("score", str(DATASETS), cwd=tmp_path)
+    # 04-compass-10hz fails by design (a limit cycle); a failed verdict is still a scored run.
     assert first.returncode == 0, first.stderr
+    assert "campaign 'datasets'" in first.stdout and "FAIL" in first.stdout
     assert f"{n} runs: {n} scored, 0 already in the database, 0 could not be scored" in first.stdout
     assert "paper/case-1.bag" in first.stdout and "max|e| deg" in first.stdout
     again = run_cli("score", str(DATASETS), "--workers", "1", cwd=tmp_path)
@@ -217,7 +222,7 @@ def test_compare_two_campaigns(tmp_path: Path, campaign_dir: Path):
         cmp = compare_campaigns(store, "whole", "settled")
         runs = {c: store.runs(c).set_index("run_key") for c in ("whole", "settled")}
     t = cmp.table.set_index("run_key")
-    for key in ("I", "II"):
+    for key in ("case1.bag", "case2.mcap"):
         a, b = runs["whole"].loc[key, "std_deviation_deg"], runs["settled"].loc[key, "std_deviation_deg"]
         assert t.loc[key, "a"] == pytest.approx(a) and t.loc[key, "delta"] == pytest.approx(b - a)
         # The whole run holds the initial turn (|e| up to 25 deg): from 5 s on the spread is smaller.
@@ -258,7 +263,7 @@ def test_campaign_toml_window_and_thresholds_and_command_line_override(tmp_path:
                                           '[runs."sub/a.bag"]\ncase = "A1"\nexpected = "fail"\n')
     (task,) = plan_campaign([str(folder)])
     # The toml in a parent folder applies; its run entry is relative to the toml's folder.
-    assert task.campaign == "wk" and task.case == "A1" and task.expected == "fail"
+    assert task.campaign == "wk" and task.case == "A1" and task.expected == "fail" and task.run_key == "sub/a.bag"
     assert task.settings.window == Window.from_time(20.0)
     assert task.settings.thresholds == Thresholds(max_std_deviation_deg=0.1)
     (over,) = plan_campaign([str(folder)], "other", window=Window.whole())

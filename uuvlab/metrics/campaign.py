@@ -5,7 +5,8 @@ A campaign is a set of log files (folders are searched, globs expanded). A
 on the command line) gives the campaign's name, scoring settings and per-run
 metadata::
 
-    name = "paper"                 # campaign name unless --campaign is given
+    name = "paper"                 # campaign name unless --campaign is given (read from
+                                   # the first folder named on the command line)
     [window]                       # optional, the Window fields
     kind = "from"
     start_s = 20.0
@@ -189,8 +190,11 @@ def plan_campaign(paths: Sequence[str], campaign: Optional[str] = None, *, base:
     runs = find_runs(paths)
     name = campaign
     if name is None:
+        # The campaign.toml of the first folder named (not of a subfolder: scoring datasets/
+        # is not scoring datasets/paper), else that folder's name.
         first_root = runs[0][0]
-        toml = _toml_for(runs[0][1], first_root, tomls)
+        f = first_root / TOML_NAME
+        toml = read_campaign_toml(f) if f.is_file() else None
         name = (toml.name if toml and toml.name else None) or first_root.resolve().name or "default"
     tasks = []
     for root, log in runs:
@@ -202,7 +206,7 @@ def plan_campaign(paths: Sequence[str], campaign: Optional[str] = None, *, base:
             rel = log.resolve().relative_to(toml.folder.resolve()).as_posix() if _inside(log, toml.folder) else None
             meta = toml.runs.get(rel, {}) if rel else {}
         key = log.resolve().relative_to(root.resolve()).as_posix() if log != root else log.name
-        tasks.append(RunTask(path=str(log), campaign=name, run_key=str(meta.get("case") or key),
+        tasks.append(RunTask(path=str(log), campaign=name, run_key=key,
                              settings=replace(base, window=w, thresholds=t), case=meta.get("case"),
                              target_deg=meta.get("target_deg"), expected=meta.get("expected"), cache=cache))
     return tasks

@@ -1,7 +1,7 @@
 """Two campaigns side by side: the same test matrix under two software versions or settings.
 
-Runs are matched by their run key (the campaign.toml ``case`` when given,
-else the log's path relative to the folder that was scored), so
+Runs are matched by their run key (the log's path relative to the folder
+that was scored; several runs may share a campaign.toml ``case``), so
 ``uuvlab score v1/ --campaign A`` and ``uuvlab score v2/ --campaign B`` line
 up file by file. Per run: the metric in A and B, B - A, and whether B is
 better, worse or the same (within ``tolerance``); in aggregate: the means,
