@@ -42,10 +42,12 @@ def source_ui() -> Optional[dict]:
                                  default=folder_choices()[:-1], key="camp_folders",
                                  format_func=lambda p: _rel(p))
         extra = st.text_input("Another folder on this machine (optional)", key="camp_extra")
+        name = st.text_input("Campaign name (optional: all folders into this one campaign, e.g. to compare "
+                             "a re-scored set with an earlier one)", key="camp_name")
         rescore = st.checkbox("Score again runs already in the database", key="camp_rescore")
         if st.button("Score", type="primary", key="camp_go"):
             return {"mode": "score", "folders": folders + ([extra.strip()] if extra.strip() else []),
-                    "rescore": rescore}
+                    "rescore": rescore, "name": name.strip() or None}
         return {"mode": "last"}
     if not known:
         st.info("The database holds no campaign yet: score some folders first.")
@@ -67,14 +69,14 @@ def _rel(p: str) -> str:
         return p
 
 
-def score_folders(folders: List[str], rescore: bool) -> List[str]:
-    """Score each folder as a campaign with a progress bar; returns the campaign names."""
+def score_folders(folders: List[str], rescore: bool, name: Optional[str] = None) -> List[str]:
+    """Score each folder as a campaign (or all as ``name``) with a progress bar; returns the campaign names."""
     from uuvlab.metrics import plan_campaign, run_campaign
 
     plans = []
     for folder in folders:
         try:
-            plans.append(plan_campaign([folder]))
+            plans.append(plan_campaign([folder], name))
         except UuvlabError as err:
             appkit.show_error(err, f"{_rel(folder)} not scored")
     total = sum(len(p) for p in plans)
@@ -91,7 +93,8 @@ def score_folders(folders: List[str], rescore: bool) -> List[str]:
     with _store() as store:
         for tasks in plans:
             run_campaign(tasks, store, workers=0, progress=False, rescore=rescore, on_result=tick)
-            names.append(tasks[0].campaign)
+            if tasks[0].campaign not in names:
+                names.append(tasks[0].campaign)
     bar.progress(1.0, text=f"{total} runs scored or already in the database")
     return names
 
@@ -195,7 +198,7 @@ st.title("Campaign")
 try:
     src = source_ui()
     if src and src["mode"] == "score":
-        st.session_state["camp_shown"] = score_folders(src["folders"], src["rescore"])
+        st.session_state["camp_shown"] = score_folders(src["folders"], src["rescore"], src["name"])
     elif src and src["mode"] == "db":
         st.session_state["camp_shown"] = src["campaigns"]
     shown_names = st.session_state.get("camp_shown") or []

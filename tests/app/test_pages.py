@@ -213,9 +213,41 @@ def test_campaign_scores_datasets_and_lists_every_run(workspace_env):
     assert len(board) == len(_dataset_runs()) and "ERROR" not in set(board["result"])
     # expected verdicts of the datasets' campaign.toml hold
     assert set(board.loc[board["expected"] == "fail", "result"]) == {"FAIL"}
+    assert len(at.get("download_button")) == 2
+    # the paper folder again under another name: the comparison matches its 3 runs, all the same
+    at.multiselect(key="camp_folders").set_value([str(DATASETS / "paper")])
+    at.text_input(key="camp_name").set_value("paper-again")
+    at.button(key="camp_go").click().run()
+    assert not at.exception and not at.error
+    at.selectbox(key="cmp_a").set_value("paper")
+    at.selectbox(key="cmp_b").set_value("paper-again").run()
+    assert "matched 3 runs: **0 better, 0 worse, 3 same**" in _texts(at)
+    # the database mode lists the same runs without scoring anything
+    at.radio(key="camp_mode").set_value("A campaign already in the database").run()
+    at.multiselect(key="camp_pick").set_value(["paper"]).run()
+    assert not at.exception
+    paper = next(d.value for d in at.dataframe if "result" in getattr(d.value, "columns", []))
+    paper = getattr(paper, "data", paper)
+    assert set(paper["file"]) == {r for r in _dataset_runs() if r.startswith("datasets/paper/")}
+    at.radio(key="camp_mode").set_value("Score folders").run()
     # through to the Mission page of one run
-    at.selectbox(key="camp_open_pick").set_value(str(POOL01))
+    at.selectbox(key="camp_open_pick").set_value(str(CASE1))
     at.button(key="camp_open").click().run()
     assert not at.exception
-    assert at.sidebar.selectbox(key="log_sha").value == sha256_of(POOL01)
+    assert at.sidebar.selectbox(key="log_sha").value == sha256_of(CASE1)
     assert any(m.label == "std e (deg)" for m in at.metric)
+
+
+def test_a_log_without_uuv_signals_gives_messages_on_every_page(workspace_env, tmp_path, monkeypatch):
+    """ros_comm's own test bag (tests/data/public, see its PROVENANCE.tsv): no compass, no sonar."""
+    monkeypatch.setenv("UUVLAB_DATASETS", str(tmp_path / "no-datasets"))
+    bag = Path(__file__).resolve().parents[1] / "data" / "public" / "test.bag"
+    at = _app()
+    at.file_uploader(key="uploads").set_value(("test.bag", bag.read_bytes(), "x")).run()
+    assert not at.exception
+    shown = _texts(at)
+    assert "signal-missing" in str([d.value for d in at.dataframe]) or "Missing" in shown
+    for page, word in (("views/mission.py", "cannot be scored"), ("views/replay.py", "cannot be replayed")):
+        at.switch_page(page).run()
+        assert not at.exception
+        assert at.error and word in at.error[0].value
