@@ -96,14 +96,19 @@ def details(entry: LogEntry) -> None:
                             key=f"map_{entry.sha256}")
         b1, b2 = st.columns(2)
         if b1.button("Save topic map and re-read", key=f"save_{entry.sha256}"):
+            before = saved.read_text(encoding="utf-8") if saved is not None else None
             try:
-                ws.save_map(entry.sha256, text)
+                ws.save_map(entry.sha256, text)  # checked by the log layer's parser first
                 appkit.load_log(entry)
-                st.success("Topic map saved; the log was read with it.")
-                st.rerun()
             except UuvlabError as err:
-                ws.clear_map(entry.sha256)
+                # back to the map that was in use: a map that parses but reads nothing is refused too
+                if before is not None:
+                    ws.save_map(entry.sha256, before)
+                else:
+                    ws.clear_map(entry.sha256)
                 appkit.show_error(err, "Topic map not saved")
+            else:
+                st.rerun()
         if saved is not None and b2.button("Forget the saved map (use the guess)", key=f"clear_{entry.sha256}"):
             ws.clear_map(entry.sha256)
             st.rerun()

@@ -251,3 +251,28 @@ def test_a_log_without_uuv_signals_gives_messages_on_every_page(workspace_env, t
         at.switch_page(page).run()
         assert not at.exception
         assert at.error and word in at.error[0].value
+
+
+def test_logs_signal_map_edited_saved_and_used(workspace_env):
+    at = _app()
+    _select(at, CASE1)
+    sha = sha256_of(CASE1)
+    area = at.text_area(key=f"map_{sha}")
+    text = area.value
+    assert '[ground_truth]\ntopic = "/sim/ground_truth"' in text
+    area.set_value(text.replace('[ground_truth]\ntopic = "/sim/ground_truth"\n', ""))
+    at.button(key=f"save_{sha}").click().run()
+    assert not at.exception and not at.error
+    saved = workspace_env / "maps" / f"{sha}.toml"
+    assert saved.is_file() and "/sim/ground_truth" not in saved.read_text()
+    at.switch_page("views/mission.py").run()
+    assert not at.exception
+    assert len(at.get("plotly_chart")) == 6  # no ground truth read: no path in the tunnel
+    assert any("No ground truth" in c.value for c in at.caption)
+    # a broken map is refused with a message and the saved one stays
+    at.switch_page("views/logs.py").run()
+    at.text_area(key=f"map_{sha}").set_value("[heading]\ntopic = 'no-slash'\n")
+    at.button(key=f"save_{sha}").click().run()
+    assert not at.exception
+    assert at.error and "Topic map not saved" in at.error[0].value
+    assert saved.is_file() and "/sim/ground_truth" not in saved.read_text()  # the good map stays
