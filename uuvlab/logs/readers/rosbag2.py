@@ -97,9 +97,24 @@ class _Sqlite:
         except sqlite3.Error as err:
             raise LogCorruptError(shown, f"sqlite3 storage unreadable: {err}") from err
 
-    def messages(self) -> Iterator[Tuple[int, int, bytes]]:
-        # rowid order is the order the recorder inserted them: file order
-        return self.con.execute("SELECT topic_id, timestamp, data FROM messages ORDER BY id")
+    def messages(self, idmap: Dict[int, int]) -> Any:
+        """A cursor over (connection id, timestamp, data), in rowid (= insertion = file) order.
+
+        The topic id -> connection id mapping is done by sqlite, so rows come
+        out ready to use (no per-row Python work in the common case).
+        """
+        known = ",".join(str(int(t)) for t in idmap) or "NULL"
+        if all(t == c for t, c in idmap.items()):
+            col = "topic_id"
+        else:
+            col = "CASE topic_id " + " ".join(f"WHEN {int(t)} THEN {int(c)}" for t, c in idmap.items()) + " END"
+        return self.con.execute(
+            f"SELECT {col}, timestamp, data FROM messages WHERE topic_id IN ({known}) ORDER BY id")
+
+    def compressed(self) -> bool:
+        """Whether the messages carry rosbag2 per-message zstd compression (judged on the first one)."""
+        row = self.con.execute("SELECT data FROM messages ORDER BY id LIMIT 1").fetchone()
+        return bool(row) and bytes(row[0][:4]) == ZSTD_MAGIC
 
 
 def open_rosbag2(path: Path) -> RawLog:
@@ -202,14 +217,18 @@ def open_rosbag2(path: Path) -> RawLog:
         for kind, src, idmap, shown in opened:
             if kind == "sqlite":
                 try:
-                    for tid, t, data in src.messages():
-                        cid = idmap.get(tid)
-                        if cid is None:
-                            continue
-                        if data[:4] == ZSTD_MAGIC:  # rosbag2 per-message compression
-                            data = dctx.decompress(data)
-                        read += 1
-                        yield cid, t, data
+                    cursor = src.messages(idmap)
+                    if src.compressed():  # rosbag2 per-message compression
+                        for cid, t, data in cursor:
+                            if data[:4] == ZSTD_MAGIC:
+                                data = dctx.decompress(data)
+                            read += 1
+                            yield cid, t, data
+                    else:
+                        # batches: the rows go out without a Python step each
+                        while batch := cursor.fetchmany(4096):
+                            yield from batch
+                            read += len(batch)
                 except (sqlite3.Error, zstandard.ZstdError) as err:
                     salvage(shown, raw.issues, read, err, "in its messages table")
             else:
