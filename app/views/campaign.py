@@ -175,6 +175,8 @@ def compare_ui() -> None:
     a = c[0].selectbox("Campaign A", known, index=0, key="cmp_a")
     b = c[1].selectbox("Campaign B", known, index=1, key="cmp_b")
     metric = c[2].selectbox("by", sorted(RANKABLE), index=sorted(RANKABLE).index("std_deviation_deg"), key="cmp_m")
+    st.caption("Runs are matched by run key (the campaign.toml case, else the file's path within the scored "
+               "folder): score the same test matrix twice (new software, new settings, another name) to compare.")
     with _store() as store:
         cmp = compare_campaigns(store, a, b, metric=metric)
     s = cmp.summary
