@@ -1,6 +1,7 @@
 """Run as a script: start writing a log, flush part of it, say so, then wait to be killed.
 
-``python killed_writer.py FORMAT PATH``: FORMAT is ros1, mcap or ros2-sqlite3.
+``python killed_writer.py FORMAT PATH [close]``: FORMAT is ros1, mcap or ros2-sqlite3;
+with ``close`` the writer finishes the file properly instead (index, summary).
 The writers are rosbags' and mcap's own (not uuvlab's, which stage their
 output), so what a SIGKILL leaves is what a crashed recorder leaves.
 """
@@ -31,7 +32,7 @@ def _heading(store, i):
     return Heading(header=header, heading_deg=float(i % 360))
 
 
-def main(fmt: str, path: Path) -> None:
+def main(fmt: str, path: Path, close: bool = False) -> None:
     if fmt == "ros1":
         from rosbags.rosbag1 import Writer
 
@@ -43,6 +44,9 @@ def main(fmt: str, path: Path) -> None:
         for i in range(N):
             w.write(conn, 100_000_000_000 + i * 100_000_000, store.serialize_ros1(_heading(store, i), "uuv_msgs/msg/Heading"))
         w.bio.flush()
+        if close:
+            w.close()
+            return
     elif fmt == "mcap":
         from mcap.writer import Writer
 
@@ -59,6 +63,10 @@ def main(fmt: str, path: Path) -> None:
             t = 100_000_000_000 + i * 100_000_000
             w.add_message(cid, t, bytes(store.serialize_cdr(_heading(store, i), "uuv_msgs/msg/Heading")), t)
         f.flush()
+        if close:
+            w.finish()
+            f.close()
+            return
     else:
         from rosbags.rosbag2 import StoragePlugin, Writer
 
@@ -73,4 +81,4 @@ def main(fmt: str, path: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], Path(sys.argv[2]))
+    main(sys.argv[1], Path(sys.argv[2]), close=sys.argv[3:] == ["close"])

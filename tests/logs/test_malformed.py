@@ -172,3 +172,21 @@ def test_rosbag2_writer_killed_before_close(tmp_path):
     assert "no-metadata" in codes
     assert "uncommitted" in codes or len(log.heading) > 0
     assert sorted(x.name for x in p.iterdir()) == before
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("fmt", ["mcap", "ros1"])
+def test_truncated_multi_chunk_log_salvages_the_messages_before_the_cut(tmp_path, fmt):
+    # the real writers with small chunks, closed properly; then the file loses its second half
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    p = tmp_path / f"full.{fmt}"
+    subprocess.run([sys.executable, str(REPO / "tests" / "logs" / "killed_writer.py"), fmt, str(p), "close"],
+                   check=True, env=env, cwd=REPO, timeout=60, capture_output=True)
+    data = p.read_bytes()
+    p.write_bytes(data[: len(data) // 2])
+    log = open_log(p, cache=False)
+    salvaged = [i for i in log.issues if i.code in ("salvaged", "unindexed", "index-damaged")]
+    assert salvaged, log.issues
+    n = len(log.heading)
+    assert 50 < n < 400
+    assert log.heading["heading_deg"].tolist() == [float(i % 360) for i in range(n)]
