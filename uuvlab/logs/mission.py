@@ -329,10 +329,6 @@ def _finish(table: _Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
     return df
 
 
-_TABLE_OF = {"ranges": "ranges", "heading": "heading", "target": "target", "plan": "plan",
-             "control": "control", "thrusters": "thrusters", "ground_truth": "ground_truth"}
-
-
 def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs: Sequence[PathLike] = (),
                   shown_path: Optional[Path] = None, fmt: Optional[str] = None) -> MissionLog:
     """Read every message of ``raw`` once and build its MissionLog."""
@@ -375,7 +371,7 @@ def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs:
             by_topic.setdefault(s.topic, []).append(s)
 
     settle_map()
-    # per connection: (deserializer, [handlers]) or None (not mapped / undecodable)
+    # per connection: (deserializer, handler) or None (not mapped / undecodable)
     plan_of: Dict[int, Optional[Tuple[Callable[[bytes], Any], Handler]]] = {}
     failures: Dict[int, List[Any]] = {}  # cid -> [count, first error]
     lost: Dict[str, str] = {}
@@ -405,7 +401,7 @@ def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs:
             if s.signal == "config":
                 hs.append((s, lambda msg, t, i: config_texts.append(msg.data)))
             else:
-                hs.append((s, _make_handler(s, tables[_TABLE_OF[s.signal]])))
+                hs.append((s, _make_handler(s, tables[s.signal])))
         if not hs:
             plan_of[cid] = None
         elif len(hs) == 1:
@@ -421,7 +417,6 @@ def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs:
     log_times: List[int] = []
     cids: List[int] = []
     lt_append, cid_append = log_times.append, cids.append
-    i = 0
     _loop(raw, plan_of, setup, failures, lt_append, cid_append)
     lt = np.asarray(log_times, dtype=np.int64)
     n = len(lt)
