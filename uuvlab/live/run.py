@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+from uuvlab.onboard import topics
 from uuvlab.onboard.errors import UuvlabError
 
 HOST = "127.0.0.1"
@@ -46,9 +47,9 @@ REPO_ROOT = str(Path(__file__).resolve().parents[2])
 
 #: What the recorder stores: the vehicle's whole contract plus the applied thrust.
 RECORDED_TOPICS: Tuple[str, ...] = (
-    "/sonar/bow_right", "/sonar/stern_right", "/sonar/bow_left", "/sonar/stern_left", "/compass/heading",
-    "/heading/target", "/heading/plan", "/heading/control", "/thrusters/command", "/sim/ground_truth",
-    "/uuvlab/config", "/sim/thrust_applied",
+    *topics.SONAR_TOPICS.values(), topics.COMPASS_TOPIC, topics.TARGET_TOPIC, topics.PLAN_TOPIC,
+    topics.CONTROL_TOPIC, topics.THRUSTER_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.CONFIG_TOPIC,
+    topics.THRUST_APPLIED_TOPIC,
 )
 
 

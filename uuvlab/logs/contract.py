@@ -13,16 +13,10 @@ from typing import Dict, Tuple, Union
 
 import numpy as np
 
-from uuvlab.onboard import PROBES, HeadingPlan, ThrusterCommand, YawControl
+from uuvlab.onboard import HeadingPlan, ThrusterCommand, YawControl
 
-SONAR_TOPICS: Dict[str, str] = {probe: f"/sonar/{probe}" for probe in PROBES}
-COMPASS_TOPIC = "/compass/heading"
-TARGET_TOPIC = "/heading/target"
-PLAN_TOPIC = "/heading/plan"
-CONTROL_TOPIC = "/heading/control"
-THRUSTER_TOPIC = "/thrusters/command"
-GROUND_TRUTH_TOPIC = "/sim/ground_truth"
-CONFIG_TOPIC = "/uuvlab/config"
+from uuvlab.onboard.topics import (COMPASS_TOPIC, CONFIG_TOPIC, CONTROL_TOPIC, GROUND_TRUTH_TOPIC,  # noqa: F401
+                                   PLAN_TOPIC, SONAR_TOPICS, TARGET_TOPIC, THRUSTER_TOPIC)
 
 #: ROS 2 style type names of each contract topic (ROS 1: drop the "/msg").
 TOPIC_TYPES: Dict[str, str] = {

@@ -34,17 +34,12 @@ import threading
 from typing import Any, Dict, List, Optional, Sequence
 
 from uuvlab.onboard import PROBES, ConfigError, ControllerConfig, HeadingController, UuvlabError, __version__
+from uuvlab.onboard.topics import (COMPASS_TOPIC, CONFIG_TOPIC, CONTROL_TOPIC, PLAN_TOPIC, SONAR_TOPICS,
+                                   TARGET_TOPIC, THRUSTER_TOPIC)
 
 NODE_NAME = "uuvlab_heading"
 
-#: The default topic contract (DESIGN 4); rename with ROS remapping (``old:=new``).
-SONAR_TOPICS: Dict[str, str] = {probe: "/sonar/" + probe for probe in PROBES}
-COMPASS_TOPIC = "/compass/heading"
-TARGET_TOPIC = "/heading/target"
-PLAN_TOPIC = "/heading/plan"
-CONTROL_TOPIC = "/heading/control"
-THRUSTER_TOPIC = "/thrusters/command"
-CONFIG_TOPIC = "/uuvlab/config"
+# The default topic contract (DESIGN 4) comes from .topics; rename with ROS remapping (``old:=new``).
 
 MSG_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "msg")
 _NS = 1_000_000_000

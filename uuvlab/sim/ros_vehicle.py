@@ -42,7 +42,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from uuvlab.logs.contract import (COMPASS_TOPIC, GROUND_TRUTH_TOPIC, PLAN_TOPIC, SONAR_TOPICS, TARGET_TOPIC, THRUSTER_TOPIC,
                                   HeadingReading)
-from uuvlab.onboard import PROBES, SonarFrameAssembler, ThrusterCommand, UuvlabError, wrap360, wrench
+from uuvlab.onboard import PROBES, SonarFrameAssembler, ThrusterCommand, UuvlabError, topics, wrap360, wrench
 
 from .errors import ScenarioError
 from .runner import _APPLY, _COMPASS, _CONSUME, _PROBE, _TARGET, _Loop, _ns
@@ -50,7 +50,7 @@ from .scenarios import Scenario, get_scenario
 
 NODE_NAME = "uuvlab_vehicle"
 CLOCK_TOPIC = "/clock"
-APPLIED_TOPIC = "/sim/thrust_applied"
+APPLIED_TOPIC = topics.THRUST_APPLIED_TOPIC
 _NS = 1_000_000_000
 
 
