@@ -305,6 +305,8 @@ def run_campaign(tasks: Sequence[RunTask], store: Any, *, workers: Optional[int]
     otherwise a local cluster of ``workers`` processes (default: the CPU
     count) bound to 127.0.0.1 is started and stopped. ``workers=0`` scores in
     this process without Dask (debugging). ``rescore`` ignores the store.
+    Local worker processes are spawned: a script calling this needs the
+    usual ``if __name__ == "__main__":`` guard.
     """
     keyed = []
     known_cache: Dict[Tuple[str, str], FrozenSet[str]] = {}
