@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import hashlib
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
-from typing import Iterator, Sequence, Union
+from typing import Iterator, Optional, Sequence, Union
 
 from . import cache as _cache
 from .detect import MCAP, ROS1, ROS2_DIR, SQLITE, ZIP, ZSTD, detect
@@ -47,6 +49,20 @@ def sha256_of(path: PathLike, *, remember: bool = False) -> str:
     except OSError as err:
         raise LogFormatError(p, f"cannot be read: {err.strerror or err}") from err
     return h.hexdigest()
+
+
+def known_sha256(path: PathLike) -> Optional[str]:
+    """The sha256 of ``path`` if every file of it has a remembered, still valid digest; else None."""
+    p = Path(path)
+    if p.is_dir():
+        h = hashlib.sha256()
+        for f in sorted(x for x in p.rglob("*") if x.is_file()):
+            d = _cache.known_digest(f)
+            if d is None:
+                return None
+            h.update(str(f.relative_to(p)).encode() + b"\0" + d.encode() + b"\n")
+        return h.hexdigest()
+    return _cache.known_digest(p)
 
 
 def _open_kind(p: Path, kind: str) -> RawLog:
@@ -91,25 +107,33 @@ def open_log(path: PathLike, topic_map: Union[TopicMap, PathLike, None] = None, 
     p = Path(path)
     kind = detect(p)
     tm = as_map(topic_map)
-    sha = sha256_of(p, remember=cache)
-    key = _cache.cache_key(sha, tm, msg_dirs) if cache else ""
     if cache:
-        hit = _cache.load(key, p)
-        if hit is not None:
-            return hit
-    if kind == ZIP:
-        with extracted(p) as inner:
-            raw = _open_kind(inner, detect(inner))
+        known = known_sha256(p)
+        if known is not None:
+            hit = _cache.load(_cache.cache_key(known, tm, msg_dirs), p)
+            if hit is not None:
+                return hit
+    # Not cached: hash in a thread while the log is read (hashlib releases the
+    # GIL), so naming the log costs no extra time on a multi-core machine.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        digest = pool.submit(sha256_of, p, remember=cache)
+        if kind == ZIP:
+            with extracted(p) as inner:
+                raw = _open_kind(inner, detect(inner))
+                try:
+                    log = build_mission(raw, tm, sha256="", msg_dirs=msg_dirs, shown_path=p, fmt=f"zip:{raw.format}")
+                finally:
+                    raw.close()
+        else:
+            raw = _open_kind(p, kind)
             try:
-                log = build_mission(raw, tm, sha256=sha, msg_dirs=msg_dirs, shown_path=p, fmt=f"zip:{raw.format}")
+                log = build_mission(raw, tm, sha256="", msg_dirs=msg_dirs)
             finally:
                 raw.close()
-    else:
-        raw = _open_kind(p, kind)
-        try:
-            log = build_mission(raw, tm, sha256=sha, msg_dirs=msg_dirs)
-        finally:
-            raw.close()
+        sha = digest.result()
+    log.meta = replace(log.meta, sha256=sha)
     if cache:
-        _cache.store(key, log)
+        key = _cache.cache_key(sha, tm, msg_dirs)
+        if _cache.load(key, p) is None:  # another process may have stored it meanwhile
+            _cache.store(key, log)
     return log
