@@ -227,6 +227,7 @@ def _prescan(f: BinaryIO, raw: RawLog) -> None:
     schemas: Dict[int, Schema] = {}
     channels: Dict[int, Channel] = {}
     try:
+        f.seek(0)  # SeekingReader checks the magic where the file stands
         summary = SeekingReader(f).get_summary()
     except _DAMAGE:
         summary = None
