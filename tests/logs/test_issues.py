@@ -157,3 +157,18 @@ def test_bad_recorded_controller_config_is_an_issue_not_a_crash(tmp_path):
     assert log.controller_config() is None
     cfg = _issues(log, "config")
     assert len(cfg) == 1 and "pid.kp" in cfg[0].message
+
+
+def test_messages_of_an_unknown_topic_id_are_reported(tmp_path):
+    import sqlite3
+
+    bag = tmp_path / "talker"
+    shutil.copytree(DATA / "public" / "talker-sqlite3", bag)
+    con = sqlite3.connect(bag / "talker.db3")
+    con.execute("UPDATE messages SET topic_id = 99 WHERE id IN (SELECT id FROM messages ORDER BY id LIMIT 3)")
+    con.commit()
+    con.close()
+    log = open_log(bag, cache=False)
+    unknown = _issues(log, "unknown-topic-id")
+    assert len(unknown) == 1 and "holds 3 messages" in unknown[0].message
+    assert log.meta.message_count == 17

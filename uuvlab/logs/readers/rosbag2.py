@@ -92,8 +92,6 @@ class _Sqlite:
                     fmt = {"ros2msg": "msg", "ros2idl": "idl"}.get(enc, "")
                     if fmt and text:
                         self.defs[typ] = (text, fmt)
-            self.unknown = self.con.execute(
-                "SELECT COUNT(*) FROM messages WHERE topic_id NOT IN (SELECT id FROM topics)").fetchone()[0]
         except sqlite3.Error as err:
             raise LogCorruptError(shown, f"sqlite3 storage unreadable: {err}") from err
 
@@ -110,6 +108,10 @@ class _Sqlite:
             col = "CASE topic_id " + " ".join(f"WHEN {int(t)} THEN {int(c)}" for t, c in idmap.items()) + " END"
         return self.con.execute(
             f"SELECT {col}, timestamp, data FROM messages WHERE topic_id IN ({known}) ORDER BY id")
+
+    def count(self) -> int:
+        """All rows of the messages table (sqlite counts them on the small timestamp index)."""
+        return int(self.con.execute("SELECT COUNT(*) FROM messages").fetchone()[0])
 
     def compressed(self) -> bool:
         """Whether the messages carry rosbag2 per-message zstd compression (judged on the first one)."""
@@ -196,9 +198,6 @@ def open_rosbag2(path: Path) -> RawLog:
                                        "transaction, its uncommitted messages are lost (not in the database)"))
             db = _Sqlite(real, shown, tmp_holder)
             raw.closers.append(db.con.close)
-            if db.unknown:
-                issues.append(LogIssue("unknown-topic-id", f"{shown.name} holds {db.unknown} messages whose topic id is "
-                                       "not in its topics table: they cannot be read"))
             idmap = {}
             for tid, name, typ, serialization in db.topics:
                 text, dfmt = db.defs.get(typ, ("", ""))
@@ -216,6 +215,7 @@ def open_rosbag2(path: Path) -> RawLog:
         dctx = zstandard.ZstdDecompressor()
         for kind, src, idmap, shown in opened:
             if kind == "sqlite":
+                before = read
                 try:
                     cursor = src.messages(idmap)
                     if src.compressed():  # rosbag2 per-message compression
@@ -229,6 +229,11 @@ def open_rosbag2(path: Path) -> RawLog:
                         while batch := cursor.fetchmany(4096):
                             yield from batch
                             read += len(batch)
+                    # rows the SELECT skipped: topic ids the topics table does not know
+                    unknown = src.count() - (read - before)
+                    if unknown > 0:
+                        raw.issues.append(LogIssue("unknown-topic-id", f"{shown.name} holds {unknown} messages whose "
+                                                   "topic id is not in its topics table: they cannot be read"))
                 except (sqlite3.Error, zstandard.ZstdError) as err:
                     salvage(shown, raw.issues, read, err, "in its messages table")
             else:
