@@ -7,8 +7,7 @@ imported on first use, so ``uuvlab.logs.contract`` (and the CLI) stay light.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from uuvlab.lazy import lazy_exports
 
 _LAZY = {
     "LogIssue": "issues",
@@ -22,10 +21,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name: str) -> Any:
-    mod = _LAZY.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'uuvlab.logs' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"uuvlab.logs.{mod}"), name)
-    globals()[name] = value
-    return value
+__getattr__ = lazy_exports(__name__, _LAZY, globals())

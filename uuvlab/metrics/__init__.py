@@ -11,8 +11,7 @@ command-line registrar) stays cheap to import.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from uuvlab.lazy import lazy_exports
 
 _EXPORTS = {
     "DeviationSeries": "deviation", "Gap": "deviation", "heading_deviation": "deviation",
@@ -28,13 +27,7 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'uuvlab.metrics' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
+__getattr__ = lazy_exports(__name__, _EXPORTS, globals())
 
 
 def __dir__() -> list:
