@@ -240,7 +240,8 @@ def score_task(task: RunTask) -> Dict[str, Any]:
     cpu0 = time.process_time()
     t_hash = time.perf_counter()
     try:
-        row["sha256"] = sha256_of(task.path)
+        # remember=: with the cache on, open_log below finds this digest instead of hashing again.
+        row["sha256"] = sha256_of(task.path, remember=task.cache)
         row["hash_s"] = time.perf_counter() - t_hash
     except Exception as err:  # noqa: BLE001 - an unreadable file is recorded like any failing run
         row.update(sha256="unreadable:" + task.path, status="error", error=str(err))
