@@ -22,7 +22,7 @@ window (their readings are drawn, so the noise streams stay the
 runner's, but not sent).
 
 The sensor models, dynamics and random streams are the runner's own
-(``_Loop`` is subclassed, its private loop reused): the same scenario and seed
+(``uuvlab.sim.runner.ClosedLoop`` is subclassed through its transport seam): the same scenario and seed
 draw the same noise. Runs under Debian's ``/usr/bin/python3`` with
 ``python3-rospy`` and ``python3-numpy``.
 """
@@ -45,7 +45,7 @@ from uuvlab.logs.contract import (COMPASS_TOPIC, GROUND_TRUTH_TOPIC, PLAN_TOPIC,
 from uuvlab.onboard import PROBES, SonarFrameAssembler, ThrusterCommand, UuvlabError, topics, wrap360, wrench
 
 from .errors import ScenarioError
-from .runner import _APPLY, _COMPASS, _CONSUME, _PROBE, _TARGET, _Loop, _ns
+from .runner import APPLY, COMPASS, CONSUME, PROBE, TARGET, ClosedLoop, to_ns
 from .scenarios import Scenario, get_scenario
 
 NODE_NAME = "uuvlab_vehicle"
@@ -185,7 +185,7 @@ class _RosIO:
         return out
 
 
-class RosVehicle(_Loop):
+class RosVehicle(ClosedLoop):
     """The runner's closed loop with the node replaced by ROS topics (see the module docstring)."""
 
     def __init__(self, sc: Scenario, io: _RosIO, *, command_timeout_s: float = 0.5, reply_timeout_s: float = 2.0,
@@ -193,12 +193,12 @@ class RosVehicle(_Loop):
                  probe_silences: Sequence[Tuple[Tuple[str, ...], Tuple[float, float]]] = ()) -> None:
         super().__init__(sc)
         self.io = io
-        self.command_timeout_ns = _ns(command_timeout_s)
+        self.command_timeout_ns = to_ns(command_timeout_s)
         self.reply_timeout_s = reply_timeout_s
         self.compass_silence = compass_silence
         self.probe_silences = tuple(probe_silences)
-        self.apply_delay_ns = _ns(sc.transport_latency_s + sc.compute_latency_s)
-        self.consume_delay_ns = _ns(sc.transport_latency_s)
+        self.apply_delay_ns = to_ns(sc.transport_latency_s + sc.compute_latency_s)
+        self.consume_delay_ns = to_ns(sc.transport_latency_s)
         self.last_command_ns: Optional[int] = None
         self.zeroed_at_ns: List[int] = []
         self.missed = 0
@@ -226,7 +226,7 @@ class RosVehicle(_Loop):
         self.io.publish(topic, msg)
         # The runner cuts its RK4 steps where the node consumes a message; cut at the same
         # instants (a no-op event), so the same commands give the same path to the last bit.
-        self.push(t_ns + self.consume_delay_ns, _CONSUME, None)
+        self.push(t_ns + self.consume_delay_ns, CONSUME, None)
         if topic != COMPASS_TOPIC:
             frame = self.frames.add(msg.stamp_ns, msg.probe, msg.range_m, msg.min_range_m, msg.max_range_m)
             if frame is not None:
@@ -242,7 +242,7 @@ class RosVehicle(_Loop):
                 self.unanswered += 1
             else:
                 self.unanswered = 0
-                self.push(t_ns + self.apply_delay_ns, _APPLY, cmd)
+                self.push(t_ns + self.apply_delay_ns, APPLY, cmd)
 
     def _wait_s(self) -> float:
         # After a few unanswered messages the node is taken for gone: stop waiting (the
@@ -302,15 +302,15 @@ class RosVehicle(_Loop):
             self._watchdog(t_ns)
             self.advance(t_ns)
             self.io.clock(self.t0 + t_ns)
-            if kind == _APPLY:
+            if kind == APPLY:
                 self._apply(t_ns, payload)
                 continue
             self._watchdog(t_ns + 1)
-            if kind == _TARGET:
+            if kind == TARGET:
                 self.publish_target(t_ns, payload)
-            elif kind == _COMPASS:
+            elif kind == COMPASS:
                 self.sample_compass(t_ns)
-            elif kind == _PROBE:
+            elif kind == PROBE:
                 self.sample_probe(t_ns, payload)
         return {
             "scenario": self.sc.name, "seed": self.sc.seed, "duration_s": self.sc.duration_s,

@@ -39,7 +39,7 @@ _NS = 1_000_000_000
 
 # Event kinds, in the order they are handled when they fall on the same nanosecond:
 # a thrust change first, then what the node consumes, then new sensor samples.
-_APPLY, _CONSUME, _TARGET, _COMPASS, _PROBE = range(5)
+APPLY, CONSUME, TARGET, COMPASS, PROBE = range(5)
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,8 @@ class SimRun:
         return [r for r in self.records if r.topic == name]
 
 
-def _ns(t_s: float) -> int:
+def to_ns(t_s: float) -> int:
+    """Seconds -> integer nanoseconds, rounded."""
     return int(round(t_s * _NS))
 
 
@@ -80,11 +81,21 @@ class _Gusts:
 def simulate(scenario: Scenario, *, seed: Optional[int] = None, duration_s: Optional[float] = None) -> SimRun:
     """Run a scenario in closed loop and return every record the vehicle's recorder would store."""
     sc = scenario.with_options(seed=seed, duration_s=duration_s)
-    return _Loop(sc).run()
+    return ClosedLoop(sc).run()
 
 
-class _Loop:
-    """One run's mutable state (kept out of the frozen scenario)."""
+class ClosedLoop:
+    """One run's mutable state (kept out of the frozen scenario) and its event loop.
+
+    The loop owns the world, the sensors and the noise streams. How messages
+    travel is the subclass seam: ``deliver`` (a sensor message leaves the
+    vehicle for the node), ``record`` (the recorder stores a message) and
+    ``publish_target``; events are queued with ``push(t_ns, kind, payload)``,
+    ``kind`` one of ``APPLY``, ``CONSUME``, ``TARGET``, ``COMPASS``, ``PROBE``
+    (the order they are handled in on the same nanosecond). ``simulate`` runs
+    the node in-process; ``uuvlab.sim.ros_vehicle`` overrides the seam to run
+    it over ROS, with the same scenario giving the same physics and noise.
+    """
 
     def __init__(self, sc: Scenario) -> None:
         self.sc = sc
@@ -96,8 +107,8 @@ class _Loop:
             np.random.default_rng(s) for s in streams)
         self.gusts = _Gusts(sc.gust_std_nm, sc.gust_time_constant_s, sc.internal_step_s, self.rng_gust)
         self.t0 = sc.start_time_ns
-        self.end_ns = _ns(sc.duration_s)
-        self.step_ns = _ns(sc.internal_step_s)
+        self.end_ns = to_ns(sc.duration_s)
+        self.step_ns = to_ns(sc.internal_step_s)
         self.paper = sc.mode == "paper"
         hold = sc.paper_speed_mps if self.paper else math.nan
         self.hold = hold
@@ -124,11 +135,11 @@ class _Loop:
     def latency(self, rng: np.random.Generator) -> int:
         jitter = self.sc.recorder_jitter_s
         draw = rng.random() * jitter if jitter > 0 else 0.0
-        return _ns(self.sc.transport_latency_s + draw)
+        return to_ns(self.sc.transport_latency_s + draw)
 
     def output_delay(self) -> int:
         jitter = self.sc.recorder_jitter_s
-        return _ns(self.rng_rec.random() * jitter) if jitter > 0 else 0
+        return to_ns(self.rng_rec.random() * jitter) if jitter > 0 else 0
 
     # --- the world ------------------------------------------------------------------
 
@@ -161,41 +172,41 @@ class _Loop:
         sc = self.sc
         period_c = 1.0 / sc.compass_rate_hz
         k = 0
-        while _ns(k * period_c) <= self.end_ns:
-            self.push(_ns(k * period_c), _COMPASS, None)
+        while to_ns(k * period_c) <= self.end_ns:
+            self.push(to_ns(k * period_c), COMPASS, None)
             k += 1
         period_s = 1.0 / sc.sonar_rate_hz
         k = 0
         while True:
-            frame_ns = _ns(k * period_s)
+            frame_ns = to_ns(k * period_s)
             if frame_ns > self.end_ns:
                 break
             for i, probe in enumerate(PROBES):
                 # Probes fire in sequence so they do not hear each other's pings.
-                t_ns = frame_ns + _ns((i + 0.5) * period_s / 4.0)
+                t_ns = frame_ns + to_ns((i + 0.5) * period_s / 4.0)
                 if t_ns <= self.end_ns:
-                    self.push(t_ns, _PROBE, probe)
+                    self.push(t_ns, PROBE, probe)
             k += 1
         for t_s, heading in sc.target_changes:
-            self.push(_ns(t_s), _TARGET, heading)
+            self.push(to_ns(t_s), TARGET, heading)
 
     def run(self) -> "SimRun":
         sc = self.sc
         cfg_json = json.dumps({"software_version": __version__, "controller": self.config.to_dict(),
                                "scenario": sc.to_dict()}, sort_keys=True)
         self.record(CONFIG_TOPIC, 0, ConfigText(cfg_json))
-        self.push(0, _TARGET, sc.target_heading_deg)
+        self.push(0, TARGET, sc.target_heading_deg)
         self.schedule_samples()
         while self.queue:
             t_ns, kind, _seq, payload = heapq.heappop(self.queue)
             self.advance(t_ns)
-            if kind == _APPLY:
+            if kind == APPLY:
                 self.wrench = wrench(payload.thrust_n, self.config.allocator)
-            elif kind == _TARGET:
+            elif kind == TARGET:
                 self.publish_target(t_ns, payload)
-            elif kind == _COMPASS:
+            elif kind == COMPASS:
                 self.sample_compass(t_ns)
-            elif kind == _PROBE:
+            elif kind == PROBE:
                 self.sample_probe(t_ns, payload)
             else:
                 self.consume(t_ns, payload)
@@ -206,7 +217,7 @@ class _Loop:
         self.target = heading_deg
         msg = HeadingReading(self.t0 + t_ns, wrap360(heading_deg))
         # The operator's console publishes latched; the node takes it at once.
-        self.push(t_ns, _CONSUME, (TARGET_TOPIC, msg, t_ns))
+        self.push(t_ns, CONSUME, (TARGET_TOPIC, msg, t_ns))
 
     def sample_compass(self, t_ns: int) -> None:
         st = self.state
@@ -216,9 +227,9 @@ class _Loop:
         loc = self.tunnel.locate((st.x_m, st.y_m))
         truth = GroundTruth(stamp, st.x_m, st.y_m, st.heading_deg, loc.lateral_offset_m, loc.station_m,
                             st.surge_mps, st.sway_mps, st.yaw_rate_dps)
-        self.record(GROUND_TRUTH_TOPIC, t_ns + _ns(self.sc.transport_latency_s), truth)
+        self.record(GROUND_TRUTH_TOPIC, t_ns + to_ns(self.sc.transport_latency_s), truth)
         if self.sc.target_follows_axis and abs(wrap180(loc.axis_heading_deg - self.target)) > 0.5:
-            self.push(t_ns, _TARGET, loc.axis_heading_deg)
+            self.push(t_ns, TARGET, loc.axis_heading_deg)
 
     def sample_probe(self, t_ns: int, probe: str) -> None:
         sonar = self.sc.sonar
@@ -234,13 +245,13 @@ class _Loop:
         """Send a sensor message to the node and to the recorder, each after its own latency."""
         node_ns = t_ns + self.latency(self.rng_node)
         rec_ns = t_ns + self.latency(self.rng_rec) if self.sc.recorder_jitter_s > 0 else node_ns
-        self.push(node_ns, _CONSUME, (topic, msg, rec_ns))
+        self.push(node_ns, CONSUME, (topic, msg, rec_ns))
 
     def consume(self, t_ns: int, payload: Tuple[str, Any, int]) -> None:
         """The node's callback for one message (and the recorder storing that message)."""
         topic, msg, rec_ns = payload
         self.record(topic, rec_ns, msg)
-        publish_ns = t_ns + _ns(self.sc.compute_latency_s)
+        publish_ns = t_ns + to_ns(self.sc.compute_latency_s)
         if topic == TARGET_TOPIC:
             self.ctl.on_target(msg.stamp_ns, msg.heading_deg)
         elif topic == COMPASS_TOPIC:
@@ -249,7 +260,7 @@ class _Loop:
                 control, cmd = result
                 self.record(CONTROL_TOPIC, publish_ns + self.output_delay(), control)
                 self.record(THRUSTER_TOPIC, publish_ns + self.output_delay(), cmd)
-                self.push(publish_ns, _APPLY, cmd)
+                self.push(publish_ns, APPLY, cmd)
         else:
             plan = self.ctl.on_range(msg.stamp_ns, msg.probe, msg.range_m, msg.min_range_m, msg.max_range_m)
             if plan is not None:
