@@ -25,6 +25,8 @@ import os
 import tempfile
 import time
 from pathlib import Path
+
+from _timing import best_of  # bench/ is on sys.path when a benchmark runs as a script
 from typing import Callable, Dict, List, Tuple
 
 TOPIC_KEYS: Dict[str, List[str]] = {
@@ -39,13 +41,6 @@ TOPIC_KEYS: Dict[str, List[str]] = {
 }
 
 
-def best_of(n: int, fn: Callable[[], object]) -> Tuple[float, object]:
-    times, result = [], None
-    for _ in range(n):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), result
 
 
 def interleaved(n: int, fns: Dict[str, Callable[[], object]]) -> Dict[str, Tuple[float, float, object]]:

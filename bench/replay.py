@@ -19,14 +19,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from _timing import best_of  # bench/ is on sys.path when a benchmark runs as a script
 
-def best_of(n: int, fn):
-    times, result = [], None
-    for _ in range(n):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), result
+
 
 
 def main() -> None:

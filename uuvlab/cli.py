@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Callable, Dict, List, Optional
+from typing import Callable, List, Optional
 
 from uuvlab.errors import UuvlabError
 from uuvlab.live.cli import register as _add_live_test

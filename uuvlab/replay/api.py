@@ -11,11 +11,9 @@ import pandas as pd
 
 from uuvlab.onboard import ControllerConfig
 
-from .compare import (DIVERGED, IDENTICAL, NOTHING_TO_COMPARE, SIGNALS, WITHIN_TOLERANCE, Divergence,
-                      SignalComparison, align, compare_signal, tolerance_for, verdict_of)
-from .engine import LogTimes, no_gc, outputs_to_frames, prepare, resolve_config, run_events
-from .errors import ReplayError
-from .events import RANGE, TARGET, EventStream, Order, build_events
+from .compare import SIGNALS, SignalComparison, align, compare_signal, tolerance_for, verdict_of
+from .engine import LogTimes, log_name, no_gc, outputs_to_frames, prepare, resolve_config, run_events
+from .events import RANGE, TARGET, EventStream, Order
 from .result import ReplayResult
 
 _TABLE_ORDER = {"plan": 0, "control": 1, "thrusters": 2}
@@ -123,8 +121,6 @@ def _compare(log: Any, stream: EventStream, used: ControllerConfig, recorded_cfg
     firsts = [s.first_divergence for s in signals if s.first_divergence is not None]
     first = min(firsts, key=lambda d: (d.t_s, _TABLE_ORDER[d.table])) if firsts else None
     verdict = verdict_of(signals, unmatched, recorded_any)
-    from .engine import log_name
-
     return ReplayResult(log_name(log), verdict, stream.order, stream.links_used, stream.order_differences,
                         len(stream.events), used, source, recorded_cfg, tuple(signals), unmatched, first,
                         plan, control, thrusters, aligned)

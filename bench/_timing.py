@@ -1,0 +1,19 @@
+"""Timing helper shared by the benchmarks (not a benchmark itself)."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, Tuple, TypeVar
+
+T = TypeVar("T")
+
+
+def best_of(n: int, fn: Callable[[], T]) -> Tuple[float, T]:
+    """Run ``fn`` n times; the best wall time in seconds and the last result."""
+    times = []
+    result = None
+    for _ in range(n):
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), result  # type: ignore[return-value]
