@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any
 
 import streamlit as st
 
@@ -21,7 +21,7 @@ from uuvlab.workspace import LogEntry, Workspace, repo_root
 
 LOG_KEY = "log_sha"  # the sidebar's selected log (sha256)
 NEXT_LOG = "_next_log"  # a page asks for another log; applied before the sidebar is drawn
-PAGES: Dict[str, Any] = {}  # filled by the entry script: name -> st.Page
+PAGES: dict[str, Any] = {}  # filled by the entry script: name -> st.Page
 
 
 def datasets_root() -> Path:
@@ -85,7 +85,7 @@ def _score(path: str, sha: str, map_text: str, window_json: str) -> Any:
     return score_run(_load_log(path, sha, map_text), settings=settings)
 
 
-def load_score(entry: LogEntry, window: Optional[Any] = None) -> Any:
+def load_score(entry: LogEntry, window: Any | None = None) -> Any:
     """``score_run`` of a library log with the settings of ``uuvlab score`` (window overridable)."""
     wj = json.dumps(window.to_dict(), sort_keys=True) if window is not None else ""
     return _score(entry.path, entry.sha256, _map_text(workspace(), entry.sha256), wj)
@@ -99,10 +99,11 @@ def _replay(path: str, sha: str, map_text: str, overrides_json: str) -> Any:
     return replay(_load_log(path, sha, map_text), overrides=overrides)
 
 
-def load_replay(entry: LogEntry, overrides: Optional[Dict[str, Any]] = None) -> Any:
+def load_replay(entry: LogEntry, overrides: dict[str, Any] | None = None) -> Any:
     """``uuvlab.replay.replay`` of a library log (with what-if overrides)."""
-    return _replay(entry.path, entry.sha256, _map_text(workspace(), entry.sha256),
-                   json.dumps(overrides or {}, sort_keys=True))
+    return _replay(
+        entry.path, entry.sha256, _map_text(workspace(), entry.sha256), json.dumps(overrides or {}, sort_keys=True)
+    )
 
 
 # --- selection ----------------------------------------------------------------------
@@ -113,7 +114,7 @@ def request_log(sha: str) -> None:
     st.session_state[NEXT_LOG] = sha
 
 
-def log_picker_ui() -> Optional[LogEntry]:
+def log_picker_ui() -> LogEntry | None:
     """The sidebar's log selector: returns the library entry the user picked (or None)."""
     ws = workspace()
     entries = ws.entries()
@@ -127,8 +128,13 @@ def log_picker_ui() -> Optional[LogEntry]:
         return None
     if st.session_state.get(LOG_KEY) not in by_sha:
         st.session_state[LOG_KEY] = entries[0].sha256
-    sha = st.sidebar.selectbox("Log", list(by_sha), key=LOG_KEY, format_func=lambda s: _short(by_sha[s]),
-                               help="Every dataset and every earlier upload (the library).")
+    sha = st.sidebar.selectbox(
+        "Log",
+        list(by_sha),
+        key=LOG_KEY,
+        format_func=lambda s: _short(by_sha[s]),
+        help="Every dataset and every earlier upload (the library).",
+    )
     e = by_sha.get(sha)
     if e is not None:
         st.sidebar.caption(f"{e.source}: `{_shown_path(e)}`  \nsha256 {e.sha256[:16]}…")
@@ -149,7 +155,7 @@ def _shown_path(e: LogEntry) -> str:
         return e.name
 
 
-def selected_entry() -> Optional[LogEntry]:
+def selected_entry() -> LogEntry | None:
     """The entry picked in the sidebar during this run."""
     sha = st.session_state.get(LOG_KEY)
     if not sha:
@@ -160,12 +166,13 @@ def selected_entry() -> Optional[LogEntry]:
         return None
 
 
-def time_range_ui(duration_s: float, key: str) -> Tuple[float, float]:
+def time_range_ui(duration_s: float, key: str) -> tuple[float, float]:
     """A time-range slider (seconds from the log's start) that every plot of the page follows."""
     end = max(float(duration_s), 0.1)
     step = 0.1 if end <= 600 else 1.0
-    t0, t1 = st.slider("Time range (s): every plot follows", 0.0, round(end + step, 1), (0.0, round(end + step, 1)),
-                       step=step, key=key)
+    t0, t1 = st.slider(
+        "Time range (s): every plot follows", 0.0, round(end + step, 1), (0.0, round(end + step, 1)), step=step, key=key
+    )
     return float(t0), float(t1)
 
 
@@ -188,7 +195,13 @@ def page_link(name: str, label: str) -> None:
         st.page_link(page, label=label)
 
 
-def issue_rows(log: Any) -> List[Dict[str, Any]]:
+def issue_rows(log: Any) -> list[dict[str, Any]]:
     """The log's issues as table rows."""
-    return [{"code": getattr(i, "code", ""), "topic": getattr(i, "topic", None) or "",
-             "message": getattr(i, "message", str(i))} for i in log.issues]
+    return [
+        {
+            "code": getattr(i, "code", ""),
+            "topic": getattr(i, "topic", None) or "",
+            "message": getattr(i, "message", str(i)),
+        }
+        for i in log.issues
+    ]

@@ -15,9 +15,8 @@ for p in (str(_HERE), str(_HERE.parent)):
     if p not in sys.path:  # the app's helpers and, from a checkout, uuvlab itself
         sys.path.insert(0, p)
 
-import streamlit as st  # noqa: E402
-
 import appkit  # noqa: E402
+import streamlit as st  # noqa: E402
 
 st.set_page_config(page_title="uuvlab", page_icon=":ocean:", layout="wide")
 

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import time
-from typing import Callable, Tuple, TypeVar
+from collections.abc import Callable
+from typing import TypeVar
 
 T = TypeVar("T")
 
 
-def best_of(n: int, fn: Callable[[], T]) -> Tuple[float, T]:
+def best_of(n: int, fn: Callable[[], T]) -> tuple[float, T]:
     """Run ``fn`` n times; the best wall time in seconds and the last result."""
     times = []
     result = None

@@ -25,7 +25,6 @@ import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import List, Tuple
 
 SCENARIOS = ("paper-case-1", "paper-case-2")
 
@@ -46,7 +45,7 @@ def _shift(message: object, k_ns: int) -> object:
     return dataclasses.replace(message, **changes)
 
 
-def _generate(job: Tuple[str, float, List[Tuple[int, str]]]) -> List[str]:
+def _generate(job: tuple[str, float, list[tuple[int, str]]]) -> list[str]:
     from uuvlab.logs.contract import Record
     from uuvlab.logs.writers import write_log
     from uuvlab.sim.runner import simulate
@@ -63,7 +62,7 @@ def _generate(job: Tuple[str, float, List[Tuple[int, str]]]) -> List[str]:
     return done
 
 
-def generate(folder: Path, runs: int, hours: float) -> List[Path]:
+def generate(folder: Path, runs: int, hours: float) -> list[Path]:
     """The benchmark logs (made in 2 processes unless already there)."""
     paths = [folder / f"hour{i:02d}.bag" for i in range(runs)]
     if all(p.exists() for p in paths):
@@ -78,7 +77,7 @@ def generate(folder: Path, runs: int, hours: float) -> List[Path]:
     return paths
 
 
-def bare_read(paths: List[Path]) -> Tuple[float, float]:
+def bare_read(paths: list[Path]) -> tuple[float, float]:
     """Wall and CPU seconds of reading every log once, in this process."""
     from uuvlab.logs import open_log
 
@@ -88,7 +87,7 @@ def bare_read(paths: List[Path]) -> Tuple[float, float]:
     return time.perf_counter() - t0, time.process_time() - c0
 
 
-def score(paths: List[Path], workers: int, db: Path) -> Tuple[float, dict]:
+def score(paths: list[Path], workers: int, db: Path) -> tuple[float, dict]:
     from uuvlab.metrics.campaign import plan_campaign, run_campaign
     from uuvlab.metrics.store import ResultStore
 
@@ -114,38 +113,48 @@ def main() -> int:
         t0 = time.perf_counter()
         paths = generate(folder, args.runs, args.hours)
         size_mb = sum(p.stat().st_size for p in paths) / 1e6
-        print(f"{len(paths)} logs of {args.hours:g} h ({size_mb:.0f} MB, ROS 1) ready in {time.perf_counter() - t0:.0f} s "
-              f"in {folder}")
+        print(
+            f"{len(paths)} logs of {args.hours:g} h ({size_mb:.0f} MB, ROS 1) ready in {time.perf_counter() - t0:.0f} s "
+            f"in {folder}"
+        )
         work = Path(tempfile.mkdtemp(prefix="uuvlab-bench-db-"))
         try:
             # The machine is shared: the bare read is measured before and after the scoring
             # passes, and the scoring cost is compared with their mean.
             print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
             base_before, base_cpu = bare_read(paths)
-            print(f"baseline: bare read of the {len(paths)} logs, one process: {base_before:.1f} s wall, "
-                  f"{base_cpu:.1f} s CPU ({len(paths) / base_before:.3f} runs/s)", flush=True)
+            print(
+                f"baseline: bare read of the {len(paths)} logs, one process: {base_before:.1f} s wall, "
+                f"{base_cpu:.1f} s CPU ({len(paths) / base_before:.3f} runs/s)",
+                flush=True,
+            )
             walls, cpus = {}, {}
             for workers in (1, 2):
                 wall, parts = score(paths, workers, work / f"w{workers}.duckdb")
                 walls[workers] = wall
                 busy = parts["hash_s"] + parts["read_s"] + parts["score_s"]
                 cpus[workers] = parts["cpu_s"]
-                print(f"{workers} worker(s): {wall:.1f} s wall (cluster start included), {len(paths) / wall:.3f} runs/s; "
-                      f"worker time: reading {100 * parts['read_s'] / busy:.1f} %, hashing "
-                      f"{100 * parts['hash_s'] / busy:.1f} %, computing metrics {100 * parts['score_s'] / busy:.1f} %; "
-                      f"worker CPU {parts['cpu_s']:.1f} s; load average {os.getloadavg()[0]:.2f}",
-                      flush=True)
+                print(
+                    f"{workers} worker(s): {wall:.1f} s wall (cluster start included), {len(paths) / wall:.3f} runs/s; "
+                    f"worker time: reading {100 * parts['read_s'] / busy:.1f} %, hashing "
+                    f"{100 * parts['hash_s'] / busy:.1f} %, computing metrics {100 * parts['score_s'] / busy:.1f} %; "
+                    f"worker CPU {parts['cpu_s']:.1f} s; load average {os.getloadavg()[0]:.2f}",
+                    flush=True,
+                )
             base_after, _ = bare_read(paths)
             base = (base_before + base_after) / 2
             print(f"baseline again after the scoring passes: {base_after:.1f} s (mean {base:.1f} s)")
             speedup = walls[1] / walls[2]
             cost = walls[1] / base
-            print(f"speed-up 1 -> 2 workers: {speedup:.2f}x (target >= 1.7x) "
-                  f"{'OK' if speedup >= 1.7 else 'MISSED'}")
-            print(f"scoring with 1 worker / bare read: {cost:.2f}x wall, {cpus[1] / base_cpu:.2f}x CPU "
-                  f"(target <= 1.2x) {'OK' if cost <= 1.2 else 'MISSED'}")
-            print("(the machine is shared: with a load average above the core count the wall figures, "
-                  "the speed-up above all, measure the neighbours too; the CPU ratio does not)")
+            print(f"speed-up 1 -> 2 workers: {speedup:.2f}x (target >= 1.7x) {'OK' if speedup >= 1.7 else 'MISSED'}")
+            print(
+                f"scoring with 1 worker / bare read: {cost:.2f}x wall, {cpus[1] / base_cpu:.2f}x CPU "
+                f"(target <= 1.2x) {'OK' if cost <= 1.2 else 'MISSED'}"
+            )
+            print(
+                "(the machine is shared: with a load average above the core count the wall figures, "
+                "the speed-up above all, measure the neighbours too; the CPU ratio does not)"
+            )
         finally:
             shutil.rmtree(work, ignore_errors=True)
     finally:

@@ -91,12 +91,18 @@ def main() -> int:
     zoom = page_json_bytes(at)
 
     print(f"log: {log_path.name}, {args.hours:g} h, {log_path.stat().st_size / 1e6:.0f} MB")
-    print(f"first selection on the Logs page (reads the log): {read_s:.2f} s; first Mission render (scores it): "
-          f"{first_s - read_s:.2f} s")
-    print(f"select the cached log -> full Mission render: median {statistics.median(times):.2f} s, "
-          f"max {max(times):.2f} s over {len(times)}  (target < 2 s)")
-    print(f"figure JSON of the Mission page: {size / 1e6:.2f} MB whole run, {zoom / 1e6:.2f} MB for a 100 s window "
-          "(target < 2 MB)")
+    print(
+        f"first selection on the Logs page (reads the log): {read_s:.2f} s; first Mission render (scores it): "
+        f"{first_s - read_s:.2f} s"
+    )
+    print(
+        f"select the cached log -> full Mission render: median {statistics.median(times):.2f} s, "
+        f"max {max(times):.2f} s over {len(times)}  (target < 2 s)"
+    )
+    print(
+        f"figure JSON of the Mission page: {size / 1e6:.2f} MB whole run, {zoom / 1e6:.2f} MB for a 100 s window "
+        "(target < 2 MB)"
+    )
     ok = max(times) < 2.0 and size < 2e6
     print("PASS" if ok else "MISSED")
     return 0 if ok else 1

@@ -24,14 +24,16 @@ import argparse
 import os
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from _timing import best_of  # bench/ is on sys.path when a benchmark runs as a script
-from typing import Callable, Dict, List, Tuple
 
-TOPIC_KEYS: Dict[str, List[str]] = {
-    **{f"/sonar/{p}": ["header.stamp.sec", "range", "min_range", "max_range"]
-       for p in ("bow_right", "stern_right", "bow_left", "stern_left")},
+TOPIC_KEYS: dict[str, list[str]] = {
+    **{
+        f"/sonar/{p}": ["header.stamp.sec", "range", "min_range", "max_range"]
+        for p in ("bow_right", "stern_right", "bow_left", "stern_left")
+    },
     "/compass/heading": ["header.stamp.sec", "heading_deg"],
     "/heading/target": ["header.stamp.sec", "heading_deg"],
     "/heading/plan": ["header.stamp.sec", "alpha1_deg", "alpha3_deg", "desired_heading_deg", "status"],
@@ -41,16 +43,14 @@ TOPIC_KEYS: Dict[str, List[str]] = {
 }
 
 
-
-
-def interleaved(n: int, fns: Dict[str, Callable[[], object]]) -> Dict[str, Tuple[float, float, object]]:
+def interleaved(n: int, fns: dict[str, Callable[[], object]]) -> dict[str, tuple[float, float, object]]:
     """Run the functions in turn ``n`` times; per function the best wall and CPU seconds and a result.
 
     On a shared machine the wall clock of two runs minutes apart measures the
     neighbours as much as the code: alternating the contenders and keeping
     the best of each (and the process CPU time) compares them fairly.
     """
-    best: Dict[str, list] = {k: [float("inf"), float("inf"), None] for k in fns}
+    best: dict[str, list] = {k: [float("inf"), float("inf"), None] for k in fns}
     for _ in range(n):
         for k, fn in fns.items():
             w0, c0 = time.perf_counter(), time.process_time()
@@ -61,7 +61,7 @@ def interleaved(n: int, fns: Dict[str, Callable[[], object]]) -> Dict[str, Tuple
     return {k: (v[0], v[1], v[2]) for k, v in best.items()}
 
 
-def make_logs(workdir: Path, hours: float) -> Dict[str, Path]:
+def make_logs(workdir: Path, hours: float) -> dict[str, Path]:
     from uuvlab.logs.writers import FORMATS, write_log
     from uuvlab.sim.runner import simulate
     from uuvlab.sim.scenarios import get_scenario
@@ -149,21 +149,30 @@ def main() -> None:
     for fmt, path in paths.items():
         plain_mcap = fmt in ("mcap", "mcap-ros1")
         floor = floor_mcap if plain_mcap else floor_anyreader
-        got = interleaved(args.repeat, {"floor": lambda: floor(path), "open": lambda: open_log(path, cache=False)})
-        df_s = best_of(1, lambda: with_dataframe(path))[0] if not plain_mcap else float("nan")
+        got = interleaved(
+            args.repeat,
+            {"floor": lambda f=floor, p=path: f(p), "open": lambda p=path: open_log(p, cache=False)},
+        )
+        df_s = best_of(1, lambda p=path: with_dataframe(p))[0] if not plain_mcap else float("nan")
         shutil.rmtree(cache_dir(), ignore_errors=True)
         open_log(path)  # fills the cache
-        cached_s, _ = best_of(args.repeat, lambda: open_log(path))
+        cached_s, _ = best_of(args.repeat, lambda p=path: open_log(p))
         log = got["open"][2]
         rows.append((fmt, log.meta.message_count, got["floor"][2], got["floor"][:2], got["open"][:2], df_s, cached_s))
     print()
-    print(f"{'format':<13} {'messages':>9} {'floor s':>8} {'(cpu)':>6} {'floor msg/s':>12} {'open_log s':>10} "
-          f"{'(cpu)':>6} {'msg/s':>9} {'ratio':>6} {'cpu ratio':>9} {'dataframe s':>11} {'cached s':>8}")
+    print(
+        f"{'format':<13} {'messages':>9} {'floor s':>8} {'(cpu)':>6} {'floor msg/s':>12} {'open_log s':>10} "
+        f"{'(cpu)':>6} {'msg/s':>9} {'ratio':>6} {'cpu ratio':>9} {'dataframe s':>11} {'cached s':>8}"
+    )
     for fmt, n, n_floor, (fw, fc), (ow, oc), df_s, cached_s in rows:
-        print(f"{fmt:<13} {n:>9} {fw:>8.3f} {fc:>6.2f} {n_floor / fw:>12,.0f} {ow:>10.3f} {oc:>6.2f} "
-              f"{n / ow:>9,.0f} {ow / fw:>6.2f} {oc / fc:>9.2f} {df_s:>11.3f} {cached_s:>8.3f}")
-    print("\ntargets: ratio <= 1.3, cached < 0.2 s  (floor: rosbags deserialize loop over the mapped topics;"
-          " best of --repeat, floor and open_log alternating)")
+        print(
+            f"{fmt:<13} {n:>9} {fw:>8.3f} {fc:>6.2f} {n_floor / fw:>12,.0f} {ow:>10.3f} {oc:>6.2f} "
+            f"{n / ow:>9,.0f} {ow / fw:>6.2f} {oc / fc:>9.2f} {df_s:>11.3f} {cached_s:>8.3f}"
+        )
+    print(
+        "\ntargets: ratio <= 1.3, cached < 0.2 s  (floor: rosbags deserialize loop over the mapped topics;"
+        " best of --repeat, floor and open_log alternating)"
+    )
 
 
 if __name__ == "__main__":

@@ -52,8 +52,10 @@ def main() -> None:
         t_empty.append(t1 - t0)
 
     def row(name: str, xs: list) -> str:
-        return (f"{name:<28} n={len(xs):>6}  median {statistics.median(xs) / 1e3:6.2f} us  "
-                f"p99 {percentile(xs, 0.99) / 1e3:6.2f} us  max {max(xs) / 1e3:8.2f} us")
+        return (
+            f"{name:<28} n={len(xs):>6}  median {statistics.median(xs) / 1e3:6.2f} us  "
+            f"p99 {percentile(xs, 0.99) / 1e3:6.2f} us  max {max(xs) / 1e3:8.2f} us"
+        )
 
     all_range = t_range + t_frame
     print(row("on_range (all calls)", all_range))

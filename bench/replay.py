@@ -22,8 +22,6 @@ from pathlib import Path
 from _timing import best_of  # bench/ is on sys.path when a benchmark runs as a script
 
 
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hours", type=float, default=1.0)
@@ -41,7 +39,9 @@ def main() -> None:
         t0 = time.perf_counter()
         run = simulate(get_scenario("paper-case-1"), duration_s=args.hours * 3600.0)
         path = write_log(run.records, Path(tmp) / "hour.mcap", "mcap")
-        print(f"generated {len(run.records)} messages ({args.hours:g} h, paper-case-1) in {time.perf_counter() - t0:.1f} s")
+        print(
+            f"generated {len(run.records)} messages ({args.hours:g} h, paper-case-1) in {time.perf_counter() - t0:.1f} s"
+        )
         read_s, log = best_of(1, lambda: open_log(path, cache=False))
         print(f"read (open_log, no cache): {read_s:.2f} s  (reported separately, not in the replay figure)")
 
@@ -69,14 +69,18 @@ def main() -> None:
         assert result.verdict == "IDENTICAL", result.verdict
         print(f"events: {n} ({stream.order} order)")
         print(f"floor (bare controller loop over pre-built events):   {floor_s:.3f} s = {n / floor_s:>9,.0f} events/s")
-        print(f"replay loop (rerun: ordering + loop + output tables): {loop_s:.3f} s = {n / loop_s:>9,.0f} events/s"
-              f"  [event ordering alone {order_s:.3f} s]")
+        print(
+            f"replay loop (rerun: ordering + loop + output tables): {loop_s:.3f} s = {n / loop_s:>9,.0f} events/s"
+            f"  [event ordering alone {order_s:.3f} s]"
+        )
         print(f"comparison with the recorded outputs (compare):       {compare_s:.3f} s")
         print(f"replay(log) = rerun + compare:                        {total_s:.3f} s = {n / total_s:>9,.0f} events/s")
         ratio = loop_s / floor_s
-        print(f"replay loop / floor = {ratio:.2f}x (target <= 1.5x): {'MET' if ratio <= 1.5 else 'MISSED'}; "
-              f"{n / loop_s:,.0f} events/s (target > 100,000): {'MET' if n / loop_s > 100_000 else 'MISSED'}; "
-              f"with the comparison {total_s / floor_s:.2f}x, {n / total_s:,.0f} events/s")
+        print(
+            f"replay loop / floor = {ratio:.2f}x (target <= 1.5x): {'MET' if ratio <= 1.5 else 'MISSED'}; "
+            f"{n / loop_s:,.0f} events/s (target > 100,000): {'MET' if n / loop_s > 100_000 else 'MISSED'}; "
+            f"with the comparison {total_s / floor_s:.2f}x, {n / total_s:,.0f} events/s"
+        )
 
 
 if __name__ == "__main__":

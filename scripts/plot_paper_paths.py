@@ -16,14 +16,16 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from uuvlab.logs.contract import GROUND_TRUTH_TOPIC  # noqa: E402
-from uuvlab.sim import get_scenario, simulate  # noqa: E402
+from uuvlab.logs.contract import GROUND_TRUTH_TOPIC
+from uuvlab.sim import get_scenario, simulate
 
-CASES = (("paper-case-1", "Case I: 1 m left, heading 25° left"),
-         ("paper-case-2", "Case II: 1 m right, heading 15° left"),
-         ("paper-case-3", "Case III: near the axis, heading 10° left"))
+CASES = (
+    ("paper-case-1", "Case I: 1 m left, heading 25° left"),
+    ("paper-case-2", "Case II: 1 m right, heading 15° left"),
+    ("paper-case-3", "Case III: near the axis, heading 10° left"),
+)
 
 
 def main(out: Path) -> None:

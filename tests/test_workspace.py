@@ -31,12 +31,15 @@ def test_same_upload_twice_is_one_copy(tmp_path):
     assert list((tmp_path / "ws" / "tmp").iterdir()) == []  # nothing half-written left behind
 
 
-@pytest.mark.parametrize("given, safe", [
-    ("../../etc/passwd.bag", "passwd.bag"),
-    ("C:\\Users\\x\\run 1.mcap", "run_1.mcap"),
-    ("..hidden.db3", "hidden.db3"),
-    ("a/b/../c.zip", "c.zip"),
-])
+@pytest.mark.parametrize(
+    "given, safe",
+    [
+        ("../../etc/passwd.bag", "passwd.bag"),
+        ("C:\\Users\\x\\run 1.mcap", "run_1.mcap"),
+        ("..hidden.db3", "hidden.db3"),
+        ("a/b/../c.zip", "c.zip"),
+    ],
+)
 def test_user_names_become_safe_base_names(given, safe):
     assert safe_name(given) == safe
 

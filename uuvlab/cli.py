@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Callable, List, Optional
+from collections.abc import Callable
 
 from uuvlab.errors import UuvlabError
 from uuvlab.live.cli import register as _add_live_test
@@ -34,7 +34,14 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
 
 
 # Each entry adds one verb; modules are imported only when their verb runs.
-REGISTRARS: List[Callable[[argparse._SubParsersAction], None]] = [_add_demo, _add_metrics, _add_inspect, _add_simulate, _add_replay, _add_live_test]
+REGISTRARS: list[Callable[[argparse._SubParsersAction], None]] = [
+    _add_demo,
+    _add_metrics,
+    _add_inspect,
+    _add_simulate,
+    _add_replay,
+    _add_live_test,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -47,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Optional[List[str]] = None) -> int:
+def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``uuvlab`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)

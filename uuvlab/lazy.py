@@ -4,10 +4,11 @@ or a light submodule does not import pandas and friends."""
 from __future__ import annotations
 
 import importlib
-from typing import Any, Callable, Dict, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 
-def lazy_exports(package: str, names: Mapping[str, str], namespace: Dict[str, Any]) -> Callable[[str], Any]:
+def lazy_exports(package: str, names: Mapping[str, str], namespace: dict[str, Any]) -> Callable[[str], Any]:
     """A module ``__getattr__`` importing ``name`` from ``package.<names[name]>`` on first use.
 
     Use as ``__getattr__ = lazy_exports(__name__, {"replay": "api"}, globals())``.

@@ -28,15 +28,15 @@ import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import BinaryIO, Dict, List, Optional, Union
+from typing import BinaryIO
 
 from uuvlab.onboard.errors import UuvlabError
 
-PathLike = Union[str, Path]
+PathLike = str | Path
 
 #: File name endings the library accepts from an upload.
 UPLOAD_SUFFIXES = (".bag", ".mcap", ".db3", ".zip")
-DEFAULT_MAX_UPLOAD_BYTES = 1024 ** 3
+DEFAULT_MAX_UPLOAD_BYTES = 1024**3
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 _SHA = re.compile(r"^[0-9a-f]{64}$")
 
@@ -96,7 +96,7 @@ class LogEntry:
 class Workspace:
     """The log library in one folder (see the module docstring)."""
 
-    def __init__(self, root: Optional[PathLike] = None, *, max_upload_bytes: int = DEFAULT_MAX_UPLOAD_BYTES) -> None:
+    def __init__(self, root: PathLike | None = None, *, max_upload_bytes: int = DEFAULT_MAX_UPLOAD_BYTES) -> None:
         self.root = Path(root) if root is not None else default_root()
         self.max_upload_bytes = int(max_upload_bytes)
         for sub in ("logs", "maps", "tmp"):
@@ -112,7 +112,7 @@ class Workspace:
     def _index_path(self) -> Path:
         return self.root / "index.json"
 
-    def _read_index(self) -> Dict[str, Dict[str, object]]:
+    def _read_index(self) -> dict[str, dict[str, object]]:
         try:
             data = json.loads(self._index_path().read_text(encoding="utf-8"))
         except FileNotFoundError:
@@ -121,7 +121,7 @@ class Workspace:
             raise WorkspaceError(str(self._index_path()), f"library index unreadable: {err}") from err
         return data if isinstance(data, dict) else {}
 
-    def _write_index(self, index: Dict[str, Dict[str, object]]) -> None:
+    def _write_index(self, index: dict[str, dict[str, object]]) -> None:
         fd, tmp = tempfile.mkstemp(prefix=".index.", suffix=".partial", dir=self.root)
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -133,13 +133,19 @@ class Workspace:
 
     # --- reading -------------------------------------------------------------------
 
-    def entries(self) -> List[LogEntry]:
+    def entries(self) -> list[LogEntry]:
         """Every log of the library whose file still exists, datasets first, then by name."""
         out = []
         for sha, d in self._read_index().items():
             try:
-                e = LogEntry(sha256=sha, name=str(d["name"]), path=str(d["path"]), source=str(d["source"]),
-                             size_bytes=int(d["size_bytes"]), added_ns=int(d["added_ns"]))
+                e = LogEntry(
+                    sha256=sha,
+                    name=str(d["name"]),
+                    path=str(d["path"]),
+                    source=str(d["source"]),
+                    size_bytes=int(d["size_bytes"]),
+                    added_ns=int(d["added_ns"]),
+                )
             except (KeyError, TypeError, ValueError):
                 continue  # a damaged entry is skipped, not fatal
             if Path(e.path).exists():
@@ -153,7 +159,7 @@ class Workspace:
                 return e
         raise WorkspaceError(sha256[:12], "no such log in the library")
 
-    def find_path(self, path: PathLike) -> Optional[LogEntry]:
+    def find_path(self, path: PathLike) -> LogEntry | None:
         """The entry stored at (or registered for) ``path``, if any."""
         want = str(Path(path).resolve())
         for e in self.entries():
@@ -177,13 +183,13 @@ class Workspace:
         size = sum(f.stat().st_size for f in p.rglob("*") if f.is_file()) if p.is_dir() else p.stat().st_size
         return self._add(sha, p.name, p, source, size)
 
-    def preload(self, folder: PathLike) -> List[LogEntry]:
+    def preload(self, folder: PathLike) -> list[LogEntry]:
         """Register every log under ``folder`` (as ``uuvlab score`` finds them)."""
         from uuvlab.metrics.campaign import find_runs
 
         return [self.register(log) for _, log in find_runs([str(folder)])]
 
-    def add_upload(self, name: str, data: Union[bytes, BinaryIO]) -> LogEntry:
+    def add_upload(self, name: str, data: bytes | BinaryIO) -> LogEntry:
         """Store an uploaded log (bytes or a binary stream); the same content twice is one copy.
 
         A ``.zip`` is checked and extracted by ``uuvlab.logs.safezip`` and the log
@@ -247,7 +253,7 @@ class Workspace:
 
     # --- topic maps ----------------------------------------------------------------
 
-    def map_path(self, sha256: str) -> Optional[Path]:
+    def map_path(self, sha256: str) -> Path | None:
         """The saved topic map of a log, or None."""
         if not _SHA.match(sha256):
             raise WorkspaceError(sha256[:12], "not a sha256 digest")
@@ -279,7 +285,7 @@ class Workspace:
             _unlink(p)
 
 
-def _as_stream(data: Union[bytes, BinaryIO]) -> BinaryIO:
+def _as_stream(data: bytes | BinaryIO) -> BinaryIO:
     import io
 
     if isinstance(data, (bytes, bytearray, memoryview)):
@@ -290,7 +296,7 @@ def _as_stream(data: Union[bytes, BinaryIO]) -> BinaryIO:
 
 
 def _mb(n: int) -> str:
-    return f"{n / 1024 ** 2:g} MB"
+    return f"{n / 1024**2:g} MB"
 
 
 def _unlink(p: Path) -> None:
@@ -300,5 +306,13 @@ def _unlink(p: Path) -> None:
         pass
 
 
-__all__ = ["DEFAULT_MAX_UPLOAD_BYTES", "LogEntry", "UPLOAD_SUFFIXES", "Workspace", "WorkspaceError",
-           "default_root", "repo_root", "safe_name"]
+__all__ = [
+    "DEFAULT_MAX_UPLOAD_BYTES",
+    "LogEntry",
+    "UPLOAD_SUFFIXES",
+    "Workspace",
+    "WorkspaceError",
+    "default_root",
+    "repo_root",
+    "safe_name",
+]

@@ -3,17 +3,29 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, List, Optional
+from typing import Any
 
+import appkit
 import pandas as pd
 import streamlit as st
 
-import appkit
 from uuvlab.onboard.errors import UuvlabError
 from uuvlab.plots.campaign import distributions_figure
 
-BOARD_COLUMNS = ["campaign", "run_key", "case_name", "result", "expected", "max_abs_deviation_deg",
-                 "mean_deviation_deg", "std_deviation_deg", "settling_time_s", "log_format", "path", "error"]
+BOARD_COLUMNS = [
+    "campaign",
+    "run_key",
+    "case_name",
+    "result",
+    "expected",
+    "max_abs_deviation_deg",
+    "mean_deviation_deg",
+    "std_deviation_deg",
+    "settling_time_s",
+    "log_format",
+    "path",
+    "error",
+]
 SHOWN_COLUMNS = [c for c in BOARD_COLUMNS if c != "path"] + ["file"]
 
 
@@ -23,7 +35,7 @@ def _store() -> Any:
     return ResultStore(appkit.workspace().db_path)
 
 
-def folder_choices() -> List[str]:
+def folder_choices() -> list[str]:
     """The datasets' campaign folders, then the uploads folder."""
     root = appkit.datasets_root()
     out = [str(p) for p in sorted(root.iterdir()) if p.is_dir() and not p.name.startswith(".")] if root.is_dir() else []
@@ -31,23 +43,39 @@ def folder_choices() -> List[str]:
     return out
 
 
-def source_ui() -> Optional[dict]:
+def source_ui() -> dict | None:
     """Where the runs come from: folders to score now, or a campaign in the database."""
     with _store() as store:
         known = store.campaigns()
-    mode = st.radio("Runs", ["Score folders", "A campaign already in the database"], horizontal=True,
-                    key="camp_mode", index=0 if not known else 0)
+    mode = st.radio(
+        "Runs",
+        ["Score folders", "A campaign already in the database"],
+        horizontal=True,
+        key="camp_mode",
+        index=0 if not known else 0,
+    )
     if mode == "Score folders":
-        folders = st.multiselect("Folders (each is one campaign, named by its campaign.toml)", folder_choices(),
-                                 default=folder_choices()[:-1], key="camp_folders",
-                                 format_func=lambda p: _rel(p))
+        folders = st.multiselect(
+            "Folders (each is one campaign, named by its campaign.toml)",
+            folder_choices(),
+            default=folder_choices()[:-1],
+            key="camp_folders",
+            format_func=lambda p: _rel(p),
+        )
         extra = st.text_input("Another folder on this machine (optional)", key="camp_extra")
-        name = st.text_input("Campaign name (optional: all folders into this one campaign, e.g. to compare "
-                             "a re-scored set with an earlier one)", key="camp_name")
+        name = st.text_input(
+            "Campaign name (optional: all folders into this one campaign, e.g. to compare "
+            "a re-scored set with an earlier one)",
+            key="camp_name",
+        )
         rescore = st.checkbox("Score again runs already in the database", key="camp_rescore")
         if st.button("Score", type="primary", key="camp_go"):
-            return {"mode": "score", "folders": folders + ([extra.strip()] if extra.strip() else []),
-                    "rescore": rescore, "name": name.strip() or None}
+            return {
+                "mode": "score",
+                "folders": folders + ([extra.strip()] if extra.strip() else []),
+                "rescore": rescore,
+                "name": name.strip() or None,
+            }
         return {"mode": "last"}
     if not known:
         st.info("The database holds no campaign yet: score some folders first.")
@@ -69,7 +97,7 @@ def _rel(p: str) -> str:
         return p
 
 
-def score_folders(folders: List[str], rescore: bool, name: Optional[str] = None) -> List[str]:
+def score_folders(folders: list[str], rescore: bool, name: str | None = None) -> list[str]:
     """Score each folder as a campaign (or all as ``name``) with a progress bar; returns the campaign names."""
     from uuvlab.metrics import plan_campaign, run_campaign
 
@@ -103,11 +131,15 @@ def latest_per_file(runs: pd.DataFrame) -> pd.DataFrame:
     """The row scored last per log file (run keys, taken from campaign.toml cases, may repeat)."""
     if runs.empty:
         return runs
-    return (runs.sort_values(["path", "scored_at"], kind="stable").drop_duplicates("path", keep="last")
-            .sort_values(["run_key", "path"], kind="stable").reset_index(drop=True))
+    return (
+        runs.sort_values(["path", "scored_at"], kind="stable")
+        .drop_duplicates("path", keep="last")
+        .sort_values(["run_key", "path"], kind="stable")
+        .reset_index(drop=True)
+    )
 
 
-def board(campaigns: List[str]) -> pd.DataFrame:
+def board(campaigns: list[str]) -> pd.DataFrame:
     """The latest row per run of each campaign, with a readable result column."""
     with _store() as store:
         frames = [latest_per_file(store.runs(c)) for c in campaigns]
@@ -115,17 +147,21 @@ def board(campaigns: List[str]) -> pd.DataFrame:
     if not frames:
         return pd.DataFrame(columns=BOARD_COLUMNS)
     runs = pd.concat(frames, ignore_index=True)
-    runs["result"] = ["ERROR" if s != "ok" else ("PASS" if bool(p) else "FAIL")
-                      for s, p in zip(runs["status"], runs["passed"])]
+    runs["result"] = [
+        "ERROR" if s != "ok" else ("PASS" if bool(p) else "FAIL") for s, p in zip(runs["status"], runs["passed"])
+    ]
     return runs
 
 
 def _colour(v: Any) -> str:
-    return {"PASS": "background-color: #d9f2d9", "FAIL": "background-color: #f8d0d0",
-            "ERROR": "background-color: #fde9c8"}.get(v, "")
+    return {
+        "PASS": "background-color: #d9f2d9",
+        "FAIL": "background-color: #f8d0d0",
+        "ERROR": "background-color: #fde9c8",
+    }.get(v, "")
 
 
-def scoreboard_ui(runs: pd.DataFrame) -> Optional[str]:
+def scoreboard_ui(runs: pd.DataFrame) -> str | None:
     """The filterable, sortable scoreboard; returns the path of a run the user opens, if any."""
     c1, c2 = st.columns([2, 1])
     text = c1.text_input("Filter (run, case or path contains)", key="camp_filter")
@@ -141,21 +177,45 @@ def scoreboard_ui(runs: pd.DataFrame) -> Optional[str]:
         shown[c] = pd.to_numeric(shown[c], errors="coerce")
     shown["file"] = [_rel(p) for p in shown["path"]]
     st.caption(f"{len(shown)} of {len(runs)} runs · click a row, then open it in the Mission page")
-    event = st.dataframe(shown[SHOWN_COLUMNS].style.map(_colour, subset=["result"]).format(
-        {c: "{:.3f}" for c in ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")} |
-        {"settling_time_s": "{:.1f}"}, na_rep="-"),
-        hide_index=True, width="stretch", on_select="rerun", selection_mode="single-row", key="camp_board",
-        column_config={"max_abs_deviation_deg": "max |e| (deg)", "mean_deviation_deg": "mean e (deg)",
-                       "std_deviation_deg": "std e (deg)", "settling_time_s": "settling (s)", "run_key": "run",
-                       "case_name": "case"})
+    event = st.dataframe(
+        shown[SHOWN_COLUMNS]
+        .style.map(_colour, subset=["result"])
+        .format(
+            dict.fromkeys(("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg"), "{:.3f}")
+            | {"settling_time_s": "{:.1f}"},
+            na_rep="-",
+        ),
+        hide_index=True,
+        width="stretch",
+        on_select="rerun",
+        selection_mode="single-row",
+        key="camp_board",
+        column_config={
+            "max_abs_deviation_deg": "max |e| (deg)",
+            "mean_deviation_deg": "mean e (deg)",
+            "std_deviation_deg": "std e (deg)",
+            "settling_time_s": "settling (s)",
+            "run_key": "run",
+            "case_name": "case",
+        },
+    )
     rows = list(getattr(getattr(event, "selection", None), "rows", []) or [])
     picked = shown.iloc[rows[0]]["path"] if rows else None
     if picked is not None and picked != st.session_state.get("_camp_clicked"):
         st.session_state["_camp_clicked"] = picked  # a click on a row goes straight to its Mission page
         return str(picked)
     options = list(shown["path"])
-    choice = st.selectbox("Run to open", options, index=options.index(picked) if picked in options else 0,
-                          format_func=lambda p: _rel(p), key="camp_open_pick") if options else None
+    choice = (
+        st.selectbox(
+            "Run to open",
+            options,
+            index=options.index(picked) if picked in options else 0,
+            format_func=lambda p: _rel(p),
+            key="camp_open_pick",
+        )
+        if options
+        else None
+    )
     if choice and st.button("Open in the Mission page", key="camp_open"):
         return str(choice)
     return None
@@ -175,13 +235,17 @@ def compare_ui() -> None:
     a = c[0].selectbox("Campaign A", known, index=0, key="cmp_a")
     b = c[1].selectbox("Campaign B", known, index=1, key="cmp_b")
     metric = c[2].selectbox("by", sorted(RANKABLE), index=sorted(RANKABLE).index("std_deviation_deg"), key="cmp_m")
-    st.caption("Runs are matched by run key (the campaign.toml case, else the file's path within the scored "
-               "folder): score the same test matrix twice (new software, new settings, another name) to compare.")
+    st.caption(
+        "Runs are matched by run key (the campaign.toml case, else the file's path within the scored "
+        "folder): score the same test matrix twice (new software, new settings, another name) to compare."
+    )
     with _store() as store:
         cmp = compare_campaigns(store, a, b, metric=metric)
     s = cmp.summary
-    st.markdown(f"matched {s['matched']} runs: **{s['better']} better, {s['worse']} worse, {s['same']} same**; "
-                f"mean {appkit.fmt3(s['mean_a'])} → {appkit.fmt3(s['mean_b'])}; passed {s['passed_a']} → {s['passed_b']}")
+    st.markdown(
+        f"matched {s['matched']} runs: **{s['better']} better, {s['worse']} worse, {s['same']} same**; "
+        f"mean {appkit.fmt3(s['mean_a'])} → {appkit.fmt3(s['mean_b'])}; passed {s['passed_a']} → {s['passed_b']}"
+    )
     st.dataframe(cmp.table, hide_index=True, width="stretch")
 
 
@@ -190,10 +254,12 @@ def export_ui(runs: pd.DataFrame, title: str) -> None:
     from uuvlab.metrics.report import csv_frame, html_report
 
     c1, c2 = st.columns(2)
-    c1.download_button("Download CSV", csv_frame(runs).to_csv(index=False), file_name="scoreboard.csv",
-                       mime="text/csv", key="dl_csv")
-    c2.download_button("Download HTML", html_report(runs, title), file_name="scoreboard.html", mime="text/html",
-                       key="dl_html")
+    c1.download_button(
+        "Download CSV", csv_frame(runs).to_csv(index=False), file_name="scoreboard.csv", mime="text/csv", key="dl_csv"
+    )
+    c2.download_button(
+        "Download HTML", html_report(runs, title), file_name="scoreboard.html", mime="text/html", key="dl_html"
+    )
 
 
 st.title("Campaign")

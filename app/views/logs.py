@@ -2,29 +2,32 @@
 
 from __future__ import annotations
 
-from typing import Any, List
+from typing import Any
 
+import appkit
 import pandas as pd
 import streamlit as st
 
-import appkit
 from uuvlab.onboard.errors import UuvlabError
 from uuvlab.workspace import UPLOAD_SUFFIXES, LogEntry
 
 
-def upload_ui() -> List[Any]:
+def upload_ui() -> list[Any]:
     """The uploader: returns the files the user dropped (Streamlit UploadedFile objects)."""
     limit = st.get_option("server.maxUploadSize")
     files = st.file_uploader(
         f"Upload logs: ROS 1 .bag, .mcap, ROS 2 .db3, or a .zip of a ROS 2 bag folder (up to {limit} MB each)",
-        type=[s.lstrip(".") for s in UPLOAD_SUFFIXES], accept_multiple_files=True, key="uploads")
+        type=[s.lstrip(".") for s in UPLOAD_SUFFIXES],
+        accept_multiple_files=True,
+        key="uploads",
+    )
     return list(files or [])
 
 
-def handle_uploads(files: List[Any]) -> List[LogEntry]:
+def handle_uploads(files: list[Any]) -> list[LogEntry]:
     """Store each upload in the workspace and read it once; a bad one is removed and reported."""
     ws = appkit.workspace()
-    done: List[LogEntry] = []
+    done: list[LogEntry] = []
     seen = st.session_state.setdefault("_uploads_seen", {})
     for f in files:
         fid = getattr(f, "file_id", None) or f"{f.name}:{f.size}"
@@ -77,8 +80,14 @@ def details(entry: LogEntry) -> None:
     c[3].metric("issues", f"{len(log.issues)}")
     st.caption(f"`{m.path}` · sha256 `{m.sha256}` · software {log.software_version or 'not recorded'}")
     st.markdown("**Topics**")
-    st.table(pd.DataFrame([{"topic": t.name, "type": t.msgtype, "messages": t.count, "rate (Hz)": f"{t.rate_hz:.2f}"}
-                           for t in m.topics]).set_index("topic"))
+    st.table(
+        pd.DataFrame(
+            [
+                {"topic": t.name, "type": t.msgtype, "messages": t.count, "rate (Hz)": f"{t.rate_hz:.2f}"}
+                for t in m.topics
+            ]
+        ).set_index("topic")
+    )
     st.markdown("**Issues**")
     rows = appkit.issue_rows(log)
     if rows:
@@ -92,8 +101,9 @@ def details(entry: LogEntry) -> None:
         if sm.missing:
             st.warning("Missing: " + "; ".join(sm.missing))
         saved = ws.map_path(entry.sha256)
-        text = st.text_area("Edit and save to read this log with another map", sm.to_toml(), height=260,
-                            key=f"map_{entry.sha256}")
+        text = st.text_area(
+            "Edit and save to read this log with another map", sm.to_toml(), height=260, key=f"map_{entry.sha256}"
+        )
         b1, b2 = st.columns(2)
         if b1.button("Save topic map and re-read", key=f"save_{entry.sha256}"):
             before = saved.read_text(encoding="utf-8") if saved is not None else None
@@ -117,8 +127,9 @@ def details(entry: LogEntry) -> None:
 
 
 st.title("Logs")
-st.caption("Upload logs or pick one from the library (sidebar). Uploads are stored once per content "
-           "(sha256) in the workspace.")
+st.caption(
+    "Upload logs or pick one from the library (sidebar). Uploads are stored once per content (sha256) in the workspace."
+)
 new = handle_uploads(upload_ui())
 if new and st.session_state.get(appkit.LOG_KEY) != new[-1].sha256:
     appkit.request_log(new[-1].sha256)
@@ -134,5 +145,18 @@ for other in [e for e in new if entry is None or e.sha256 != entry.sha256]:
 
 with st.expander("Library", expanded=entry is None):
     lib = appkit.workspace().entries()
-    st.dataframe(pd.DataFrame([{"name": e.name, "source": e.source, "size (kB)": round(e.size_bytes / 1024, 1),
-                                "sha256": e.sha256[:16]} for e in lib]), hide_index=True, width="stretch")
+    st.dataframe(
+        pd.DataFrame(
+            [
+                {
+                    "name": e.name,
+                    "source": e.source,
+                    "size (kB)": round(e.size_bytes / 1024, 1),
+                    "sha256": e.sha256[:16],
+                }
+                for e in lib
+            ]
+        ),
+        hide_index=True,
+        width="stretch",
+    )

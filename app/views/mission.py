@@ -2,22 +2,29 @@
 
 from __future__ import annotations
 
-from typing import Any, Optional
-
-import streamlit as st
+from typing import Any
 
 import appkit
+import streamlit as st
+
 from uuvlab.onboard.errors import UuvlabError
 from uuvlab.plots import mission as figs
 
 
-def window_ui(default: Any) -> Optional[Any]:
+def window_ui(default: Any) -> Any | None:
     """The evaluation window: the one ``uuvlab score`` uses, or another rule. None = the default."""
     from uuvlab.metrics import Window
 
-    choice = st.selectbox("Evaluation window", ["as `uuvlab score` (" + default.describe() + ")",
-                                                "from first arrival within 2 deg", "whole run", "from a time"],
-                          key="mission_window")
+    choice = st.selectbox(
+        "Evaluation window",
+        [
+            "as `uuvlab score` (" + default.describe() + ")",
+            "from first arrival within 2 deg",
+            "whole run",
+            "from a time",
+        ],
+        key="mission_window",
+    )
     if choice.startswith("as "):
         return None
     if choice == "whole run":
@@ -41,10 +48,12 @@ def table6_card(score: Any) -> None:
             win = "empty (the heading never came within the band)"
         else:
             win = f"{f['window_start_s']:.2f} s .. {f['window_end_s']:.2f} s, {f['window_samples']} compass readings"
-        st.caption(f"Window: {score.settings.window.describe()}: {win}. "
-                   f"Settling time {appkit.fmt3(f['settling_time_s'])} s; "
-                   f"pass rule: {_thresholds(score.settings.thresholds)}. Paper (pool, Cases I-III): "
-                   "max 5.925 / 4.428 / 4.583, mean 1.049 / 1.688 / -1.081, std 1.829 / 1.512 / 1.249 deg.")
+        st.caption(
+            f"Window: {score.settings.window.describe()}: {win}. "
+            f"Settling time {appkit.fmt3(f['settling_time_s'])} s; "
+            f"pass rule: {_thresholds(score.settings.thresholds)}. Paper (pool, Cases I-III): "
+            "max 5.925 / 4.428 / 4.583, mean 1.049 / 1.688 / -1.081, std 1.829 / 1.512 / 1.249 deg."
+        )
         if score.failures:
             st.error("Failed: " + "; ".join(score.failures))
 
@@ -54,12 +63,12 @@ def _thresholds(t: Any) -> str:
     return ", ".join(parts) or "none"
 
 
-def _half_width(log: Any) -> Optional[float]:
+def _half_width(log: Any) -> float | None:
     cfg = log.controller_config()
     return None if cfg is None else cfg.planner.tunnel_half_width_m
 
 
-def _max_thrust(log: Any) -> Optional[float]:
+def _max_thrust(log: Any) -> float | None:
     cfg = log.controller_config()
     return None if cfg is None else cfg.allocator.max_thrust_n
 
@@ -83,8 +92,9 @@ def render(entry: Any) -> None:
         st.plotly_chart(figs.path_figure(log.ground_truth, _half_width(log), t0, t1), key="fig_path")
     else:
         st.caption("No ground truth in this log (not a simulated run): no path in the tunnel.")
-    st.plotly_chart(figs.thrust_figure(log.control, log.thrusters, t0, t1, max_thrust_n=_max_thrust(log)),
-                    key="fig_thrust")
+    st.plotly_chart(
+        figs.thrust_figure(log.control, log.thrusters, t0, t1, max_thrust_n=_max_thrust(log)), key="fig_thrust"
+    )
 
 
 st.title("Mission")

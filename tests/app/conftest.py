@@ -6,7 +6,6 @@ import re
 import subprocess
 import sys
 from pathlib import Path
-from typing import Dict
 
 import pytest
 
@@ -25,11 +24,16 @@ def workspace_env(tmp_path, monkeypatch):
     return ws
 
 
-def cli_table6(path: Path, tmp_path: Path) -> Dict[str, str]:
+def cli_table6(path: Path, tmp_path: Path) -> dict[str, str]:
     """max / mean / std as the ``uuvlab score`` command prints them for one file (run as a subprocess)."""
     db = tmp_path / f"cli-{path.name}.duckdb"
-    out = subprocess.run([sys.executable, "-m", "uuvlab.cli", "score", str(path), "--db", str(db), "--workers", "0",
-                          "--quiet"], capture_output=True, text=True, timeout=120, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "uuvlab.cli", "score", str(path), "--db", str(db), "--workers", "0", "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    ).stdout
     lines = out.splitlines()
     head = next(i for i, line in enumerate(lines) if line.startswith("run "))
     row = lines[head + 2]

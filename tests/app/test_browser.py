@@ -15,7 +15,6 @@ import subprocess
 import sys
 import time
 import urllib.request
-from pathlib import Path
 
 import pytest
 
@@ -26,8 +25,10 @@ DRIVER = shutil.which("chromedriver")
 ARTIFACTS = REPO / "tests" / "artifacts"
 UPLOAD = DATASETS / "paper" / "case-1.bag"
 
-pytestmark = pytest.mark.skipif(not (CHROMIUM and DRIVER), reason="Debian chromium / chromium-driver not installed "
-                                "(scripts/system-packages.txt; make setup installs them)")
+pytestmark = pytest.mark.skipif(
+    not (CHROMIUM and DRIVER),
+    reason="Debian chromium / chromium-driver not installed (scripts/system-packages.txt; make setup installs them)",
+)
 
 
 def _free_port() -> int:
@@ -57,13 +58,35 @@ def server(tmp_path):
     shutil.copytree(DATASETS, ds)
     (ds / "paper" / UPLOAD.name).unlink()
     port = _free_port()
-    env = dict(os.environ, UUVLAB_WORKSPACE=str(tmp_path / "ws"), UUVLAB_DATASETS=str(ds),
-               UUVLAB_CACHE_DIR=str(tmp_path / "cache"))
+    env = dict(
+        os.environ,
+        UUVLAB_WORKSPACE=str(tmp_path / "ws"),
+        UUVLAB_DATASETS=str(ds),
+        UUVLAB_CACHE_DIR=str(tmp_path / "cache"),
+    )
     log = (tmp_path / "streamlit.log").open("wb")
-    proc = subprocess.Popen([sys.executable, "-m", "streamlit", "run", str(APP), "--server.address", "127.0.0.1",
-                             "--server.port", str(port), "--server.headless", "true",
-                             "--browser.gatherUsageStats", "false"],
-                            cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "streamlit",
+            "run",
+            str(APP),
+            "--server.address",
+            "127.0.0.1",
+            "--server.port",
+            str(port),
+            "--server.headless",
+            "true",
+            "--browser.gatherUsageStats",
+            "false",
+        ],
+        cwd=REPO,
+        env=env,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
     try:
         url = f"http://127.0.0.1:{port}"
         _wait_health(url, proc)
@@ -85,10 +108,19 @@ def browser(tmp_path):
 
     opts = webdriver.ChromeOptions()
     opts.binary_location = CHROMIUM
-    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--disable-dev-shm-usage", f"--user-data-dir={tmp_path / 'chromium-profile'}",
-                 "--window-size=1500,2200"):
+    for flag in (
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--disable-dev-shm-usage",
+        f"--user-data-dir={tmp_path / 'chromium-profile'}",
+        "--window-size=1500,2200",
+    ):
         opts.add_argument(flag)
     drv = webdriver.Chrome(service=Service(DRIVER), options=opts)
     drv.set_page_load_timeout(60)
@@ -115,7 +147,8 @@ def _settle(drv, limit_s: float = 60.0) -> None:
 
     time.sleep(0.5)
     WebDriverWait(drv, limit_s).until(
-        lambda d: d.execute_script("return document.querySelector('[data-testid=\"stStatusWidget\"]') === null"))
+        lambda d: d.execute_script("return document.querySelector('[data-testid=\"stStatusWidget\"]') === null")
+    )
     time.sleep(1.5)
     from selenium.webdriver.common.by import By
 
@@ -149,7 +182,9 @@ def test_upload_table6_and_screenshots(server, browser, tmp_path):
     _open_page(drv, "Mission")
     _wait(drv, ".st-key-table6 [data-testid='stMetricValue']", limit_s=90)
     _settle(drv)
-    values = [e.text.strip() for e in drv.find_elements(By.CSS_SELECTOR, ".st-key-table6 [data-testid='stMetricValue']")]
+    values = [
+        e.text.strip() for e in drv.find_elements(By.CSS_SELECTOR, ".st-key-table6 [data-testid='stMetricValue']")
+    ]
     want = cli_table6(UPLOAD, tmp_path)
     assert values == [want["max"], want["mean"], want["std"], want["result"]]
     assert len(drv.find_elements(By.CSS_SELECTOR, '[data-testid="stPlotlyChart"]')) >= 7

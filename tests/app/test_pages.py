@@ -6,7 +6,6 @@ import io
 import zipfile
 from pathlib import Path
 
-import pytest
 from streamlit.testing.v1 import AppTest
 
 from uuvlab.logs import sha256_of
@@ -30,8 +29,11 @@ def _select(at: AppTest, path: Path) -> None:
 
 
 def _texts(at: AppTest) -> str:
-    parts = [e.value for kind in ("markdown", "caption", "success", "error", "info", "warning", "subheader", "title")
-             for e in getattr(at, kind)]
+    parts = [
+        e.value
+        for kind in ("markdown", "caption", "success", "error", "info", "warning", "subheader", "title")
+        for e in getattr(at, kind)
+    ]
     return "\n".join(str(p) for p in parts)
 
 
@@ -48,7 +50,7 @@ def test_logs_upload_shows_topics_and_keeps_one_copy(workspace_env, tmp_path, mo
     # the same bytes under another (hostile) name: still one copy, and no path from the name
     at.file_uploader(key="uploads").set_value(("../../etc/case-1 again.bag", data, "application/octet-stream")).run()
     assert not at.exception and not at.error
-    stored = [p for p in (workspace_env / "logs").iterdir()]
+    stored = list((workspace_env / "logs").iterdir())
     assert [p.name for p in stored] == [sha256_of(CASE1)]
     assert [p.name for p in stored[0].iterdir()] == ["case-1.bag"]
 
@@ -57,8 +59,9 @@ def test_logs_several_uploads_at_once_each_shown(workspace_env, tmp_path, monkey
     monkeypatch.setenv("UUVLAB_DATASETS", str(tmp_path / "no-datasets"))
     at = _app()
     mcap = DATASETS / "paper" / "case-2.mcap"
-    at.file_uploader(key="uploads").set_value([("case-1.bag", CASE1.read_bytes(), "x"),
-                                               ("case-2.mcap", mcap.read_bytes(), "x")]).run()
+    at.file_uploader(key="uploads").set_value(
+        [("case-1.bag", CASE1.read_bytes(), "x"), ("case-2.mcap", mcap.read_bytes(), "x")]
+    ).run()
     assert not at.exception and not at.error
     assert sorted(p.name for p in (workspace_env / "logs").iterdir()) == sorted([sha256_of(CASE1), sha256_of(mcap)])
     assert len(at.table) == 2  # the selected log's topics, and the other upload's in its expander
@@ -68,7 +71,9 @@ def test_logs_several_uploads_at_once_each_shown(workspace_env, tmp_path, monkey
 def test_logs_malformed_upload_is_an_error_message(workspace_env, tmp_path, monkeypatch):
     monkeypatch.setenv("UUVLAB_DATASETS", str(tmp_path / "no-datasets"))
     at = _app()
-    at.file_uploader(key="uploads").set_value(("broken.bag", b"#ROSBAG V2.0\nthis is no bag", "application/octet-stream")).run()
+    at.file_uploader(key="uploads").set_value(
+        ("broken.bag", b"#ROSBAG V2.0\nthis is no bag", "application/octet-stream")
+    ).run()
     assert not at.exception
     assert at.error and "broken.bag" in at.error[0].value
     evil = io.BytesIO()
@@ -78,7 +83,7 @@ def test_logs_malformed_upload_is_an_error_message(workspace_env, tmp_path, monk
     assert not at.exception
     assert any("outside the archive" in e.value for e in at.error)
     assert not (tmp_path / "outside.bag").exists() and not (workspace_env / "outside.bag").exists()
-    assert [p for p in (workspace_env / "logs").iterdir()] == []  # nothing refused stays in the library
+    assert list((workspace_env / "logs").iterdir()) == []  # nothing refused stays in the library
 
 
 def test_logs_refuses_a_file_over_the_upload_limit(workspace_env, tmp_path, monkeypatch):
@@ -126,8 +131,12 @@ def test_mission_table6_equals_uuvlab_score(workspace_env, tmp_path):
         assert not at.exception and not at.error
         got = {m.label: m.value for m in at.metric}
         want = cli_table6(path, tmp_path)
-        assert (got["max |e| (deg)"], got["mean e (deg)"], got["std e (deg)"], got["result"]) == \
-            (want["max"], want["mean"], want["std"], want["result"])
+        assert (got["max |e| (deg)"], got["mean e (deg)"], got["std e (deg)"], got["result"]) == (
+            want["max"],
+            want["mean"],
+            want["std"],
+            want["result"],
+        )
         assert len(at.get("plotly_chart")) == 7
     assert "from t = 20 s" in _texts(at)  # the pool campaign's window, as `uuvlab score` applies it
 

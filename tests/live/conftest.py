@@ -15,17 +15,22 @@ import threading
 import time
 import urllib.parse
 import xmlrpc.client
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Iterator, List, Set, Tuple
+from typing import Any
 
 import pytest
 
 from uuvlab.live.run import RECORDER, SYSTEM_PYTHON
 
 MARKER = "uuvlab-live-"
-KINDS = {"master": "rosmaster", "recorder": RECORDER, "heading node": "uuvlab.onboard.ros1_node",
-         "vehicle node": "uuvlab.sim.ros_vehicle"}
+KINDS = {
+    "master": "rosmaster",
+    "recorder": RECORDER,
+    "heading node": "uuvlab.onboard.ros1_node",
+    "vehicle node": "uuvlab.sim.ros_vehicle",
+}
 
 
 def have_ros() -> str:
@@ -33,8 +38,11 @@ def have_ros() -> str:
     for tool in (RECORDER, SYSTEM_PYTHON, "/usr/bin/rosmaster"):
         if not os.access(tool, os.X_OK):
             return f"{tool} missing"
-    probe = subprocess.run([SYSTEM_PYTHON, "-c", "import rospy, genpy, sensor_msgs.msg, rosgraph_msgs.msg, numpy"],
-                           capture_output=True, timeout=60)
+    probe = subprocess.run(
+        [SYSTEM_PYTHON, "-c", "import rospy, genpy, sensor_msgs.msg, rosgraph_msgs.msg, numpy"],
+        capture_output=True,
+        timeout=60,
+    )
     return "" if probe.returncode == 0 else "python3-rospy / python3-sensor-msgs / python3-numpy missing"
 
 
@@ -53,9 +61,9 @@ def _read(path: str) -> bytes:
         return b""
 
 
-def live_processes() -> Dict[int, Dict[str, str]]:
+def live_processes() -> dict[int, dict[str, str]]:
     """pid -> {"cmdline", ROS_* variables} of every running process a live run started."""
-    found: Dict[int, Dict[str, str]] = {}
+    found: dict[int, dict[str, str]] = {}
     for name in os.listdir("/proc"):
         if not name.isdigit():
             continue
@@ -71,7 +79,7 @@ def live_processes() -> Dict[int, Dict[str, str]]:
     return found
 
 
-def _socket_inodes(pid: int) -> Set[str]:
+def _socket_inodes(pid: int) -> set[str]:
     inodes = set()
     try:
         fds = os.listdir(f"/proc/{pid}/fd")
@@ -87,7 +95,7 @@ def _socket_inodes(pid: int) -> Set[str]:
     return inodes
 
 
-def _addr(hex_addr: str) -> Tuple[str, int]:
+def _addr(hex_addr: str) -> tuple[str, int]:
     ip, port = hex_addr.split(":")
     raw = bytes.fromhex(ip)
     if len(raw) == 4:
@@ -113,9 +121,9 @@ class Sock:
     state: str
 
 
-def inet_sockets() -> Dict[str, Tuple[str, str, int, str, str]]:
+def inet_sockets() -> dict[str, tuple[str, str, int, str, str]]:
     """inode -> (table, local address, local port, remote address, state) for every TCP/UDP socket."""
-    out: Dict[str, Tuple[str, str, int, str, str]] = {}
+    out: dict[str, tuple[str, str, int, str, str]] = {}
     for table in ("tcp", "tcp6", "udp", "udp6"):
         lines = _read(f"/proc/net/{table}").decode().splitlines()[1:]
         for line in lines:
@@ -131,10 +139,10 @@ def inet_sockets() -> Dict[str, Tuple[str, str, int, str, str]]:
 class Watch:
     """What the /proc watcher saw while a live run went on."""
 
-    kinds: Dict[str, Set[int]] = field(default_factory=dict)
-    env: Dict[int, Dict[str, str]] = field(default_factory=dict)
-    sockets: Set[Sock] = field(default_factory=set)
-    recorder_api_port: int = 0   # the port of the recorder's XML-RPC URI, as the master has it
+    kinds: dict[str, set[int]] = field(default_factory=dict)
+    env: dict[int, dict[str, str]] = field(default_factory=dict)
+    sockets: set[Sock] = field(default_factory=set)
+    recorder_api_port: int = 0  # the port of the recorder's XML-RPC URI, as the master has it
 
 
 class Watcher:
@@ -192,7 +200,7 @@ def nothing_left_running() -> Iterator[None]:
     assert not left, f"left running: {[i['cmdline'] for i in left.values()]}"
 
 
-def read_topic(bag: Path, topic: str) -> List[Tuple[int, Any]]:
+def read_topic(bag: Path, topic: str) -> list[tuple[int, Any]]:
     """(log time ns, message) of one topic, decoded by rosbags from the bag's own definitions."""
     from rosbags.highlevel import AnyReader
 

@@ -13,32 +13,49 @@ each is over (and the plan back to OK) before the next:
 from __future__ import annotations
 
 import json
-from typing import Any, Dict
+from typing import Any
 
 import numpy as np
 import pytest
 
+from tests.live.conftest import read_topic
 from uuvlab.cli import main as cli_main
 from uuvlab.logs import open_log
 from uuvlab.onboard import ControllerConfig
 from uuvlab.replay import replay
 from uuvlab.sim.scenarios import get_scenario
 
-from tests.live.conftest import read_topic
-
 COMMAND_TIMEOUT_S = 0.3
 START_NS = get_scenario("paper-case-1").start_time_ns
 
 
 @pytest.fixture(scope="module")
-def faulty(ros: None, tmp_path_factory: pytest.TempPathFactory) -> Dict[str, Any]:
+def faulty(ros: None, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     # Through the command line this time, as an operator would run it.
     root = tmp_path_factory.mktemp("live-faults")
     bag, summary = root / "faults.bag", root / "faults.json"
-    code = cli_main(["live-test", "--scenario", "paper-case-1", "--duration", "18", "--out", str(bag),
-                     "--probe-silence", "bow_left,stern_left@3:6", "--probe-silence", "bow_right,stern_right,bow_left@8:11",
-                     "--compass-silence", "13:15", "--command-timeout", str(COMMAND_TIMEOUT_S), "--check",
-                     "--json", str(summary)])
+    code = cli_main(
+        [
+            "live-test",
+            "--scenario",
+            "paper-case-1",
+            "--duration",
+            "18",
+            "--out",
+            str(bag),
+            "--probe-silence",
+            "bow_left,stern_left@3:6",
+            "--probe-silence",
+            "bow_right,stern_right,bow_left@8:11",
+            "--compass-silence",
+            "13:15",
+            "--command-timeout",
+            str(COMMAND_TIMEOUT_S),
+            "--check",
+            "--json",
+            str(summary),
+        ]
+    )
     assert code == 0
     return {"run": json.loads(summary.read_text()), "bag": bag, "log": open_log(bag)}
 
@@ -52,7 +69,7 @@ def _plans(log: Any, lo: float, hi: float) -> Any:
     return log.plan[(t > lo) & (t < hi)]
 
 
-def test_the_node_kept_running_and_replays_bit_for_bit(faulty: Dict[str, Any]) -> None:
+def test_the_node_kept_running_and_replays_bit_for_bit(faulty: dict[str, Any]) -> None:
     run, log = faulty["run"], faulty["log"]
     assert run["exit_codes"]["heading node"] == 0  # alive to the end, stopped by our SIGINT
     assert set(_plans(log, 16.0, 18.0)["status"]) == {"OK"}
@@ -60,19 +77,21 @@ def test_the_node_kept_running_and_replays_bit_for_bit(faulty: Dict[str, Any]) -
     assert run["replay"]["links"] == "IDENTICAL"  # what --check found
 
 
-def test_left_pair_silent_plans_from_one_side(faulty: Dict[str, Any]) -> None:
+def test_left_pair_silent_plans_from_one_side(faulty: dict[str, Any]) -> None:
     log = faulty["log"]
     max_age_s = ControllerConfig().planner.max_age_s
     # The last left readings are at 2.96/2.99 s; the node waits max_age_s for them, then plans without them.
     assert len(_plans(log, 3.0, 2.9875 + max_age_s)) == 0
     during = _plans(log, 3.0, 6.0)
     assert len(during) >= 24 and set(during["status"]) == {"ONE_SIDE"}
-    assert np.all(np.isnan(during[["bow_left_range_m", "stern_left_range_m"]].to_numpy()) |
-                  (_t(during[["bow_left_stamp_ns", "stern_left_stamp_ns"]].to_numpy()) < 3.0))
+    assert np.all(
+        np.isnan(during[["bow_left_range_m", "stern_left_range_m"]].to_numpy())
+        | (_t(during[["bow_left_stamp_ns", "stern_left_stamp_ns"]].to_numpy()) < 3.0)
+    )
     assert set(_plans(log, 6.2, 8.0)["status"]) == {"OK"}
 
 
-def test_three_probes_silent_no_walls_and_the_heading_is_held(faulty: Dict[str, Any]) -> None:
+def test_three_probes_silent_no_walls_and_the_heading_is_held(faulty: dict[str, Any]) -> None:
     log = faulty["log"]
     before = _plans(log, 7.0, 8.0)
     during = _plans(log, 8.0, 11.0)
@@ -87,7 +106,7 @@ def test_three_probes_silent_no_walls_and_the_heading_is_held(faulty: Dict[str, 
     assert set(c[(tc > 8.6) & (tc < 11.0)]["desired_heading_deg"]) == {held}
 
 
-def test_compass_silent_no_new_commands(faulty: Dict[str, Any]) -> None:
+def test_compass_silent_no_new_commands(faulty: dict[str, Any]) -> None:
     log = faulty["log"]
     compass = sorted(log.heading["stamp_ns"].tolist())
     t = _t(compass)
@@ -102,12 +121,14 @@ def test_compass_silent_no_new_commands(faulty: Dict[str, Any]) -> None:
     assert set(_plans(log, 15.2, 16.0)["status"]) == {"OK"}
 
 
-def test_vehicle_zeroes_thrust_after_the_command_timeout(faulty: Dict[str, Any]) -> None:
+def test_vehicle_zeroes_thrust_after_the_command_timeout(faulty: dict[str, Any]) -> None:
     run, bag = faulty["run"], faulty["bag"]
     sc = get_scenario("paper-case-1")
     delay_s = sc.transport_latency_s + sc.compute_latency_s
-    applied = [(round(float(_t(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)), 6), list(m.thrust_n))
-               for _lt, m in read_topic(bag, "/sim/thrust_applied")]
+    applied = [
+        (round(float(_t(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)), 6), list(m.thrust_n))
+        for _lt, m in read_topic(bag, "/sim/thrust_applied")
+    ]
     applied.sort()
     # The last command answers the 12.95 s reading; applied after the modelled latency, zeroed COMMAND_TIMEOUT_S later.
     zero_at = round(12.95 + delay_s + COMMAND_TIMEOUT_S, 6)

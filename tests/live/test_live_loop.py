@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Dict
+from typing import Any
 
 import numpy as np
 import pytest
 
+from tests.live.conftest import ESTABLISHED, KINDS, LISTEN, Watcher, read_topic
 from uuvlab.cli import main as cli_main
 from uuvlab.live.run import RECORDED_TOPICS, live_test
 from uuvlab.logs import open_log
@@ -24,15 +25,13 @@ from uuvlab.replay import replay
 from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario
 
-from tests.live.conftest import ESTABLISHED, LISTEN, KINDS, Watcher, read_topic
-
 SCENARIO = "paper-case-1"
 DURATION_S = 60.0
 TABLE6 = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
 
 
 @pytest.fixture(scope="module")
-def live(ros: None, tmp_path_factory: pytest.TempPathFactory) -> Dict[str, Any]:
+def live(ros: None, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     root = tmp_path_factory.mktemp("live")
     bag = root / "live.bag"
     with Watcher() as seen:
@@ -41,7 +40,7 @@ def live(ros: None, tmp_path_factory: pytest.TempPathFactory) -> Dict[str, Any]:
     return {"run": run, "bag": bag, "log": open_log(bag), "sim": open_log(sim_bag), "seen": seen, "root": root}
 
 
-def test_every_process_ran_on_loopback_only(live: Dict[str, Any]) -> None:
+def test_every_process_ran_on_loopback_only(live: dict[str, Any]) -> None:
     seen = live["seen"]
     assert set(seen.kinds) == set(KINDS), seen.kinds
     assert all(len(pids) == 1 for pids in seen.kinds.values())
@@ -61,7 +60,7 @@ def test_every_process_ran_on_loopback_only(live: Dict[str, Any]) -> None:
     assert any(s.state == ESTABLISHED for s in seen.sockets if s.kind == "heading node")
 
 
-def test_every_process_stopped_cleanly_in_order(live: Dict[str, Any]) -> None:
+def test_every_process_stopped_cleanly_in_order(live: dict[str, Any]) -> None:
     codes = live["run"].exit_codes
     assert list(codes) == ["recorder", "heading node", "vehicle node", "master"]
     # SIGINT: recorder and rospy nodes exit 0 (the bag closed); rosmaster ends on SIGTERM.
@@ -70,7 +69,7 @@ def test_every_process_stopped_cleanly_in_order(live: Dict[str, Any]) -> None:
     assert not Path(str(live["bag"]) + ".active").exists()
 
 
-def test_bag_opens_in_uuvlab_inspect(live: Dict[str, Any], capsys: pytest.CaptureFixture[str]) -> None:
+def test_bag_opens_in_uuvlab_inspect(live: dict[str, Any], capsys: pytest.CaptureFixture[str]) -> None:
     assert cli_main(["inspect", str(live["bag"])]) == 0
     out = capsys.readouterr().out
     for topic in RECORDED_TOPICS:
@@ -78,7 +77,7 @@ def test_bag_opens_in_uuvlab_inspect(live: Dict[str, Any], capsys: pytest.Captur
     assert "format:    ros1" in out
 
 
-def test_bag_holds_every_message_the_vehicle_sent(live: Dict[str, Any]) -> None:
+def test_bag_holds_every_message_the_vehicle_sent(live: dict[str, Any]) -> None:
     log, v = live["log"], live["run"].vehicle
     for topic, sent in v["published"].items():
         # Counted by rosbags, not by uuvlab's own reader.
@@ -93,7 +92,7 @@ def test_bag_holds_every_message_the_vehicle_sent(live: Dict[str, Any]) -> None:
     assert len(read_topic(live["bag"], "/uuvlab/config")) == 1
 
 
-def test_replay_follows_the_links_bit_for_bit(live: Dict[str, Any], capsys: pytest.CaptureFixture[str]) -> None:
+def test_replay_follows_the_links_bit_for_bit(live: dict[str, Any], capsys: pytest.CaptureFixture[str]) -> None:
     log = live["log"]
     result = replay(log)
     assert result.verdict == "IDENTICAL"
@@ -129,7 +128,7 @@ def _misplaced_by_log_order(log: Any) -> int:
     return misplaced
 
 
-def test_log_time_order_is_reported(live: Dict[str, Any]) -> None:
+def test_log_time_order_is_reported(live: dict[str, Any]) -> None:
     log = live["log"]
     linked = replay(log)
     by_log = replay(log, order="log")
@@ -139,20 +138,26 @@ def test_log_time_order_is_reported(live: Dict[str, Any]) -> None:
     # Log order places a compass reading before or after the wrong frame exactly when it differs.
     assert (by_log.verdict == "IDENTICAL") == (misplaced == 0)
     (live["root"] / "order.json").write_text(json.dumps({"misplaced": misplaced, "compass": len(log.heading)}))
-    print(f"\nlive run: log-time order differs from the node's for {misplaced} of {len(log.heading)} compass "
-          f"readings; log-order replay verdict {by_log.verdict}")
+    print(
+        f"\nlive run: log-time order differs from the node's for {misplaced} of {len(log.heading)} compass "
+        f"readings; log-order replay verdict {by_log.verdict}"
+    )
 
 
-def test_table6_and_path_match_the_pure_simulation(live: Dict[str, Any]) -> None:
+def test_table6_and_path_match_the_pure_simulation(live: dict[str, Any]) -> None:
     log, sim = live["log"], live["sim"]
     a, b = score_run(log), score_run(sim)
     for name in TABLE6 + ("settling_time_s", "gt_lateral_max_abs_m", "gt_lateral_final_m", "alpha3_initial_deg"):
         assert a.figures[name] == b.figures[name], name
     # The path, the sensor readings and every output: same stamps, same bits (lockstep, same RK4 cuts).
-    for table, cols in (("ground_truth", ("x_m", "y_m", "heading_deg", "lateral_offset_m", "station_m")),
-                        ("heading", ("heading_deg",)), ("ranges", ("range_m",)),
-                        ("plan", ("alpha3_deg", "desired_heading_deg", "heading_stamp_ns")),
-                        ("control", ("yaw_moment_nm", "plan_stamp_ns")), ("thrusters", ("t1_n", "t4_n"))):
+    for table, cols in (
+        ("ground_truth", ("x_m", "y_m", "heading_deg", "lateral_offset_m", "station_m")),
+        ("heading", ("heading_deg",)),
+        ("ranges", ("range_m",)),
+        ("plan", ("alpha3_deg", "desired_heading_deg", "heading_stamp_ns")),
+        ("control", ("yaw_moment_nm", "plan_stamp_ns")),
+        ("thrusters", ("t1_n", "t4_n")),
+    ):
         # Sorted by stamp: the file order is the recorder's receive order, which the transport shuffles.
         x = getattr(log, table).sort_values("stamp_ns", kind="stable")
         y = getattr(sim, table).sort_values("stamp_ns", kind="stable")
@@ -165,5 +170,7 @@ def test_table6_and_path_match_the_pure_simulation(live: Dict[str, Any]) -> None
     lag = (log.heading["log_time_ns"].to_numpy() - log.heading["stamp_ns"].to_numpy()) / 1e9
     sim_lag = (sim.heading["log_time_ns"].to_numpy() - sim.heading["stamp_ns"].to_numpy()) / 1e9
     assert np.all(sim_lag == 0.002)  # the runner's modelled transport latency
-    print(f"\nrecorder log time - stamp, compass: median {np.median(lag) * 1e3:.1f} ms, "
-          f"min {lag.min() * 1e3:.1f} ms, max {lag.max() * 1e3:.1f} ms")
+    print(
+        f"\nrecorder log time - stamp, compass: median {np.median(lag) * 1e3:.1f} ms, "
+        f"min {lag.min() * 1e3:.1f} ms, max {lag.max() * 1e3:.1f} ms"
+    )

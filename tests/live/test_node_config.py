@@ -12,36 +12,40 @@ import os
 import subprocess
 import sys
 from pathlib import Path
-from typing import List
 
 import pytest
 
 from uuvlab.cli import main as cli_main
-from uuvlab.live.run import LiveError, REPO_ROOT, SYSTEM_PYTHON, free_port, live_test, ros_env
+from uuvlab.live.run import REPO_ROOT, SYSTEM_PYTHON, LiveError, free_port, live_test, ros_env
 from uuvlab.logs.types import typestore
 from uuvlab.onboard import ControllerConfig
 
 NODE = Path(REPO_ROOT) / "uuvlab" / "onboard" / "ros1_node.py"
 
 
-def _node(args: List[str], tmp_path: Path) -> subprocess.CompletedProcess:
+def _node(args: list[str], tmp_path: Path) -> subprocess.CompletedProcess:
     # A master URI on a loopback port nobody listens on: a config error must stop the node before it connects.
     env = ros_env(free_port(), str(tmp_path / "ros-home"))
-    return subprocess.run([SYSTEM_PYTHON, "-m", "uuvlab.onboard.ros1_node", *args], env=env, capture_output=True,
-                          text=True, timeout=60)
+    return subprocess.run(
+        [SYSTEM_PYTHON, "-m", "uuvlab.onboard.ros1_node", *args], env=env, capture_output=True, text=True, timeout=60
+    )
 
 
-@pytest.mark.parametrize("name, text, problem", [
-    ("syntax.json", '{"pid": {"kp": 0.5,,}}', "not valid JSON"),
-    ("unknown.json", '{"pid": {"kpp": 0.5}}', "'pid.kpp': unknown key"),
-    ("type.json", '{"controller": {"pid": {"kp": "fast"}}}', "'pid.kp': expected a number"),
-    ("range.json", '{"planner": {"min_range_m": 2.0, "max_range_m": 1.0}}', "must exceed min_range_m"),
-    ("section.json", '{"allocator": 3}', "'allocator': expected a table"),
-    ("bad.toml", "[pid\nkp = 1", "not valid TOML"),
-    ("rule.toml", '[planner]\nrule = "fuzzy"\n', "'planner.rule': 'fuzzy' is not one of geometric, paper"),
-])
-def test_malformed_config_refuses_to_start_with_one_line(ros: None, tmp_path: Path, name: str, text: str,
-                                                          problem: str) -> None:
+@pytest.mark.parametrize(
+    "name, text, problem",
+    [
+        ("syntax.json", '{"pid": {"kp": 0.5,,}}', "not valid JSON"),
+        ("unknown.json", '{"pid": {"kpp": 0.5}}', "'pid.kpp': unknown key"),
+        ("type.json", '{"controller": {"pid": {"kp": "fast"}}}', "'pid.kp': expected a number"),
+        ("range.json", '{"planner": {"min_range_m": 2.0, "max_range_m": 1.0}}', "must exceed min_range_m"),
+        ("section.json", '{"allocator": 3}', "'allocator': expected a table"),
+        ("bad.toml", "[pid\nkp = 1", "not valid TOML"),
+        ("rule.toml", '[planner]\nrule = "fuzzy"\n', "'planner.rule': 'fuzzy' is not one of geometric, paper"),
+    ],
+)
+def test_malformed_config_refuses_to_start_with_one_line(
+    ros: None, tmp_path: Path, name: str, text: str, problem: str
+) -> None:
     path = tmp_path / name
     path.write_text(text)
     done = _node(["--config", str(path)], tmp_path)
@@ -56,8 +60,9 @@ def test_malformed_config_refuses_to_start_with_one_line(ros: None, tmp_path: Pa
 def test_missing_config_file(ros: None, tmp_path: Path) -> None:
     done = _node(["--config", str(tmp_path / "nope.json")], tmp_path)
     assert done.returncode == 2
-    assert done.stderr.strip() == (f"uuvlab-heading-node: error: config {tmp_path / 'nope.json'}: "
-                                   "cannot read it (No such file or directory)")
+    assert done.stderr.strip() == (
+        f"uuvlab-heading-node: error: config {tmp_path / 'nope.json'}: cannot read it (No such file or directory)"
+    )
 
 
 def test_good_configs_load_as_the_library_reads_them(ros: None, tmp_path: Path) -> None:
@@ -90,10 +95,17 @@ def test_a_run_past_its_wall_time_bound_is_stopped(ros: None, tmp_path: Path) ->
 
 
 def test_generated_types_have_catkins_md5sums(ros: None) -> None:
-    code = ("import json; from uuvlab.onboard.ros1_node import message_classes; "
-            "print(json.dumps({k: [v._type, v._md5sum] for k, v in message_classes().items()}))")
-    done = subprocess.run([SYSTEM_PYTHON, "-c", code], env={**os.environ, "PYTHONPATH": REPO_ROOT},
-                          capture_output=True, text=True, timeout=60)
+    code = (
+        "import json; from uuvlab.onboard.ros1_node import message_classes; "
+        "print(json.dumps({k: [v._type, v._md5sum] for k, v in message_classes().items()}))"
+    )
+    done = subprocess.run(
+        [SYSTEM_PYTHON, "-c", code],
+        env={**os.environ, "PYTHONPATH": REPO_ROOT},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 0, done.stderr
     got = json.loads(done.stdout)
     assert set(got) == {"GroundTruth", "Heading", "HeadingPlan", "ThrusterCommand", "YawControl"}
@@ -123,11 +135,18 @@ def test_node_imports_only_stdlib_ros_and_onboard() -> None:
 
 
 def test_both_nodes_import_under_the_system_python(ros: None) -> None:
-    code = ("import sys, json; import uuvlab.onboard.ros1_node; a = sorted(m for m in sys.modules if m.startswith('uuvlab')); "
-            "import uuvlab.sim.ros_vehicle; "
-            "print(json.dumps([a, sorted(m.split('.')[0] for m in sys.modules)]))")
-    done = subprocess.run([SYSTEM_PYTHON, "-c", code], env={**os.environ, "PYTHONPATH": REPO_ROOT},
-                          capture_output=True, text=True, timeout=60)
+    code = (
+        "import sys, json; import uuvlab.onboard.ros1_node; a = sorted(m for m in sys.modules if m.startswith('uuvlab')); "
+        "import uuvlab.sim.ros_vehicle; "
+        "print(json.dumps([a, sorted(m.split('.')[0] for m in sys.modules)]))"
+    )
+    done = subprocess.run(
+        [SYSTEM_PYTHON, "-c", code],
+        env={**os.environ, "PYTHONPATH": REPO_ROOT},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 0, done.stderr
     node_mods, all_tops = json.loads(done.stdout)
     assert all(m == "uuvlab" or m.startswith("uuvlab.onboard") for m in node_mods), node_mods
@@ -142,7 +161,9 @@ def test_cli_refuses_bad_outputs_without_starting_anything(tmp_path: Path, capsy
     assert cli_main(["live-test", "--scenario", "paper-case-1", "--duration", "5", "--out", str(taken)]) == 2
     assert "exists already" in capsys.readouterr().err
     assert taken.read_bytes() == b"mine"
-    assert cli_main(["live-test", "--scenario", "paper-case-1", "--duration", "5", "--out", str(tmp_path / "x.mcap")]) == 2
+    assert (
+        cli_main(["live-test", "--scenario", "paper-case-1", "--duration", "5", "--out", str(tmp_path / "x.mcap")]) == 2
+    )
     assert "name ending in .bag" in capsys.readouterr().err
     assert cli_main(["live-test", "--scenario", "nope", "--duration", "5", "--out", str(tmp_path / "x.bag")]) == 2
     err = capsys.readouterr().err
@@ -164,11 +185,16 @@ def test_without_rospy_the_entry_point_says_so(capsys: pytest.CaptureFixture[str
     assert err.count("\n") == 1 and "rospy is not importable" in err and "python3-rospy" in err
 
 
-@pytest.mark.parametrize("text, problem", [
-    ("bow_left@x:3", "expected START:END"), ("bow_left@5:3", "need 0 <= START < END"),
-    ("@3:5", "expected PROBES@START:END"), ("bow_leftt@3:5", "unknown probe 'bow_leftt'"),
-    ("bow_left,stern_left", "expected PROBES@START:END"),
-])
+@pytest.mark.parametrize(
+    "text, problem",
+    [
+        ("bow_left@x:3", "expected START:END"),
+        ("bow_left@5:3", "need 0 <= START < END"),
+        ("@3:5", "expected PROBES@START:END"),
+        ("bow_leftt@3:5", "unknown probe 'bow_leftt'"),
+        ("bow_left,stern_left", "expected PROBES@START:END"),
+    ],
+)
 def test_malformed_fault_windows_are_refused(text: str, problem: str) -> None:
     from uuvlab.sim.errors import ScenarioError
     from uuvlab.sim.ros_vehicle import parse_probe_silence

@@ -42,7 +42,11 @@ def main(fmt: str, path: Path, close: bool = False) -> None:
         w.open()
         conn = w.add_connection(TOPIC, "uuv_msgs/msg/Heading", typestore=store)
         for i in range(N):
-            w.write(conn, 100_000_000_000 + i * 100_000_000, store.serialize_ros1(_heading(store, i), "uuv_msgs/msg/Heading"))
+            w.write(
+                conn,
+                100_000_000_000 + i * 100_000_000,
+                store.serialize_ros1(_heading(store, i), "uuv_msgs/msg/Heading"),
+            )
         w.bio.flush()
         if close:
             w.close()
@@ -56,7 +60,14 @@ def main(fmt: str, path: Path, close: bool = False) -> None:
         f = path.open("wb")
         w = Writer(f, chunk_size=2048)
         w.start(profile="ros2", library="killed")
-        text = uuv_msg_texts()["uuv_msgs/msg/Heading"] + "\n" + "=" * 80 + "\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n" + "=" * 80 + "\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+        text = (
+            uuv_msg_texts()["uuv_msgs/msg/Heading"]
+            + "\n"
+            + "=" * 80
+            + "\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+            + "=" * 80
+            + "\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+        )
         sid = w.register_schema("uuv_msgs/msg/Heading", "ros2msg", text.encode())
         cid = w.register_channel(TOPIC, "cdr", sid)
         for i in range(N):
@@ -75,7 +86,11 @@ def main(fmt: str, path: Path, close: bool = False) -> None:
         w.open()
         conn = w.add_connection(TOPIC, "uuv_msgs/msg/Heading", typestore=store)
         for i in range(N):
-            w.write(conn, 100_000_000_000 + i * 100_000_000, bytes(store.serialize_cdr(_heading(store, i), "uuv_msgs/msg/Heading")))
+            w.write(
+                conn,
+                100_000_000_000 + i * 100_000_000,
+                bytes(store.serialize_cdr(_heading(store, i), "uuv_msgs/msg/Heading")),
+            )
     print("ready", flush=True)
     time.sleep(60)
 

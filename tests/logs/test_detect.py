@@ -12,11 +12,14 @@ from uuvlab.logs.detect import detect
 from uuvlab.logs.errors import LogFormatError
 
 
-@pytest.mark.parametrize("src,kind,fmt", [
-    ("test.bag", "ros1", "ros1"),
-    ("talker-sqlite3/talker.db3", "sqlite3", "ros2-sqlite3"),
-    ("wrong_rmw_test/wrong_rmw_test_0.mcap", "mcap", None),
-])
+@pytest.mark.parametrize(
+    "src,kind,fmt",
+    [
+        ("test.bag", "ros1", "ros1"),
+        ("talker-sqlite3/talker.db3", "sqlite3", "ros2-sqlite3"),
+        ("wrong_rmw_test/wrong_rmw_test_0.mcap", "mcap", None),
+    ],
+)
 def test_misnamed_files_are_read_by_content(tmp_path, src, kind, fmt):
     dst = tmp_path / "upload.log"
     shutil.copy2(DATA / "public" / src, dst)

@@ -68,8 +68,7 @@ def test_values_equal_the_recorded_messages(run, reference):
     assert log.heading["heading_deg"].tolist() == [r.message.heading_deg for r in comp]
     assert log.heading["stamp_ns"].tolist() == [r.message.stamp_ns for r in comp]
     assert log.heading["log_time_ns"].tolist() == [r.log_time_ns for r in comp]
-    assert np.array_equal(log.heading["t_s"].to_numpy(),
-                          (np.array([r.message.stamp_ns for r in comp]) - start) / 1e9)
+    assert np.array_equal(log.heading["t_s"].to_numpy(), (np.array([r.message.stamp_ns for r in comp]) - start) / 1e9)
 
     for probe in PROBES:
         recs = _records(run, contract.SONAR_TOPICS[probe])
@@ -80,7 +79,7 @@ def test_values_equal_the_recorded_messages(run, reference):
 
     plans = _records(run, contract.PLAN_TOPIC)
     assert len(log.plan) == len(plans) > 0
-    for k, name in enumerate(("alpha1_deg", "alpha3_deg", "desired_heading_deg", "lateral_offset_m")):
+    for _k, name in enumerate(("alpha1_deg", "alpha3_deg", "desired_heading_deg", "lateral_offset_m")):
         assert log.plan[name].tolist() == [getattr(r.message, name) for r in plans]
     assert log.plan["status"].tolist() == [r.message.status for r in plans]
     assert log.plan["bow_left_range_m"].tolist() == [r.message.ranges_m[2] for r in plans]

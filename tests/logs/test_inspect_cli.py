@@ -37,8 +37,9 @@ def test_inspect_shows_guesses_and_missing_signals(tmp_path, capsys):
 def test_unreadable_input_is_one_line_and_exit_2(tmp_path):
     bad = tmp_path / "x.bag"
     bad.write_text("hello\n")
-    proc = subprocess.run([sys.executable, "-m", "uuvlab.cli", "inspect", str(bad)], capture_output=True, text=True,
-                          cwd=REPO, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "uuvlab.cli", "inspect", str(bad)], capture_output=True, text=True, cwd=REPO, timeout=120
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "x.bag" in lines[0] and "Traceback" not in proc.stderr

@@ -140,8 +140,13 @@ def test_nothing_decodable_is_an_error_naming_type_and_topic(acme_bag, tmp_path)
         c = w.add_connection("/acme/target", "acme_msgs/msg/Bearing", typestore=store)
         stamp = store.types["builtin_interfaces/msg/Time"](sec=1, nanosec=0)
         hdr = store.types["std_msgs/msg/Header"](stamp=stamp, frame_id="")
-        w.write(c, S, store.serialize_cdr(store.types["acme_msgs/msg/Bearing"](header=hdr, heading_deg=1.0, quality=1.0),
-                                          "acme_msgs/msg/Bearing"))
+        w.write(
+            c,
+            S,
+            store.serialize_cdr(
+                store.types["acme_msgs/msg/Bearing"](header=hdr, heading_deg=1.0, quality=1.0), "acme_msgs/msg/Bearing"
+            ),
+        )
     _strip_definitions(only)
     with pytest.raises(MissingTypeError, match=r"acme_msgs/msg/Bearing.*/acme/target"):
         open_log(only, cache=False)
@@ -149,9 +154,12 @@ def test_nothing_decodable_is_an_error_naming_type_and_topic(acme_bag, tmp_path)
 
 def test_bad_recorded_controller_config_is_an_issue_not_a_crash(tmp_path):
     run = simulate(get_scenario("pool-case-1"), seed=2, duration_s=1.0)
-    recs = [r if r.topic != contract.CONFIG_TOPIC else
-            replace(r, message=contract.ConfigText('{"software_version": "9.9", "controller": {"pid": {"kp": -1}}}'))
-            for r in run.records]
+    recs = [
+        r
+        if r.topic != contract.CONFIG_TOPIC
+        else replace(r, message=contract.ConfigText('{"software_version": "9.9", "controller": {"pid": {"kp": -1}}}'))
+        for r in run.records
+    ]
     log = open_log(write_log(recs, tmp_path / "bad.mcap", "mcap"), cache=False)
     assert log.software_version == "9.9"
     assert log.controller_config() is None

@@ -25,8 +25,16 @@ from uuvlab.sim.scenarios import get_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 # (writer format, compression, name of the damaged file inside a folder log or None)
-SOURCES = [("ros1", None), ("ros1", "bz2"), ("ros1", "lz4"), ("mcap", None), ("mcap", "zstd"),
-           ("mcap-ros1", "lz4"), ("ros2-mcap", None), ("ros2-sqlite3", None)]
+SOURCES = [
+    ("ros1", None),
+    ("ros1", "bz2"),
+    ("ros1", "lz4"),
+    ("mcap", None),
+    ("mcap", "zstd"),
+    ("mcap-ros1", "lz4"),
+    ("ros2-mcap", None),
+    ("ros2-sqlite3", None),
+]
 DAMAGES = ["empty", "trunc10", "trunc50", "trunc99", "minus1", "zero4k", "flip_head", "flip_mid", "flip_tail"]
 CHECKSUMMED = {"mcap", "mcap-ros1", "ros2-mcap"}  # MCAP chunks carry CRCs
 
@@ -66,7 +74,7 @@ def _damage(f: Path, how: str) -> None:
         data = data[:-1]
     elif how == "zero4k":
         start = (n // 2) // 4096 * 4096
-        data[start:start + 4096] = bytes(len(data[start:start + 4096]))
+        data[start : start + 4096] = bytes(len(data[start : start + 4096]))
     else:
         at = {"flip_head": 20, "flip_mid": n // 2, "flip_tail": n - 40}[how]
         for i in range(at, min(at + 16, n)):
@@ -76,7 +84,8 @@ def _damage(f: Path, how: str) -> None:
 
 def _same(a, b) -> bool:
     return a.meta.message_count == b.meta.message_count and all(
-        getattr(a, t).equals(getattr(b, t)) for t in columns.TABLES)
+        getattr(a, t).equals(getattr(b, t)) for t in columns.TABLES
+    )
 
 
 def _check(path: Path, original, may_be_silent: bool) -> str:
@@ -131,8 +140,12 @@ def test_empty_and_missing_paths(tmp_path):
 def _killed(fmt: str, path: Path) -> None:
     """Start a real writer in a subprocess and SIGKILL it once it has flushed some messages."""
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    proc = subprocess.Popen([sys.executable, str(REPO / "tests" / "logs" / "killed_writer.py"), fmt, str(path)],
-                            stdout=subprocess.PIPE, env=env, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, str(REPO / "tests" / "logs" / "killed_writer.py"), fmt, str(path)],
+        stdout=subprocess.PIPE,
+        env=env,
+        text=True,
+    )
     try:
         line = proc.stdout.readline()
         assert line.strip() == "ready"
@@ -180,8 +193,14 @@ def test_truncated_multi_chunk_log_salvages_the_messages_before_the_cut(tmp_path
     # the real writers with small chunks, closed properly; then the file loses its second half
     env = dict(os.environ, PYTHONPATH=str(REPO))
     p = tmp_path / f"full.{fmt}"
-    subprocess.run([sys.executable, str(REPO / "tests" / "logs" / "killed_writer.py"), fmt, str(p), "close"],
-                   check=True, env=env, cwd=REPO, timeout=60, capture_output=True)
+    subprocess.run(
+        [sys.executable, str(REPO / "tests" / "logs" / "killed_writer.py"), fmt, str(p), "close"],
+        check=True,
+        env=env,
+        cwd=REPO,
+        timeout=60,
+        capture_output=True,
+    )
     data = p.read_bytes()
     p.write_bytes(data[: len(data) // 2])
     log = open_log(p, cache=False)

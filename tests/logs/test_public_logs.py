@@ -61,8 +61,13 @@ def test_file_compressed_split_bag_without_metadata():
     assert log.meta.message_count > 0 and "no-metadata" in codes(log)
 
 
-@pytest.mark.parametrize("rel", ["ros2-rosbag2/rolling/ros2bag/test/resources/empty_bag",
-                                 "ros2-rosbag2/history-78b3711a/rosbag2_tests/resources/compressed_bag"])
+@pytest.mark.parametrize(
+    "rel",
+    [
+        "ros2-rosbag2/rolling/ros2bag/test/resources/empty_bag",
+        "ros2-rosbag2/history-78b3711a/rosbag2_tests/resources/compressed_bag",
+    ],
+)
 def test_empty_bags_open_with_a_no_messages_issue(rel):
     log = open_log(public(rel), cache=False)
     assert log.meta.message_count == 0

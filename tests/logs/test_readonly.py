@@ -18,8 +18,10 @@ from uuvlab.sim.scenarios import get_scenario
 
 def _snapshot(root: Path) -> dict:
     files = [root] if root.is_file() else sorted(p for p in root.rglob("*"))
-    return {str(p): (hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "dir", p.stat().st_mtime_ns)
-            for p in files}
+    return {
+        str(p): (hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "dir", p.stat().st_mtime_ns)
+        for p in files
+    }
 
 
 @pytest.mark.parametrize("fmt", ["ros1", "ros2-sqlite3", "ros2-mcap", "mcap", "mcap-ros1"])

@@ -65,8 +65,10 @@ def _evil(tmp_path: Path, kind: str) -> Path:
 
 
 @pytest.mark.timeout(60)
-@pytest.mark.parametrize("kind,match", [("dotdot", r"\.\."), ("absolute", "absolute"),
-                                        ("symlink", "symbolic link"), ("many", "10000 entries")])
+@pytest.mark.parametrize(
+    "kind,match",
+    [("dotdot", r"\.\."), ("absolute", "absolute"), ("symlink", "symbolic link"), ("many", "10000 entries")],
+)
 def test_unsafe_zip_is_refused_and_writes_nothing(tmp_path, kind, match):
     z = _evil(tmp_path, kind)
     target = tmp_path / "out"

@@ -20,8 +20,12 @@ from uuvlab.logs.topicmap import guess_map, load_map
 
 S = 1_000_000_000
 T0 = 1_600_000_000 * S
-RANGE_TOPICS = {"bow_right": "/sonar_front_right", "stern_right": "/sonar_rear_right",
-                "bow_left": "/sonar_front_left", "stern_left": "/sonar_rear_left"}
+RANGE_TOPICS = {
+    "bow_right": "/sonar_front_right",
+    "stern_right": "/sonar_rear_right",
+    "bow_left": "/sonar_front_left",
+    "stern_left": "/sonar_rear_left",
+}
 
 
 @pytest.fixture(scope="module")
@@ -42,18 +46,32 @@ def foreign(tmp_path_factory):
             q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(enu_yaw / 2), w=math.cos(enu_yaw / 2))
             v3 = T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)
             cov = np.zeros(9)
-            msg = T["sensor_msgs/msg/Imu"](header=hdr, orientation=q, orientation_covariance=cov, angular_velocity=v3,
-                                           angular_velocity_covariance=cov, linear_acceleration=v3,
-                                           linear_acceleration_covariance=cov)
+            msg = T["sensor_msgs/msg/Imu"](
+                header=hdr,
+                orientation=q,
+                orientation_covariance=cov,
+                angular_velocity=v3,
+                angular_velocity_covariance=cov,
+                linear_acceleration=v3,
+                linear_acceleration_covariance=cov,
+            )
             w.write(imu, t, store.serialize_cdr(msg, "sensor_msgs/msg/Imu"))
-            w.write(yaw, t + 1000, store.serialize_cdr(T["std_msgs/msg/Float64"](data=-math.pi / 2), "std_msgs/msg/Float64"))
+            w.write(
+                yaw, t + 1000, store.serialize_cdr(T["std_msgs/msg/Float64"](data=-math.pi / 2), "std_msgs/msg/Float64")
+            )
             layout = T["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0)
             data = np.array([1.0, 2.0, 3.0, 4.0 + i], dtype=np.float32)
-            w.write(arr, t + 2000, store.serialize_cdr(T["std_msgs/msg/Float32MultiArray"](layout=layout, data=data),
-                                                        "std_msgs/msg/Float32MultiArray"))
-            for k, (p, c) in enumerate(rng.items()):
-                r = T["sensor_msgs/msg/Range"](header=hdr, radiation_type=0, field_of_view=0.1, min_range=0.25,
-                                               max_range=8.0, range=1.5 + k)
+            w.write(
+                arr,
+                t + 2000,
+                store.serialize_cdr(
+                    T["std_msgs/msg/Float32MultiArray"](layout=layout, data=data), "std_msgs/msg/Float32MultiArray"
+                ),
+            )
+            for k, (_p, c) in enumerate(rng.items()):
+                r = T["sensor_msgs/msg/Range"](
+                    header=hdr, radiation_type=0, field_of_view=0.1, min_range=0.25, max_range=8.0, range=1.5 + k
+                )
                 w.write(c, t + 3000 + k, store.serialize_cdr(r, "sensor_msgs/msg/Range"))
     return path
 
@@ -126,14 +144,17 @@ def test_map_round_trips_through_toml():
         assert parse_map(m.to_toml()).sources == m.sources
 
 
-@pytest.mark.parametrize("text,match", [
-    ("[heading\n", "not valid TOML"),
-    ("[compass]\ntopic='/x'\n", "unknown signal"),
-    ("[heading]\ntopic='/x'\nconvert='furlongs'\n", "convert"),
-    ("[[ranges]]\ntopic='/x'\n", "probe"),
-    ("[[ranges]]\ntopic='/x'\nprobe='middle'\n", "middle"),
-    ("[heading]\ntopic='/x'\ncolour='red'\n", "unknown key"),
-])
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        ("[heading\n", "not valid TOML"),
+        ("[compass]\ntopic='/x'\n", "unknown signal"),
+        ("[heading]\ntopic='/x'\nconvert='furlongs'\n", "convert"),
+        ("[[ranges]]\ntopic='/x'\n", "probe"),
+        ("[[ranges]]\ntopic='/x'\nprobe='middle'\n", "middle"),
+        ("[heading]\ntopic='/x'\ncolour='red'\n", "unknown key"),
+    ],
+)
 def test_bad_maps_name_the_file_and_the_problem(tmp_path, text, match):
     f = tmp_path / "bad.toml"
     f.write_text(text)

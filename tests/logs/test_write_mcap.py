@@ -14,10 +14,9 @@ from mcap_ros1.decoder import DecoderFactory as Ros1DecoderFactory
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
+from tests.logs.writer_samples import assert_same, sample_records, to_message
 from uuvlab.logs.contract import LATCHED_TOPICS, TOPIC_TYPES, Record
 from uuvlab.logs.writers import COMPRESSIONS, write_log
-
-from tests.logs.writer_samples import assert_same, sample_records, to_message
 
 PROFILES = {"mcap": ("ros2", "ros2msg", "cdr"), "mcap-ros1": ("ros1", "ros1msg", "ros1")}
 
@@ -133,4 +132,3 @@ def test_rosbag2_mcap_storage_passes_the_mcap_reader(tmp_path, compression):
     assert_same(got, records)
     assert summary.statistics.message_count == len(records)
     assert sum(summary.statistics.channel_message_counts.values()) == len(records)
-

@@ -13,15 +13,14 @@ import shutil
 import subprocess
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any, List
+from typing import Any
 
 import pytest
 import yaml
 
+from tests.logs.writer_samples import assert_same, many_records, sample_records, to_message
 from uuvlab.logs.contract import LATCHED_TOPICS, TOPIC_TYPES, Record
 from uuvlab.logs.writers import COMPRESSIONS, write_log
-
-from tests.logs.writer_samples import assert_same, many_records, sample_records, to_message
 
 ROSBAG = "/usr/bin/rosbag"
 SYSTEM_PYTHON = "/usr/bin/python3"
@@ -117,8 +116,8 @@ def test_rosbag_bag_reads_every_message_bit_for_bit(tmp_path, ros_tools, compres
     records = sample_records()
     bag = write_log(records, tmp_path / "run.bag", "ros1", compression=compression)
     out = read_with_rosbag(bag)
-    decoded: List[Record] = []
-    for topic, t_ns, class_md5, msg in out["messages"]:
+    decoded: list[Record] = []
+    for topic, t_ns, _class_md5, msg in out["messages"]:
         decoded.append(Record(topic, t_ns, to_message(topic, _namespace(msg))))
     assert_same(decoded, records)
     conns = {c["topic"]: c for c in out["connections"]}
@@ -156,6 +155,7 @@ def test_system_tools_do_not_see_the_venv():
     # The check is only independent if the system Python cannot import uuvlab or rosbags.
     if not Path(SYSTEM_PYTHON).exists() or shutil.which("rosbag") is None:
         pytest.skip("no system ROS tools here")
-    proc = subprocess.run([SYSTEM_PYTHON, "-c", "import rosbags"], capture_output=True, timeout=60,
-                          env={"PATH": "/usr/bin:/bin"})
+    proc = subprocess.run(
+        [SYSTEM_PYTHON, "-c", "import rosbags"], capture_output=True, timeout=60, env={"PATH": "/usr/bin:/bin"}
+    )
     assert proc.returncode != 0

@@ -4,14 +4,24 @@ from __future__ import annotations
 
 import os
 import sqlite3
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator, List
 
 import pytest
 import yaml
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from tests.logs.writer_samples import (
+    T0,
+    assert_same,
+    bits,
+    expected,
+    many_records,
+    ros1_file_order,
+    sample_records,
+    to_message,
+)
 from uuvlab.logs.contract import (
     COMPASS_TOPIC,
     CONFIG_TOPIC,
@@ -26,17 +36,6 @@ from uuvlab.logs.errors import LogError, LogWriteError, OutputExistsError
 from uuvlab.logs.writers import COMPRESSIONS, FORMATS, write_log
 from uuvlab.onboard.errors import UuvlabError
 
-from tests.logs.writer_samples import (
-    T0,
-    assert_same,
-    bits,
-    expected,
-    many_records,
-    ros1_file_order,
-    sample_records,
-    to_message,
-)
-
 BAG_FORMATS = ("ros1", "ros2-mcap", "ros2-sqlite3")  # the ones AnyReader opens
 SUFFIX = {"ros1": ".bag", "ros2-mcap": "", "ros2-sqlite3": "", "mcap": ".mcap", "mcap-ros1": ".mcap"}
 
@@ -45,7 +44,7 @@ def out_path(tmp_path: Path, fmt: str, name: str = "run") -> Path:
     return tmp_path / f"{name}{SUFFIX[fmt]}"
 
 
-def read_anyreader(path: Path) -> List[Record]:
+def read_anyreader(path: Path) -> list[Record]:
     """All messages through rosbags' AnyReader, types only from the file (no default typestore)."""
     with AnyReader([path]) as reader:
         return [
@@ -89,9 +88,19 @@ def test_anyreader_types_carry_the_files_definitions(tmp_path, fmt):
             assert conn.msgtype == TOPIC_TYPES[topic]
             assert conn.msgdef.data, f"{topic}: no definition stored"
         plan_fields = [name for name, _ in reader.typestore.fielddefs["uuv_msgs/msg/HeadingPlan"][1]]
-        assert plan_fields == ["header", "heading_stamp_ns", "range_stamps_ns", "ranges_m", "alpha1_deg",
-                               "alpha2_deg", "alpha3_deg", "desired_heading_deg", "target_heading_deg",
-                               "lateral_offset_m", "status"]
+        assert plan_fields == [
+            "header",
+            "heading_stamp_ns",
+            "range_stamps_ns",
+            "ranges_m",
+            "alpha1_deg",
+            "alpha2_deg",
+            "alpha3_deg",
+            "desired_heading_deg",
+            "target_heading_deg",
+            "lateral_offset_m",
+            "status",
+        ]
         header_fields = [name for name, _ in reader.typestore.fielddefs["std_msgs/msg/Header"][1]]
         assert header_fields == (["seq", "stamp", "frame_id"] if fmt == "ros1" else ["stamp", "frame_id"])
 
@@ -124,7 +133,7 @@ def test_ros2_sqlite3_stores_definitions_and_hashes(tmp_path):
     finally:
         con.close()
     assert schema >= 4
-    assert defs == {t: "ros2msg" for t in set(TOPIC_TYPES.values())}
+    assert defs == dict.fromkeys(set(TOPIC_TYPES.values()), "ros2msg")
     assert all(h.startswith("RIHS01_") for h in hashes.values()) and set(hashes) == set(TOPIC_TYPES)
     meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["version"] == 9 and meta["storage_identifier"] == "sqlite3"
@@ -206,8 +215,10 @@ def test_long_stream_crosses_chunks(tmp_path, fmt):
         with path.open("rb") as f:
             reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
             assert len(reader.get_summary().chunk_indexes) >= 2
-            got = [Record(ch.topic, m.log_time, to_message(ch.topic, d))
-                   for _, ch, m, d in reader.iter_decoded_messages(log_time_order=False)]
+            got = [
+                Record(ch.topic, m.log_time, to_message(ch.topic, d))
+                for _, ch, m, d in reader.iter_decoded_messages(log_time_order=False)
+            ]
     else:
         got = read_anyreader(path)
     assert_same(got, want)

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Iterator
 from dataclasses import fields, is_dataclass, replace
-from typing import Any, Iterator, List, Tuple
+from typing import Any
 
 from uuvlab.logs.contract import (
     COMPASS_TOPIC,
@@ -40,7 +41,7 @@ def f32(value: float) -> float:
     return struct.unpack("<f", struct.pack("<f", value))[0]
 
 
-def sample_records() -> List[Record]:
+def sample_records() -> list[Record]:
     """Every contract topic and message type, with values that catch lossy writers.
 
     Float64 values use all 53 bits (0.1 + 0.2, pi/3, a subnormal, -0.0), ranges
@@ -48,8 +49,12 @@ def sample_records() -> List[Record]:
     the log times; two records share a log time (order must survive a tie).
     """
     nan = math.nan
-    recs: List[Record] = [
-        Record(CONFIG_TOPIC, T0 + 1, ConfigText('{"software_version": "0.1.0", "controller": {"pid": {"kp": 0.53}}, "note": "Ω µ"}')),
+    recs: list[Record] = [
+        Record(
+            CONFIG_TOPIC,
+            T0 + 1,
+            ConfigText('{"software_version": "0.1.0", "controller": {"pid": {"kp": 0.53}}, "note": "Ω µ"}'),
+        ),
         Record(TARGET_TOPIC, T0 + 2, HeadingReading(T0 + 2, 325.0)),
     ]
     for k in range(3):
@@ -87,24 +92,48 @@ def sample_records() -> List[Record]:
             Record(
                 CONTROL_TOPIC,
                 base + 95_000_001,  # same log time as the plan: a tie
-                YawControl(base + 89_999_999, base + 75_000_007, 325.00000000000006, -34.99999999999999,
-                           1.7976931348623157e308, 20.0, 0.0, 1e-310, -2.5, math.e),
+                YawControl(
+                    base + 89_999_999,
+                    base + 75_000_007,
+                    325.00000000000006,
+                    -34.99999999999999,
+                    1.7976931348623157e308,
+                    20.0,
+                    0.0,
+                    1e-310,
+                    -2.5,
+                    math.e,
+                ),
             )
         )
         recs.append(
             Record(
                 THRUSTER_TOPIC,
                 base + 95_500_000,
-                ThrusterCommand((10.123456789012345, -45.0, 44.99999999999999, 0.1 + 0.7), 0.5 ** (k + 1),
-                                k > 0, k == 2, base + 89_999_999),
+                ThrusterCommand(
+                    (10.123456789012345, -45.0, 44.99999999999999, 0.1 + 0.7),
+                    0.5 ** (k + 1),
+                    k > 0,
+                    k == 2,
+                    base + 89_999_999,
+                ),
             )
         )
         recs.append(
             Record(
                 GROUND_TRUTH_TOPIC,
                 base + 96_000_000,
-                GroundTruth(base + 90_000_000, 1.0 / 7.0, 160.0 - 1e-13, 359.99999999999994, -1.0 + 1e-15,
-                            2.0 ** -30, 1.0000000000000002, -0.0, nan),
+                GroundTruth(
+                    base + 90_000_000,
+                    1.0 / 7.0,
+                    160.0 - 1e-13,
+                    359.99999999999994,
+                    -1.0 + 1e-15,
+                    2.0**-30,
+                    1.0000000000000002,
+                    -0.0,
+                    nan,
+                ),
             )
         )
     return recs
@@ -114,8 +143,13 @@ def expected(record: Record) -> Record:
     """The record as a reader must see it: Range's float32 fields rounded, everything else exact."""
     m = record.message
     if isinstance(m, RangeReading):
-        m = replace(m, range_m=f32(m.range_m), min_range_m=f32(m.min_range_m), max_range_m=f32(m.max_range_m),
-                    field_of_view_rad=f32(m.field_of_view_rad))
+        m = replace(
+            m,
+            range_m=f32(m.range_m),
+            min_range_m=f32(m.min_range_m),
+            max_range_m=f32(m.max_range_m),
+            field_of_view_rad=f32(m.field_of_view_rad),
+        )
     return Record(record.topic, record.log_time_ns, m)
 
 
@@ -141,7 +175,7 @@ def stamp_ns(stamp: Any) -> int:
     return int(stamp.secs) * S + int(stamp.nsecs)
 
 
-def _floats(seq: Any) -> Tuple[float, ...]:
+def _floats(seq: Any) -> tuple[float, ...]:
     return tuple(float(x) for x in seq)
 
 
@@ -151,28 +185,63 @@ def to_message(topic: str, msg: Any) -> Any:
         return ConfigText(msg.data)
     st = stamp_ns(msg.header.stamp)
     if topic in SONAR_TOPICS.values():
-        return RangeReading(st, msg.header.frame_id, float(msg.range), float(msg.min_range), float(msg.max_range),
-                            float(msg.field_of_view))
+        return RangeReading(
+            st,
+            msg.header.frame_id,
+            float(msg.range),
+            float(msg.min_range),
+            float(msg.max_range),
+            float(msg.field_of_view),
+        )
     if topic in (COMPASS_TOPIC, TARGET_TOPIC):
         return HeadingReading(st, float(msg.heading_deg))
     if topic == PLAN_TOPIC:
-        return HeadingPlan(st, int(msg.heading_stamp_ns), tuple(int(x) for x in msg.range_stamps_ns),
-                           _floats(msg.ranges_m), float(msg.alpha1_deg), float(msg.alpha2_deg), float(msg.alpha3_deg),
-                           float(msg.desired_heading_deg), float(msg.target_heading_deg), float(msg.lateral_offset_m),
-                           str(msg.status))
+        return HeadingPlan(
+            st,
+            int(msg.heading_stamp_ns),
+            tuple(int(x) for x in msg.range_stamps_ns),
+            _floats(msg.ranges_m),
+            float(msg.alpha1_deg),
+            float(msg.alpha2_deg),
+            float(msg.alpha3_deg),
+            float(msg.desired_heading_deg),
+            float(msg.target_heading_deg),
+            float(msg.lateral_offset_m),
+            str(msg.status),
+        )
     if topic == CONTROL_TOPIC:
-        return YawControl(st, int(msg.plan_stamp_ns), float(msg.desired_heading_deg), float(msg.error_deg),
-                          float(msg.yaw_moment_nm), float(msg.surge_force_n), float(msg.sway_force_n),
-                          float(msg.p_term), float(msg.i_term), float(msg.d_term))
+        return YawControl(
+            st,
+            int(msg.plan_stamp_ns),
+            float(msg.desired_heading_deg),
+            float(msg.error_deg),
+            float(msg.yaw_moment_nm),
+            float(msg.surge_force_n),
+            float(msg.sway_force_n),
+            float(msg.p_term),
+            float(msg.i_term),
+            float(msg.d_term),
+        )
     if topic == THRUSTER_TOPIC:
-        return ThrusterCommand(_floats(msg.thrust_n), float(msg.scale), bool(msg.saturated), bool(msg.yaw_saturated), st)
+        return ThrusterCommand(
+            _floats(msg.thrust_n), float(msg.scale), bool(msg.saturated), bool(msg.yaw_saturated), st
+        )
     if topic == GROUND_TRUTH_TOPIC:
-        return GroundTruth(st, float(msg.x_m), float(msg.y_m), float(msg.heading_deg), float(msg.lateral_offset_m),
-                           float(msg.station_m), float(msg.surge_mps), float(msg.sway_mps), float(msg.yaw_rate_dps))
+        return GroundTruth(
+            st,
+            float(msg.x_m),
+            float(msg.y_m),
+            float(msg.heading_deg),
+            float(msg.lateral_offset_m),
+            float(msg.station_m),
+            float(msg.surge_mps),
+            float(msg.sway_mps),
+            float(msg.yaw_rate_dps),
+        )
     raise AssertionError(f"unexpected topic {topic}")
 
 
-def assert_same(decoded: List[Record], written: List[Record]) -> None:
+def assert_same(decoded: list[Record], written: list[Record]) -> None:
     """Decoded records equal the written ones (after float32 rounding of ranges), bit for bit, in order."""
     want = [bits(expected(r)) for r in written]
     got = [bits(r) for r in decoded]
@@ -186,12 +255,15 @@ def many_records(n_frames: int) -> Iterator[Record]:
     for k in range(n_frames):
         base = T0 + k * 100_000_000
         for j, probe in enumerate(SONAR_TOPICS):
-            yield Record(SONAR_TOPICS[probe], base + j * 1000 + 500,
-                         RangeReading(base + j * 1000, probe, 3.0 + (k % 50) / 64, 0.2, 10.0))
+            yield Record(
+                SONAR_TOPICS[probe],
+                base + j * 1000 + 500,
+                RangeReading(base + j * 1000, probe, 3.0 + (k % 50) / 64, 0.2, 10.0),
+            )
         yield Record(COMPASS_TOPIC, base + 90_000, HeadingReading(base + 80_000, (k * 0.37) % 360.0))
 
 
-def ros1_file_order(path: Any) -> List[Tuple[str, int]]:
+def ros1_file_order(path: Any) -> list[tuple[str, int]]:
     """(topic, log time) of every message in the physical order of an uncompressed ROS 1 bag.
 
     A minimal scan of the bag 2.0 record layout (header length, ``name=value``
@@ -202,7 +274,7 @@ def ros1_file_order(path: Any) -> List[Tuple[str, int]]:
     raw = open(path, "rb").read()
     assert raw.startswith(b"#ROSBAG V2.0\n")
 
-    def records(buf: bytes, pos: int) -> Iterator[Tuple[dict, bytes]]:
+    def records(buf: bytes, pos: int) -> Iterator[tuple[dict, bytes]]:
         while pos < len(buf):
             (hlen,) = struct.unpack_from("<I", buf, pos)
             header, end = {}, pos + 4 + hlen
@@ -217,7 +289,7 @@ def ros1_file_order(path: Any) -> List[Tuple[str, int]]:
             pos = end + 4 + dlen
 
     topics: dict = {}
-    out: List[Tuple[str, int]] = []
+    out: list[tuple[str, int]] = []
     for header, data in records(raw, 13):
         if header["op"] != b"\x05":  # only chunks hold messages
             continue

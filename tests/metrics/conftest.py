@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Dict
 
 import pytest
 
@@ -54,7 +53,7 @@ def campaign_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
-def figures_by_key(rows) -> Dict[str, dict]:
+def figures_by_key(rows) -> dict[str, dict]:
     """run_key -> the row's figures (what two scoring paths must agree on)."""
     from uuvlab.metrics.score import FIGURE_NAMES
 

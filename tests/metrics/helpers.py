@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, Dict, Iterable, List, Optional
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -12,12 +13,12 @@ from uuvlab.logs.columns import TABLES
 from uuvlab.onboard import ControllerConfig
 
 
-def table(name: str, rows: Iterable[Dict[str, Any]] = ()) -> pd.DataFrame:
+def table(name: str, rows: Iterable[dict[str, Any]] = ()) -> pd.DataFrame:
     """A signal table with exactly the contract columns; stamps from ``t_s``."""
     cols = TABLES[name]
-    out: List[Dict[str, Any]] = []
+    out: list[dict[str, Any]] = []
     for i, row in enumerate(rows):
-        r = {c: np.nan for c in cols}
+        r = dict.fromkeys(cols, np.nan)
         r.update(row)
         if pd.isna(r["stamp_ns"]):
             r["stamp_ns"] = int(round(r["t_s"] * 1e9))
@@ -44,7 +45,7 @@ def targets(pairs: Iterable[tuple]) -> pd.DataFrame:
 class Meta:
     path: str = "/data/run.bag"
     sha256: str = "ab" * 32
-    duration_s: Optional[float] = None
+    duration_s: float | None = None
     format: str = "ros1"
     start_ns: int = 0
 
@@ -60,9 +61,9 @@ class FakeLog:
     ground_truth: pd.DataFrame = field(default_factory=lambda: table("ground_truth"))
     meta: Meta = field(default_factory=Meta)
     issues: tuple = ()
-    config_json: Optional[str] = None
-    software_version: Optional[str] = None
-    config: Optional[ControllerConfig] = None
+    config_json: str | None = None
+    software_version: str | None = None
+    config: ControllerConfig | None = None
 
-    def controller_config(self) -> Optional[ControllerConfig]:
+    def controller_config(self) -> ControllerConfig | None:
         return self.config

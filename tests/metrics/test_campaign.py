@@ -61,7 +61,7 @@ def test_bad_campaign_toml_is_a_clear_error(tmp_path: Path, campaign_dir: Path):
     folder = tmp_path / "c"
     folder.mkdir()
     (folder / "a.bag").write_bytes((campaign_dir / "case1.bag").read_bytes())
-    (folder / "campaign.toml").write_text('[thresholds]\nmax_std = 3\n')
+    (folder / "campaign.toml").write_text("[thresholds]\nmax_std = 3\n")
     r = run_cli("score", str(folder), "--db", str(tmp_path / "x.duckdb"), "--workers", "0", cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "campaign.toml: thresholds.max_std" in r.stderr and "unknown key" in r.stderr
@@ -93,8 +93,15 @@ def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Pa
     with open(tmp_path / "out.csv", newline="") as fh:
         table = list(csv.DictReader(fh))
     assert len(table) == 5
-    for col in ("path", "sha256", "max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg",
-                "settling_time_s", "passed"):
+    for col in (
+        "path",
+        "sha256",
+        "max_abs_deviation_deg",
+        "mean_deviation_deg",
+        "std_deviation_deg",
+        "settling_time_s",
+        "passed",
+    ):
         assert col in table[0]
     case1 = next(t for t in table if t["run_key"] == "case1.bag")
     assert case1["case_name"] == "I" and case1["as_expected"] in ("True", "False")
@@ -117,8 +124,9 @@ DATASETS = Path(__file__).resolve().parents[2] / "datasets"
 
 def _kill_after(args: list, cwd: Path, lines: int) -> None:
     """Start ``uuvlab`` and SIGKILL it (and its Dask workers) after ``lines`` scored runs."""
-    proc = subprocess.Popen(UUVLAB + args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        UUVLAB + args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, start_new_session=True
+    )
     try:
         seen = 0
         deadline = time.monotonic() + 180
@@ -157,8 +165,17 @@ def test_datasets_campaign_rescored_skipped_killed_and_finished(tmp_path: Path):
     assert 3 <= len(rows) < n, "killed after the end, not in the middle"
     for row in rows:
         assert row["status"] == "ok" and row["score_json"] is not None
-        assert all(row[k] is not None for k in ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg",
-                                                "passed", "sonar_valid_share_bow_left", "read_s"))
+        assert all(
+            row[k] is not None
+            for k in (
+                "max_abs_deviation_deg",
+                "mean_deviation_deg",
+                "std_deviation_deg",
+                "passed",
+                "sonar_valid_share_bow_left",
+                "read_s",
+            )
+        )
     done = len(rows)
     r = run_cli("score", str(DATASETS), "--db", str(db), "--workers", "1", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -182,16 +199,51 @@ def test_scoring_through_an_existing_dask_cluster_matches_the_default_path(tmp_p
     dask = str(Path(sys.executable).with_name("dask"))
     procs = []
     try:
-        procs.append(subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                                       "--scheduler-file", str(sched_file)], cwd=tmp_path,
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
+        procs.append(
+            subprocess.Popen(
+                [
+                    dask,
+                    "scheduler",
+                    "--host",
+                    "127.0.0.1",
+                    "--port",
+                    "0",
+                    "--no-dashboard",
+                    "--scheduler-file",
+                    str(sched_file),
+                ],
+                cwd=tmp_path,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                start_new_session=True,
+            )
+        )
         _wait_for(sched_file)
         address = json.loads(sched_file.read_text())["address"]
         assert address.startswith("tcp://127.0.0.1:")
-        procs.append(subprocess.Popen([dask, "worker", address, "--host", "127.0.0.1", "--nworkers", "2",
-                                       "--nthreads", "1", "--no-dashboard"], cwd=tmp_path,
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
-        via_cluster = run_cli("score", str(campaign_dir), "--db", "cluster.duckdb", "--scheduler", address, cwd=tmp_path)
+        procs.append(
+            subprocess.Popen(
+                [
+                    dask,
+                    "worker",
+                    address,
+                    "--host",
+                    "127.0.0.1",
+                    "--nworkers",
+                    "2",
+                    "--nthreads",
+                    "1",
+                    "--no-dashboard",
+                ],
+                cwd=tmp_path,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                start_new_session=True,
+            )
+        )
+        via_cluster = run_cli(
+            "score", str(campaign_dir), "--db", "cluster.duckdb", "--scheduler", address, cwd=tmp_path
+        )
         assert via_cluster.returncode == 1, via_cluster.stderr
         default = run_cli("score", str(campaign_dir), "--db", "local.duckdb", cwd=tmp_path)
         assert default.returncode == 1, default.stderr
@@ -213,8 +265,7 @@ def test_compare_two_campaigns(tmp_path: Path, campaign_dir: Path):
     db = str(tmp_path / "c.duckdb")
     paths = [str(campaign_dir / "case1.bag"), str(campaign_dir / "case2.mcap")]
     for name, window in (("whole", "whole"), ("settled", "from:5")):
-        r = run_cli("score", *paths, "--db", db, "--campaign", name, "--window", window, "--workers", "0",
-                    cwd=tmp_path)
+        r = run_cli("score", *paths, "--db", db, "--campaign", name, "--window", window, "--workers", "0", cwd=tmp_path)
         assert r.returncode == 0, r.stderr
     with ResultStore(db, read_only=True) as store:
         from uuvlab.metrics import compare_campaigns
@@ -239,8 +290,9 @@ def test_score_with_replay_records_the_rerun(tmp_path: Path, campaign_dir: Path)
     db = str(tmp_path / "r.duckdb")
     r = run_cli("score", log, "--db", db, "--replay", "--workers", "0", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    w = run_cli("score", log, "--db", db, "--replay", "--set", "planner.planning_distance_m=5", "--workers", "0",
-                cwd=tmp_path)
+    w = run_cli(
+        "score", log, "--db", db, "--replay", "--set", "planner.planning_distance_m=5", "--workers", "0", cwd=tmp_path
+    )
     assert w.returncode == 0, w.stderr
     rows = db_rows(db, "SELECT * FROM runs ORDER BY scored_at")
     # Two settings, two config hashes, two rows of the same file.
@@ -258,9 +310,11 @@ def test_campaign_toml_window_and_thresholds_and_command_line_override(tmp_path:
     folder = tmp_path / "w"
     (folder / "sub").mkdir(parents=True)
     (folder / "sub" / "a.bag").write_bytes((campaign_dir / "case1.bag").read_bytes())
-    (folder / "campaign.toml").write_text('name = "wk"\n[window]\nkind = "from"\nstart_s = 20.0\n'
-                                          '[thresholds]\nmax_std_deviation_deg = 0.1\n'
-                                          '[runs."sub/a.bag"]\ncase = "A1"\nexpected = "fail"\n')
+    (folder / "campaign.toml").write_text(
+        'name = "wk"\n[window]\nkind = "from"\nstart_s = 20.0\n'
+        "[thresholds]\nmax_std_deviation_deg = 0.1\n"
+        '[runs."sub/a.bag"]\ncase = "A1"\nexpected = "fail"\n'
+    )
     (task,) = plan_campaign([str(folder)])
     # The toml in a parent folder applies; its run entry is relative to the toml's folder.
     assert task.campaign == "wk" and task.case == "A1" and task.expected == "fail" and task.run_key == "sub/a.bag"

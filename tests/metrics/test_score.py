@@ -43,8 +43,10 @@ def test_wrap_across_north():
 
 def test_target_change_mid_run_uses_target_active_at_each_instant():
     # Target 10 from t=0, 350 from t=2 (a bend); a reading at exactly t=2 already uses the new target.
-    log = FakeLog(heading=headings([1.0, 1.5, 2.0, 3.0, 4.0], [12.0, 9.0, 355.0, 348.0, 2.0]),
-                  target=targets([(0.0, 10.0), (2.0, 350.0)]))
+    log = FakeLog(
+        heading=headings([1.0, 1.5, 2.0, 3.0, 4.0], [12.0, 9.0, 355.0, 348.0, 2.0]),
+        target=targets([(0.0, 10.0), (2.0, 350.0)]),
+    )
     s = score_run(log, window=Window.whole())
     # 12-10 = 2, 9-10 = -1, 355-350 = 5, 348-350 = -2, 2-350 = wrap(-348) = 12
     assert s.deviation["deviation_deg"].tolist() == pytest.approx([2.0, -1.0, 5.0, -2.0, 12.0])
@@ -109,7 +111,7 @@ def test_run_that_never_settles_or_arrives():
 
 
 def test_window_from_time_and_interval():
-    t = list(range(0, 31))
+    t = list(range(31))
     e = [20.0 if x < 20 else (1.0 if x % 2 else -1.0) for x in t]
     log = FakeLog(heading=headings(t, [x % 360 for x in e]), target=targets([(0.0, 0.0)]))
     s = score_run(log, window=Window.from_time(20))
@@ -136,8 +138,13 @@ def test_target_fallbacks_before_first_target():
     assert s.deviation["deviation_deg"].tolist() == pytest.approx([1.0, 2.0, -1.0])
     assert s.target_source == "topic"
     # No target topic, no config: the recorded plans' target, latest at or before each reading.
-    plans = table("plan", [{"t_s": 1.5, "target_heading_deg": 3.0, "alpha3_deg": 0.0, "status": "OK"},
-                           {"t_s": 2.5, "target_heading_deg": 10.0, "alpha3_deg": 0.0, "status": "OK"}])
+    plans = table(
+        "plan",
+        [
+            {"t_s": 1.5, "target_heading_deg": 3.0, "alpha3_deg": 0.0, "status": "OK"},
+            {"t_s": 2.5, "target_heading_deg": 10.0, "alpha3_deg": 0.0, "status": "OK"},
+        ],
+    )
     p = score_run(FakeLog(heading=h, plan=plans), window=Window.whole())
     assert p.target_source == "plans"
     assert p.deviation["deviation_deg"].tolist() == pytest.approx([2.0, 3.0, -3.0])
@@ -153,23 +160,34 @@ def test_target_fallbacks_before_first_target():
 
 def test_alpha3_lateral_saturation_and_sonar_validity():
     h = headings([1, 2, 3, 4], [0, 0, 0, 0])
-    plans = table("plan", [
-        {"t_s": 0.5, "alpha3_deg": 25.0, "lateral_offset_m": -1.0, "status": "OK", "target_heading_deg": 0.0},
-        {"t_s": 1.5, "alpha3_deg": 0.5, "lateral_offset_m": 0.3, "status": "OK", "target_heading_deg": 0.0},
-        {"t_s": 2.5, "alpha3_deg": 1.2, "lateral_offset_m": 0.05, "status": "ONE_SIDE", "target_heading_deg": 0.0},
-        {"t_s": 3.0, "alpha3_deg": 40.0, "lateral_offset_m": 5.0, "status": "NO_WALLS", "target_heading_deg": 0.0},
-        {"t_s": 3.5, "alpha3_deg": -0.5, "lateral_offset_m": -0.05, "status": "OK", "target_heading_deg": 0.0},
-    ])
+    plans = table(
+        "plan",
+        [
+            {"t_s": 0.5, "alpha3_deg": 25.0, "lateral_offset_m": -1.0, "status": "OK", "target_heading_deg": 0.0},
+            {"t_s": 1.5, "alpha3_deg": 0.5, "lateral_offset_m": 0.3, "status": "OK", "target_heading_deg": 0.0},
+            {"t_s": 2.5, "alpha3_deg": 1.2, "lateral_offset_m": 0.05, "status": "ONE_SIDE", "target_heading_deg": 0.0},
+            {"t_s": 3.0, "alpha3_deg": 40.0, "lateral_offset_m": 5.0, "status": "NO_WALLS", "target_heading_deg": 0.0},
+            {"t_s": 3.5, "alpha3_deg": -0.5, "lateral_offset_m": -0.05, "status": "OK", "target_heading_deg": 0.0},
+        ],
+    )
     gt = table("ground_truth", [{"t_s": x, "lateral_offset_m": v} for x, v in [(0.5, 2.0), (1.0, 0.2), (4.0, 0.0)]])
-    thr = table("thrusters", [{"t_s": x, "saturated": sat, "yaw_saturated": ys, "scale": 1.0}
-                              for x, sat, ys in [(1, True, False), (2, True, True), (3, False, False), (4, False, False)]])
-    rng = table("ranges", [
-        {"t_s": 1, "probe": "bow_right", "range_m": 3.0, "min_range_m": 0.2, "max_range_m": 10.0},
-        {"t_s": 2, "probe": "bow_right", "range_m": 12.0, "min_range_m": 0.2, "max_range_m": 10.0},
-        {"t_s": 3, "probe": "bow_right", "range_m": np.nan, "min_range_m": 0.2, "max_range_m": 10.0},
-        {"t_s": 4, "probe": "bow_right", "range_m": 0.2, "min_range_m": 0.2, "max_range_m": 10.0},
-        {"t_s": 1, "probe": "stern_left", "range_m": 0.1, "min_range_m": 0.2, "max_range_m": 10.0},
-    ])
+    thr = table(
+        "thrusters",
+        [
+            {"t_s": x, "saturated": sat, "yaw_saturated": ys, "scale": 1.0}
+            for x, sat, ys in [(1, True, False), (2, True, True), (3, False, False), (4, False, False)]
+        ],
+    )
+    rng = table(
+        "ranges",
+        [
+            {"t_s": 1, "probe": "bow_right", "range_m": 3.0, "min_range_m": 0.2, "max_range_m": 10.0},
+            {"t_s": 2, "probe": "bow_right", "range_m": 12.0, "min_range_m": 0.2, "max_range_m": 10.0},
+            {"t_s": 3, "probe": "bow_right", "range_m": np.nan, "min_range_m": 0.2, "max_range_m": 10.0},
+            {"t_s": 4, "probe": "bow_right", "range_m": 0.2, "min_range_m": 0.2, "max_range_m": 10.0},
+            {"t_s": 1, "probe": "stern_left", "range_m": 0.1, "min_range_m": 0.2, "max_range_m": 10.0},
+        ],
+    )
     s = score_run(FakeLog(heading=h, target=targets([(0, 0)]), plan=plans, ground_truth=gt, thrusters=thr, ranges=rng))
     # alpha3 of OK/ONE_SIDE plans: 25, 0.5, 1.2, -0.5 -> initial 25, under 1 deg for good from t=3.5.
     assert s.alpha3_initial_deg == 25.0 and s.alpha3_settle_time_s == 3.5 and s.alpha3_samples == 4
@@ -198,8 +216,9 @@ def test_thresholds_and_serialization():
     assert s.std_deviation_deg == pytest.approx(4.0) and not s.passed
     assert "std deviation" in s.failures[0]
     assert score_run(log, window=w, thresholds=Thresholds(max_std_deviation_deg=5.0)).passed
-    assert not score_run(log, window=w, thresholds=Thresholds(max_std_deviation_deg=5.0,
-                                                               max_abs_deviation_deg=3.5)).passed
+    assert not score_run(
+        log, window=w, thresholds=Thresholds(max_std_deviation_deg=5.0, max_abs_deviation_deg=3.5)
+    ).passed
     d = s.to_dict()
     text = json.dumps(d, allow_nan=False)
     assert json.loads(text)["std_deviation_deg"] == pytest.approx(4.0)
@@ -231,7 +250,9 @@ def test_rerun_alpha3_through_replay(tmp_path):
     assert same.rerun_alpha3_initial_deg == same.alpha3_initial_deg
     # What-if: a planning distance of 5 m instead of 10 m aims closer, so the first alpha3
     # (same recorded sonar and compass inputs) is larger; the heading figures do not change.
-    what_if = score_run(log, settings=ScoreSettings(replay=True, replay_overrides=(("planner.planning_distance_m", 5.0),)))
+    what_if = score_run(
+        log, settings=ScoreSettings(replay=True, replay_overrides=(("planner.planning_distance_m", 5.0),))
+    )
     assert what_if.rerun_alpha3_initial_deg > what_if.alpha3_initial_deg > 0
     assert what_if.replay_verdict == "DIVERGED"
     assert what_if.std_deviation_deg == same.std_deviation_deg

@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Tuple
 
-Vec = Tuple[float, float]
+Vec = tuple[float, float]
 
 
 def unit(heading_deg: float) -> Vec:
@@ -50,7 +49,7 @@ def _ray_to_wall(origin: Vec, direction: Vec, pose: Pose, side: float) -> float:
     return (side * pose.half_width_m - dot(rel, n)) / dot(direction, n)
 
 
-def points(pose: Pose) -> Tuple[Vec, Vec]:
+def points(pose: Pose) -> tuple[Vec, Vec]:
     """World positions of the stern and bow probe stations on the centreline."""
     u = unit(pose.axis_deg)
     n = unit(pose.axis_deg + 90.0)
@@ -59,7 +58,7 @@ def points(pose: Pose) -> Tuple[Vec, Vec]:
     return stern, bow
 
 
-def ranges(pose: Pose) -> Tuple[float, float, float, float]:
+def ranges(pose: Pose) -> tuple[float, float, float, float]:
     """bow_right, stern_right, bow_left, stern_left ranges from the probe faces."""
     stern, bow = points(pose)
     right = unit(pose.heading_deg + 90.0)
@@ -72,7 +71,7 @@ def ranges(pose: Pose) -> Tuple[float, float, float, float]:
     return out[0], out[1], out[2], out[3]
 
 
-def line_of_sight(pose: Pose, planning_distance_m: float) -> Tuple[float, float, float]:
+def line_of_sight(pose: Pose, planning_distance_m: float) -> tuple[float, float, float]:
     """(alpha1, exact alpha3, bow lateral offset): alpha1 + = bow left of the axis,
     alpha3 = signed turn (+ right) from the heading to the bow->A3 line, where A3
     is on the axis planning_distance_m ahead of the stern's station."""
@@ -100,7 +99,7 @@ def paper_literal(l1: float, l2: float, l3: float, l4: float, R: float, d: float
     a1 = math.atan((l1 - l2) / d)  # Eq. 16
     ax = -(l2 * math.cos(a1) - R + d * math.sin(a1))  # A2.x
     k = l2 * math.cos(a1) - R + d * math.sin(a1)
-    den = math.sqrt(k ** 2 + (p - d * math.cos(a1)) ** 2)
+    den = math.sqrt(k**2 + (p - d * math.cos(a1)) ** 2)
     a2 = math.acos((p - d * math.cos(a1)) / den)  # Eq. 19
     beta = math.acos((l2 * math.sin(a1) * math.cos(a1) - R * math.sin(a1) - p * math.cos(a1) + d) / den)  # Eq. 20
     if beta <= math.pi - abs(a1):  # Eq. 21

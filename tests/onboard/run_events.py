@@ -10,7 +10,9 @@ from uuvlab.onboard import PROBES, ControllerConfig, HeadingController
 
 def main() -> None:
     rng = random.Random(11)
-    ctl = HeadingController(ControllerConfig.from_dict({"planner": {"rule": sys.argv[1] if len(sys.argv) > 1 else "geometric"}}))
+    ctl = HeadingController(
+        ControllerConfig.from_dict({"planner": {"rule": sys.argv[1] if len(sys.argv) > 1 else "geometric"}})
+    )
     ctl.on_target(0, 325.0)
     heading = 310.0
     for k in range(400):

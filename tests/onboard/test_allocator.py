@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uuvlab.onboard import AllocatorConfig, allocate_thrust, pseudo_inverse, b_matrix
+from uuvlab.onboard import AllocatorConfig, allocate_thrust, b_matrix, pseudo_inverse
 
 
 def eq9(t, cfg: AllocatorConfig):
@@ -27,7 +27,13 @@ wrenches = st.tuples(st.floats(-150, 150), st.floats(-150, 150), st.floats(-50, 
 
 
 def test_defaults_are_the_papers() -> None:
-    assert (CFG.thruster_angle_deg, CFG.moment_arm_m, CFG.max_thrust_n, CFG.reduction_k, CFG.mode) == (45.0, 0.19, 45.0, 0.5, "paper")
+    assert (CFG.thruster_angle_deg, CFG.moment_arm_m, CFG.max_thrust_n, CFG.reduction_k, CFG.mode) == (
+        45.0,
+        0.19,
+        45.0,
+        0.5,
+        "paper",
+    )
     assert CFG.max_yaw_moment_nm == pytest.approx(4 * 0.19 * 45)
 
 

@@ -14,10 +14,13 @@ ONBOARD = Path(__file__).resolve().parents[2] / "uuvlab" / "onboard"
 
 
 def test_imports_only_the_standard_library() -> None:
-    code = ("import sys; before = set(sys.modules); import uuvlab.onboard; "
-            "import json; print(json.dumps(sorted(set(sys.modules) - before)))")
-    out = subprocess.run([sys.executable, "-I", "-c", code], capture_output=True, text=True, check=True,
-                         cwd=ONBOARD.parents[1])
+    code = (
+        "import sys; before = set(sys.modules); import uuvlab.onboard; "
+        "import json; print(json.dumps(sorted(set(sys.modules) - before)))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-I", "-c", code], capture_output=True, text=True, check=True, cwd=ONBOARD.parents[1]
+    )
     loaded = json.loads(out.stdout)
     std = set(sys.stdlib_module_names)
     foreign = [m for m in loaded if m.split(".")[0] not in std and not m.startswith("uuvlab")]
@@ -28,8 +31,9 @@ def test_imports_only_the_standard_library() -> None:
 
 def test_uuvlab_package_itself_imports_nothing() -> None:
     code = "import sys; before = set(sys.modules); import uuvlab; print(sorted(set(sys.modules) - before))"
-    out = subprocess.run([sys.executable, "-I", "-c", code], capture_output=True, text=True, check=True,
-                         cwd=ONBOARD.parents[1])
+    out = subprocess.run(
+        [sys.executable, "-I", "-c", code], capture_output=True, text=True, check=True, cwd=ONBOARD.parents[1]
+    )
     assert out.stdout.strip() == "['uuvlab']"
 
 
@@ -38,8 +42,11 @@ def test_python38_compatible() -> None:
     if not Path(vermin).exists():
         pytest.fail("vermin is not installed (it is in the test extra)")
     files = sorted(str(p) for p in ONBOARD.glob("*.py"))
-    out = subprocess.run([vermin, "--target=3.8-", "--violations", "--no-tips", "--eval-annotations", *files],
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [vermin, "--target=3.8-", "--violations", "--no-tips", "--eval-annotations", *files],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stdout + out.stderr
 
 
@@ -60,8 +67,11 @@ def test_vehicle_python_gives_bit_identical_outputs(rule: str) -> None:
         pytest.skip("no Python 3.8 interpreter on this machine (the vermin check above still holds)")
     script = str(Path(__file__).with_name("run_events.py"))
     env = {"PYTHONPATH": str(ONBOARD.parents[1]), "PATH": "/usr/bin:/bin"}
-    runs = [subprocess.run([py, script, rule], capture_output=True,
-                           text=True, check=True, env=env, cwd=ONBOARD.parents[1]).stdout
-            for py in (py38, sys.executable)]
+    runs = [
+        subprocess.run(
+            [py, script, rule], capture_output=True, text=True, check=True, env=env, cwd=ONBOARD.parents[1]
+        ).stdout
+        for py in (py38, sys.executable)
+    ]
     assert runs[0].count("HeadingPlan(") > 100
     assert runs[0] == runs[1]

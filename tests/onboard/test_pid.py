@@ -114,6 +114,7 @@ def test_table5_is_consistent_with_table4() -> None:
 
 def test_ziegler_nichols_rejects_nonsense() -> None:
     from uuvlab.onboard import ConfigError
+
     with pytest.raises(ConfigError, match="critical_period_s"):
         ziegler_nichols(1.0, 0.0)
     with pytest.raises(ConfigError, match="kind"):

@@ -41,9 +41,14 @@ PROPERTY = settings(max_examples=3000, deadline=None, suppress_health_check=[Hea
 @PROPERTY
 @given(pose=poses, p=st.floats(3.0, 20.0), source=st.sampled_from(["both", "right", "left"]))
 def test_geometric_rule_is_exact_line_of_sight(pose: g.Pose, p: float, source: str) -> None:
-    cfg = PlannerConfig(probe_separation_m=pose.separation_m, tunnel_half_width_m=pose.half_width_m,
-                        planning_distance_m=p, offset_source=source,
-                        probe_lateral_offset_m=pose.probe_offset_m, **WIDE)
+    cfg = PlannerConfig(
+        probe_separation_m=pose.separation_m,
+        tunnel_half_width_m=pose.half_width_m,
+        planning_distance_m=p,
+        offset_source=source,
+        probe_lateral_offset_m=pose.probe_offset_m,
+        **WIDE,
+    )
     plan = plan_heading(frame_of(pose), pose.heading_deg, pose.axis_deg, cfg)
     alpha1, alpha3, lateral = g.line_of_sight(pose, p)
     assert plan.status == PlanStatus.OK
@@ -59,8 +64,14 @@ def test_geometric_rule_is_exact_line_of_sight(pose: g.Pose, p: float, source: s
 @given(pose=poses, p=st.floats(3.0, 20.0))
 def test_paper_rule_matches_literal_equations(pose: g.Pose, p: float) -> None:
     pose = g.Pose(pose.axis_deg, pose.stern_offset_m, pose.heading_deg, pose.half_width_m, pose.separation_m)
-    cfg = PlannerConfig(probe_separation_m=pose.separation_m, tunnel_half_width_m=pose.half_width_m,
-                        planning_distance_m=p, rule="paper", offset_source="right", **WIDE)
+    cfg = PlannerConfig(
+        probe_separation_m=pose.separation_m,
+        tunnel_half_width_m=pose.half_width_m,
+        planning_distance_m=p,
+        rule="paper",
+        offset_source="right",
+        **WIDE,
+    )
     l1, l2, l3, l4 = g.ranges(pose)
     a1 = math.atan((l1 - l2) / pose.separation_m)
     a2 = abs(math.radians(g.line_of_sight(pose, p)[1] - g.line_of_sight(pose, p)[0]))
@@ -77,8 +88,13 @@ def test_paper_rule_matches_literal_equations(pose: g.Pose, p: float) -> None:
 @PROPERTY
 @given(pose=poses, p=st.floats(3.0, 20.0))
 def test_paper_rule_wrong_only_where_heading_leans_in_by_less_than_half(pose: g.Pose, p: float) -> None:
-    base = dict(probe_separation_m=pose.separation_m, tunnel_half_width_m=pose.half_width_m,
-                planning_distance_m=p, probe_lateral_offset_m=pose.probe_offset_m, **WIDE)
+    base = dict(
+        probe_separation_m=pose.separation_m,
+        tunnel_half_width_m=pose.half_width_m,
+        planning_distance_m=p,
+        probe_lateral_offset_m=pose.probe_offset_m,
+        **WIDE,
+    )
     frame = frame_of(pose)
     paper = plan_heading(frame, pose.heading_deg, pose.axis_deg, PlannerConfig(rule="paper", **base))
     alpha1, alpha3, _ = g.line_of_sight(pose, p)
@@ -108,12 +124,16 @@ def test_design_pose_paper_asks_13_7_geometry_9_7() -> None:
 def test_both_sides_offset_does_not_depend_on_R() -> None:
     pose = g.Pose(axis_deg=30.0, stern_offset_m=0.8, heading_deg=22.0, half_width_m=3.25, separation_m=0.4)
     frame = frame_of(pose)
-    results = {plan_heading(frame, 22.0, 30.0, PlannerConfig(tunnel_half_width_m=R)).alpha3_deg
-               for R in (0.5, 2.0, 3.25, 7.0, 50.0)}
+    results = {
+        plan_heading(frame, 22.0, 30.0, PlannerConfig(tunnel_half_width_m=R)).alpha3_deg
+        for R in (0.5, 2.0, 3.25, 7.0, 50.0)
+    }
     assert len(results) == 1
     # ...whereas a one-sided offset does depend on it.
-    one_sided = {plan_heading(frame, 22.0, 30.0, PlannerConfig(tunnel_half_width_m=R, offset_source="right")).alpha3_deg
-                 for R in (2.0, 3.25)}
+    one_sided = {
+        plan_heading(frame, 22.0, 30.0, PlannerConfig(tunnel_half_width_m=R, offset_source="right")).alpha3_deg
+        for R in (2.0, 3.25)
+    }
     assert len(one_sided) == 2
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -21,8 +20,14 @@ def _xy(tr):
 
 
 def test_heading_around_north_does_not_jump():
-    dev = pd.DataFrame({"t_s": [0.0, 1.0, 2.0], "target_deg": [0.0, 0.0, 0.0], "deviation_deg": [-1.0, 0.5, -0.5],
-                        "heading_deg": [359.0, 0.5, 359.5]})
+    dev = pd.DataFrame(
+        {
+            "t_s": [0.0, 1.0, 2.0],
+            "target_deg": [0.0, 0.0, 0.0],
+            "deviation_deg": [-1.0, 0.5, -0.5],
+            "heading_deg": [359.0, 0.5, 359.5],
+        }
+    )
     fig = mission.heading_figure(dev)
     heading = next(t for t in fig.data if t.name == "compass heading")
     assert _xy(heading)[1].tolist() == [-1.0, 0.5, -0.5]
@@ -30,10 +35,17 @@ def test_heading_around_north_does_not_jump():
 
 def test_saturated_commands_are_marked():
     n = 6
-    thr = pd.DataFrame({"t_s": np.arange(n, dtype=float), "t1_n": [1, 45, 2, 3, -45, 4.0],
-                        "t2_n": [0.0] * n, "t3_n": [0.0] * n, "t4_n": [0.0] * n,
-                        "saturated": [False, True, False, False, False, False],
-                        "yaw_saturated": [False, False, False, False, True, False]})
+    thr = pd.DataFrame(
+        {
+            "t_s": np.arange(n, dtype=float),
+            "t1_n": [1, 45, 2, 3, -45, 4.0],
+            "t2_n": [0.0] * n,
+            "t3_n": [0.0] * n,
+            "t4_n": [0.0] * n,
+            "saturated": [False, True, False, False, False, False],
+            "yaw_saturated": [False, False, False, False, True, False],
+        }
+    )
     ctl = pd.DataFrame({"t_s": np.arange(n, dtype=float), "yaw_moment_nm": np.zeros(n)})
     fig = mission.thrust_figure(ctl, thr, max_thrust_n=45.0)
     marks = next(t for t in fig.data if t.name == "saturated")
@@ -42,8 +54,14 @@ def test_saturated_commands_are_marked():
 
 
 def test_histogram_counts_only_the_window_in_view():
-    dev = pd.DataFrame({"t_s": np.arange(10.0), "deviation_deg": [9.0] * 3 + [0.0] * 7,
-                        "target_deg": 0.0, "in_window": [False] * 3 + [True] * 7})
+    dev = pd.DataFrame(
+        {
+            "t_s": np.arange(10.0),
+            "deviation_deg": [9.0] * 3 + [0.0] * 7,
+            "target_deg": 0.0,
+            "in_window": [False] * 3 + [True] * 7,
+        }
+    )
     fig = mission.deviation_figure(dev, 0.0, 8.0)
     bars = next(t for t in fig.data if t.type == "bar")
     assert int(np.sum(bars.y)) == 6  # window samples t = 3..8
@@ -65,9 +83,14 @@ def test_residual_wraps_compass_angles_only():
 
 
 def test_heading_overlays_do_not_jump_at_north():
-    a = pd.DataFrame({"t_s": [0.0, 1.0, 2.0], "_side": ["both"] * 3,
-                      "desired_heading_deg_recorded": [1.0, 359.0, 0.5],
-                      "desired_heading_deg_rerun": [2.0, 358.0, 359.5]})
+    a = pd.DataFrame(
+        {
+            "t_s": [0.0, 1.0, 2.0],
+            "_side": ["both"] * 3,
+            "desired_heading_deg_recorded": [1.0, 359.0, 0.5],
+            "desired_heading_deg_rerun": [2.0, 358.0, 359.5],
+        }
+    )
     fig = rplots.overlay_figure(a, "plan.desired_heading_deg")
     rec, new, res = (next(t for t in fig.data if t.name == n) for n in ("recorded", "re-run", "re-run - recorded"))
     assert _xy(rec)[1].tolist() == [1.0, -1.0, 0.5]
@@ -85,8 +108,14 @@ def test_config_table_marks_changes():
 
 
 def test_first_divergence_marked_on_both_rows():
-    a = pd.DataFrame({"t_s": [0.0, 1.0], "_side": ["both", "both"], "yaw_moment_nm_recorded": [1.0, 2.0],
-                      "yaw_moment_nm_rerun": [1.0, 3.0]})
+    a = pd.DataFrame(
+        {
+            "t_s": [0.0, 1.0],
+            "_side": ["both", "both"],
+            "yaw_moment_nm_recorded": [1.0, 2.0],
+            "yaw_moment_nm_rerun": [1.0, 3.0],
+        }
+    )
     fig = rplots.overlay_figure(a, "control.yaw_moment_nm", 1.0)
     lines = [s for s in fig.layout.shapes if s.x0 == 1.0 and s.x1 == 1.0]
     assert {s.yref for s in lines} == {"y domain", "y2 domain"}

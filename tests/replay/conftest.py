@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, Dict, Tuple
 
 import pytest
 
@@ -12,7 +12,7 @@ from uuvlab.logs.writers import write_log
 from uuvlab.sim.runner import SimRun, simulate
 from uuvlab.sim.scenarios import get_scenario
 
-_RUNS: Dict[Tuple[str, float], SimRun] = {}
+_RUNS: dict[tuple[str, float], SimRun] = {}
 
 
 def sim_run(scenario: str, duration_s: float) -> SimRun:
@@ -26,7 +26,7 @@ def sim_run(scenario: str, duration_s: float) -> SimRun:
 def make_log(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Path]:
     """make_log(scenario, fmt, duration_s) -> path of a written log (cached per session)."""
     root = tmp_path_factory.mktemp("replay-logs")
-    made: Dict[Tuple[str, str, float], Path] = {}
+    made: dict[tuple[str, str, float], Path] = {}
 
     def make(scenario: str, fmt: str = "mcap", duration_s: float = 30.0) -> Path:
         key = (scenario, fmt, duration_s)
@@ -40,6 +40,8 @@ def make_log(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Path]:
 @pytest.fixture(scope="session")
 def open_sim(make_log):
     """open_sim(scenario, fmt, duration_s) -> MissionLog."""
+
     def op(scenario: str, fmt: str = "mcap", duration_s: float = 30.0):
         return open_log(make_log(scenario, fmt, duration_s), cache=False)
+
     return op

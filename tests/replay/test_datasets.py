@@ -35,6 +35,7 @@ def test_paper_rule_dataset_needs_the_paper_rule() -> None:
     assert cfg.planner.rule == "paper"
     geometric = replay(log, overrides={"planner.rule": "geometric"})
     assert geometric.verdict == DIVERGED
-    expected = _first_wrong_branch_stamp(log.plan.sort_values("stamp_ns"), cfg.planner.probe_separation_m,
-                                         cfg.planner.planning_distance_m)
+    expected = _first_wrong_branch_stamp(
+        log.plan.sort_values("stamp_ns"), cfg.planner.probe_separation_m, cfg.planner.planning_distance_m
+    )
     assert (geometric.first_divergence.table, geometric.first_divergence.stamp_ns) == ("plan", expected)

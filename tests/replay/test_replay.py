@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -42,8 +40,9 @@ def test_paper_rule_run_is_identical_only_with_the_paper_rule(open_sim) -> None:
     geometric = replay(log, overrides={"planner.rule": "geometric"})
     assert geometric.verdict == DIVERGED
     first = geometric.first_divergence
-    expected = _first_wrong_branch_stamp(log.plan.sort_values("stamp_ns"), recorded.planner.probe_separation_m,
-                                         recorded.planner.planning_distance_m)
+    expected = _first_wrong_branch_stamp(
+        log.plan.sort_values("stamp_ns"), recorded.planner.probe_separation_m, recorded.planner.planning_distance_m
+    )
     assert first.table == "plan" and first.signal in ("alpha3_deg", "desired_heading_deg")
     assert first.stamp_ns == expected
     assert "sonar" in first.input
@@ -107,6 +106,7 @@ def test_to_dict_and_to_pandas(open_sim) -> None:
     d = result.to_dict()
     assert d["verdict"] == IDENTICAL and d["order"] == "links"
     import json
+
     json.dumps(d)
     table = result.to_pandas()
     assert set(table["signal"]) >= {"plan.alpha3_deg", "control.yaw_moment_nm", "thrusters.t1_n"}
@@ -115,6 +115,7 @@ def test_to_dict_and_to_pandas(open_sim) -> None:
 
 def test_rerun_tables_have_the_recorded_columns(open_sim) -> None:
     from uuvlab.logs import columns
+
     log = open_sim("pool-case-1", "mcap")
     result = replay(log)
     assert list(result.plan.columns) == list(columns.PLAN)
@@ -135,9 +136,14 @@ def test_sweep(open_sim) -> None:
 def test_log_without_outputs_replays_with_nothing_to_compare(tmp_path) -> None:
     from uuvlab.logs import contract, open_log
     from uuvlab.logs.writers import write_log
+
     from .conftest import sim_run
-    inputs = [r for r in sim_run("pool-case-1", 30.0).records
-              if r.topic in set(contract.SONAR_TOPICS.values()) | {contract.COMPASS_TOPIC, contract.TARGET_TOPIC}]
+
+    inputs = [
+        r
+        for r in sim_run("pool-case-1", 30.0).records
+        if r.topic in set(contract.SONAR_TOPICS.values()) | {contract.COMPASS_TOPIC, contract.TARGET_TOPIC}
+    ]
     log = open_log(write_log(inputs, tmp_path / "inputs.mcap", "mcap"), cache=False)
     result = replay(log)
     assert result.verdict == NOTHING_TO_COMPARE
@@ -148,7 +154,9 @@ def test_log_without_outputs_replays_with_nothing_to_compare(tmp_path) -> None:
 def test_log_without_ranges_is_a_clear_error(tmp_path) -> None:
     from uuvlab.logs import contract, open_log
     from uuvlab.logs.writers import write_log
+
     from .conftest import sim_run
+
     compass_only = [r for r in sim_run("pool-case-1", 30.0).records if r.topic == contract.COMPASS_TOPIC]
     path = write_log(compass_only, tmp_path / "compass.bag", "ros1")
     with pytest.raises(ReplayError) as info:

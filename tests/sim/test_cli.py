@@ -17,17 +17,43 @@ def test_list_prints_one_line_per_scenario(capsys: pytest.CaptureFixture) -> Non
     assert main(["simulate", "--list"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in lines] == list(SCENARIOS)
-    for required in ("paper-case-1", "paper-case-2", "paper-case-3", "tunnel-bend", "pool-dead-probe",
-                     "pool-dropout-burst", "pool-compass-bias", "pool-uncompensated-temperature",
-                     "pool-cross-current", "pool-paper-rule", "pool-recorder-jitter"):
+    for required in (
+        "paper-case-1",
+        "paper-case-2",
+        "paper-case-3",
+        "tunnel-bend",
+        "pool-dead-probe",
+        "pool-dropout-burst",
+        "pool-compass-bias",
+        "pool-uncompensated-temperature",
+        "pool-cross-current",
+        "pool-paper-rule",
+        "pool-recorder-jitter",
+    ):
         assert required in SCENARIOS
 
 
 @pytest.mark.parametrize("fmt", ["ros1", "mcap"])
 def test_simulate_writes_a_log_rosbags_decodes(fmt: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / ("run.bag" if fmt == "ros1" else "run.mcap")
-    assert main(["simulate", "--scenario", "pool-dead-probe", "--format", fmt, "--out", str(out),
-                 "--duration", "3", "--seed", "5"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                "pool-dead-probe",
+                "--format",
+                fmt,
+                "--out",
+                str(out),
+                "--duration",
+                "3",
+                "--seed",
+                "5",
+            ]
+        )
+        == 0
+    )
     assert str(out) in capsys.readouterr().out
     store = typestore("ros2")
     with AnyReader([out], default_typestore=store) as reader:
@@ -60,11 +86,11 @@ def test_existing_output_is_never_overwritten(tmp_path: Path, capsys: pytest.Cap
 
 def test_bad_options_are_one_line_errors(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "y.mcap"
-    assert main(["simulate", "--scenario", "pool-calm", "--format", "mcap", "--out", str(out),
-                 "--compass-rate", "5"]) == 2
+    assert (
+        main(["simulate", "--scenario", "pool-calm", "--format", "mcap", "--out", str(out), "--compass-rate", "5"]) == 2
+    )
     assert "compass rate must be 10-50 Hz" in capsys.readouterr().err
-    assert main(["simulate", "--scenario", "pool-calm", "--format", "mcap", "--out", str(out),
-                 "--duration", "-1"]) == 2
+    assert main(["simulate", "--scenario", "pool-calm", "--format", "mcap", "--out", str(out), "--duration", "-1"]) == 2
     assert "duration" in capsys.readouterr().err
     assert main(["simulate", "--scenario", "pool-calm"]) == 2
     assert "--list" in capsys.readouterr().err

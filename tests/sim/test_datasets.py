@@ -40,12 +40,16 @@ def test_committed_logs_decode_to_what_the_simulator_produces_now(filename: str)
     assert heading["stamp_ns"].tolist() == [m.stamp_ns for m in expected]
     assert np.array_equal(heading["heading_deg"].to_numpy(), np.array([m.heading_deg for m in expected]))
     plan = log.tables["plan"]
-    assert np.array_equal(plan["alpha3_deg"].to_numpy(), np.array([r.message.alpha3_deg for r in run.topic(PLAN_TOPIC)]))
+    assert np.array_equal(
+        plan["alpha3_deg"].to_numpy(), np.array([r.message.alpha3_deg for r in run.topic(PLAN_TOPIC)])
+    )
 
 
 def test_regeneration_replaces_and_decodes_to_the_same_content(tmp_path: Path) -> None:
-    sets = (Dataset("x", "a.bag", "pool-dead-probe", "ros1", "bz2", 6.0),
-            Dataset("x", "b", "paper-case-3", "ros2-mcap", "zstd", 6.0))
+    sets = (
+        Dataset("x", "a.bag", "pool-dead-probe", "ros1", "bz2", 6.0),
+        Dataset("x", "b", "paper-case-3", "ros2-mcap", "zstd", 6.0),
+    )
     generate(tmp_path, out=io.StringIO(), datasets=sets, study=False)
     first = {d.filename: open_log(tmp_path / d.folder / d.filename, cache=False).tables for d in sets}
     readme = (tmp_path / "README.md").read_text()
@@ -69,7 +73,7 @@ def test_replay_engine_reruns_the_datasets_exactly_and_jitter_needs_the_links() 
     assert replay(jitter, order="links").verdict == "IDENTICAL"
     assert replay(jitter, order="log").verdict == "DIVERGED"  # the recorder's order is not the node's
     assert replay(calm, order="links").verdict == "IDENTICAL"
-    assert replay(calm, order="log").verdict == "IDENTICAL"   # no jitter: log order is consumption order
+    assert replay(calm, order="log").verdict == "IDENTICAL"  # no jitter: log order is consumption order
 
 
 def test_rosbags_anyreader_decodes_every_message_of_every_dataset() -> None:

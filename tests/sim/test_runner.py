@@ -3,28 +3,34 @@
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import replace
-from typing import List, Tuple
 
 import numpy as np
 import pytest
 
-from uuvlab.logs.contract import (COMPASS_TOPIC, CONFIG_TOPIC, CONTROL_TOPIC, GROUND_TRUTH_TOPIC, PLAN_TOPIC,
-                                  SONAR_TOPICS, TARGET_TOPIC, THRUSTER_TOPIC)
+from uuvlab.logs.contract import (
+    COMPASS_TOPIC,
+    CONFIG_TOPIC,
+    CONTROL_TOPIC,
+    GROUND_TRUTH_TOPIC,
+    PLAN_TOPIC,
+    SONAR_TOPICS,
+    TARGET_TOPIC,
+    THRUSTER_TOPIC,
+)
 from uuvlab.onboard import ControllerConfig, HeadingController, __version__, wrap180
 from uuvlab.sim import SCENARIOS, ScenarioError, get_scenario, simulate
 
 NS = 1_000_000_000
 
 
-def series(run, topic: str, attr: str) -> Tuple[np.ndarray, np.ndarray]:
+def series(run, topic: str, attr: str) -> tuple[np.ndarray, np.ndarray]:
     msgs = [r.message for r in run.topic(topic)]
     t0 = run.scenario.start_time_ns
     return (np.array([(m.stamp_ns - t0) / NS for m in msgs]), np.array([getattr(m, attr) for m in msgs]))
 
 
-def replay_in_record_order(run) -> Tuple[List, List]:
+def replay_in_record_order(run) -> tuple[list, list]:
     """Feed the recorded inputs, in record order, to a fresh controller."""
     ctl = HeadingController(run.config)
     plans, controls = [], []
@@ -52,7 +58,7 @@ def test_paper_mode_reaches_the_axis_and_stays_within_10_cm(name: str) -> None:
     assert np.all(surge == 1.0)  # section 4.2: constant forward speed
     reached = np.flatnonzero(np.abs(lateral) <= 0.05)
     assert reached.size and t[reached[0]] < 30.0, "never reached the axis"
-    assert np.abs(lateral[reached[0]:]).max() <= 0.1
+    assert np.abs(lateral[reached[0] :]).max() <= 0.1
     target = run.scenario.target_heading_deg
     err = np.array([wrap180(h - target) for h in heading])
     assert np.abs(err[t >= 40.0]).max() < 1.0  # the heading settles on the target
@@ -154,8 +160,8 @@ def test_table5_limit_cycles_at_10_hz_and_is_calm_at_20_hz() -> None:
         run = simulate(replace(calm, compass_rate_hz=rate), duration_s=40.0)
         t, rr = series(run, GROUND_TRUTH_TOPIC, "yaw_rate_dps")
         std[rate] = rr[t >= 20.0].std()
-    assert std[20.0] < 1.0    # settled: the yaw rate is all but still
-    assert std[10.0] > 20.0   # a sustained oscillation
+    assert std[20.0] < 1.0  # settled: the yaw rate is all but still
+    assert std[10.0] > 20.0  # a sustained oscillation
 
 
 def test_dead_probe_and_dropout_burst() -> None:
@@ -176,8 +182,14 @@ def test_compass_bias_and_uncompensated_temperature_show_in_the_readings() -> No
     _, true = series(run, GROUND_TRUTH_TOPIC, "heading_deg")
     assert np.mean([wrap180(m - t) for m, t in zip(measured, true)]) == pytest.approx(2.0, abs=0.1)
     sc = get_scenario("pool-uncompensated-temperature")
-    still = replace(sc, initial_heading_deg=sc.target_heading_deg, start_offset_m=0.0, gust_std_nm=0.0,
-                    current_cross_mps=0.0, current_variation_mps=0.0)
+    still = replace(
+        sc,
+        initial_heading_deg=sc.target_heading_deg,
+        start_offset_m=0.0,
+        gust_std_nm=0.0,
+        current_cross_mps=0.0,
+        current_variation_mps=0.0,
+    )
     run = simulate(still, duration_s=3.0)
     # Across the 6.5 m pool a right plus a left probe see 2 (R - face offset) / cos(dev), scaled.
     plans = [r.message for r in run.topic(PLAN_TOPIC)][2:]
@@ -202,7 +214,7 @@ def test_pool_run_lands_in_the_papers_table6_range() -> None:
     target = run.scenario.target_heading_deg
     _, heading = series(run, COMPASS_TOPIC, "heading_deg")
     e = np.array([wrap180(h - target) for h in heading])
-    e = e[int(np.argmax(np.abs(e) <= 2.0)):]
+    e = e[int(np.argmax(np.abs(e) <= 2.0)) :]
     # Paper Table 6: max 4.4-5.9 deg, std 1.25-1.83 deg.
     assert 3.0 <= np.abs(e).max() <= 7.0
     assert 0.9 <= e.std() <= 2.2

@@ -20,7 +20,7 @@ def run(state: VehicleState, seconds: float, w, current=(0.0, 0.0), hold=math.na
 
 
 def kinetic_energy(s: VehicleState) -> float:
-    return 0.5 * (P.m_x * s.surge_mps ** 2 + P.m_y * s.sway_mps ** 2 + P.m_psi * s.yaw_rate_rps ** 2)
+    return 0.5 * (P.m_x * s.surge_mps**2 + P.m_y * s.sway_mps**2 + P.m_psi * s.yaw_rate_rps**2)
 
 
 def test_inertias_are_rigid_body_plus_added() -> None:
@@ -43,7 +43,7 @@ def test_zero_thrust_decays_to_rest_and_never_gains_energy() -> None:
 
 def test_constant_surge_force_reaches_the_damping_terminal_speed() -> None:
     # 13.7 u + 141 u^2 = 30  ->  u = (-13.7 + sqrt(13.7^2 + 4*141*30)) / (2*141)
-    expected = (-13.7 + math.sqrt(13.7 ** 2 + 4 * 141 * 30)) / (2 * 141)
+    expected = (-13.7 + math.sqrt(13.7**2 + 4 * 141 * 30)) / (2 * 141)
     assert expected == pytest.approx(0.41516, abs=1e-4)
     s = run(VehicleState(), 40.0, (30.0, 0.0, 0.0))
     assert s.surge_mps == pytest.approx(expected, abs=1e-6)

@@ -22,18 +22,27 @@ def _cmd_live_test(args: argparse.Namespace) -> int:
 
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        run = live_test(args.scenario, args.duration, Path(args.out), seed=args.seed,
-                        compass_silence=args.compass_silence, probe_silence=args.probe_silence,
-                        command_timeout_s=args.command_timeout, timeout_s=args.timeout,
-                        keep_logs=Path(args.keep_logs) if args.keep_logs else None)
+        run = live_test(
+            args.scenario,
+            args.duration,
+            Path(args.out),
+            seed=args.seed,
+            compass_silence=args.compass_silence,
+            probe_silence=args.probe_silence,
+            command_timeout_s=args.command_timeout,
+            timeout_s=args.timeout,
+            keep_logs=Path(args.keep_logs) if args.keep_logs else None,
+        )
     finally:
         signal.signal(signal.SIGTERM, previous)
     v = run.vehicle
     sent = sum(v["published"].values())
-    print(f"{run.bag}: {run.scenario} (seed {run.seed}), {run.duration_s:g} s simulated in {v['wall_s']:.1f} s "
-          f"of loop ({run.wall_s:.1f} s with start and stop), {sent} messages sent by the vehicle, "
-          f"{v['commands_received']} commands ({v['commands_missed']} missed, {v['commands_late']} late), "
-          f"thrust zeroed at {v['thrust_zeroed_s'] or 'never'}")
+    print(
+        f"{run.bag}: {run.scenario} (seed {run.seed}), {run.duration_s:g} s simulated in {v['wall_s']:.1f} s "
+        f"of loop ({run.wall_s:.1f} s with start and stop), {sent} messages sent by the vehicle, "
+        f"{v['commands_received']} commands ({v['commands_missed']} missed, {v['commands_late']} late), "
+        f"thrust zeroed at {v['thrust_zeroed_s'] or 'never'}"
+    )
     summary = run.to_dict()
     code = 0
     if args.check:
@@ -43,10 +52,16 @@ def _cmd_live_test(args: argparse.Namespace) -> int:
         log = open_log(run.bag)
         linked = replay(log)
         by_log = replay(log, order="log")
-        print(f"replay (causal links): {linked.verdict}; log-time order: {by_log.verdict}, "
-              f"{linked.order_differences} of {len(log.heading)} compass readings placed differently")
-        summary["replay"] = {"links": linked.verdict, "log_order": by_log.verdict,
-                             "order_differences": linked.order_differences, "compass_readings": len(log.heading)}
+        print(
+            f"replay (causal links): {linked.verdict}; log-time order: {by_log.verdict}, "
+            f"{linked.order_differences} of {len(log.heading)} compass readings placed differently"
+        )
+        summary["replay"] = {
+            "links": linked.verdict,
+            "log_order": by_log.verdict,
+            "order_differences": linked.order_differences,
+            "compass_readings": len(log.heading),
+        }
         code = 0 if linked.verdict == "IDENTICAL" else 1
     if args.json:
         _write_json(Path(args.json), summary)
@@ -67,24 +82,39 @@ def _write_json(path: Path, data: object) -> None:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``live-test`` verb."""
-    p = sub.add_parser("live-test", help="run a scenario live: ROS master, recorder, heading node and simulated vehicle",
-                       description="Start a ROS 1 master on 127.0.0.1 (free port), the recorder "
-                                   "(/usr/lib/rosbag/record), the heading node (uuvlab.onboard.ros1_node) and the "
-                                   "simulated vehicle node (uuvlab.sim.ros_vehicle, owning /clock); run SCENARIO for "
-                                   "S simulated seconds; stop them all; leave the bag at OUT.")
+    p = sub.add_parser(
+        "live-test",
+        help="run a scenario live: ROS master, recorder, heading node and simulated vehicle",
+        description="Start a ROS 1 master on 127.0.0.1 (free port), the recorder "
+        "(/usr/lib/rosbag/record), the heading node (uuvlab.onboard.ros1_node) and the "
+        "simulated vehicle node (uuvlab.sim.ros_vehicle, owning /clock); run SCENARIO for "
+        "S simulated seconds; stop them all; leave the bag at OUT.",
+    )
     p.add_argument("--scenario", required=True, metavar="NAME", help="scenario name (uuvlab simulate --list)")
     p.add_argument("--duration", required=True, type=float, metavar="S", help="simulated seconds")
     p.add_argument("--out", required=True, metavar="BAG", help="the ROS 1 bag to write (name.bag; must not exist)")
     p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     p.add_argument("--compass-silence", metavar="START:END", help="fault: no compass readings over this window (s)")
-    p.add_argument("--probe-silence", metavar="PROBES@START:END", action="append", default=[],
-                   help="fault: these probes publish nothing over the window, e.g. bow_left,stern_left@20:40; repeatable")
-    p.add_argument("--command-timeout", type=float, default=0.5, metavar="S",
-                   help="the vehicle zeroes thrust after this long without a command (simulated s, default 0.5)")
+    p.add_argument(
+        "--probe-silence",
+        metavar="PROBES@START:END",
+        action="append",
+        default=[],
+        help="fault: these probes publish nothing over the window, e.g. bow_left,stern_left@20:40; repeatable",
+    )
+    p.add_argument(
+        "--command-timeout",
+        type=float,
+        default=0.5,
+        metavar="S",
+        help="the vehicle zeroes thrust after this long without a command (simulated s, default 0.5)",
+    )
     p.add_argument("--timeout", type=float, default=300.0, metavar="S", help="wall-time bound of the whole run")
     p.add_argument("--keep-logs", metavar="DIR", help="copy the processes' logs here")
     p.add_argument("--json", metavar="OUT", help="write the run's summary (and --check's verdicts) as JSON")
-    p.add_argument("--check", action="store_true",
-                   help="then replay the bag (links, and log-time order) and exit 1 unless IDENTICAL")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="then replay the bag (links, and log-time order) and exit 1 unless IDENTICAL",
+    )
     p.set_defaults(handler=_cmd_live_test)
-

@@ -30,9 +30,10 @@ import sys
 import tempfile
 import time
 import xmlrpc.client
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any
 
 from uuvlab.onboard import topics
 from uuvlab.onboard.errors import UuvlabError
@@ -46,9 +47,15 @@ CALLER = "/uuvlab_live_test"
 REPO_ROOT = str(Path(__file__).resolve().parents[2])
 
 #: What the recorder stores: the vehicle's whole contract plus the applied thrust.
-RECORDED_TOPICS: Tuple[str, ...] = (
-    *topics.SONAR_TOPICS.values(), topics.COMPASS_TOPIC, topics.TARGET_TOPIC, topics.PLAN_TOPIC,
-    topics.CONTROL_TOPIC, topics.THRUSTER_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.CONFIG_TOPIC,
+RECORDED_TOPICS: tuple[str, ...] = (
+    *topics.SONAR_TOPICS.values(),
+    topics.COMPASS_TOPIC,
+    topics.TARGET_TOPIC,
+    topics.PLAN_TOPIC,
+    topics.CONTROL_TOPIC,
+    topics.THRUSTER_TOPIC,
+    topics.GROUND_TRUTH_TOPIC,
+    topics.CONFIG_TOPIC,
     topics.THRUST_APPLIED_TOPIC,
 )
 
@@ -67,13 +74,21 @@ class LiveRun:
     duration_s: float
     wall_s: float
     port: int
-    vehicle: Dict[str, Any]   # the vehicle node's summary (messages published, commands, watchdog)
-    exit_codes: Dict[str, Optional[int]]
+    vehicle: dict[str, Any]  # the vehicle node's summary (messages published, commands, watchdog)
+    exit_codes: dict[str, int | None]
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary."""
-        return {"bag": str(self.bag), "scenario": self.scenario, "seed": self.seed, "duration_s": self.duration_s,
-                "wall_s": self.wall_s, "port": self.port, "vehicle": self.vehicle, "exit_codes": self.exit_codes}
+        return {
+            "bag": str(self.bag),
+            "scenario": self.scenario,
+            "seed": self.seed,
+            "duration_s": self.duration_s,
+            "wall_s": self.wall_s,
+            "port": self.port,
+            "vehicle": self.vehicle,
+            "exit_codes": self.exit_codes,
+        }
 
 
 def free_port() -> int:
@@ -83,33 +98,45 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def ros_env(port: int, ros_home: str) -> Dict[str, str]:
+def ros_env(port: int, ros_home: str) -> dict[str, str]:
     """The environment of every ROS process: loopback only, logs in ``ros_home``."""
     env = dict(os.environ)
     for key in ("ROS_IPV6", "ROS_NAMESPACE"):
         env.pop(key, None)
-    env.update({
-        "ROS_MASTER_URI": f"http://{HOST}:{port}/", "ROS_IP": HOST, "ROS_HOSTNAME": HOST,
-        "ROS_HOME": ros_home, "ROS_LOG_DIR": os.path.join(ros_home, "log"),
-        "PYTHONPATH": REPO_ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else ""),
-        "PYTHONUNBUFFERED": "1", "PYTHONDONTWRITEBYTECODE": "1",
-        # genpy writes the generated uuv_msgs modules to a temp folder: keep it inside ours.
-        "TMPDIR": ros_home,
-    })
+    env.update(
+        {
+            "ROS_MASTER_URI": f"http://{HOST}:{port}/",
+            "ROS_IP": HOST,
+            "ROS_HOSTNAME": HOST,
+            "ROS_HOME": ros_home,
+            "ROS_LOG_DIR": os.path.join(ros_home, "log"),
+            "PYTHONPATH": REPO_ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else ""),
+            "PYTHONUNBUFFERED": "1",
+            "PYTHONDONTWRITEBYTECODE": "1",
+            # genpy writes the generated uuv_msgs modules to a temp folder: keep it inside ours.
+            "TMPDIR": ros_home,
+        }
+    )
     return env
 
 
 class _Proc:
     """One child process, its log file and how to stop it."""
 
-    def __init__(self, name: str, argv: Sequence[str], env: Dict[str, str], log_dir: str) -> None:
+    def __init__(self, name: str, argv: Sequence[str], env: dict[str, str], log_dir: str) -> None:
         self.name = name
         self.log_path = os.path.join(log_dir, name + ".log")
         self._log = open(self.log_path, "wb")
         try:
             # Own session: a Ctrl-C at the terminal reaches us, and we stop the children in order.
-            self.popen = subprocess.Popen(list(argv), env=env, stdout=self._log, stderr=subprocess.STDOUT,
-                                          stdin=subprocess.DEVNULL, start_new_session=True)
+            self.popen = subprocess.Popen(
+                list(argv),
+                env=env,
+                stdout=self._log,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+                start_new_session=True,
+            )
         except OSError as err:
             self._log.close()
             raise LiveError(f"cannot start the {name} ({argv[0]}): {err}") from err
@@ -127,7 +154,7 @@ class _Proc:
         kept = [ln.strip() for ln in text.splitlines() if ln.strip()]
         return " | ".join(kept[-lines:])
 
-    def stop(self, sig: int, grace_s: float) -> Optional[int]:
+    def stop(self, sig: int, grace_s: float) -> int | None:
         """Send ``sig``; escalate to SIGTERM then SIGKILL if the process outlives its grace."""
         p = self.popen
         for s, wait_s in ((sig, grace_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
@@ -159,7 +186,7 @@ def _call(proxy: Any, method: str, *args: Any) -> Any:
     return value if code == 1 else None
 
 
-def _recorder_connected(port: int, node: str, topics: Sequence[str]) -> List[str]:
+def _recorder_connected(port: int, node: str, topics: Sequence[str]) -> list[str]:
     """Topics the recorder has no live inbound connection on yet."""
     uri = _call(_master(port), "lookupNode", node)
     if not uri:
@@ -169,7 +196,7 @@ def _recorder_connected(port: int, node: str, topics: Sequence[str]) -> List[str
     return [t for t in topics if t not in have]
 
 
-def _discard_partial(out: Path, keep_logs: Optional[Path]) -> None:
+def _discard_partial(out: Path, keep_logs: Path | None) -> None:
     """A failed run's bag is not a result: move it to ``keep_logs`` (if given) or delete it."""
     for p in (out, Path(str(out) + ".active")):
         if p.exists():
@@ -179,10 +206,19 @@ def _discard_partial(out: Path, keep_logs: Optional[Path]) -> None:
                 p.unlink()
 
 
-def live_test(scenario: str, duration_s: float, out: Path, *, seed: Optional[int] = None,
-              compass_silence: Optional[str] = None, probe_silence: Sequence[str] = (),
-              command_timeout_s: float = 0.5, config: Optional[Dict[str, Any]] = None,
-              timeout_s: float = 300.0, keep_logs: Optional[Path] = None) -> LiveRun:
+def live_test(
+    scenario: str,
+    duration_s: float,
+    out: Path,
+    *,
+    seed: int | None = None,
+    compass_silence: str | None = None,
+    probe_silence: Sequence[str] = (),
+    command_timeout_s: float = 0.5,
+    config: dict[str, Any] | None = None,
+    timeout_s: float = 300.0,
+    keep_logs: Path | None = None,
+) -> LiveRun:
     """Run ``scenario`` for ``duration_s`` simulated seconds live and leave the bag at ``out``.
 
     ``compass_silence`` (``"START:END"``) and ``probe_silence``
@@ -208,7 +244,9 @@ def live_test(scenario: str, duration_s: float, out: Path, *, seed: Optional[int
         raise LiveError(f"--duration must be > 0 s, got {duration_s!r}")
     for tool in (RECORDER, SYSTEM_PYTHON):
         if not os.access(tool, os.X_OK):
-            raise LiveError(f"{tool} is missing: install ros-core python3-rospy python3-rosbag (scripts/system-packages.txt)")
+            raise LiveError(
+                f"{tool} is missing: install ros-core python3-rospy python3-rosbag (scripts/system-packages.txt)"
+            )
     if shutil.which(ROSMASTER) is None:
         raise LiveError("rosmaster is missing: install ros-core (scripts/system-packages.txt)")
     sc = get_scenario(scenario).with_options(seed=seed, duration_s=duration_s)
@@ -221,8 +259,8 @@ def live_test(scenario: str, duration_s: float, out: Path, *, seed: Optional[int
     env = ros_env(port, work)
     started = time.monotonic()
     deadline = started + timeout_s
-    procs: Dict[str, _Proc] = {}
-    codes: Dict[str, Optional[int]] = {}
+    procs: dict[str, _Proc] = {}
+    codes: dict[str, int | None] = {}
     ok = False
 
     def check_alive(step: str) -> None:
@@ -246,23 +284,49 @@ def live_test(scenario: str, duration_s: float, out: Path, *, seed: Optional[int
         wait_for("starting the master", lambda: _call(_master(port), "getPid") is not None, 20.0)
         if _call(_master(port), "setParam", "/use_sim_time", True) is None:
             raise LiveError("cannot set /use_sim_time on the master")
-        vehicle_argv = [SYSTEM_PYTHON, "-m", "uuvlab.sim.ros_vehicle", "--scenario", sc.name, "--seed", str(sc.seed),
-                        "--duration", repr(sc.duration_s), "--command-timeout", repr(command_timeout_s),
-                        "--subscribers", "2", "--wait-param", GO_PARAM, "--summary", summary_path,
-                        "--start-timeout", repr(max(1.0, timeout_s))]
+        vehicle_argv = [
+            SYSTEM_PYTHON,
+            "-m",
+            "uuvlab.sim.ros_vehicle",
+            "--scenario",
+            sc.name,
+            "--seed",
+            str(sc.seed),
+            "--duration",
+            repr(sc.duration_s),
+            "--command-timeout",
+            repr(command_timeout_s),
+            "--subscribers",
+            "2",
+            "--wait-param",
+            GO_PARAM,
+            "--summary",
+            summary_path,
+            "--start-timeout",
+            repr(max(1.0, timeout_s)),
+        ]
         if compass_silence:
             vehicle_argv += ["--compass-silence", compass_silence]
         for text in probe_silence:
             vehicle_argv += ["--probe-silence", text]
         procs["vehicle node"] = _Proc("vehicle", vehicle_argv, env, work)
-        wait_for("starting the vehicle node",
-                 lambda: _call(_master(port), "lookupNode", "/uuvlab_vehicle") is not None, 30.0)
-        procs["recorder"] = _Proc("recorder", [RECORDER, "-O", str(out), "--tcpnodelay", "__name:=uuvlab_recorder",
-                                               *RECORDED_TOPICS], env, work)
-        procs["heading node"] = _Proc("heading", [SYSTEM_PYTHON, "-m", "uuvlab.onboard.ros1_node", "--config", cfg_path],
-                                      env, work)
-        wait_for("connecting the recorder to every topic",
-                 lambda: not _recorder_connected(port, "/uuvlab_recorder", RECORDED_TOPICS), 30.0)
+        wait_for(
+            "starting the vehicle node", lambda: _call(_master(port), "lookupNode", "/uuvlab_vehicle") is not None, 30.0
+        )
+        procs["recorder"] = _Proc(
+            "recorder",
+            [RECORDER, "-O", str(out), "--tcpnodelay", "__name:=uuvlab_recorder", *RECORDED_TOPICS],
+            env,
+            work,
+        )
+        procs["heading node"] = _Proc(
+            "heading", [SYSTEM_PYTHON, "-m", "uuvlab.onboard.ros1_node", "--config", cfg_path], env, work
+        )
+        wait_for(
+            "connecting the recorder to every topic",
+            lambda: not _recorder_connected(port, "/uuvlab_recorder", RECORDED_TOPICS),
+            30.0,
+        )
         if _call(_master(port), "setParam", GO_PARAM, True) is None:
             raise LiveError("cannot set the start parameter on the master")
         wait_for("running the scenario", lambda: os.path.exists(summary_path), max(1.0, deadline - time.monotonic()))
@@ -273,8 +337,12 @@ def live_test(scenario: str, duration_s: float, out: Path, *, seed: Optional[int
         ok = True
     finally:
         # In order, by PID, whatever happened above.
-        for name, sig, grace in (("recorder", signal.SIGINT, 15.0), ("heading node", signal.SIGINT, 5.0),
-                                 ("vehicle node", signal.SIGINT, 5.0), ("master", signal.SIGTERM, 5.0)):
+        for name, sig, grace in (
+            ("recorder", signal.SIGINT, 15.0),
+            ("heading node", signal.SIGINT, 5.0),
+            ("vehicle node", signal.SIGINT, 5.0),
+            ("master", signal.SIGTERM, 5.0),
+        ):
             if name in procs:
                 codes[name] = procs[name].stop(sig, grace)
         failed_tails = {n: p.tail() for n, p in procs.items()}
@@ -294,7 +362,7 @@ def live_test(scenario: str, duration_s: float, out: Path, *, seed: Optional[int
     return LiveRun(out, sc.name, sc.seed, sc.duration_s, time.monotonic() - started, port, vehicle, codes)
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """``python -m uuvlab.live.run SCENARIO DURATION OUT`` (the CLI verb is ``uuvlab live-test``)."""
     args = list(sys.argv[1:] if argv is None else argv)
     run = live_test(args[0], float(args[1]), Path(args[2]))

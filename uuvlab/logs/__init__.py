@@ -11,11 +11,20 @@ from uuvlab.lazy import lazy_exports
 
 _LAZY = {
     "LogIssue": "issues",
-    "LogMeta": "mission", "MissionLog": "mission", "TopicInfo": "mission", "column_dtype": "mission",
+    "LogMeta": "mission",
+    "MissionLog": "mission",
+    "TopicInfo": "mission",
+    "column_dtype": "mission",
     "empty_table": "mission",
-    "open_log": "open", "open_raw": "open", "sha256_of": "open",
-    "SignalSource": "topicmap", "TopicMap": "topicmap", "default_map": "topicmap", "guess_map": "topicmap",
-    "load_map": "topicmap", "parse_map": "topicmap",
+    "open_log": "open",
+    "open_raw": "open",
+    "sha256_of": "open",
+    "SignalSource": "topicmap",
+    "TopicMap": "topicmap",
+    "default_map": "topicmap",
+    "guess_map": "topicmap",
+    "load_map": "topicmap",
+    "parse_map": "topicmap",
 }
 
 __all__ = sorted(_LAZY)

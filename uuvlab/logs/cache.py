@@ -16,8 +16,9 @@ import json
 import os
 import shutil
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Optional, Sequence
+from typing import Any
 
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -40,7 +41,7 @@ def cache_dir() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "uuvlab"
 
 
-def cache_key(sha256: str, topic_map: Optional[TopicMap], msg_dirs: Sequence[Any] = ()) -> str:
+def cache_key(sha256: str, topic_map: TopicMap | None, msg_dirs: Sequence[Any] = ()) -> str:
     """The entry name for a log digest read with a map (None = the default/guessed map)."""
     from uuvlab.onboard import __version__
 
@@ -57,7 +58,7 @@ def _stat_key(p: Path) -> str:
     return f"{st.st_dev}:{st.st_ino}:{st.st_size}:{st.st_mtime_ns}:{st.st_ctime_ns}"
 
 
-def known_digest(path: Path) -> Optional[str]:
+def known_digest(path: Path) -> str | None:
     """The sha256 recorded for ``path`` when its inode, size, mtime and ctime are unchanged."""
     try:
         f = cache_dir() / "digests" / hashlib.sha256(str(path.resolve()).encode()).hexdigest()
@@ -80,7 +81,7 @@ def remember_digest(path: Path, digest: str) -> None:
         return
 
 
-def load(key: str, path: Path) -> Optional[MissionLog]:
+def load(key: str, path: Path) -> MissionLog | None:
     """The cached MissionLog for ``key``, or None (absent or damaged: then removed)."""
     entry = cache_dir() / key
     if not entry.is_dir():
@@ -120,10 +121,14 @@ def store(key: str, log: MissionLog) -> None:
             pq.write_table(table, tmp / f"{name}.parquet", compression="lz4")  # fastest to read back
         meta = dataclasses.asdict(log.meta)
         doc = {
-            "key": key, "version": CACHE_VERSION, "meta": meta,
+            "key": key,
+            "version": CACHE_VERSION,
+            "meta": meta,
             "issues": [dataclasses.asdict(i) for i in log.issues],
-            "config_json": log.config_json, "signal_map": log.signal_map.to_toml(),
-            "guessed": list(log.signal_map.guessed), "missing": list(log.signal_map.missing),
+            "config_json": log.config_json,
+            "signal_map": log.signal_map.to_toml(),
+            "guessed": list(log.signal_map.guessed),
+            "missing": list(log.signal_map.missing),
         }
         (tmp / "meta.json").write_text(json.dumps(doc), encoding="utf-8")
         try:

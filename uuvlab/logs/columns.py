@@ -14,11 +14,9 @@ may follow.
 
 from __future__ import annotations
 
-from typing import Dict, Tuple
-
 from uuvlab.onboard import PROBES
 
-COMMON: Tuple[str, ...] = ("t_s", "stamp_ns", "log_time_ns", "seq")
+COMMON: tuple[str, ...] = ("t_s", "stamp_ns", "log_time_ns", "seq")
 
 RANGES = COMMON + ("probe", "range_m", "min_range_m", "max_range_m")
 HEADING = COMMON + ("heading_deg",)
@@ -27,20 +25,39 @@ PLAN = COMMON + (
     "heading_stamp_ns",
     *(f"{p}_stamp_ns" for p in PROBES),
     *(f"{p}_range_m" for p in PROBES),
-    "alpha1_deg", "alpha2_deg", "alpha3_deg", "desired_heading_deg", "target_heading_deg",
-    "lateral_offset_m", "status",
+    "alpha1_deg",
+    "alpha2_deg",
+    "alpha3_deg",
+    "desired_heading_deg",
+    "target_heading_deg",
+    "lateral_offset_m",
+    "status",
 )
 CONTROL = COMMON + (
-    "plan_stamp_ns", "desired_heading_deg", "error_deg", "yaw_moment_nm", "surge_force_n",
-    "sway_force_n", "p_term", "i_term", "d_term",
+    "plan_stamp_ns",
+    "desired_heading_deg",
+    "error_deg",
+    "yaw_moment_nm",
+    "surge_force_n",
+    "sway_force_n",
+    "p_term",
+    "i_term",
+    "d_term",
 )
 THRUSTERS = COMMON + ("t1_n", "t2_n", "t3_n", "t4_n", "scale", "saturated", "yaw_saturated")
 GROUND_TRUTH = COMMON + (
-    "x_m", "y_m", "heading_deg", "lateral_offset_m", "station_m", "surge_mps", "sway_mps", "yaw_rate_dps",
+    "x_m",
+    "y_m",
+    "heading_deg",
+    "lateral_offset_m",
+    "station_m",
+    "surge_mps",
+    "sway_mps",
+    "yaw_rate_dps",
 )
 
 #: MissionLog attribute name -> its columns.
-TABLES: Dict[str, Tuple[str, ...]] = {
+TABLES: dict[str, tuple[str, ...]] = {
     "ranges": RANGES,
     "heading": HEADING,
     "target": TARGET,

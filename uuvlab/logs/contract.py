@@ -9,18 +9,24 @@ them, the readers turn files back into signals.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Tuple, Union
 
 import numpy as np
 
 from uuvlab.onboard import HeadingPlan, ThrusterCommand, YawControl
-
-from uuvlab.onboard.topics import (COMPASS_TOPIC, CONFIG_TOPIC, CONTROL_TOPIC, GROUND_TRUTH_TOPIC,  # noqa: F401
-                                   PLAN_TOPIC, SONAR_TOPICS, TARGET_TOPIC, THRUSTER_TOPIC)
+from uuvlab.onboard.topics import (
+    COMPASS_TOPIC,
+    CONFIG_TOPIC,
+    CONTROL_TOPIC,
+    GROUND_TRUTH_TOPIC,
+    PLAN_TOPIC,
+    SONAR_TOPICS,
+    TARGET_TOPIC,
+    THRUSTER_TOPIC,
+)
 
 #: ROS 2 style type names of each contract topic (ROS 1: drop the "/msg").
-TOPIC_TYPES: Dict[str, str] = {
-    **{topic: "sensor_msgs/msg/Range" for topic in SONAR_TOPICS.values()},
+TOPIC_TYPES: dict[str, str] = {
+    **dict.fromkeys(SONAR_TOPICS.values(), "sensor_msgs/msg/Range"),
     COMPASS_TOPIC: "uuv_msgs/msg/Heading",
     TARGET_TOPIC: "uuv_msgs/msg/Heading",
     PLAN_TOPIC: "uuv_msgs/msg/HeadingPlan",
@@ -31,7 +37,7 @@ TOPIC_TYPES: Dict[str, str] = {
 }
 
 #: Topics published latched (transient local): late subscribers still get them.
-LATCHED_TOPICS: Tuple[str, ...] = (TARGET_TOPIC, CONFIG_TOPIC)
+LATCHED_TOPICS: tuple[str, ...] = (TARGET_TOPIC, CONFIG_TOPIC)
 
 
 def float32(value: float) -> float:
@@ -91,7 +97,7 @@ class ConfigText:
     json: str
 
 
-Message = Union[RangeReading, HeadingReading, HeadingPlan, YawControl, ThrusterCommand, GroundTruth, ConfigText]
+Message = RangeReading | HeadingReading | HeadingPlan | YawControl | ThrusterCommand | GroundTruth | ConfigText
 
 
 @dataclass(frozen=True)

@@ -10,8 +10,8 @@ parent's name).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Dict, Optional, Sequence, Tuple
 
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.base import TypesysError
@@ -24,9 +24,9 @@ from .types import typestore, uuv_types
 Deserializer = Callable[[bytes], object]
 
 
-def _msg_dir_types(msg_dirs: Sequence[PathLike]) -> Dict[str, object]:
+def _msg_dir_types(msg_dirs: Sequence[PathLike]) -> dict[str, object]:
     """Types of every ``.msg`` file under the given folders."""
-    out: Dict[str, object] = {}
+    out: dict[str, object] = {}
     for d in msg_dirs:
         for f in sorted(Path(d).rglob("*.msg")):
             pkg = f.parent.parent.name if f.parent.name == "msg" else f.parent.name
@@ -34,12 +34,12 @@ def _msg_dir_types(msg_dirs: Sequence[PathLike]) -> Dict[str, object]:
     return out
 
 
-def _embedded(conn: Connection) -> Dict[str, object]:
+def _embedded(conn: Connection) -> dict[str, object]:
     """The types a connection's embedded definition declares (may raise TypesysError)."""
     if conn.msgdef_format == "msg":
         return dict(get_types_from_msg(conn.msgdef, conn.msgtype))
     sep = "=" * 80 + "\n"
-    typs: Dict[str, object] = {}
+    typs: dict[str, object] = {}
     if conn.msgdef.startswith(f"{sep}IDL: "):
         for part in conn.msgdef.split(sep)[1:]:
             _, idl = part.split("\n", 1)
@@ -54,8 +54,8 @@ class Decoders:
 
     def __init__(self, msg_dirs: Sequence[PathLike] = ()) -> None:
         self._extra = _msg_dir_types(msg_dirs) if msg_dirs else {}
-        self._bases: Dict[str, Typestore] = {}
-        self._embedded: Dict[str, Typestore] = {}
+        self._bases: dict[str, Typestore] = {}
+        self._embedded: dict[str, Typestore] = {}
 
     def _base(self, flavour: str) -> Typestore:
         """Stock store + uuv_msgs (+ msg_dirs) for connections that carry no definition."""
@@ -84,7 +84,7 @@ class Decoders:
             store.register(typs)  # type: ignore[arg-type]
         return store
 
-    def make(self, conn: Connection) -> Tuple[Optional[Deserializer], str]:
+    def make(self, conn: Connection) -> tuple[Deserializer | None, str]:
         """A deserializer for ``conn``, or (None, the reason it cannot be decoded)."""
         if conn.serialization not in ("cdr", "ros1"):
             return None, f"serialization {conn.serialization!r} is not cdr or ros1"
@@ -118,6 +118,7 @@ def _lean(store: Typestore, name: str, flavour: str) -> Deserializer:
             if pos != len(data):
                 raise ValueError(f"ROS1 message size mismatch for {name!r}")
             return msg
+
         return ros1
     le, be = md.deserialize_cdr_le, md.deserialize_cdr_be
 
@@ -128,6 +129,5 @@ def _lean(store: Typestore, name: str, flavour: str) -> Deserializer:
         if pos + 4 + 3 < len(data):
             raise ValueError(f"CDR message size mismatch for {name!r}")
         return msg
+
     return cdr
-
-

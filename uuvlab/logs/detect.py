@@ -7,7 +7,6 @@ when it holds ``metadata.yaml`` or storage files.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Tuple
 
 from .errors import LogFormatError, PathLike
 
@@ -15,7 +14,7 @@ ROS1_MAGIC = b"#ROSBAG V2.0\n"
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 SQLITE_MAGIC = b"SQLite format 3\x00"
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
-ZIP_MAGICS: Tuple[bytes, ...] = (b"PK\x03\x04", b"PK\x05\x06")
+ZIP_MAGICS: tuple[bytes, ...] = (b"PK\x03\x04", b"PK\x05\x06")
 
 #: Kinds ``detect`` returns.
 ROS1 = "ros1"
@@ -55,7 +54,7 @@ def kind_of_bytes(head: bytes) -> str | None:
 def storage_files(folder: Path) -> list[Path]:
     """The rosbag2 storage files directly inside ``folder``, in split order."""
 
-    def split_key(p: Path) -> Tuple[str, int, str]:
+    def split_key(p: Path) -> tuple[str, int, str]:
         # name_0.db3, name_1.db3, ..., name_10.db3: numeric order, not text order
         stem = p.name.split(".", 1)[0]
         base, _, num = stem.rpartition("_")
@@ -86,6 +85,5 @@ def detect(path: PathLike) -> str:
     kind = kind_of_bytes(head)
     if kind is None:
         shown = head[:8]
-        raise LogFormatError(
-            p, f"is not a ROS 1 bag, rosbag2 storage, MCAP or zip file (starts with {shown!r})")
+        raise LogFormatError(p, f"is not a ROS 1 bag, rosbag2 storage, MCAP or zip file (starts with {shown!r})")
     return kind

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Union
 
 from uuvlab.onboard.errors import UuvlabError
 
-PathLike = Union[str, Path]
+PathLike = str | Path
 
 
 class LogError(UuvlabError):

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import TYPE_CHECKING, List, Optional, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 if TYPE_CHECKING:  # pandas is heavy: the CLI imports this module to register the verb
     from .mission import MissionLog
 
 
-def describe(log: "MissionLog") -> str:
+def describe(log: MissionLog) -> str:
     """A human-readable report: format, span, topics, the signal map (guesses, gaps), issues."""
     m = log.meta
-    out: List[str] = [
+    out: list[str] = [
         f"log:       {m.path}",
         f"format:    {m.format}",
         f"sha256:    {m.sha256}",
@@ -40,7 +40,7 @@ def describe(log: "MissionLog") -> str:
     return "\n".join(out) + "\n"
 
 
-def run_inspect(path: str, topic_map: Optional[str], out: TextIO, *, cache: bool = True) -> int:
+def run_inspect(path: str, topic_map: str | None, out: TextIO, *, cache: bool = True) -> int:
     """Open ``path`` and print its description to ``out``."""
     from . import open_log
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 
 @dataclass(frozen=True)
@@ -12,7 +11,7 @@ class LogIssue:
 
     code: str
     message: str
-    topic: Optional[str] = None
+    topic: str | None = None
 
     def __str__(self) -> str:
         where = f" [{self.topic}]" if self.topic else ""

@@ -12,9 +12,10 @@ import json
 import math
 import operator
 import re
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -73,7 +74,7 @@ class LogMeta:
     start_ns: int
     end_ns: int
     duration_s: float
-    topics: Tuple[TopicInfo, ...]
+    topics: tuple[TopicInfo, ...]
     message_count: int
 
 
@@ -88,15 +89,21 @@ class MissionLog:
     thrusters: pd.DataFrame
     ground_truth: pd.DataFrame
 
-    def __init__(self, meta: LogMeta, tables: Dict[str, pd.DataFrame], issues: List[LogIssue],
-                 config_json: Optional[str], signal_map: TopicMap) -> None:
+    def __init__(
+        self,
+        meta: LogMeta,
+        tables: dict[str, pd.DataFrame],
+        issues: list[LogIssue],
+        config_json: str | None,
+        signal_map: TopicMap,
+    ) -> None:
         self.meta = meta
         for name in columns.TABLES:
             setattr(self, name, tables[name] if name in tables else empty_table(name))
         self.issues = issues
         self.config_json = config_json
         self.signal_map = signal_map
-        self.software_version: Optional[str] = None
+        self.software_version: str | None = None
         self._config: Any = None
         self._config_done = False
         if config_json is not None:
@@ -112,7 +119,7 @@ class MissionLog:
             self.issues.append(issue)
 
     @property
-    def tables(self) -> Dict[str, pd.DataFrame]:
+    def tables(self) -> dict[str, pd.DataFrame]:
         """Every signal table by name."""
         return {name: getattr(self, name) for name in columns.TABLES}
 
@@ -132,7 +139,7 @@ class MissionLog:
             return None  # reported when the log was opened
         ctl = doc.get("controller") if isinstance(doc, dict) else None
         if ctl is None:
-            self._add_issue(LogIssue("config", "/uuvlab/config has no \"controller\" key"))
+            self._add_issue(LogIssue("config", '/uuvlab/config has no "controller" key'))
             return None
         try:
             self._config = ControllerConfig.from_dict(ctl)
@@ -142,8 +149,10 @@ class MissionLog:
 
     def __repr__(self) -> str:
         m = self.meta
-        return (f"MissionLog({m.path!r}, {m.format}, {m.duration_s:.1f} s, {m.message_count} messages, "
-                f"{len(self.issues)} issues)")
+        return (
+            f"MissionLog({m.path!r}, {m.format}, {m.duration_s:.1f} s, {m.message_count} messages, "
+            f"{len(self.issues)} issues)"
+        )
 
 
 # --- field access and converters --------------------------------------------------
@@ -164,7 +173,7 @@ def _quat_yaw(q: Any) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
-CONVERT: Dict[str, Callable[[Any], float]] = {
+CONVERT: dict[str, Callable[[Any], float]] = {
     "none": float,
     "rad_to_deg": lambda v: wrap360(math.degrees(float(v))),
     # ENU yaw: 0 = east, counter-clockwise; compass: 0 = north, clockwise
@@ -186,8 +195,15 @@ def _header_ns(msg: Any) -> int:
 # --- the table builders -------------------------------------------------------------
 
 
-_PLAN_FIELDS = ("alpha1_deg", "alpha2_deg", "alpha3_deg", "desired_heading_deg", "target_heading_deg",
-                "lateral_offset_m", "status")
+_PLAN_FIELDS = (
+    "alpha1_deg",
+    "alpha2_deg",
+    "alpha3_deg",
+    "desired_heading_deg",
+    "target_heading_deg",
+    "lateral_offset_m",
+    "status",
+)
 _THRUST_FIELDS = ("scale", "saturated", "yaw_saturated")
 _FLAT = {sig: tuple(n for n in columns.TABLES[sig] if n not in columns.COMMON) for sig in ("control", "ground_truth")}
 #: the order of the values in one row tuple, per table (after stamp_ns, log_time_ns, file index)
@@ -206,7 +222,7 @@ class _Table:
 
     def __init__(self, name: str) -> None:
         self.name = name
-        self.rows: List[tuple] = []
+        self.rows: list[tuple] = []
 
 
 Handler = Callable[[Any, int, int], None]
@@ -230,15 +246,36 @@ def _make_handler(src: SignalSource, table: _Table) -> Handler:
         if src.probe:
             p = src.probe
             if gmin and gmax and not use_log_time:
+
                 def h_fast(msg: Any, t: int, i: int) -> None:
                     s = msg.header.stamp
-                    add((s.sec * 1_000_000_000 + s.nanosec, t, i, p, float(get(msg)), float(gmin(msg)),
-                         float(gmax(msg))))
+                    add(
+                        (
+                            s.sec * 1_000_000_000 + s.nanosec,
+                            t,
+                            i,
+                            p,
+                            float(get(msg)),
+                            float(gmin(msg)),
+                            float(gmax(msg)),
+                        )
+                    )
+
                 return h_fast
 
             def h(msg: Any, t: int, i: int) -> None:
-                add((t if use_log_time else _header_ns(msg), t, i, p, float(get(msg)),
-                     float(gmin(msg)) if gmin else cmin, float(gmax(msg)) if gmax else cmax))
+                add(
+                    (
+                        t if use_log_time else _header_ns(msg),
+                        t,
+                        i,
+                        p,
+                        float(get(msg)),
+                        float(gmin(msg)) if gmin else cmin,
+                        float(gmax(msg)) if gmax else cmax,
+                    )
+                )
+
             return h
         probes = src.probes
 
@@ -250,6 +287,7 @@ def _make_handler(src: SignalSource, table: _Table) -> Handler:
             vals = [float(arr[k]) for k in range(len(probes))]
             for p, v in zip(probes, vals):
                 add((st, t, i, p, v, lo, hi))
+
         return h_all
     if sig in ("heading", "target"):
         get = field_getter(src.field or "heading_deg")
@@ -257,6 +295,7 @@ def _make_handler(src: SignalSource, table: _Table) -> Handler:
 
         def hv(msg: Any, t: int, i: int) -> None:
             add((t if use_log_time else _header_ns(msg), t, i, conv(get(msg))))
+
         return hv
     if sig == "plan":
         get = operator.attrgetter("heading_stamp_ns", "range_stamps_ns", "ranges_m", *_PLAN_FIELDS)
@@ -264,6 +303,7 @@ def _make_handler(src: SignalSource, table: _Table) -> Handler:
         def hp(msg: Any, t: int, i: int) -> None:
             s = msg.header.stamp
             add((s.sec * 1_000_000_000 + s.nanosec, t, i) + get(msg))
+
         return hp
     if sig == "thrusters":
         get = operator.attrgetter("thrust_n", *_THRUST_FIELDS)
@@ -275,6 +315,7 @@ def _make_handler(src: SignalSource, table: _Table) -> Handler:
     def hf(msg: Any, t: int, i: int) -> None:
         s = msg.header.stamp
         add((s.sec * 1_000_000_000 + s.nanosec, t, i) + get(msg))
+
     return hf
 
 
@@ -292,7 +333,7 @@ def _finish(table: _Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
         return empty_table(table.name)
     cols = list(zip(*table.rows))
     table.rows = []
-    c: Dict[str, Any] = dict(zip(("stamp_ns", "log_time_ns", "_idx") + _LAYOUT[table.name], cols))
+    c: dict[str, Any] = dict(zip(("stamp_ns", "log_time_ns", "_idx") + _LAYOUT[table.name], cols))
     seq = rank[np.fromiter(c.pop("_idx"), dtype=np.int64, count=n)]
     if "_ranges" in c:
         rs = _stack4(c.pop("_range_stamps"), np.int64)
@@ -305,7 +346,7 @@ def _finish(table: _Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
         for k in range(4):
             c[f"t{k + 1}_n"] = th[:, k]
     stamp = np.fromiter(c["stamp_ns"], dtype=np.int64, count=n)
-    data: Dict[str, Any] = {}
+    data: dict[str, Any] = {}
     for col in columns.TABLES[table.name]:
         if col == "t_s":
             data[col] = (stamp - start_ns) / 1e9
@@ -329,8 +370,15 @@ def _finish(table: _Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
     return df
 
 
-def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs: Sequence[PathLike] = (),
-                  shown_path: Optional[Path] = None, fmt: Optional[str] = None) -> MissionLog:
+def build_mission(
+    raw: RawLog,
+    topic_map: TopicMap | None,
+    *,
+    sha256: str,
+    msg_dirs: Sequence[PathLike] = (),
+    shown_path: Path | None = None,
+    fmt: str | None = None,
+) -> MissionLog:
     """Read every message of ``raw`` once and build its MissionLog."""
     # The build keeps hundreds of thousands of row tuples alive; the cyclic GC
     # would rescan them all every few thousand allocations (measured: 2.5x the
@@ -344,18 +392,25 @@ def build_mission(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, ms
             gc.enable()
 
 
-def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs: Sequence[PathLike],
-           shown_path: Optional[Path], fmt: Optional[str]) -> MissionLog:
+def _build(
+    raw: RawLog,
+    topic_map: TopicMap | None,
+    *,
+    sha256: str,
+    msg_dirs: Sequence[PathLike],
+    shown_path: Path | None,
+    fmt: str | None,
+) -> MissionLog:
     path = shown_path or raw.path
     decoders = Decoders(msg_dirs)
-    issues: List[LogIssue] = []
+    issues: list[LogIssue] = []
     tables = {name: _Table(name) for name in columns.TABLES}
-    config_texts: List[str] = []
+    config_texts: list[str] = []
 
     # the map is settled from the connections the reader knows up front (every
     # reader lists them before the messages: index, summary or a pre-pass)
-    chosen: Optional[TopicMap] = topic_map
-    by_topic: Dict[str, List[SignalSource]] = {}
+    chosen: TopicMap | None = topic_map
+    by_topic: dict[str, list[SignalSource]] = {}
 
     def settle_map() -> None:
         nonlocal chosen, by_topic
@@ -363,8 +418,11 @@ def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs:
             chosen = guess_map({c.topic: c.msgtype for c in raw.connections.values()})
         else:
             present = {c.topic for c in raw.connections.values()}
-            missing = tuple(f"{s.signal}{' ' + s.probe if s.probe else ''}: {s.topic} not in the log"
-                            for s in topic_map.sources if s.topic not in present)
+            missing = tuple(
+                f"{s.signal}{' ' + s.probe if s.probe else ''}: {s.topic} not in the log"
+                for s in topic_map.sources
+                if s.topic not in present
+            )
             chosen = TopicMap(topic_map.sources, topic_map.guessed, missing)
         by_topic = {}
         for s in chosen.sources:
@@ -372,9 +430,9 @@ def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs:
 
     settle_map()
     # per connection: (deserializer, handler) or None (not mapped / undecodable)
-    plan_of: Dict[int, Optional[Tuple[Callable[[bytes], Any], Handler]]] = {}
-    failures: Dict[int, List[Any]] = {}  # cid -> [count, first error]
-    lost: Dict[str, str] = {}
+    plan_of: dict[int, tuple[Callable[[bytes], Any], Handler] | None] = {}
+    failures: dict[int, list[Any]] = {}  # cid -> [count, first error]
+    lost: dict[str, str] = {}
 
     def setup(cid: int) -> None:
         # a connection first seen mid-stream (no summary) is mapped by the map
@@ -387,16 +445,23 @@ def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs:
         des, why = decoders.make(conn)
         if des is None:
             err = MissingTypeError(path, conn.topic, conn.msgtype or "?", why)
-            issues.append(LogIssue("missing-type", f"{err.problem}; signal(s) {', '.join(sorted({s.signal for s in srcs}))} lost",
-                                   conn.topic))
+            issues.append(
+                LogIssue(
+                    "missing-type",
+                    f"{err.problem}; signal(s) {', '.join(sorted({s.signal for s in srcs}))} lost",
+                    conn.topic,
+                )
+            )
             lost[conn.topic] = why
             plan_of[cid] = None
             return
-        hs: List[Tuple[SignalSource, Handler]] = []
+        hs: list[tuple[SignalSource, Handler]] = []
         for s in srcs:
             want = FIXED.get(s.signal)
             if want and conn.msgtype.replace("/msg/", "/") != want.replace("/msg/", "/"):
-                issues.append(LogIssue("wrong-type", f"{s.signal} needs {want}, the topic has {conn.msgtype}", conn.topic))
+                issues.append(
+                    LogIssue("wrong-type", f"{s.signal} needs {want}, the topic has {conn.msgtype}", conn.topic)
+                )
                 continue
             if s.signal == "config":
                 hs.append((s, lambda msg, t, i: config_texts.append(msg.data)))
@@ -412,10 +477,11 @@ def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs:
             def fan_out(msg: Any, t: int, i: int) -> None:
                 for h in fns:
                     h(msg, t, i)
+
             plan_of[cid] = (des, fan_out)
 
-    log_times: List[int] = []
-    cids: List[int] = []
+    log_times: list[int] = []
+    cids: list[int] = []
     lt_append, cid_append = log_times.append, cids.append
     _loop(raw, plan_of, setup, failures, lt_append, cid_append)
     lt = np.asarray(log_times, dtype=np.int64)
@@ -432,8 +498,13 @@ def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs:
     _check_promised(raw, counts, issues)
     for cid, (count, err) in failures.items():
         c = raw.connections.get(cid)
-        issues.append(LogIssue("undecodable", f"{count} message(s) could not be decoded or mapped "
-                               f"(first: {type(err).__name__}: {err})", c.topic if c else None))
+        issues.append(
+            LogIssue(
+                "undecodable",
+                f"{count} message(s) could not be decoded or mapped (first: {type(err).__name__}: {err})",
+                c.topic if c else None,
+            )
+        )
     if n == 0:
         issues.append(LogIssue("no-messages", "the log holds no messages"))
     elif not any(len(f) for f in frames.values()) and not config_texts:
@@ -442,8 +513,16 @@ def _build(raw: RawLog, topic_map: Optional[TopicMap], *, sha256: str, msg_dirs:
         issues.append(LogIssue("signal-missing", m))
 
     _check_series(frames, issues, chosen)
-    meta = LogMeta(path=str(path), format=fmt or raw.format, sha256=sha256, start_ns=start_ns, end_ns=end_ns,
-                   duration_s=(end_ns - start_ns) / 1e9, topics=topics, message_count=n)
+    meta = LogMeta(
+        path=str(path),
+        format=fmt or raw.format,
+        sha256=sha256,
+        start_ns=start_ns,
+        end_ns=end_ns,
+        duration_s=(end_ns - start_ns) / 1e9,
+        topics=topics,
+        message_count=n,
+    )
     return MissionLog(meta, frames, issues, config_texts[-1] if config_texts else None, chosen)
 
 
@@ -454,8 +533,14 @@ def _rank(lt: np.ndarray) -> np.ndarray:
     return rank
 
 
-def _loop(raw: RawLog, plan_of: Dict[int, Any], setup: Callable[[int], None], failures: Dict[int, List[Any]],
-          lt_append: Callable[[int], None], cid_append: Callable[[int], None]) -> None:
+def _loop(
+    raw: RawLog,
+    plan_of: dict[int, Any],
+    setup: Callable[[int], None],
+    failures: dict[int, list[Any]],
+    lt_append: Callable[[int], None],
+    cid_append: Callable[[int], None],
+) -> None:
     """The per-message loop: keep every log time, decode and dispatch the mapped topics."""
     i = 0
     for cid, t, data in raw.iterate():
@@ -474,15 +559,16 @@ def _loop(raw: RawLog, plan_of: Dict[int, Any], setup: Callable[[int], None], fa
         i += 1
 
 
-def _fail(failures: Dict[int, List[Any]], cid: int, err: BaseException) -> None:
+def _fail(failures: dict[int, list[Any]], cid: int, err: BaseException) -> None:
     f = failures.setdefault(cid, [0, err])
     f[0] += 1
 
 
-def _topic_stats(conns: Dict[int, Connection], lt: np.ndarray, ca: np.ndarray,
-                 issues: List[LogIssue]) -> Tuple[Tuple[TopicInfo, ...], Dict[str, int]]:
+def _topic_stats(
+    conns: dict[int, Connection], lt: np.ndarray, ca: np.ndarray, issues: list[LogIssue]
+) -> tuple[tuple[TopicInfo, ...], dict[str, int]]:
     """TopicInfo per topic, and gap findings on log time."""
-    by_topic: Dict[str, List[int]] = {}
+    by_topic: dict[str, list[int]] = {}
     for cid, c in conns.items():
         by_topic.setdefault(c.topic, []).append(cid)
     # one sort by (topic, log time) instead of a mask and a sort per topic
@@ -497,10 +583,10 @@ def _topic_stats(conns: Dict[int, Connection], lt: np.ndarray, ca: np.ndarray,
     st, sl = tid[order], lt[order]
     bounds = np.searchsorted(st, np.arange(len(topic_ids) + 1))
     t0 = int(lt.min()) if len(lt) else 0
-    infos: List[TopicInfo] = []
-    counts: Dict[str, int] = {}
+    infos: list[TopicInfo] = []
+    counts: dict[str, int] = {}
     for topic, k in topic_ids.items():
-        ts = sl[bounds[k]:bounds[k + 1]]
+        ts = sl[bounds[k] : bounds[k + 1]]
         n = int(len(ts))
         counts[topic] = n
         rate = 0.0
@@ -514,28 +600,41 @@ def _topic_stats(conns: Dict[int, Connection], lt: np.ndarray, ca: np.ndarray,
                 gaps = dt[dt > limit]
                 if len(gaps):
                     j = int(np.argmax(dt))
-                    issues.append(LogIssue("gap", f"{len(gaps)} gap(s) in log time longer than {limit / 1e9:.3g} s "
-                                           f"(typical period {med / 1e9:.3g} s); longest {dt[j] / 1e9:.3f} s after "
-                                           f"{(int(ts[j]) - t0) / 1e9:.3f} s", topic))
+                    issues.append(
+                        LogIssue(
+                            "gap",
+                            f"{len(gaps)} gap(s) in log time longer than {limit / 1e9:.3g} s "
+                            f"(typical period {med / 1e9:.3g} s); longest {dt[j] / 1e9:.3f} s after "
+                            f"{(int(ts[j]) - t0) / 1e9:.3f} s",
+                            topic,
+                        )
+                    )
         infos.append(TopicInfo(topic, conns[by_topic[topic][0]].msgtype, n, rate))
     return tuple(infos), counts
 
 
-def _check_promised(raw: RawLog, counts: Dict[str, int], issues: List[LogIssue]) -> None:
+def _check_promised(raw: RawLog, counts: dict[str, int], issues: list[LogIssue]) -> None:
     for topic, want in sorted(raw.promised.items()):
         have = counts.get(topic, 0)
         if have < want:
             where = "" if topic in counts else " (the storage has no such topic)"
-            issues.append(LogIssue("fewer-messages", f"read {have} of the {want} messages the index/metadata "
-                                   f"promises{where}: {want - have} stored messages were not read", topic))
+            issues.append(
+                LogIssue(
+                    "fewer-messages",
+                    f"read {have} of the {want} messages the index/metadata "
+                    f"promises{where}: {want - have} stored messages were not read",
+                    topic,
+                )
+            )
         elif have > want:
             issues.append(LogIssue("more-messages", f"read {have} messages, the index/metadata promises {want}", topic))
 
 
-def _refuse_if_unreadable(path: Path, raw: RawLog, decoders: Decoders, counts: Dict[str, int],
-                          lost: Dict[str, str]) -> None:
+def _refuse_if_unreadable(
+    path: Path, raw: RawLog, decoders: Decoders, counts: dict[str, int], lost: dict[str, str]
+) -> None:
     """A log with messages of which nothing at all can be decoded is an error, not an empty result."""
-    reasons: List[Tuple[Connection, str]] = []
+    reasons: list[tuple[Connection, str]] = []
     for c in raw.connections.values():
         if counts.get(c.topic, 0) == 0:
             continue
@@ -555,10 +654,10 @@ def _refuse_if_unreadable(path: Path, raw: RawLog, decoders: Decoders, counts: D
     raise MissingTypeError(path, c.topic, c.msgtype or "?", f"no topic can be decoded{more}")
 
 
-def _check_series(frames: Dict[str, pd.DataFrame], issues: List[LogIssue], chosen: TopicMap) -> None:
+def _check_series(frames: dict[str, pd.DataFrame], issues: list[LogIssue], chosen: TopicMap) -> None:
     """Non-monotonic and duplicate header stamps, per topic."""
     topic_of = {s.signal if s.signal != "ranges" else f"ranges:{s.probe}": s.topic for s in chosen.sources}
-    groups: List[Tuple[str, np.ndarray]] = []
+    groups: list[tuple[str, np.ndarray]] = []
     for name, df in frames.items():
         if df.empty:
             continue
@@ -575,4 +674,6 @@ def _check_series(frames: Dict[str, pd.DataFrame], issues: List[LogIssue], chose
         if back:
             issues.append(LogIssue("non-monotonic", f"{back} header stamp(s) earlier than the one before", topic))
         if dup:
-            issues.append(LogIssue("duplicate", f"{dup} message(s) with the same header stamp as the one before", topic))
+            issues.append(
+                LogIssue("duplicate", f"{dup} message(s) with the same header stamp as the one before", topic)
+            )

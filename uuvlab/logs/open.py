@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
-from typing import Iterator, Optional, Sequence, Union
 
 from . import cache as _cache
 from .detect import MCAP, ROS1, ROS2_DIR, SQLITE, ZIP, ZSTD, detect
@@ -51,7 +51,7 @@ def sha256_of(path: PathLike, *, remember: bool = False) -> str:
     return h.hexdigest()
 
 
-def known_sha256(path: PathLike) -> Optional[str]:
+def known_sha256(path: PathLike) -> str | None:
     """The sha256 of ``path`` if every file of it has a remembered, still valid digest; else None."""
     p = Path(path)
     if p.is_dir():
@@ -95,8 +95,13 @@ def open_raw(path: PathLike) -> Iterator[RawLog]:
         raw.close()
 
 
-def open_log(path: PathLike, topic_map: Union[TopicMap, PathLike, None] = None, *, cache: bool = True,
-             msg_dirs: Sequence[PathLike] = ()) -> MissionLog:
+def open_log(
+    path: PathLike,
+    topic_map: TopicMap | PathLike | None = None,
+    *,
+    cache: bool = True,
+    msg_dirs: Sequence[PathLike] = (),
+) -> MissionLog:
     """Read any ROS 1 / ROS 2 / MCAP log (or a zip of one) into a MissionLog.
 
     ``topic_map``: a TopicMap, a TOML file, or None (the vehicle contract,

@@ -11,9 +11,9 @@ import shutil
 import stat
 import tempfile
 import zipfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path, PurePosixPath
-from typing import Iterator
 
 from .errors import LogCorruptError, PathLike, UnsafeArchiveError
 
@@ -42,13 +42,16 @@ def _check(zf: zipfile.ZipFile, src: Path, max_files: int, max_bytes: int) -> No
             raise UnsafeArchiveError(src, f"zip entry {name!r} is not a regular file or folder")
         total += info.file_size
         if info.compress_size and info.file_size > MAX_RATIO * max(info.compress_size, 1024):
-            raise UnsafeArchiveError(src, f"zip entry {name!r} expands {info.file_size / info.compress_size:.0f}x: refused")
+            raise UnsafeArchiveError(
+                src, f"zip entry {name!r} expands {info.file_size / info.compress_size:.0f}x: refused"
+            )
     if total > max_bytes:
         raise UnsafeArchiveError(src, f"zip expands to {total} bytes, more than the limit of {max_bytes}")
 
 
-def extract_zip(src: PathLike, target: PathLike, *, max_files: int = MAX_FILES,
-                max_bytes: int = MAX_TOTAL_BYTES) -> Path:
+def extract_zip(
+    src: PathLike, target: PathLike, *, max_files: int = MAX_FILES, max_bytes: int = MAX_TOTAL_BYTES
+) -> Path:
     """Extract ``src`` into the folder ``target`` (created) after checking every entry."""
     s, t = Path(src), Path(target)
     try:

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import json
 import tomllib
-from dataclasses import dataclass, field, replace
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Dict, Iterable, List, Mapping, Optional, Tuple
 
 from uuvlab.onboard import PROBES
 
@@ -24,13 +24,24 @@ from . import contract
 from .errors import PathLike, TopicMapError
 
 #: value converters for heading-like signals
-CONVERTERS = ("none", "rad_to_deg", "enu_yaw_deg_to_heading", "enu_yaw_rad_to_heading",
-              "enu_quat_to_heading", "ned_quat_to_heading", "magnetic_field_to_heading")
+CONVERTERS = (
+    "none",
+    "rad_to_deg",
+    "enu_yaw_deg_to_heading",
+    "enu_yaw_rad_to_heading",
+    "enu_quat_to_heading",
+    "ned_quat_to_heading",
+    "magnetic_field_to_heading",
+)
 STAMPS = ("header", "log_time")
 #: signals whose messages are uuv_msgs (fixed fields), and their types
-FIXED = {"plan": "uuv_msgs/msg/HeadingPlan", "control": "uuv_msgs/msg/YawControl",
-         "thrusters": "uuv_msgs/msg/ThrusterCommand", "ground_truth": "uuv_msgs/msg/GroundTruth",
-         "config": "std_msgs/msg/String"}
+FIXED = {
+    "plan": "uuv_msgs/msg/HeadingPlan",
+    "control": "uuv_msgs/msg/YawControl",
+    "thrusters": "uuv_msgs/msg/ThrusterCommand",
+    "ground_truth": "uuv_msgs/msg/GroundTruth",
+    "config": "std_msgs/msg/String",
+}
 VALUE_SIGNALS = ("heading", "target")
 SIGNALS = ("ranges",) + VALUE_SIGNALS + tuple(FIXED)
 
@@ -51,11 +62,11 @@ class SignalSource:
     convert: str = "none"
     stamp: str = "header"
     probe: str = ""
-    probes: Tuple[str, ...] = ()
+    probes: tuple[str, ...] = ()
     min_field: str = ""
     max_field: str = ""
-    min_range_m: Optional[float] = None
-    max_range_m: Optional[float] = None
+    min_range_m: float | None = None
+    max_range_m: float | None = None
 
     def check(self, where: Path) -> None:
         """Raise TopicMapError when this entry is impossible."""
@@ -70,7 +81,7 @@ class SignalSource:
             raise TopicMapError(where, f"{name}: stamp {self.stamp!r} is not one of {', '.join(STAMPS)}")
         if self.signal == "ranges":
             if bool(self.probe) == bool(self.probes):
-                raise TopicMapError(where, f"{name}: give either probe = \"...\" or probes = [...]")
+                raise TopicMapError(where, f'{name}: give either probe = "..." or probes = [...]')
             for p in (self.probe,) if self.probe else self.probes:
                 if p and p not in PROBES:
                     raise TopicMapError(where, f"{name}: probe {p!r} is not one of {', '.join(PROBES)}")
@@ -82,15 +93,15 @@ class SignalSource:
 class TopicMap:
     """The signal sources of a log, plus what was guessed and what is missing."""
 
-    sources: Tuple[SignalSource, ...]
-    guessed: Tuple[str, ...] = ()
-    missing: Tuple[str, ...] = ()
+    sources: tuple[SignalSource, ...]
+    guessed: tuple[str, ...] = ()
+    missing: tuple[str, ...] = ()
 
-    def for_signal(self, signal: str) -> Tuple[SignalSource, ...]:
+    def for_signal(self, signal: str) -> tuple[SignalSource, ...]:
         """The sources of one signal."""
         return tuple(s for s in self.sources if s.signal == signal)
 
-    def topics(self) -> Tuple[str, ...]:
+    def topics(self) -> tuple[str, ...]:
         """Every topic the map reads."""
         return tuple(dict.fromkeys(s.topic for s in self.sources))
 
@@ -100,7 +111,7 @@ class TopicMap:
 
     def to_toml(self) -> str:
         """The map as TOML (what ``load_map`` reads back); guesses and gaps as comments."""
-        lines: List[str] = ["# uuvlab topic map"]
+        lines: list[str] = ["# uuvlab topic map"]
         lines += [f"# guessed: {g}" for g in self.guessed]
         lines += [f"# missing: {m}" for m in self.missing]
         for s in self.sources:
@@ -112,12 +123,20 @@ class TopicMap:
         return "\n".join(lines) + "\n"
 
 
-def _entry(s: SignalSource) -> Dict[str, object]:
+def _entry(s: SignalSource) -> dict[str, object]:
     """The non-default fields of a source, in a fixed order."""
-    out: Dict[str, object] = {"signal": s.signal, "topic": s.topic}
-    for name, default in (("field", ""), ("convert", "none"), ("stamp", "header"), ("probe", ""),
-                          ("probes", ()), ("min_field", ""), ("max_field", ""),
-                          ("min_range_m", None), ("max_range_m", None)):
+    out: dict[str, object] = {"signal": s.signal, "topic": s.topic}
+    for name, default in (
+        ("field", ""),
+        ("convert", "none"),
+        ("stamp", "header"),
+        ("probe", ""),
+        ("probes", ()),
+        ("min_field", ""),
+        ("max_field", ""),
+        ("min_range_m", None),
+        ("max_range_m", None),
+    ):
         v = getattr(s, name)
         if v != default:
             out[name] = list(v) if isinstance(v, tuple) else v
@@ -142,7 +161,7 @@ def parse_map(text: str, where: PathLike = "<topic map>") -> TopicMap:
     except tomllib.TOMLDecodeError as err:
         raise TopicMapError(wpath, f"not valid TOML: {err}") from err
     known = {f for f in SignalSource.__dataclass_fields__ if f != "signal"}
-    sources: List[SignalSource] = []
+    sources: list[SignalSource] = []
     for signal, body in doc.items():
         if signal not in SIGNALS:
             raise TopicMapError(wpath, f"unknown signal table [{signal}] (known: {', '.join(SIGNALS)})")
@@ -151,7 +170,7 @@ def parse_map(text: str, where: PathLike = "<topic map>") -> TopicMap:
             raise TopicMapError(wpath, f"[{signal}] must be a single table")
         for e in entries:
             if not isinstance(e, dict) or "topic" not in e:
-                raise TopicMapError(wpath, f"[{signal}] needs topic = \"/...\"")
+                raise TopicMapError(wpath, f'[{signal}] needs topic = "/..."')
             bad = set(e) - known
             if bad:
                 raise TopicMapError(wpath, f"[{signal}] unknown key(s): {', '.join(sorted(bad))}")
@@ -182,9 +201,11 @@ def load_map(path: PathLike) -> TopicMap:
 
 def default_map() -> TopicMap:
     """The vehicle contract of DESIGN 4."""
-    src: List[SignalSource] = [
-        SignalSource("ranges", contract.SONAR_TOPICS[p], field="range", probe=p,
-                     min_field="min_range", max_field="max_range") for p in PROBES
+    src: list[SignalSource] = [
+        SignalSource(
+            "ranges", contract.SONAR_TOPICS[p], field="range", probe=p, min_field="min_range", max_field="max_range"
+        )
+        for p in PROBES
     ]
     src.append(SignalSource("heading", contract.COMPASS_TOPIC, field="heading_deg"))
     src.append(SignalSource("target", contract.TARGET_TOPIC, field="heading_deg"))
@@ -207,7 +228,7 @@ _PROBE_WORDS = {
 _SHORT = {"bow_right": ("fr", "br"), "stern_right": ("rr", "sr"), "bow_left": ("fl", "bl"), "stern_left": ("rl", "sl")}
 
 
-def _words(topic: str) -> List[str]:
+def _words(topic: str) -> list[str]:
     out, cur = [], ""
     for ch in topic.lower():
         if ch.isalnum():
@@ -219,7 +240,7 @@ def _words(topic: str) -> List[str]:
     return out + ([cur] if cur else [])
 
 
-def _probe_of(topic: str) -> Optional[str]:
+def _probe_of(topic: str) -> str | None:
     words = _words(topic)
     joined = "_".join(words)
     for probe, (fore_aft, side) in _PROBE_WORDS.items():
@@ -235,7 +256,7 @@ def _strip(msgtype: str) -> str:
     return msgtype.replace("/msg/", "/")
 
 
-def guess_map(topics: Mapping[str, str], base: Optional[TopicMap] = None) -> TopicMap:
+def guess_map(topics: Mapping[str, str], base: TopicMap | None = None) -> TopicMap:
     """The map to use for a log with ``topics`` (name -> type, ROS 2 style or ROS 1).
 
     Starts from ``base`` (default: the contract); every signal whose topic is
@@ -244,10 +265,10 @@ def guess_map(topics: Mapping[str, str], base: Optional[TopicMap] = None) -> Top
     """
     base = base or default_map()
     types = {t: _strip(m) for t, m in topics.items()}
-    kept: List[SignalSource] = []
-    guessed: List[str] = []
-    missing: List[str] = []
-    need: Dict[str, List[SignalSource]] = {}
+    kept: list[SignalSource] = []
+    guessed: list[str] = []
+    missing: list[str] = []
+    need: dict[str, list[SignalSource]] = {}
     for s in base.sources:
         if s.topic in types and _type_fits(s, types[s.topic]):
             kept.append(s)
@@ -257,7 +278,7 @@ def guess_map(topics: Mapping[str, str], base: Optional[TopicMap] = None) -> Top
             need.setdefault(s.signal, []).append(s)
     used = {s.topic for s in kept}
 
-    def free(pred) -> List[str]:
+    def free(pred) -> list[str]:
         return sorted(t for t, m in types.items() if t not in used and pred(t, m))
 
     if "ranges" in need:
@@ -267,8 +288,11 @@ def guess_map(topics: Mapping[str, str], base: Optional[TopicMap] = None) -> Top
                 continue
             cands = [t for t in free(lambda t, m: m == "sensor_msgs/Range") if _probe_of(t) == s.probe]
             if len(cands) == 1:
-                kept.append(SignalSource("ranges", cands[0], field="range", probe=s.probe,
-                                         min_field="min_range", max_field="max_range"))
+                kept.append(
+                    SignalSource(
+                        "ranges", cands[0], field="range", probe=s.probe, min_field="min_range", max_field="max_range"
+                    )
+                )
                 used.add(cands[0])
                 guessed.append(f"ranges {s.probe}: {cands[0]} (sensor_msgs/Range, name matches)")
             else:
@@ -286,7 +310,8 @@ def guess_map(topics: Mapping[str, str], base: Optional[TopicMap] = None) -> Top
     for signal, typ in FIXED.items():
         if signal not in need:
             continue
-        cands = free(lambda t, m, _typ=_strip(typ): m == _typ)
+        wanted = _strip(typ)
+        cands = free(lambda t, m, _typ=wanted: m == _typ)
         if signal == "config":
             cands = [t for t in cands if "config" in t.lower()]
         if len(cands) == 1:
@@ -306,7 +331,7 @@ def _type_fits(s: SignalSource, msgtype: str) -> bool:
     return True  # value signals: the field path is checked when decoding
 
 
-def _guess_value(signal: str, free) -> Optional[Tuple[SignalSource, str]]:
+def _guess_value(signal: str, free) -> tuple[SignalSource, str] | None:
     """A heading or target source from types and names."""
     is_target = signal == "target"
 
@@ -325,20 +350,28 @@ def _guess_value(signal: str, free) -> Optional[Tuple[SignalSource, str]]:
         if len(c) == 1:
             rad = "rad" in c[0].lower()
             conv = "rad_to_deg" if rad else "none"
-            return (SignalSource(signal, c[0], field="data", convert=conv, stamp="log_time"),
-                    f"{typ} in {'radians' if rad else 'degrees'}, stamped with log time")
+            return (
+                SignalSource(signal, c[0], field="data", convert=conv, stamp="log_time"),
+                f"{typ} in {'radians' if rad else 'degrees'}, stamped with log time",
+            )
     if not is_target:
-        for typ, fld, stamp in (("sensor_msgs/Imu", "orientation", "header"),
-                                ("nav_msgs/Odometry", "pose.pose.orientation", "header"),
-                                ("geometry_msgs/PoseStamped", "pose.orientation", "header")):
+        for typ, fld, stamp in (
+            ("sensor_msgs/Imu", "orientation", "header"),
+            ("nav_msgs/Odometry", "pose.pose.orientation", "header"),
+            ("geometry_msgs/PoseStamped", "pose.orientation", "header"),
+        ):
             c = free(lambda t, m, _typ=typ: m == _typ)
             if len(c) == 1:
-                return (SignalSource(signal, c[0], field=fld, convert="enu_quat_to_heading", stamp=stamp),
-                        f"{typ} orientation, ENU quaternion -> compass heading")
+                return (
+                    SignalSource(signal, c[0], field=fld, convert="enu_quat_to_heading", stamp=stamp),
+                    f"{typ} orientation, ENU quaternion -> compass heading",
+                )
         c = free(lambda t, m: m == "sensor_msgs/MagneticField")
         if len(c) == 1:
-            return (SignalSource(signal, c[0], field="magnetic_field", convert="magnetic_field_to_heading"),
-                    "sensor_msgs/MagneticField in a level body frame (x forward, y left), no declination")
+            return (
+                SignalSource(signal, c[0], field="magnetic_field", convert="magnetic_field_to_heading"),
+                "sensor_msgs/MagneticField in a level body frame (x forward, y left), no declination",
+            )
     return None
 
 
@@ -349,7 +382,7 @@ def with_overrides(base: TopicMap, extra: Iterable[SignalSource]) -> TopicMap:
     return replace(base, sources=tuple(s for s in base.sources if s.signal not in names) + extra)
 
 
-def as_map(topic_map: object) -> Optional[TopicMap]:
+def as_map(topic_map: object) -> TopicMap | None:
     """Accept a TopicMap, a TOML file path, or None."""
     if topic_map is None or isinstance(topic_map, TopicMap):
         return topic_map
@@ -358,5 +391,14 @@ def as_map(topic_map: object) -> Optional[TopicMap]:
     raise TypeError(f"topic_map must be a TopicMap, a TOML path or None, not {type(topic_map).__name__}")
 
 
-__all__ = ["SignalSource", "TopicMap", "parse_map", "load_map", "default_map", "guess_map", "as_map",
-           "CONVERTERS", "SIGNALS"]
+__all__ = [
+    "SignalSource",
+    "TopicMap",
+    "parse_map",
+    "load_map",
+    "default_map",
+    "guess_map",
+    "as_map",
+    "CONVERTERS",
+    "SIGNALS",
+]

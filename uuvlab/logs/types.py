@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
-from typing import Dict, Literal
+from typing import Literal
 
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
@@ -26,14 +26,14 @@ _STORES = {"ros1": Stores.ROS1_NOETIC, "ros2": Stores.ROS2_HUMBLE}
 
 
 @lru_cache(maxsize=1)
-def uuv_msg_texts() -> Dict[str, str]:
+def uuv_msg_texts() -> dict[str, str]:
     """The uuv_msgs definitions by ROS 2 style name (``uuv_msgs/msg/Heading``)."""
     return {f"{UUV_PACKAGE}/msg/{p.stem}": p.read_text(encoding="utf-8") for p in sorted(MSG_DIR.glob("*.msg"))}
 
 
-def uuv_types() -> Dict[str, object]:
+def uuv_types() -> dict[str, object]:
     """The uuv_msgs definitions parsed for ``Typestore.register``."""
-    out: Dict[str, object] = {}
+    out: dict[str, object] = {}
     for name, text in uuv_msg_texts().items():
         out.update(get_types_from_msg(text, name))
     return out

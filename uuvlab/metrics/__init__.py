@@ -14,14 +14,25 @@ from __future__ import annotations
 from uuvlab.lazy import lazy_exports
 
 _EXPORTS = {
-    "DeviationSeries": "deviation", "Gap": "deviation", "heading_deviation": "deviation",
-    "MetricsError": "errors", "SettingsError": "errors", "StoreError": "errors",
-    "FIGURES": "score", "FIGURE_NAMES": "score", "RunScore": "score", "ScoreSettings": "score",
-    "Thresholds": "score", "score_run": "score",
+    "DeviationSeries": "deviation",
+    "Gap": "deviation",
+    "heading_deviation": "deviation",
+    "MetricsError": "errors",
+    "SettingsError": "errors",
+    "StoreError": "errors",
+    "FIGURES": "score",
+    "FIGURE_NAMES": "score",
+    "RunScore": "score",
+    "ScoreSettings": "score",
+    "Thresholds": "score",
+    "score_run": "score",
     "Window": "windows",
     "ResultStore": "store",
-    "compare_campaigns": "compare", "Comparison": "compare",
-    "plan_campaign": "campaign", "run_campaign": "campaign", "RunTask": "campaign",
+    "compare_campaigns": "compare",
+    "Comparison": "compare",
+    "plan_campaign": "campaign",
+    "run_campaign": "campaign",
+    "RunTask": "campaign",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -34,10 +34,11 @@ import json
 import os
 import time
 import tomllib
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Callable, Dict, FrozenSet, Iterator, List, Optional, Sequence, Tuple
+from typing import Any
 
 from uuvlab.onboard import __version__ as CODE_VERSION
 
@@ -61,11 +62,11 @@ class RunTask:
     campaign: str
     run_key: str
     settings: ScoreSettings
-    case: Optional[str] = None
-    target_deg: Optional[float] = None
-    expected: Optional[str] = None
+    case: str | None = None
+    target_deg: float | None = None
+    expected: str | None = None
     cache: bool = True
-    known_sha256: FrozenSet[str] = field(default_factory=frozenset)
+    known_sha256: frozenset[str] = field(default_factory=frozenset)
 
     @property
     def config_hash(self) -> str:
@@ -78,10 +79,10 @@ class CampaignToml:
     """A parsed campaign.toml."""
 
     folder: Path
-    name: Optional[str]
-    window: Optional[Window]
-    thresholds: Optional[Thresholds]
-    runs: Dict[str, Dict[str, Any]]
+    name: str | None
+    window: Window | None
+    thresholds: Thresholds | None
+    runs: dict[str, dict[str, Any]]
 
 
 def read_campaign_toml(path: Path) -> CampaignToml:
@@ -133,13 +134,13 @@ def _walk(folder: Path) -> Iterator[Path]:
             yield entry
 
 
-def find_runs(paths: Sequence[str]) -> List[Tuple[Path, Path]]:
+def find_runs(paths: Sequence[str]) -> list[tuple[Path, Path]]:
     """``(root, log path)`` for every log named by PATHs (files, folders or globs).
 
     ``root`` is the folder the run's key is taken relative to. A PATH that
     matches nothing, or a folder without logs, is an error.
     """
-    found: List[Tuple[Path, Path]] = []
+    found: list[tuple[Path, Path]] = []
     seen = set()
     for text in paths:
         matches = sorted(glob.glob(text, recursive=True)) if glob.has_magic(text) else [text]
@@ -165,7 +166,7 @@ def find_runs(paths: Sequence[str]) -> List[Tuple[Path, Path]]:
     return found
 
 
-def _toml_for(log: Path, root: Path, cache: Dict[Path, Optional[CampaignToml]]) -> Optional[CampaignToml]:
+def _toml_for(log: Path, root: Path, cache: dict[Path, CampaignToml | None]) -> CampaignToml | None:
     """The nearest campaign.toml from the log's folder up to ``root``."""
     folder = log.parent
     root_r = root.resolve()
@@ -180,13 +181,19 @@ def _toml_for(log: Path, root: Path, cache: Dict[Path, Optional[CampaignToml]]) 
         folder = folder.parent
 
 
-def plan_campaign(paths: Sequence[str], campaign: Optional[str] = None, *, base: Optional[ScoreSettings] = None,
-                  window: Optional[Window] = None, thresholds: Optional[Thresholds] = None,
-                  cache: bool = True) -> List[RunTask]:
+def plan_campaign(
+    paths: Sequence[str],
+    campaign: str | None = None,
+    *,
+    base: ScoreSettings | None = None,
+    window: Window | None = None,
+    thresholds: Thresholds | None = None,
+    cache: bool = True,
+) -> list[RunTask]:
     """The tasks of a campaign. ``window`` / ``thresholds`` given here override
     the campaign.toml ones, which override ``base``'s."""
     base = base or ScoreSettings()
-    tomls: Dict[Path, Optional[CampaignToml]] = {}
+    tomls: dict[Path, CampaignToml | None] = {}
     runs = find_runs(paths)
     name = campaign
     if name is None:
@@ -201,14 +208,23 @@ def plan_campaign(paths: Sequence[str], campaign: Optional[str] = None, *, base:
         toml = _toml_for(log, root, tomls)
         w = window or (toml.window if toml else None) or base.window
         t = thresholds or (toml.thresholds if toml else None) or base.thresholds
-        meta: Dict[str, Any] = {}
+        meta: dict[str, Any] = {}
         if toml is not None:
             rel = log.resolve().relative_to(toml.folder.resolve()).as_posix() if _inside(log, toml.folder) else None
             meta = toml.runs.get(rel, {}) if rel else {}
         key = log.resolve().relative_to(root.resolve()).as_posix() if log != root else log.name
-        tasks.append(RunTask(path=str(log), campaign=name, run_key=key,
-                             settings=replace(base, window=w, thresholds=t), case=meta.get("case"),
-                             target_deg=meta.get("target_deg"), expected=meta.get("expected"), cache=cache))
+        tasks.append(
+            RunTask(
+                path=str(log),
+                campaign=name,
+                run_key=key,
+                settings=replace(base, window=w, thresholds=t),
+                case=meta.get("case"),
+                target_deg=meta.get("target_deg"),
+                expected=meta.get("expected"),
+                cache=cache,
+            )
+        )
     return tasks
 
 
@@ -220,13 +236,20 @@ def _inside(path: Path, folder: Path) -> bool:
         return False
 
 
-def _base_row(task: RunTask) -> Dict[str, Any]:
-    return {"campaign": task.campaign, "config_hash": task.config_hash, "code_version": CODE_VERSION,
-            "run_key": task.run_key, "path": task.path, "case_name": task.case, "target_deg": task.target_deg,
-            "expected": task.expected}
+def _base_row(task: RunTask) -> dict[str, Any]:
+    return {
+        "campaign": task.campaign,
+        "config_hash": task.config_hash,
+        "code_version": CODE_VERSION,
+        "run_key": task.run_key,
+        "path": task.path,
+        "case_name": task.case,
+        "target_deg": task.target_deg,
+        "expected": task.expected,
+    }
 
 
-def score_task(task: RunTask) -> Dict[str, Any]:
+def score_task(task: RunTask) -> dict[str, Any]:
     """Score one run (runs in a Dask worker): a result dict, never an exception.
 
     ``status`` is ``ok``, ``error`` (with ``error``) or ``skipped`` (already in
@@ -248,7 +271,7 @@ def score_task(task: RunTask) -> Dict[str, Any]:
         return {"status": "error", "row": row, "issues": []}
     if row["sha256"] in task.known_sha256:
         return {"status": "skipped", "row": row, "issues": []}
-    issues: List[Dict[str, Any]] = []
+    issues: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     try:
         log = open_log(task.path, cache=task.cache)
@@ -257,8 +280,14 @@ def score_task(task: RunTask) -> Dict[str, Any]:
         meta = getattr(log, "meta", None)
         row["log_format"] = getattr(meta, "format", None)
         row["software_version"] = getattr(log, "software_version", None)
-        issues = [{"code": getattr(i, "code", None), "message": getattr(i, "message", str(i)),
-                   "topic": getattr(i, "topic", None)} for i in (getattr(log, "issues", None) or ())]
+        issues = [
+            {
+                "code": getattr(i, "code", None),
+                "message": getattr(i, "message", str(i)),
+                "topic": getattr(i, "topic", None),
+            }
+            for i in (getattr(log, "issues", None) or ())
+        ]
         row["controller_config_hash"] = _controller_hash(log)
         score = score_run(log, settings=task.settings)
         row["score_s"] = time.perf_counter() - t1
@@ -271,12 +300,16 @@ def score_task(task: RunTask) -> Dict[str, Any]:
         return {"status": "error", "row": row, "issues": issues}
     d = score.to_dict()
     row.update({k: d[k] for k in FIGURE_NAMES})
-    row.update(status="ok", error=None, failures=list(score.failures),
-               score_json=json.dumps(d, sort_keys=True, allow_nan=False))
+    row.update(
+        status="ok",
+        error=None,
+        failures=list(score.failures),
+        score_json=json.dumps(d, sort_keys=True, allow_nan=False),
+    )
     return {"status": "ok", "row": row, "issues": issues}
 
 
-def _controller_hash(log: Any) -> Optional[str]:
+def _controller_hash(log: Any) -> str | None:
     try:
         cfg = log.controller_config()
     except Exception:  # noqa: BLE001 - an unreadable config is one of the log's issues, not a scoring failure
@@ -294,12 +327,19 @@ class CampaignResult:
     scored: int = 0
     skipped: int = 0
     failed: int = 0
-    results: List[Dict[str, Any]] = field(default_factory=list)
+    results: list[dict[str, Any]] = field(default_factory=list)
 
 
-def run_campaign(tasks: Sequence[RunTask], store: Any, *, workers: Optional[int] = None,
-                 scheduler: Optional[str] = None, progress: bool = True, rescore: bool = False,
-                 on_result: Optional[Callable[[Dict[str, Any]], None]] = None) -> CampaignResult:
+def run_campaign(
+    tasks: Sequence[RunTask],
+    store: Any,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    rescore: bool = False,
+    on_result: Callable[[dict[str, Any]], None] | None = None,
+) -> CampaignResult:
     """Score ``tasks`` and write each result to ``store`` (a ``ResultStore``) as it arrives.
 
     ``scheduler`` (``tcp://host:port``) uses an existing Dask cluster;
@@ -310,7 +350,7 @@ def run_campaign(tasks: Sequence[RunTask], store: Any, *, workers: Optional[int]
     usual ``if __name__ == "__main__":`` guard.
     """
     keyed = []
-    known_cache: Dict[Tuple[str, str], FrozenSet[str]] = {}
+    known_cache: dict[tuple[str, str], frozenset[str]] = {}
     for task in tasks:
         k = (task.campaign, task.config_hash)
         if k not in known_cache:
@@ -318,11 +358,11 @@ def run_campaign(tasks: Sequence[RunTask], store: Any, *, workers: Optional[int]
         keyed.append(replace(task, known_sha256=known_cache[k]))
     result = CampaignResult()
 
-    def take(res: Dict[str, Any]) -> None:
+    def take(res: dict[str, Any]) -> None:
         if res["status"] == "skipped":
             result.skipped += 1
         else:
-            res["row"]["scored_at"] = datetime.now(timezone.utc).replace(tzinfo=None)
+            res["row"]["scored_at"] = datetime.now(UTC).replace(tzinfo=None)
             store.write_run(res["row"], res["issues"])
             if res["status"] == "ok":
                 result.scored += 1
@@ -348,8 +388,13 @@ def run_campaign(tasks: Sequence[RunTask], store: Any, *, workers: Optional[int]
     return result
 
 
-def _run_dask(tasks: Sequence[RunTask], workers: Optional[int], scheduler: Optional[str],
-              take: Callable[[Dict[str, Any]], None], bar: Any) -> None:
+def _run_dask(
+    tasks: Sequence[RunTask],
+    workers: int | None,
+    scheduler: str | None,
+    take: Callable[[dict[str, Any]], None],
+    bar: Any,
+) -> None:
     import logging
 
     from distributed import Client, LocalCluster, as_completed
@@ -362,8 +407,14 @@ def _run_dask(tasks: Sequence[RunTask], workers: Optional[int], scheduler: Optio
             client = Client(scheduler, timeout="10s")
         else:
             n = workers or os.cpu_count() or 1
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
             client = Client(cluster)
     except (OSError, TimeoutError) as err:
         if cluster is not None:
@@ -378,7 +429,9 @@ def _run_dask(tasks: Sequence[RunTask], workers: Optional[int], scheduler: Optio
                 res = fut.result()
             except Exception as err:  # noqa: BLE001 - a worker that died (killed, out of memory): record, go on
                 row = _base_row(task)
-                row.update(sha256="unscored:" + task.path, status="error", error=f"worker failed: {type(err).__name__}: {err}")
+                row.update(
+                    sha256="unscored:" + task.path, status="error", error=f"worker failed: {type(err).__name__}: {err}"
+                )
                 res = {"status": "error", "row": row, "issues": []}
             take(res)
             bar.update(1)

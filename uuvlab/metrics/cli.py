@@ -10,7 +10,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any, Dict, Iterable, List, Optional, TextIO
+from collections.abc import Iterable
+from typing import Any, TextIO
 
 from uuvlab.errors import UsageError
 
@@ -48,12 +49,19 @@ def print_table6(runs: Any, out: TextIO) -> None:
             verdict = f"ERROR: {r.error}"
         else:
             verdict = "PASS" if bool(r.passed) else "FAIL"
-            if isinstance(r.expected, str) and r.expected in ("pass", "fail") and (r.expected == "pass") != bool(r.passed):
+            if (
+                isinstance(r.expected, str)
+                and r.expected in ("pass", "fail")
+                and (r.expected == "pass") != bool(r.passed)
+            ):
                 verdict += f" (expected {r.expected})"
         case = r.case_name if isinstance(r.case_name, str) else ""
-        print(f"{str(r.run_key)[:w]:<{w}} {case[:8]:<8} {_fmt(r.max_abs_deviation_deg):>10} "
-              f"{_fmt(r.mean_deviation_deg):>10} {_fmt(r.std_deviation_deg):>10} {_fmt(r.settling_time_s, 1):>9}  "
-              f"{verdict}", file=out)
+        print(
+            f"{str(r.run_key)[:w]:<{w}} {case[:8]:<8} {_fmt(r.max_abs_deviation_deg):>10} "
+            f"{_fmt(r.mean_deviation_deg):>10} {_fmt(r.std_deviation_deg):>10} {_fmt(r.settling_time_s, 1):>9}  "
+            f"{verdict}",
+            file=out,
+        )
 
 
 def _cmd_score(args: argparse.Namespace) -> int:
@@ -72,11 +80,12 @@ def _cmd_score(args: argparse.Namespace) -> int:
         raise UsageError("--set changes the replayed controller: use it with --replay")
     window = Window.parse(args.window) if args.window else None
     thresholds = Thresholds(max_std_deviation_deg=args.max_std) if args.max_std is not None else None
-    tasks = plan_campaign(args.paths, args.campaign, base=base, window=window, thresholds=thresholds,
-                          cache=not args.no_cache)
+    tasks = plan_campaign(
+        args.paths, args.campaign, base=base, window=window, thresholds=thresholds, cache=not args.no_cache
+    )
     out = sys.stdout
 
-    def line(res: Dict[str, Any]) -> None:
+    def line(res: dict[str, Any]) -> None:
         row = res["row"]
         if res["status"] == "skipped":
             print(f"skipped {row['path']} (already scored)", file=out, flush=True)
@@ -84,21 +93,35 @@ def _cmd_score(args: argparse.Namespace) -> int:
             print(f"error   {row['path']}: {row.get('error')}", file=out, flush=True)
         else:
             verdict = "PASS" if row.get("passed") else "FAIL"
-            print(f"scored  {row['path']}: std {_fmt(row.get('std_deviation_deg'))} deg {verdict}", file=out, flush=True)
+            print(
+                f"scored  {row['path']}: std {_fmt(row.get('std_deviation_deg'))} deg {verdict}", file=out, flush=True
+            )
 
     with ResultStore(args.db) as store:
-        result = run_campaign(tasks, store, workers=args.workers, scheduler=args.scheduler,
-                              progress=not args.quiet, rescore=args.rescore, on_result=line)
+        result = run_campaign(
+            tasks,
+            store,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=not args.quiet,
+            rescore=args.rescore,
+            on_result=line,
+        )
         wanted = {(r["row"]["sha256"], r["row"]["config_hash"]) for r in result.results}
         campaign = tasks[0].campaign
         runs = store.runs(campaign)
     runs = runs[[(s, c) in wanted for s, c in zip(runs["sha256"], runs["config_hash"])]]
     runs = runs[runs["code_version"] == CODE_VERSION].sort_values("run_key", kind="stable").reset_index(drop=True)
     print("", file=out)
-    print(f"campaign {campaign!r} ({tasks[0].settings.window.describe()}; uuvlab {CODE_VERSION}; db {args.db})", file=out)
+    print(
+        f"campaign {campaign!r} ({tasks[0].settings.window.describe()}; uuvlab {CODE_VERSION}; db {args.db})", file=out
+    )
     print_table6(runs, out)
-    print(f"{len(tasks)} runs: {result.scored} scored, {result.skipped} already in the database, "
-          f"{result.failed} could not be scored", file=out)
+    print(
+        f"{len(tasks)} runs: {result.scored} scored, {result.skipped} already in the database, "
+        f"{result.failed} could not be scored",
+        file=out,
+    )
     if args.csv:
         write_csv(runs, args.csv, overwrite=args.force)
         print(f"wrote {args.csv}", file=out)
@@ -124,12 +147,17 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     for r in cmp.table.itertuples():
         pa = "-" if r.passed_a is None else ("yes" if r.passed_a else "no")
         pb = "-" if r.passed_b is None else ("yes" if r.passed_b else "no")
-        print(f"{str(r.run_key)[:34]:<34} {_fmt(r.a):>10} {_fmt(r.b):>10} {_fmt(r.delta):>10}  {r.change:<11} {pa}/{pb}",
-              file=out)
+        print(
+            f"{str(r.run_key)[:34]:<34} {_fmt(r.a):>10} {_fmt(r.b):>10} {_fmt(r.delta):>10}  {r.change:<11} {pa}/{pb}",
+            file=out,
+        )
     s = cmp.summary
-    print(f"matched {s['matched']} of {s['runs_a']} (A) / {s['runs_b']} (B) runs: {s['better']} better, "
-          f"{s['worse']} worse, {s['same']} same; mean {_fmt(s['mean_a'])} -> {_fmt(s['mean_b'])}; "
-          f"passed {s['passed_a']} -> {s['passed_b']}", file=out)
+    print(
+        f"matched {s['matched']} of {s['runs_a']} (A) / {s['runs_b']} (B) runs: {s['better']} better, "
+        f"{s['worse']} worse, {s['same']} same; mean {_fmt(s['mean_a'])} -> {_fmt(s['mean_b'])}; "
+        f"passed {s['passed_a']} -> {s['passed_b']}",
+        file=out,
+    )
     if args.csv:
         write_atomic(args.csv, cmp.table.to_csv(index=False), overwrite=args.force)
         print(f"wrote {args.csv}", file=out)
@@ -138,13 +166,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def add_score(sub: argparse._SubParsersAction) -> None:
     """Register ``uuvlab score``."""
-    p = sub.add_parser("score", help="score runs or whole campaigns (Table 6 and more) into a DuckDB database",
-                       description="Score logs (files, folders, globs) in parallel with Dask and store the results.")
+    p = sub.add_parser(
+        "score",
+        help="score runs or whole campaigns (Table 6 and more) into a DuckDB database",
+        description="Score logs (files, folders, globs) in parallel with Dask and store the results.",
+    )
     p.add_argument("paths", nargs="+", metavar="PATH", help="log files, folders (searched) or globs")
     p.add_argument("--campaign", help="campaign name (default: campaign.toml's name, else the folder's name)")
     p.add_argument("--replay", action="store_true", help="also re-run each log through the onboard code")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="with --replay: a controller config override, e.g. pid.kp=0.6 (repeatable)")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="with --replay: a controller config override, e.g. pid.kp=0.6 (repeatable)",
+    )
     p.add_argument("--window", help="evaluation window: arrival[:BAND] (default), whole, from:T, interval:T0:T1")
     p.add_argument("--max-std", type=float, help="pass threshold on the std deviation, deg (default 3)")
     p.add_argument("--workers", type=int, help="local Dask worker processes (default: CPU count; 0: no Dask)")
@@ -177,4 +212,4 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_compare(sub)
 
 
-__all__: List[str] = ["register", "add_score", "add_compare", "print_table6"]
+__all__: list[str] = ["register", "add_score", "add_compare", "print_table6"]

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Dict
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -21,11 +21,20 @@ from .errors import SettingsError, StoreError
 from .store import latest_per_run
 
 #: Metrics a comparison can rank by, and whether a larger value is better.
-RANKABLE: Dict[str, bool] = {
-    "std_deviation_deg": False, "max_abs_deviation_deg": False, "mean_deviation_deg": False,
-    "rms_deviation_deg": False, "iae_deg_s": False, "settling_time_s": False, "overshoot_deg": False,
-    "lateral_max_abs_m": False, "gt_lateral_max_abs_m": False, "saturation_share": False,
-    "within_2deg_share": True, "within_5deg_share": True, "lateral_within_band_share": True,
+RANKABLE: dict[str, bool] = {
+    "std_deviation_deg": False,
+    "max_abs_deviation_deg": False,
+    "mean_deviation_deg": False,
+    "rms_deviation_deg": False,
+    "iae_deg_s": False,
+    "settling_time_s": False,
+    "overshoot_deg": False,
+    "lateral_max_abs_m": False,
+    "gt_lateral_max_abs_m": False,
+    "saturation_share": False,
+    "within_2deg_share": True,
+    "within_5deg_share": True,
+    "lateral_within_band_share": True,
     "gt_lateral_within_band_share": True,
 }
 
@@ -39,7 +48,7 @@ class Comparison:
     campaign_b: str
     metric: str
     table: pd.DataFrame
-    summary: Dict[str, Any]
+    summary: dict[str, Any]
 
 
 def _score(metric: str, value: float) -> float:
@@ -49,8 +58,9 @@ def _score(metric: str, value: float) -> float:
     return -value if RANKABLE[metric] else value
 
 
-def compare_campaigns(store: Any, campaign_a: str, campaign_b: str, metric: str = "std_deviation_deg",
-                      tolerance: float = 1e-9) -> Comparison:
+def compare_campaigns(
+    store: Any, campaign_a: str, campaign_b: str, metric: str = "std_deviation_deg", tolerance: float = 1e-9
+) -> Comparison:
     """Compare two campaigns of ``store`` (a ``ResultStore``) by ``metric``."""
     if metric not in RANKABLE:
         raise SettingsError("metric", f"cannot rank by {metric!r} (one of {', '.join(sorted(RANKABLE))})")
@@ -74,17 +84,30 @@ def compare_campaigns(store: Any, campaign_a: str, campaign_b: str, metric: str 
         else:
             d = _score(metric, vb) - _score(metric, va)
             change = "same" if abs(d) <= tolerance else ("better" if d < 0 else "worse")
-        rows.append({"run_key": key, "a": va, "b": vb,
-                     "delta": None if va is None or vb is None else vb - va, "change": change,
-                     "passed_a": _passed(ra), "passed_b": _passed(rb)})
+        rows.append(
+            {
+                "run_key": key,
+                "a": va,
+                "b": vb,
+                "delta": None if va is None or vb is None else vb - va,
+                "change": change,
+                "passed_a": _passed(ra),
+                "passed_b": _passed(rb),
+            }
+        )
     table = pd.DataFrame(rows, columns=["run_key", "a", "b", "delta", "change", "passed_a", "passed_b"])
     both = table[table["change"].isin(["better", "worse", "same"])]
     summary = {
-        "runs_a": int(len(a)), "runs_b": int(len(b)), "matched": int(len(both)),
-        "better": int((table["change"] == "better").sum()), "worse": int((table["change"] == "worse").sum()),
+        "runs_a": int(len(a)),
+        "runs_b": int(len(b)),
+        "matched": int(len(both)),
+        "better": int((table["change"] == "better").sum()),
+        "worse": int((table["change"] == "worse").sum()),
         "same": int((table["change"] == "same").sum()),
-        "mean_a": _mean(both["a"]), "mean_b": _mean(both["b"]),
-        "passed_a": int(table["passed_a"].eq(True).sum()), "passed_b": int(table["passed_b"].eq(True).sum()),
+        "mean_a": _mean(both["a"]),
+        "mean_b": _mean(both["b"]),
+        "passed_a": int(table["passed_a"].eq(True).sum()),
+        "passed_b": int(table["passed_b"].eq(True).sum()),
     }
     return Comparison(campaign_a, campaign_b, metric, table, summary)
 

@@ -17,7 +17,7 @@ interval; gaps are reported, and the integral figures do not bridge them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Optional, Tuple
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -52,8 +52,8 @@ class DeviationSeries:
     nan_samples: int
     untargeted_samples: int
     target_source: str
-    gaps: Tuple[Gap, ...] = field(default_factory=tuple)
-    nominal_interval_s: Optional[float] = None
+    gaps: tuple[Gap, ...] = field(default_factory=tuple)
+    nominal_interval_s: float | None = None
 
 
 def wrap180_array(values: Any) -> np.ndarray:
@@ -74,7 +74,7 @@ def _log_path(log: Any) -> Any:
     return getattr(meta, "path", None)
 
 
-def _initial_target_from_config(log: Any) -> Optional[float]:
+def _initial_target_from_config(log: Any) -> float | None:
     """The recorded config's initial target, or None (absent or unreadable config)."""
     getter = getattr(log, "controller_config", None)
     if getter is None:
@@ -87,7 +87,7 @@ def _initial_target_from_config(log: Any) -> Optional[float]:
     return None if value is None or not np.isfinite(value) else float(value)
 
 
-def target_steps(log: Any) -> Tuple[np.ndarray, np.ndarray, Optional[float], str]:
+def target_steps(log: Any) -> tuple[np.ndarray, np.ndarray, float | None, str]:
     """The target heading as a step function of the stamp.
 
     Returns ``(stamps_ns, targets_deg, before_first_deg, source)``: the target
@@ -103,18 +103,24 @@ def target_steps(log: Any) -> Tuple[np.ndarray, np.ndarray, Optional[float], str
     first_plan = float(plans["target_heading_deg"].iloc[0]) if not plans.empty else None
     if not tgt.empty:
         before = from_config if from_config is not None else first_plan
-        return (tgt["stamp_ns"].to_numpy(dtype=np.int64), tgt["heading_deg"].to_numpy(dtype=float),
-                before, "topic")
+        return (tgt["stamp_ns"].to_numpy(dtype=np.int64), tgt["heading_deg"].to_numpy(dtype=float), before, "topic")
     if from_config is not None:
         return np.zeros(0, dtype=np.int64), np.zeros(0), from_config, "config"
     if first_plan is not None:
-        return (plans["stamp_ns"].to_numpy(dtype=np.int64), plans["target_heading_deg"].to_numpy(dtype=float),
-                first_plan, "plans")
-    raise MetricsError(_log_path(log), "no target heading: no /heading/target message, no "
-                       "initial_target_heading_deg in the recorded config and no recorded plan")
+        return (
+            plans["stamp_ns"].to_numpy(dtype=np.int64),
+            plans["target_heading_deg"].to_numpy(dtype=float),
+            first_plan,
+            "plans",
+        )
+    raise MetricsError(
+        _log_path(log),
+        "no target heading: no /heading/target message, no "
+        "initial_target_heading_deg in the recorded config and no recorded plan",
+    )
 
 
-def find_gaps(t_s: np.ndarray, gap_factor: float = 3.0) -> Tuple[Tuple[Gap, ...], Optional[float], np.ndarray]:
+def find_gaps(t_s: np.ndarray, gap_factor: float = 3.0) -> tuple[tuple[Gap, ...], float | None, np.ndarray]:
     """Gaps in a sorted time series; also its median interval and a per-interval gap mask."""
     if t_s.size < 2:
         return (), None, np.zeros(0, dtype=bool)
@@ -141,24 +147,29 @@ def heading_deviation(log: Any, gap_factor: float = 3.0) -> DeviationSeries:
     phi = phi[finite]
     stamp_ns = heading["stamp_ns"].to_numpy(dtype=np.int64)
     idx = np.searchsorted(stamps, stamp_ns, side="right") - 1
-    target = np.where(idx >= 0, targets[np.clip(idx, 0, None)] if targets.size else np.nan,
-                      np.nan if before is None else before)
+    target = np.where(
+        idx >= 0, targets[np.clip(idx, 0, None)] if targets.size else np.nan, np.nan if before is None else before
+    )
     covered = np.isfinite(target)
     untargeted = int((~covered).sum())
     if not covered.any():
-        raise MetricsError(_log_path(log), "no compass reading has a target heading "
-                           "(all precede the first /heading/target and there is no fallback)")
+        raise MetricsError(
+            _log_path(log),
+            "no compass reading has a target heading (all precede the first /heading/target and there is no fallback)",
+        )
     t_s = heading["t_s"].to_numpy(dtype=float)[covered]
     target = target[covered]
     # A segment is a stretch of constant target; a repeated identical target is not a change.
     change = np.concatenate([[False], np.diff(target) != 0])
-    frame = pd.DataFrame({
-        "t_s": t_s,
-        "stamp_ns": stamp_ns[covered],
-        "heading_deg": phi[covered],
-        "target_deg": target,
-        "deviation_deg": wrap180_array(phi[covered] - target),
-        "segment": np.cumsum(change).astype(np.int64),
-    })
+    frame = pd.DataFrame(
+        {
+            "t_s": t_s,
+            "stamp_ns": stamp_ns[covered],
+            "heading_deg": phi[covered],
+            "target_deg": target,
+            "deviation_deg": wrap180_array(phi[covered] - target),
+            "segment": np.cumsum(change).astype(np.int64),
+        }
+    )
     gaps, nominal, _ = find_gaps(t_s, gap_factor)
     return DeviationSeries(frame, nan_samples, untargeted, source, gaps, nominal)

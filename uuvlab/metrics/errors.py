@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional, Union
 
 from uuvlab.onboard.errors import UuvlabError
 
-PathLike = Union[str, Path]
+PathLike = str | Path
 
 
 class MetricsError(UuvlabError, ValueError):
     """A run that cannot be scored as asked (no target heading, no compass, ...)."""
 
-    def __init__(self, path: Optional[PathLike], problem: str) -> None:
+    def __init__(self, path: PathLike | None, problem: str) -> None:
         self.path = None if path is None else Path(path)
         self.problem = problem
         super().__init__(f"{self.path}: {problem}" if self.path is not None else problem)

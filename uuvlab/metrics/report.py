@@ -10,8 +10,8 @@ from __future__ import annotations
 import html
 import os
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Optional, Sequence, Union
 
 import pandas as pd
 
@@ -21,22 +21,47 @@ from .errors import StoreError
 from .score import FIGURE_NAMES
 
 #: The leading CSV columns (the rest of the figures follow).
-CSV_LEAD = ("campaign", "run_key", "path", "sha256", "case_name", "expected", "status", "error", "passed",
-            "max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg", "settling_time_s")
-CSV_TAIL = ("failures", "config_hash", "code_version", "software_version", "controller_config_hash",
-            "log_format", "hash_s", "read_s", "score_s", "cpu_s", "scored_at")
+CSV_LEAD = (
+    "campaign",
+    "run_key",
+    "path",
+    "sha256",
+    "case_name",
+    "expected",
+    "status",
+    "error",
+    "passed",
+    "max_abs_deviation_deg",
+    "mean_deviation_deg",
+    "std_deviation_deg",
+    "settling_time_s",
+)
+CSV_TAIL = (
+    "failures",
+    "config_hash",
+    "code_version",
+    "software_version",
+    "controller_config_hash",
+    "log_format",
+    "hash_s",
+    "read_s",
+    "score_s",
+    "cpu_s",
+    "scored_at",
+)
 
 
 def csv_frame(runs: pd.DataFrame) -> pd.DataFrame:
     """The report columns of ``runs`` rows, in report order (plus ``as_expected``)."""
     cols = list(CSV_LEAD) + [c for c in FIGURE_NAMES if c not in CSV_LEAD] + list(CSV_TAIL)
     out = runs.reindex(columns=cols).copy()
-    out.insert(cols.index("passed") + 1, "as_expected", [_as_expected(r) for r in runs.itertuples()]
-               if not runs.empty else [])
+    out.insert(
+        cols.index("passed") + 1, "as_expected", [_as_expected(r) for r in runs.itertuples()] if not runs.empty else []
+    )
     return out
 
 
-def _as_expected(row: object) -> Optional[bool]:
+def _as_expected(row: object) -> bool | None:
     expected = getattr(row, "expected", None)
     passed = getattr(row, "passed", None)
     if expected not in ("pass", "fail") or getattr(row, "status", None) != "ok" or pd.isna(passed):
@@ -44,7 +69,7 @@ def _as_expected(row: object) -> Optional[bool]:
     return bool(passed) == (expected == "pass")
 
 
-def write_atomic(path: Union[str, Path], text: str, *, overwrite: bool = False) -> Path:
+def write_atomic(path: str | Path, text: str, *, overwrite: bool = False) -> Path:
     """Write ``text`` to ``path`` via a temporary file in the same folder."""
     path = Path(path)
     if path.exists() and not overwrite:
@@ -66,7 +91,7 @@ def write_atomic(path: Union[str, Path], text: str, *, overwrite: bool = False) 
     return path
 
 
-def write_csv(runs: pd.DataFrame, path: Union[str, Path], *, overwrite: bool = False) -> Path:
+def write_csv(runs: pd.DataFrame, path: str | Path, *, overwrite: bool = False) -> Path:
     """One row per run: ``path, sha256, max_abs_deviation_deg, mean_deviation_deg,
     std_deviation_deg, settling_time_s, passed`` and the other figures."""
     return write_atomic(path, csv_frame(runs).to_csv(index=False), overwrite=overwrite)
@@ -122,13 +147,15 @@ def html_report(runs: pd.DataFrame, title: str, notes: Sequence[str] = ()) -> st
             f'<td class="l">{html.escape(str(why))}</td>'
             "</tr>"
         )
-    head = ("<tr><th>run</th><th>case</th><th>result</th><th>expected</th><th>as expected</th>"
-            "<th>max |e| (&deg;)</th><th>mean e (&deg;)</th><th>std e (&deg;)</th><th>settling (s)</th>"
-            "<th>within 5&deg;</th><th>initial &alpha;3 (&deg;)</th><th>max |lateral| (m)</th>"
-            "<th>saturated</th><th>file</th><th>why</th></tr>")
+    head = (
+        "<tr><th>run</th><th>case</th><th>result</th><th>expected</th><th>as expected</th>"
+        "<th>max |e| (&deg;)</th><th>mean e (&deg;)</th><th>std e (&deg;)</th><th>settling (s)</th>"
+        "<th>within 5&deg;</th><th>initial &alpha;3 (&deg;)</th><th>max |lateral| (m)</th>"
+        "<th>saturated</th><th>file</th><th>why</th></tr>"
+    )
     note_html = "".join(f'<p class="note">{html.escape(n)}</p>' for n in notes)
     return (
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
         f"<h1>{html.escape(title)}</h1>"
         f"<p>{len(runs)} runs: <b>{n_pass} passed</b>, {len(ok) - n_pass} failed, {n_err} could not be scored.</p>"
@@ -139,7 +166,8 @@ def html_report(runs: pd.DataFrame, title: str, notes: Sequence[str] = ()) -> st
     )
 
 
-def write_html(runs: pd.DataFrame, path: Union[str, Path], title: str, notes: Sequence[str] = (),
-               *, overwrite: bool = False) -> Path:
+def write_html(
+    runs: pd.DataFrame, path: str | Path, title: str, notes: Sequence[str] = (), *, overwrite: bool = False
+) -> Path:
     """Write the HTML scoreboard (see ``html_report``)."""
     return write_atomic(path, html_report(runs, title, notes), overwrite=overwrite)

@@ -36,8 +36,9 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
-from typing import Any, Dict, List, Mapping, Optional, Tuple
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -55,12 +56,12 @@ _GOOD_PLAN = (PlanStatus.OK, PlanStatus.ONE_SIDE)
 class Thresholds:
     """Pass/fail limits; None switches a check off. Default: the paper's std <= 3 deg."""
 
-    max_std_deviation_deg: Optional[float] = 3.0
-    max_abs_deviation_deg: Optional[float] = None
-    max_abs_mean_deviation_deg: Optional[float] = None
-    max_settling_time_s: Optional[float] = None
-    min_within_5deg_share: Optional[float] = None
-    max_lateral_abs_m: Optional[float] = None
+    max_std_deviation_deg: float | None = 3.0
+    max_abs_deviation_deg: float | None = None
+    max_abs_mean_deviation_deg: float | None = None
+    max_settling_time_s: float | None = None
+    min_within_5deg_share: float | None = None
+    max_lateral_abs_m: float | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -72,7 +73,7 @@ class Thresholds:
             object.__setattr__(self, f.name, float(value))
 
     @classmethod
-    def from_dict(cls, data: Any) -> "Thresholds":
+    def from_dict(cls, data: Any) -> Thresholds:
         """Build from a campaign.toml ``[thresholds]`` table; unknown keys are errors."""
         if not isinstance(data, Mapping):
             raise SettingsError("thresholds", f"expected a table, got {type(data).__name__}")
@@ -82,17 +83,17 @@ class Thresholds:
                 raise SettingsError(f"thresholds.{key}", f"unknown key (known: {', '.join(sorted(known))})")
         return cls(**dict(data))
 
-    def to_dict(self) -> Dict[str, Optional[float]]:
+    def to_dict(self) -> dict[str, float | None]:
         """JSON-ready form (part of the scoring config hash)."""
         return asdict(self)
 
-    def failures(self, figures: Mapping[str, Any]) -> List[str]:
+    def failures(self, figures: Mapping[str, Any]) -> list[str]:
         """The checks the figures fail, as readable sentences (empty: passed)."""
-        out: List[str] = []
+        out: list[str] = []
         if figures.get("window_samples", 0) == 0:
             return ["evaluation window is empty (the heading never reached the band)"]
 
-        def over(limit: Optional[float], value: Optional[float], text: str) -> None:
+        def over(limit: float | None, value: float | None, text: str) -> None:
             if limit is None:
                 return
             if value is None or not math.isfinite(value) or value > limit:
@@ -110,7 +111,7 @@ class Thresholds:
         return out
 
 
-def _fmt(value: Optional[float]) -> str:
+def _fmt(value: float | None) -> str:
     return "none" if value is None else f"{value:.3f}"
 
 
@@ -124,14 +125,17 @@ class ScoreSettings:
     lateral_band_m: float = 0.1
     gap_factor: float = 3.0
     replay: bool = False
-    replay_overrides: Tuple[Tuple[str, Any], ...] = ()
+    replay_overrides: tuple[tuple[str, Any], ...] = ()
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready, canonical form."""
         return {
-            "window": self.window.to_dict(), "thresholds": self.thresholds.to_dict(),
-            "settle_band_deg": self.settle_band_deg, "lateral_band_m": self.lateral_band_m,
-            "gap_factor": self.gap_factor, "replay": self.replay,
+            "window": self.window.to_dict(),
+            "thresholds": self.thresholds.to_dict(),
+            "settle_band_deg": self.settle_band_deg,
+            "lateral_band_m": self.lateral_band_m,
+            "gap_factor": self.gap_factor,
+            "replay": self.replay,
             "replay_overrides": [list(kv) for kv in self.replay_overrides],
         }
 
@@ -144,25 +148,52 @@ class ScoreSettings:
 
 
 #: Flat scalar figures of a RunScore, with their DuckDB column types, in report order.
-FIGURES: Tuple[Tuple[str, str], ...] = (
-    ("max_abs_deviation_deg", "DOUBLE"), ("mean_deviation_deg", "DOUBLE"), ("std_deviation_deg", "DOUBLE"),
-    ("settling_time_s", "DOUBLE"), ("overshoot_deg", "DOUBLE"), ("rms_deviation_deg", "DOUBLE"),
-    ("iae_deg_s", "DOUBLE"), ("within_2deg_share", "DOUBLE"), ("within_5deg_share", "DOUBLE"),
-    ("window_start_s", "DOUBLE"), ("window_end_s", "DOUBLE"), ("window_samples", "BIGINT"),
-    ("heading_samples", "BIGINT"), ("nan_samples", "BIGINT"), ("untargeted_samples", "BIGINT"),
-    ("gap_count", "BIGINT"), ("longest_gap_s", "DOUBLE"), ("target_source", "VARCHAR"),
+FIGURES: tuple[tuple[str, str], ...] = (
+    ("max_abs_deviation_deg", "DOUBLE"),
+    ("mean_deviation_deg", "DOUBLE"),
+    ("std_deviation_deg", "DOUBLE"),
+    ("settling_time_s", "DOUBLE"),
+    ("overshoot_deg", "DOUBLE"),
+    ("rms_deviation_deg", "DOUBLE"),
+    ("iae_deg_s", "DOUBLE"),
+    ("within_2deg_share", "DOUBLE"),
+    ("within_5deg_share", "DOUBLE"),
+    ("window_start_s", "DOUBLE"),
+    ("window_end_s", "DOUBLE"),
+    ("window_samples", "BIGINT"),
+    ("heading_samples", "BIGINT"),
+    ("nan_samples", "BIGINT"),
+    ("untargeted_samples", "BIGINT"),
+    ("gap_count", "BIGINT"),
+    ("longest_gap_s", "DOUBLE"),
+    ("target_source", "VARCHAR"),
     ("target_changes", "BIGINT"),
-    ("alpha3_initial_deg", "DOUBLE"), ("alpha3_settle_time_s", "DOUBLE"), ("alpha3_samples", "BIGINT"),
-    ("rerun_alpha3_initial_deg", "DOUBLE"), ("rerun_alpha3_settle_time_s", "DOUBLE"), ("replay_verdict", "VARCHAR"),
-    ("lateral_mean_m", "DOUBLE"), ("lateral_std_m", "DOUBLE"), ("lateral_max_abs_m", "DOUBLE"),
-    ("lateral_within_band_share", "DOUBLE"), ("lateral_final_m", "DOUBLE"), ("lateral_samples", "BIGINT"),
-    ("gt_lateral_mean_m", "DOUBLE"), ("gt_lateral_std_m", "DOUBLE"), ("gt_lateral_max_abs_m", "DOUBLE"),
-    ("gt_lateral_within_band_share", "DOUBLE"), ("gt_lateral_final_m", "DOUBLE"), ("gt_lateral_samples", "BIGINT"),
-    ("saturation_share", "DOUBLE"), ("yaw_saturation_share", "DOUBLE"), ("thruster_samples", "BIGINT"),
+    ("alpha3_initial_deg", "DOUBLE"),
+    ("alpha3_settle_time_s", "DOUBLE"),
+    ("alpha3_samples", "BIGINT"),
+    ("rerun_alpha3_initial_deg", "DOUBLE"),
+    ("rerun_alpha3_settle_time_s", "DOUBLE"),
+    ("replay_verdict", "VARCHAR"),
+    ("lateral_mean_m", "DOUBLE"),
+    ("lateral_std_m", "DOUBLE"),
+    ("lateral_max_abs_m", "DOUBLE"),
+    ("lateral_within_band_share", "DOUBLE"),
+    ("lateral_final_m", "DOUBLE"),
+    ("lateral_samples", "BIGINT"),
+    ("gt_lateral_mean_m", "DOUBLE"),
+    ("gt_lateral_std_m", "DOUBLE"),
+    ("gt_lateral_max_abs_m", "DOUBLE"),
+    ("gt_lateral_within_band_share", "DOUBLE"),
+    ("gt_lateral_final_m", "DOUBLE"),
+    ("gt_lateral_samples", "BIGINT"),
+    ("saturation_share", "DOUBLE"),
+    ("yaw_saturation_share", "DOUBLE"),
+    ("thruster_samples", "BIGINT"),
     *((f"sonar_valid_share_{p}", "DOUBLE") for p in PROBES),
-    ("duration_s", "DOUBLE"), ("passed", "BOOLEAN"),
+    ("duration_s", "DOUBLE"),
+    ("passed", "BOOLEAN"),
 )
-FIGURE_NAMES: Tuple[str, ...] = tuple(name for name, _ in FIGURES)
+FIGURE_NAMES: tuple[str, ...] = tuple(name for name, _ in FIGURES)
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,14 +205,14 @@ class RunScore:
     per-sample series; ``alpha3`` / ``rerun_alpha3`` frames ``t_s, alpha3_deg``.
     """
 
-    path: Optional[str]
-    sha256: Optional[str]
-    figures: Dict[str, Any]
-    failures: Tuple[str, ...]
-    gaps: Tuple[Gap, ...]
+    path: str | None
+    sha256: str | None
+    figures: dict[str, Any]
+    failures: tuple[str, ...]
+    gaps: tuple[Gap, ...]
     deviation: pd.DataFrame
     alpha3: pd.DataFrame
-    rerun_alpha3: Optional[pd.DataFrame]
+    rerun_alpha3: pd.DataFrame | None
     settings: ScoreSettings
 
     @property
@@ -196,10 +227,10 @@ class RunScore:
             return figures[name]
         raise AttributeError(name)
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready: ``path``, ``sha256``, every flat figure, ``failures``, ``gaps``,
         ``settings`` and ``series`` (per series: samples, first/last t_s, min/max)."""
-        out: Dict[str, Any] = {"path": self.path, "sha256": self.sha256}
+        out: dict[str, Any] = {"path": self.path, "sha256": self.sha256}
         out.update({k: _plain(v) for k, v in self.figures.items()})
         out["failures"] = list(self.failures)
         out["gaps"] = [{"start_s": g.start_s, "duration_s": g.duration_s} for g in self.gaps]
@@ -239,16 +270,21 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _series_summary(frame: pd.DataFrame, column: str) -> Dict[str, Any]:
+def _series_summary(frame: pd.DataFrame, column: str) -> dict[str, Any]:
     if frame.empty:
         return {"samples": 0, "first_t_s": None, "last_t_s": None, "min": None, "max": None}
     values = frame[column].to_numpy(dtype=float)
     t = frame["t_s"].to_numpy(dtype=float)
-    return {"samples": int(len(frame)), "first_t_s": float(t[0]), "last_t_s": float(t[-1]),
-            "min": float(values.min()), "max": float(values.max())}
+    return {
+        "samples": int(len(frame)),
+        "first_t_s": float(t[0]),
+        "last_t_s": float(t[-1]),
+        "min": float(values.min()),
+        "max": float(values.max()),
+    }
 
 
-def settle_time(t_s: np.ndarray, values: np.ndarray, band: float, strict: bool = False) -> Optional[float]:
+def settle_time(t_s: np.ndarray, values: np.ndarray, band: float, strict: bool = False) -> float | None:
     """``t_s`` of the first sample from which |value| stays within ``band`` to the end.
 
     ``strict`` uses ``< band`` instead of ``<= band``. None when the last sample
@@ -273,7 +309,7 @@ def overshoot(deviation: np.ndarray, segments: np.ndarray, band_deg: float) -> f
         if out.size == 0:
             continue
         sign = math.copysign(1.0, e[out[0]])
-        worst = max(worst, float(np.max(-sign * e[out[0]:])))
+        worst = max(worst, float(np.max(-sign * e[out[0] :])))
     return worst
 
 
@@ -286,20 +322,28 @@ def iae(t_s: np.ndarray, deviation: np.ndarray, is_gap: np.ndarray) -> float:
     return float(pieces[~is_gap].sum())
 
 
-def _lateral_stats(values: np.ndarray, band_m: float, prefix: str) -> Dict[str, Any]:
+def _lateral_stats(values: np.ndarray, band_m: float, prefix: str) -> dict[str, Any]:
     n = int(values.size)
     if n == 0:
-        return {f"{prefix}_mean_m": None, f"{prefix}_std_m": None, f"{prefix}_max_abs_m": None,
-                f"{prefix}_within_band_share": None, f"{prefix}_final_m": None, f"{prefix}_samples": 0}
+        return {
+            f"{prefix}_mean_m": None,
+            f"{prefix}_std_m": None,
+            f"{prefix}_max_abs_m": None,
+            f"{prefix}_within_band_share": None,
+            f"{prefix}_final_m": None,
+            f"{prefix}_samples": 0,
+        }
     return {
-        f"{prefix}_mean_m": float(values.mean()), f"{prefix}_std_m": float(values.std(ddof=0)),
+        f"{prefix}_mean_m": float(values.mean()),
+        f"{prefix}_std_m": float(values.std(ddof=0)),
         f"{prefix}_max_abs_m": float(np.abs(values).max()),
         f"{prefix}_within_band_share": float((np.abs(values) <= band_m).mean()),
-        f"{prefix}_final_m": float(values[-1]), f"{prefix}_samples": n,
+        f"{prefix}_final_m": float(values[-1]),
+        f"{prefix}_samples": n,
     }
 
 
-def _in_span(frame: pd.DataFrame, start: Optional[float], end: Optional[float]) -> pd.DataFrame:
+def _in_span(frame: pd.DataFrame, start: float | None, end: float | None) -> pd.DataFrame:
     if start is None or frame.empty:
         return frame.iloc[0:0]
     t = frame["t_s"].to_numpy(dtype=float)
@@ -315,16 +359,16 @@ def alpha3_history(plans: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame({"t_s": p["t_s"].to_numpy(dtype=float), "alpha3_deg": p["alpha3_deg"].to_numpy(dtype=float)})
 
 
-def _alpha3_summary(hist: pd.DataFrame) -> Tuple[Optional[float], Optional[float]]:
+def _alpha3_summary(hist: pd.DataFrame) -> tuple[float | None, float | None]:
     if hist.empty:
         return None, None
     a = hist["alpha3_deg"].to_numpy(dtype=float)
     return float(a[0]), settle_time(hist["t_s"].to_numpy(dtype=float), a, 1.0, strict=True)
 
 
-def sonar_validity(ranges: pd.DataFrame) -> Dict[str, Optional[float]]:
+def sonar_validity(ranges: pd.DataFrame) -> dict[str, float | None]:
     """Per probe, the share of readings that are finite and within their own [min, max]."""
-    out: Dict[str, Optional[float]] = {}
+    out: dict[str, float | None] = {}
     for probe in PROBES:
         rows = ranges[ranges["probe"] == probe] if not ranges.empty else ranges
         if rows.empty:
@@ -346,8 +390,14 @@ def _rerun(log: Any, settings: ScoreSettings) -> Any:
     return replay(log, overrides=overrides)
 
 
-def score_run(log: Any, window: Optional[Window] = None, thresholds: Optional[Thresholds] = None, *,
-              settings: Optional[ScoreSettings] = None, rerun_plan: Optional[pd.DataFrame] = None) -> RunScore:
+def score_run(
+    log: Any,
+    window: Window | None = None,
+    thresholds: Thresholds | None = None,
+    *,
+    settings: ScoreSettings | None = None,
+    rerun_plan: pd.DataFrame | None = None,
+) -> RunScore:
     """Score one MissionLog (see the module docstring for every figure).
 
     ``settings`` carries everything at once (window, thresholds, bands,
@@ -359,8 +409,15 @@ def score_run(log: Any, window: Optional[Window] = None, thresholds: Optional[Th
     """
     s = settings or ScoreSettings()
     if window is not None or thresholds is not None:
-        s = ScoreSettings(window or s.window, thresholds or s.thresholds, s.settle_band_deg, s.lateral_band_m,
-                          s.gap_factor, s.replay, s.replay_overrides)
+        s = ScoreSettings(
+            window or s.window,
+            thresholds or s.thresholds,
+            s.settle_band_deg,
+            s.lateral_band_m,
+            s.gap_factor,
+            s.replay,
+            s.replay_overrides,
+        )
     series: DeviationSeries = heading_deviation(log, s.gap_factor)
     frame = series.frame
     t = frame["t_s"].to_numpy(dtype=float)
@@ -369,28 +426,39 @@ def score_run(log: Any, window: Optional[Window] = None, thresholds: Optional[Th
     _, _, is_gap = find_gaps(t, s.gap_factor)
     mask, w_start, w_end = s.window.mask(t, e)
     ew = e[mask]
-    f: Dict[str, Any] = {name: None for name in FIGURE_NAMES}
-    f.update(window_start_s=w_start, window_end_s=w_end, window_samples=int(ew.size),
-             heading_samples=int(e.size), nan_samples=series.nan_samples,
-             untargeted_samples=series.untargeted_samples, gap_count=len(series.gaps),
-             longest_gap_s=max((g.duration_s for g in series.gaps), default=None),
-             target_source=series.target_source, target_changes=int(segments[-1]) if segments.size else 0)
+    f: dict[str, Any] = dict.fromkeys(FIGURE_NAMES)
+    f.update(
+        window_start_s=w_start,
+        window_end_s=w_end,
+        window_samples=int(ew.size),
+        heading_samples=int(e.size),
+        nan_samples=series.nan_samples,
+        untargeted_samples=series.untargeted_samples,
+        gap_count=len(series.gaps),
+        longest_gap_s=max((g.duration_s for g in series.gaps), default=None),
+        target_source=series.target_source,
+        target_changes=int(segments[-1]) if segments.size else 0,
+    )
     if ew.size:
         idx = np.flatnonzero(mask)
         # Gap flags of the intervals between consecutive window samples (the window is contiguous).
-        w_gap = is_gap[idx[0]:idx[-1]] if is_gap.size else np.zeros(0, dtype=bool)
-        f.update(max_abs_deviation_deg=float(np.abs(ew).max()), mean_deviation_deg=float(ew.mean()),
-                 std_deviation_deg=float(ew.std(ddof=0)), rms_deviation_deg=float(np.sqrt(np.mean(ew ** 2))),
-                 iae_deg_s=iae(t[mask], ew, w_gap),
-                 within_2deg_share=float((np.abs(ew) <= 2.0).mean()),
-                 within_5deg_share=float((np.abs(ew) <= 5.0).mean()))
+        w_gap = is_gap[idx[0] : idx[-1]] if is_gap.size else np.zeros(0, dtype=bool)
+        f.update(
+            max_abs_deviation_deg=float(np.abs(ew).max()),
+            mean_deviation_deg=float(ew.mean()),
+            std_deviation_deg=float(ew.std(ddof=0)),
+            rms_deviation_deg=float(np.sqrt(np.mean(ew**2))),
+            iae_deg_s=iae(t[mask], ew, w_gap),
+            within_2deg_share=float((np.abs(ew) <= 2.0).mean()),
+            within_5deg_share=float((np.abs(ew) <= 5.0).mean()),
+        )
     f["settling_time_s"] = settle_time(t, e, s.settle_band_deg)
     f["overshoot_deg"] = overshoot(e, segments, 2.0)
 
     hist = alpha3_history(log.plan)
     f["alpha3_initial_deg"], f["alpha3_settle_time_s"] = _alpha3_summary(hist)
     f["alpha3_samples"] = int(len(hist))
-    rerun_hist: Optional[pd.DataFrame] = None
+    rerun_hist: pd.DataFrame | None = None
     if rerun_plan is None and s.replay:
         rerun = _rerun(log, s)
         rerun_plan = rerun.plan
@@ -426,6 +494,14 @@ def score_run(log: Any, window: Optional[Window] = None, thresholds: Optional[Th
     dev = frame.copy()
     dev["in_window"] = mask
     path = getattr(meta, "path", None)
-    return RunScore(path=None if path is None else str(path), sha256=getattr(meta, "sha256", None),
-                    figures={k: _plain(v) for k, v in f.items()}, failures=failures, gaps=series.gaps,
-                    deviation=dev, alpha3=hist, rerun_alpha3=rerun_hist, settings=s)
+    return RunScore(
+        path=None if path is None else str(path),
+        sha256=getattr(meta, "sha256", None),
+        figures={k: _plain(v) for k, v in f.items()},
+        failures=failures,
+        gaps=series.gaps,
+        deviation=dev,
+        alpha3=hist,
+        rerun_alpha3=rerun_hist,
+        settings=s,
+    )

@@ -16,8 +16,9 @@ that owns the ``ResultStore`` writes; Dask workers return results to it.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, Iterable, List, Mapping, Optional, Set, Union
+from typing import Any
 
 import pandas as pd
 
@@ -30,17 +31,35 @@ KEY_COLUMNS = ("campaign", "sha256", "config_hash", "code_version")
 
 #: Columns of ``runs`` besides the figures, with their DuckDB types.
 RUN_COLUMNS = (
-    ("campaign", "VARCHAR NOT NULL"), ("sha256", "VARCHAR NOT NULL"), ("config_hash", "VARCHAR NOT NULL"),
-    ("code_version", "VARCHAR NOT NULL"), ("run_key", "VARCHAR"), ("path", "VARCHAR"),
-    ("case_name", "VARCHAR"), ("target_deg", "DOUBLE"), ("expected", "VARCHAR"),
-    ("status", "VARCHAR NOT NULL"), ("error", "VARCHAR"), ("log_format", "VARCHAR"),
-    ("software_version", "VARCHAR"), ("controller_config_hash", "VARCHAR"),
-    ("hash_s", "DOUBLE"), ("read_s", "DOUBLE"), ("score_s", "DOUBLE"), ("cpu_s", "DOUBLE"), ("scored_at", "TIMESTAMP"),
+    ("campaign", "VARCHAR NOT NULL"),
+    ("sha256", "VARCHAR NOT NULL"),
+    ("config_hash", "VARCHAR NOT NULL"),
+    ("code_version", "VARCHAR NOT NULL"),
+    ("run_key", "VARCHAR"),
+    ("path", "VARCHAR"),
+    ("case_name", "VARCHAR"),
+    ("target_deg", "DOUBLE"),
+    ("expected", "VARCHAR"),
+    ("status", "VARCHAR NOT NULL"),
+    ("error", "VARCHAR"),
+    ("log_format", "VARCHAR"),
+    ("software_version", "VARCHAR"),
+    ("controller_config_hash", "VARCHAR"),
+    ("hash_s", "DOUBLE"),
+    ("read_s", "DOUBLE"),
+    ("score_s", "DOUBLE"),
+    ("cpu_s", "DOUBLE"),
+    ("scored_at", "TIMESTAMP"),
 )
 TAIL_COLUMNS = (("failures", "VARCHAR"), ("score_json", "VARCHAR"))
 ISSUE_COLUMNS = (
-    ("campaign", "VARCHAR"), ("sha256", "VARCHAR"), ("config_hash", "VARCHAR"), ("code_version", "VARCHAR"),
-    ("code", "VARCHAR"), ("message", "VARCHAR"), ("topic", "VARCHAR"),
+    ("campaign", "VARCHAR"),
+    ("sha256", "VARCHAR"),
+    ("config_hash", "VARCHAR"),
+    ("code_version", "VARCHAR"),
+    ("code", "VARCHAR"),
+    ("message", "VARCHAR"),
+    ("topic", "VARCHAR"),
 )
 ALL_RUN_COLUMNS = tuple(name for name, _ in RUN_COLUMNS + FIGURES + TAIL_COLUMNS)
 
@@ -48,7 +67,7 @@ ALL_RUN_COLUMNS = tuple(name for name, _ in RUN_COLUMNS + FIGURES + TAIL_COLUMNS
 class ResultStore:
     """Read and write campaign results in a DuckDB file (a context manager)."""
 
-    def __init__(self, path: Union[str, Path] = DEFAULT_DB, read_only: bool = False) -> None:
+    def __init__(self, path: str | Path = DEFAULT_DB, read_only: bool = False) -> None:
         import duckdb
 
         self.path = Path(path)
@@ -61,7 +80,7 @@ class ResultStore:
         if not read_only:
             self._create()
 
-    def __enter__(self) -> "ResultStore":
+    def __enter__(self) -> ResultStore:
         return self
 
     def __exit__(self, *exc: Any) -> None:
@@ -78,13 +97,17 @@ class ResultStore:
         self._exec(f"CREATE TABLE IF NOT EXISTS runs ({cols}, PRIMARY KEY ({', '.join(KEY_COLUMNS)}))")
         self._exec("CREATE TABLE IF NOT EXISTS issues (" + ", ".join(f"{n} {t}" for n, t in ISSUE_COLUMNS) + ")")
         # A database made by an older uuvlab lacks newer figures: add them (NULL for old rows).
-        have = {r[0] for r in self._exec("SELECT column_name FROM information_schema.columns "
-                                         "WHERE table_name = 'runs'").fetchall()}
+        have = {
+            r[0]
+            for r in self._exec(
+                "SELECT column_name FROM information_schema.columns WHERE table_name = 'runs'"
+            ).fetchall()
+        }
         for name, kind in RUN_COLUMNS + FIGURES + TAIL_COLUMNS:
             if name not in have and "NOT NULL" not in kind:
                 self._exec(f"ALTER TABLE runs ADD COLUMN {name} {kind}")
 
-    def _exec(self, sql: str, params: Optional[Iterable[Any]] = None) -> Any:
+    def _exec(self, sql: str, params: Iterable[Any] | None = None) -> Any:
         import duckdb
 
         if self._con is None:
@@ -94,10 +117,12 @@ class ResultStore:
         except duckdb.Error as err:
             raise StoreError(self.path, f"database error: {err}") from err
 
-    def scored_sha256s(self, campaign: str, config_hash: str, code_version: str) -> Set[str]:
+    def scored_sha256s(self, campaign: str, config_hash: str, code_version: str) -> set[str]:
         """sha256 of the runs already stored under these keys (scored or failed)."""
-        rows = self._exec("SELECT sha256 FROM runs WHERE campaign = ? AND config_hash = ? AND code_version = ?",
-                          [campaign, config_hash, code_version]).fetchall()
+        rows = self._exec(
+            "SELECT sha256 FROM runs WHERE campaign = ? AND config_hash = ? AND code_version = ?",
+            [campaign, config_hash, code_version],
+        ).fetchall()
         return {r[0] for r in rows}
 
     def write_run(self, row: Mapping[str, Any], issues: Iterable[Mapping[str, Any]] = ()) -> None:
@@ -112,11 +137,15 @@ class ResultStore:
         try:
             self._exec(f"DELETE FROM runs WHERE {where}", key)
             self._exec(f"DELETE FROM issues WHERE {where}", key)
-            self._exec(f"INSERT INTO runs ({', '.join(ALL_RUN_COLUMNS)}) VALUES "
-                       f"({', '.join('?' for _ in ALL_RUN_COLUMNS)})", values)
+            self._exec(
+                f"INSERT INTO runs ({', '.join(ALL_RUN_COLUMNS)}) VALUES ({', '.join('?' for _ in ALL_RUN_COLUMNS)})",
+                values,
+            )
             for issue in issues:
-                self._exec("INSERT INTO issues VALUES (?, ?, ?, ?, ?, ?, ?)",
-                           key + [issue.get("code"), issue.get("message"), issue.get("topic")])
+                self._exec(
+                    "INSERT INTO issues VALUES (?, ?, ?, ?, ?, ?, ?)",
+                    key + [issue.get("code"), issue.get("message"), issue.get("topic")],
+                )
             self._exec("COMMIT")
         except BaseException:
             if self._con is not None:
@@ -126,23 +155,23 @@ class ResultStore:
                     pass
             raise
 
-    def runs(self, campaign: Optional[str] = None) -> pd.DataFrame:
+    def runs(self, campaign: str | None = None) -> pd.DataFrame:
         """The ``runs`` table (of one campaign), ordered by campaign, run key and time scored."""
         sql = "SELECT * FROM runs"
-        params: List[Any] = []
+        params: list[Any] = []
         if campaign is not None:
             sql += " WHERE campaign = ?"
             params.append(campaign)
         return self._exec(sql + " ORDER BY campaign, run_key, scored_at", params).df()
 
-    def issues(self, campaign: Optional[str] = None) -> pd.DataFrame:
+    def issues(self, campaign: str | None = None) -> pd.DataFrame:
         """The ``issues`` table (of one campaign)."""
         sql, params = "SELECT * FROM issues", []
         if campaign is not None:
             sql, params = sql + " WHERE campaign = ?", [campaign]
         return self._exec(sql, params).df()
 
-    def campaigns(self) -> List[str]:
+    def campaigns(self) -> list[str]:
         """Names of the campaigns in the database."""
         return [r[0] for r in self._exec("SELECT DISTINCT campaign FROM runs ORDER BY campaign").fetchall()]
 
@@ -160,8 +189,11 @@ def latest_per_run(runs: pd.DataFrame) -> pd.DataFrame:
     """One row per run key: the one scored last (a campaign re-scored with new settings keeps old rows)."""
     if runs.empty:
         return runs
-    return (runs.sort_values(["run_key", "scored_at"], kind="stable")
-            .drop_duplicates("run_key", keep="last").reset_index(drop=True))
+    return (
+        runs.sort_values(["run_key", "scored_at"], kind="stable")
+        .drop_duplicates("run_key", keep="last")
+        .reset_index(drop=True)
+    )
 
 
 __all__ = ["DEFAULT_DB", "ResultStore", "latest_per_run", "ALL_RUN_COLUMNS"]

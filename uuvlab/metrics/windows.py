@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Dict, Optional, Tuple
+from typing import Any
 
 import numpy as np
 
@@ -32,8 +32,8 @@ class Window:
     """An evaluation window rule (see the module docstring)."""
 
     kind: str = "arrival"
-    start_s: Optional[float] = None
-    end_s: Optional[float] = None
+    start_s: float | None = None
+    end_s: float | None = None
     band_deg: float = 2.0
 
     def __post_init__(self) -> None:
@@ -48,27 +48,27 @@ class Window:
                 raise SettingsError("window.end_s", f"an interval needs a finite end >= start, got {self.end_s!r}")
 
     @classmethod
-    def arrival(cls, band_deg: float = 2.0) -> "Window":
+    def arrival(cls, band_deg: float = 2.0) -> Window:
         """From the first arrival within ``band_deg`` to the end (the default)."""
         return cls("arrival", band_deg=band_deg)
 
     @classmethod
-    def whole(cls) -> "Window":
+    def whole(cls) -> Window:
         """The whole run."""
         return cls("whole")
 
     @classmethod
-    def from_time(cls, start_s: float) -> "Window":
+    def from_time(cls, start_s: float) -> Window:
         """From ``start_s`` seconds after the log's start to the end."""
         return cls("from", start_s=float(start_s))
 
     @classmethod
-    def interval(cls, start_s: float, end_s: float) -> "Window":
+    def interval(cls, start_s: float, end_s: float) -> Window:
         """An explicit interval ``[start_s, end_s]``."""
         return cls("interval", start_s=float(start_s), end_s=float(end_s))
 
     @classmethod
-    def parse(cls, text: str) -> "Window":
+    def parse(cls, text: str) -> Window:
         """Parse the command-line form: ``arrival``, ``arrival:1.5``, ``whole``,
         ``from:20`` or ``interval:20:60``."""
         parts = text.strip().split(":")
@@ -88,7 +88,7 @@ class Window:
         raise SettingsError("window", f"cannot read {text!r} (arrival[:BAND], whole, from:T, interval:T0:T1)")
 
     @classmethod
-    def from_dict(cls, data: Any) -> "Window":
+    def from_dict(cls, data: Any) -> Window:
         """Build from a campaign.toml ``[window]`` table."""
         if not isinstance(data, dict):
             raise SettingsError("window", f"expected a table, got {type(data).__name__}")
@@ -101,7 +101,7 @@ class Window:
         except TypeError as err:
             raise SettingsError("window", str(err)) from err
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (part of the scoring config hash)."""
         return {"kind": self.kind, "start_s": self.start_s, "end_s": self.end_s, "band_deg": self.band_deg}
 
@@ -115,7 +115,7 @@ class Window:
             return f"from t = {self.start_s:g} s"
         return f"t = {self.start_s:g} .. {self.end_s:g} s"
 
-    def mask(self, t_s: np.ndarray, deviation_deg: np.ndarray) -> Tuple[np.ndarray, Optional[float], Optional[float]]:
+    def mask(self, t_s: np.ndarray, deviation_deg: np.ndarray) -> tuple[np.ndarray, float | None, float | None]:
         """Boolean mask of the samples in the window, and its first and last sample times.
 
         The times are None when the window holds no sample.
@@ -131,7 +131,7 @@ class Window:
             inside = np.flatnonzero(np.abs(np.asarray(deviation_deg, dtype=float)) <= self.band_deg)
             mask = np.zeros(t_s.shape, dtype=bool)
             if inside.size:
-                mask[inside[0]:] = True
+                mask[inside[0] :] = True
         if not mask.any():
             return mask, None, None
         sel = t_s[mask]

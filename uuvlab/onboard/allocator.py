@@ -33,9 +33,11 @@ def _inverse3(m: Matrix) -> Matrix:
     det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
     if det == 0.0:
         raise ValueError("thruster geometry is singular: B B^T has no inverse")
-    adj = [[e * i - f * h, c * h - b * i, b * f - c * e],
-           [f * g - d * i, a * i - c * g, c * d - a * f],
-           [d * h - e * g, b * g - a * h, a * e - b * d]]
+    adj = [
+        [e * i - f * h, c * h - b * i, b * f - c * e],
+        [f * g - d * i, a * i - c * g, c * d - a * f],
+        [d * h - e * g, b * g - a * h, a * e - b * d],
+    ]
     return [[v / det for v in row] for row in adj]
 
 

@@ -20,14 +20,28 @@ _STR = "str"
 _OPT_FLOAT = "optional float"
 
 
-def _spec(default: Any, kind: str, *, lo: Optional[float] = None, lo_open: bool = False,
-          hi: Optional[float] = None, hi_open: bool = False,
-          choices: Tuple[str, ...] = ()) -> Any:
+def _spec(
+    default: Any,
+    kind: str,
+    *,
+    lo: Optional[float] = None,
+    lo_open: bool = False,
+    hi: Optional[float] = None,
+    hi_open: bool = False,
+    choices: Tuple[str, ...] = (),
+) -> Any:
     """A dataclass field carrying its own validation rule."""
-    return field(default=default, metadata={
-        "kind": kind, "lo": lo, "lo_open": lo_open, "hi": hi, "hi_open": hi_open,
-        "choices": choices,
-    })
+    return field(
+        default=default,
+        metadata={
+            "kind": kind,
+            "lo": lo,
+            "lo_open": lo_open,
+            "hi": hi,
+            "hi_open": hi_open,
+            "choices": choices,
+        },
+    )
 
 
 def _check_value(key: str, value: Any, meta: Mapping[str, Any]) -> Any:
@@ -103,11 +117,11 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         _validate(self)
         if self.max_range_m <= self.min_range_m:
-            raise ConfigError("max_range_m", f"must exceed min_range_m ({self.min_range_m:g}), "
-                                             f"got {self.max_range_m!r}")
+            raise ConfigError(
+                "max_range_m", f"must exceed min_range_m ({self.min_range_m:g}), got {self.max_range_m!r}"
+            )
         if self.planning_distance_m <= self.probe_separation_m:
-            raise ConfigError("planning_distance_m", "must exceed probe_separation_m "
-                                                     f"({self.probe_separation_m:g})")
+            raise ConfigError("planning_distance_m", f"must exceed probe_separation_m ({self.probe_separation_m:g})")
 
 
 @dataclass(frozen=True)

@@ -43,8 +43,9 @@ class SonarFrameAssembler:
         self._last_frame_ns: Optional[int] = None
         self._start_ns: Optional[int] = None
 
-    def add(self, stamp_ns: int, probe: str, range_m: float, min_range_m: float,
-            max_range_m: float) -> Optional[SonarFrame]:
+    def add(
+        self, stamp_ns: int, probe: str, range_m: float, min_range_m: float, max_range_m: float
+    ) -> Optional[SonarFrame]:
         """Store one reading; return the completed frame, if this one completes it."""
         i = _PROBE_INDEX.get(probe)
         if i is None:
@@ -112,8 +113,9 @@ class HeadingController:
         if math.isfinite(heading_deg):
             self._target = wrap360(heading_deg)
 
-    def on_range(self, stamp_ns: int, probe: str, range_m: float, min_range_m: float,
-                 max_range_m: float) -> Optional[HeadingPlan]:
+    def on_range(
+        self, stamp_ns: int, probe: str, range_m: float, min_range_m: float, max_range_m: float
+    ) -> Optional[HeadingPlan]:
         """One probe reading; returns the new plan when it completes a sonar frame."""
         frame = self._assembler.add(stamp_ns, probe, range_m, min_range_m, max_range_m)
         if frame is None:
@@ -122,8 +124,9 @@ class HeadingController:
         heading_ns = self._heading_ns
         if heading_ns is not None and frame.stamp_ns - heading_ns > self._max_heading_age_ns:
             heading = None  # a silent compass must not steer the plan
-        plan = plan_heading(frame, heading, self._target, self.config.planner, self._plan,
-                            0 if heading_ns is None else heading_ns)
+        plan = plan_heading(
+            frame, heading, self._target, self.config.planner, self._plan, 0 if heading_ns is None else heading_ns
+        )
         self._plan = plan
         return plan
 
@@ -145,6 +148,16 @@ class HeadingController:
         surge = self.config.cruise_surge_n
         cmd = self._allocator.allocate(surge, 0.0, terms.output, stamp_ns)
         self._saturated = cmd.yaw_saturated
-        control = YawControl(stamp_ns, 0 if plan is None else plan.stamp_ns, desired, error,
-                             terms.output, surge, 0.0, terms.p, terms.i, terms.d)
+        control = YawControl(
+            stamp_ns,
+            0 if plan is None else plan.stamp_ns,
+            desired,
+            error,
+            terms.output,
+            surge,
+            0.0,
+            terms.p,
+            terms.i,
+            terms.d,
+        )
         return control, cmd

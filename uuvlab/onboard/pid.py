@@ -78,8 +78,9 @@ class ZieglerNicholsGains:
 _TABLE4 = {"P": (2.0, math.inf, 0.0), "PI": (2.2, 0.85, 0.0), "PID": (1.7, 0.5, 0.13)}
 
 
-def ziegler_nichols(critical_proportionality: float, critical_period_s: float,
-                    kind: str = "PID") -> ZieglerNicholsGains:
+def ziegler_nichols(
+    critical_proportionality: float, critical_period_s: float, kind: str = "PID"
+) -> ZieglerNicholsGains:
     """Gains by the critical proportionality method (Table 4).
 
     ``critical_proportionality`` is the proportional band delta_r at which the

@@ -19,8 +19,9 @@ from .messages import HeadingPlan, PlanStatus, SonarFrame
 _DEG = 180.0 / math.pi
 
 
-def _sides(ranges: Tuple[float, ...], stamps: Tuple[int, ...], frame_ns: int,
-           config: PlannerConfig) -> Tuple[bool, bool]:
+def _sides(
+    ranges: Tuple[float, ...], stamps: Tuple[int, ...], frame_ns: int, config: PlannerConfig
+) -> Tuple[bool, bool]:
     """Whether each side has two usable readings: inside [min, max] range, not NaN,
     and not older than max_age_s (assumption 5). Unrolled: it runs 10-50 times a second."""
     lo, hi = config.min_range_m, config.max_range_m
@@ -32,8 +33,9 @@ def _sides(ranges: Tuple[float, ...], stamps: Tuple[int, ...], frame_ns: int,
     return right, left
 
 
-def _pose(l1: float, l2: float, l3: float, l4: float, right: bool, left: bool,
-          config: PlannerConfig) -> Tuple[float, float, float]:
+def _pose(
+    l1: float, l2: float, l3: float, l4: float, right: bool, left: bool, config: PlannerConfig
+) -> Tuple[float, float, float]:
     """alpha1 (rad), bow lateral position x and bow station y (m) from the usable sides."""
     d = config.probe_separation_m
     if right and left:
@@ -85,9 +87,14 @@ def _alpha3_paper(a1: float, x: float, y: float, p: float) -> Tuple[float, float
     return a2, size if right else -size
 
 
-def plan_heading(frame: SonarFrame, heading_deg: Optional[float], target_heading_deg: Optional[float],
-                 config: PlannerConfig, previous: Optional[HeadingPlan] = None,
-                 heading_stamp_ns: int = 0) -> HeadingPlan:
+def plan_heading(
+    frame: SonarFrame,
+    heading_deg: Optional[float],
+    target_heading_deg: Optional[float],
+    config: PlannerConfig,
+    previous: Optional[HeadingPlan] = None,
+    heading_stamp_ns: int = 0,
+) -> HeadingPlan:
     """Plan the desired heading for one sonar frame.
 
     ``heading_deg`` of None or NaN gives status ``NO_HEADING``; no usable side
@@ -109,8 +116,9 @@ def plan_heading(frame: SonarFrame, heading_deg: Optional[float], target_heading
     held = previous.desired_heading_deg if previous is not None else target
 
     if not (right or left):
-        return HeadingPlan(frame.stamp_ns, heading_stamp_ns, stamps, ranges,
-                           0.0, 0.0, 0.0, held, target, 0.0, PlanStatus.NO_WALLS)
+        return HeadingPlan(
+            frame.stamp_ns, heading_stamp_ns, stamps, ranges, 0.0, 0.0, 0.0, held, target, 0.0, PlanStatus.NO_WALLS
+        )
 
     l1, l2, l3, l4 = ranges
     a1, x, y = _pose(l1, l2, l3, l4, right, left, config)
@@ -125,5 +133,6 @@ def plan_heading(frame: SonarFrame, heading_deg: Optional[float], target_heading
         status = PlanStatus.OK if (right and left) else PlanStatus.ONE_SIDE
     else:
         desired, status = held, PlanStatus.NO_HEADING
-    return HeadingPlan(frame.stamp_ns, heading_stamp_ns, stamps, ranges,
-                       a1 * _DEG, a2 * _DEG, alpha3_deg, desired, target, x, status)
+    return HeadingPlan(
+        frame.stamp_ns, heading_stamp_ns, stamps, ranges, a1 * _DEG, a2 * _DEG, alpha3_deg, desired, target, x, status
+    )

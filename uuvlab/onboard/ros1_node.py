@@ -34,8 +34,15 @@ import threading
 from typing import Any, Dict, List, Optional, Sequence
 
 from uuvlab.onboard import PROBES, ConfigError, ControllerConfig, HeadingController, UuvlabError, __version__
-from uuvlab.onboard.topics import (COMPASS_TOPIC, CONFIG_TOPIC, CONTROL_TOPIC, PLAN_TOPIC, SONAR_TOPICS,
-                                   TARGET_TOPIC, THRUSTER_TOPIC)
+from uuvlab.onboard.topics import (
+    COMPASS_TOPIC,
+    CONFIG_TOPIC,
+    CONTROL_TOPIC,
+    PLAN_TOPIC,
+    SONAR_TOPICS,
+    TARGET_TOPIC,
+    THRUSTER_TOPIC,
+)
 
 NODE_NAME = "uuvlab_heading"
 
@@ -135,12 +142,17 @@ class HeadingNode:
         self._pub_control = rospy.Publisher(CONTROL_TOPIC, msgs["YawControl"], queue_size=queue_size)
         self._pub_thrust = rospy.Publisher(THRUSTER_TOPIC, msgs["ThrusterCommand"], queue_size=queue_size)
         self._pub_config = rospy.Publisher(CONFIG_TOPIC, String, queue_size=1, latch=True)
-        self._pub_config.publish(String(data=json.dumps(
-            {"software_version": __version__, "controller": config.to_dict(), "node": NODE_NAME},
-            sort_keys=True)))
+        self._pub_config.publish(
+            String(
+                data=json.dumps(
+                    {"software_version": __version__, "controller": config.to_dict(), "node": NODE_NAME}, sort_keys=True
+                )
+            )
+        )
         self._subs: List[Any] = [
             rospy.Subscriber(SONAR_TOPICS[p], Range, self._on_range, callback_args=p, queue_size=queue_size)
-            for p in PROBES]
+            for p in PROBES
+        ]
         self._subs.append(rospy.Subscriber(COMPASS_TOPIC, msgs["Heading"], self._on_heading, queue_size=queue_size))
         self._subs.append(rospy.Subscriber(TARGET_TOPIC, msgs["Heading"], self._on_target, queue_size=queue_size))
 
@@ -202,13 +214,20 @@ class HeadingNode:
 
 
 def _parse(argv: Sequence[str]) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="uuvlab-heading-node",
-                                description="uuvlab's heading planner, PID and thrust allocator as a ROS 1 node. "
-                                            "Rename topics with ROS remapping (old:=new).")
-    p.add_argument("--config", help="controller config, JSON or TOML (default: ~config / ~config_file params, "
-                                    "else the paper's defaults)")
-    p.add_argument("--check-config", action="store_true",
-                   help="only load and validate the config, print it as JSON and exit (no master needed)")
+    p = argparse.ArgumentParser(
+        prog="uuvlab-heading-node",
+        description="uuvlab's heading planner, PID and thrust allocator as a ROS 1 node. "
+        "Rename topics with ROS remapping (old:=new).",
+    )
+    p.add_argument(
+        "--config",
+        help="controller config, JSON or TOML (default: ~config / ~config_file params, else the paper's defaults)",
+    )
+    p.add_argument(
+        "--check-config",
+        action="store_true",
+        help="only load and validate the config, print it as JSON and exit (no master needed)",
+    )
     p.add_argument("--version", action="version", version=__version__)
     return p.parse_args(list(argv))
 
@@ -246,8 +265,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         node = HeadingNode(config, msgs)
     except UuvlabError as err:
         return _fail(str(err))
-    rospy.loginfo("uuvlab heading node %s up (rule %s, kp %g ki %g kd %g)", __version__, config.planner.rule,
-                  config.pid.kp, config.pid.ki, config.pid.kd)
+    rospy.loginfo(
+        "uuvlab heading node %s up (rule %s, kp %g ki %g kd %g)",
+        __version__,
+        config.planner.rule,
+        config.pid.kp,
+        config.pid.ki,
+        config.pid.kd,
+    )
     rospy.spin()
     rospy.loginfo("uuvlab heading node down after %d messages", node.consumed)
     return 0

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
@@ -11,11 +9,14 @@ from plotly.subplots import make_subplots
 
 from .mission import _LAYOUT
 
-TABLE6_LABELS = {"max_abs_deviation_deg": "max |e| (deg)", "mean_deviation_deg": "mean e (deg)",
-                 "std_deviation_deg": "std e (deg)"}
+TABLE6_LABELS = {
+    "max_abs_deviation_deg": "max |e| (deg)",
+    "mean_deviation_deg": "mean e (deg)",
+    "std_deviation_deg": "std e (deg)",
+}
 
 
-def distributions_figure(runs: pd.DataFrame, std_limit_deg: Optional[float] = 3.0) -> go.Figure:
+def distributions_figure(runs: pd.DataFrame, std_limit_deg: float | None = 3.0) -> go.Figure:
     """Per Table 6 figure: a box over the runs, and every run as a point (pass green / fail red)."""
     fig = make_subplots(rows=1, cols=3, subplot_titles=tuple(TABLE6_LABELS.values()), horizontal_spacing=0.08)
     ok = runs[runs["status"] == "ok"] if not runs.empty else runs
@@ -24,16 +25,37 @@ def distributions_figure(runs: pd.DataFrame, std_limit_deg: Optional[float] = 3.
     colours = np.where(passed, "#2ca02c", "#d62728").tolist()
     for k, col in enumerate(TABLE6_LABELS, start=1):
         v = pd.to_numeric(ok[col], errors="coerce").to_numpy(dtype=float) if not ok.empty else np.zeros(0)
-        fig.add_trace(go.Box(x=["runs"] * v.size, y=v, boxpoints=False, line=dict(color="#7f7f7f"),
-                             fillcolor="rgba(0,0,0,0)", showlegend=False, hoverinfo="skip"), row=1, col=k)
+        fig.add_trace(
+            go.Box(
+                x=["runs"] * v.size,
+                y=v,
+                boxpoints=False,
+                line=dict(color="#7f7f7f"),
+                fillcolor="rgba(0,0,0,0)",
+                showlegend=False,
+                hoverinfo="skip",
+            ),
+            row=1,
+            col=k,
+        )
         # a box takes one colour only: the runs are drawn over it, coloured by their verdict
-        fig.add_trace(go.Scatter(x=["runs"] * v.size, y=v, mode="markers", text=names, showlegend=False,
-                                 hovertemplate="%{text}: %{y:.3f}<extra></extra>",
-                                 marker=dict(color=colours, size=9, line=dict(color="white", width=1))),
-                      row=1, col=k)
+        fig.add_trace(
+            go.Scatter(
+                x=["runs"] * v.size,
+                y=v,
+                mode="markers",
+                text=names,
+                showlegend=False,
+                hovertemplate="%{text}: %{y:.3f}<extra></extra>",
+                marker=dict(color=colours, size=9, line=dict(color="white", width=1)),
+            ),
+            row=1,
+            col=k,
+        )
     if std_limit_deg is not None:
-        fig.add_hline(y=std_limit_deg, line_dash="dot", line_color="#d62728", annotation_text="pass limit",
-                      row=1, col=3)
+        fig.add_hline(
+            y=std_limit_deg, line_dash="dot", line_color="#d62728", annotation_text="pass limit", row=1, col=3
+        )
     fig.update_layout(**{**_LAYOUT, "height": 360})
     fig.update_layout(title_text="Table 6 across runs (green: passed, red: failed)")
     return fig

@@ -10,15 +10,13 @@ Both return indices into the input, so companion columns follow.
 
 from __future__ import annotations
 
-from typing import Optional, Tuple
-
 import numpy as np
 
 #: Points per trace a plot is given by default.
 DEFAULT_POINTS = 2000
 
 
-def window(t_s: np.ndarray, t0: Optional[float], t1: Optional[float]) -> np.ndarray:
+def window(t_s: np.ndarray, t0: float | None, t1: float | None) -> np.ndarray:
     """Indices of the samples with ``t0 <= t <= t1`` (a bound of None is open), in order."""
     t = np.asarray(t_s, dtype=float)
     mask = np.ones(t.shape, dtype=bool)
@@ -80,8 +78,14 @@ def lttb(x: np.ndarray, y: np.ndarray, n_out: int) -> np.ndarray:
     return np.unique(out)
 
 
-def visible(t_s: np.ndarray, y: np.ndarray, t0: Optional[float] = None, t1: Optional[float] = None,
-            max_points: int = DEFAULT_POINTS, method: str = "minmax") -> np.ndarray:
+def visible(
+    t_s: np.ndarray,
+    y: np.ndarray,
+    t0: float | None = None,
+    t1: float | None = None,
+    max_points: int = DEFAULT_POINTS,
+    method: str = "minmax",
+) -> np.ndarray:
     """Indices of the samples to draw: the visible window, then under ``max_points``."""
     idx = window(t_s, t0, t1)
     if idx.size <= max_points:
@@ -96,7 +100,7 @@ def visible(t_s: np.ndarray, y: np.ndarray, t0: Optional[float] = None, t1: Opti
     return idx[sub]
 
 
-def span(t_s: np.ndarray) -> Tuple[float, float]:
+def span(t_s: np.ndarray) -> tuple[float, float]:
     """First and last time of a series (0, 0 when empty)."""
     t = np.asarray(t_s, dtype=float)
     return (float(np.nanmin(t)), float(np.nanmax(t))) if t.size else (0.0, 0.0)

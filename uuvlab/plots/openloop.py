@@ -15,7 +15,7 @@ through its public API only, so the figures mean exactly what Table 6 means.)
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional
+from typing import Any
 
 import pandas as pd
 
@@ -27,14 +27,19 @@ TABLE6 = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
 class CommandView:
     """A MissionLog look-alike whose compass readings are a control table's desired headings."""
 
-    def __init__(self, log: Any, control: pd.DataFrame, plan: Optional[pd.DataFrame] = None) -> None:
+    def __init__(self, log: Any, control: pd.DataFrame, plan: pd.DataFrame | None = None) -> None:
         self._log = log
-        self.heading = pd.DataFrame({
-            "t_s": control["t_s"].to_numpy(), "stamp_ns": control["stamp_ns"].to_numpy(),
-            "log_time_ns": control["log_time_ns"].to_numpy() if "log_time_ns" in control else control["stamp_ns"].to_numpy(),
-            "seq": control["seq"].to_numpy() if "seq" in control else range(len(control)),
-            "heading_deg": control["desired_heading_deg"].to_numpy(),
-        })
+        self.heading = pd.DataFrame(
+            {
+                "t_s": control["t_s"].to_numpy(),
+                "stamp_ns": control["stamp_ns"].to_numpy(),
+                "log_time_ns": control["log_time_ns"].to_numpy()
+                if "log_time_ns" in control
+                else control["stamp_ns"].to_numpy(),
+                "seq": control["seq"].to_numpy() if "seq" in control else range(len(control)),
+                "heading_deg": control["desired_heading_deg"].to_numpy(),
+            }
+        )
         self.plan = log.plan if plan is None else plan
         self.control = control
         self.target, self.ranges, self.thrusters = log.target, log.ranges, log.thrusters
@@ -46,19 +51,20 @@ class CommandView:
         return self._log.controller_config()
 
 
-def command_score(log: Any, control: pd.DataFrame, settings: Optional[ScoreSettings] = None,
-                  plan: Optional[pd.DataFrame] = None) -> RunScore:
+def command_score(
+    log: Any, control: pd.DataFrame, settings: ScoreSettings | None = None, plan: pd.DataFrame | None = None
+) -> RunScore:
     """``score_run`` of the desired headings in ``control`` as if they were the compass readings."""
     return score_run(CommandView(log, control, plan), settings=settings)
 
 
-def open_loop_table6(log: Any, result: Any, settings: Optional[ScoreSettings] = None) -> pd.DataFrame:
+def open_loop_table6(log: Any, result: Any, settings: ScoreSettings | None = None) -> pd.DataFrame:
     """Table 6 rows: the vehicle's heading (recorded), the recorded commands, the re-run commands.
 
     ``result`` is a ``ReplayResult`` (or ``Rerun``) of ``log``. Columns:
     ``what``, the three Table 6 figures, ``window``, ``passed``.
     """
-    rows: List[Dict[str, Any]] = []
+    rows: list[dict[str, Any]] = []
     s = settings or ScoreSettings()
     cases = [("heading, recorded (unchanged open-loop)", lambda: score_run(log, settings=s))]
     if len(log.control):
@@ -67,12 +73,11 @@ def open_loop_table6(log: Any, result: Any, settings: Optional[ScoreSettings] = 
     for what, make in cases:
         sc = make()
         f = sc.figures
-        rows.append({"what": what, **{k: f[k] for k in TABLE6},
-                     "window": _window_text(f), "passed": sc.passed})
+        rows.append({"what": what, **{k: f[k] for k in TABLE6}, "window": _window_text(f), "passed": sc.passed})
     return pd.DataFrame(rows)
 
 
-def _window_text(f: Dict[str, Any]) -> str:
+def _window_text(f: dict[str, Any]) -> str:
     if f.get("window_start_s") is None:
         return "empty"
     return f"{f['window_start_s']:.2f} .. {f['window_end_s']:.2f} s ({f['window_samples']} samples)"

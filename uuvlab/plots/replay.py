@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Mapping, Optional
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -26,9 +27,14 @@ def residual(table: str, signal: str, recorded: np.ndarray, rerun: np.ndarray) -
     return wrap180_array(d) if signal in HEADINGS else d
 
 
-def overlay_figure(aligned: pd.DataFrame, name: str, first_divergence_t_s: Optional[float] = None,
-                   t0: Optional[float] = None, t1: Optional[float] = None,
-                   max_points: int = DEFAULT_POINTS) -> go.Figure:
+def overlay_figure(
+    aligned: pd.DataFrame,
+    name: str,
+    first_divergence_t_s: float | None = None,
+    t0: float | None = None,
+    t1: float | None = None,
+    max_points: int = DEFAULT_POINTS,
+) -> go.Figure:
     """Recorded and re-run values of one signal overlaid (top) and their residual (bottom).
 
     ``aligned`` is ``ReplayResult.aligned[table]``; the first divergence of the
@@ -49,16 +55,36 @@ def overlay_figure(aligned: pd.DataFrame, name: str, first_divergence_t_s: Optio
         # the residual picks the samples: a divergence must survive downsampling
         idx = visible(t, res, t0, t1, max_points)
         x = t[idx].astype(np.float32)
-        fig.add_trace(go.Scattergl(x=x, y=rec[idx].astype(np.float32), name="recorded", mode="lines",
-                                   line=dict(color="#1f77b4")), row=1, col=1)
-        fig.add_trace(go.Scattergl(x=x, y=new[idx].astype(np.float32), name="re-run", mode="lines",
-                                   line=dict(color="#ff7f0e", dash="dash")), row=1, col=1)
-        fig.add_trace(go.Scattergl(x=x, y=res[idx].astype(np.float32), name="re-run - recorded", mode="lines",
-                                   line=dict(color="#d62728")), row=2, col=1)
+        fig.add_trace(
+            go.Scattergl(x=x, y=rec[idx].astype(np.float32), name="recorded", mode="lines", line=dict(color="#1f77b4")),
+            row=1,
+            col=1,
+        )
+        fig.add_trace(
+            go.Scattergl(
+                x=x, y=new[idx].astype(np.float32), name="re-run", mode="lines", line=dict(color="#ff7f0e", dash="dash")
+            ),
+            row=1,
+            col=1,
+        )
+        fig.add_trace(
+            go.Scattergl(
+                x=x, y=res[idx].astype(np.float32), name="re-run - recorded", mode="lines", line=dict(color="#d62728")
+            ),
+            row=2,
+            col=1,
+        )
     if first_divergence_t_s is not None:
         x = float(first_divergence_t_s)
-        fig.add_vline(x=x, line_dash="dash", line_color="#d62728", row=1, col=1,
-                      annotation_text=f"first divergence {x:.2f} s", annotation_position="top right")
+        fig.add_vline(
+            x=x,
+            line_dash="dash",
+            line_color="#d62728",
+            row=1,
+            col=1,
+            annotation_text=f"first divergence {x:.2f} s",
+            annotation_position="top right",
+        )
         fig.add_vline(x=x, line_dash="dash", line_color="#d62728", row=2, col=1)
     fig.update_layout(**{**_LAYOUT, "height": 380})
     fig.update_layout(title_text=name)
@@ -70,8 +96,8 @@ def overlay_figure(aligned: pd.DataFrame, name: str, first_divergence_t_s: Optio
     return fig
 
 
-def _flatten(d: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
-    out: Dict[str, Any] = {}
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
         if isinstance(v, Mapping):
@@ -81,13 +107,19 @@ def _flatten(d: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
     return out
 
 
-def config_table(recorded: Optional[Mapping[str, Any]], used: Mapping[str, Any]) -> pd.DataFrame:
+def config_table(recorded: Mapping[str, Any] | None, used: Mapping[str, Any]) -> pd.DataFrame:
     """Recorded and used controller configs side by side: ``key, recorded, used, changed``."""
     rec = _flatten(recorded) if recorded is not None else {}
     new = _flatten(used)
-    rows: List[Dict[str, Any]] = []
+    rows: list[dict[str, Any]] = []
     for key in list(dict.fromkeys(list(rec) + list(new))):
         a, b = rec.get(key), new.get(key)
-        rows.append({"key": key, "recorded": "-" if recorded is None else str(a), "used": str(b),
-                     "changed": recorded is not None and a != b})
+        rows.append(
+            {
+                "key": key,
+                "recorded": "-" if recorded is None else str(a),
+                "used": str(b),
+                "changed": recorded is not None and a != b,
+            }
+        )
     return pd.DataFrame(rows, columns=["key", "recorded", "used", "changed"])

@@ -12,10 +12,20 @@ from __future__ import annotations
 from uuvlab.lazy import lazy_exports
 
 _NAMES = {
-    "replay": "api", "rerun": "api", "compare": "api", "sweep": "api", "Rerun": "api",
-    "ReplayResult": "result", "ReplayError": "errors", "build_events": "events",
-    "Divergence": "compare", "SignalComparison": "compare", "DIVERGED": "compare", "IDENTICAL": "compare",
-    "NOTHING_TO_COMPARE": "compare", "WITHIN_TOLERANCE": "compare",
+    "replay": "api",
+    "rerun": "api",
+    "compare": "api",
+    "sweep": "api",
+    "Rerun": "api",
+    "ReplayResult": "result",
+    "ReplayError": "errors",
+    "build_events": "events",
+    "Divergence": "compare",
+    "SignalComparison": "compare",
+    "DIVERGED": "compare",
+    "IDENTICAL": "compare",
+    "NOTHING_TO_COMPARE": "compare",
+    "WITHIN_TOLERANCE": "compare",
 }
 __all__ = sorted(_NAMES)
 __getattr__ = lazy_exports(__name__, _NAMES, globals())

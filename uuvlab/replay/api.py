@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -29,13 +30,16 @@ def _start_ns(log: Any) -> int:
 
 
 def _describer(stream: EventStream):
-    cache: Dict[int, str] = {}
+    cache: dict[int, str] = {}
 
     def describe(seq: int) -> str:
         if not cache:
             for kind, stamp, probe, value, _lo, _hi, src in stream.events:
-                what = f"sonar {probe} {value!r} m" if kind == RANGE else (
-                    f"target {value!r} deg" if kind == TARGET else f"compass {value!r} deg")
+                what = (
+                    f"sonar {probe} {value!r} m"
+                    if kind == RANGE
+                    else (f"target {value!r} deg" if kind == TARGET else f"compass {value!r} deg")
+                )
                 cache[src] = f"{what} stamped {stamp} ns (seq {src})"
         return cache.get(seq, f"input seq {seq}")
 
@@ -49,14 +53,19 @@ class Rerun:
     stream: EventStream
     config: ControllerConfig
     config_source: str
-    recorded_config: Optional[ControllerConfig]
+    recorded_config: ControllerConfig | None
     plan: pd.DataFrame
     control: pd.DataFrame
     thrusters: pd.DataFrame
 
 
-def rerun(log: Any, config: Optional[ControllerConfig] = None, overrides: Optional[Mapping[str, Any]] = None,
-          *, order: Order = "auto") -> Rerun:
+def rerun(
+    log: Any,
+    config: ControllerConfig | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    *,
+    order: Order = "auto",
+) -> Rerun:
     """Re-run the onboard controller on ``log``'s recorded inputs (no comparison).
 
     Arguments as for ``replay``. Raises ``ReplayError`` when the log lacks sonar
@@ -67,8 +76,14 @@ def rerun(log: Any, config: Optional[ControllerConfig] = None, overrides: Option
     return _rerun_with(log, stream, used, recorded_cfg, source, LogTimes.of(log))
 
 
-def _rerun_with(log: Any, stream: EventStream, used: ControllerConfig, recorded_cfg: Optional[ControllerConfig],
-                source: str, log_times: LogTimes) -> Rerun:
+def _rerun_with(
+    log: Any,
+    stream: EventStream,
+    used: ControllerConfig,
+    recorded_cfg: ControllerConfig | None,
+    source: str,
+    log_times: LogTimes,
+) -> Rerun:
     with no_gc():
         out = run_events(used, stream)
         plan, control, thrusters = outputs_to_frames(out, _start_ns(log), log_times)
@@ -76,8 +91,14 @@ def _rerun_with(log: Any, stream: EventStream, used: ControllerConfig, recorded_
     return Rerun(stream, used, source, recorded_cfg, plan, control, thrusters)
 
 
-def replay(log: Any, config: Optional[ControllerConfig] = None, overrides: Optional[Mapping[str, Any]] = None,
-           *, order: Order = "auto", tolerances: Optional[Mapping[str, float]] = None) -> ReplayResult:
+def replay(
+    log: Any,
+    config: ControllerConfig | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    *,
+    order: Order = "auto",
+    tolerances: Mapping[str, float] | None = None,
+) -> ReplayResult:
     """Re-run the onboard controller on ``log``'s recorded inputs and compare.
 
     ``config`` replaces the recorded config; ``overrides`` (``{"pid.kp": 0.6}``)
@@ -90,22 +111,39 @@ def replay(log: Any, config: Optional[ControllerConfig] = None, overrides: Optio
     return compare(log, rerun(log, config, overrides, order=order), tolerances)
 
 
-def compare(log: Any, run: Rerun, tolerances: Optional[Mapping[str, float]] = None) -> ReplayResult:
+def compare(log: Any, run: Rerun, tolerances: Mapping[str, float] | None = None) -> ReplayResult:
     """Compare a re-run with the outputs recorded in ``log``."""
-    return _compare(log, run.stream, run.config, run.recorded_config, run.config_source,
-                    run.plan, run.control, run.thrusters, tolerances or {})
+    return _compare(
+        log,
+        run.stream,
+        run.config,
+        run.recorded_config,
+        run.config_source,
+        run.plan,
+        run.control,
+        run.thrusters,
+        tolerances or {},
+    )
 
 
-def _compare(log: Any, stream: EventStream, used: ControllerConfig, recorded_cfg: Optional[ControllerConfig],
-             source: str, plan: pd.DataFrame, control: pd.DataFrame, thrusters: pd.DataFrame,
-             tolerances: Mapping[str, float]) -> ReplayResult:
+def _compare(
+    log: Any,
+    stream: EventStream,
+    used: ControllerConfig,
+    recorded_cfg: ControllerConfig | None,
+    source: str,
+    plan: pd.DataFrame,
+    control: pd.DataFrame,
+    thrusters: pd.DataFrame,
+    tolerances: Mapping[str, float],
+) -> ReplayResult:
     describe = _describer(stream)
     reruns = {"plan": plan, "control": control, "thrusters": thrusters}
     recorded = {"plan": log.plan, "control": log.control, "thrusters": log.thrusters}
     recorded_any = any(len(df) for df in recorded.values())
-    signals: List[SignalComparison] = []
-    unmatched: Dict[str, tuple] = {}
-    aligned: Dict[str, pd.DataFrame] = {}
+    signals: list[SignalComparison] = []
+    unmatched: dict[str, tuple] = {}
+    aligned: dict[str, pd.DataFrame] = {}
     for table, names in SIGNALS.items():
         if len(recorded[table]) == 0:
             aligned[table] = pd.DataFrame()
@@ -121,22 +159,37 @@ def _compare(log: Any, stream: EventStream, used: ControllerConfig, recorded_cfg
     firsts = [s.first_divergence for s in signals if s.first_divergence is not None]
     first = min(firsts, key=lambda d: (d.t_s, _TABLE_ORDER[d.table])) if firsts else None
     verdict = verdict_of(signals, unmatched, recorded_any)
-    return ReplayResult(log_name(log), verdict, stream.order, stream.links_used, stream.order_differences,
-                        len(stream.events), used, source, recorded_cfg, tuple(signals), unmatched, first,
-                        plan, control, thrusters, aligned)
+    return ReplayResult(
+        log_name(log),
+        verdict,
+        stream.order,
+        stream.links_used,
+        stream.order_differences,
+        len(stream.events),
+        used,
+        source,
+        recorded_cfg,
+        tuple(signals),
+        unmatched,
+        first,
+        plan,
+        control,
+        thrusters,
+        aligned,
+    )
 
 
-Grid = Union[Mapping[str, Sequence[Any]], Iterable[Mapping[str, Any]]]
+Grid = Mapping[str, Sequence[Any]] | Iterable[Mapping[str, Any]]
 
 
-def _settings(grid: Grid) -> List[Dict[str, Any]]:
+def _settings(grid: Grid) -> list[dict[str, Any]]:
     if isinstance(grid, Mapping):
         keys = list(grid)
         return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
     return [dict(s) for s in grid]
 
 
-def sweep(log: Any, grid: Grid, *, config: Optional[ControllerConfig] = None, order: Order = "auto") -> pd.DataFrame:
+def sweep(log: Any, grid: Grid, *, config: ControllerConfig | None = None, order: Order = "auto") -> pd.DataFrame:
     """Re-run ``log`` once per setting of ``grid`` and return one row per setting.
 
     ``grid`` is ``{"pid.kp": [0.4, 0.53, 0.6]}`` (the cartesian product of the
@@ -155,15 +208,17 @@ def sweep(log: Any, grid: Grid, *, config: Optional[ControllerConfig] = None, or
         result = compare(log, run)
         plan, control, thrusters = run.plan, run.control, run.thrusters
         yaw = control["yaw_moment_nm"].to_numpy(np.float64)
-        row: Dict[str, Any] = dict(setting)
-        row.update({
-            "verdict": result.verdict,
-            "first_divergence_t_s": None if result.first_divergence is None else result.first_divergence.t_s,
-            "max_abs_yaw_moment_nm": float(np.abs(yaw).max()) if len(yaw) else float("nan"),
-            "rms_yaw_moment_nm": float(np.sqrt(np.mean(yaw ** 2))) if len(yaw) else float("nan"),
-            "saturation_share": float(thrusters["saturated"].mean()) if len(thrusters) else float("nan"),
-            "mean_abs_alpha3_deg": float(plan["alpha3_deg"].abs().mean()) if len(plan) else float("nan"),
-        })
+        row: dict[str, Any] = dict(setting)
+        row.update(
+            {
+                "verdict": result.verdict,
+                "first_divergence_t_s": None if result.first_divergence is None else result.first_divergence.t_s,
+                "max_abs_yaw_moment_nm": float(np.abs(yaw).max()) if len(yaw) else float("nan"),
+                "rms_yaw_moment_nm": float(np.sqrt(np.mean(yaw**2))) if len(yaw) else float("nan"),
+                "saturation_share": float(thrusters["saturated"].mean()) if len(thrusters) else float("nan"),
+                "mean_abs_alpha3_deg": float(plan["alpha3_deg"].abs().mean()) if len(plan) else float("nan"),
+            }
+        )
         try:
             row["rms_yaw_change_nm"] = result.signal("control.yaw_moment_nm").rms_diff
         except KeyError:

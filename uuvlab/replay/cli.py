@@ -13,25 +13,43 @@ import sys
 import tempfile
 import tomllib
 from pathlib import Path
-from typing import Any, Dict, List, Optional, TextIO
+from typing import Any, TextIO
 
 from uuvlab.errors import UsageError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``replay`` verb."""
-    p = sub.add_parser("replay", help="re-run a log through the onboard controller and compare with the recorded commands",
-                       description="Re-run LOG's recorded sonar/compass/target inputs through uuvlab.onboard and "
-                                   "compare the re-run plans, controls and thrusts with the recorded ones. "
-                                   "Exit 0: IDENTICAL or WITHIN_TOLERANCE; 1: DIVERGED; 2: unusable log.")
+    p = sub.add_parser(
+        "replay",
+        help="re-run a log through the onboard controller and compare with the recorded commands",
+        description="Re-run LOG's recorded sonar/compass/target inputs through uuvlab.onboard and "
+        "compare the re-run plans, controls and thrusts with the recorded ones. "
+        "Exit 0: IDENTICAL or WITHIN_TOLERANCE; 1: DIVERGED; 2: unusable log.",
+    )
     p.add_argument("log", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap or .zip")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="change one config key (what-if), e.g. pid.kp=0.6 or planner.rule=paper; repeatable")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change one config key (what-if), e.g. pid.kp=0.6 or planner.rule=paper; repeatable",
+    )
     p.add_argument("--config", type=Path, help="controller config (JSON or TOML) replacing the recorded one")
-    p.add_argument("--tolerance", action="append", default=[], metavar="[SIGNAL=]ABS",
-                   help="absolute tolerance for all signals (1e-9) or one (control.yaw_moment_nm=1e-6); repeatable")
-    p.add_argument("--order", choices=("auto", "links", "log"), default="auto",
-                   help="event order: follow recorded causal links (auto: when present) or log time")
+    p.add_argument(
+        "--tolerance",
+        action="append",
+        default=[],
+        metavar="[SIGNAL=]ABS",
+        help="absolute tolerance for all signals (1e-9) or one (control.yaw_moment_nm=1e-6); repeatable",
+    )
+    p.add_argument(
+        "--order",
+        choices=("auto", "links", "log"),
+        default="auto",
+        help="event order: follow recorded causal links (auto: when present) or log time",
+    )
     p.add_argument("--topic-map", type=Path, help="TOML topic map for logs with other topic names")
     p.add_argument("--json", type=Path, metavar="OUT", help="write the full result as JSON")
     p.set_defaults(handler=run)
@@ -44,9 +62,9 @@ def _value(text: str) -> Any:
         return text  # a bare word such as paper or exact
 
 
-def parse_overrides(items: List[str]) -> Dict[str, Any]:
+def parse_overrides(items: list[str]) -> dict[str, Any]:
     """``["pid.kp=0.6", "planner.rule=paper"]`` -> ``{"pid.kp": 0.6, "planner.rule": "paper"}``."""
-    out: Dict[str, Any] = {}
+    out: dict[str, Any] = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
@@ -55,9 +73,9 @@ def parse_overrides(items: List[str]) -> Dict[str, Any]:
     return out
 
 
-def parse_tolerances(items: List[str]) -> Dict[str, float]:
+def parse_tolerances(items: list[str]) -> dict[str, float]:
     """``["1e-9", "yaw_moment_nm=1e-6"]`` -> ``{"*": 1e-9, "yaw_moment_nm": 1e-6}``."""
-    out: Dict[str, float] = {}
+    out: dict[str, float] = {}
     for item in items:
         key, sep, value = item.rpartition("=")
         name = key.strip() if sep else "*"
@@ -82,7 +100,9 @@ def load_config_file(path: Path) -> Any:
     try:
         data = tomllib.loads(text) if path.suffix.lower() == ".toml" else json.loads(text)
     except (ValueError, tomllib.TOMLDecodeError) as err:
-        raise UsageError(f"--config {path}: not valid {'TOML' if path.suffix.lower() == '.toml' else 'JSON'}: {err}") from err
+        raise UsageError(
+            f"--config {path}: not valid {'TOML' if path.suffix.lower() == '.toml' else 'JSON'}: {err}"
+        ) from err
     if isinstance(data, dict) and "controller" in data:
         data = data["controller"]
     try:
@@ -109,8 +129,10 @@ def print_result(result: Any, out: TextIO, order_asked: str = "auto") -> None:
     out.write(f"{result.log_path}\n")
     out.write(f"verdict: {result.verdict}\n")
     if result.order == "links":
-        out.write(f"order: recorded causal links ({result.links_used} compass readings placed by their links; "
-                  f"log-time order would differ for {result.order_differences})\n")
+        out.write(
+            f"order: recorded causal links ({result.links_used} compass readings placed by their links; "
+            f"log-time order would differ for {result.order_differences})\n"
+        )
     else:
         why = "as asked" if order_asked == "log" else "the log records no causal links"
         out.write(f"order: log time ({why})\n")
@@ -121,18 +143,24 @@ def print_result(result: Any, out: TextIO, order_asked: str = "auto") -> None:
     if result.verdict == "NOTHING_TO_COMPARE":
         out.write("the log records no plans, controls or thrust commands: outputs re-run, nothing compared\n")
         return
-    out.write(f"\n{'signal':<30} {'matched':>8} {'identical':>9} {'max |diff|':>12} {'rms diff':>11}  first divergence\n")
+    out.write(
+        f"\n{'signal':<30} {'matched':>8} {'identical':>9} {'max |diff|':>12} {'rms diff':>11}  first divergence\n"
+    )
     for s in result.signals:
         d = s.first_divergence
         where = "-" if d is None else f"t={d.t_s:.3f} s: {d.recorded!r} -> {d.rerun!r}"
-        out.write(f"{s.name:<30} {s.matched:>8} {s.identical:>9} {s.max_abs_diff:>12.4g} {s.rms_diff:>11.4g}  {where}\n")
+        out.write(
+            f"{s.name:<30} {s.matched:>8} {s.identical:>9} {s.max_abs_diff:>12.4g} {s.rms_diff:>11.4g}  {where}\n"
+        )
     d = result.first_divergence
     if d is not None:
-        out.write(f"\nfirst divergence: {d.table}.{d.signal} at t={d.t_s:.6f} s (stamp {d.stamp_ns}); "
-                  f"recorded {d.recorded!r}, re-run {d.rerun!r}; input: {d.input}\n")
+        out.write(
+            f"\nfirst divergence: {d.table}.{d.signal} at t={d.t_s:.6f} s (stamp {d.stamp_ns}); "
+            f"recorded {d.recorded!r}, re-run {d.rerun!r}; input: {d.input}\n"
+        )
 
 
-def run(args: argparse.Namespace, out: Optional[TextIO] = None) -> int:
+def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     """Handler of ``uuvlab replay``."""
     from uuvlab.logs import open_log
     from uuvlab.replay import replay

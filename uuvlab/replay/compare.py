@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
-from typing import Any, Dict, List, Mapping, Optional, Tuple
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -12,11 +13,28 @@ import pandas as pd
 from uuvlab.onboard import wrap180
 
 #: Compared signals per table, and which of them are compass angles (differences wrapped).
-SIGNALS: Dict[str, Tuple[str, ...]] = {
-    "plan": ("alpha1_deg", "alpha2_deg", "alpha3_deg", "desired_heading_deg", "target_heading_deg",
-             "lateral_offset_m", "status", "heading_stamp_ns"),
-    "control": ("desired_heading_deg", "error_deg", "yaw_moment_nm", "p_term", "i_term", "d_term",
-                "surge_force_n", "sway_force_n", "plan_stamp_ns"),
+SIGNALS: dict[str, tuple[str, ...]] = {
+    "plan": (
+        "alpha1_deg",
+        "alpha2_deg",
+        "alpha3_deg",
+        "desired_heading_deg",
+        "target_heading_deg",
+        "lateral_offset_m",
+        "status",
+        "heading_stamp_ns",
+    ),
+    "control": (
+        "desired_heading_deg",
+        "error_deg",
+        "yaw_moment_nm",
+        "p_term",
+        "i_term",
+        "d_term",
+        "surge_force_n",
+        "sway_force_n",
+        "plan_stamp_ns",
+    ),
     "thrusters": ("t1_n", "t2_n", "t3_n", "t4_n", "scale", "saturated", "yaw_saturated"),
 }
 HEADINGS = {"desired_heading_deg", "target_heading_deg"}
@@ -55,14 +73,14 @@ class SignalComparison:
     max_abs_diff: float
     rms_diff: float
     tolerance: float
-    first_divergence: Optional[Divergence]
+    first_divergence: Divergence | None
 
     @property
     def name(self) -> str:
         """``table.signal``."""
         return f"{self.table}.{self.signal}"
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready."""
         d = asdict(self)
         d["name"] = self.name
@@ -87,8 +105,7 @@ def align(recorded: pd.DataFrame, rerun: pd.DataFrame, table: str) -> pd.DataFra
     recorded, rerun = _by_stamp(recorded), _by_stamp(rerun)
     a_stamps = recorded["stamp_ns"].to_numpy(np.int64)
     b_stamps = rerun["stamp_ns"].to_numpy(np.int64)
-    if (len(a_stamps) == len(b_stamps) and np.all(a_stamps[1:] > a_stamps[:-1])
-            and np.array_equal(a_stamps, b_stamps)):
+    if len(a_stamps) == len(b_stamps) and np.all(a_stamps[1:] > a_stamps[:-1]) and np.array_equal(a_stamps, b_stamps):
         # The usual case: the same unique, sorted stamps on both sides; pair by position.
         data = {"stamp_ns": a_stamps, "_k": np.zeros(len(a_stamps), np.int64)}
         for name in ("t_s", "seq", *SIGNALS[table]):
@@ -101,7 +118,9 @@ def align(recorded: pd.DataFrame, rerun: pd.DataFrame, table: str) -> pd.DataFra
     a = _with_rank(recorded)[keep]
     b = _with_rank(rerun)[keep]
     merged = a.merge(b, on=["stamp_ns", "_k"], how="outer", suffixes=("_recorded", "_rerun"), indicator=True)
-    merged["_side"] = merged.pop("_merge").map({"both": "both", "left_only": "recorded", "right_only": "rerun"}).astype(str)
+    merged["_side"] = (
+        merged.pop("_merge").map({"both": "both", "left_only": "recorded", "right_only": "rerun"}).astype(str)
+    )
     merged["t_s"] = merged["t_s_recorded"].fillna(merged["t_s_rerun"])
     return merged.sort_values(["stamp_ns", "_k"], kind="stable").reset_index(drop=True)
 
@@ -112,8 +131,9 @@ def _bits_equal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a == b
 
 
-def compare_signal(both: pd.DataFrame, table: str, signal: str, tolerance: float,
-                   describe_input: Any) -> SignalComparison:
+def compare_signal(
+    both: pd.DataFrame, table: str, signal: str, tolerance: float, describe_input: Any
+) -> SignalComparison:
     """Compare one signal over the matched rows of an aligned table."""
     rec = both[f"{signal}_recorded"].to_numpy()
     new = both[f"{signal}_rerun"].to_numpy()
@@ -144,8 +164,16 @@ def compare_signal(both: pd.DataFrame, table: str, signal: str, tolerance: float
         i = int(np.argmin(within))
         row = both.iloc[i]
         seq = int(row["seq_rerun"])
-        first = Divergence(table, signal, float(row["t_s"]), int(row["stamp_ns"]), _plain(rec[i]), _plain(new[i]),
-                           seq, describe_input(seq))
+        first = Divergence(
+            table,
+            signal,
+            float(row["t_s"]),
+            int(row["stamp_ns"]),
+            _plain(rec[i]),
+            _plain(new[i]),
+            seq,
+            describe_input(seq),
+        )
     return SignalComparison(table, signal, n, int(identical.sum()), int(within.sum()), max_abs, rms, tolerance, first)
 
 
@@ -161,7 +189,7 @@ def tolerance_for(tolerances: Mapping[str, float], table: str, signal: str) -> f
     return 0.0
 
 
-def verdict_of(signals: List[SignalComparison], unmatched: Mapping[str, Tuple[int, int]], recorded_any: bool) -> str:
+def verdict_of(signals: list[SignalComparison], unmatched: Mapping[str, tuple[int, int]], recorded_any: bool) -> str:
     """IDENTICAL / WITHIN_TOLERANCE / DIVERGED / NOTHING_TO_COMPARE."""
     if not recorded_any:
         return NOTHING_TO_COMPARE

@@ -8,16 +8,25 @@ from __future__ import annotations
 
 import gc
 import json
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from operator import attrgetter
-from typing import Any, Dict, Iterator, List, Mapping, Optional, Tuple
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from uuvlab.logs import columns
-from uuvlab.onboard import PROBES, ConfigError, ControllerConfig, HeadingController, HeadingPlan, ThrusterCommand, YawControl
+from uuvlab.onboard import (
+    PROBES,
+    ConfigError,
+    ControllerConfig,
+    HeadingController,
+    HeadingPlan,
+    ThrusterCommand,
+    YawControl,
+)
 
 from .errors import ReplayError
 from .events import HEADING, RANGE, EventStream, Order, build_events
@@ -27,11 +36,11 @@ from .events import HEADING, RANGE, EventStream, Order, build_events
 class RunOutputs:
     """Raw outputs of one pass, with the source row (``seq``) of the input behind each."""
 
-    plans: List[HeadingPlan]
-    plan_inputs: List[int]
-    controls: List[YawControl]
-    commands: List[ThrusterCommand]
-    control_inputs: List[int]
+    plans: list[HeadingPlan]
+    plan_inputs: list[int]
+    controls: list[YawControl]
+    commands: list[ThrusterCommand]
+    control_inputs: list[int]
 
 
 @contextmanager
@@ -55,11 +64,11 @@ def run_events(config: ControllerConfig, stream: EventStream) -> RunOutputs:
     """The replay loop: every event into a fresh controller, outputs collected."""
     ctl = HeadingController(config)
     on_range, on_heading, on_target = ctl.on_range, ctl.on_heading, ctl.on_target
-    plans: List[HeadingPlan] = []
-    plan_in: List[int] = []
-    controls: List[YawControl] = []
-    commands: List[ThrusterCommand] = []
-    control_in: List[int] = []
+    plans: list[HeadingPlan] = []
+    plan_in: list[int] = []
+    controls: list[YawControl] = []
+    commands: list[ThrusterCommand] = []
+    control_in: list[int] = []
     for kind, stamp, probe, value, lo, hi, src in stream.events:
         if kind == RANGE:
             plan = on_range(stamp, probe, value, lo, hi)
@@ -77,14 +86,35 @@ def run_events(config: ControllerConfig, stream: EventStream) -> RunOutputs:
     return RunOutputs(plans, plan_in, controls, commands, control_in)
 
 
-_PLAN_FIELDS = ("stamp_ns", "heading_stamp_ns", "alpha1_deg", "alpha2_deg", "alpha3_deg", "desired_heading_deg",
-                "target_heading_deg", "lateral_offset_m", "status", "range_stamps_ns", "ranges_m")
-_CONTROL_FIELDS = ("stamp_ns", "plan_stamp_ns", "desired_heading_deg", "error_deg", "yaw_moment_nm", "surge_force_n",
-                   "sway_force_n", "p_term", "i_term", "d_term")
+_PLAN_FIELDS = (
+    "stamp_ns",
+    "heading_stamp_ns",
+    "alpha1_deg",
+    "alpha2_deg",
+    "alpha3_deg",
+    "desired_heading_deg",
+    "target_heading_deg",
+    "lateral_offset_m",
+    "status",
+    "range_stamps_ns",
+    "ranges_m",
+)
+_CONTROL_FIELDS = (
+    "stamp_ns",
+    "plan_stamp_ns",
+    "desired_heading_deg",
+    "error_deg",
+    "yaw_moment_nm",
+    "surge_force_n",
+    "sway_force_n",
+    "p_term",
+    "i_term",
+    "d_term",
+)
 _COMMAND_FIELDS = ("stamp_ns", "thrust_n", "scale", "saturated", "yaw_saturated")
 
 
-def _columns(objs: List[Any], names: Tuple[str, ...]) -> Dict[str, Any]:
+def _columns(objs: list[Any], names: tuple[str, ...]) -> dict[str, Any]:
     """Transpose dataclass objects into columns (attrgetter and zip run in C)."""
     if not objs:
         return {name: [] for name in names}
@@ -99,10 +129,12 @@ class LogTimes:
     log_time_ns: np.ndarray
 
     @classmethod
-    def of(cls, log: Any) -> "LogTimes":
+    def of(cls, log: Any) -> LogTimes:
         """From the log's sonar and compass tables."""
         seq = np.concatenate([log.ranges["seq"].to_numpy(np.int64), log.heading["seq"].to_numpy(np.int64)])
-        t = np.concatenate([log.ranges["log_time_ns"].to_numpy(np.int64), log.heading["log_time_ns"].to_numpy(np.int64)])
+        t = np.concatenate(
+            [log.ranges["log_time_ns"].to_numpy(np.int64), log.heading["log_time_ns"].to_numpy(np.int64)]
+        )
         order = np.argsort(seq, kind="stable")
         return cls(seq[order], t[order])
 
@@ -114,7 +146,9 @@ class LogTimes:
         return np.where(self.seq[k] == seqs, self.log_time_ns[k], 0)
 
 
-def outputs_to_frames(out: RunOutputs, start_ns: int, log_times: LogTimes) -> Tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+def outputs_to_frames(
+    out: RunOutputs, start_ns: int, log_times: LogTimes
+) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """Re-run outputs as tables with the recorded tables' columns (columns.py).
 
     ``log_time_ns`` is the log time of the input that produced the output and
@@ -154,7 +188,7 @@ def log_name(log: Any) -> str:
     return str(getattr(meta, "path", None) or "<log>")
 
 
-def recorded_config(log: Any) -> Optional[ControllerConfig]:
+def recorded_config(log: Any) -> ControllerConfig | None:
     """The controller config recorded in the log, if any (a bad one raises ReplayError)."""
     getter = getattr(log, "controller_config", None)
     if callable(getter):
@@ -171,7 +205,9 @@ def recorded_config(log: Any) -> Optional[ControllerConfig]:
         raise ReplayError(log_name(log), ["usable recorded config"], str(err)) from err
 
 
-def resolve_config(log: Any, config: Optional[ControllerConfig], overrides: Optional[Mapping[str, Any]]) -> Tuple[ControllerConfig, Optional[ControllerConfig], str]:
+def resolve_config(
+    log: Any, config: ControllerConfig | None, overrides: Mapping[str, Any] | None
+) -> tuple[ControllerConfig, ControllerConfig | None, str]:
     """The config to replay with, the recorded one, and where the first came from."""
     recorded = recorded_config(log)
     if config is not None:

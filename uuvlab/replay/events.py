@@ -16,7 +16,7 @@ Two orders (DESIGN 6):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, List, Literal, Tuple
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
@@ -25,14 +25,14 @@ RANGE, HEADING, TARGET = 0, 1, 2
 Order = Literal["auto", "links", "log"]
 
 # One event: (kind, stamp_ns, probe, value, min_range_m, max_range_m, source row).
-Event = Tuple[int, int, str, float, float, float, int]
+Event = tuple[int, int, str, float, float, float, int]
 
 
 @dataclass(frozen=True)
 class EventStream:
     """The events in the order chosen, and how that order was decided."""
 
-    events: List[Event]
+    events: list[Event]
     order: str
     links_used: int
     order_differences: int  # compass readings placed differently than log order would
@@ -41,24 +41,43 @@ class EventStream:
 def has_links(log: Any) -> bool:
     """True when the log's recorded outputs carry the causal-link stamps."""
     plan, control = log.plan, log.control
-    return (len(control) > 0 and bool((control["plan_stamp_ns"] != 0).any())) or \
-           (len(plan) > 0 and bool((plan["heading_stamp_ns"] != 0).any()))
+    return (len(control) > 0 and bool((control["plan_stamp_ns"] != 0).any())) or (
+        len(plan) > 0 and bool((plan["heading_stamp_ns"] != 0).any())
+    )
 
 
-def _ranges(log: Any) -> Tuple[pd.DataFrame, np.ndarray]:
+def _ranges(log: Any) -> tuple[pd.DataFrame, np.ndarray]:
     r = log.ranges.sort_values(["stamp_ns", "seq"], kind="stable")
     return r, r["stamp_ns"].to_numpy(np.int64)
 
 
-def _range_events(r: pd.DataFrame) -> List[Event]:
-    return list(zip([RANGE] * len(r), r["stamp_ns"].tolist(), r["probe"].tolist(), r["range_m"].tolist(),
-                    r["min_range_m"].tolist(), r["max_range_m"].tolist(), r["seq"].tolist()))
+def _range_events(r: pd.DataFrame) -> list[Event]:
+    return list(
+        zip(
+            [RANGE] * len(r),
+            r["stamp_ns"].tolist(),
+            r["probe"].tolist(),
+            r["range_m"].tolist(),
+            r["min_range_m"].tolist(),
+            r["max_range_m"].tolist(),
+            r["seq"].tolist(),
+        )
+    )
 
 
-def _value_events(df: pd.DataFrame, kind: int) -> List[Event]:
+def _value_events(df: pd.DataFrame, kind: int) -> list[Event]:
     n = len(df)
-    return list(zip([kind] * n, df["stamp_ns"].tolist(), [""] * n, df["heading_deg"].tolist(),
-                    [0.0] * n, [0.0] * n, df["seq"].tolist()))
+    return list(
+        zip(
+            [kind] * n,
+            df["stamp_ns"].tolist(),
+            [""] * n,
+            df["heading_deg"].tolist(),
+            [0.0] * n,
+            [0.0] * n,
+            df["seq"].tolist(),
+        )
+    )
 
 
 def log_order(log: Any) -> EventStream:
@@ -69,7 +88,7 @@ def log_order(log: Any) -> EventStream:
     return EventStream(events, "log", 0, 0)
 
 
-def _lookup(keys: np.ndarray, values: np.ndarray, wanted: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+def _lookup(keys: np.ndarray, values: np.ndarray, wanted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """values[keys == wanted] for each wanted (keys sorted), and whether it was found.
 
     Stays in int64 throughout: nanosecond stamps do not survive a float64.
@@ -82,8 +101,9 @@ def _lookup(keys: np.ndarray, values: np.ndarray, wanted: np.ndarray) -> Tuple[n
     return values[kk], found
 
 
-def _compass_slots(log: Any, heading: pd.DataFrame, range_stamps: np.ndarray,
-                   plan: pd.DataFrame, p_complete: np.ndarray) -> Tuple[np.ndarray, int]:
+def _compass_slots(
+    log: Any, heading: pd.DataFrame, range_stamps: np.ndarray, plan: pd.DataFrame, p_complete: np.ndarray
+) -> tuple[np.ndarray, int]:
     """For each compass reading (stamp order), the index of the sonar event it
     was consumed just before: from its control's plan link, else from the plans'
     heading links, else (no link at all) after everything."""
@@ -93,7 +113,9 @@ def _compass_slots(log: Any, heading: pd.DataFrame, range_stamps: np.ndarray,
     resolved = np.zeros(len(h_stamps), bool)
     control = log.control.sort_values(["stamp_ns", "seq"], kind="stable").drop_duplicates("stamp_ns")
     if len(control):
-        used, has = _lookup(control["stamp_ns"].to_numpy(np.int64), control["plan_stamp_ns"].to_numpy(np.int64), h_stamps)
+        used, has = _lookup(
+            control["stamp_ns"].to_numpy(np.int64), control["plan_stamp_ns"].to_numpy(np.int64), h_stamps
+        )
         complete_of_used, found = _lookup(p_stamps, p_complete, used)
         before_any = has & (used == 0)
         after_plan = has & found & (used != 0)

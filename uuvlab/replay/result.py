@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Dict, Optional, Tuple
+from typing import Any
 
 import pandas as pd
 
@@ -24,14 +24,14 @@ class ReplayResult:
     events: int
     config: ControllerConfig
     config_source: str
-    recorded_config: Optional[ControllerConfig]
-    signals: Tuple[SignalComparison, ...]
-    unmatched: Dict[str, Tuple[int, int]]
-    first_divergence: Optional[Divergence]
+    recorded_config: ControllerConfig | None
+    signals: tuple[SignalComparison, ...]
+    unmatched: dict[str, tuple[int, int]]
+    first_divergence: Divergence | None
     plan: pd.DataFrame = field(repr=False)
     control: pd.DataFrame = field(repr=False)
     thrusters: pd.DataFrame = field(repr=False)
-    aligned: Dict[str, pd.DataFrame] = field(repr=False)
+    aligned: dict[str, pd.DataFrame] = field(repr=False)
 
     @property
     def ok(self) -> bool:
@@ -45,7 +45,7 @@ class ReplayResult:
                 return s
         raise KeyError(name)
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (the verdict under ``"verdict"``)."""
         return {
             "log": self.log_path,
@@ -67,10 +67,17 @@ class ReplayResult:
         rows = []
         for s in self.signals:
             d = s.first_divergence
-            rows.append({
-                "signal": s.name, "matched": s.matched, "identical": s.identical,
-                "within_tolerance": s.within_tolerance, "max_abs_diff": s.max_abs_diff, "rms_diff": s.rms_diff,
-                "tolerance": s.tolerance, "first_divergence_t_s": None if d is None else d.t_s,
-                "first_divergence_input": None if d is None else d.input,
-            })
+            rows.append(
+                {
+                    "signal": s.name,
+                    "matched": s.matched,
+                    "identical": s.identical,
+                    "within_tolerance": s.within_tolerance,
+                    "max_abs_diff": s.max_abs_diff,
+                    "rms_diff": s.rms_diff,
+                    "tolerance": s.tolerance,
+                    "first_divergence_t_s": None if d is None else d.t_s,
+                    "first_divergence_input": None if d is None else d.input,
+                }
+            )
         return pd.DataFrame(rows)

@@ -45,12 +45,15 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if out.exists() or out.is_symlink():
         # Checked before the run too, so a long simulation is not wasted.
         raise OutputExistsError(out, "exists already; uuvlab never overwrites (choose another --out)")
-    scenario = scenario.with_options(seed=args.seed, duration_s=args.duration, compass_rate_hz=args.compass_rate,
-                                     sonar_rate_hz=args.sonar_rate)
+    scenario = scenario.with_options(
+        seed=args.seed, duration_s=args.duration, compass_rate_hz=args.compass_rate, sonar_rate_hz=args.sonar_rate
+    )
     run = simulate(scenario)
     write_log(run.records, out, args.format, compression=args.compression)
-    print(f"{out}: {scenario.name}, {len(run.records)} messages, {scenario.duration_s:g} s, seed {scenario.seed}, "
-          f"format {args.format}")
+    print(
+        f"{out}: {scenario.name}, {len(run.records)} messages, {scenario.duration_s:g} s, seed {scenario.seed}, "
+        f"format {args.format}"
+    )
     return 0
 
 

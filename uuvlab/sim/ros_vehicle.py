@@ -37,11 +37,19 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import replace
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any
 
-from uuvlab.logs.contract import (COMPASS_TOPIC, GROUND_TRUTH_TOPIC, PLAN_TOPIC, SONAR_TOPICS, TARGET_TOPIC, THRUSTER_TOPIC,
-                                  HeadingReading)
+from uuvlab.logs.contract import (
+    COMPASS_TOPIC,
+    GROUND_TRUTH_TOPIC,
+    PLAN_TOPIC,
+    SONAR_TOPICS,
+    TARGET_TOPIC,
+    THRUSTER_TOPIC,
+    HeadingReading,
+)
 from uuvlab.onboard import PROBES, SonarFrameAssembler, ThrusterCommand, UuvlabError, topics, wrap360, wrench
 
 from .errors import ScenarioError
@@ -54,7 +62,7 @@ APPLIED_TOPIC = topics.THRUST_APPLIED_TOPIC
 _NS = 1_000_000_000
 
 
-def parse_window(text: str, what: str) -> Tuple[float, float]:
+def parse_window(text: str, what: str) -> tuple[float, float]:
     """``"20:35"`` -> (20.0, 35.0) seconds of simulated time (``"20"``: to the end); ScenarioError when malformed."""
     start, sep, end = text.partition(":")
     try:
@@ -66,7 +74,7 @@ def parse_window(text: str, what: str) -> Tuple[float, float]:
     return lo, hi
 
 
-def parse_probe_silence(text: str) -> Tuple[Tuple[str, ...], Tuple[float, float]]:
+def parse_probe_silence(text: str) -> tuple[tuple[str, ...], tuple[float, float]]:
     """``"bow_left,stern_left@20:35"`` -> (("bow_left", "stern_left"), (20.0, 35.0))."""
     names, sep, window = text.partition("@")
     probes = tuple(p.strip() for p in names.split(",") if p.strip())
@@ -81,7 +89,7 @@ def parse_probe_silence(text: str) -> Tuple[Tuple[str, ...], Tuple[float, float]
 class _RosIO:
     """Publishers, the thruster subscription and the lockstep hand-off of commands."""
 
-    def __init__(self, msgs: Dict[str, Any]) -> None:
+    def __init__(self, msgs: dict[str, Any]) -> None:
         import rospy
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import Range
@@ -97,16 +105,16 @@ class _RosIO:
         self.pubs[TARGET_TOPIC] = rospy.Publisher(TARGET_TOPIC, msgs["Heading"], queue_size=q, latch=True)
         self.pubs[GROUND_TRUTH_TOPIC] = rospy.Publisher(GROUND_TRUTH_TOPIC, msgs["GroundTruth"], queue_size=q)
         self.pubs[APPLIED_TOPIC] = rospy.Publisher(APPLIED_TOPIC, msgs["ThrusterCommand"], queue_size=q)
-        self.published: Dict[str, int] = {t: 0 for t in self.pubs}
+        self.published: dict[str, int] = dict.fromkeys(self.pubs, 0)
         self._cond = threading.Condition()
-        self._cmds: Dict[int, ThrusterCommand] = {}
+        self._cmds: dict[int, ThrusterCommand] = {}
         self.received = 0
-        self.sub = rospy.Subscriber(THRUSTER_TOPIC, msgs["ThrusterCommand"], self._on_command, queue_size=q,
-                                    tcp_nodelay=True)
+        self.sub = rospy.Subscriber(
+            THRUSTER_TOPIC, msgs["ThrusterCommand"], self._on_command, queue_size=q, tcp_nodelay=True
+        )
         self._plans: set = set()
         self.plans_received = 0
-        self.plan_sub = rospy.Subscriber(PLAN_TOPIC, msgs["HeadingPlan"], self._on_plan, queue_size=q,
-                                         tcp_nodelay=True)
+        self.plan_sub = rospy.Subscriber(PLAN_TOPIC, msgs["HeadingPlan"], self._on_plan, queue_size=q, tcp_nodelay=True)
 
     def stamp(self, ns: int) -> Any:
         return self.rospy.Time(ns // _NS, ns % _NS)
@@ -133,13 +141,13 @@ class _RosIO:
             self._plans.clear()
             return bool(got)
 
-    def wait_command(self, stamp_ns: int, timeout_s: float) -> Optional[ThrusterCommand]:
+    def wait_command(self, stamp_ns: int, timeout_s: float) -> ThrusterCommand | None:
         """The command answering the compass reading ``stamp_ns``, if it comes within the wall timeout."""
         with self._cond:
             self._cond.wait_for(lambda: stamp_ns in self._cmds, timeout_s)
             return self._cmds.pop(stamp_ns, None)
 
-    def take_late(self) -> List[ThrusterCommand]:
+    def take_late(self) -> list[ThrusterCommand]:
         """Commands that arrived after their wait gave up, oldest first."""
         with self._cond:
             late = [self._cmds[k] for k in sorted(self._cmds)]
@@ -164,8 +172,16 @@ class _RosIO:
             out.heading_deg = msg.heading_deg
         elif topic == GROUND_TRUTH_TOPIC:
             out = self.msgs["GroundTruth"]()
-            for name in ("x_m", "y_m", "heading_deg", "lateral_offset_m", "station_m", "surge_mps", "sway_mps",
-                         "yaw_rate_dps"):
+            for name in (
+                "x_m",
+                "y_m",
+                "heading_deg",
+                "lateral_offset_m",
+                "station_m",
+                "surge_mps",
+                "sway_mps",
+                "yaw_rate_dps",
+            ):
                 setattr(out, name, getattr(msg, name))
         else:
             out = self.msgs["ThrusterCommand"]()
@@ -177,7 +193,7 @@ class _RosIO:
         self.pubs[topic].publish(out)
         self.published[topic] += 1
 
-    def connections(self) -> Dict[str, int]:
+    def connections(self) -> dict[str, int]:
         """Subscribers per published topic, and publishers of the thruster subscription."""
         out = {t: p.get_num_connections() for t, p in self.pubs.items()}
         out[CLOCK_TOPIC] = self.clock_pub.get_num_connections()
@@ -188,9 +204,16 @@ class _RosIO:
 class RosVehicle(ClosedLoop):
     """The runner's closed loop with the node replaced by ROS topics (see the module docstring)."""
 
-    def __init__(self, sc: Scenario, io: _RosIO, *, command_timeout_s: float = 0.5, reply_timeout_s: float = 2.0,
-                 compass_silence: Optional[Tuple[float, float]] = None,
-                 probe_silences: Sequence[Tuple[Tuple[str, ...], Tuple[float, float]]] = ()) -> None:
+    def __init__(
+        self,
+        sc: Scenario,
+        io: _RosIO,
+        *,
+        command_timeout_s: float = 0.5,
+        reply_timeout_s: float = 2.0,
+        compass_silence: tuple[float, float] | None = None,
+        probe_silences: Sequence[tuple[tuple[str, ...], tuple[float, float]]] = (),
+    ) -> None:
         super().__init__(sc)
         self.io = io
         self.command_timeout_ns = to_ns(command_timeout_s)
@@ -199,8 +222,8 @@ class RosVehicle(ClosedLoop):
         self.probe_silences = tuple(probe_silences)
         self.apply_delay_ns = to_ns(sc.transport_latency_s + sc.compute_latency_s)
         self.consume_delay_ns = to_ns(sc.transport_latency_s)
-        self.last_command_ns: Optional[int] = None
-        self.zeroed_at_ns: List[int] = []
+        self.last_command_ns: int | None = None
+        self.zeroed_at_ns: list[int] = []
         self.missed = 0
         self.unanswered = 0
         self.plans_missed = 0
@@ -274,15 +297,14 @@ class RosVehicle(ClosedLoop):
             self.io.clock(self.t0 + deadline)
             self.wrench = (0.0, 0.0, 0.0)
             self.zeroed_at_ns.append(deadline)
-            self.io.publish(APPLIED_TOPIC, ThrusterCommand((0.0, 0.0, 0.0, 0.0), 0.0, False, False,
-                                                           self.t0 + deadline))
+            self.io.publish(APPLIED_TOPIC, ThrusterCommand((0.0, 0.0, 0.0, 0.0), 0.0, False, False, self.t0 + deadline))
 
     def start(self) -> None:
         """Sim time 0 on /clock and the operator's latched target: what late joiners must find."""
         self.io.clock(self.t0)
         self.publish_target(0, self.sc.target_heading_deg)
 
-    def run_live(self) -> Dict[str, Any]:
+    def run_live(self) -> dict[str, Any]:
         """Run the scenario to its end on simulated time; returns a summary."""
         import heapq
 
@@ -313,10 +335,17 @@ class RosVehicle(ClosedLoop):
             elif kind == PROBE:
                 self.sample_probe(t_ns, payload)
         return {
-            "scenario": self.sc.name, "seed": self.sc.seed, "duration_s": self.sc.duration_s,
-            "interrupted": interrupted, "simulated_s": self.now_ns / _NS,
-            "start_ns": self.t0, "published": dict(self.io.published), "commands_received": self.io.received,
-            "commands_missed": self.missed, "commands_late": self.late, "plans_received": self.io.plans_received,
+            "scenario": self.sc.name,
+            "seed": self.sc.seed,
+            "duration_s": self.sc.duration_s,
+            "interrupted": interrupted,
+            "simulated_s": self.now_ns / _NS,
+            "start_ns": self.t0,
+            "published": dict(self.io.published),
+            "commands_received": self.io.received,
+            "commands_missed": self.missed,
+            "commands_late": self.late,
+            "plans_received": self.io.plans_received,
             "plans_missed": self.plans_missed,
             "thrust_zeroed_s": [z / _NS for z in self.zeroed_at_ns],
             "command_timeout_s": self.command_timeout_ns / _NS,
@@ -339,23 +368,37 @@ def _parse(argv: Sequence[str]) -> argparse.Namespace:
     p.add_argument("--scenario", required=True)
     p.add_argument("--seed", type=int)
     p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
-    p.add_argument("--command-timeout", type=float, default=0.5,
-                   help="zero thrust when no command for this many simulated seconds (default 0.5)")
-    p.add_argument("--reply-timeout", type=float, default=2.0,
-                   help="wall seconds to wait for the command answering each compass reading (default 2)")
+    p.add_argument(
+        "--command-timeout",
+        type=float,
+        default=0.5,
+        help="zero thrust when no command for this many simulated seconds (default 0.5)",
+    )
+    p.add_argument(
+        "--reply-timeout",
+        type=float,
+        default=2.0,
+        help="wall seconds to wait for the command answering each compass reading (default 2)",
+    )
     p.add_argument("--compass-silence", metavar="START:END", help="no compass readings over this window (s)")
-    p.add_argument("--probe-silence", metavar="PROBES@START:END", action="append", default=[],
-                   help="these probes (comma-separated) publish nothing over the window, e.g. bow_left,stern_left@20:40;"
-                        " repeatable")
-    p.add_argument("--subscribers", type=int, default=1,
-                   help="wait until every sensor topic has this many subscribers (default 1)")
+    p.add_argument(
+        "--probe-silence",
+        metavar="PROBES@START:END",
+        action="append",
+        default=[],
+        help="these probes (comma-separated) publish nothing over the window, e.g. bow_left,stern_left@20:40;"
+        " repeatable",
+    )
+    p.add_argument(
+        "--subscribers", type=int, default=1, help="wait until every sensor topic has this many subscribers (default 1)"
+    )
     p.add_argument("--wait-param", help="then wait until this ROS parameter is true (set by uuvlab live-test)")
     p.add_argument("--start-timeout", type=float, default=60.0, help="wall seconds to wait for the others")
     p.add_argument("--summary", help="write the run's summary here (JSON) when done")
     return p.parse_args(list(argv))
 
 
-def build_scenario(args: argparse.Namespace) -> Tuple[Scenario, Dict[str, Any]]:
+def build_scenario(args: argparse.Namespace) -> tuple[Scenario, dict[str, Any]]:
     """The scenario with the command line's options, and the faults; ScenarioError when any is wrong."""
     sc = get_scenario(args.scenario).with_options(seed=args.seed, duration_s=args.duration)
     if not args.command_timeout > 0:
@@ -369,8 +412,12 @@ def build_scenario(args: argparse.Namespace) -> Tuple[Scenario, Dict[str, Any]]:
 
 def _wait_ready(io: _RosIO, args: argparse.Namespace) -> None:
     rospy = io.rospy
-    need = {**{t: args.subscribers for t in SONAR_TOPICS.values()}, COMPASS_TOPIC: args.subscribers,
-            TARGET_TOPIC: args.subscribers, THRUSTER_TOPIC: 1}
+    need = {
+        **dict.fromkeys(SONAR_TOPICS.values(), args.subscribers),
+        COMPASS_TOPIC: args.subscribers,
+        TARGET_TOPIC: args.subscribers,
+        THRUSTER_TOPIC: 1,
+    }
     deadline = time.monotonic() + args.start_timeout
     while not rospy.is_shutdown():
         have = io.connections()
@@ -379,13 +426,15 @@ def _wait_ready(io: _RosIO, args: argparse.Namespace) -> None:
         if not short and go:
             return
         if time.monotonic() > deadline:
-            raise UuvlabError(f"the others did not connect within {args.start_timeout:g} s "
-                              f"(connections short: {short or 'none'}, start parameter set: {go})")
+            raise UuvlabError(
+                f"the others did not connect within {args.start_timeout:g} s "
+                f"(connections short: {short or 'none'}, start parameter set: {go})"
+            )
         time.sleep(0.05)  # wall time: simulated time is ours and stands still until we start
     raise UuvlabError("shut down before the run started")
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: ``python3 -m uuvlab.sim.ros_vehicle --scenario NAME``."""
     raw = list(sys.argv if argv is None else [sys.argv[0], *argv])
     import rospy
@@ -398,8 +447,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         msgs = message_classes()
         rospy.init_node(NODE_NAME, argv=raw, disable_rosout=False)
         io = _RosIO(msgs)
-        vehicle = RosVehicle(sc, io, command_timeout_s=args.command_timeout, reply_timeout_s=args.reply_timeout,
-                             **faults)
+        vehicle = RosVehicle(
+            sc, io, command_timeout_s=args.command_timeout, reply_timeout_s=args.reply_timeout, **faults
+        )
         vehicle.start()
         _wait_ready(io, args)
         wall0 = time.monotonic()
@@ -408,8 +458,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"uuvlab-vehicle-node: error: {err}", file=sys.stderr)
         return 2
     summary["wall_s"] = time.monotonic() - wall0
-    rospy.loginfo("vehicle: %g s simulated in %.2f s wall, %d commands (%d missed, %d late)", sc.duration_s,
-                  summary["wall_s"], io.received, vehicle.missed, vehicle.late)
+    rospy.loginfo(
+        "vehicle: %g s simulated in %.2f s wall, %d commands (%d missed, %d late)",
+        sc.duration_s,
+        summary["wall_s"],
+        io.received,
+        vehicle.missed,
+        vehicle.late,
+    )
     if args.summary:
         _write_json(args.summary, summary)
     # Stay up until told to stop: the recorder is stopped first and must get every message we sent.

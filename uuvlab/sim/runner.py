@@ -22,13 +22,25 @@ import heapq
 import json
 import math
 from dataclasses import dataclass
-from typing import Any, List, Optional, Tuple
+from typing import Any
 
 import numpy as np
 
-from uuvlab.logs.contract import (COMPASS_TOPIC, CONFIG_TOPIC, CONTROL_TOPIC, GROUND_TRUTH_TOPIC, PLAN_TOPIC,
-                                  SONAR_TOPICS, TARGET_TOPIC, THRUSTER_TOPIC, ConfigText, GroundTruth,
-                                  HeadingReading, RangeReading, Record)
+from uuvlab.logs.contract import (
+    COMPASS_TOPIC,
+    CONFIG_TOPIC,
+    CONTROL_TOPIC,
+    GROUND_TRUTH_TOPIC,
+    PLAN_TOPIC,
+    SONAR_TOPICS,
+    TARGET_TOPIC,
+    THRUSTER_TOPIC,
+    ConfigText,
+    GroundTruth,
+    HeadingReading,
+    RangeReading,
+    Record,
+)
 from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrap360, wrench
 
 from .scenarios import Scenario
@@ -48,9 +60,9 @@ class SimRun:
 
     scenario: Scenario
     config: ControllerConfig
-    records: Tuple[Record, ...]
+    records: tuple[Record, ...]
 
-    def topic(self, name: str) -> List[Record]:
+    def topic(self, name: str) -> list[Record]:
         """The records of one topic, in record order."""
         return [r for r in self.records if r.topic == name]
 
@@ -78,7 +90,7 @@ class _Gusts:
         return self._value
 
 
-def simulate(scenario: Scenario, *, seed: Optional[int] = None, duration_s: Optional[float] = None) -> SimRun:
+def simulate(scenario: Scenario, *, seed: int | None = None, duration_s: float | None = None) -> SimRun:
     """Run a scenario in closed loop and return every record the vehicle's recorder would store."""
     sc = scenario.with_options(seed=seed, duration_s=duration_s)
     return ClosedLoop(sc).run()
@@ -104,7 +116,8 @@ class ClosedLoop:
         self.ctl = HeadingController(self.config)
         streams = np.random.SeedSequence(sc.seed).spawn(6)
         self.rng_sonar, self.rng_drop, self.rng_compass, self.rng_gust, self.rng_node, self.rng_rec = (
-            np.random.default_rng(s) for s in streams)
+            np.random.default_rng(s) for s in streams
+        )
         self.gusts = _Gusts(sc.gust_std_nm, sc.gust_time_constant_s, sc.internal_step_s, self.rng_gust)
         self.t0 = sc.start_time_ns
         self.end_ns = to_ns(sc.duration_s)
@@ -117,9 +130,9 @@ class ClosedLoop:
         self.state = VehicleState(x, y, wrap360(sc.initial_heading_deg), surge, 0.0, 0.0)
         self.now_ns = 0  # simulation time, from the start
         self.wrench = (0.0, 0.0, 0.0)
-        self.queue: List[Tuple[int, int, int, Any]] = []
+        self.queue: list[tuple[int, int, int, Any]] = []
         self.seq = 0
-        self.out: List[Tuple[int, int, Record]] = []
+        self.out: list[tuple[int, int, Record]] = []
         self.target = sc.target_heading_deg
 
     # --- plumbing -------------------------------------------------------------------
@@ -143,7 +156,7 @@ class ClosedLoop:
 
     # --- the world ------------------------------------------------------------------
 
-    def current_en(self) -> Tuple[float, float]:
+    def current_en(self) -> tuple[float, float]:
         """Water velocity (east, north) at the vehicle: cross and along the local axis."""
         sc = self.sc
         if sc.current_cross_mps == 0.0 and sc.current_along_mps == 0.0 and sc.current_variation_mps == 0.0:
@@ -162,8 +175,9 @@ class ClosedLoop:
             stop = min(to_ns, (cell + 1) * self.step_ns)
             fx, fy, n = self.wrench
             w = (fx, fy, n + self.gusts.at(cell))
-            self.state = rk4_step(self.sc.vehicle, self.state, (stop - self.now_ns) / _NS, w,
-                                  self.current_en(), self.hold)
+            self.state = rk4_step(
+                self.sc.vehicle, self.state, (stop - self.now_ns) / _NS, w, self.current_en(), self.hold
+            )
             self.now_ns = stop
 
     # --- the run --------------------------------------------------------------------
@@ -190,10 +204,12 @@ class ClosedLoop:
         for t_s, heading in sc.target_changes:
             self.push(to_ns(t_s), TARGET, heading)
 
-    def run(self) -> "SimRun":
+    def run(self) -> SimRun:
         sc = self.sc
-        cfg_json = json.dumps({"software_version": __version__, "controller": self.config.to_dict(),
-                               "scenario": sc.to_dict()}, sort_keys=True)
+        cfg_json = json.dumps(
+            {"software_version": __version__, "controller": self.config.to_dict(), "scenario": sc.to_dict()},
+            sort_keys=True,
+        )
         self.record(CONFIG_TOPIC, 0, ConfigText(cfg_json))
         self.push(0, TARGET, sc.target_heading_deg)
         self.schedule_samples()
@@ -225,8 +241,17 @@ class ClosedLoop:
         msg = HeadingReading(stamp, self.sc.compass.measure(st.heading_deg, self.rng_compass))
         self.deliver(t_ns, COMPASS_TOPIC, msg)
         loc = self.tunnel.locate((st.x_m, st.y_m))
-        truth = GroundTruth(stamp, st.x_m, st.y_m, st.heading_deg, loc.lateral_offset_m, loc.station_m,
-                            st.surge_mps, st.sway_mps, st.yaw_rate_dps)
+        truth = GroundTruth(
+            stamp,
+            st.x_m,
+            st.y_m,
+            st.heading_deg,
+            loc.lateral_offset_m,
+            loc.station_m,
+            st.surge_mps,
+            st.sway_mps,
+            st.yaw_rate_dps,
+        )
         self.record(GROUND_TRUTH_TOPIC, t_ns + to_ns(self.sc.transport_latency_s), truth)
         if self.sc.target_follows_axis and abs(wrap180(loc.axis_heading_deg - self.target)) > 0.5:
             self.push(t_ns, TARGET, loc.axis_heading_deg)
@@ -237,8 +262,9 @@ class ClosedLoop:
         reported = sonar.measure(true_m, self.rng_sonar)
         if not sonar.publishes(probe, t_ns / _NS, self.rng_drop):
             return
-        msg = RangeReading(self.t0 + t_ns, probe, reported, sonar.min_range_m, sonar.max_range_m,
-                           sonar.field_of_view_rad)
+        msg = RangeReading(
+            self.t0 + t_ns, probe, reported, sonar.min_range_m, sonar.max_range_m, sonar.field_of_view_rad
+        )
         self.deliver(t_ns, SONAR_TOPICS[probe], msg)
 
     def deliver(self, t_ns: int, topic: str, msg: Any) -> None:
@@ -247,7 +273,7 @@ class ClosedLoop:
         rec_ns = t_ns + self.latency(self.rng_rec) if self.sc.recorder_jitter_s > 0 else node_ns
         self.push(node_ns, CONSUME, (topic, msg, rec_ns))
 
-    def consume(self, t_ns: int, payload: Tuple[str, Any, int]) -> None:
+    def consume(self, t_ns: int, payload: tuple[str, Any, int]) -> None:
         """The node's callback for one message (and the recorder storing that message)."""
         topic, msg, rec_ns = payload
         self.record(topic, rec_ns, msg)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any, Dict, Optional, Tuple
+from typing import Any
 
 from uuvlab.onboard import ControllerConfig
 
@@ -61,14 +61,14 @@ class Scenario:
     mode: str = "full"
     duration_s: float = 60.0
     seed: int = 1
-    legs: Tuple[Tuple[float, float], ...] = ((160.0, 0.0),)
+    legs: tuple[tuple[float, float], ...] = ((160.0, 0.0),)
     half_width_m: float = 3.25
     start_station_m: float = 5.0
     start_offset_m: float = 0.0
     initial_heading_deg: float = 0.0
     initial_surge_mps: float = 0.0
     target_heading_deg: float = 0.0
-    target_changes: Tuple[Tuple[float, float], ...] = ()
+    target_changes: tuple[tuple[float, float], ...] = ()
     target_follows_axis: bool = False
     paper_speed_mps: float = 1.0
     compass_rate_hz: float = 20.0
@@ -87,28 +87,35 @@ class Scenario:
     internal_step_s: float = 0.01
     start_time_ns: int = DEFAULT_START_NS
     vehicle: VehicleParams = field(default_factory=VehicleParams)
-    controller_overrides: Tuple[Tuple[str, Any], ...] = ()
+    controller_overrides: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         if self.mode not in ("full", "paper"):
             raise ScenarioError(f"scenario {self.name!r}: mode must be 'full' or 'paper', got {self.mode!r}")
         if not 10.0 <= self.compass_rate_hz <= 50.0:
-            raise ScenarioError(f"scenario {self.name!r}: compass rate must be 10-50 Hz, "
-                                f"got {self.compass_rate_hz:g}")
+            raise ScenarioError(f"scenario {self.name!r}: compass rate must be 10-50 Hz, got {self.compass_rate_hz:g}")
         if not 1.0 <= self.sonar_rate_hz <= 50.0:
             raise ScenarioError(f"scenario {self.name!r}: sonar rate must be 1-50 Hz, got {self.sonar_rate_hz:g}")
         if not (self.duration_s > 0 and math.isfinite(self.duration_s)):
             raise ScenarioError(f"scenario {self.name!r}: duration must be > 0 s, got {self.duration_s!r}")
         if not 0 < self.internal_step_s <= 0.05:
             raise ScenarioError(f"scenario {self.name!r}: internal step must be in (0, 0.05] s")
-        for key in ("transport_latency_s", "compute_latency_s", "recorder_jitter_s", "gust_std_nm",
-                    "current_variation_mps", "initial_surge_mps"):
+        for key in (
+            "transport_latency_s",
+            "compute_latency_s",
+            "recorder_jitter_s",
+            "gust_std_nm",
+            "current_variation_mps",
+            "initial_surge_mps",
+        ):
             value = getattr(self, key)
             if not (math.isfinite(value) and value >= 0):
                 raise ScenarioError(f"scenario {self.name!r}: {key} must be a finite number >= 0, got {value!r}")
         if not abs(self.start_offset_m) < self.half_width_m:
-            raise ScenarioError(f"scenario {self.name!r}: the start ({self.start_offset_m:g} m off the axis) "
-                                f"is not inside the tunnel (half-width {self.half_width_m:g} m)")
+            raise ScenarioError(
+                f"scenario {self.name!r}: the start ({self.start_offset_m:g} m off the axis) "
+                f"is not inside the tunnel (half-width {self.half_width_m:g} m)"
+            )
         for dotted, _value in self.controller_overrides:
             if not isinstance(dotted, str):
                 raise ScenarioError(f"scenario {self.name!r}: bad controller override key {dotted!r}")
@@ -124,11 +131,16 @@ class Scenario:
         except ValueError as err:
             raise ScenarioError(f"scenario {self.name!r}: {err}") from err
 
-    def with_options(self, *, seed: Optional[int] = None, duration_s: Optional[float] = None,
-                     compass_rate_hz: Optional[float] = None,
-                     sonar_rate_hz: Optional[float] = None) -> "Scenario":
+    def with_options(
+        self,
+        *,
+        seed: int | None = None,
+        duration_s: float | None = None,
+        compass_rate_hz: float | None = None,
+        sonar_rate_hz: float | None = None,
+    ) -> Scenario:
         """A copy with the command-line options applied (None keeps the scenario's value)."""
-        changes: Dict[str, Any] = {}
+        changes: dict[str, Any] = {}
         if seed is not None:
             changes["seed"] = seed
         if duration_s is not None:
@@ -139,7 +151,7 @@ class Scenario:
             changes["sonar_rate_hz"] = sonar_rate_hz
         return replace(self, **changes)
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the "scenario" entry of /uuvlab/config)."""
         return _jsonable(asdict(self))
 
@@ -162,13 +174,25 @@ def _jsonable(value: Any) -> Any:
 # noise, 0.3 deg compass noise, 1 % single sonar dropouts, a weak varying cross current
 # and yaw gusts. Table 5 gains untouched; the compass at 20 Hz (see datasets/README.md
 # for what the gains do at 10 Hz).
-_POOL_OVERRIDES: Tuple[Tuple[str, Any], ...] = (
-    ("planner.probe_lateral_offset_m", BLUEROV2_PROBE_OFFSET_M), ("cruise_surge_n", 40.0))
+_POOL_OVERRIDES: tuple[tuple[str, Any], ...] = (
+    ("planner.probe_lateral_offset_m", BLUEROV2_PROBE_OFFSET_M),
+    ("cruise_surge_n", 40.0),
+)
 _POOL_SONAR = SonarModel(lateral_offset_m=BLUEROV2_PROBE_OFFSET_M, noise_std_m=0.005, dropout_probability=0.01)
 _POOL_COMPASS = CompassModel(noise_std_deg=0.3)
-_POOL = dict(mode="full", duration_s=90.0, compass_rate_hz=20.0, sonar=_POOL_SONAR, compass=_POOL_COMPASS,
-             current_cross_mps=0.01, current_variation_mps=0.01, current_period_s=40.0,
-             gust_std_nm=0.3, gust_time_constant_s=1.5, controller_overrides=_POOL_OVERRIDES)
+_POOL = dict(
+    mode="full",
+    duration_s=90.0,
+    compass_rate_hz=20.0,
+    sonar=_POOL_SONAR,
+    compass=_POOL_COMPASS,
+    current_cross_mps=0.01,
+    current_variation_mps=0.01,
+    current_period_s=40.0,
+    gust_std_nm=0.3,
+    gust_time_constant_s=1.5,
+    controller_overrides=_POOL_OVERRIDES,
+)
 
 
 def _pool(name: str, description: str, **kw: Any) -> Scenario:
@@ -180,65 +204,173 @@ def _pool(name: str, description: str, **kw: Any) -> Scenario:
 def _paper(name: str, description: str, **kw: Any) -> Scenario:
     # The planner samples every 0.1 s as in section 4.2; the compass (and so the PID) runs
     # at 20 Hz because Table 5 with the BlueROV2 yaw inertia limit-cycles at 10 Hz.
-    return Scenario(name, description, mode="paper", duration_s=60.0, compass_rate_hz=20.0,
-                    sonar_rate_hz=10.0, **kw)
+    return Scenario(name, description, mode="paper", duration_s=60.0, compass_rate_hz=20.0, sonar_rate_hz=10.0, **kw)
 
 
 _ALL = (
     # Section 4.2 / Fig. 12, with the section 4.3 headings (Case I: 350 deg with the axis
     # at 15 deg, Fig. 17's initial alpha3 of 25 deg).
-    _paper("paper-case-1", "paper mode, Case I: 1 m left of the axis, heading 350 deg, axis/target 15 deg",
-           start_offset_m=-1.0, initial_heading_deg=350.0, target_heading_deg=15.0, legs=((160.0, 15.0),)),
-    _paper("paper-case-2", "paper mode, Case II: 1 m right of the axis, heading 310 deg, axis/target 325 deg",
-           start_offset_m=1.0, initial_heading_deg=310.0, target_heading_deg=325.0, legs=((160.0, 325.0),)),
-    _paper("paper-case-3", "paper mode, Case III: 0.1 m right of the axis, heading 325 deg, axis/target 335 deg",
-           start_offset_m=0.1, initial_heading_deg=325.0, target_heading_deg=335.0, legs=((160.0, 335.0),)),
-    _pool("pool-case-1", "pool, full dynamics: Case I start (0.8 m left, 350 -> 0 deg), noise, current, gusts",
-          start_offset_m=-0.8, initial_heading_deg=350.0, target_heading_deg=0.0),
-    _pool("pool-case-2", "pool, full dynamics: Case II start (1 m right, 310 -> 325 deg), noise, current, gusts",
-          start_offset_m=1.0, initial_heading_deg=310.0, target_heading_deg=325.0, legs=((160.0, 325.0),),
-          seed=2),
-    _pool("pool-case-3", "pool, full dynamics: Case III start (near the axis, 325 -> 335 deg), noise, current, gusts",
-          start_offset_m=0.1, initial_heading_deg=325.0, target_heading_deg=335.0, legs=((160.0, 335.0),),
-          seed=3),
-    _pool("pool-compass-10hz", "pool, Case II start, compass at 10 Hz (Table 5 gains near their limit)",
-          start_offset_m=1.0, initial_heading_deg=310.0, target_heading_deg=325.0, legs=((160.0, 325.0),),
-          compass_rate_hz=10.0, seed=4),
-    _pool("pool-compass-50hz", "pool, Case II start, compass at 50 Hz",
-          start_offset_m=1.0, initial_heading_deg=310.0, target_heading_deg=325.0, legs=((160.0, 325.0),),
-          compass_rate_hz=50.0, seed=5),
-    _pool("pool-calm", "pool, 1.5 m left, heading 10 deg left, no noise, no current, no gusts",
-          start_offset_m=-1.5, initial_heading_deg=350.0, target_heading_deg=0.0,
-          sonar=replace(_POOL_SONAR, noise_std_m=0.0, dropout_probability=0.0),
-          compass=CompassModel(), current_cross_mps=0.0, current_variation_mps=0.0, gust_std_nm=0.0, seed=6),
-    _pool("pool-cross-current", "pool, strong cross current (0.06 m/s toward the right wall): the vehicle crabs",
-          start_offset_m=-0.5, initial_heading_deg=0.0, target_heading_deg=0.0, current_cross_mps=0.06, seed=7),
-    _pool("pool-dropout-burst", "pool, all four probes silent from 20 s to 26 s (plan held), 3 % single dropouts",
-          start_offset_m=1.0, initial_heading_deg=5.0, target_heading_deg=0.0,
-          sonar=replace(_POOL_SONAR, dropout_probability=0.03, burst_start_s=20.0, burst_end_s=26.0), seed=8),
-    _pool("pool-dead-probe", "pool, stern_left probe dead: one-side planning from the right wall and R",
-          start_offset_m=-1.0, initial_heading_deg=355.0, target_heading_deg=0.0,
-          sonar=replace(_POOL_SONAR, dead_probe="stern_left"), seed=9),
-    _pool("pool-compass-bias", "pool, compass reads 2 deg high (the planner steers by the walls; the metrics see it)",
-          start_offset_m=0.8, initial_heading_deg=3.0, target_heading_deg=0.0,
-          compass=replace(_POOL_COMPASS, bias_deg=2.0), seed=10),
-    _pool("pool-uncompensated-temperature",
-          "pool, water 8 degC but probes compensate for 25 degC: every range 2.9 % long",
-          start_offset_m=-0.8, initial_heading_deg=352.0, target_heading_deg=0.0,
-          sonar=replace(_POOL_SONAR, water_temperature_c=8.0, compensation_temperature_c=25.0), seed=11),
-    _pool("pool-paper-rule", "pool, Case I start, planner rule = \"paper\" (Eqs. 19-21 with Table 3)",
-          start_offset_m=-1.0, initial_heading_deg=350.0, target_heading_deg=15.0, legs=((160.0, 15.0),),
-          controller_overrides=_POOL_OVERRIDES + (("planner.rule", "paper"),), seed=12),
-    _pool("pool-recorder-jitter", "pool, Case III start, node and recorder latencies jitter by up to 20 ms",
-          start_offset_m=0.1, initial_heading_deg=325.0, target_heading_deg=335.0, legs=((160.0, 335.0),),
-          recorder_jitter_s=0.02, seed=13),
-    _pool("tunnel-bend", "tunnel with a 30 deg bend to the right 20 m in (6 legs of 5 deg), target follows the axis",
-          legs=((20.0, 0.0),) + tuple((2.0, 5.0 * k) for k in range(1, 7)) + ((60.0, 30.0),),
-          start_offset_m=-0.5, initial_heading_deg=0.0, target_heading_deg=0.0, target_follows_axis=True,
-          duration_s=120.0, seed=14),
+    _paper(
+        "paper-case-1",
+        "paper mode, Case I: 1 m left of the axis, heading 350 deg, axis/target 15 deg",
+        start_offset_m=-1.0,
+        initial_heading_deg=350.0,
+        target_heading_deg=15.0,
+        legs=((160.0, 15.0),),
+    ),
+    _paper(
+        "paper-case-2",
+        "paper mode, Case II: 1 m right of the axis, heading 310 deg, axis/target 325 deg",
+        start_offset_m=1.0,
+        initial_heading_deg=310.0,
+        target_heading_deg=325.0,
+        legs=((160.0, 325.0),),
+    ),
+    _paper(
+        "paper-case-3",
+        "paper mode, Case III: 0.1 m right of the axis, heading 325 deg, axis/target 335 deg",
+        start_offset_m=0.1,
+        initial_heading_deg=325.0,
+        target_heading_deg=335.0,
+        legs=((160.0, 335.0),),
+    ),
+    _pool(
+        "pool-case-1",
+        "pool, full dynamics: Case I start (0.8 m left, 350 -> 0 deg), noise, current, gusts",
+        start_offset_m=-0.8,
+        initial_heading_deg=350.0,
+        target_heading_deg=0.0,
+    ),
+    _pool(
+        "pool-case-2",
+        "pool, full dynamics: Case II start (1 m right, 310 -> 325 deg), noise, current, gusts",
+        start_offset_m=1.0,
+        initial_heading_deg=310.0,
+        target_heading_deg=325.0,
+        legs=((160.0, 325.0),),
+        seed=2,
+    ),
+    _pool(
+        "pool-case-3",
+        "pool, full dynamics: Case III start (near the axis, 325 -> 335 deg), noise, current, gusts",
+        start_offset_m=0.1,
+        initial_heading_deg=325.0,
+        target_heading_deg=335.0,
+        legs=((160.0, 335.0),),
+        seed=3,
+    ),
+    _pool(
+        "pool-compass-10hz",
+        "pool, Case II start, compass at 10 Hz (Table 5 gains near their limit)",
+        start_offset_m=1.0,
+        initial_heading_deg=310.0,
+        target_heading_deg=325.0,
+        legs=((160.0, 325.0),),
+        compass_rate_hz=10.0,
+        seed=4,
+    ),
+    _pool(
+        "pool-compass-50hz",
+        "pool, Case II start, compass at 50 Hz",
+        start_offset_m=1.0,
+        initial_heading_deg=310.0,
+        target_heading_deg=325.0,
+        legs=((160.0, 325.0),),
+        compass_rate_hz=50.0,
+        seed=5,
+    ),
+    _pool(
+        "pool-calm",
+        "pool, 1.5 m left, heading 10 deg left, no noise, no current, no gusts",
+        start_offset_m=-1.5,
+        initial_heading_deg=350.0,
+        target_heading_deg=0.0,
+        sonar=replace(_POOL_SONAR, noise_std_m=0.0, dropout_probability=0.0),
+        compass=CompassModel(),
+        current_cross_mps=0.0,
+        current_variation_mps=0.0,
+        gust_std_nm=0.0,
+        seed=6,
+    ),
+    _pool(
+        "pool-cross-current",
+        "pool, strong cross current (0.06 m/s toward the right wall): the vehicle crabs",
+        start_offset_m=-0.5,
+        initial_heading_deg=0.0,
+        target_heading_deg=0.0,
+        current_cross_mps=0.06,
+        seed=7,
+    ),
+    _pool(
+        "pool-dropout-burst",
+        "pool, all four probes silent from 20 s to 26 s (plan held), 3 % single dropouts",
+        start_offset_m=1.0,
+        initial_heading_deg=5.0,
+        target_heading_deg=0.0,
+        sonar=replace(_POOL_SONAR, dropout_probability=0.03, burst_start_s=20.0, burst_end_s=26.0),
+        seed=8,
+    ),
+    _pool(
+        "pool-dead-probe",
+        "pool, stern_left probe dead: one-side planning from the right wall and R",
+        start_offset_m=-1.0,
+        initial_heading_deg=355.0,
+        target_heading_deg=0.0,
+        sonar=replace(_POOL_SONAR, dead_probe="stern_left"),
+        seed=9,
+    ),
+    _pool(
+        "pool-compass-bias",
+        "pool, compass reads 2 deg high (the planner steers by the walls; the metrics see it)",
+        start_offset_m=0.8,
+        initial_heading_deg=3.0,
+        target_heading_deg=0.0,
+        compass=replace(_POOL_COMPASS, bias_deg=2.0),
+        seed=10,
+    ),
+    _pool(
+        "pool-uncompensated-temperature",
+        "pool, water 8 degC but probes compensate for 25 degC: every range 2.9 % long",
+        start_offset_m=-0.8,
+        initial_heading_deg=352.0,
+        target_heading_deg=0.0,
+        sonar=replace(_POOL_SONAR, water_temperature_c=8.0, compensation_temperature_c=25.0),
+        seed=11,
+    ),
+    _pool(
+        "pool-paper-rule",
+        'pool, Case I start, planner rule = "paper" (Eqs. 19-21 with Table 3)',
+        start_offset_m=-1.0,
+        initial_heading_deg=350.0,
+        target_heading_deg=15.0,
+        legs=((160.0, 15.0),),
+        controller_overrides=_POOL_OVERRIDES + (("planner.rule", "paper"),),
+        seed=12,
+    ),
+    _pool(
+        "pool-recorder-jitter",
+        "pool, Case III start, node and recorder latencies jitter by up to 20 ms",
+        start_offset_m=0.1,
+        initial_heading_deg=325.0,
+        target_heading_deg=335.0,
+        legs=((160.0, 335.0),),
+        recorder_jitter_s=0.02,
+        seed=13,
+    ),
+    _pool(
+        "tunnel-bend",
+        "tunnel with a 30 deg bend to the right 20 m in (6 legs of 5 deg), target follows the axis",
+        legs=((20.0, 0.0),) + tuple((2.0, 5.0 * k) for k in range(1, 7)) + ((60.0, 30.0),),
+        start_offset_m=-0.5,
+        initial_heading_deg=0.0,
+        target_heading_deg=0.0,
+        target_follows_axis=True,
+        duration_s=120.0,
+        seed=14,
+    ),
 )
 
-SCENARIOS: Dict[str, Scenario] = {s.name: s for s in _ALL}
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in _ALL}
 
 
 def get_scenario(name: str) -> Scenario:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional, Tuple
 
 import numpy as np
 
@@ -32,8 +31,9 @@ PROBE_PLACES = {"bow_right": (1, 1), "stern_right": (-1, 1), "bow_left": (1, -1)
 def sound_speed_mps(temperature_c: float, salinity_psu: float = 0.0, depth_m: float = 1.0) -> float:
     """Speed of sound in water (Medwin's formula, 0-35 degC, 0-45 PSU, < 1000 m)."""
     t = temperature_c
-    return (1449.2 + 4.6 * t - 0.055 * t * t + 0.00029 * t ** 3
-            + (1.34 - 0.010 * t) * (salinity_psu - 35.0) + 0.016 * depth_m)
+    return (
+        1449.2 + 4.6 * t - 0.055 * t * t + 0.00029 * t**3 + (1.34 - 0.010 * t) * (salinity_psu - 35.0) + 0.016 * depth_m
+    )
 
 
 @dataclass(frozen=True)
@@ -55,12 +55,12 @@ class SonarModel:
     noise_std_m: float = 0.0
     water_temperature_c: float = 15.0
     salinity_psu: float = 0.0
-    compensation_temperature_c: Optional[float] = None
+    compensation_temperature_c: float | None = None
     dropout_probability: float = 0.0
-    dead_probe: Optional[str] = None
-    burst_start_s: Optional[float] = None
-    burst_end_s: Optional[float] = None
-    burst_probes: Tuple[str, ...] = ()
+    dead_probe: str | None = None
+    burst_start_s: float | None = None
+    burst_end_s: float | None = None
+    burst_probes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ((self.dead_probe,) if self.dead_probe else ()) + tuple(self.burst_probes):
@@ -72,8 +72,9 @@ class SonarModel:
         """Reported / true range: ``c_assumed / c_water`` (1 when compensated)."""
         if self.compensation_temperature_c is None:
             return 1.0
-        return (sound_speed_mps(self.compensation_temperature_c, self.salinity_psu)
-                / sound_speed_mps(self.water_temperature_c, self.salinity_psu))
+        return sound_speed_mps(self.compensation_temperature_c, self.salinity_psu) / sound_speed_mps(
+            self.water_temperature_c, self.salinity_psu
+        )
 
     def mount_point(self, state: VehicleState, probe: str) -> Point:
         """World position of a probe on the hull."""

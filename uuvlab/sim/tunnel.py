@@ -10,12 +10,12 @@ wall. The tunnel's ends are open: a ray that leaves through an end sees nothing.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import List, Optional, Sequence, Tuple
 
 from uuvlab.onboard import wrap360
 
-Point = Tuple[float, float]
+Point = tuple[float, float]
 
 
 def heading_unit(heading_deg: float) -> Point:
@@ -37,7 +37,7 @@ class Location:
 class Tunnel:
     """Centreline vertices (east, north) in metres and the half-width R."""
 
-    centreline: Tuple[Point, ...]
+    centreline: tuple[Point, ...]
     half_width_m: float
 
     def __post_init__(self) -> None:
@@ -48,15 +48,15 @@ class Tunnel:
         object.__setattr__(self, "_walls", self._build_walls())
 
     @classmethod
-    def straight(cls, length_m: float, half_width_m: float, axis_heading_deg: float = 0.0,
-                 origin: Point = (0.0, 0.0)) -> "Tunnel":
+    def straight(
+        cls, length_m: float, half_width_m: float, axis_heading_deg: float = 0.0, origin: Point = (0.0, 0.0)
+    ) -> Tunnel:
         """A straight tunnel from ``origin`` along ``axis_heading_deg``."""
         ux, uy = heading_unit(axis_heading_deg)
         return cls((origin, (origin[0] + length_m * ux, origin[1] + length_m * uy)), half_width_m)
 
     @classmethod
-    def with_bends(cls, legs: Sequence[Tuple[float, float]], half_width_m: float,
-                   origin: Point = (0.0, 0.0)) -> "Tunnel":
+    def with_bends(cls, legs: Sequence[tuple[float, float]], half_width_m: float, origin: Point = (0.0, 0.0)) -> Tunnel:
         """A polyline of legs ``(length_m, heading_deg)``, each starting where the last ended."""
         pts = [origin]
         for length_m, heading_deg in legs:
@@ -67,7 +67,7 @@ class Tunnel:
 
     # --- geometry -----------------------------------------------------------------
 
-    def _segments(self) -> List[Tuple[Point, Point, float, float]]:
+    def _segments(self) -> list[tuple[Point, Point, float, float]]:
         """(start, unit direction, length, station at start) per centreline segment."""
         out = []
         station = 0.0
@@ -77,7 +77,7 @@ class Tunnel:
             station += length
         return out
 
-    def _build_walls(self) -> Tuple[Tuple[Point, Point], ...]:
+    def _build_walls(self) -> tuple[tuple[Point, Point], ...]:
         """Wall segments: the centreline offset by +-R with mitred joints."""
         segs = self._segments()
         walls = []
@@ -114,21 +114,22 @@ class Tunnel:
         for start, d, length, s0 in segs:
             if station_m <= s0 + length or (start, d, length, s0) == segs[-1]:
                 a = station_m - s0
-                return (start[0] + a * d[0] + lateral_offset_m * d[1],
-                        start[1] + a * d[1] - lateral_offset_m * d[0])
+                return (start[0] + a * d[0] + lateral_offset_m * d[1], start[1] + a * d[1] - lateral_offset_m * d[0])
         raise AssertionError("unreachable")
 
     def axis_heading_deg(self, station_m: float) -> float:
         """Compass direction of the centreline at a station."""
         segs = self._segments()
-        for _start, d, length, s0 in segs:
+        d = segs[-1][1]
+        for _start, d_seg, length, s0 in segs:
             if station_m <= s0 + length:
+                d = d_seg
                 break
         return wrap360(math.degrees(math.atan2(d[0], d[1])))
 
     def locate(self, point: Point) -> Location:
         """Station and signed lateral offset (+ right) of a point, on the nearest segment."""
-        best: Optional[Tuple[float, float, float, Point]] = None
+        best: tuple[float, float, float, Point] | None = None
         segs = self._segments()
         for i, (start, d, length, s0) in enumerate(segs):
             rx, ry = point[0] - start[0], point[1] - start[1]

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Tuple
 
 from uuvlab.onboard import wrap360
 
@@ -36,12 +35,12 @@ class VehicleParams:
     added_mass_surge_kg: float = 6.36
     added_mass_sway_kg: float = 7.12
     added_inertia_yaw_kgm2: float = 0.22
-    linear_damping_surge: float = 13.7    # N·s/m
-    linear_damping_sway: float = 0.0      # N·s/m
-    linear_damping_yaw: float = 0.0       # N·m·s/rad
+    linear_damping_surge: float = 13.7  # N·s/m
+    linear_damping_sway: float = 0.0  # N·s/m
+    linear_damping_yaw: float = 0.0  # N·m·s/rad
     quadratic_damping_surge: float = 141.0  # N·s²/m²
-    quadratic_damping_sway: float = 217.0   # N·s²/m²
-    quadratic_damping_yaw: float = 1.5      # N·m·s²/rad²
+    quadratic_damping_sway: float = 217.0  # N·s²/m²
+    quadratic_damping_yaw: float = 1.5  # N·m·s²/rad²
 
     @property
     def m_x(self) -> float:
@@ -76,11 +75,12 @@ class VehicleState:
         return math.degrees(self.yaw_rate_rps)
 
 
-Vec6 = Tuple[float, float, float, float, float, float]
+Vec6 = tuple[float, float, float, float, float, float]
 
 
-def body_accelerations(p: VehicleParams, u: float, v: float, r: float,
-                       fx_n: float, fy_n: float, n_nm: float) -> Tuple[float, float, float]:
+def body_accelerations(
+    p: VehicleParams, u: float, v: float, r: float, fx_n: float, fy_n: float, n_nm: float
+) -> tuple[float, float, float]:
     """Eq. 8: (u_dot, v_dot, r_dot) for body velocities (relative to the water) and a wrench."""
     mx, my, mpsi = p.m_x, p.m_y, p.m_psi
     du = (my * v * r - p.linear_damping_surge * u - p.quadratic_damping_surge * u * abs(u) + fx_n) / mx
@@ -89,8 +89,13 @@ def body_accelerations(p: VehicleParams, u: float, v: float, r: float,
     return du, dv, dr
 
 
-def _derivative(p: VehicleParams, s: Vec6, wrench: Tuple[float, float, float],
-                current_en: Tuple[float, float], hold_surge_mps: float) -> Vec6:
+def _derivative(
+    p: VehicleParams,
+    s: Vec6,
+    wrench: tuple[float, float, float],
+    current_en: tuple[float, float],
+    hold_surge_mps: float,
+) -> Vec6:
     """d/dt of (x, y, psi_rad, u, v, r); ``hold_surge_mps`` (not NaN) pins u and v (paper mode)."""
     _x, _y, psi, u, v, r = s
     fx, fy, n = wrench
@@ -104,16 +109,28 @@ def _derivative(p: VehicleParams, s: Vec6, wrench: Tuple[float, float, float],
     return (dx, dy, r, du, dv, dr)
 
 
-def rk4_step(p: VehicleParams, state: VehicleState, dt_s: float, wrench: Tuple[float, float, float],
-             current_en: Tuple[float, float] = (0.0, 0.0), hold_surge_mps: float = math.nan) -> VehicleState:
+def rk4_step(
+    p: VehicleParams,
+    state: VehicleState,
+    dt_s: float,
+    wrench: tuple[float, float, float],
+    current_en: tuple[float, float] = (0.0, 0.0),
+    hold_surge_mps: float = math.nan,
+) -> VehicleState:
     """Advance the state by ``dt_s`` with one classical Runge-Kutta step.
 
     The wrench (surge N, sway N, yaw N·m) and the water current (east, north,
     m/s) are held over the step. ``hold_surge_mps`` pins the surge speed and
     zeroes sway (the paper's kinematic mode, section 4.2); yaw stays dynamic.
     """
-    s0: Vec6 = (state.x_m, state.y_m, math.radians(state.heading_deg),
-                state.surge_mps, state.sway_mps, state.yaw_rate_rps)
+    s0: Vec6 = (
+        state.x_m,
+        state.y_m,
+        math.radians(state.heading_deg),
+        state.surge_mps,
+        state.sway_mps,
+        state.yaw_rate_rps,
+    )
     if hold_surge_mps == hold_surge_mps:
         s0 = (s0[0], s0[1], s0[2], hold_surge_mps, 0.0, s0[5])
     h = dt_s
@@ -129,9 +146,15 @@ def rk4_step(p: VehicleParams, state: VehicleState, dt_s: float, wrench: Tuple[f
     return VehicleState(s1[0], s1[1], wrap360(math.degrees(s1[2])), s1[3], s1[4], s1[5])
 
 
-def integrate(p: VehicleParams, state: VehicleState, duration_s: float, max_step_s: float,
-              wrench: Tuple[float, float, float], current_en: Tuple[float, float] = (0.0, 0.0),
-              hold_surge_mps: float = math.nan) -> VehicleState:
+def integrate(
+    p: VehicleParams,
+    state: VehicleState,
+    duration_s: float,
+    max_step_s: float,
+    wrench: tuple[float, float, float],
+    current_en: tuple[float, float] = (0.0, 0.0),
+    hold_surge_mps: float = math.nan,
+) -> VehicleState:
     """Advance by ``duration_s`` in RK4 steps of at most ``max_step_s`` (a shorter last step)."""
     remaining = duration_s
     while remaining > 1e-12:
@@ -139,4 +162,3 @@ def integrate(p: VehicleParams, state: VehicleState, duration_s: float, max_step
         state = rk4_step(p, state, h, wrench, current_en, hold_surge_mps)
         remaining -= h
     return state
-

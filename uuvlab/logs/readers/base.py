@@ -9,14 +9,14 @@ and a ``LogCorruptError`` when nothing was.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Dict, Iterator, List, Tuple
 
 from ..errors import LogCorruptError
 from ..issues import LogIssue
 
-RawMessageTuple = Tuple[int, int, bytes]
+RawMessageTuple = tuple[int, int, bytes]
 
 
 @dataclass(frozen=True)
@@ -57,11 +57,11 @@ class RawLog:
     format: str
     connections: dict[int, Connection]
     iterate: Callable[[], Iterator[RawMessageTuple]]
-    issues: List[LogIssue] = field(default_factory=list)
-    closers: List[Callable[[], None]] = field(default_factory=list)
+    issues: list[LogIssue] = field(default_factory=list)
+    closers: list[Callable[[], None]] = field(default_factory=list)
     #: messages per topic the file's index or metadata promises (filled by
     #: readers, possibly only once iteration has finished: MCAP statistics)
-    promised: Dict[str, int] = field(default_factory=dict)
+    promised: dict[str, int] = field(default_factory=dict)
 
     def close(self) -> None:
         """Release files and temporary folders the reader holds."""
@@ -76,10 +76,9 @@ class RawLog:
             yield RawMessage(cid, c.topic if c else "", c.msgtype if c else "", t, data)
 
 
-def salvage(path: Path, issues: List[LogIssue], read: int, err: BaseException, where: str) -> None:
+def salvage(path: Path, issues: list[LogIssue], read: int, err: BaseException, where: str) -> None:
     """Record damage found after ``read`` messages; raise if nothing could be read."""
     what = f"{type(err).__name__}: {err}" if str(err) else type(err).__name__
     if read == 0:
         raise LogCorruptError(path, f"damaged {where}, no message could be read ({what})") from err
-    issues.append(LogIssue(
-        "salvaged", f"file damaged {where}: kept the {read} messages before the damage ({what})"))
+    issues.append(LogIssue("salvaged", f"file damaged {where}: kept the {read} messages before the damage ({what})"))

@@ -10,14 +10,15 @@ from __future__ import annotations
 
 import struct
 import zlib
+from collections.abc import Iterator
 from pathlib import Path
-from typing import BinaryIO, Dict, Iterator, Optional, Tuple
+from typing import BinaryIO
 
 import lz4.frame
-
+import zstandard
 from mcap.exceptions import McapError
-from mcap.records import Channel, Header, Schema
 from mcap.reader import SeekingReader
+from mcap.records import Channel, Header, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
 from rosbags.typesys.msg import normalize_msgtype
 
@@ -28,24 +29,42 @@ from .base import Connection, RawLog, RawMessageTuple, salvage
 _MAX_NS = 2**63 - 1
 _SCHEMA_FORMATS = {"ros1msg": "msg", "ros2msg": "msg", "ros2idl": "idl"}
 # What the mcap package (and the zstd/lz4 codecs under it) raise on damaged input.
-_DAMAGE = (McapError, CRCValidationError, struct.error, EOFError, ValueError, KeyError, IndexError,
-           UnicodeDecodeError, OSError, RuntimeError, MemoryError, OverflowError, AssertionError)
-import zstandard
+_DAMAGE = (
+    McapError,
+    CRCValidationError,
+    struct.error,
+    EOFError,
+    ValueError,
+    KeyError,
+    IndexError,
+    UnicodeDecodeError,
+    OSError,
+    RuntimeError,
+    MemoryError,
+    OverflowError,
+    AssertionError,
+)
 
 _DAMAGE = _DAMAGE + (zstandard.ZstdError,)
 
 
-def _connection(channel: Channel, schemas: Dict[int, Schema]) -> Connection:
+def _connection(channel: Channel, schemas: dict[int, Schema]) -> Connection:
     schema = schemas.get(channel.schema_id)
     if schema is None:
         return Connection(channel.id, channel.topic, "", "", "", channel.message_encoding)
     fmt = _SCHEMA_FORMATS.get(schema.encoding, "")
     text = schema.data.decode("utf-8", "replace") if fmt else ""
-    return Connection(channel.id, channel.topic, normalize_msgtype(schema.name) if schema.name else "",
-                      text, fmt, channel.message_encoding)
+    return Connection(
+        channel.id,
+        channel.topic,
+        normalize_msgtype(schema.name) if schema.name else "",
+        text,
+        fmt,
+        channel.message_encoding,
+    )
 
 
-def open_mcap(path: Path, fmt: Optional[str] = None, *, source: Optional[Path] = None) -> RawLog:
+def open_mcap(path: Path, fmt: str | None = None, *, source: Path | None = None) -> RawLog:
     """Open an MCAP file; ``fmt`` overrides the format name (rosbag2 storage).
 
     ``source`` is the path errors name when ``path`` is a temporary copy.
@@ -82,12 +101,12 @@ class _Cut(Exception):
     """Internal: a record runs past the end of its buffer or is malformed."""
 
 
-def _string(buf: memoryview, pos: int) -> Tuple[str, int]:
+def _string(buf: memoryview, pos: int) -> tuple[str, int]:
     (n,) = _U32.unpack_from(buf, pos)
     end = pos + 4 + n
     if end > len(buf):
         raise _Cut("string past the end of its record")
-    return bytes(buf[pos + 4:end]).decode("utf-8"), end
+    return bytes(buf[pos + 4 : end]).decode("utf-8"), end
 
 
 def _decompress(kind: str, body: bytes, size: int) -> bytes:
@@ -100,8 +119,9 @@ def _decompress(kind: str, body: bytes, size: int) -> bytes:
     raise _Cut(f"chunk compression {kind!r} is not supported")
 
 
-def _walk(buf: memoryview, raw: RawLog, shown: Path, issues: Optional[list] = None,
-          emit: bool = True) -> Iterator[RawMessageTuple]:
+def _walk(
+    buf: memoryview, raw: RawLog, shown: Path, issues: list | None = None, emit: bool = True
+) -> Iterator[RawMessageTuple]:
     """The messages of an MCAP file in file order, chunks opened in place.
 
     A direct walk over the records (the mcap package's StreamReader builds an
@@ -109,7 +129,7 @@ def _walk(buf: memoryview, raw: RawLog, shown: Path, issues: Optional[list] = No
     declared length, so unknown and padded records read as the spec asks.
     """
     conns = raw.connections
-    schemas: Dict[int, Tuple[str, str, bytes]] = {}
+    schemas: dict[int, tuple[str, str, bytes]] = {}
     read = 0
     pos = len(_MAGIC)
     end = len(buf)
@@ -132,14 +152,14 @@ def _walk(buf: memoryview, raw: RawLog, shown: Path, issues: Optional[list] = No
                     raise _Cut(f"message log time {log_time} ns is not an int64")
                 read += 1
                 if emit:
-                    yield cid, log_time, bytes(buf[body + 22:nxt])
+                    yield cid, log_time, bytes(buf[body + 22 : nxt])
             elif op == _OP_CHUNK:
                 _st, _et, size, crc = _CHUNK_HEAD.unpack_from(buf, body)
                 kind, p = _string(buf, body + 28)
                 (rlen,) = _U64.unpack_from(buf, p)
                 if p + 8 + rlen > nxt:
                     raise _Cut("chunk records run past the chunk")
-                inner = _decompress(kind, bytes(buf[p + 8:p + 8 + rlen]), size)
+                inner = _decompress(kind, bytes(buf[p + 8 : p + 8 + rlen]), size)
                 if len(inner) != size:
                     raise _Cut("chunk size differs from its header")
                 if crc and zlib.crc32(inner) != crc:
@@ -160,7 +180,7 @@ def _walk(buf: memoryview, raw: RawLog, shown: Path, issues: Optional[list] = No
                             raise _Cut(f"message log time {log_time} ns is not an int64")
                         read += 1
                         if emit:
-                            yield cid, log_time, bytes(ib[ibody + 22:inxt])
+                            yield cid, log_time, bytes(ib[ibody + 22 : inxt])
                     elif iop == _OP_CHANNEL:
                         _channel(ib, ibody, conns, schemas)
                     elif iop == _OP_SCHEMA:
@@ -173,7 +193,7 @@ def _walk(buf: memoryview, raw: RawLog, shown: Path, issues: Optional[list] = No
             elif op == _OP_STATISTICS:
                 _statistics(buf, body, raw)
             elif op == _OP_FOOTER:
-                if bytes(buf[nxt:nxt + 8]) != _MAGIC:
+                if bytes(buf[nxt : nxt + 8]) != _MAGIC:
                     raise _Cut("no closing magic after the footer")
                 return
             pos = nxt
@@ -182,15 +202,17 @@ def _walk(buf: memoryview, raw: RawLog, shown: Path, issues: Optional[list] = No
         salvage(shown, raw.issues if issues is None else issues, read, err, where)
 
 
-def _schema(buf: memoryview, pos: int, schemas: Dict[int, Tuple[str, str, bytes]]) -> None:
+def _schema(buf: memoryview, pos: int, schemas: dict[int, tuple[str, str, bytes]]) -> None:
     (sid,) = _U16.unpack_from(buf, pos)
     name, p = _string(buf, pos + 2)
     enc, p = _string(buf, p)
     (n,) = _U32.unpack_from(buf, p)
-    schemas.setdefault(sid, (name, enc, bytes(buf[p + 4:p + 4 + n])))
+    schemas.setdefault(sid, (name, enc, bytes(buf[p + 4 : p + 4 + n])))
 
 
-def _channel(buf: memoryview, pos: int, conns: Dict[int, Connection], schemas: Dict[int, Tuple[str, str, bytes]]) -> None:
+def _channel(
+    buf: memoryview, pos: int, conns: dict[int, Connection], schemas: dict[int, tuple[str, str, bytes]]
+) -> None:
     cid, sid = struct.unpack_from("<HH", buf, pos)
     if cid in conns:
         return
@@ -198,8 +220,9 @@ def _channel(buf: memoryview, pos: int, conns: Dict[int, Connection], schemas: D
     enc, p = _string(buf, p)
     name, senc, sdata = schemas.get(sid, ("", "", b""))
     fmt = _SCHEMA_FORMATS.get(senc, "")
-    conns[cid] = Connection(cid, topic, normalize_msgtype(name) if name else "",
-                            sdata.decode("utf-8", "replace") if fmt else "", fmt, enc)
+    conns[cid] = Connection(
+        cid, topic, normalize_msgtype(name) if name else "", sdata.decode("utf-8", "replace") if fmt else "", fmt, enc
+    )
 
 
 def _statistics(buf: memoryview, pos: int, raw: RawLog) -> None:
@@ -208,7 +231,7 @@ def _statistics(buf: memoryview, pos: int, raw: RawLog) -> None:
     p = pos + 8 + 2 + 4 + 4 + 4 + 4 + 8 + 8
     (n,) = _U32.unpack_from(buf, p)
     p += 4
-    promised: Dict[str, int] = {}
+    promised: dict[str, int] = {}
     for _ in range(n // 10):
         cid, count = struct.unpack_from("<HQ", buf, p)
         p += 10
@@ -224,8 +247,8 @@ def _prescan(f: BinaryIO, raw: RawLog) -> None:
     The topic map is chosen from the full topic list, so it must be known
     before the first message is decoded.
     """
-    schemas: Dict[int, Schema] = {}
-    channels: Dict[int, Channel] = {}
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
     try:
         f.seek(0)  # SeekingReader checks the magic where the file stands
         summary = SeekingReader(f).get_summary()
@@ -259,4 +282,6 @@ def _scan_header(f: BinaryIO, raw: RawLog, shown: Path) -> None:
         if first.profile == "ros1":
             raw.format = "mcap-ros1"
         elif first.profile not in ("ros2", ""):
-            raw.issues.append(LogIssue("profile", f"MCAP profile {first.profile!r} is not ros1/ros2: decoding by channel encoding"))
+            raw.issues.append(
+                LogIssue("profile", f"MCAP profile {first.profile!r} is not ros1/ros2: decoding by channel encoding")
+            )

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import bz2
 import struct
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Dict, Iterator, List, Optional, Tuple
 
 import lz4.frame
 from rosbags.typesys.msg import normalize_msgtype
@@ -34,9 +34,9 @@ class _Damage(Exception):
     """Internal: the record walk hit bytes that are not a valid record."""
 
 
-def _fields(blob: bytes) -> Dict[str, bytes]:
+def _fields(blob: bytes) -> dict[str, bytes]:
     """Parse a record header (``len name=value`` fields) into a dict."""
-    out: Dict[str, bytes] = {}
+    out: dict[str, bytes] = {}
     pos, end = 0, len(blob)
     while pos < end:
         if pos + 4 > end:
@@ -45,7 +45,7 @@ def _fields(blob: bytes) -> Dict[str, bytes]:
         pos += 4
         if pos + size > end:
             raise _Damage("header field longer than its header")
-        name, sep, value = blob[pos:pos + size].partition(b"=")
+        name, sep, value = blob[pos : pos + size].partition(b"=")
         if not sep:
             raise _Damage("header field without '='")
         out[name.decode("ascii", "replace")] = value
@@ -53,7 +53,7 @@ def _fields(blob: bytes) -> Dict[str, bytes]:
     return out
 
 
-def _record(buf: memoryview, pos: int, allow_short: bool = False) -> Tuple[Dict[str, bytes], int, int, int]:
+def _record(buf: memoryview, pos: int, allow_short: bool = False) -> tuple[dict[str, bytes], int, int, int]:
     """Parse the record at ``pos``: (header fields, data start, data end, next pos).
 
     ``allow_short``: a record whose data runs past the end of ``buf`` is
@@ -65,7 +65,7 @@ def _record(buf: memoryview, pos: int, allow_short: bool = False) -> Tuple[Dict[
     (hlen,) = _U32.unpack_from(buf, pos)
     if hlen > _MAX_RECORD or pos + 4 + hlen + 4 > end:
         raise _Damage("record header cut short")
-    header = _fields(bytes(buf[pos + 4:pos + 4 + hlen]))
+    header = _fields(bytes(buf[pos + 4 : pos + 4 + hlen]))
     dpos = pos + 4 + hlen
     (dlen,) = _U32.unpack_from(buf, dpos)
     if dpos + 4 + dlen > end:
@@ -75,21 +75,21 @@ def _record(buf: memoryview, pos: int, allow_short: bool = False) -> Tuple[Dict[
     return header, dpos + 4, dpos + 4 + dlen, dpos + 4 + dlen
 
 
-def _op(header: Dict[str, bytes]) -> int:
+def _op(header: dict[str, bytes]) -> int:
     op = header.get("op")
     if op is None or len(op) != 1:
         raise _Damage("record without an op code")
     return op[0]
 
 
-def _u32(header: Dict[str, bytes], name: str) -> int:
+def _u32(header: dict[str, bytes], name: str) -> int:
     value = header.get(name)
     if value is None or len(value) != 4:
         raise _Damage(f"record field {name!r} missing or malformed")
     return _U32.unpack(value)[0]
 
 
-def _connection(header: Dict[str, bytes], data: bytes) -> Connection:
+def _connection(header: dict[str, bytes], data: bytes) -> Connection:
     """A Connection from a connection record (header + its data header)."""
     cid = _u32(header, "conn")
     topic = header.get("topic", b"").decode("utf-8", "replace")
@@ -99,21 +99,28 @@ def _connection(header: Dict[str, bytes], data: bytes) -> Connection:
     return Connection(cid, topic, msgtype, msgdef, "msg" if msgdef else "", "ros1")
 
 
-def _read_index(buf: memoryview, path: Path) -> Tuple[Optional[Dict[int, int]], List[LogIssue], Dict[int, Connection]]:
+def _read_index(buf: memoryview, path: Path) -> tuple[dict[int, int] | None, list[LogIssue], dict[int, Connection]]:
     """Message counts per connection from the bag's index, and the index's connections."""
-    issues: List[LogIssue] = []
+    issues: list[LogIssue] = []
     header, _, _, _ = _record(buf, len(MAGIC))
     if _op(header) != OP_BAGHEADER:
         raise _Damage("first record is not the bag header")
     index_pos = struct.unpack("<Q", header.get("index_pos", b"\0" * 8))[0]
     if index_pos == 0:
-        issues.append(LogIssue("unindexed", "the bag has no index (recording not closed?): messages read by walking the file"))
+        issues.append(
+            LogIssue("unindexed", "the bag has no index (recording not closed?): messages read by walking the file")
+        )
         return None, issues, {}
-    counts: Dict[int, int] = {}
-    conns: Dict[int, Connection] = {}
+    counts: dict[int, int] = {}
+    conns: dict[int, Connection] = {}
     if index_pos >= len(buf):
-        issues.append(LogIssue("index-damaged", f"the bag's index position {index_pos} lies beyond its end "
-                               f"({len(buf)} bytes, truncated?): messages read by walking the file"))
+        issues.append(
+            LogIssue(
+                "index-damaged",
+                f"the bag's index position {index_pos} lies beyond its end "
+                f"({len(buf)} bytes, truncated?): messages read by walking the file",
+            )
+        )
         return None, issues, {}
     try:
         pos = index_pos
@@ -147,7 +154,7 @@ def open_ros1(path: Path) -> RawLog:
         promised, issues, index_conns = _read_index(buf, path)
     except _Damage as err:
         raise LogCorruptError(path, f"bag header unreadable: {err}") from err
-    conns: Dict[int, Connection] = dict(index_conns)
+    conns: dict[int, Connection] = dict(index_conns)
     raw = RawLog(path=path, format="ros1", connections=conns, iterate=lambda: iter(()), issues=issues)
     if promised is not None:
         for cid, n in promised.items():
@@ -212,7 +219,7 @@ def open_ros1(path: Path) -> RawLog:
     return raw
 
 
-def _collect_connections(buf: memoryview, conns: Dict[int, Connection]) -> None:
+def _collect_connections(buf: memoryview, conns: dict[int, Connection]) -> None:
     """Find connection records (in the index, or inside chunks) without reading messages."""
     if conns:
         return

@@ -18,8 +18,9 @@ import shutil
 import sqlite3
 import tempfile
 import urllib.parse
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Dict, Iterator, List, Optional, Tuple
+from typing import Any
 
 import zstandard
 from ruamel.yaml import YAML
@@ -35,7 +36,7 @@ ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 SERIALIZATIONS = ("cdr", "ros1")
 
 
-def _load_metadata(path: Path) -> Dict[str, Any]:
+def _load_metadata(path: Path) -> dict[str, Any]:
     try:
         doc = YAML(typ="safe", pure=True).load(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, YAMLError) as err:
@@ -57,7 +58,7 @@ def _decompress_file(src: Path, tmp: Path) -> Path:
     return out
 
 
-def _sqlite_connect(db: Path, tmp_holder: List[Path]) -> sqlite3.Connection:
+def _sqlite_connect(db: Path, tmp_holder: list[Path]) -> sqlite3.Connection:
     """Open a .db3 read-only without touching the folder it is in."""
     wal = db.with_name(db.name + "-wal")
     if wal.is_file() and wal.stat().st_size > 0:
@@ -74,7 +75,7 @@ def _sqlite_connect(db: Path, tmp_holder: List[Path]) -> sqlite3.Connection:
 class _Sqlite:
     """One sqlite3 storage file: its topics and a message iterator."""
 
-    def __init__(self, db: Path, shown: Path, tmp_holder: List[Path]) -> None:
+    def __init__(self, db: Path, shown: Path, tmp_holder: list[Path]) -> None:
         self.shown = shown
         try:
             self.con = _sqlite_connect(db, tmp_holder)
@@ -85,17 +86,18 @@ class _Sqlite:
             raise LogFormatError(shown, "sqlite3 file is not rosbag2 storage (no topics/messages tables)")
         try:
             self.topics = list(self.con.execute("SELECT id, name, type, serialization_format FROM topics ORDER BY id"))
-            self.defs: Dict[str, Tuple[str, str]] = {}
+            self.defs: dict[str, tuple[str, str]] = {}
             if "message_definitions" in tables:
                 for typ, enc, text in self.con.execute(
-                        "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions"):
+                    "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions"
+                ):
                     fmt = {"ros2msg": "msg", "ros2idl": "idl"}.get(enc, "")
                     if fmt and text:
                         self.defs[typ] = (text, fmt)
         except sqlite3.Error as err:
             raise LogCorruptError(shown, f"sqlite3 storage unreadable: {err}") from err
 
-    def messages(self, idmap: Dict[int, int]) -> Any:
+    def messages(self, idmap: dict[int, int]) -> Any:
         """A cursor over (connection id, timestamp, data), in rowid (= insertion = file) order.
 
         The topic id -> connection id mapping is done by sqlite, so rows come
@@ -106,8 +108,7 @@ class _Sqlite:
             col = "topic_id"
         else:
             col = "CASE topic_id " + " ".join(f"WHEN {int(t)} THEN {int(c)}" for t, c in idmap.items()) + " END"
-        return self.con.execute(
-            f"SELECT {col}, timestamp, data FROM messages WHERE topic_id IN ({known}) ORDER BY id")
+        return self.con.execute(f"SELECT {col}, timestamp, data FROM messages WHERE topic_id IN ({known}) ORDER BY id")
 
     def count(self) -> int:
         """All rows of the messages table (sqlite counts them on the small timestamp index)."""
@@ -121,9 +122,9 @@ class _Sqlite:
 
 def open_rosbag2(path: Path) -> RawLog:
     """Open a rosbag2 folder or a bare storage file (.db3, .db3.zstd, .mcap.zstd)."""
-    issues: List[LogIssue] = []
-    tmp_holder: List[Path] = []
-    meta: Optional[Dict[str, Any]] = None
+    issues: list[LogIssue] = []
+    tmp_holder: list[Path] = []
+    meta: dict[str, Any] | None = None
     if path.is_dir():
         folder = path
         mfile = path / "metadata.yaml"
@@ -137,20 +138,30 @@ def open_rosbag2(path: Path) -> RawLog:
                 if not found:
                     what = ", ".join(str(m.name) for m in missing) or "no relative_file_paths"
                     raise LogFormatError(path, f"storage files named in metadata.yaml are missing ({what})")
-                issues.append(LogIssue("metadata", "storage files named in metadata.yaml are missing "
-                                       f"({', '.join(m.name for m in missing)}): read {', '.join(f.name for f in found)} instead"))
+                issues.append(
+                    LogIssue(
+                        "metadata",
+                        "storage files named in metadata.yaml are missing "
+                        f"({', '.join(m.name for m in missing)}): read {', '.join(f.name for f in found)} instead",
+                    )
+                )
                 files = found
         else:
             files = storage_files(folder)
-            issues.append(LogIssue("no-metadata", "no metadata.yaml: storage files read directly "
-                                   f"({', '.join(f.name for f in files)}); message counts not checked"))
+            issues.append(
+                LogIssue(
+                    "no-metadata",
+                    "no metadata.yaml: storage files read directly "
+                    f"({', '.join(f.name for f in files)}); message counts not checked",
+                )
+            )
     else:
         files = [path]
     if meta is not None:
         _check_metadata(path, meta)
 
     kinds = [(f, kind_of_bytes(read_magic(f))) for f in files]
-    sources: List[Tuple[Path, Path, Optional[str]]] = []  # (shown, readable path, kind)
+    sources: list[tuple[Path, Path, str | None]] = []  # (shown, readable path, kind)
     for f, kind in kinds:
         if kind == ZSTD:
             if not tmp_holder:
@@ -171,14 +182,20 @@ def open_rosbag2(path: Path) -> RawLog:
         for entry in meta.get("topics_with_message_count") or []:
             tm = entry.get("topic_metadata") or {}
             if tm.get("name") is not None:
-                raw.promised[str(tm["name"])] = raw.promised.get(str(tm["name"]), 0) + int(entry.get("message_count") or 0)
-        ser = {str((e.get("topic_metadata") or {}).get("name")): str((e.get("topic_metadata") or {}).get("serialization_format", ""))
-               for e in meta.get("topics_with_message_count") or []}
+                raw.promised[str(tm["name"])] = raw.promised.get(str(tm["name"]), 0) + int(
+                    entry.get("message_count") or 0
+                )
+        ser = {
+            str((e.get("topic_metadata") or {}).get("name")): str(
+                (e.get("topic_metadata") or {}).get("serialization_format", "")
+            )
+            for e in meta.get("topics_with_message_count") or []
+        }
     else:
         ser = {}
 
     # Connection ids must be unique across the split files: topic name -> one id.
-    by_topic: Dict[Tuple[str, str], int] = {}
+    by_topic: dict[tuple[str, str], int] = {}
 
     def conn_id(topic: str, msgtype: str, text: str, fmt_: str, serialization: str) -> int:
         key = (topic, msgtype)
@@ -189,13 +206,18 @@ def open_rosbag2(path: Path) -> RawLog:
             raw.connections[cid] = Connection(cid, topic, msgtype, text, fmt_, serialization or ser.get(topic, "cdr"))
         return by_topic[key]
 
-    opened: List[Any] = []
+    opened: list[Any] = []
     for shown, real, kind in sources:
         if kind == SQLITE:
             journal = shown.with_name(shown.name + "-journal")
             if journal.is_file() and journal.stat().st_size > 0:
-                issues.append(LogIssue("uncommitted", f"{journal.name} exists: the recorder stopped inside a "
-                                       "transaction, its uncommitted messages are lost (not in the database)"))
+                issues.append(
+                    LogIssue(
+                        "uncommitted",
+                        f"{journal.name} exists: the recorder stopped inside a "
+                        "transaction, its uncommitted messages are lost (not in the database)",
+                    )
+                )
             db = _Sqlite(real, shown, tmp_holder)
             raw.closers.append(db.con.close)
             idmap = {}
@@ -206,8 +228,10 @@ def open_rosbag2(path: Path) -> RawLog:
         else:
             sub = open_mcap(real, fmt, source=shown)
             raw.closers.append(sub.close)
-            idmap = {ccid: conn_id(c.topic, c.msgtype, c.msgdef, c.msgdef_format, c.serialization)
-                     for ccid, c in sub.connections.items()}
+            idmap = {
+                ccid: conn_id(c.topic, c.msgtype, c.msgdef, c.msgdef_format, c.serialization)
+                for ccid, c in sub.connections.items()
+            }
             opened.append(("mcap", sub, idmap, shown))
 
     def iterate() -> Iterator[RawMessageTuple]:
@@ -232,8 +256,13 @@ def open_rosbag2(path: Path) -> RawLog:
                     # rows the SELECT skipped: topic ids the topics table does not know
                     unknown = src.count() - (read - before)
                     if unknown > 0:
-                        raw.issues.append(LogIssue("unknown-topic-id", f"{shown.name} holds {unknown} messages whose "
-                                                   "topic id is not in its topics table: they cannot be read"))
+                        raw.issues.append(
+                            LogIssue(
+                                "unknown-topic-id",
+                                f"{shown.name} holds {unknown} messages whose "
+                                "topic id is not in its topics table: they cannot be read",
+                            )
+                        )
                 except (sqlite3.Error, zstandard.ZstdError) as err:
                     salvage(shown, raw.issues, read, err, "in its messages table")
             else:
@@ -257,12 +286,16 @@ def open_rosbag2(path: Path) -> RawLog:
     return raw
 
 
-def _check_metadata(path: Path, meta: Dict[str, Any]) -> None:
+def _check_metadata(path: Path, meta: dict[str, Any]) -> None:
     """Refuse bags whose metadata says no topic is serialized in a format uuvlab reads."""
     entries = [e.get("topic_metadata") or {} for e in meta.get("topics_with_message_count") or []]
-    bad = [(str(tm.get("name")), str(tm.get("serialization_format", ""))) for tm in entries
-           if str(tm.get("serialization_format", "cdr")) not in SERIALIZATIONS]
+    bad = [
+        (str(tm.get("name")), str(tm.get("serialization_format", "")))
+        for tm in entries
+        if str(tm.get("serialization_format", "cdr")) not in SERIALIZATIONS
+    ]
     if entries and len(bad) == len(entries):
         topic, ser = bad[0]
-        raise LogFormatError(path, f"topics are serialized as {ser!r} (e.g. {topic}); uuvlab reads "
-                             f"{' and '.join(SERIALIZATIONS)} only")
+        raise LogFormatError(
+            path, f"topics are serialized as {ser!r} (e.g. {topic}); uuvlab reads {' and '.join(SERIALIZATIONS)} only"
+        )

@@ -23,18 +23,18 @@ bad records LogWriteError, and neither leaves anything behind.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Dict, Iterable, Optional, Tuple, Union
 
 from uuvlab.logs.contract import Record
 from uuvlab.logs.errors import LogWriteError
 from uuvlab.logs.writers import mcap_file, ros1, ros2
 from uuvlab.logs.writers.staging import check_free, staged_output
 
-FORMATS: Tuple[str, ...] = ("ros1", "ros2-mcap", "ros2-sqlite3", "mcap", "mcap-ros1")
+FORMATS: tuple[str, ...] = ("ros1", "ros2-mcap", "ros2-sqlite3", "mcap", "mcap-ros1")
 
 #: The compressions each format accepts (None: uncompressed).
-COMPRESSIONS: Dict[str, Tuple[Optional[str], ...]] = {
+COMPRESSIONS: dict[str, tuple[str | None, ...]] = {
     "ros1": ros1.COMPRESSIONS,
     "ros2-mcap": ros2.COMPRESSIONS["mcap"],
     "ros2-sqlite3": ros2.COMPRESSIONS["sqlite3"],
@@ -43,9 +43,7 @@ COMPRESSIONS: Dict[str, Tuple[Optional[str], ...]] = {
 }
 
 
-def write_log(
-    records: Iterable[Record], path: Union[str, Path], fmt: str, *, compression: Optional[str] = None
-) -> Path:
+def write_log(records: Iterable[Record], path: str | Path, fmt: str, *, compression: str | None = None) -> Path:
     """Write ``records`` to a new log at ``path`` in format ``fmt``; return the path.
 
     ``path`` is the bag file (ros1), the bag directory (ros2-*) or the MCAP

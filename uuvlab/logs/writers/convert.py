@@ -17,9 +17,9 @@ record's value widened to float64.
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Dict, Type
 
 import numpy as np
 from rosbags.typesys.store import Typestore
@@ -45,13 +45,13 @@ NS_PER_S = 1_000_000_000
 #: Largest stamp each flavour's ``time`` can hold. ROS 2's builtin_interfaces/Time
 #: has int32 seconds; ROS 1's time has uint32 seconds, but rosbags serializes
 #: it through the same int32 field, so both end in January 2038.
-MAX_STAMP_NS: Dict[str, int] = {"ros1": (2**31) * NS_PER_S - 1, "ros2": (2**31) * NS_PER_S - 1}
+MAX_STAMP_NS: dict[str, int] = {"ros1": (2**31) * NS_PER_S - 1, "ros2": (2**31) * NS_PER_S - 1}
 
 #: Frame of the messages measured on or commanded to the vehicle body.
 BODY_FRAME = "base_link"
 
 #: The dataclass each message type carries.
-MESSAGE_CLASSES: Dict[str, Type[object]] = {
+MESSAGE_CLASSES: dict[str, type[object]] = {
     "sensor_msgs/msg/Range": RangeReading,
     "uuv_msgs/msg/Heading": HeadingReading,
     "uuv_msgs/msg/HeadingPlan": HeadingPlan,
@@ -107,10 +107,10 @@ class _Builder:
         self.store = store
         self.flavour = flavour
         self.path = path
-        self._seq: Dict[str, int] = {}
+        self._seq: dict[str, int] = {}
         self._time = store.types["builtin_interfaces/msg/Time"]
         self._header = store.types["std_msgs/msg/Header"]
-        self._by_class: Dict[Type[object], Callable[[int, str, object], object]] = {
+        self._by_class: dict[type[object], Callable[[int, str, object], object]] = {
             RangeReading: self._range,
             HeadingReading: self._heading,
             HeadingPlan: self._plan,
@@ -264,4 +264,3 @@ class Encoder:
         except (struct.error, OverflowError, ValueError, TypeError) as err:
             raise LogWriteError(self.path, f"record {index} on {topic}: cannot serialize: {err}") from err
         return Encoded(topic, msgtype, log_time, data)
-

@@ -18,15 +18,14 @@ Publish time is set to the log time (the MCAP rule when it is not known);
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from io import StringIO
 from pathlib import Path
-from typing import Dict, Iterable, Optional, Tuple
 
 from mcap.exceptions import McapError
 from mcap.writer import CompressionType, Writer
-from ruamel.yaml import YAML
-
 from rosbags.rosbag2.metadata import dump_qos_v9
+from ruamel.yaml import YAML
 
 from uuvlab.logs.contract import LATCHED_TOPICS
 from uuvlab.logs.errors import LogWriteError
@@ -36,7 +35,7 @@ from uuvlab.logs.writers.ros2 import offered_qos
 from uuvlab.onboard import __version__
 
 #: Chunk compressions (None: uncompressed chunks).
-COMPRESSIONS: Tuple[Optional[str], ...] = (None, "zstd", "lz4")
+COMPRESSIONS: tuple[str | None, ...] = (None, "zstd", "lz4")
 
 _COMPRESSION = {None: CompressionType.NONE, "zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}
 _ENCODINGS = {"ros1": ("ros1msg", "ros1"), "ros2": ("ros2msg", "cdr")}
@@ -51,9 +50,7 @@ def qos_yaml(topic: str) -> str:
     return stream.getvalue().strip()
 
 
-def write_mcap(
-    records: Iterable[object], staged: Path, path: Path, flavour: Flavour, compression: Optional[str]
-) -> int:
+def write_mcap(records: Iterable[object], staged: Path, path: Path, flavour: Flavour, compression: str | None) -> int:
     """Write ``records`` as a plain MCAP file at ``staged`` with the ``flavour`` profile.
 
     Errors name ``path``. Returns the message count.
@@ -62,9 +59,9 @@ def write_mcap(
     encoder = Encoder(store, flavour, path)
     schema_encoding, message_encoding = _ENCODINGS[flavour]
     ros_version = 1 if flavour == "ros1" else 2
-    schemas: Dict[str, int] = {}
-    channels: Dict[str, int] = {}
-    sequences: Dict[int, int] = {}
+    schemas: dict[str, int] = {}
+    channels: dict[str, int] = {}
+    sequences: dict[int, int] = {}
     count = 0
     try:
         with staged.open("xb") as stream:

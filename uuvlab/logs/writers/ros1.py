@@ -9,8 +9,8 @@ publisher announces them.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Dict, Iterable, Optional
 
 import lz4.frame as lz4_frame
 from rosbags.interfaces import Connection
@@ -44,7 +44,7 @@ def ros_lz4(data: bytes) -> bytes:
     )
 
 
-def write_ros1(records: Iterable[object], staged: Path, path: Path, compression: Optional[str]) -> int:
+def write_ros1(records: Iterable[object], staged: Path, path: Path, compression: str | None) -> int:
     """Write ``records`` as a ROS 1 bag at ``staged``; errors name ``path``. Returns the message count."""
     store = typestore("ros1")
     encoder = Encoder(store, "ros1", path)
@@ -57,7 +57,7 @@ def write_ros1(records: Iterable[object], staged: Path, path: Path, compression:
         writer.open()
     except (WriterError, OSError) as err:
         raise LogWriteError(path, f"cannot start the ROS 1 bag: {err}") from err
-    connections: Dict[str, Connection] = {}
+    connections: dict[str, Connection] = {}
     count = 0
     try:
         for index, record in enumerate(records):
@@ -81,4 +81,3 @@ def write_ros1(records: Iterable[object], staged: Path, path: Path, compression:
         if writer.bio is not None and not writer.bio.closed:
             writer.bio.close()
     return count
-

@@ -11,8 +11,8 @@ offer a transient_local QoS (depth 1), the others volatile (depth 10).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Dict, Iterable, Optional, Tuple
 
 from rosbags.interfaces import (
     Connection,
@@ -37,14 +37,14 @@ METADATA_VERSION = 9
 #: storage file whole (the reader must unpack it first), "zstd-message" each
 #: message's bytes; "zstd" (mcap storage only) compresses the MCAP chunks, so
 #: the bag stays a plain, seekable MCAP file.
-_MODES: Dict[str, CompressionMode] = {
+_MODES: dict[str, CompressionMode] = {
     "zstd": CompressionMode.STORAGE,
     "zstd-file": CompressionMode.FILE,
     "zstd-message": CompressionMode.MESSAGE,
 }
 
 #: Compressions each storage offers (None: uncompressed).
-COMPRESSIONS: Dict[str, Tuple[Optional[str], ...]] = {
+COMPRESSIONS: dict[str, tuple[str | None, ...]] = {
     "mcap": (None, "zstd", "zstd-file", "zstd-message"),
     "sqlite3": (None, "zstd-file", "zstd-message"),
 }
@@ -68,9 +68,7 @@ def offered_qos(topic: str) -> Qos:
     )
 
 
-def write_rosbag2(
-    records: Iterable[object], staged: Path, path: Path, storage: str, compression: Optional[str]
-) -> int:
+def write_rosbag2(records: Iterable[object], staged: Path, path: Path, storage: str, compression: str | None) -> int:
     """Write ``records`` as a rosbag2 directory at ``staged`` with ``storage`` ("mcap" or "sqlite3").
 
     Errors name ``path``. Returns the message count.
@@ -85,7 +83,7 @@ def write_rosbag2(
         writer.open()
     except (WriterError, OSError) as err:
         raise LogWriteError(path, f"cannot start the ROS 2 bag: {err}") from err
-    connections: Dict[str, Connection] = {}
+    connections: dict[str, Connection] = {}
     count = 0
     try:
         for index, record in enumerate(records):

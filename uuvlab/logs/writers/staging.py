@@ -16,9 +16,9 @@ import errno
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 from uuvlab.logs.errors import LogWriteError, OutputExistsError
 
