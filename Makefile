@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup system-packages run test bench datasets clean
+.PHONY: setup system-packages run test lint format bench datasets clean
 
 setup: system-packages $(STAMP)
 
@@ -17,7 +17,7 @@ system-packages:
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test]'
+	$(PY) -m pip install -q -e '.[all,test,dev]'
 	@touch $(STAMP)
 
 # The dashboard on http://127.0.0.1:8501, its library preloaded with datasets/ and its campaign
@@ -28,8 +28,19 @@ run: setup
 test: setup
 	$(PY) -m pytest
 
+# The quality gate: lint, format, types and the layers contract (pyproject.toml). CI runs it first.
+lint: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
+	$(VENV)/bin/lint-imports
+
+format: setup
+	$(VENV)/bin/ruff check --fix .
+	$(VENV)/bin/ruff format .
+
 datasets: setup
-	$(PY) -m uuvlab.sim.datasets datasets
+	$(PY) -m uuvlab.datasets datasets
 
 bench: setup
 	@for f in bench/[!_]*.py; do echo "== $$f"; $(PY) $$f || exit 1; done

@@ -16,7 +16,7 @@ from typing import Any
 
 import streamlit as st
 
-from uuvlab.onboard.errors import UuvlabError
+from uuvlab.errors import UuvlabError
 from uuvlab.workspace import LogEntry, Workspace, repo_root
 
 LOG_KEY = "log_sha"  # the sidebar's selected log (sha256)
@@ -68,7 +68,7 @@ def load_log(entry: LogEntry) -> Any:
 
 def default_settings(path: str) -> Any:
     """The scoring settings ``uuvlab score PATH`` would use (campaign.toml beside the log included)."""
-    from uuvlab.metrics.campaign import plan_campaign
+    from uuvlab.campaign.runner import plan_campaign
 
     return plan_campaign([path])[0].settings
 
@@ -178,7 +178,7 @@ def time_range_ui(duration_s: float, key: str) -> tuple[float, float]:
 
 def fmt3(value: Any) -> str:
     """A figure as ``uuvlab score`` prints it (3 decimals, '-' for none)."""
-    from uuvlab.metrics.cli import _fmt
+    from uuvlab.campaign.cli import _fmt
 
     return _fmt(value)
 

@@ -88,8 +88,8 @@ def bare_read(paths: list[Path]) -> tuple[float, float]:
 
 
 def score(paths: list[Path], workers: int, db: Path) -> tuple[float, dict]:
-    from uuvlab.metrics.campaign import plan_campaign, run_campaign
-    from uuvlab.metrics.store import ResultStore
+    from uuvlab.campaign.runner import plan_campaign, run_campaign
+    from uuvlab.campaign.store import ResultStore
 
     tasks = plan_campaign([str(p) for p in paths], "bench", cache=False)
     t0 = time.perf_counter()

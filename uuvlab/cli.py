@@ -10,10 +10,10 @@ import argparse
 import sys
 from collections.abc import Callable
 
+from uuvlab.campaign.cli import register as _add_campaign
 from uuvlab.errors import UuvlabError
 from uuvlab.live.cli import register as _add_live_test
 from uuvlab.logs.inspect import add_inspect as _add_inspect
-from uuvlab.metrics.cli import register as _add_metrics
 from uuvlab.replay.cli import register as _add_replay
 from uuvlab.sim.cli import register as _add_simulate
 
@@ -36,7 +36,7 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
 # Each entry adds one verb; modules are imported only when their verb runs.
 REGISTRARS: list[Callable[[argparse._SubParsersAction], None]] = [
     _add_demo,
-    _add_metrics,
+    _add_campaign,
     _add_inspect,
     _add_simulate,
     _add_replay,

@@ -30,7 +30,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import BinaryIO
 
-from uuvlab.onboard.errors import UuvlabError
+from uuvlab.errors import UuvlabError
 
 PathLike = str | Path
 
@@ -185,7 +185,7 @@ class Workspace:
 
     def preload(self, folder: PathLike) -> list[LogEntry]:
         """Register every log under ``folder`` (as ``uuvlab score`` finds them)."""
-        from uuvlab.metrics.campaign import find_runs
+        from uuvlab.campaign.runner import find_runs
 
         return [self.register(log) for _, log in find_runs([str(folder)])]
 

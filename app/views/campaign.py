@@ -9,7 +9,7 @@ import appkit
 import pandas as pd
 import streamlit as st
 
-from uuvlab.onboard.errors import UuvlabError
+from uuvlab.errors import UuvlabError
 from uuvlab.plots.campaign import distributions_figure
 
 BOARD_COLUMNS = [
@@ -30,7 +30,7 @@ SHOWN_COLUMNS = [c for c in BOARD_COLUMNS if c != "path"] + ["file"]
 
 
 def _store() -> Any:
-    from uuvlab.metrics import ResultStore
+    from uuvlab.campaign import ResultStore
 
     return ResultStore(appkit.workspace().db_path)
 
@@ -99,7 +99,7 @@ def _rel(p: str) -> str:
 
 def score_folders(folders: list[str], rescore: bool, name: str | None = None) -> list[str]:
     """Score each folder as a campaign (or all as ``name``) with a progress bar; returns the campaign names."""
-    from uuvlab.metrics import plan_campaign, run_campaign
+    from uuvlab.campaign import plan_campaign, run_campaign
 
     plans = []
     for folder in folders:
@@ -223,8 +223,8 @@ def scoreboard_ui(runs: pd.DataFrame) -> str | None:
 
 def compare_ui() -> None:
     """Two campaigns of the database, run by run."""
-    from uuvlab.metrics import compare_campaigns
-    from uuvlab.metrics.compare import RANKABLE
+    from uuvlab.campaign import compare_campaigns
+    from uuvlab.campaign.compare import RANKABLE
 
     with _store() as store:
         known = store.campaigns()
@@ -251,7 +251,7 @@ def compare_ui() -> None:
 
 def export_ui(runs: pd.DataFrame, title: str) -> None:
     """CSV and HTML downloads of the scoreboard (the same files ``uuvlab score --csv/--html`` writes)."""
-    from uuvlab.metrics.report import csv_frame, html_report
+    from uuvlab.campaign.report import csv_frame, html_report
 
     c1, c2 = st.columns(2)
     c1.download_button(

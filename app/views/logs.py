@@ -8,7 +8,7 @@ import appkit
 import pandas as pd
 import streamlit as st
 
-from uuvlab.onboard.errors import UuvlabError
+from uuvlab.errors import UuvlabError
 from uuvlab.workspace import UPLOAD_SUFFIXES, LogEntry
 
 

@@ -7,7 +7,7 @@ from typing import Any
 import appkit
 import streamlit as st
 
-from uuvlab.onboard.errors import UuvlabError
+from uuvlab.errors import UuvlabError
 from uuvlab.plots import mission as figs
 
 

@@ -8,8 +8,8 @@ import appkit
 import pandas as pd
 import streamlit as st
 
+from uuvlab.errors import UuvlabError
 from uuvlab.onboard import ControllerConfig
-from uuvlab.onboard.errors import UuvlabError
 from uuvlab.plots import openloop
 from uuvlab.plots import replay as rfigs
 

@@ -29,7 +29,7 @@ KINDS = {
     "master": "rosmaster",
     "recorder": RECORDER,
     "heading node": "uuvlab.onboard.ros1_node",
-    "vehicle node": "uuvlab.sim.ros_vehicle",
+    "vehicle node": "uuvlab.live.ros_vehicle",
 }
 
 

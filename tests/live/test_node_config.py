@@ -137,7 +137,7 @@ def test_node_imports_only_stdlib_ros_and_onboard() -> None:
 def test_both_nodes_import_under_the_system_python(ros: None) -> None:
     code = (
         "import sys, json; import uuvlab.onboard.ros1_node; a = sorted(m for m in sys.modules if m.startswith('uuvlab')); "
-        "import uuvlab.sim.ros_vehicle; "
+        "import uuvlab.live.ros_vehicle; "
         "print(json.dumps([a, sorted(m.split('.')[0] for m in sys.modules)]))"
     )
     done = subprocess.run(
@@ -196,15 +196,15 @@ def test_without_rospy_the_entry_point_says_so(capsys: pytest.CaptureFixture[str
     ],
 )
 def test_malformed_fault_windows_are_refused(text: str, problem: str) -> None:
+    from uuvlab.live.ros_vehicle import parse_probe_silence
     from uuvlab.sim.errors import ScenarioError
-    from uuvlab.sim.ros_vehicle import parse_probe_silence
 
     with pytest.raises(ScenarioError, match=problem):
         parse_probe_silence(text)
 
 
 def test_fault_windows_parse() -> None:
-    from uuvlab.sim.ros_vehicle import parse_probe_silence, parse_window
+    from uuvlab.live.ros_vehicle import parse_probe_silence, parse_window
 
     assert parse_probe_silence("bow_left, stern_left@3:6.5") == (("bow_left", "stern_left"), (3.0, 6.5))
     assert parse_window("13:15", "--compass-silence") == (13.0, 15.0)

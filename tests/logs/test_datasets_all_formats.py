@@ -1,6 +1,6 @@
 """Every committed dataset log, and the same run written in every format, open into the same MissionLog.
 
-The run is re-simulated exactly as ``uuvlab.sim.datasets`` makes it (fixed
+The run is re-simulated exactly as ``uuvlab.datasets`` makes it (fixed
 scenario and seed), written by the writers in all five formats, and each
 copy must give the dataset log's tables bit for bit.
 """
@@ -10,9 +10,9 @@ from __future__ import annotations
 import pytest
 
 from tests.logs.paths import REPO
+from uuvlab.datasets import DATASETS
 from uuvlab.logs import columns, open_log
 from uuvlab.logs.writers import FORMATS, write_log
-from uuvlab.sim.datasets import DATASETS
 from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario
 

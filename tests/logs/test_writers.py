@@ -22,6 +22,7 @@ from tests.logs.writer_samples import (
     sample_records,
     to_message,
 )
+from uuvlab.errors import UuvlabError
 from uuvlab.logs.contract import (
     COMPASS_TOPIC,
     CONFIG_TOPIC,
@@ -34,7 +35,6 @@ from uuvlab.logs.contract import (
 )
 from uuvlab.logs.errors import LogError, LogWriteError, OutputExistsError
 from uuvlab.logs.writers import COMPRESSIONS, FORMATS, write_log
-from uuvlab.onboard.errors import UuvlabError
 
 BAG_FORMATS = ("ros1", "ros2-mcap", "ros2-sqlite3")  # the ones AnyReader opens
 SUFFIX = {"ros1": ".bag", "ros2-mcap": "", "ros2-sqlite3": "", "mcap": ".mcap", "mcap-ros1": ".mcap"}

@@ -7,10 +7,10 @@ import sys
 
 CHECK = """
 import sys
-import uuvlab.metrics.cli
+import uuvlab.campaign.cli
 light = sorted(m for m in ("pandas", "numpy", "duckdb", "distributed") if m in sys.modules)
-import uuvlab.metrics.score, uuvlab.metrics.campaign, uuvlab.metrics.store, uuvlab.metrics.report
-import uuvlab.metrics.compare, uuvlab.metrics.cli
+import uuvlab.metrics.score, uuvlab.campaign.runner, uuvlab.campaign.store, uuvlab.campaign.report
+import uuvlab.campaign.compare, uuvlab.campaign.cli
 heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("streamlit", "plotly", "matplotlib"))
 print(light, heavy)
 """

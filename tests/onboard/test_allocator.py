@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from uuvlab.onboard import AllocatorConfig, allocate_thrust, b_matrix, pseudo_inverse
@@ -62,6 +62,8 @@ def test_unsaturated_reproduces_the_wrench(w) -> None:
 @pytest.mark.parametrize("mode", ["paper", "exact"])
 @settings(max_examples=1500, deadline=None)
 @given(w=wrenches)
+# Found by a CI run: yaw alone shrunk to the limit used to leave 45.00000000000001 N.
+@example(w=(0.0, 1.0, 49.41294191767949))
 def test_saturated_fits_and_keeps_yaw(mode: str, w) -> None:
     cfg = AllocatorConfig(mode=mode)
     fx, fy, n = w

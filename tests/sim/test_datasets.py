@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from uuvlab.datasets import DATASETS, Dataset, generate
 from uuvlab.logs import open_log
 from uuvlab.logs.contract import COMPASS_TOPIC, PLAN_TOPIC
 from uuvlab.sim import get_scenario, simulate
-from uuvlab.sim.datasets import DATASETS, Dataset, generate
 
 ROOT = Path(__file__).resolve().parents[2] / "datasets"
 
@@ -97,8 +97,8 @@ def test_rosbags_anyreader_decodes_every_message_of_every_dataset() -> None:
 def test_campaign_files_name_every_run_and_the_expected_verdicts_hold() -> None:
     import tomllib
 
+    from uuvlab.datasets import CAMPAIGN_WINDOW_FROM_S
     from uuvlab.metrics import Window, score_run
-    from uuvlab.sim.datasets import CAMPAIGN_WINDOW_FROM_S
 
     for folder, start in CAMPAIGN_WINDOW_FROM_S.items():
         toml = tomllib.loads((ROOT / folder / "campaign.toml").read_text())

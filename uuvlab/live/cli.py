@@ -87,7 +87,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="run a scenario live: ROS master, recorder, heading node and simulated vehicle",
         description="Start a ROS 1 master on 127.0.0.1 (free port), the recorder "
         "(/usr/lib/rosbag/record), the heading node (uuvlab.onboard.ros1_node) and the "
-        "simulated vehicle node (uuvlab.sim.ros_vehicle, owning /clock); run SCENARIO for "
+        "simulated vehicle node (uuvlab.live.ros_vehicle, owning /clock); run SCENARIO for "
         "S simulated seconds; stop them all; leave the bag at OUT.",
     )
     p.add_argument("--scenario", required=True, metavar="NAME", help="scenario name (uuvlab simulate --list)")

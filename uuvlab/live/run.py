@@ -3,7 +3,7 @@
 Processes, all on 127.0.0.1 and started in their own sessions:
 
 1. ``rosmaster --core -p PORT`` (a free port), ``/use_sim_time`` set true;
-2. the simulated vehicle node (``uuvlab.sim.ros_vehicle``): it owns ``/clock``
+2. the simulated vehicle node (``uuvlab.live.ros_vehicle``): it owns ``/clock``
    (latched, sim time 0) and waits;
 3. the recorder, ``/usr/lib/rosbag/record`` run directly (the ``rosbag``
    wrapper script would not pass our SIGINT on reliably), so the bag closes;
@@ -35,8 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from uuvlab.errors import UuvlabError
 from uuvlab.onboard import topics
-from uuvlab.onboard.errors import UuvlabError
 
 HOST = "127.0.0.1"
 RECORDER = "/usr/lib/rosbag/record"
@@ -287,7 +287,7 @@ def live_test(
         vehicle_argv = [
             SYSTEM_PYTHON,
             "-m",
-            "uuvlab.sim.ros_vehicle",
+            "uuvlab.live.ros_vehicle",
             "--scenario",
             sc.name,
             "--seed",

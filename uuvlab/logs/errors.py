@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from uuvlab.onboard.errors import UuvlabError
+from uuvlab.errors import UuvlabError
 
 PathLike = str | Path
 

@@ -130,8 +130,8 @@ class MissionLog:
         self._config_done = True
         if self.config_json is None:
             return None
+        from uuvlab.errors import UuvlabError
         from uuvlab.onboard import ControllerConfig
-        from uuvlab.onboard.errors import UuvlabError
 
         try:
             doc = json.loads(self.config_json)

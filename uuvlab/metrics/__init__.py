@@ -1,12 +1,11 @@
-"""Run metrics (the paper's Table 6 and more) and campaign scoring (DESIGN 7).
+"""Run metrics: the paper's Table 6 and more (DESIGN 7).
 
 ``score_run(log) -> RunScore`` works on any object with the MissionLog
 attributes (``uuvlab.logs.columns``). Nothing here imports Streamlit or a
-plotting library; the campaign machinery (Dask, DuckDB) is imported only by
-``uuvlab.metrics.campaign`` / ``store``.
+plotting library; the campaign machinery (Dask, DuckDB) lives above, in
+``uuvlab.campaign``.
 
-Names are imported on first use, so that ``uuvlab.metrics.cli`` (the
-command-line registrar) stays cheap to import.
+Names are imported on first use, so that light importers stay light.
 """
 
 from __future__ import annotations
@@ -19,7 +18,6 @@ _EXPORTS = {
     "heading_deviation": "deviation",
     "MetricsError": "errors",
     "SettingsError": "errors",
-    "StoreError": "errors",
     "FIGURES": "score",
     "FIGURE_NAMES": "score",
     "RunScore": "score",
@@ -27,12 +25,8 @@ _EXPORTS = {
     "Thresholds": "score",
     "score_run": "score",
     "Window": "windows",
-    "ResultStore": "store",
-    "compare_campaigns": "compare",
-    "Comparison": "compare",
-    "plan_campaign": "campaign",
-    "run_campaign": "campaign",
-    "RunTask": "campaign",
+    "command_score": "openloop",
+    "open_loop_table6": "openloop",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from uuvlab.onboard.errors import UuvlabError
+from uuvlab.errors import UuvlabError
 
 PathLike = str | Path
 
@@ -25,12 +25,3 @@ class SettingsError(UuvlabError, ValueError):
         self.where = where
         self.problem = problem
         super().__init__(f"{where}: {problem}")
-
-
-class StoreError(UuvlabError):
-    """The results database cannot be opened, read or written."""
-
-    def __init__(self, path: PathLike, problem: str) -> None:
-        self.path = Path(path)
-        self.problem = problem
-        super().__init__(f"{self.path}: {problem}")

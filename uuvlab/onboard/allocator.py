@@ -75,11 +75,14 @@ class ThrustAllocator:
         scale = 1.0
         if max(map(abs, t)) > t_max:
             t, scale = self._reduce(f, n, n_peak, t_max)
+        # Every path ends here, so |T_i| <= T_max holds exactly: the shrink of yaw
+        # above and the closed forms in _reduce can each overshoot by an ulp.
+        t = [t_max if v > t_max else (-t_max if v < -t_max else v) for v in t]
         saturated = yaw_saturated or scale < 1.0
         return ThrusterCommand((t[0], t[1], t[2], t[3]), scale, saturated, yaw_saturated, stamp_ns)
 
     def _reduce(self, f: List[float], n: List[float], n_peak: float, t_max: float) -> Tuple[List[float], float]:
-        """Heading priority (Eq. 12): scale surge and sway until every thrust fits."""
+        """Heading priority (Eq. 12): scale surge and sway until every thrust fits (allocate clips)."""
         cfg = self.config
         if n_peak >= t_max * (1.0 - 1e-12):
             for fi, ni in zip(f, n):
@@ -106,8 +109,7 @@ class ThrustAllocator:
                 scale *= cfg.reduction_k
                 reductions += 1
                 t = [scale * fi + ni for fi, ni in zip(f, n)]
-        # Rounding guard only: the closed forms above can overshoot by an ulp.
-        return [t_max if v > t_max else (-t_max if v < -t_max else v) for v in t], scale
+        return t, scale
 
 
 @lru_cache(maxsize=32)

@@ -11,7 +11,7 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 from uuvlab.metrics.deviation import wrap180_array
-from uuvlab.replay.compare import HEADINGS, SIGNALS
+from uuvlab.replay.comparison import HEADINGS, SIGNALS
 
 from .downsample import DEFAULT_POINTS, visible
 from .mission import _LAYOUT

@@ -20,12 +20,12 @@ _NAMES = {
     "ReplayResult": "result",
     "ReplayError": "errors",
     "build_events": "events",
-    "Divergence": "compare",
-    "SignalComparison": "compare",
-    "DIVERGED": "compare",
-    "IDENTICAL": "compare",
-    "NOTHING_TO_COMPARE": "compare",
-    "WITHIN_TOLERANCE": "compare",
+    "Divergence": "comparison",
+    "SignalComparison": "comparison",
+    "DIVERGED": "comparison",
+    "IDENTICAL": "comparison",
+    "NOTHING_TO_COMPARE": "comparison",
+    "WITHIN_TOLERANCE": "comparison",
 }
 __all__ = sorted(_NAMES)
 __getattr__ = lazy_exports(__name__, _NAMES, globals())

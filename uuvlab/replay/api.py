@@ -12,7 +12,7 @@ import pandas as pd
 
 from uuvlab.onboard import ControllerConfig
 
-from .compare import SIGNALS, SignalComparison, align, compare_signal, tolerance_for, verdict_of
+from .comparison import SIGNALS, SignalComparison, align, compare_signal, tolerance_for, verdict_of
 from .engine import LogTimes, log_name, no_gc, outputs_to_frames, prepare, resolve_config, run_events
 from .events import RANGE, TARGET, EventStream, Order
 from .result import ReplayResult

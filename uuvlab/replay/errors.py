@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from uuvlab.onboard.errors import UuvlabError
+from uuvlab.errors import UuvlabError
 
 
 class ReplayError(UuvlabError):

@@ -9,7 +9,7 @@ import pandas as pd
 
 from uuvlab.onboard import ControllerConfig
 
-from .compare import Divergence, SignalComparison
+from .comparison import Divergence, SignalComparison
 
 
 @dataclass(frozen=True, eq=False)

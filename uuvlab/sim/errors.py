@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from uuvlab.onboard.errors import UuvlabError
+from uuvlab.errors import UuvlabError
 
 
 class ScenarioError(UuvlabError, ValueError):

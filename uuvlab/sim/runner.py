@@ -105,7 +105,7 @@ class ClosedLoop:
     ``publish_target``; events are queued with ``push(t_ns, kind, payload)``,
     ``kind`` one of ``APPLY``, ``CONSUME``, ``TARGET``, ``COMPASS``, ``PROBE``
     (the order they are handled in on the same nanosecond). ``simulate`` runs
-    the node in-process; ``uuvlab.sim.ros_vehicle`` overrides the seam to run
+    the node in-process; ``uuvlab.live.ros_vehicle`` overrides the seam to run
     it over ROS, with the same scenario giving the same physics and noise.
     """
 

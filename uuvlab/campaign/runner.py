@@ -40,11 +40,10 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from uuvlab.metrics.errors import SettingsError
+from uuvlab.metrics.score import FIGURE_NAMES, ScoreSettings, Thresholds
+from uuvlab.metrics.windows import Window
 from uuvlab.onboard import __version__ as CODE_VERSION
-
-from .errors import SettingsError
-from .score import FIGURE_NAMES, ScoreSettings, Thresholds
-from .windows import Window
 
 #: File suffixes taken as logs when a folder is searched (a folder with a
 #: metadata.yaml is a ROS 2 bag and taken whole; open_log reads zips of logs).
@@ -256,8 +255,7 @@ def score_task(task: RunTask) -> dict[str, Any]:
     the store). ``row`` is the ``runs`` row, ``issues`` the log's issues.
     """
     from uuvlab.logs import open_log, sha256_of  # in the worker: the log layer is the heavy import
-
-    from .score import score_run
+    from uuvlab.metrics.score import score_run
 
     row = _base_row(task)
     cpu0 = time.process_time()
@@ -293,7 +291,7 @@ def score_task(task: RunTask) -> dict[str, Any]:
         row["score_s"] = time.perf_counter() - t1
         row["cpu_s"] = time.process_time() - cpu0
     except Exception as err:  # noqa: BLE001 - one bad run must not stop the campaign; recorded with its error
-        from uuvlab.onboard.errors import UuvlabError
+        from uuvlab.errors import UuvlabError
 
         text = str(err) if isinstance(err, UuvlabError) else f"{type(err).__name__}: {err}"
         row.update(status="error", error=text)

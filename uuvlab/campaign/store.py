@@ -22,8 +22,9 @@ from typing import Any
 
 import pandas as pd
 
+from uuvlab.metrics.score import FIGURES
+
 from .errors import StoreError
-from .score import FIGURES
 
 DEFAULT_DB = "uuvlab.duckdb"
 

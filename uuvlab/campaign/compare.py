@@ -17,7 +17,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .errors import SettingsError, StoreError
+from uuvlab.metrics.errors import SettingsError
+
+from .errors import StoreError
 from .store import latest_per_run
 
 #: Metrics a comparison can rank by, and whether a larger value is better.

@@ -14,11 +14,11 @@ from pathlib import Path
 import duckdb
 import pytest
 
+from uuvlab.campaign.runner import find_runs, plan_campaign
+from uuvlab.campaign.store import ResultStore
 from uuvlab.logs import open_log
 from uuvlab.metrics import ScoreSettings, SettingsError, score_run
-from uuvlab.metrics.campaign import find_runs, plan_campaign
 from uuvlab.metrics.score import FIGURE_NAMES
-from uuvlab.metrics.store import ResultStore
 
 from .conftest import CAMPAIGN, figures_by_key
 
@@ -268,7 +268,7 @@ def test_compare_two_campaigns(tmp_path: Path, campaign_dir: Path):
         r = run_cli("score", *paths, "--db", db, "--campaign", name, "--window", window, "--workers", "0", cwd=tmp_path)
         assert r.returncode == 0, r.stderr
     with ResultStore(db, read_only=True) as store:
-        from uuvlab.metrics import compare_campaigns
+        from uuvlab.campaign import compare_campaigns
 
         cmp = compare_campaigns(store, "whole", "settled")
         runs = {c: store.runs(c).set_index("run_key") for c in ("whole", "settled")}

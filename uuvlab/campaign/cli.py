@@ -65,11 +65,12 @@ def print_table6(runs: Any, out: TextIO) -> None:
 
 
 def _cmd_score(args: argparse.Namespace) -> int:
-    from .campaign import CODE_VERSION, plan_campaign, run_campaign
+    from uuvlab.metrics.score import ScoreSettings, Thresholds
+    from uuvlab.metrics.windows import Window
+
     from .report import write_csv, write_html
-    from .score import ScoreSettings, Thresholds
+    from .runner import CODE_VERSION, plan_campaign, run_campaign
     from .store import ResultStore
-    from .windows import Window
 
     if args.workers is not None and args.workers < 0:
         raise UsageError("--workers must be >= 0")

@@ -51,10 +51,9 @@ from uuvlab.logs.contract import (
     HeadingReading,
 )
 from uuvlab.onboard import PROBES, SonarFrameAssembler, ThrusterCommand, UuvlabError, topics, wrap360, wrench
-
-from .errors import ScenarioError
-from .runner import APPLY, COMPASS, CONSUME, PROBE, TARGET, ClosedLoop, to_ns
-from .scenarios import Scenario, get_scenario
+from uuvlab.sim.errors import ScenarioError
+from uuvlab.sim.runner import APPLY, COMPASS, CONSUME, PROBE, TARGET, ClosedLoop, to_ns
+from uuvlab.sim.scenarios import Scenario, get_scenario
 
 NODE_NAME = "uuvlab_vehicle"
 CLOCK_TOPIC = "/clock"
@@ -435,7 +434,7 @@ def _wait_ready(io: _RosIO, args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point: ``python3 -m uuvlab.sim.ros_vehicle --scenario NAME``."""
+    """Entry point: ``python3 -m uuvlab.live.ros_vehicle --scenario NAME``."""
     raw = list(sys.argv if argv is None else [sys.argv[0], *argv])
     import rospy
 

@@ -16,9 +16,9 @@ from pathlib import Path
 import pandas as pd
 
 from uuvlab.logs.errors import OutputExistsError
+from uuvlab.metrics.score import FIGURE_NAMES
 
 from .errors import StoreError
-from .score import FIGURE_NAMES
 
 #: The leading CSV columns (the rest of the figures follow).
 CSV_LEAD = (

@@ -19,7 +19,7 @@ from typing import Any
 
 import pandas as pd
 
-from uuvlab.metrics import RunScore, ScoreSettings, score_run
+from .score import RunScore, ScoreSettings, score_run
 
 TABLE6 = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
 

@@ -1,0 +1,20 @@
+"""Suite-wide settings: Hypothesis is derandomised in CI, exploring locally.
+
+CI must be deterministic (a red run for a reason unrelated to the change is a
+defect of the suite), so ``CI=true`` selects a profile whose examples are
+derived from each test's source; a developer's run keeps random exploration
+and the example database, which is how new failures are found and then pinned
+with ``@example``.
+"""
+
+from __future__ import annotations
+
+import os
+
+from hypothesis import HealthCheck, settings
+
+settings.register_profile(
+    "ci", derandomize=True, database=None, print_blob=True, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile("dev", print_blob=True)
+settings.load_profile("ci" if os.environ.get("CI", "").lower() == "true" else "dev")
