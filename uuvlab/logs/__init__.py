@@ -11,11 +11,11 @@ from uuvlab.lazy import lazy_exports
 
 _LAZY = {
     "LogIssue": "issues",
-    "LogMeta": "mission",
-    "MissionLog": "mission",
-    "TopicInfo": "mission",
-    "column_dtype": "mission",
-    "empty_table": "mission",
+    "LogMeta": "model",
+    "MissionLog": "model",
+    "TopicInfo": "model",
+    "column_dtype": "model",
+    "empty_table": "model",
     "open_log": "open",
     "open_raw": "open",
     "sha256_of": "open",

@@ -25,7 +25,7 @@ import pyarrow.parquet as pq
 
 from . import columns
 from .issues import LogIssue
-from .mission import LogMeta, MissionLog, TopicInfo, column_dtype
+from .model import LogMeta, MissionLog, TopicInfo, column_dtype
 from .topicmap import TopicMap, parse_map
 
 #: bump when the decoded content of a log would change

@@ -25,6 +25,8 @@ ZIP = "zip"
 ROS2_DIR = "ros2-dir"
 
 STORAGE_SUFFIXES = (".db3", ".mcap", ".db3.zstd", ".mcap.zstd")
+#: File endings searched for in folders and accepted as uploads: logs and zipped ROS 2 bag folders.
+LOG_SUFFIXES = (".bag", ".mcap", ".db3", ".zip")
 
 
 def read_magic(path: Path, size: int = 16) -> bytes:

@@ -7,7 +7,7 @@ import sys
 from typing import TYPE_CHECKING, TextIO
 
 if TYPE_CHECKING:  # pandas is heavy: the CLI imports this module to register the verb
-    from .mission import MissionLog
+    from .model import MissionLog
 
 
 def describe(log: MissionLog) -> str:

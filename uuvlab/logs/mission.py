@@ -8,12 +8,10 @@ decoded, straight into column lists; each DataFrame is built once at the end.
 from __future__ import annotations
 
 import gc
-import json
 import math
 import operator
 import re
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -26,134 +24,9 @@ from . import columns
 from .decode import Decoders
 from .errors import LogFormatError, MissingTypeError, PathLike
 from .issues import LogIssue
+from .model import LogMeta, MissionLog, TopicInfo, column_dtype, empty_table
 from .readers.base import Connection, RawLog
 from .topicmap import FIXED, SignalSource, TopicMap, guess_map
-
-# --- columns and dtypes ----------------------------------------------------------
-
-_STR_COLS = {"probe", "status"}
-_BOOL_COLS = {"saturated", "yaw_saturated"}
-
-
-def column_dtype(name: str) -> str:
-    """The dtype of a MissionLog column: int64 stamps/seq, bool flags, str labels, float64 values."""
-    if name.endswith("_ns") or name == "seq":
-        return "int64"
-    if name in _STR_COLS:
-        return "str"
-    if name in _BOOL_COLS:
-        return "bool"
-    return "float64"
-
-
-def empty_table(table: str) -> pd.DataFrame:
-    """An empty table with the columns and dtypes of ``columns.TABLES[table]``."""
-    return pd.DataFrame({c: pd.Series([], dtype=column_dtype(c)) for c in columns.TABLES[table]})
-
-
-# --- metadata --------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class TopicInfo:
-    """One topic of a log: name, type, messages read and mean rate over its span."""
-
-    name: str
-    msgtype: str
-    count: int
-    rate_hz: float
-
-
-@dataclass(frozen=True)
-class LogMeta:
-    """What a log is: where, which format, its digest, time span and topics."""
-
-    path: str
-    format: str
-    sha256: str
-    start_ns: int
-    end_ns: int
-    duration_s: float
-    topics: tuple[TopicInfo, ...]
-    message_count: int
-
-
-class MissionLog:
-    """The signals of one log (DataFrames of ``columns.TABLES``), its metadata and issues."""
-
-    ranges: pd.DataFrame
-    heading: pd.DataFrame
-    target: pd.DataFrame
-    plan: pd.DataFrame
-    control: pd.DataFrame
-    thrusters: pd.DataFrame
-    ground_truth: pd.DataFrame
-
-    def __init__(
-        self,
-        meta: LogMeta,
-        tables: dict[str, pd.DataFrame],
-        issues: list[LogIssue],
-        config_json: str | None,
-        signal_map: TopicMap,
-    ) -> None:
-        self.meta = meta
-        for name in columns.TABLES:
-            setattr(self, name, tables[name] if name in tables else empty_table(name))
-        self.issues = issues
-        self.config_json = config_json
-        self.signal_map = signal_map
-        self.software_version: str | None = None
-        self._config: Any = None
-        self._config_done = False
-        if config_json is not None:
-            try:
-                doc = json.loads(config_json)
-                sv = doc.get("software_version") if isinstance(doc, dict) else None
-                self.software_version = str(sv) if sv is not None else None
-            except ValueError as err:
-                self._add_issue(LogIssue("config", f"/uuvlab/config is not valid JSON: {err}"))
-
-    def _add_issue(self, issue: LogIssue) -> None:
-        if issue not in self.issues:
-            self.issues.append(issue)
-
-    @property
-    def tables(self) -> dict[str, pd.DataFrame]:
-        """Every signal table by name."""
-        return {name: getattr(self, name) for name in columns.TABLES}
-
-    def controller_config(self) -> Any:
-        """The recorded ``ControllerConfig``, or None (absent or bad: then a LogIssue says why)."""
-        if self._config_done:
-            return self._config
-        self._config_done = True
-        if self.config_json is None:
-            return None
-        from uuvlab.errors import UuvlabError
-        from uuvlab.onboard import ControllerConfig
-
-        try:
-            doc = json.loads(self.config_json)
-        except ValueError:
-            return None  # reported when the log was opened
-        ctl = doc.get("controller") if isinstance(doc, dict) else None
-        if ctl is None:
-            self._add_issue(LogIssue("config", '/uuvlab/config has no "controller" key'))
-            return None
-        try:
-            self._config = ControllerConfig.from_dict(ctl)
-        except (UuvlabError, TypeError, ValueError, KeyError, AttributeError) as err:
-            self._add_issue(LogIssue("config", f"recorded controller config unusable: {err}"))
-        return self._config
-
-    def __repr__(self) -> str:
-        m = self.meta
-        return (
-            f"MissionLog({m.path!r}, {m.format}, {m.duration_s:.1f} s, {m.message_count} messages, "
-            f"{len(self.issues)} issues)"
-        )
-
 
 # --- field access and converters --------------------------------------------------
 

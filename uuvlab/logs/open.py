@@ -12,7 +12,8 @@ from pathlib import Path
 from . import cache as _cache
 from .detect import MCAP, ROS1, ROS2_DIR, SQLITE, ZIP, ZSTD, detect
 from .errors import LogFormatError, PathLike
-from .mission import MissionLog, build_mission
+from .mission import build_mission
+from .model import MissionLog
 from .readers.base import RawLog
 from .readers.mcap import open_mcap
 from .readers.ros1 import open_ros1

@@ -1,0 +1,154 @@
+"""The typed log contract: ``MissionLog`` (its tables are those of ``columns.py``),
+``LogMeta`` and ``TopicInfo``.
+
+Every consumer (replay, metrics, campaign, plots, the dashboard) is typed with
+``MissionLog``; a reader builds one once and nothing mutates it afterwards. A
+view with some tables replaced (the commanded headings scored as compass
+readings, a re-simulated run) is a new ``MissionLog`` from ``with_tables``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import pandas as pd
+
+from . import columns
+from .issues import LogIssue
+from .topicmap import TopicMap
+
+if TYPE_CHECKING:
+    from uuvlab.onboard import ControllerConfig
+
+_STR_COLS = {"probe", "status"}
+_BOOL_COLS = {"saturated", "yaw_saturated"}
+
+
+def column_dtype(name: str) -> str:
+    """The dtype of a MissionLog column: int64 stamps/seq, bool flags, str labels, float64 values."""
+    if name.endswith("_ns") or name == "seq":
+        return "int64"
+    if name in _STR_COLS:
+        return "str"
+    if name in _BOOL_COLS:
+        return "bool"
+    return "float64"
+
+
+def empty_table(table: str) -> pd.DataFrame:
+    """An empty table with the columns and dtypes of ``columns.TABLES[table]``."""
+    return pd.DataFrame({c: pd.Series([], dtype=column_dtype(c)) for c in columns.TABLES[table]})
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """One topic of a log: name, type, messages read and mean rate over its span."""
+
+    name: str
+    msgtype: str
+    count: int
+    rate_hz: float
+
+
+@dataclass(frozen=True)
+class LogMeta:
+    """What a log is: where, which format, its digest, time span and topics."""
+
+    path: str
+    format: str
+    sha256: str
+    start_ns: int
+    end_ns: int
+    duration_s: float
+    topics: tuple[TopicInfo, ...]
+    message_count: int
+
+
+@dataclass(frozen=True)
+class RecordedConfig:
+    """What a log's /uuvlab/config says: the controller config and software version, with
+    the issues found reading it (part of reading the log, never found later)."""
+
+    controller: ControllerConfig | None
+    software_version: str | None
+    issues: tuple[LogIssue, ...]
+
+
+def read_config(config_json: str | None) -> RecordedConfig:
+    """Parse the /uuvlab/config JSON; anything unusable becomes a ``config`` issue, not an error."""
+    if config_json is None:
+        return RecordedConfig(None, None, ())
+    from uuvlab.errors import UuvlabError
+    from uuvlab.onboard import ControllerConfig
+
+    try:
+        doc = json.loads(config_json)
+    except ValueError as err:
+        return RecordedConfig(None, None, (LogIssue("config", f"/uuvlab/config is not valid JSON: {err}"),))
+    if not isinstance(doc, dict):
+        return RecordedConfig(None, None, (LogIssue("config", "/uuvlab/config is not a JSON object"),))
+    sv = doc.get("software_version")
+    version = str(sv) if sv is not None else None
+    ctl = doc.get("controller")
+    if ctl is None:
+        return RecordedConfig(None, version, (LogIssue("config", '/uuvlab/config has no "controller" key'),))
+    try:
+        return RecordedConfig(ControllerConfig.from_dict(ctl), version, ())
+    except (UuvlabError, TypeError, ValueError, KeyError, AttributeError) as err:
+        issue = LogIssue("config", f"recorded controller config unusable: {err}")
+        return RecordedConfig(None, version, (issue,))
+
+
+class MissionLog:
+    """The signals of one log (DataFrames of ``columns.TABLES``), its metadata and issues."""
+
+    ranges: pd.DataFrame
+    heading: pd.DataFrame
+    target: pd.DataFrame
+    plan: pd.DataFrame
+    control: pd.DataFrame
+    thrusters: pd.DataFrame
+    ground_truth: pd.DataFrame
+
+    def __init__(
+        self,
+        meta: LogMeta,
+        tables: dict[str, pd.DataFrame],
+        issues: list[LogIssue],
+        config_json: str | None,
+        signal_map: TopicMap,
+    ) -> None:
+        self.meta = meta
+        for name in columns.TABLES:
+            setattr(self, name, tables[name] if name in tables else empty_table(name))
+        self.config_json = config_json
+        self.signal_map = signal_map
+        recorded = read_config(config_json)
+        self._config = recorded.controller
+        self.software_version = recorded.software_version
+        self.issues: list[LogIssue] = list(issues) + [i for i in recorded.issues if i not in issues]
+
+    @property
+    def tables(self) -> dict[str, pd.DataFrame]:
+        """Every signal table by name."""
+        return {name: getattr(self, name) for name in columns.TABLES}
+
+    def controller_config(self) -> ControllerConfig | None:
+        """The recorded ``ControllerConfig``, or None (absent or unusable: an issue says why)."""
+        return self._config
+
+    def with_tables(self, **tables: pd.DataFrame) -> MissionLog:
+        """A new MissionLog with the named tables replaced (meta, config and issues kept)."""
+        unknown = set(tables) - set(columns.TABLES)
+        if unknown:
+            raise ValueError(f"not MissionLog tables: {sorted(unknown)}")
+        return MissionLog(self.meta, {**self.tables, **tables}, self.issues, self.config_json, self.signal_map)
+
+    def __repr__(self) -> str:
+        m = self.meta
+        return (
+            f"MissionLog({m.path!r}, {m.format}, {m.duration_s:.1f} s, {m.message_count} messages, "
+            f"{len(self.issues)} issues)"
+        )
