@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from typing import TypeAlias
 
 from uuvlab.campaign.cli import register as _add_campaign
 from uuvlab.errors import UuvlabError
@@ -18,6 +19,8 @@ from uuvlab.replay.cli import register as _add_replay
 from uuvlab.sim.cli import register as _add_simulate
 
 Handler = Callable[[argparse.Namespace], int]
+# A string: argparse's subparsers action is generic only to type checkers.
+Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -27,14 +30,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_demo(sub: argparse._SubParsersAction) -> None:
+def _add_demo(sub: Subparsers) -> None:
     p = sub.add_parser("demo", help="run the onboard controller over a scripted scenario and print plans and thrusts")
     p.add_argument("--target", type=float, default=0.0, help="target heading in degrees (default 0)")
     p.set_defaults(handler=_cmd_demo)
 
 
 # Each entry adds one verb; modules are imported only when their verb runs.
-REGISTRARS: list[Callable[[argparse._SubParsersAction], None]] = [
+REGISTRARS: list[Callable[[Subparsers], None]] = [
     _add_demo,
     _add_campaign,
     _add_inspect,

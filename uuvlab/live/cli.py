@@ -80,7 +80,7 @@ def _write_json(path: Path, data: object) -> None:
     os.replace(tmp, path)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``live-test`` verb."""
     p = sub.add_parser(
         "live-test",

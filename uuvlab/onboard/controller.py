@@ -52,23 +52,30 @@ class SonarFrameAssembler:
             raise EventError(f"unknown probe {probe!r}; expected one of {', '.join(PROBES)}")
         self._ranges[i] = range_m if min_range_m <= range_m <= max_range_m else math.nan
         self._stamps[i] = stamp_ns
-        if self._start_ns is None:
-            self._start_ns = stamp_ns
+        start = self._start_ns
+        if start is None:
+            start = self._start_ns = stamp_ns
         last = self._last_frame_ns
         newest = max(s for s in self._stamps if s is not None)
         any_fresh = False
         for s in self._stamps:
             if s is not None and (last is None or s > last):
                 any_fresh = True
-            elif newest - (self._start_ns if s is None else s) <= self._max_age_ns:
+            elif newest - (start if s is None else s) <= self._max_age_ns:
                 return None  # this probe is still expected to report
         if not any_fresh:
             return None
         self._last_frame_ns = newest
         r = self._ranges
-        start = self._start_ns
-        st = tuple(start if s is None else s for s in self._stamps)
-        return SonarFrame(r[0], r[1], r[2], r[3], newest, st)  # type: ignore[arg-type]
+        # A probe that never reported counts as taken at the first reading of all.
+        s0, s1, s2, s3 = self._stamps
+        st = (
+            start if s0 is None else s0,
+            start if s1 is None else s1,
+            start if s2 is None else s2,
+            start if s3 is None else s3,
+        )
+        return SonarFrame(r[0], r[1], r[2], r[3], newest, st)
 
 
 class HeadingController:

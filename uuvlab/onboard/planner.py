@@ -105,14 +105,15 @@ def plan_heading(
     ranges = frame.ranges_m()
     stamps = frame.stamps_ns()
     right, left = _sides(ranges, stamps, frame.stamp_ns, config)
-    have_heading = heading_deg is not None and math.isfinite(heading_deg)
+    # None when there is no usable compass reading (absent or NaN).
+    heading = heading_deg if heading_deg is not None and math.isfinite(heading_deg) else None
 
     if target_heading_deg is not None and math.isfinite(target_heading_deg):
         target = wrap360(target_heading_deg)
     elif previous is not None:
         target = previous.target_heading_deg
     else:
-        target = wrap360(heading_deg) if have_heading else 0.0  # type: ignore[arg-type]
+        target = wrap360(heading) if heading is not None else 0.0
     held = previous.desired_heading_deg if previous is not None else target
 
     if not (right or left):
@@ -128,8 +129,8 @@ def plan_heading(
     else:
         a2, a3 = _alpha3_geometric(a1, x, y, p)
     alpha3_deg = a3 * _DEG
-    if have_heading:
-        desired = wrap360(heading_deg + alpha3_deg)  # type: ignore[operator]
+    if heading is not None:
+        desired = wrap360(heading + alpha3_deg)
         status = PlanStatus.OK if (right and left) else PlanStatus.ONE_SIDE
     else:
         desired, status = held, PlanStatus.NO_HEADING

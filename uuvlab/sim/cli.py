@@ -57,7 +57,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``simulate`` verb."""
     p = sub.add_parser("simulate", help="run a simulated tunnel mission through the onboard controller and log it")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")

@@ -26,7 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from uuvlab.logs.contract import (
+from uuvlab.logs.contract import ConfigText, GroundTruth, HeadingReading, RangeReading, Record
+from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrap360, wrench
+from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     CONFIG_TOPIC,
     CONTROL_TOPIC,
@@ -35,13 +37,7 @@ from uuvlab.logs.contract import (
     SONAR_TOPICS,
     TARGET_TOPIC,
     THRUSTER_TOPIC,
-    ConfigText,
-    GroundTruth,
-    HeadingReading,
-    RangeReading,
-    Record,
 )
-from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrap360, wrench
 
 from .scenarios import Scenario
 from .tunnel import heading_unit
@@ -138,6 +134,7 @@ class ClosedLoop:
     # --- plumbing -------------------------------------------------------------------
 
     def push(self, t_ns: int, kind: int, payload: Any) -> None:
+        """Queue an event; the sequence number keeps events of one instant and kind in push order."""
         self.seq += 1
         heapq.heappush(self.queue, (t_ns, kind, self.seq, payload))
 
@@ -146,11 +143,13 @@ class ClosedLoop:
         self.out.append((log_ns, len(self.out), Record(topic, self.t0 + log_ns, message)))
 
     def latency(self, rng: np.random.Generator) -> int:
+        """Transport latency of one message (ns), plus a jitter draw from ``rng`` when the scenario has one."""
         jitter = self.sc.recorder_jitter_s
         draw = rng.random() * jitter if jitter > 0 else 0.0
         return to_ns(self.sc.transport_latency_s + draw)
 
     def output_delay(self) -> int:
+        """Extra recorder delay of one node output (ns): a jitter draw, or 0 without jitter."""
         jitter = self.sc.recorder_jitter_s
         return to_ns(self.rng_rec.random() * jitter) if jitter > 0 else 0
 
@@ -183,6 +182,7 @@ class ClosedLoop:
     # --- the run --------------------------------------------------------------------
 
     def schedule_samples(self) -> None:
+        """Queue every compass and probe sample and every scheduled target change of the run."""
         sc = self.sc
         period_c = 1.0 / sc.compass_rate_hz
         k = 0
@@ -205,6 +205,7 @@ class ClosedLoop:
             self.push(to_ns(t_s), TARGET, heading)
 
     def run(self) -> SimRun:
+        """Run to the end with the node in-process; the records sorted by log time."""
         sc = self.sc
         cfg_json = json.dumps(
             {"software_version": __version__, "controller": self.config.to_dict(), "scenario": sc.to_dict()},
@@ -230,12 +231,14 @@ class ClosedLoop:
         return SimRun(sc, self.config, tuple(r for _t, _i, r in self.out))
 
     def publish_target(self, t_ns: int, heading_deg: float) -> None:
+        """The operator sends a new target heading (a seam: the live vehicle publishes it on ROS)."""
         self.target = heading_deg
         msg = HeadingReading(self.t0 + t_ns, wrap360(heading_deg))
         # The operator's console publishes latched; the node takes it at once.
         self.push(t_ns, CONSUME, (TARGET_TOPIC, msg, t_ns))
 
     def sample_compass(self, t_ns: int) -> None:
+        """Take a compass reading from the true state, send it, and record the ground truth beside it."""
         st = self.state
         stamp = self.t0 + t_ns
         msg = HeadingReading(stamp, self.sc.compass.measure(st.heading_deg, self.rng_compass))
@@ -257,6 +260,7 @@ class ClosedLoop:
             self.push(t_ns, TARGET, loc.axis_heading_deg)
 
     def sample_probe(self, t_ns: int, probe: str) -> None:
+        """Take one probe's reading from the true state and send it, unless the probe stays silent."""
         sonar = self.sc.sonar
         true_m = sonar.true_range_m(self.tunnel, self.state, probe)
         reported = sonar.measure(true_m, self.rng_sonar)

@@ -153,7 +153,8 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the "scenario" entry of /uuvlab/config)."""
-        return _jsonable(asdict(self))
+        data: dict[str, Any] = _jsonable(asdict(self))
+        return data
 
 
 def _jsonable(value: Any) -> Any:
@@ -180,7 +181,7 @@ _POOL_OVERRIDES: tuple[tuple[str, Any], ...] = (
 )
 _POOL_SONAR = SonarModel(lateral_offset_m=BLUEROV2_PROBE_OFFSET_M, noise_std_m=0.005, dropout_probability=0.01)
 _POOL_COMPASS = CompassModel(noise_std_deg=0.3)
-_POOL = dict(
+_POOL: dict[str, Any] = dict(
     mode="full",
     duration_s=90.0,
     compass_rate_hz=20.0,
@@ -198,7 +199,7 @@ _POOL = dict(
 def _pool(name: str, description: str, **kw: Any) -> Scenario:
     opts = dict(_POOL)
     opts.update(kw)
-    return Scenario(name, description, **opts)  # type: ignore[arg-type]
+    return Scenario(name, description, **opts)
 
 
 def _paper(name: str, description: str, **kw: Any) -> Scenario:
@@ -207,32 +208,35 @@ def _paper(name: str, description: str, **kw: Any) -> Scenario:
     return Scenario(name, description, mode="paper", duration_s=60.0, compass_rate_hz=20.0, sonar_rate_hz=10.0, **kw)
 
 
+# The paper's three starting poses (section 4.3), each with its tunnel axis (= target)
+# direction: the paper-mode runs and the pool runs that restage a case share them.
+_CASE_I: dict[str, Any] = dict(
+    start_offset_m=-1.0, initial_heading_deg=350.0, target_heading_deg=15.0, legs=((160.0, 15.0),)
+)
+_CASE_II: dict[str, Any] = dict(
+    start_offset_m=1.0, initial_heading_deg=310.0, target_heading_deg=325.0, legs=((160.0, 325.0),)
+)
+_CASE_III: dict[str, Any] = dict(
+    start_offset_m=0.1, initial_heading_deg=325.0, target_heading_deg=335.0, legs=((160.0, 335.0),)
+)
+
 _ALL = (
     # Section 4.2 / Fig. 12, with the section 4.3 headings (Case I: 350 deg with the axis
     # at 15 deg, Fig. 17's initial alpha3 of 25 deg).
     _paper(
         "paper-case-1",
         "paper mode, Case I: 1 m left of the axis, heading 350 deg, axis/target 15 deg",
-        start_offset_m=-1.0,
-        initial_heading_deg=350.0,
-        target_heading_deg=15.0,
-        legs=((160.0, 15.0),),
+        **_CASE_I,
     ),
     _paper(
         "paper-case-2",
         "paper mode, Case II: 1 m right of the axis, heading 310 deg, axis/target 325 deg",
-        start_offset_m=1.0,
-        initial_heading_deg=310.0,
-        target_heading_deg=325.0,
-        legs=((160.0, 325.0),),
+        **_CASE_II,
     ),
     _paper(
         "paper-case-3",
         "paper mode, Case III: 0.1 m right of the axis, heading 325 deg, axis/target 335 deg",
-        start_offset_m=0.1,
-        initial_heading_deg=325.0,
-        target_heading_deg=335.0,
-        legs=((160.0, 335.0),),
+        **_CASE_III,
     ),
     _pool(
         "pool-case-1",
@@ -244,38 +248,26 @@ _ALL = (
     _pool(
         "pool-case-2",
         "pool, full dynamics: Case II start (1 m right, 310 -> 325 deg), noise, current, gusts",
-        start_offset_m=1.0,
-        initial_heading_deg=310.0,
-        target_heading_deg=325.0,
-        legs=((160.0, 325.0),),
+        **_CASE_II,
         seed=2,
     ),
     _pool(
         "pool-case-3",
         "pool, full dynamics: Case III start (near the axis, 325 -> 335 deg), noise, current, gusts",
-        start_offset_m=0.1,
-        initial_heading_deg=325.0,
-        target_heading_deg=335.0,
-        legs=((160.0, 335.0),),
+        **_CASE_III,
         seed=3,
     ),
     _pool(
         "pool-compass-10hz",
         "pool, Case II start, compass at 10 Hz (Table 5 gains near their limit)",
-        start_offset_m=1.0,
-        initial_heading_deg=310.0,
-        target_heading_deg=325.0,
-        legs=((160.0, 325.0),),
+        **_CASE_II,
         compass_rate_hz=10.0,
         seed=4,
     ),
     _pool(
         "pool-compass-50hz",
         "pool, Case II start, compass at 50 Hz",
-        start_offset_m=1.0,
-        initial_heading_deg=310.0,
-        target_heading_deg=325.0,
-        legs=((160.0, 325.0),),
+        **_CASE_II,
         compass_rate_hz=50.0,
         seed=5,
     ),
@@ -340,20 +332,14 @@ _ALL = (
     _pool(
         "pool-paper-rule",
         'pool, Case I start, planner rule = "paper" (Eqs. 19-21 with Table 3)',
-        start_offset_m=-1.0,
-        initial_heading_deg=350.0,
-        target_heading_deg=15.0,
-        legs=((160.0, 15.0),),
+        **_CASE_I,
         controller_overrides=_POOL_OVERRIDES + (("planner.rule", "paper"),),
         seed=12,
     ),
     _pool(
         "pool-recorder-jitter",
         "pool, Case III start, node and recorder latencies jitter by up to 20 ms",
-        start_offset_m=0.1,
-        initial_heading_deg=325.0,
-        target_heading_deg=335.0,
-        legs=((160.0, 335.0),),
+        **_CASE_III,
         recorder_jitter_s=0.02,
         seed=13,
     ),

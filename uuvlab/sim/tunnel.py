@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from uuvlab.onboard import wrap360
 
@@ -39,6 +39,8 @@ class Tunnel:
 
     centreline: tuple[Point, ...]
     half_width_m: float
+    # Derived once from the two fields above (rays are cast against it at every probe reading).
+    _walls: tuple[tuple[Point, Point], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if len(self.centreline) < 2:
@@ -80,7 +82,7 @@ class Tunnel:
     def _build_walls(self) -> tuple[tuple[Point, Point], ...]:
         """Wall segments: the centreline offset by +-R with mitred joints."""
         segs = self._segments()
-        walls = []
+        walls: list[tuple[Point, Point]] = []
         for side in (1.0, -1.0):  # +1 right wall, -1 left wall
             pts = []
             for i, p in enumerate(self.centreline):
@@ -150,7 +152,7 @@ class Tunnel:
         """Distance from ``origin`` along compass direction ``heading_deg`` to the first wall (inf if none)."""
         ux, uy = heading_unit(heading_deg)
         best = math.inf
-        for (ax, ay), (bx, by) in self._walls:  # type: ignore[attr-defined]
+        for (ax, ay), (bx, by) in self._walls:
             ex, ey = bx - ax, by - ay
             denom = ux * ey - uy * ex
             if denom == 0.0:

@@ -109,6 +109,11 @@ def _derivative(
     return (dx, dy, r, du, dv, dr)
 
 
+def _along(s: Vec6, c: float, k: Vec6) -> Vec6:
+    """``s + c * k``, element by element."""
+    return (s[0] + c * k[0], s[1] + c * k[1], s[2] + c * k[2], s[3] + c * k[3], s[4] + c * k[4], s[5] + c * k[5])
+
+
 def rk4_step(
     p: VehicleParams,
     state: VehicleState,
@@ -138,10 +143,11 @@ def rk4_step(
     def f(s: Vec6) -> Vec6:
         return _derivative(p, s, wrench, current_en, hold_surge_mps)
 
+    half = 0.5 * h
     k1 = f(s0)
-    k2 = f(tuple(a + 0.5 * h * b for a, b in zip(s0, k1)))  # type: ignore[arg-type]
-    k3 = f(tuple(a + 0.5 * h * b for a, b in zip(s0, k2)))  # type: ignore[arg-type]
-    k4 = f(tuple(a + h * b for a, b in zip(s0, k3)))  # type: ignore[arg-type]
+    k2 = f(_along(s0, half, k1))
+    k3 = f(_along(s0, half, k2))
+    k4 = f(_along(s0, h, k3))
     s1 = tuple(a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(s0, k1, k2, k3, k4))
     return VehicleState(s1[0], s1[1], wrap360(math.degrees(s1[2])), s1[3], s1[4], s1[5])
 
