@@ -7,6 +7,11 @@ stamp), ``log_time_ns`` (int64 time the recorder stored it) and ``seq`` (int64
 position of the message in the file's log-time order over all topics, ties in
 file order: replay sorts on it).
 
+The tables of uuv_msgs topics (plan, control, thrusters, ground truth) are
+derived from the message dataclasses (``uuvlab.onboard.messages``): one
+column per payload field, a fixed-size array split into one column per
+element (``SPLIT``).
+
 The /uuvlab/config JSON is ``{"software_version": str, "controller":
 ControllerConfig.to_dict(), ...}``; further keys (a simulator scenario, say)
 may follow.
@@ -14,47 +19,41 @@ may follow.
 
 from __future__ import annotations
 
-from uuvlab.onboard import PROBES
+import dataclasses
+from typing import get_type_hints
+
+from uuvlab.onboard.messages import PROBES, GroundTruth, HeadingPlan, ThrusterCommand, YawControl, payload_fields
 
 COMMON: tuple[str, ...] = ("t_s", "stamp_ns", "log_time_ns", "seq")
+
+#: Table name -> the message dataclass whose payload fields are its columns.
+MESSAGE_TABLES: dict[str, type] = {
+    "plan": HeadingPlan,
+    "control": YawControl,
+    "thrusters": ThrusterCommand,
+    "ground_truth": GroundTruth,
+}
+
+#: Fixed-size array fields -> the columns their elements go to (probe order of PROBES, T1..T4).
+SPLIT: dict[str, tuple[str, ...]] = {
+    "range_stamps_ns": tuple(f"{p}_stamp_ns" for p in PROBES),
+    "ranges_m": tuple(f"{p}_range_m" for p in PROBES),
+    "thrust_n": tuple(f"t{k + 1}_n" for k in range(4)),
+}
+
+
+def message_columns(cls: type) -> tuple[str, ...]:
+    """The columns a message dataclass's payload fills, in field order, arrays split."""
+    return tuple(col for name in payload_fields(cls) for col in SPLIT.get(name, (name,)))
+
 
 RANGES = COMMON + ("probe", "range_m", "min_range_m", "max_range_m")
 HEADING = COMMON + ("heading_deg",)
 TARGET = COMMON + ("heading_deg",)
-PLAN = COMMON + (
-    "heading_stamp_ns",
-    *(f"{p}_stamp_ns" for p in PROBES),
-    *(f"{p}_range_m" for p in PROBES),
-    "alpha1_deg",
-    "alpha2_deg",
-    "alpha3_deg",
-    "desired_heading_deg",
-    "target_heading_deg",
-    "lateral_offset_m",
-    "status",
-)
-CONTROL = COMMON + (
-    "plan_stamp_ns",
-    "desired_heading_deg",
-    "error_deg",
-    "yaw_moment_nm",
-    "surge_force_n",
-    "sway_force_n",
-    "p_term",
-    "i_term",
-    "d_term",
-)
-THRUSTERS = COMMON + ("t1_n", "t2_n", "t3_n", "t4_n", "scale", "saturated", "yaw_saturated")
-GROUND_TRUTH = COMMON + (
-    "x_m",
-    "y_m",
-    "heading_deg",
-    "lateral_offset_m",
-    "station_m",
-    "surge_mps",
-    "sway_mps",
-    "yaw_rate_dps",
-)
+PLAN = COMMON + message_columns(HeadingPlan)
+CONTROL = COMMON + message_columns(YawControl)
+THRUSTERS = COMMON + message_columns(ThrusterCommand)
+GROUND_TRUTH = COMMON + message_columns(GroundTruth)
 
 #: MissionLog attribute name -> its columns.
 TABLES: dict[str, tuple[str, ...]] = {
@@ -66,3 +65,14 @@ TABLES: dict[str, tuple[str, ...]] = {
     "thrusters": THRUSTERS,
     "ground_truth": GROUND_TRUTH,
 }
+
+
+def _fields_of_type(kind: type) -> frozenset[str]:
+    return frozenset(
+        f.name for cls in MESSAGE_TABLES.values() for f in dataclasses.fields(cls) if get_type_hints(cls)[f.name] is kind
+    )
+
+
+#: Columns holding labels (the ranges' probe name; str message fields) and flags (bool message fields).
+STR_COLUMNS: frozenset[str] = frozenset({"probe"}) | _fields_of_type(str)
+BOOL_COLUMNS: frozenset[str] = _fields_of_type(bool)

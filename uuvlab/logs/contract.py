@@ -2,7 +2,9 @@
 
 A ``Record`` is one message as a recorder sees it: the topic, the log time
 (when it would have been received) and the message, whose own ``stamp_ns`` is
-the sensor's time. The simulator produces records, the writers serialize
+the sensor's time. The uuv_msgs dataclasses are ``uuvlab.onboard.messages``'
+(the one source of that schema), re-exported here beside ``RangeReading`` and
+``ConfigText``, which carry the two stock ROS types. The simulator produces records, the writers serialize
 them, the readers turn files back into signals.
 """
 
@@ -12,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uuvlab.onboard import HeadingPlan, ThrusterCommand, YawControl
+from uuvlab.onboard.messages import GroundTruth, HeadingPlan, HeadingReading, ThrusterCommand, YawControl
 from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     CONFIG_TOPIC,
@@ -23,6 +25,29 @@ from uuvlab.onboard.topics import (
     TARGET_TOPIC,
     THRUSTER_TOPIC,
 )
+
+__all__ = [
+    "COMPASS_TOPIC",
+    "CONFIG_TOPIC",
+    "CONTROL_TOPIC",
+    "GROUND_TRUTH_TOPIC",
+    "LATCHED_TOPICS",
+    "PLAN_TOPIC",
+    "SONAR_TOPICS",
+    "TARGET_TOPIC",
+    "THRUSTER_TOPIC",
+    "TOPIC_TYPES",
+    "ConfigText",
+    "GroundTruth",
+    "HeadingPlan",
+    "HeadingReading",
+    "Message",
+    "RangeReading",
+    "Record",
+    "ThrusterCommand",
+    "YawControl",
+    "float32",
+]
 
 #: ROS 2 style type names of each contract topic (ROS 1: drop the "/msg").
 TOPIC_TYPES: dict[str, str] = {
@@ -65,29 +90,6 @@ class RangeReading:
     def __post_init__(self) -> None:
         for name in ("range_m", "min_range_m", "max_range_m", "field_of_view_rad"):
             object.__setattr__(self, name, float32(getattr(self, name)))
-
-
-@dataclass(frozen=True)
-class HeadingReading:
-    """A compass heading, or a target heading on /heading/target."""
-
-    stamp_ns: int
-    heading_deg: float
-
-
-@dataclass(frozen=True)
-class GroundTruth:
-    """The simulated vehicle's true state (/sim/ground_truth)."""
-
-    stamp_ns: int
-    x_m: float
-    y_m: float
-    heading_deg: float
-    lateral_offset_m: float
-    station_m: float
-    surge_mps: float
-    sway_mps: float
-    yaw_rate_dps: float
 
 
 @dataclass(frozen=True)

@@ -22,17 +22,13 @@ from .topicmap import TopicMap
 if TYPE_CHECKING:
     from uuvlab.onboard import ControllerConfig
 
-_STR_COLS = {"probe", "status"}
-_BOOL_COLS = {"saturated", "yaw_saturated"}
-
-
 def column_dtype(name: str) -> str:
     """The dtype of a MissionLog column: int64 stamps/seq, bool flags, str labels, float64 values."""
     if name.endswith("_ns") or name == "seq":
         return "int64"
-    if name in _STR_COLS:
+    if name in columns.STR_COLUMNS:
         return "str"
-    if name in _BOOL_COLS:
+    if name in columns.BOOL_COLUMNS:
         return "bool"
     return "float64"
 

@@ -10,14 +10,12 @@ from dataclasses import replace
 from pathlib import Path
 
 from . import cache as _cache
-from .detect import MCAP, ROS1, ROS2_DIR, SQLITE, ZIP, ZSTD, detect
+from .build import build_mission
+from .detect import ZIP, detect
 from .errors import LogFormatError, PathLike
-from .mission import build_mission
 from .model import MissionLog
 from .readers.base import RawLog
-from .readers.mcap import open_mcap
-from .readers.ros1 import open_ros1
-from .readers.rosbag2 import open_rosbag2
+from .readers.registry import open_kind
 from .safezip import extracted
 from .topicmap import TopicMap, as_map
 
@@ -66,34 +64,33 @@ def known_sha256(path: PathLike) -> str | None:
     return _cache.known_digest(p)
 
 
-def _open_kind(p: Path, kind: str) -> RawLog:
-    if kind == ROS1:
-        return open_ros1(p)
-    if kind == MCAP:
-        return open_mcap(p)
-    if kind in (SQLITE, ZSTD, ROS2_DIR):
-        return open_rosbag2(p)
-    raise LogFormatError(p, f"cannot be opened as {kind}")
+@contextmanager
+def _opened(p: Path, kind: str) -> Iterator[tuple[RawLog, str | None]]:
+    """The RawLog of ``p`` of ``kind`` (a zip unpacked first) and the format to show (``zip:<format>``).
+
+    The RawLog is closed (and a zip's folder removed) when the block ends.
+    """
+    if kind == ZIP:
+        with extracted(p) as inner:
+            raw = open_kind(inner, detect(inner))
+            try:
+                yield raw, f"zip:{raw.format}"
+            finally:
+                raw.close()
+        return
+    raw = open_kind(p, kind)
+    try:
+        yield raw, None
+    finally:
+        raw.close()
 
 
 @contextmanager
 def open_raw(path: PathLike) -> Iterator[RawLog]:
     """The raw layer of any log (zip included): connections and undecoded messages in file order."""
     p = Path(path)
-    kind = detect(p)
-    if kind == ZIP:
-        with extracted(p) as inner:
-            raw = _open_kind(inner, detect(inner))
-            try:
-                yield raw
-            finally:
-                raw.close()
-        return
-    raw = _open_kind(p, kind)
-    try:
+    with _opened(p, detect(p)) as (raw, _):
         yield raw
-    finally:
-        raw.close()
 
 
 def open_log(
@@ -111,7 +108,7 @@ def open_log(
     carry no definitions.
     """
     p = Path(path)
-    kind = detect(p)
+    kind = detect(p)  # a path that is no log fails here, before any cache lookup
     tm = as_map(topic_map)
     if cache:
         known = known_sha256(p)
@@ -123,19 +120,9 @@ def open_log(
     # GIL), so naming the log costs no extra time on a multi-core machine.
     with ThreadPoolExecutor(max_workers=1) as pool:
         digest = pool.submit(sha256_of, p, remember=cache)
-        if kind == ZIP:
-            with extracted(p) as inner:
-                raw = _open_kind(inner, detect(inner))
-                try:
-                    log = build_mission(raw, tm, sha256="", msg_dirs=msg_dirs, shown_path=p, fmt=f"zip:{raw.format}")
-                finally:
-                    raw.close()
-        else:
-            raw = _open_kind(p, kind)
-            try:
-                log = build_mission(raw, tm, sha256="", msg_dirs=msg_dirs)
-            finally:
-                raw.close()
+        with _opened(p, kind) as (raw, fmt):
+            shown = p if fmt is not None else None
+            log = build_mission(raw, tm, sha256="", msg_dirs=msg_dirs, shown_path=shown, fmt=fmt)
         sha = digest.result()
     log.meta = replace(log.meta, sha256=sha)
     if cache:

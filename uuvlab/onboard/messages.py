@@ -2,13 +2,20 @@
 
 Times are integer nanoseconds (``*_ns``), angles degrees, lengths metres,
 forces newtons, moments newton-metres. Stamps of 0 mean "none".
+
+These dataclasses are the one source of the uuv_msgs schema: ``UUV_MSGS``
+names the dataclass behind each ``msg/*.msg`` file, ``msg_fields`` gives its
+fields as the .msg declares them (a test holds the files to it), and
+``payload_fields`` is what the node, the writers and the log tables copy.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from functools import lru_cache
+from typing import Dict, List, Optional, Tuple, get_args, get_origin, get_type_hints
 
 #: Probe names in the order used by every 4-tuple (l1, l2, l3, l4 of the paper).
 PROBES: Tuple[str, str, str, str] = ("bow_right", "stern_right", "bow_left", "stern_left")
@@ -115,3 +122,68 @@ class ThrusterCommand:
     saturated: bool
     yaw_saturated: bool
     stamp_ns: int = 0
+
+
+@dataclass(frozen=True)
+class HeadingReading:
+    """A compass heading (uuv_msgs/Heading), or a target heading on /heading/target."""
+
+    stamp_ns: int
+    heading_deg: float
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """The simulated vehicle's true state (uuv_msgs/GroundTruth on /sim/ground_truth)."""
+
+    stamp_ns: int
+    x_m: float
+    y_m: float
+    heading_deg: float
+    lateral_offset_m: float
+    station_m: float
+    surge_mps: float
+    sway_mps: float
+    yaw_rate_dps: float
+
+
+#: The dataclass behind each uuv_msgs type (``msg/<name>.msg``).
+UUV_MSGS: Dict[str, type] = {
+    "Heading": HeadingReading,
+    "HeadingPlan": HeadingPlan,
+    "YawControl": YawControl,
+    "ThrusterCommand": ThrusterCommand,
+    "GroundTruth": GroundTruth,
+}
+
+#: The dataclass field a message's ``std_msgs/Header header`` stamp comes from.
+STAMP_FIELD = "stamp_ns"
+HEADER_TYPE = "std_msgs/Header"
+
+_ROS_SCALARS: Dict[object, str] = {int: "int64", float: "float64", bool: "bool", str: "string"}
+
+
+def _ros_type(owner: str, name: str, hint: object) -> str:
+    """The .msg type of one dataclass field: a scalar, or a fixed-size array for a homogeneous tuple."""
+    if hint in _ROS_SCALARS:
+        return _ROS_SCALARS[hint]
+    args = get_args(hint)
+    if get_origin(hint) is tuple and args and all(a is args[0] for a in args) and args[0] in _ROS_SCALARS:
+        return f"{_ROS_SCALARS[args[0]]}[{len(args)}]"
+    raise TypeError(f"{owner}.{name}: {hint!r} has no uuv_msgs field type")
+
+
+@lru_cache(maxsize=None)
+def payload_fields(cls: type) -> Tuple[str, ...]:
+    """The field names of a message dataclass after its header stamp, in .msg order."""
+    return tuple(f.name for f in dataclasses.fields(cls) if f.name != STAMP_FIELD)
+
+
+def msg_fields(cls: type) -> List[Tuple[str, str]]:
+    """(type, name) of each field as the message's .msg file declares them: the header, then the payload."""
+    hints = get_type_hints(cls)
+    if STAMP_FIELD not in hints:
+        raise TypeError(f"{cls.__name__} has no {STAMP_FIELD} field for its header")
+    fields = [(HEADER_TYPE, "header")]
+    fields += [(_ros_type(cls.__name__, name, hints[name]), name) for name in payload_fields(cls)]
+    return fields

@@ -1,0 +1,235 @@
+"""``build_mission``: a ``RawLog`` read once into a MissionLog.
+
+Every message's log time is kept (for ``seq`` and the per-topic
+statistics); only the mapped topics are decoded, straight into row tuples
+(``handlers``); each DataFrame is built once at the end, then the checks
+(``checks``) add their findings.
+"""
+
+from __future__ import annotations
+
+import gc
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from . import columns
+from .checks import Failures, check_failures, check_promised, check_series, refuse_if_unreadable, topic_stats
+from .decode import Decoders, Deserializer
+from .errors import MissingTypeError, PathLike
+from .handlers import Handler, Msg, Table, finish, make_handler
+from .issues import LogIssue
+from .model import LogMeta, MissionLog
+from .readers.base import Connection, RawLog
+from .topicmap import FIXED, SignalSource, TopicMap, guess_map
+
+#: What the loop does with one connection's messages: decode, then hand to the handler; None: skip.
+Route = tuple[Deserializer, Handler] | None
+
+
+def build_mission(
+    raw: RawLog,
+    topic_map: TopicMap | None,
+    *,
+    sha256: str,
+    msg_dirs: Sequence[PathLike] = (),
+    shown_path: Path | None = None,
+    fmt: str | None = None,
+) -> MissionLog:
+    """Read every message of ``raw`` once and build its MissionLog.
+
+    ``topic_map``: None guesses one from the log's topics (the contract
+    first); ``shown_path`` and ``fmt`` name the log as the caller opened it
+    (a zip's path, ``zip:<format>``).
+    """
+    # The build keeps hundreds of thousands of row tuples alive; the cyclic GC
+    # would rescan them all every few thousand allocations (measured: 2.5x the
+    # decode time on a one-hour log). Nothing here makes reference cycles.
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _build(raw, topic_map, sha256=sha256, msg_dirs=msg_dirs, shown_path=shown_path, fmt=fmt)
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def settle_map(raw: RawLog, topic_map: TopicMap | None) -> TopicMap:
+    """The map for this log, from the connections the reader knows up front.
+
+    Every reader lists its connections before the messages (index, summary or
+    a pre-pass): a given map is kept, with the topics the log lacks listed as
+    missing; without one, the map is guessed from the topics and types.
+    """
+    if topic_map is None:
+        return guess_map({c.topic: c.msgtype for c in raw.connections.values()})
+    present = {c.topic for c in raw.connections.values()}
+    missing = tuple(
+        f"{s.signal}{' ' + s.probe if s.probe else ''}: {s.topic} not in the log"
+        for s in topic_map.sources
+        if s.topic not in present
+    )
+    return TopicMap(topic_map.sources, topic_map.guessed, missing)
+
+
+class Router:
+    """Per connection, the route of its messages, made the first time the loop meets it.
+
+    A connection first seen mid-stream (a file without summary) is routed by
+    the map settled up front: the map is not re-guessed once decoding began.
+    What routing finds (a type without definition, a topic of the wrong type)
+    is kept in ``issues``; the config texts seen are kept in ``config_texts``.
+    """
+
+    def __init__(
+        self, raw: RawLog, chosen: TopicMap, decoders: Decoders, tables: dict[str, Table], path: Path
+    ) -> None:
+        self._raw = raw
+        self._decoders = decoders
+        self._tables = tables
+        self._path = path
+        self.by_topic: dict[str, list[SignalSource]] = {}
+        for s in chosen.sources:
+            self.by_topic.setdefault(s.topic, []).append(s)
+        self.routes: dict[int, Route] = {}
+        self.issues: list[LogIssue] = []
+        #: topic -> why its type cannot be decoded
+        self.lost: dict[str, str] = {}
+        self.config_texts: list[str] = []
+
+    def setup(self, cid: int) -> None:
+        """Make the route of connection ``cid`` (None when it is not mapped or not decodable)."""
+        conn = self._raw.connections.get(cid)
+        srcs = self.by_topic.get(conn.topic, []) if conn else []
+        if conn is None or not srcs:
+            self.routes[cid] = None
+            return
+        des, why = self._decoders.make(conn)
+        if des is None:
+            self._lose(conn, srcs, why)
+            self.routes[cid] = None
+            return
+        handlers = [self._handler(conn, s) for s in srcs if self._type_fits(conn, s)]
+        self.routes[cid] = (des, _fan_out(handlers)) if handlers else None
+
+    def _lose(self, conn: Connection, srcs: list[SignalSource], why: str) -> None:
+        err = MissingTypeError(self._path, conn.topic, conn.msgtype or "?", why)
+        lost = ", ".join(sorted({s.signal for s in srcs}))
+        self.issues.append(LogIssue("missing-type", f"{err.problem}; signal(s) {lost} lost", conn.topic))
+        self.lost[conn.topic] = why
+
+    def _type_fits(self, conn: Connection, s: SignalSource) -> bool:
+        want = FIXED.get(s.signal)
+        if want and conn.msgtype.replace("/msg/", "/") != want.replace("/msg/", "/"):
+            self.issues.append(
+                LogIssue("wrong-type", f"{s.signal} needs {want}, the topic has {conn.msgtype}", conn.topic)
+            )
+            return False
+        return True
+
+    def _handler(self, conn: Connection, s: SignalSource) -> Handler:
+        if s.signal == "config":
+            keep = self.config_texts.append
+            return lambda msg, t, i: keep(msg.data)
+        return make_handler(s, self._tables[s.signal])
+
+
+def _fan_out(handlers: list[Handler]) -> Handler:
+    """One handler for a topic that feeds several signals (the common case, one, as it is)."""
+    if len(handlers) == 1:
+        return handlers[0]
+
+    def fan_out(msg: Msg, t: int, i: int) -> None:
+        for h in handlers:
+            h(msg, t, i)
+
+    return fan_out
+
+
+def _build(
+    raw: RawLog,
+    topic_map: TopicMap | None,
+    *,
+    sha256: str,
+    msg_dirs: Sequence[PathLike],
+    shown_path: Path | None,
+    fmt: str | None,
+) -> MissionLog:
+    path = shown_path or raw.path
+    decoders = Decoders(msg_dirs)
+    chosen = settle_map(raw, topic_map)
+    tables = {name: Table(name) for name in columns.TABLES}
+    router = Router(raw, chosen, decoders, tables, path)
+    log_times: list[int] = []
+    cids: list[int] = []
+    failures: Failures = {}
+    _loop(raw, router.routes, router.setup, failures, log_times.append, cids.append)
+    lt = np.asarray(log_times, dtype=np.int64)
+    n = len(lt)
+    start_ns = int(lt.min()) if n else 0
+    end_ns = int(lt.max()) if n else 0
+    rank = _rank(lt)
+    frames = {name: finish(tab, rank, start_ns) for name, tab in tables.items()}
+
+    issues = raw.issues + router.issues  # reader findings first
+    topics, counts = topic_stats(raw.connections, lt, np.asarray(cids, dtype=np.int64), issues)
+    check_promised(raw, counts, issues)
+    check_failures(raw, failures, issues)
+    if n == 0:
+        issues.append(LogIssue("no-messages", "the log holds no messages"))
+    elif not any(len(f) for f in frames.values()) and not router.config_texts:
+        refuse_if_unreadable(path, raw, decoders, counts, router.lost)
+    issues += [LogIssue("signal-missing", m) for m in chosen.missing]
+    check_series(frames, issues, chosen)
+
+    meta = LogMeta(
+        path=str(path),
+        format=fmt or raw.format,
+        sha256=sha256,
+        start_ns=start_ns,
+        end_ns=end_ns,
+        duration_s=(end_ns - start_ns) / 1e9,
+        topics=topics,
+        message_count=n,
+    )
+    config = router.config_texts[-1] if router.config_texts else None
+    return MissionLog(meta, frames, issues, config, chosen)
+
+
+def _rank(lt: np.ndarray) -> np.ndarray:
+    """seq of every message: its position in a stable sort by log time (ties in file order)."""
+    rank = np.empty(len(lt), dtype=np.int64)
+    rank[np.argsort(lt, kind="stable")] = np.arange(len(lt), dtype=np.int64)
+    return rank
+
+
+def _loop(
+    raw: RawLog,
+    routes: dict[int, Route],
+    setup: Callable[[int], None],
+    failures: Failures,
+    lt_append: Callable[[int], None],
+    cid_append: Callable[[int], None],
+) -> None:
+    """The per-message loop: keep every log time, decode and dispatch the mapped topics."""
+    i = 0
+    for cid, t, data in raw.iterate():
+        lt_append(t)
+        cid_append(cid)
+        try:
+            p = routes[cid]
+        except KeyError:
+            setup(cid)
+            p = routes[cid]
+        if p is not None:
+            try:
+                p[1](p[0](data), t, i)
+            except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
+                _fail(failures, cid, err)
+        i += 1
+
+
+def _fail(failures: Failures, cid: int, err: BaseException) -> None:
+    count, first = failures.get(cid, (0, err))
+    failures[cid] = (count + 1, first)
