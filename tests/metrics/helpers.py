@@ -1,15 +1,17 @@
-"""Small MissionLog stand-ins built by hand (duck typing of uuvlab.logs' MissionLog)."""
+"""Small MissionLogs built by hand: tables with exactly the contract columns, a LogMeta."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from uuvlab.logs.columns import TABLES
+from uuvlab.logs.model import LogMeta, MissionLog
+from uuvlab.logs.topicmap import TopicMap
 from uuvlab.onboard import ControllerConfig
 
 
@@ -36,34 +38,28 @@ def headings(t_s: Iterable[float], deg: Iterable[float]) -> pd.DataFrame:
     return table("heading", [{"t_s": float(t), "heading_deg": float(h)} for t, h in zip(t_s, deg)])
 
 
-def targets(pairs: Iterable[tuple]) -> pd.DataFrame:
+def targets(pairs: Iterable[tuple[float, float]]) -> pd.DataFrame:
     """Target table from (t_s, heading_deg) pairs."""
     return table("target", [{"t_s": float(t), "heading_deg": float(h)} for t, h in pairs])
 
 
-@dataclass(frozen=True)
-class Meta:
-    path: str = "/data/run.bag"
-    sha256: str = "ab" * 32
-    duration_s: float | None = None
-    format: str = "ros1"
-    start_ns: int = 0
-
-
-@dataclass(frozen=True)
-class FakeLog:
-    heading: pd.DataFrame = field(default_factory=lambda: table("heading"))
-    target: pd.DataFrame = field(default_factory=lambda: table("target"))
-    plan: pd.DataFrame = field(default_factory=lambda: table("plan"))
-    control: pd.DataFrame = field(default_factory=lambda: table("control"))
-    thrusters: pd.DataFrame = field(default_factory=lambda: table("thrusters"))
-    ranges: pd.DataFrame = field(default_factory=lambda: table("ranges"))
-    ground_truth: pd.DataFrame = field(default_factory=lambda: table("ground_truth"))
-    meta: Meta = field(default_factory=Meta)
-    issues: tuple = ()
-    config_json: str | None = None
-    software_version: str | None = None
-    config: ControllerConfig | None = None
-
-    def controller_config(self) -> ControllerConfig | None:
-        return self.config
+def make_log(
+    *,
+    config: ControllerConfig | None = None,
+    path: str = "/data/run.bag",
+    duration_s: float = 60.0,
+    **tables: pd.DataFrame,
+) -> MissionLog:
+    """A real MissionLog from hand-built tables (the others empty); ``config`` is recorded as /uuvlab/config."""
+    meta = LogMeta(
+        path=path,
+        format="ros1",
+        sha256="ab" * 32,
+        start_ns=0,
+        end_ns=int(duration_s * 1e9),
+        duration_s=duration_s,
+        topics=(),
+        message_count=sum(len(t) for t in tables.values()),
+    )
+    config_json = None if config is None else json.dumps({"controller": config.to_dict()})
+    return MissionLog(meta, dict(tables), [], config_json, TopicMap(()))

@@ -11,13 +11,13 @@ import pytest
 from uuvlab.metrics import MetricsError, ScoreSettings, SettingsError, Thresholds, Window, heading_deviation, score_run
 from uuvlab.onboard import ControllerConfig
 
-from .helpers import FakeLog, headings, table, targets
+from .helpers import make_log, headings, table, targets
 
 
 def test_known_series_table6_figures():
     # Deviations 4, -2, 1, 3, 0 (358 is -2 from 0): max 4, mean 6/5 = 1.2,
     # population variance (2.8^2 + 3.2^2 + 0.2^2 + 1.8^2 + 1.2^2) / 5 = 22.8 / 5 = 4.56.
-    log = FakeLog(heading=headings([0.1, 0.2, 0.3, 0.4, 0.5], [4, 358, 1, 3, 0]), target=targets([(0.0, 0.0)]))
+    log = make_log(heading=headings([0.1, 0.2, 0.3, 0.4, 0.5], [4, 358, 1, 3, 0]), target=targets([(0.0, 0.0)]))
     s = score_run(log, window=Window.whole())
     assert s.max_abs_deviation_deg == pytest.approx(4.0)
     assert s.mean_deviation_deg == pytest.approx(1.2)
@@ -33,7 +33,7 @@ def test_known_series_table6_figures():
 
 
 def test_wrap_across_north():
-    log = FakeLog(heading=headings([1.0, 2.0], [359.0, 1.0]), target=targets([(0.0, 0.0)]))
+    log = make_log(heading=headings([1.0, 2.0], [359.0, 1.0]), target=targets([(0.0, 0.0)]))
     s = score_run(log, window=Window.whole())
     assert s.deviation["deviation_deg"].tolist() == pytest.approx([-1.0, 1.0])
     assert s.max_abs_deviation_deg == pytest.approx(1.0)
@@ -43,7 +43,7 @@ def test_wrap_across_north():
 
 def test_target_change_mid_run_uses_target_active_at_each_instant():
     # Target 10 from t=0, 350 from t=2 (a bend); a reading at exactly t=2 already uses the new target.
-    log = FakeLog(
+    log = make_log(
         heading=headings([1.0, 1.5, 2.0, 3.0, 4.0], [12.0, 9.0, 355.0, 348.0, 2.0]),
         target=targets([(0.0, 10.0), (2.0, 350.0)]),
     )
@@ -58,7 +58,7 @@ def test_target_change_mid_run_uses_target_active_at_each_instant():
 def test_target_given_by_stamp_not_file_order():
     # The target message is stored late (log time) but stamped before the reading.
     tgt = table("target", [{"t_s": 0.5, "heading_deg": 90.0, "log_time_ns": 9_000_000_000}])
-    log = FakeLog(heading=headings([1.0], [91.0]), target=tgt)
+    log = make_log(heading=headings([1.0], [91.0]), target=tgt)
     assert score_run(log, window=Window.whole()).mean_deviation_deg == pytest.approx(1.0)
 
 
@@ -67,7 +67,7 @@ def test_nan_and_gaps_in_heading():
     t = [round(0.1 * k, 1) for k in range(1, 21)]
     t = [x for x in t if not (1.05 < x < 1.55)]
     h = [np.nan if x in (0.5, 0.6) else 1.0 for x in t]
-    log = FakeLog(heading=headings(t, h), target=targets([(0.0, 0.0)]))
+    log = make_log(heading=headings(t, h), target=targets([(0.0, 0.0)]))
     s = score_run(log, window=Window.whole())
     assert s.nan_samples == 2
     assert s.heading_samples == len(t) - 2 == 13
@@ -84,7 +84,7 @@ def test_arrival_window_settling_and_overshoot():
     # Deviation: 10, 6, 3, 1.5 (first within 2 deg at t=4), -3 (overshoot), -1, 0.5, 0
     e = [10, 6, 3, 1.5, -3, -1, 0.5, 0]
     t = [1, 2, 3, 4, 5, 6, 7, 8]
-    log = FakeLog(heading=headings(t, [100 + x for x in e]), target=targets([(0.0, 100.0)]))
+    log = make_log(heading=headings(t, [100 + x for x in e]), target=targets([(0.0, 100.0)]))
     s = score_run(log)
     assert s.window_start_s == 4.0 and s.window_end_s == 8.0 and s.window_samples == 5
     w = np.array([1.5, -3, -1, 0.5, 0])
@@ -99,7 +99,7 @@ def test_arrival_window_settling_and_overshoot():
 
 def test_run_that_never_settles_or_arrives():
     e = [8, -7, 9, -6, 7]
-    log = FakeLog(heading=headings([1, 2, 3, 4, 5], [x % 360 for x in e]), target=targets([(0.0, 0.0)]))
+    log = make_log(heading=headings([1, 2, 3, 4, 5], [x % 360 for x in e]), target=targets([(0.0, 0.0)]))
     s = score_run(log)
     assert s.settling_time_s is None
     assert s.window_samples == 0 and s.window_start_s is None
@@ -113,7 +113,7 @@ def test_run_that_never_settles_or_arrives():
 def test_window_from_time_and_interval():
     t = list(range(31))
     e = [20.0 if x < 20 else (1.0 if x % 2 else -1.0) for x in t]
-    log = FakeLog(heading=headings(t, [x % 360 for x in e]), target=targets([(0.0, 0.0)]))
+    log = make_log(heading=headings(t, [x % 360 for x in e]), target=targets([(0.0, 0.0)]))
     s = score_run(log, window=Window.from_time(20))
     # t = 20..30: 11 samples, -1 at even t (6 of them), +1 at odd (5): mean -1/11
     assert s.window_samples == 11 and s.mean_deviation_deg == pytest.approx(-1 / 11)
@@ -134,7 +134,7 @@ def test_target_fallbacks_before_first_target():
     h = headings([1.0, 2.0, 3.0], [5.0, 6.0, 7.0])
     # Config's initial target covers readings before the first target message.
     cfg = ControllerConfig(initial_target_heading_deg=4.0)
-    s = score_run(FakeLog(heading=h, target=targets([(2.5, 8.0)]), config=cfg), window=Window.whole())
+    s = score_run(make_log(heading=h, target=targets([(2.5, 8.0)]), config=cfg), window=Window.whole())
     assert s.deviation["deviation_deg"].tolist() == pytest.approx([1.0, 2.0, -1.0])
     assert s.target_source == "topic"
     # No target topic, no config: the recorded plans' target, latest at or before each reading.
@@ -145,17 +145,17 @@ def test_target_fallbacks_before_first_target():
             {"t_s": 2.5, "target_heading_deg": 10.0, "alpha3_deg": 0.0, "status": "OK"},
         ],
     )
-    p = score_run(FakeLog(heading=h, plan=plans), window=Window.whole())
+    p = score_run(make_log(heading=h, plan=plans), window=Window.whole())
     assert p.target_source == "plans"
     assert p.deviation["deviation_deg"].tolist() == pytest.approx([2.0, 3.0, -3.0])
     # Target topic, no fallback: the reading before the first target is dropped and counted.
-    d = score_run(FakeLog(heading=h, target=targets([(1.5, 6.0)])), window=Window.whole())
+    d = score_run(make_log(heading=h, target=targets([(1.5, 6.0)])), window=Window.whole())
     assert d.untargeted_samples == 1 and d.heading_samples == 2
     # Nothing at all: a clear error naming the file.
     with pytest.raises(MetricsError, match=r"run\.bag: no target heading"):
-        heading_deviation(FakeLog(heading=h))
+        heading_deviation(make_log(heading=h))
     with pytest.raises(MetricsError, match="no compass heading"):
-        score_run(FakeLog(target=targets([(0.0, 0.0)])))
+        score_run(make_log(target=targets([(0.0, 0.0)])))
 
 
 def test_alpha3_lateral_saturation_and_sonar_validity():
@@ -188,7 +188,7 @@ def test_alpha3_lateral_saturation_and_sonar_validity():
             {"t_s": 1, "probe": "stern_left", "range_m": 0.1, "min_range_m": 0.2, "max_range_m": 10.0},
         ],
     )
-    s = score_run(FakeLog(heading=h, target=targets([(0, 0)]), plan=plans, ground_truth=gt, thrusters=thr, ranges=rng))
+    s = score_run(make_log(heading=h, target=targets([(0, 0)]), plan=plans, ground_truth=gt, thrusters=thr, ranges=rng))
     # alpha3 of OK/ONE_SIDE plans: 25, 0.5, 1.2, -0.5 -> initial 25, under 1 deg for good from t=3.5.
     assert s.alpha3_initial_deg == 25.0 and s.alpha3_settle_time_s == 3.5 and s.alpha3_samples == 4
     # Window: arrival at t=1 (deviation 0) to t=4; plans in it with good status: 0.3, 0.05, -0.05
@@ -210,7 +210,7 @@ def test_alpha3_lateral_saturation_and_sonar_validity():
 def test_thresholds_and_serialization():
     # Deviations alternate +4 / -4: std 4 > 3 -> fails the paper's reference; passes with 5.
     e = [0, 4, -4, 4, -4]
-    log = FakeLog(heading=headings([1, 2, 3, 4, 5], [x % 360 for x in e]), target=targets([(0, 0)]))
+    log = make_log(heading=headings([1, 2, 3, 4, 5], [x % 360 for x in e]), target=targets([(0, 0)]))
     w = Window.interval(2, 5)
     s = score_run(log, window=w)
     assert s.std_deviation_deg == pytest.approx(4.0) and not s.passed

@@ -2,6 +2,11 @@
 parallel (Dask), keep the results in an embedded DuckDB store, compare
 campaigns, write CSV / HTML scoreboards, and the ``score`` / ``compare`` verbs.
 
+Modules: ``plan`` (folders, globs, campaign.toml -> ``RunTask``s), ``runner``
+(score them, locally or on Dask, into the store), ``store`` (DuckDB),
+``verdict`` (the one PASS / FAIL / ERROR rule), ``report`` (CSV, HTML),
+``compare`` (two campaigns run by run), ``cli`` (the verbs).
+
 Names are imported on first use, so that ``uuvlab.campaign.cli`` (the
 command-line registrar) stays cheap to import.
 """
@@ -17,9 +22,11 @@ _EXPORTS = {
     "latest_per_run": "store",
     "compare_campaigns": "compare",
     "Comparison": "compare",
-    "plan_campaign": "runner",
+    "find_runs": "plan",
+    "plan_campaign": "plan",
+    "RunTask": "plan",
     "run_campaign": "runner",
-    "RunTask": "runner",
+    "CampaignResult": "runner",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -11,20 +11,27 @@ import argparse
 import json
 import sys
 from collections.abc import Iterable
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from uuvlab.errors import UsageError
+from uuvlab.metrics.format import fmt_value
 
+from .store import DEFAULT_DB
+from .verdict import ERROR, as_expected, verdict
 
-def _fmt(value: Any, digits: int = 3) -> str:
+if TYPE_CHECKING:  # the registrar stays light: pandas and the runner only when a verb runs
     import pandas as pd
 
-    if value is None or (isinstance(value, float) and pd.isna(value)):
-        return "-"
-    return f"{float(value):.{digits}f}"
+    from uuvlab.metrics.settings import ScoreSettings
+
+    from .runner import CampaignResult, RunTask
+
+    _Subparsers = argparse._SubParsersAction[argparse.ArgumentParser]  # subscriptable for typing only
+_SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://")
 
 
-def _parse_overrides(items: Iterable[str]) -> tuple:
+def _parse_overrides(items: Iterable[str]) -> tuple[tuple[str, Any], ...]:
+    """``--set KEY=VALUE`` items as ``ScoreSettings.replay_overrides`` (values JSON when they parse)."""
     out = []
     for item in items:
         key, sep, text = item.partition("=")
@@ -38,66 +45,90 @@ def _parse_overrides(items: Iterable[str]) -> tuple:
     return tuple(out)
 
 
-def print_table6(runs: Any, out: TextIO) -> None:
+def print_table6(runs: pd.DataFrame, out: TextIO) -> None:
     """The per-run Table 6 (max |e|, mean e, std e) with settling time and verdict."""
     w = min(60, max([3] + [len(str(k)) for k in runs["run_key"]]))
     header = f"{'run':<{w}} {'case':<8} {'max|e| deg':>10} {'mean e deg':>10} {'std e deg':>10} {'settle s':>9}  result"
     print(header, file=out)
     print("-" * len(header), file=out)
     for r in runs.itertuples():
-        if r.status != "ok":
-            verdict = f"ERROR: {r.error}"
-        else:
-            verdict = "PASS" if bool(r.passed) else "FAIL"
-            if (
-                isinstance(r.expected, str)
-                and r.expected in ("pass", "fail")
-                and (r.expected == "pass") != bool(r.passed)
-            ):
-                verdict += f" (expected {r.expected})"
+        result = verdict(r.status, r.passed)
+        if result == ERROR:
+            result += f": {str(r.error)}"
+        elif as_expected(r.status, r.passed, r.expected) is False:
+            result += f" (expected {str(r.expected)})"
         case = r.case_name if isinstance(r.case_name, str) else ""
         print(
-            f"{str(r.run_key)[:w]:<{w}} {case[:8]:<8} {_fmt(r.max_abs_deviation_deg):>10} "
-            f"{_fmt(r.mean_deviation_deg):>10} {_fmt(r.std_deviation_deg):>10} {_fmt(r.settling_time_s, 1):>9}  "
-            f"{verdict}",
+            f"{str(r.run_key)[:w]:<{w}} {case[:8]:<8} {fmt_value(r.max_abs_deviation_deg):>10} "
+            f"{fmt_value(r.mean_deviation_deg):>10} {fmt_value(r.std_deviation_deg):>10} "
+            f"{fmt_value(r.settling_time_s, 1):>9}  {result}",
             file=out,
         )
 
 
-def _cmd_score(args: argparse.Namespace) -> int:
-    from uuvlab.metrics.score import ScoreSettings, Thresholds
+def _progress_line(res: dict[str, Any], out: TextIO) -> None:
+    """One line per run as its result arrives."""
+    row = res["row"]
+    if res["status"] == "skipped":
+        print(f"skipped {row['path']} (already scored)", file=out, flush=True)
+    elif res["status"] == "error":
+        print(f"error   {row['path']}: {row.get('error')}", file=out, flush=True)
+    else:
+        result = verdict(res["status"], row.get("passed"))
+        print(
+            f"scored  {row['path']}: std {fmt_value(row.get('std_deviation_deg'))} deg {result}", file=out, flush=True
+        )
+
+
+def _plan(args: argparse.Namespace) -> list[RunTask]:
+    """The campaign's tasks from the command line (usage errors before anything is scored)."""
+    from uuvlab.metrics.settings import ScoreSettings, Thresholds
     from uuvlab.metrics.windows import Window
 
-    from .report import write_csv, write_html
-    from .runner import CODE_VERSION, plan_campaign, run_campaign
-    from .store import ResultStore
+    from .runner import plan_campaign
 
     if args.workers is not None and args.workers < 0:
         raise UsageError("--workers must be >= 0")
-    if args.scheduler and not args.scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+    if args.scheduler and not args.scheduler.startswith(_SCHEMES):
         raise UsageError(f"--scheduler expects an address like tcp://127.0.0.1:8786, got {args.scheduler!r}")
     base = ScoreSettings(replay=args.replay, replay_overrides=_parse_overrides(args.set or ()))
     if args.set and not args.replay:
         raise UsageError("--set changes the replayed controller: use it with --replay")
     window = Window.parse(args.window) if args.window else None
     thresholds = Thresholds(max_std_deviation_deg=args.max_std) if args.max_std is not None else None
-    tasks = plan_campaign(
+    return plan_campaign(
         args.paths, args.campaign, base=base, window=window, thresholds=thresholds, cache=not args.no_cache
     )
+
+
+def _this_campaign(runs: pd.DataFrame, result: CampaignResult, code_version: str) -> pd.DataFrame:
+    """The stored rows of the runs just scored or skipped (not older settings or versions), by run key."""
+    wanted = {(r["row"]["sha256"], r["row"]["config_hash"]) for r in result.results}
+    runs = runs[[(s, c) in wanted for s, c in zip(runs["sha256"], runs["config_hash"])]]
+    return runs[runs["code_version"] == code_version].sort_values("run_key", kind="stable").reset_index(drop=True)
+
+
+def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, settings: ScoreSettings) -> None:
+    """The --csv / --html outputs asked for."""
+    from .report import write_csv, write_html
+    from .runner import CODE_VERSION
+
+    if args.csv:
+        write_csv(runs, args.csv, overwrite=args.force)
+        print(f"wrote {args.csv}", file=sys.stdout)
+    if args.html:
+        notes = [f"Evaluation window: {settings.window.describe()}. uuvlab {CODE_VERSION}."]
+        write_html(runs, args.html, f"uuvlab scoreboard: {campaign}", notes, overwrite=args.force)
+        print(f"wrote {args.html}", file=sys.stdout)
+
+
+def _cmd_score(args: argparse.Namespace) -> int:
+    """Handler of ``uuvlab score``: plan, score into the store, print Table 6, write the reports."""
+    from .runner import CODE_VERSION, run_campaign
+    from .store import ResultStore
+
+    tasks = _plan(args)
     out = sys.stdout
-
-    def line(res: dict[str, Any]) -> None:
-        row = res["row"]
-        if res["status"] == "skipped":
-            print(f"skipped {row['path']} (already scored)", file=out, flush=True)
-        elif res["status"] == "error":
-            print(f"error   {row['path']}: {row.get('error')}", file=out, flush=True)
-        else:
-            verdict = "PASS" if row.get("passed") else "FAIL"
-            print(
-                f"scored  {row['path']}: std {_fmt(row.get('std_deviation_deg'))} deg {verdict}", file=out, flush=True
-            )
-
     with ResultStore(args.db) as store:
         result = run_campaign(
             tasks,
@@ -106,34 +137,29 @@ def _cmd_score(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             progress=not args.quiet,
             rescore=args.rescore,
-            on_result=line,
+            on_result=lambda res: _progress_line(res, out),
         )
-        wanted = {(r["row"]["sha256"], r["row"]["config_hash"]) for r in result.results}
-        campaign = tasks[0].campaign
-        runs = store.runs(campaign)
-    runs = runs[[(s, c) in wanted for s, c in zip(runs["sha256"], runs["config_hash"])]]
-    runs = runs[runs["code_version"] == CODE_VERSION].sort_values("run_key", kind="stable").reset_index(drop=True)
+        campaign, settings = tasks[0].campaign, tasks[0].settings
+        runs = _this_campaign(store.runs(campaign), result, CODE_VERSION)
     print("", file=out)
-    print(
-        f"campaign {campaign!r} ({tasks[0].settings.window.describe()}; uuvlab {CODE_VERSION}; db {args.db})", file=out
-    )
+    print(f"campaign {campaign!r} ({settings.window.describe()}; uuvlab {CODE_VERSION}; db {args.db})", file=out)
     print_table6(runs, out)
     print(
         f"{len(tasks)} runs: {result.scored} scored, {result.skipped} already in the database, "
         f"{result.failed} could not be scored",
         file=out,
     )
-    if args.csv:
-        write_csv(runs, args.csv, overwrite=args.force)
-        print(f"wrote {args.csv}", file=out)
-    if args.html:
-        notes = [f"Evaluation window: {tasks[0].settings.window.describe()}. uuvlab {CODE_VERSION}."]
-        write_html(runs, args.html, f"uuvlab scoreboard: {campaign}", notes, overwrite=args.force)
-        print(f"wrote {args.html}", file=out)
+    _write_reports(args, runs, campaign, settings)
     return 1 if result.failed else 0
 
 
+def _yes_no(passed: object) -> str:
+    """A pass flag of the comparison table: yes, no, or - (no result)."""
+    return "-" if passed is None else ("yes" if passed else "no")
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
+    """Handler of ``uuvlab compare``: the per-run table and the summary line."""
     from .compare import compare_campaigns
     from .report import write_atomic
     from .store import ResultStore
@@ -146,16 +172,15 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     print(header, file=out)
     print("-" * len(header), file=out)
     for r in cmp.table.itertuples():
-        pa = "-" if r.passed_a is None else ("yes" if r.passed_a else "no")
-        pb = "-" if r.passed_b is None else ("yes" if r.passed_b else "no")
         print(
-            f"{str(r.run_key)[:34]:<34} {_fmt(r.a):>10} {_fmt(r.b):>10} {_fmt(r.delta):>10}  {r.change:<11} {pa}/{pb}",
+            f"{str(r.run_key)[:34]:<34} {fmt_value(r.a):>10} {fmt_value(r.b):>10} {fmt_value(r.delta):>10}  "
+            f"{r.change:<11} {_yes_no(r.passed_a)}/{_yes_no(r.passed_b)}",
             file=out,
         )
     s = cmp.summary
     print(
         f"matched {s['matched']} of {s['runs_a']} (A) / {s['runs_b']} (B) runs: {s['better']} better, "
-        f"{s['worse']} worse, {s['same']} same; mean {_fmt(s['mean_a'])} -> {_fmt(s['mean_b'])}; "
+        f"{s['worse']} worse, {s['same']} same; mean {fmt_value(s['mean_a'])} -> {fmt_value(s['mean_b'])}; "
         f"passed {s['passed_a']} -> {s['passed_b']}",
         file=out,
     )
@@ -165,7 +190,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_score(sub: argparse._SubParsersAction) -> None:
+def add_score(sub: _Subparsers) -> None:
     """Register ``uuvlab score``."""
     p = sub.add_parser(
         "score",
@@ -185,7 +210,7 @@ def add_score(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-std", type=float, help="pass threshold on the std deviation, deg (default 3)")
     p.add_argument("--workers", type=int, help="local Dask worker processes (default: CPU count; 0: no Dask)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster, e.g. tcp://127.0.0.1:8786")
-    p.add_argument("--db", default="uuvlab.duckdb", help="results database (default ./uuvlab.duckdb)")
+    p.add_argument("--db", default=DEFAULT_DB, help=f"results database (default ./{DEFAULT_DB})")
     p.add_argument("--csv", metavar="OUT", help="write one CSV row per run")
     p.add_argument("--html", metavar="OUT", help="write a self-contained HTML scoreboard")
     p.add_argument("--force", action="store_true", help="replace existing --csv / --html outputs")
@@ -195,19 +220,19 @@ def add_score(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=_cmd_score)
 
 
-def add_compare(sub: argparse._SubParsersAction) -> None:
+def add_compare(sub: _Subparsers) -> None:
     """Register ``uuvlab compare``."""
     p = sub.add_parser("compare", help="compare two scored campaigns run by run")
     p.add_argument("campaign_a", metavar="CAMPAIGN_A")
     p.add_argument("campaign_b", metavar="CAMPAIGN_B")
-    p.add_argument("--db", default="uuvlab.duckdb", help="results database (default ./uuvlab.duckdb)")
+    p.add_argument("--db", default=DEFAULT_DB, help=f"results database (default ./{DEFAULT_DB})")
     p.add_argument("--metric", default="std_deviation_deg", help="figure to compare by (default std_deviation_deg)")
     p.add_argument("--csv", metavar="OUT", help="write the per-run comparison as CSV")
     p.add_argument("--force", action="store_true", help="replace an existing --csv output")
     p.set_defaults(handler=_cmd_compare)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: _Subparsers) -> None:
     """Both verbs (the entry in ``uuvlab.cli.REGISTRARS``)."""
     add_score(sub)
     add_compare(sub)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -21,6 +21,9 @@ from uuvlab.metrics.errors import SettingsError
 
 from .errors import StoreError
 from .store import latest_per_run
+
+if TYPE_CHECKING:
+    from .store import ResultStore
 
 #: Metrics a comparison can rank by, and whether a larger value is better.
 RANKABLE: dict[str, bool] = {
@@ -61,7 +64,7 @@ def _score(metric: str, value: float) -> float:
 
 
 def compare_campaigns(
-    store: Any, campaign_a: str, campaign_b: str, metric: str = "std_deviation_deg", tolerance: float = 1e-9
+    store: ResultStore, campaign_a: str, campaign_b: str, metric: str = "std_deviation_deg", tolerance: float = 1e-9
 ) -> Comparison:
     """Compare two campaigns of ``store`` (a ``ResultStore``) by ``metric``."""
     if metric not in RANKABLE:
@@ -114,19 +117,22 @@ def compare_campaigns(
     return Comparison(campaign_a, campaign_b, metric, table, summary)
 
 
-def _value(row: Any, metric: str) -> Any:
+def _value(row: pd.Series | None, metric: str) -> float | None:
+    """The run's figure, None when the run is missing, unscored or has no such figure."""
     if row is None or row["status"] != "ok":
         return None
     v = row[metric]
     return None if v is None or (isinstance(v, float) and math.isnan(v)) or pd.isna(v) else float(v)
 
 
-def _passed(row: Any) -> Any:
+def _passed(row: pd.Series | None) -> bool | None:
+    """The run's pass flag, None when it has no result."""
     if row is None or row["status"] != "ok" or pd.isna(row["passed"]):
         return None
     return bool(row["passed"])
 
 
-def _mean(values: pd.Series) -> Any:
+def _mean(values: pd.Series) -> float | None:
+    """Mean of the finite values, None when there is none."""
     v = pd.to_numeric(values, errors="coerce").to_numpy(dtype=float)
     return float(np.nanmean(v)) if np.isfinite(v).any() else None

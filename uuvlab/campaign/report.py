@@ -12,13 +12,16 @@ import os
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
 from uuvlab.logs.errors import OutputExistsError
-from uuvlab.metrics.score import FIGURE_NAMES
+from uuvlab.metrics.catalog import FIGURE_NAMES
+from uuvlab.metrics.format import fmt_value
 
 from .errors import StoreError
+from .verdict import ERROR, FAIL, PASS, as_expected, verdict
 
 #: The leading CSV columns (the rest of the figures follow).
 CSV_LEAD = (
@@ -55,18 +58,9 @@ def csv_frame(runs: pd.DataFrame) -> pd.DataFrame:
     """The report columns of ``runs`` rows, in report order (plus ``as_expected``)."""
     cols = list(CSV_LEAD) + [c for c in FIGURE_NAMES if c not in CSV_LEAD] + list(CSV_TAIL)
     out = runs.reindex(columns=cols).copy()
-    out.insert(
-        cols.index("passed") + 1, "as_expected", [_as_expected(r) for r in runs.itertuples()] if not runs.empty else []
-    )
+    expected = [as_expected(s, p, e) for s, p, e in zip(out["status"], out["passed"], out["expected"])]
+    out.insert(cols.index("passed") + 1, "as_expected", expected)
     return out
-
-
-def _as_expected(row: object) -> bool | None:
-    expected = getattr(row, "expected", None)
-    passed = getattr(row, "passed", None)
-    if expected not in ("pass", "fail") or getattr(row, "status", None) != "ok" or pd.isna(passed):
-        return None
-    return bool(passed) == (expected == "pass")
 
 
 def write_atomic(path: str | Path, text: str, *, overwrite: bool = False) -> Path:
@@ -106,60 +100,61 @@ td.l{text-align:left}.pass{background:#d9f2d9;font-weight:bold}.fail{background:
 """
 
 
-def _num(value: object, digits: int = 3) -> str:
-    if value is None or (isinstance(value, float) and pd.isna(value)) or value is pd.NA:
-        return "&ndash;"
-    return f"{float(value):.{digits}f}"
+def _num(value: Any, digits: int = 3) -> str:
+    """A figure as the CLI shows it (``fmt_value``), an en dash where there is none."""
+    text = fmt_value(value, digits)
+    return "&ndash;" if text == "-" else text
 
 
-def _frac(value: object) -> str:
-    if value is None or (isinstance(value, float) and pd.isna(value)):
+def _frac(value: Any) -> str:
+    """A share as a percentage with one decimal."""
+    if fmt_value(value) == "-":
         return "&ndash;"
     return f"{100.0 * float(value):.1f} %"
 
 
+def _row_html(r: Any, result: str) -> str:
+    """One ``<tr>`` of the scoreboard for a ``runs`` row (an ``itertuples`` record)."""
+    exp = as_expected(r.status, r.passed, r.expected)
+    exp_text = "" if exp is None else ("yes" if exp else "<b>no</b>")
+    why = r.error if r.status != "ok" else (r.failures if isinstance(r.failures, str) else "")
+    why = "" if why in (None, "[]") or (isinstance(why, float) and pd.isna(why)) else why
+    return (
+        "<tr>"
+        f'<td class="l">{html.escape(str(r.run_key))}</td><td class="l">{html.escape(str(r.case_name or ""))}</td>'
+        f'<td class="{result.lower()}">{result}</td><td>{html.escape(str(r.expected or ""))}</td><td>{exp_text}</td>'
+        f"<td>{_num(r.max_abs_deviation_deg)}</td><td>{_num(r.mean_deviation_deg)}</td>"
+        f"<td>{_num(r.std_deviation_deg)}</td><td>{_num(r.settling_time_s, 1)}</td>"
+        f"<td>{_frac(r.within_5deg_share)}</td><td>{_num(r.alpha3_initial_deg, 1)}</td>"
+        f"<td>{_num(r.lateral_max_abs_m)}</td><td>{_frac(r.saturation_share)}</td>"
+        f'<td class="l">{html.escape(str(r.path))}<br><span class="note">{html.escape(str(r.sha256)[:12])}</span></td>'
+        f'<td class="l">{html.escape(str(why))}</td>'
+        "</tr>"
+    )
+
+
+_HEAD = (
+    "<tr><th>run</th><th>case</th><th>result</th><th>expected</th><th>as expected</th>"
+    "<th>max |e| (&deg;)</th><th>mean e (&deg;)</th><th>std e (&deg;)</th><th>settling (s)</th>"
+    "<th>within 5&deg;</th><th>initial &alpha;3 (&deg;)</th><th>max |lateral| (m)</th>"
+    "<th>saturated</th><th>file</th><th>why</th></tr>"
+)
+
+
 def html_report(runs: pd.DataFrame, title: str, notes: Sequence[str] = ()) -> str:
     """A self-contained HTML page (inline CSS, no script, no external file)."""
-    ok = runs[runs["status"] == "ok"] if not runs.empty else runs
-    n_pass = int(ok["passed"].fillna(False).astype(bool).sum()) if not ok.empty else 0
-    n_err = int((runs["status"] == "error").sum()) if not runs.empty else 0
-    rows = []
-    for r in runs.itertuples():
-        if r.status != "ok":
-            verdict = '<td class="error">ERROR</td>'
-        elif bool(r.passed):
-            verdict = '<td class="pass">PASS</td>'
-        else:
-            verdict = '<td class="fail">FAIL</td>'
-        exp = _as_expected(r)
-        exp_text = "" if exp is None else ("yes" if exp else "<b>no</b>")
-        why = r.error if r.status != "ok" else (r.failures if isinstance(r.failures, str) else "")
-        why = "" if why in (None, "[]") or (isinstance(why, float) and pd.isna(why)) else why
-        rows.append(
-            "<tr>"
-            f'<td class="l">{html.escape(str(r.run_key))}</td><td class="l">{html.escape(str(r.case_name or ""))}</td>'
-            f"{verdict}<td>{html.escape(str(r.expected or ''))}</td><td>{exp_text}</td>"
-            f"<td>{_num(r.max_abs_deviation_deg)}</td><td>{_num(r.mean_deviation_deg)}</td>"
-            f"<td>{_num(r.std_deviation_deg)}</td><td>{_num(r.settling_time_s, 1)}</td>"
-            f"<td>{_frac(r.within_5deg_share)}</td><td>{_num(r.alpha3_initial_deg, 1)}</td>"
-            f"<td>{_num(r.lateral_max_abs_m)}</td><td>{_frac(r.saturation_share)}</td>"
-            f'<td class="l">{html.escape(str(r.path))}<br><span class="note">{html.escape(str(r.sha256)[:12])}</span></td>'
-            f'<td class="l">{html.escape(str(why))}</td>'
-            "</tr>"
-        )
-    head = (
-        "<tr><th>run</th><th>case</th><th>result</th><th>expected</th><th>as expected</th>"
-        "<th>max |e| (&deg;)</th><th>mean e (&deg;)</th><th>std e (&deg;)</th><th>settling (s)</th>"
-        "<th>within 5&deg;</th><th>initial &alpha;3 (&deg;)</th><th>max |lateral| (m)</th>"
-        "<th>saturated</th><th>file</th><th>why</th></tr>"
-    )
+    records = list(runs.itertuples())
+    results = [verdict(r.status, r.passed) for r in records]
+    rows = "".join(_row_html(r, result) for r, result in zip(records, results))
+    counts = {v: results.count(v) for v in (PASS, FAIL, ERROR)}
     note_html = "".join(f'<p class="note">{html.escape(n)}</p>' for n in notes)
     return (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
         f"<h1>{html.escape(title)}</h1>"
-        f"<p>{len(runs)} runs: <b>{n_pass} passed</b>, {len(ok) - n_pass} failed, {n_err} could not be scored.</p>"
-        f"{note_html}<table>{head}{''.join(rows)}</table>"
+        f"<p>{len(runs)} runs: <b>{counts[PASS]} passed</b>, {counts[FAIL]} failed, "
+        f"{counts[ERROR]} could not be scored.</p>"
+        f"{note_html}<table>{_HEAD}{rows}</table>"
         '<p class="note">e = heading deviation from the target active at each instant; max / mean / std '
         "(population) over the evaluation window, as in Table 6 of the paper (JMSE 2023, 11(4), 740); "
         "settling = first time from which |e| stays within 5&deg;.</p></body></html>\n"

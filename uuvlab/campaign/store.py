@@ -18,13 +18,15 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
-
-from uuvlab.metrics.score import FIGURES
+from uuvlab.metrics.catalog import FIGURES
 
 from .errors import StoreError
+
+if TYPE_CHECKING:  # light to import: the CLI registrar reads DEFAULT_DB before any verb runs
+    import duckdb
+    import pandas as pd
 
 DEFAULT_DB = "uuvlab.duckdb"
 
@@ -72,6 +74,7 @@ class ResultStore:
         import duckdb
 
         self.path = Path(path)
+        self._con: duckdb.DuckDBPyConnection | None = None
         if read_only and not self.path.exists():
             raise StoreError(self.path, "no such results database (score a campaign first)")
         try:
@@ -84,12 +87,12 @@ class ResultStore:
     def __enter__(self) -> ResultStore:
         return self
 
-    def __exit__(self, *exc: Any) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     def close(self) -> None:
         """Close the database (idempotent)."""
-        con, self._con = getattr(self, "_con", None), None
+        con, self._con = self._con, None
         if con is not None:
             con.close()
 
@@ -108,7 +111,7 @@ class ResultStore:
             if name not in have and "NOT NULL" not in kind:
                 self._exec(f"ALTER TABLE runs ADD COLUMN {name} {kind}")
 
-    def _exec(self, sql: str, params: Iterable[Any] | None = None) -> Any:
+    def _exec(self, sql: str, params: Iterable[Any] | None = None) -> duckdb.DuckDBPyConnection:
         import duckdb
 
         if self._con is None:
@@ -128,11 +131,11 @@ class ResultStore:
 
     def write_run(self, row: Mapping[str, Any], issues: Iterable[Mapping[str, Any]] = ()) -> None:
         """Store one run (replacing an older row with the same key) in one transaction."""
-        for key in KEY_COLUMNS + ("status",):
-            if not row.get(key):
-                raise StoreError(self.path, f"run row without {key!r}")
+        for column in KEY_COLUMNS + ("status",):
+            if not row.get(column):
+                raise StoreError(self.path, f"run row without {column!r}")
         values = [_db_value(row.get(name)) for name in ALL_RUN_COLUMNS]
-        key = [row[k] for k in KEY_COLUMNS]
+        key: list[Any] = [row[k] for k in KEY_COLUMNS]
         where = " AND ".join(f"{k} = ?" for k in KEY_COLUMNS)
         self._exec("BEGIN TRANSACTION")
         try:

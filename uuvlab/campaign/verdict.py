@@ -31,4 +31,4 @@ def as_expected(status: Any, passed: Any, expected: Any) -> bool | None:
     when nothing is expected or the run has no result."""
     if expected not in ("pass", "fail") or status != "ok" or _missing(passed):
         return None
-    return bool(passed) == (expected == "pass")
+    return bool(passed) == (str(expected) == "pass")

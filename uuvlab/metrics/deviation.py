@@ -17,7 +17,7 @@ interval; gaps are reported, and the integral figures do not bridge them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -25,6 +25,9 @@ import pandas as pd
 from uuvlab.onboard import wrap180
 
 from .errors import MetricsError
+
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
 
 #: Columns of ``DeviationSeries.frame``.
 SERIES_COLUMNS = ("t_s", "stamp_ns", "heading_deg", "target_deg", "deviation_deg", "segment")
@@ -69,25 +72,14 @@ def _sorted(frame: pd.DataFrame) -> pd.DataFrame:
     return frame.sort_values(["stamp_ns", "seq"], kind="stable")
 
 
-def _log_path(log: Any) -> Any:
-    meta = getattr(log, "meta", None)
-    return getattr(meta, "path", None)
-
-
-def _initial_target_from_config(log: Any) -> float | None:
-    """The recorded config's initial target, or None (absent or unreadable config)."""
-    getter = getattr(log, "controller_config", None)
-    if getter is None:
-        return None
-    try:
-        cfg = getter()
-    except Exception:  # noqa: BLE001 - a broken config is reported by the log layer; here it only means "no fallback"
-        return None
-    value = getattr(cfg, "initial_target_heading_deg", None) if cfg is not None else None
+def _initial_target_from_config(log: MissionLog) -> float | None:
+    """The recorded config's initial target, or None (no config, an unusable one, or no initial target)."""
+    cfg = log.controller_config()
+    value = None if cfg is None else cfg.initial_target_heading_deg
     return None if value is None or not np.isfinite(value) else float(value)
 
 
-def target_steps(log: Any) -> tuple[np.ndarray, np.ndarray, float | None, str]:
+def target_steps(log: MissionLog) -> tuple[np.ndarray, np.ndarray, float | None, str]:
     """The target heading as a step function of the stamp.
 
     Returns ``(stamps_ns, targets_deg, before_first_deg, source)``: the target
@@ -114,7 +106,7 @@ def target_steps(log: Any) -> tuple[np.ndarray, np.ndarray, float | None, str]:
             "plans",
         )
     raise MetricsError(
-        _log_path(log),
+        log.meta.path,
         "no target heading: no /heading/target message, no "
         "initial_target_heading_deg in the recorded config and no recorded plan",
     )
@@ -134,11 +126,11 @@ def find_gaps(t_s: np.ndarray, gap_factor: float = 3.0) -> tuple[tuple[Gap, ...]
     return gaps, nominal, is_gap
 
 
-def heading_deviation(log: Any, gap_factor: float = 3.0) -> DeviationSeries:
+def heading_deviation(log: MissionLog, gap_factor: float = 3.0) -> DeviationSeries:
     """The heading deviation series of a MissionLog (see the module docstring)."""
     heading = _sorted(log.heading)
     if heading.empty:
-        raise MetricsError(_log_path(log), "no compass heading (/compass/heading is empty or absent)")
+        raise MetricsError(log.meta.path, "no compass heading (/compass/heading is empty or absent)")
     stamps, targets, before, source = target_steps(log)
     phi = heading["heading_deg"].to_numpy(dtype=float)
     finite = np.isfinite(phi)
@@ -154,7 +146,7 @@ def heading_deviation(log: Any, gap_factor: float = 3.0) -> DeviationSeries:
     untargeted = int((~covered).sum())
     if not covered.any():
         raise MetricsError(
-            _log_path(log),
+            log.meta.path,
             "no compass reading has a target heading (all precede the first /heading/target and there is no fallback)",
         )
     t_s = heading["t_s"].to_numpy(dtype=float)[covered]

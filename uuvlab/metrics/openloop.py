@@ -15,61 +15,66 @@ through its public API only, so the figures mean exactly what Table 6 means.)
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import pandas as pd
 
 from .score import RunScore, ScoreSettings, score_run
 
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
+    from uuvlab.replay import ReplayResult, Rerun
+
 TABLE6 = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
 
 
-class CommandView:
-    """A MissionLog look-alike whose compass readings are a control table's desired headings."""
-
-    def __init__(self, log: Any, control: pd.DataFrame, plan: pd.DataFrame | None = None) -> None:
-        self._log = log
-        self.heading = pd.DataFrame(
-            {
-                "t_s": control["t_s"].to_numpy(),
-                "stamp_ns": control["stamp_ns"].to_numpy(),
-                "log_time_ns": control["log_time_ns"].to_numpy()
-                if "log_time_ns" in control
-                else control["stamp_ns"].to_numpy(),
-                "seq": control["seq"].to_numpy() if "seq" in control else range(len(control)),
-                "heading_deg": control["desired_heading_deg"].to_numpy(),
-            }
-        )
-        self.plan = log.plan if plan is None else plan
-        self.control = control
-        self.target, self.ranges, self.thrusters = log.target, log.ranges, log.thrusters
-        self.ground_truth = log.ground_truth
-        self.meta = getattr(log, "meta", None)
-
-    def controller_config(self) -> Any:
-        """The recorded config (its initial target is part of the target rule)."""
-        return self._log.controller_config()
+def commands_as_headings(control: pd.DataFrame) -> pd.DataFrame:
+    """A compass table (``columns.HEADING``) whose readings are ``control``'s desired headings."""
+    stamps = control["stamp_ns"].to_numpy()
+    return pd.DataFrame(
+        {
+            "t_s": control["t_s"].to_numpy(),
+            "stamp_ns": stamps,
+            # A bare control table (no recorder columns) still scores: stamp and row order stand in.
+            "log_time_ns": control["log_time_ns"].to_numpy() if "log_time_ns" in control else stamps,
+            "seq": control["seq"].to_numpy() if "seq" in control else np.arange(len(control), dtype=np.int64),
+            "heading_deg": control["desired_heading_deg"].to_numpy(),
+        }
+    )
 
 
 def command_score(
-    log: Any, control: pd.DataFrame, settings: ScoreSettings | None = None, plan: pd.DataFrame | None = None
+    log: MissionLog, control: pd.DataFrame, settings: ScoreSettings | None = None, plan: pd.DataFrame | None = None
 ) -> RunScore:
-    """``score_run`` of the desired headings in ``control`` as if they were the compass readings."""
-    return score_run(CommandView(log, control, plan), settings=settings)
+    """``score_run`` of the desired headings in ``control`` as if they were the compass readings.
+
+    The view keeps the log's target, config and meta (the target rule is the
+    log's); ``plan`` replaces the recorded plans (a re-run's) when given.
+    """
+    view = log.with_tables(
+        heading=commands_as_headings(control), plan=log.plan if plan is None else plan, control=control
+    )
+    return score_run(view, settings=settings)
 
 
-def open_loop_table6(log: Any, result: Any, settings: ScoreSettings | None = None) -> pd.DataFrame:
+def open_loop_table6(
+    log: MissionLog, result: ReplayResult | Rerun, settings: ScoreSettings | None = None
+) -> pd.DataFrame:
     """Table 6 rows: the vehicle's heading (recorded), the recorded commands, the re-run commands.
 
     ``result`` is a ``ReplayResult`` (or ``Rerun``) of ``log``. Columns:
     ``what``, the three Table 6 figures, ``window``, ``passed``.
     """
-    rows: list[dict[str, Any]] = []
     s = settings or ScoreSettings()
-    cases = [("heading, recorded (unchanged open-loop)", lambda: score_run(log, settings=s))]
+    cases: list[tuple[str, Callable[[], RunScore]]] = [
+        ("heading, recorded (unchanged open-loop)", lambda: score_run(log, settings=s))
+    ]
     if len(log.control):
         cases.append(("commanded heading, recorded", lambda: command_score(log, log.control, s)))
     cases.append(("commanded heading, re-run", lambda: command_score(log, result.control, s, result.plan)))
+    rows: list[dict[str, Any]] = []
     for what, make in cases:
         sc = make()
         f = sc.figures

@@ -44,7 +44,8 @@ class Window:
         if self.kind in ("from", "interval") and (self.start_s is None or not math.isfinite(self.start_s)):
             raise SettingsError("window.start_s", f"a {self.kind!r} window needs a finite start time")
         if self.kind == "interval":
-            if self.end_s is None or not math.isfinite(self.end_s) or self.end_s < self.start_s:  # type: ignore[operator]
+            start, end = self.start_s, self.end_s
+            if start is None or end is None or not math.isfinite(end) or end < start:
                 raise SettingsError("window.end_s", f"an interval needs a finite end >= start, got {self.end_s!r}")
 
     @classmethod

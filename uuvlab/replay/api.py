@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -17,19 +17,14 @@ from .engine import LogTimes, log_name, no_gc, outputs_to_frames, prepare, resol
 from .events import RANGE, TARGET, EventStream, Order
 from .result import ReplayResult
 
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
+
 _TABLE_ORDER = {"plan": 0, "control": 1, "thrusters": 2}
 
 
-def _start_ns(log: Any) -> int:
-    meta = getattr(log, "meta", None)
-    start = getattr(meta, "start_ns", None)
-    if start is not None:
-        return int(start)
-    stamps = [int(df["log_time_ns"].min()) for df in (log.ranges, log.heading) if len(df)]
-    return min(stamps) if stamps else 0
-
-
-def _describer(stream: EventStream):
+def _describer(stream: EventStream) -> Callable[[int], str]:
+    """Input seq -> a readable line (what, value, stamp); built on the first divergence only."""
     cache: dict[int, str] = {}
 
     def describe(seq: int) -> str:
@@ -60,7 +55,7 @@ class Rerun:
 
 
 def rerun(
-    log: Any,
+    log: MissionLog,
     config: ControllerConfig | None = None,
     overrides: Mapping[str, Any] | None = None,
     *,
@@ -77,7 +72,7 @@ def rerun(
 
 
 def _rerun_with(
-    log: Any,
+    log: MissionLog,
     stream: EventStream,
     used: ControllerConfig,
     recorded_cfg: ControllerConfig | None,
@@ -86,13 +81,13 @@ def _rerun_with(
 ) -> Rerun:
     with no_gc():
         out = run_events(used, stream)
-        plan, control, thrusters = outputs_to_frames(out, _start_ns(log), log_times)
+        plan, control, thrusters = outputs_to_frames(out, int(log.meta.start_ns), log_times)
         del out
     return Rerun(stream, used, source, recorded_cfg, plan, control, thrusters)
 
 
 def replay(
-    log: Any,
+    log: MissionLog,
     config: ControllerConfig | None = None,
     overrides: Mapping[str, Any] | None = None,
     *,
@@ -111,7 +106,7 @@ def replay(
     return compare(log, rerun(log, config, overrides, order=order), tolerances)
 
 
-def compare(log: Any, run: Rerun, tolerances: Mapping[str, float] | None = None) -> ReplayResult:
+def compare(log: MissionLog, run: Rerun, tolerances: Mapping[str, float] | None = None) -> ReplayResult:
     """Compare a re-run with the outputs recorded in ``log``."""
     return _compare(
         log,
@@ -127,7 +122,7 @@ def compare(log: Any, run: Rerun, tolerances: Mapping[str, float] | None = None)
 
 
 def _compare(
-    log: Any,
+    log: MissionLog,
     stream: EventStream,
     used: ControllerConfig,
     recorded_cfg: ControllerConfig | None,
@@ -142,7 +137,7 @@ def _compare(
     recorded = {"plan": log.plan, "control": log.control, "thrusters": log.thrusters}
     recorded_any = any(len(df) for df in recorded.values())
     signals: list[SignalComparison] = []
-    unmatched: dict[str, tuple] = {}
+    unmatched: dict[str, tuple[int, int]] = {}
     aligned: dict[str, pd.DataFrame] = {}
     for table, names in SIGNALS.items():
         if len(recorded[table]) == 0:
@@ -183,13 +178,16 @@ Grid = Mapping[str, Sequence[Any]] | Iterable[Mapping[str, Any]]
 
 
 def _settings(grid: Grid) -> list[dict[str, Any]]:
+    """A grid as its list of override dicts (a mapping of lists: their cartesian product)."""
     if isinstance(grid, Mapping):
         keys = list(grid)
         return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
     return [dict(s) for s in grid]
 
 
-def sweep(log: Any, grid: Grid, *, config: ControllerConfig | None = None, order: Order = "auto") -> pd.DataFrame:
+def sweep(
+    log: MissionLog, grid: Grid, *, config: ControllerConfig | None = None, order: Order = "auto"
+) -> pd.DataFrame:
     """Re-run ``log`` once per setting of ``grid`` and return one row per setting.
 
     ``grid`` is ``{"pid.kp": [0.4, 0.53, 0.6]}`` (the cartesian product of the

@@ -13,12 +13,17 @@ import sys
 import tempfile
 import tomllib
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from uuvlab.errors import UsageError
 
+if TYPE_CHECKING:  # the CLI registrar stays light: the onboard config and the result only for typing
+    from uuvlab.onboard import ControllerConfig
 
-def register(sub: argparse._SubParsersAction) -> None:
+    from .result import ReplayResult
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``replay`` verb."""
     p = sub.add_parser(
         "replay",
@@ -56,6 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _value(text: str) -> Any:
+    """A --set value: JSON when it parses (numbers, true, lists), else the bare text."""
     try:
         return json.loads(text)
     except ValueError:
@@ -89,7 +95,7 @@ def parse_tolerances(items: list[str]) -> dict[str, float]:
     return out
 
 
-def load_config_file(path: Path) -> Any:
+def load_config_file(path: Path) -> ControllerConfig:
     """A ControllerConfig from a JSON or TOML file (bare, or under a "controller" key)."""
     from uuvlab.onboard import ConfigError, ControllerConfig
 
@@ -124,7 +130,7 @@ def write_json_atomically(path: Path, data: Any) -> None:
         raise
 
 
-def print_result(result: Any, out: TextIO, order_asked: str = "auto") -> None:
+def print_result(result: ReplayResult, out: TextIO, order_asked: str = "auto") -> None:
     """The verdict and the per-signal table, for a terminal."""
     out.write(f"{result.log_path}\n")
     out.write(f"verdict: {result.verdict}\n")

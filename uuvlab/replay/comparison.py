@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -88,11 +88,13 @@ class SignalComparison:
 
 
 def _with_rank(df: pd.DataFrame) -> pd.DataFrame:
+    """Sorted by stamp, with ``_k`` numbering the outputs that share a stamp (the merge key)."""
     df = df.sort_values(["stamp_ns", "seq"], kind="stable").reset_index(drop=True)
     return df.assign(_k=df.groupby("stamp_ns").cumcount())
 
 
 def _by_stamp(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` in stamp order (untouched when it already is: the common case costs one pass)."""
     stamps = df["stamp_ns"].to_numpy(np.int64)
     if len(stamps) < 2 or bool(np.all(stamps[1:] >= stamps[:-1])):
         return df
@@ -126,13 +128,14 @@ def align(recorded: pd.DataFrame, rerun: pd.DataFrame, table: str) -> pd.DataFra
 
 
 def _bits_equal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Element-wise equality; floats bit for bit (NaN equals the same NaN, 0.0 is not -0.0)."""
     if a.dtype.kind == "f" and b.dtype.kind == "f":
-        return a.astype(np.float64).view(np.int64) == b.astype(np.float64).view(np.int64)
-    return a == b
+        return np.asarray(a.astype(np.float64).view(np.int64) == b.astype(np.float64).view(np.int64), dtype=bool)
+    return np.asarray(a == b, dtype=bool)
 
 
 def compare_signal(
-    both: pd.DataFrame, table: str, signal: str, tolerance: float, describe_input: Any
+    both: pd.DataFrame, table: str, signal: str, tolerance: float, describe_input: Callable[[int], str]
 ) -> SignalComparison:
     """Compare one signal over the matched rows of an aligned table."""
     rec = both[f"{signal}_recorded"].to_numpy()
@@ -178,6 +181,7 @@ def compare_signal(
 
 
 def _plain(v: Any) -> Any:
+    """A numpy scalar as the Python value (for JSON and reprs)."""
     return v.item() if hasattr(v, "item") else v
 
 

@@ -7,12 +7,11 @@ to the very methods the vehicle's node calls.
 from __future__ import annotations
 
 import gc
-import json
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from operator import attrgetter
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -20,7 +19,6 @@ import pandas as pd
 from uuvlab.logs import columns
 from uuvlab.onboard import (
     PROBES,
-    ConfigError,
     ControllerConfig,
     HeadingController,
     HeadingPlan,
@@ -30,6 +28,9 @@ from uuvlab.onboard import (
 
 from .errors import ReplayError
 from .events import HEADING, RANGE, EventStream, Order, build_events
+
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
 
 
 @dataclass(frozen=True)
@@ -129,7 +130,7 @@ class LogTimes:
     log_time_ns: np.ndarray
 
     @classmethod
-    def of(cls, log: Any) -> LogTimes:
+    def of(cls, log: MissionLog) -> LogTimes:
         """From the log's sonar and compass tables."""
         seq = np.concatenate([log.ranges["seq"].to_numpy(np.int64), log.heading["seq"].to_numpy(np.int64)])
         t = np.concatenate(
@@ -182,34 +183,19 @@ def outputs_to_frames(
     return frames[0], frames[1], frames[2]
 
 
-def log_name(log: Any) -> str:
+def log_name(log: MissionLog) -> str:
     """The log's path for messages, or a stand-in."""
-    meta = getattr(log, "meta", None)
-    return str(getattr(meta, "path", None) or "<log>")
-
-
-def recorded_config(log: Any) -> ControllerConfig | None:
-    """The controller config recorded in the log, if any (a bad one raises ReplayError)."""
-    getter = getattr(log, "controller_config", None)
-    if callable(getter):
-        try:
-            return getter()
-        except ConfigError as err:
-            raise ReplayError(log_name(log), ["usable recorded config"], str(err)) from err
-    text = getattr(log, "config_json", None)
-    if not text:
-        return None
-    try:
-        return ControllerConfig.from_dict(json.loads(text)["controller"])
-    except (ValueError, KeyError, TypeError) as err:
-        raise ReplayError(log_name(log), ["usable recorded config"], str(err)) from err
+    return str(log.meta.path or "<log>")
 
 
 def resolve_config(
-    log: Any, config: ControllerConfig | None, overrides: Mapping[str, Any] | None
+    log: MissionLog, config: ControllerConfig | None, overrides: Mapping[str, Any] | None
 ) -> tuple[ControllerConfig, ControllerConfig | None, str]:
-    """The config to replay with, the recorded one, and where the first came from."""
-    recorded = recorded_config(log)
+    """The config to replay with, the recorded one, and where the first came from.
+
+    An unusable recorded config counts as none (the log's issues say why).
+    """
+    recorded = log.controller_config()
     if config is not None:
         base, source = config, "given"
     elif recorded is not None:
@@ -222,7 +208,7 @@ def resolve_config(
     return base, recorded, source
 
 
-def check_inputs(log: Any) -> None:
+def check_inputs(log: MissionLog) -> None:
     """Raise ReplayError naming what is missing when the log cannot drive the controller."""
     missing = []
     if len(log.ranges) == 0:
@@ -233,7 +219,7 @@ def check_inputs(log: Any) -> None:
         raise ReplayError(log_name(log), missing, "map them with a topic map if they are under other names")
 
 
-def prepare(log: Any, order: Order) -> EventStream:
+def prepare(log: MissionLog, order: Order) -> EventStream:
     """Check the inputs and build the event stream."""
     check_inputs(log)
     with no_gc():

@@ -16,10 +16,13 @@ Two orders (DESIGN 6):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import pandas as pd
+
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
 
 RANGE, HEADING, TARGET = 0, 1, 2
 Order = Literal["auto", "links", "log"]
@@ -38,7 +41,7 @@ class EventStream:
     order_differences: int  # compass readings placed differently than log order would
 
 
-def has_links(log: Any) -> bool:
+def has_links(log: MissionLog) -> bool:
     """True when the log's recorded outputs carry the causal-link stamps."""
     plan, control = log.plan, log.control
     return (len(control) > 0 and bool((control["plan_stamp_ns"] != 0).any())) or (
@@ -46,7 +49,7 @@ def has_links(log: Any) -> bool:
     )
 
 
-def _ranges(log: Any) -> tuple[pd.DataFrame, np.ndarray]:
+def _ranges(log: MissionLog) -> tuple[pd.DataFrame, np.ndarray]:
     r = log.ranges.sort_values(["stamp_ns", "seq"], kind="stable")
     return r, r["stamp_ns"].to_numpy(np.int64)
 
@@ -80,7 +83,7 @@ def _value_events(df: pd.DataFrame, kind: int) -> list[Event]:
     )
 
 
-def log_order(log: Any) -> EventStream:
+def log_order(log: MissionLog) -> EventStream:
     """All inputs by log time (``seq``)."""
     parts = [_range_events(log.ranges), _value_events(log.heading, HEADING), _value_events(log.target, TARGET)]
     events = [e for part in parts for e in part]
@@ -102,7 +105,7 @@ def _lookup(keys: np.ndarray, values: np.ndarray, wanted: np.ndarray) -> tuple[n
 
 
 def _compass_slots(
-    log: Any, heading: pd.DataFrame, range_stamps: np.ndarray, plan: pd.DataFrame, p_complete: np.ndarray
+    log: MissionLog, heading: pd.DataFrame, range_stamps: np.ndarray, plan: pd.DataFrame, p_complete: np.ndarray
 ) -> tuple[np.ndarray, int]:
     """For each compass reading (stamp order), the index of the sonar event it
     was consumed just before: from its control's plan link, else from the plans'
@@ -131,7 +134,7 @@ def _compass_slots(
     return slots, int(resolved.sum())
 
 
-def link_order(log: Any) -> EventStream:
+def link_order(log: MissionLog) -> EventStream:
     """Inputs in the order the node consumed them, rebuilt from the recorded links."""
     r, r_stamps = _ranges(log)
     heading = log.heading.sort_values(["stamp_ns", "seq"], kind="stable")
@@ -165,7 +168,7 @@ def _order_differences(h_seq: np.ndarray, slots: np.ndarray, p_complete: np.ndar
     return int(np.count_nonzero(by_links != by_log))
 
 
-def build_events(log: Any, order: Order = "auto") -> EventStream:
+def build_events(log: MissionLog, order: Order = "auto") -> EventStream:
     """The input events of ``log`` in the order asked for (``auto``: links when present)."""
     if order == "log" or (order == "auto" and not has_links(log)):
         return log_order(log)

@@ -1,0 +1,220 @@
+"""A campaign's plan: which logs, under which name and settings (``plan_campaign``).
+
+A campaign is a set of log files (folders are searched, globs expanded). A
+``campaign.toml`` in a run's folder (or a parent folder up to the one named
+on the command line) gives the campaign's name, scoring settings and per-run
+metadata::
+
+    name = "paper"                 # campaign name unless --campaign is given (read from
+                                   # the first folder named on the command line)
+    [window]                       # optional, the Window fields
+    kind = "from"
+    start_s = 20.0
+    [thresholds]                   # optional, the Thresholds fields
+    max_std_deviation_deg = 3.0
+    [runs."case1.bag"]             # path relative to this file's folder
+    case = "I"
+    target_deg = 0.0
+    expected = "pass"              # "pass" or "fail"
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import tomllib
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from uuvlab.logs.detect import LOG_SUFFIXES
+from uuvlab.metrics.errors import SettingsError
+from uuvlab.metrics.settings import ScoreSettings, Thresholds
+from uuvlab.metrics.windows import Window
+
+TOML_NAME = "campaign.toml"
+_RUN_META_KEYS = {"case", "target_deg", "expected"}
+_TOML_KEYS = {"name", "window", "thresholds", "runs"}
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """One run to score: what a worker needs, picklable."""
+
+    path: str
+    campaign: str
+    run_key: str
+    settings: ScoreSettings
+    case: str | None = None
+    target_deg: float | None = None
+    expected: str | None = None
+    cache: bool = True
+    known_sha256: frozenset[str] = field(default_factory=frozenset)
+
+    @property
+    def config_hash(self) -> str:
+        """Hash of the scoring settings (part of the store key)."""
+        return self.settings.config_hash()
+
+
+@dataclass(frozen=True)
+class CampaignToml:
+    """A parsed campaign.toml."""
+
+    folder: Path
+    name: str | None
+    window: Window | None
+    thresholds: Thresholds | None
+    runs: dict[str, dict[str, Any]]
+
+
+def read_campaign_toml(path: Path) -> CampaignToml:
+    """Parse and check a campaign.toml; errors name the file and the key."""
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise SettingsError(str(path), f"cannot read campaign file: {err}") from err
+    for key in data:
+        if key not in _TOML_KEYS:
+            raise SettingsError(f"{path}: {key}", f"unknown key (known: {', '.join(sorted(_TOML_KEYS))})")
+    try:
+        window = Window.from_dict(data["window"]) if "window" in data else None
+        thresholds = Thresholds.from_dict(data["thresholds"]) if "thresholds" in data else None
+    except SettingsError as err:
+        raise SettingsError(f"{path}: {err.where}", err.problem) from None
+    runs = data.get("runs", {})
+    if not isinstance(runs, dict):
+        raise SettingsError(f"{path}: runs", "expected a table of runs")
+    for name, meta in runs.items():
+        if not isinstance(meta, dict):
+            raise SettingsError(f"{path}: runs.{name}", "expected a table (case, target_deg, expected)")
+        for key in meta:
+            if key not in _RUN_META_KEYS:
+                raise SettingsError(f"{path}: runs.{name}.{key}", "unknown key (case, target_deg, expected)")
+        if meta.get("expected") not in (None, "pass", "fail"):
+            raise SettingsError(f"{path}: runs.{name}.expected", f"must be 'pass' or 'fail', got {meta['expected']!r}")
+    name = data.get("name")
+    if name is not None and not isinstance(name, str):
+        raise SettingsError(f"{path}: name", "expected a string")
+    return CampaignToml(path.parent, name, window, thresholds, runs)
+
+
+def _is_ros2_dir(path: Path) -> bool:
+    return path.is_dir() and (path / "metadata.yaml").is_file()
+
+
+def _walk(folder: Path) -> Iterator[Path]:
+    """Logs under a folder, sorted; hidden folders (caches) are skipped."""
+    if _is_ros2_dir(folder):
+        yield folder
+        return
+    for entry in sorted(folder.iterdir()):
+        if entry.name.startswith("."):
+            continue
+        if entry.is_dir():
+            yield from _walk(entry)
+        elif entry.suffix in LOG_SUFFIXES:
+            yield entry
+
+
+def find_runs(paths: Sequence[str]) -> list[tuple[Path, Path]]:
+    """``(root, log path)`` for every log named by PATHs (files, folders or globs).
+
+    ``root`` is the folder the run's key is taken relative to. A PATH that
+    matches nothing, or a folder without logs, is an error.
+    """
+    found: list[tuple[Path, Path]] = []
+    seen = set()
+    for text in paths:
+        matches = sorted(glob.glob(text, recursive=True)) if glob.has_magic(text) else [text]
+        matches = [m for m in matches if os.path.exists(m)]
+        if not matches:
+            raise SettingsError(text, "no such file or folder")
+        for m in matches:
+            p = Path(m)
+            if p.is_file() and _is_ros2_dir(p.parent):
+                p = p.parent  # a storage file of a ROS 2 bag: the bag is the run
+            if p.is_dir() and not _is_ros2_dir(p):
+                logs = list(_walk(p))
+                if not logs:
+                    raise SettingsError(text, f"no log files ({', '.join(LOG_SUFFIXES)} or ROS 2 bag folders) in it")
+                pairs = [(p, log) for log in logs]
+            else:
+                pairs = [(p.parent, p)]
+            for root, log in pairs:
+                key = log.resolve()
+                if key not in seen:
+                    seen.add(key)
+                    found.append((root, log))
+    return found
+
+
+def _toml_for(log: Path, root: Path, cache: dict[Path, CampaignToml | None]) -> CampaignToml | None:
+    """The nearest campaign.toml from the log's folder up to ``root``."""
+    folder = log.parent
+    root_r = root.resolve()
+    while True:
+        if folder not in cache:
+            f = folder / TOML_NAME
+            cache[folder] = read_campaign_toml(f) if f.is_file() else None
+        if cache[folder] is not None:
+            return cache[folder]
+        if folder.resolve() == root_r or folder.resolve() == folder.resolve().parent:
+            return None
+        folder = folder.parent
+
+
+def plan_campaign(
+    paths: Sequence[str],
+    campaign: str | None = None,
+    *,
+    base: ScoreSettings | None = None,
+    window: Window | None = None,
+    thresholds: Thresholds | None = None,
+    cache: bool = True,
+) -> list[RunTask]:
+    """The tasks of a campaign. ``window`` / ``thresholds`` given here override
+    the campaign.toml ones, which override ``base``'s."""
+    base = base or ScoreSettings()
+    tomls: dict[Path, CampaignToml | None] = {}
+    runs = find_runs(paths)
+    name = campaign
+    if name is None:
+        # The campaign.toml of the first folder named (not of a subfolder: scoring datasets/
+        # is not scoring datasets/paper), else that folder's name.
+        first_root = runs[0][0]
+        f = first_root / TOML_NAME
+        toml = read_campaign_toml(f) if f.is_file() else None
+        name = (toml.name if toml and toml.name else None) or first_root.resolve().name or "default"
+    tasks = []
+    for root, log in runs:
+        toml = _toml_for(log, root, tomls)
+        w = window or (toml.window if toml else None) or base.window
+        t = thresholds or (toml.thresholds if toml else None) or base.thresholds
+        meta: dict[str, Any] = {}
+        if toml is not None:
+            rel = log.resolve().relative_to(toml.folder.resolve()).as_posix() if _inside(log, toml.folder) else None
+            meta = toml.runs.get(rel, {}) if rel else {}
+        key = log.resolve().relative_to(root.resolve()).as_posix() if log != root else log.name
+        tasks.append(
+            RunTask(
+                path=str(log),
+                campaign=name,
+                run_key=key,
+                settings=replace(base, window=w, thresholds=t),
+                case=meta.get("case"),
+                target_deg=meta.get("target_deg"),
+                expected=meta.get("expected"),
+                cache=cache,
+            )
+        )
+    return tasks
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        path.resolve().relative_to(folder.resolve())
+        return True
+    except ValueError:
+        return False
