@@ -82,9 +82,7 @@ class Router:
     is kept in ``issues``; the config texts seen are kept in ``config_texts``.
     """
 
-    def __init__(
-        self, raw: RawLog, chosen: TopicMap, decoders: Decoders, tables: dict[str, Table], path: Path
-    ) -> None:
+    def __init__(self, raw: RawLog, chosen: TopicMap, decoders: Decoders, tables: dict[str, Table], path: Path) -> None:
         self._raw = raw
         self._decoders = decoders
         self._tables = tables

@@ -69,7 +69,10 @@ TABLES: dict[str, tuple[str, ...]] = {
 
 def _fields_of_type(kind: type) -> frozenset[str]:
     return frozenset(
-        f.name for cls in MESSAGE_TABLES.values() for f in dataclasses.fields(cls) if get_type_hints(cls)[f.name] is kind
+        f.name
+        for cls in MESSAGE_TABLES.values()
+        for f in dataclasses.fields(cls)
+        if get_type_hints(cls)[f.name] is kind
     )
 
 

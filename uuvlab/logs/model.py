@@ -22,6 +22,7 @@ from .topicmap import TopicMap
 if TYPE_CHECKING:
     from uuvlab.onboard import ControllerConfig
 
+
 def column_dtype(name: str) -> str:
     """The dtype of a MissionLog column: int64 stamps/seq, bool flags, str labels, float64 values."""
     if name.endswith("_ns") or name == "seq":

@@ -24,23 +24,61 @@ bad records LogWriteError, and neither leaves anything behind.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 from uuvlab.logs.contract import Record
 from uuvlab.logs.errors import LogWriteError
 from uuvlab.logs.writers import mcap_file, ros1, ros2
 from uuvlab.logs.writers.staging import check_free, staged_output
 
-FORMATS: tuple[str, ...] = ("ros1", "ros2-mcap", "ros2-sqlite3", "mcap", "mcap-ros1")
+
+class Writer(Protocol):
+    """Writes records to ``staged`` (errors name ``path``, where the log will appear); returns the count."""
+
+    def __call__(self, records: Iterable[Record], staged: Path, path: Path, compression: str | None, /) -> int:
+        """Write every record, or raise LogWriteError."""
+        ...
+
+
+@dataclass(frozen=True)
+class LogFormat:
+    """One writable format: its writer and the compressions it offers (None: uncompressed)."""
+
+    write: Writer
+    compressions: tuple[str | None, ...]
+
+
+def _ros2_mcap(records: Iterable[Record], staged: Path, path: Path, compression: str | None) -> int:
+    return ros2.write_rosbag2(records, staged, path, "mcap", compression)
+
+
+def _ros2_sqlite3(records: Iterable[Record], staged: Path, path: Path, compression: str | None) -> int:
+    return ros2.write_rosbag2(records, staged, path, "sqlite3", compression)
+
+
+def _mcap_ros2(records: Iterable[Record], staged: Path, path: Path, compression: str | None) -> int:
+    return mcap_file.write_mcap(records, staged, path, "ros2", compression)
+
+
+def _mcap_ros1(records: Iterable[Record], staged: Path, path: Path, compression: str | None) -> int:
+    return mcap_file.write_mcap(records, staged, path, "ros1", compression)
+
+
+#: Format name -> how it is written; the one place a format is registered.
+WRITERS: dict[str, LogFormat] = {
+    "ros1": LogFormat(ros1.write_ros1, ros1.COMPRESSIONS),
+    "ros2-mcap": LogFormat(_ros2_mcap, ros2.COMPRESSIONS["mcap"]),
+    "ros2-sqlite3": LogFormat(_ros2_sqlite3, ros2.COMPRESSIONS["sqlite3"]),
+    "mcap": LogFormat(_mcap_ros2, mcap_file.COMPRESSIONS),
+    "mcap-ros1": LogFormat(_mcap_ros1, mcap_file.COMPRESSIONS),
+}
+
+FORMATS: tuple[str, ...] = tuple(WRITERS)
 
 #: The compressions each format accepts (None: uncompressed).
-COMPRESSIONS: dict[str, tuple[str | None, ...]] = {
-    "ros1": ros1.COMPRESSIONS,
-    "ros2-mcap": ros2.COMPRESSIONS["mcap"],
-    "ros2-sqlite3": ros2.COMPRESSIONS["sqlite3"],
-    "mcap": mcap_file.COMPRESSIONS,
-    "mcap-ros1": mcap_file.COMPRESSIONS,
-}
+COMPRESSIONS: dict[str, tuple[str | None, ...]] = {name: f.compressions for name, f in WRITERS.items()}
 
 
 def write_log(records: Iterable[Record], path: str | Path, fmt: str, *, compression: str | None = None) -> Path:
@@ -54,22 +92,16 @@ def write_log(records: Iterable[Record], path: str | Path, fmt: str, *, compress
     nothing is left at ``path`` or beside it.
     """
     path = Path(path)
-    if fmt not in FORMATS:
+    chosen = WRITERS.get(fmt)
+    if chosen is None:
         raise LogWriteError(path, f"unknown log format {fmt!r}; choose one of {', '.join(FORMATS)}")
-    if compression not in COMPRESSIONS[fmt]:
-        offered = ", ".join(str(c) for c in COMPRESSIONS[fmt] if c is not None)
+    if compression not in chosen.compressions:
+        offered = ", ".join(str(c) for c in chosen.compressions if c is not None)
         raise LogWriteError(path, f"format {fmt} offers compression {offered} (or none), not {compression!r}")
     check_free(path)
     with staged_output(path) as staged:
-        if fmt == "ros1":
-            ros1.write_ros1(records, staged, path, compression)
-        elif fmt == "ros2-mcap":
-            ros2.write_rosbag2(records, staged, path, "mcap", compression)
-        elif fmt == "ros2-sqlite3":
-            ros2.write_rosbag2(records, staged, path, "sqlite3", compression)
-        else:
-            mcap_file.write_mcap(records, staged, path, "ros1" if fmt == "mcap-ros1" else "ros2", compression)
+        chosen.write(records, staged, path, compression)
     return path
 
 
-__all__ = ["COMPRESSIONS", "FORMATS", "write_log"]
+__all__ = ["COMPRESSIONS", "FORMATS", "WRITERS", "LogFormat", "Writer", "write_log"]

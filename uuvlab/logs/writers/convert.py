@@ -2,7 +2,9 @@
 
 One mapping for every format: the ROS 1 and ROS 2 typestores share field
 names (only ``std_msgs/Header`` differs: ROS 1 has ``seq``), so a single
-function builds both flavours.
+function builds both flavours. The uuv_msgs messages are built from their
+dataclasses' fields (``uuvlab.onboard.messages.msg_fields``), field by field
+in the type the .msg declares.
 
 Precision: uuv_msgs fields are float64 and round-trip bit for bit (NaN
 included). ``sensor_msgs/Range`` stores ``field_of_view``, ``min_range``,
@@ -19,7 +21,9 @@ from __future__ import annotations
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from rosbags.typesys.store import Typestore
@@ -31,14 +35,12 @@ from uuvlab.logs.contract import (
     TARGET_TOPIC,
     TOPIC_TYPES,
     ConfigText,
-    GroundTruth,
-    HeadingReading,
     RangeReading,
     Record,
 )
 from uuvlab.logs.errors import LogWriteError
 from uuvlab.logs.types import Flavour
-from uuvlab.onboard import HeadingPlan, ThrusterCommand, YawControl
+from uuvlab.onboard.messages import STAMP_FIELD, UUV_MSGS, msg_fields
 
 NS_PER_S = 1_000_000_000
 
@@ -53,13 +55,30 @@ BODY_FRAME = "base_link"
 #: The dataclass each message type carries.
 MESSAGE_CLASSES: dict[str, type[object]] = {
     "sensor_msgs/msg/Range": RangeReading,
-    "uuv_msgs/msg/Heading": HeadingReading,
-    "uuv_msgs/msg/HeadingPlan": HeadingPlan,
-    "uuv_msgs/msg/YawControl": YawControl,
-    "uuv_msgs/msg/ThrusterCommand": ThrusterCommand,
-    "uuv_msgs/msg/GroundTruth": GroundTruth,
+    **{f"uuv_msgs/msg/{name}": cls for name, cls in UUV_MSGS.items()},
     "std_msgs/msg/String": ConfigText,
 }
+
+_MSG_NAME: dict[type, str] = {cls: name for name, cls in UUV_MSGS.items()}
+
+#: .msg scalar type -> what rosbags' message classes hold for it.
+_SCALARS: dict[str, Callable[[Any], object]] = {"int64": int, "float64": float, "bool": bool, "string": str}
+_ARRAYS: dict[str, type[np.generic]] = {"int64": np.int64, "float64": np.float64}
+
+
+@cache
+def _payload_converters(cls: type) -> tuple[tuple[str, int, Callable[[Any], object]], ...]:
+    """(field, fixed array size or 0, converter) for each payload field of a uuv_msgs dataclass."""
+    out: list[tuple[str, int, Callable[[Any], object]]] = []
+    for ros_type, name in msg_fields(cls)[1:]:
+        base, _, size = ros_type.partition("[")
+        if size:
+            dtype = _ARRAYS[base]
+            out.append((name, int(size.rstrip("]")), lambda v, dt=dtype: np.array(v, dtype=dt)))
+        else:
+            out.append((name, 0, _SCALARS[base]))
+    return tuple(out)
+
 
 _PROBE_OF_TOPIC = {topic: probe for probe, topic in SONAR_TOPICS.items()}
 
@@ -112,12 +131,8 @@ class _Builder:
         self._header = store.types["std_msgs/msg/Header"]
         self._by_class: dict[type[object], Callable[[int, str, object], object]] = {
             RangeReading: self._range,
-            HeadingReading: self._heading,
-            HeadingPlan: self._plan,
-            YawControl: self._control,
-            ThrusterCommand: self._thrusters,
-            GroundTruth: self._ground_truth,
             ConfigText: self._config,
+            **dict.fromkeys(UUV_MSGS.values(), self._uuv),
         }
 
     def header(self, index: int, topic: str, stamp_ns: int) -> object:
@@ -135,7 +150,7 @@ class _Builder:
         """The rosbags message object for ``message`` on ``topic``."""
         return self._by_class[type(message)](index, topic, message)
 
-    def _msg(self, name: str, **fields: object) -> object:
+    def _msg(self, name: str, **fields: Any) -> object:
         return self.store.types[name](**fields)
 
     def _range(self, index: int, topic: str, m: object) -> object:
@@ -152,74 +167,18 @@ class _Builder:
             range=float(m.range_m),
         )
 
-    def _heading(self, index: int, topic: str, m: object) -> object:
-        assert isinstance(m, HeadingReading)
-        return self._msg(
-            "uuv_msgs/msg/Heading", header=self.header(index, topic, m.stamp_ns), heading_deg=float(m.heading_deg)
-        )
-
-    def _plan(self, index: int, topic: str, m: object) -> object:
-        assert isinstance(m, HeadingPlan)
-        if len(m.range_stamps_ns) != 4 or len(m.ranges_m) != 4:
-            raise LogWriteError(self.path, f"record {index}: a HeadingPlan needs 4 range stamps and 4 ranges")
-        return self._msg(
-            "uuv_msgs/msg/HeadingPlan",
-            header=self.header(index, topic, m.stamp_ns),
-            heading_stamp_ns=int(m.heading_stamp_ns),
-            range_stamps_ns=np.array(m.range_stamps_ns, dtype=np.int64),
-            ranges_m=np.array(m.ranges_m, dtype=np.float64),
-            alpha1_deg=float(m.alpha1_deg),
-            alpha2_deg=float(m.alpha2_deg),
-            alpha3_deg=float(m.alpha3_deg),
-            desired_heading_deg=float(m.desired_heading_deg),
-            target_heading_deg=float(m.target_heading_deg),
-            lateral_offset_m=float(m.lateral_offset_m),
-            status=str(m.status),
-        )
-
-    def _control(self, index: int, topic: str, m: object) -> object:
-        assert isinstance(m, YawControl)
-        return self._msg(
-            "uuv_msgs/msg/YawControl",
-            header=self.header(index, topic, m.stamp_ns),
-            plan_stamp_ns=int(m.plan_stamp_ns),
-            desired_heading_deg=float(m.desired_heading_deg),
-            error_deg=float(m.error_deg),
-            yaw_moment_nm=float(m.yaw_moment_nm),
-            surge_force_n=float(m.surge_force_n),
-            sway_force_n=float(m.sway_force_n),
-            p_term=float(m.p_term),
-            i_term=float(m.i_term),
-            d_term=float(m.d_term),
-        )
-
-    def _thrusters(self, index: int, topic: str, m: object) -> object:
-        assert isinstance(m, ThrusterCommand)
-        if len(m.thrust_n) != 4:
-            raise LogWriteError(self.path, f"record {index}: a ThrusterCommand needs 4 thrusts, got {len(m.thrust_n)}")
-        return self._msg(
-            "uuv_msgs/msg/ThrusterCommand",
-            header=self.header(index, topic, m.stamp_ns),
-            thrust_n=np.array(m.thrust_n, dtype=np.float64),
-            scale=float(m.scale),
-            saturated=bool(m.saturated),
-            yaw_saturated=bool(m.yaw_saturated),
-        )
-
-    def _ground_truth(self, index: int, topic: str, m: object) -> object:
-        assert isinstance(m, GroundTruth)
-        return self._msg(
-            "uuv_msgs/msg/GroundTruth",
-            header=self.header(index, topic, m.stamp_ns),
-            x_m=float(m.x_m),
-            y_m=float(m.y_m),
-            heading_deg=float(m.heading_deg),
-            lateral_offset_m=float(m.lateral_offset_m),
-            station_m=float(m.station_m),
-            surge_mps=float(m.surge_mps),
-            sway_mps=float(m.sway_mps),
-            yaw_rate_dps=float(m.yaw_rate_dps),
-        )
+    def _uuv(self, index: int, topic: str, m: object) -> object:
+        """A uuv_msgs message: the header, then every payload field in its .msg type."""
+        cls = type(m)
+        fields: dict[str, Any] = {"header": self.header(index, topic, getattr(m, STAMP_FIELD))}
+        for name, size, conv in _payload_converters(cls):
+            value = getattr(m, name)
+            if size and len(value) != size:
+                raise LogWriteError(
+                    self.path, f"record {index}: a {cls.__name__} needs {size} values in {name}, got {len(value)}"
+                )
+            fields[name] = conv(value)
+        return self._msg(f"uuv_msgs/msg/{_MSG_NAME[cls]}", **fields)
 
     def _config(self, index: int, topic: str, m: object) -> object:
         assert isinstance(m, ConfigText)
