@@ -12,16 +12,25 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import streamlit as st
 
 from uuvlab.errors import UuvlabError
+from uuvlab.metrics.format import fmt_value
 from uuvlab.workspace import LogEntry, Workspace, repo_root
+
+if TYPE_CHECKING:
+    from streamlit.navigation.page import StreamlitPage
+
+    from uuvlab.logs.model import MissionLog
+    from uuvlab.metrics.score import RunScore, ScoreSettings
+    from uuvlab.metrics.windows import Window
+    from uuvlab.replay.result import ReplayResult
 
 LOG_KEY = "log_sha"  # the sidebar's selected log (sha256)
 NEXT_LOG = "_next_log"  # a page asks for another log; applied before the sidebar is drawn
-PAGES: dict[str, Any] = {}  # filled by the entry script: name -> st.Page
+PAGES: dict[str, StreamlitPage] = {}  # filled by the entry script: name -> st.Page
 
 
 def datasets_root() -> Path:
@@ -54,19 +63,20 @@ def _map_text(ws: Workspace, sha: str) -> str:
 
 
 @st.cache_resource(show_spinner="Reading the log...", max_entries=16)
-def _load_log(path: str, sha: str, map_text: str) -> Any:
-    from uuvlab.logs import open_log, parse_map
+def _load_log(path: str, sha: str, map_text: str) -> MissionLog:
+    from uuvlab.logs.open import open_log
+    from uuvlab.logs.topicmap import parse_map
 
     tm = parse_map(map_text, f"topic map of {Path(path).name}") if map_text else None
     return open_log(path, tm)
 
 
-def load_log(entry: LogEntry) -> Any:
+def load_log(entry: LogEntry) -> MissionLog:
     """The MissionLog of a library entry, read with its saved topic map (if any)."""
     return _load_log(entry.path, entry.sha256, _map_text(workspace(), entry.sha256))
 
 
-def default_settings(path: str) -> Any:
+def default_settings(path: str) -> ScoreSettings:
     """The scoring settings ``uuvlab score PATH`` would use (campaign.toml beside the log included)."""
     from uuvlab.campaign.runner import plan_campaign
 
@@ -74,10 +84,11 @@ def default_settings(path: str) -> Any:
 
 
 @st.cache_resource(show_spinner="Scoring...", max_entries=32)
-def _score(path: str, sha: str, map_text: str, window_json: str) -> Any:
+def _score(path: str, sha: str, map_text: str, window_json: str) -> RunScore:
     from dataclasses import replace
 
-    from uuvlab.metrics import Window, score_run
+    from uuvlab.metrics.score import score_run
+    from uuvlab.metrics.windows import Window
 
     settings = default_settings(path)
     if window_json:
@@ -85,21 +96,21 @@ def _score(path: str, sha: str, map_text: str, window_json: str) -> Any:
     return score_run(_load_log(path, sha, map_text), settings=settings)
 
 
-def load_score(entry: LogEntry, window: Any | None = None) -> Any:
+def load_score(entry: LogEntry, window: Window | None = None) -> RunScore:
     """``score_run`` of a library log with the settings of ``uuvlab score`` (window overridable)."""
     wj = json.dumps(window.to_dict(), sort_keys=True) if window is not None else ""
     return _score(entry.path, entry.sha256, _map_text(workspace(), entry.sha256), wj)
 
 
 @st.cache_resource(show_spinner="Replaying through the onboard code...", max_entries=16)
-def _replay(path: str, sha: str, map_text: str, overrides_json: str) -> Any:
-    from uuvlab.replay import replay
+def _replay(path: str, sha: str, map_text: str, overrides_json: str) -> ReplayResult:
+    from uuvlab.replay.api import replay
 
     overrides = json.loads(overrides_json) or None
     return replay(_load_log(path, sha, map_text), overrides=overrides)
 
 
-def load_replay(entry: LogEntry, overrides: dict[str, Any] | None = None) -> Any:
+def load_replay(entry: LogEntry, overrides: dict[str, Any] | None = None) -> ReplayResult:
     """``uuvlab.replay.replay`` of a library log (with what-if overrides)."""
     return _replay(
         entry.path, entry.sha256, _map_text(workspace(), entry.sha256), json.dumps(overrides or {}, sort_keys=True)
@@ -178,9 +189,7 @@ def time_range_ui(duration_s: float, key: str) -> tuple[float, float]:
 
 def fmt3(value: Any) -> str:
     """A figure as ``uuvlab score`` prints it (3 decimals, '-' for none)."""
-    from uuvlab.campaign.cli import _fmt
-
-    return _fmt(value)
+    return fmt_value(value, 3)
 
 
 def show_error(err: BaseException, what: str) -> None:
@@ -195,13 +204,6 @@ def page_link(name: str, label: str) -> None:
         st.page_link(page, label=label)
 
 
-def issue_rows(log: Any) -> list[dict[str, Any]]:
+def issue_rows(log: MissionLog) -> list[dict[str, str]]:
     """The log's issues as table rows."""
-    return [
-        {
-            "code": getattr(i, "code", ""),
-            "topic": getattr(i, "topic", None) or "",
-            "message": getattr(i, "message", str(i)),
-        }
-        for i in log.issues
-    ]
+    return [{"code": i.code, "topic": i.topic or "", "message": i.message} for i in log.issues]

@@ -10,24 +10,35 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import streamlit as st
+
 _HERE = Path(__file__).resolve().parent
-for p in (str(_HERE), str(_HERE.parent)):
-    if p not in sys.path:  # the app's helpers and, from a checkout, uuvlab itself
-        sys.path.insert(0, p)
 
-import appkit  # noqa: E402
-import streamlit as st  # noqa: E402
 
-st.set_page_config(page_title="uuvlab", page_icon=":ocean:", layout="wide")
+def _add_import_paths() -> None:
+    """The app's helpers (``appkit``) and, from a checkout, uuvlab itself become importable."""
+    for p in (str(_HERE), str(_HERE.parent)):
+        if p not in sys.path:
+            sys.path.insert(0, p)
 
-pages = {
-    "logs": st.Page(str(_HERE / "views" / "logs.py"), title="Logs", icon=":material/folder_open:", default=True),
-    "mission": st.Page(str(_HERE / "views" / "mission.py"), title="Mission", icon=":material/explore:"),
-    "replay": st.Page(str(_HERE / "views" / "replay.py"), title="Replay", icon=":material/replay:"),
-    "campaign": st.Page(str(_HERE / "views" / "campaign.py"), title="Campaign", icon=":material/leaderboard:"),
-}
-appkit.PAGES.update(pages)
-nav = st.navigation(list(pages.values()))
-st.sidebar.title("uuvlab")
-appkit.log_picker_ui()
-nav.run()
+
+def main() -> None:
+    """Set up the page, register the four pages, draw the sidebar's log picker and run the page."""
+    _add_import_paths()
+    import appkit  # only importable once its folder is on sys.path (above)
+
+    st.set_page_config(page_title="uuvlab", page_icon=":ocean:", layout="wide")
+    pages = {
+        "logs": st.Page(str(_HERE / "views" / "logs.py"), title="Logs", icon=":material/folder_open:", default=True),
+        "mission": st.Page(str(_HERE / "views" / "mission.py"), title="Mission", icon=":material/explore:"),
+        "replay": st.Page(str(_HERE / "views" / "replay.py"), title="Replay", icon=":material/replay:"),
+        "campaign": st.Page(str(_HERE / "views" / "campaign.py"), title="Campaign", icon=":material/leaderboard:"),
+    }
+    appkit.PAGES.update(pages)
+    nav = st.navigation(list(pages.values()))
+    st.sidebar.title("uuvlab")
+    appkit.log_picker_ui()
+    nav.run()
+
+
+main()

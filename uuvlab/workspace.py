@@ -6,7 +6,7 @@ Layout of a workspace folder (default ``.uuvlab-workspace/`` in the repo, or
     index.json            sha256 -> entry (name shown, stored path, source, size)
     logs/<sha256>/<name>  an uploaded log (a zip is stored extracted: the log inside)
     maps/<sha256>.toml    the topic map saved for that log (optional)
-    uuvlab.duckdb         the dashboard's campaign results database
+    uuvlab.duckdb         the dashboard's campaign results database (``campaign.store.DEFAULT_DB``)
     tmp/                  uploads being written (renamed into place when complete)
 
 Uploads are keyed by the sha256 of the bytes received, so the same file
@@ -28,14 +28,13 @@ import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import BinaryIO
+from typing import Any, BinaryIO
 
 from uuvlab.errors import UuvlabError
+from uuvlab.logs.detect import LOG_SUFFIXES
 
 PathLike = str | Path
 
-#: File name endings the library accepts from an upload.
-UPLOAD_SUFFIXES = (".bag", ".mcap", ".db3", ".zip")
 DEFAULT_MAX_UPLOAD_BYTES = 1024**3
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 _SHA = re.compile(r"^[0-9a-f]{64}$")
@@ -65,14 +64,14 @@ def safe_name(name: str) -> str:
     """A user-given file name reduced to a harmless base name (no folders, no dots first).
 
     Raises ``WorkspaceError`` when nothing usable is left or the ending is not
-    one of ``UPLOAD_SUFFIXES``.
+    one of ``uuvlab.logs.detect.LOG_SUFFIXES``.
     """
     base = re.split(r"[\\/]", str(name))[-1]
     base = _SAFE.sub("_", base).lstrip(".")[-120:]
     if not base or base in (".", ".."):
         raise WorkspaceError(repr(name), "not a usable file name")
-    if not base.lower().endswith(UPLOAD_SUFFIXES):
-        raise WorkspaceError(base, f"not a log upload (accepted: {', '.join(UPLOAD_SUFFIXES)})")
+    if not base.lower().endswith(LOG_SUFFIXES):
+        raise WorkspaceError(base, f"not a log upload (accepted: {', '.join(LOG_SUFFIXES)})")
     return base
 
 
@@ -106,13 +105,16 @@ class Workspace:
 
     @property
     def db_path(self) -> Path:
-        """The campaign results database of the dashboard."""
-        return self.root / "uuvlab.duckdb"
+        """The campaign results database of the dashboard (``uuvlab.campaign.store.DEFAULT_DB``)."""
+        # imported here: the store brings pandas, which reading the library does not need
+        from uuvlab.campaign.store import DEFAULT_DB
+
+        return self.root / DEFAULT_DB
 
     def _index_path(self) -> Path:
         return self.root / "index.json"
 
-    def _read_index(self) -> dict[str, dict[str, object]]:
+    def _read_index(self) -> dict[str, dict[str, Any]]:
         try:
             data = json.loads(self._index_path().read_text(encoding="utf-8"))
         except FileNotFoundError:
@@ -121,7 +123,7 @@ class Workspace:
             raise WorkspaceError(str(self._index_path()), f"library index unreadable: {err}") from err
         return data if isinstance(data, dict) else {}
 
-    def _write_index(self, index: dict[str, dict[str, object]]) -> None:
+    def _write_index(self, index: dict[str, dict[str, Any]]) -> None:
         fd, tmp = tempfile.mkstemp(prefix=".index.", suffix=".partial", dir=self.root)
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -290,7 +292,7 @@ def _as_stream(data: bytes | BinaryIO) -> BinaryIO:
 
     if isinstance(data, (bytes, bytearray, memoryview)):
         return io.BytesIO(bytes(data))
-    if hasattr(data, "seek"):
+    if data.seekable():  # a stream read before (Streamlit re-hands the same upload) starts over
         data.seek(0)
     return data
 
@@ -309,7 +311,6 @@ def _unlink(p: Path) -> None:
 __all__ = [
     "DEFAULT_MAX_UPLOAD_BYTES",
     "LogEntry",
-    "UPLOAD_SUFFIXES",
     "Workspace",
     "WorkspaceError",
     "default_root",

@@ -2,15 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import appkit
 import pandas as pd
 import streamlit as st
 
+from uuvlab.campaign.store import latest_per_run
+from uuvlab.campaign.verdict import ERROR, FAIL, PASS, RESULTS, verdict
 from uuvlab.errors import UuvlabError
 from uuvlab.plots.campaign import distributions_figure
+
+if TYPE_CHECKING:
+    from uuvlab.campaign.store import ResultStore
 
 BOARD_COLUMNS = [
     "campaign",
@@ -27,10 +33,22 @@ BOARD_COLUMNS = [
     "error",
 ]
 SHOWN_COLUMNS = [c for c in BOARD_COLUMNS if c != "path"] + ["file"]
+RESULT_COLOURS = {
+    PASS: "background-color: #d9f2d9",
+    FAIL: "background-color: #f8d0d0",
+    ERROR: "background-color: #fde9c8",
+}
+#: How the scoreboard prints its figures (as ``uuvlab score`` does; '-' for none).
+FIGURE_FORMATS: dict[Any, str | Callable[[object], str] | None] = {
+    "max_abs_deviation_deg": "{:.3f}",
+    "mean_deviation_deg": "{:.3f}",
+    "std_deviation_deg": "{:.3f}",
+    "settling_time_s": "{:.1f}",
+}
 
 
-def _store() -> Any:
-    from uuvlab.campaign import ResultStore
+def _store() -> ResultStore:
+    from uuvlab.campaign.store import ResultStore
 
     return ResultStore(appkit.workspace().db_path)
 
@@ -43,7 +61,7 @@ def folder_choices() -> list[str]:
     return out
 
 
-def source_ui() -> dict | None:
+def source_ui() -> dict[str, Any] | None:
     """Where the runs come from: folders to score now, or a campaign in the database."""
     with _store() as store:
         known = store.campaigns()
@@ -52,7 +70,7 @@ def source_ui() -> dict | None:
         ["Score folders", "A campaign already in the database"],
         horizontal=True,
         key="camp_mode",
-        index=0 if not known else 0,
+        index=0,
     )
     if mode == "Score folders":
         folders = st.multiselect(
@@ -113,7 +131,7 @@ def score_folders(folders: list[str], rescore: bool, name: str | None = None) ->
     bar = st.progress(0.0, text=f"scoring {total} runs...")
     done = [0]
 
-    def tick(res: dict) -> None:
+    def tick(res: dict[str, Any]) -> None:
         done[0] += 1
         bar.progress(done[0] / total, text=f"{done[0]} / {total}: {res['row']['path']} ({res['status']})")
 
@@ -127,45 +145,27 @@ def score_folders(folders: list[str], rescore: bool, name: str | None = None) ->
     return names
 
 
-def latest_per_file(runs: pd.DataFrame) -> pd.DataFrame:
-    """The row scored last per log file (run keys, taken from campaign.toml cases, may repeat)."""
-    if runs.empty:
-        return runs
-    return (
-        runs.sort_values(["path", "scored_at"], kind="stable")
-        .drop_duplicates("path", keep="last")
-        .sort_values(["run_key", "path"], kind="stable")
-        .reset_index(drop=True)
-    )
-
-
 def board(campaigns: list[str]) -> pd.DataFrame:
     """The latest row per run of each campaign, with a readable result column."""
     with _store() as store:
-        frames = [latest_per_file(store.runs(c)) for c in campaigns]
+        frames = [latest_per_run(store.runs(c)) for c in campaigns]
     frames = [f for f in frames if not f.empty]
     if not frames:
         return pd.DataFrame(columns=BOARD_COLUMNS)
     runs = pd.concat(frames, ignore_index=True)
-    runs["result"] = [
-        "ERROR" if s != "ok" else ("PASS" if bool(p) else "FAIL") for s, p in zip(runs["status"], runs["passed"])
-    ]
+    runs["result"] = [verdict(s, p) for s, p in zip(runs["status"], runs["passed"])]
     return runs
 
 
 def _colour(v: Any) -> str:
-    return {
-        "PASS": "background-color: #d9f2d9",
-        "FAIL": "background-color: #f8d0d0",
-        "ERROR": "background-color: #fde9c8",
-    }.get(v, "")
+    return RESULT_COLOURS.get(v, "")
 
 
 def scoreboard_ui(runs: pd.DataFrame) -> str | None:
     """The filterable, sortable scoreboard; returns the path of a run the user opens, if any."""
     c1, c2 = st.columns([2, 1])
     text = c1.text_input("Filter (run, case or path contains)", key="camp_filter")
-    results = c2.multiselect("Result", ["PASS", "FAIL", "ERROR"], default=["PASS", "FAIL", "ERROR"], key="camp_res")
+    results = c2.multiselect("Result", list(RESULTS), default=list(RESULTS), key="camp_res")
     shown = runs[runs["result"].isin(results)]
     if text:
         hay = shown["run_key"].astype(str) + " " + shown["case_name"].astype(str) + " " + shown["path"].astype(str)
@@ -178,13 +178,7 @@ def scoreboard_ui(runs: pd.DataFrame) -> str | None:
     shown["file"] = [_rel(p) for p in shown["path"]]
     st.caption(f"{len(shown)} of {len(runs)} runs · click a row, then open it in the Mission page")
     event = st.dataframe(
-        shown[SHOWN_COLUMNS]
-        .style.map(_colour, subset=["result"])
-        .format(
-            dict.fromkeys(("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg"), "{:.3f}")
-            | {"settling_time_s": "{:.1f}"},
-            na_rep="-",
-        ),
+        shown[SHOWN_COLUMNS].style.map(_colour, subset=["result"]).format(FIGURE_FORMATS, na_rep="-"),
         hide_index=True,
         width="stretch",
         on_select="rerun",
@@ -199,7 +193,7 @@ def scoreboard_ui(runs: pd.DataFrame) -> str | None:
             "case_name": "case",
         },
     )
-    rows = list(getattr(getattr(event, "selection", None), "rows", []) or [])
+    rows = list(event.selection.rows)
     picked = shown.iloc[rows[0]]["path"] if rows else None
     if picked is not None and picked != st.session_state.get("_camp_clicked"):
         st.session_state["_camp_clicked"] = picked  # a click on a row goes straight to its Mission page

@@ -2,35 +2,42 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import appkit
 import pandas as pd
 import streamlit as st
 
 from uuvlab.errors import UuvlabError
-from uuvlab.workspace import UPLOAD_SUFFIXES, LogEntry
+from uuvlab.logs.detect import LOG_SUFFIXES
+from uuvlab.workspace import LogEntry
+
+if TYPE_CHECKING:
+    from streamlit.runtime.uploaded_file_manager import UploadedFile
+
+    from uuvlab.logs.model import MissionLog
+    from uuvlab.logs.topicmap import TopicMap
 
 
-def upload_ui() -> list[Any]:
+def upload_ui() -> list[UploadedFile]:
     """The uploader: returns the files the user dropped (Streamlit UploadedFile objects)."""
     limit = st.get_option("server.maxUploadSize")
     files = st.file_uploader(
         f"Upload logs: ROS 1 .bag, .mcap, ROS 2 .db3, or a .zip of a ROS 2 bag folder (up to {limit} MB each)",
-        type=[s.lstrip(".") for s in UPLOAD_SUFFIXES],
+        type=[s.lstrip(".") for s in LOG_SUFFIXES],
         accept_multiple_files=True,
         key="uploads",
     )
     return list(files or [])
 
 
-def handle_uploads(files: list[Any]) -> list[LogEntry]:
+def handle_uploads(files: list[UploadedFile]) -> list[LogEntry]:
     """Store each upload in the workspace and read it once; a bad one is removed and reported."""
     ws = appkit.workspace()
     done: list[LogEntry] = []
     seen = st.session_state.setdefault("_uploads_seen", {})
     for f in files:
-        fid = getattr(f, "file_id", None) or f"{f.name}:{f.size}"
+        fid = f.file_id or f"{f.name}:{f.size}"
         if fid in seen:
             if seen[fid]:
                 done.append(ws.get(seen[fid]))
@@ -65,12 +72,18 @@ def handle_uploads(files: list[Any]) -> list[LogEntry]:
 
 def details(entry: LogEntry) -> None:
     """Format, duration, topics, signal map (editable) and issues of one log."""
-    ws = appkit.workspace()
     try:
         log = appkit.load_log(entry)
     except UuvlabError as err:
         appkit.show_error(err, f"{entry.name} cannot be read")
         return
+    summary_ui(entry, log)
+    with st.expander("Signal map (topic map TOML): where each signal was read from", expanded=False):
+        signal_map_ui(entry, log.signal_map)
+
+
+def summary_ui(entry: LogEntry, log: MissionLog) -> None:
+    """Format, duration, message count, topics and issues of one log."""
     m = log.meta
     st.subheader(entry.name)
     c = st.columns(4)
@@ -94,36 +107,39 @@ def details(entry: LogEntry) -> None:
         st.dataframe(pd.DataFrame(rows), hide_index=True, width="stretch")
     else:
         st.caption("No issues found.")
-    with st.expander("Signal map (topic map TOML): where each signal was read from", expanded=False):
-        sm = log.signal_map
-        if sm.guessed:
-            st.caption("Guessed: " + "; ".join(sm.guessed))
-        if sm.missing:
-            st.warning("Missing: " + "; ".join(sm.missing))
-        saved = ws.map_path(entry.sha256)
-        text = st.text_area(
-            "Edit and save to read this log with another map", sm.to_toml(), height=260, key=f"map_{entry.sha256}"
-        )
-        b1, b2 = st.columns(2)
-        if b1.button("Save topic map and re-read", key=f"save_{entry.sha256}"):
-            before = saved.read_text(encoding="utf-8") if saved is not None else None
-            try:
-                ws.save_map(entry.sha256, text)  # checked by the log layer's parser first
-                appkit.load_log(entry)
-            except UuvlabError as err:
-                # back to the map that was in use: a map that parses but reads nothing is refused too
-                if before is not None:
-                    ws.save_map(entry.sha256, before)
-                else:
-                    ws.clear_map(entry.sha256)
-                appkit.show_error(err, "Topic map not saved")
+
+
+def signal_map_ui(entry: LogEntry, sm: TopicMap) -> None:
+    """The signal map the log was read with, editable: saved per log and the log read again."""
+    ws = appkit.workspace()
+    if sm.guessed:
+        st.caption("Guessed: " + "; ".join(sm.guessed))
+    if sm.missing:
+        st.warning("Missing: " + "; ".join(sm.missing))
+    saved = ws.map_path(entry.sha256)
+    text = st.text_area(
+        "Edit and save to read this log with another map", sm.to_toml(), height=260, key=f"map_{entry.sha256}"
+    )
+    b1, b2 = st.columns(2)
+    if b1.button("Save topic map and re-read", key=f"save_{entry.sha256}"):
+        before = saved.read_text(encoding="utf-8") if saved is not None else None
+        try:
+            ws.save_map(entry.sha256, text)  # checked by the log layer's parser first
+            appkit.load_log(entry)
+        except UuvlabError as err:
+            # back to the map that was in use: a map that parses but reads nothing is refused too
+            if before is not None:
+                ws.save_map(entry.sha256, before)
             else:
-                st.rerun()
-        if saved is not None and b2.button("Forget the saved map (use the guess)", key=f"clear_{entry.sha256}"):
-            ws.clear_map(entry.sha256)
+                ws.clear_map(entry.sha256)
+            appkit.show_error(err, "Topic map not saved")
+        else:
             st.rerun()
-        if saved is not None:
-            st.caption(f"Saved map: `{saved.name}` in the workspace")
+    if saved is not None and b2.button("Forget the saved map (use the guess)", key=f"clear_{entry.sha256}"):
+        ws.clear_map(entry.sha256)
+        st.rerun()
+    if saved is not None:
+        st.caption(f"Saved map: `{saved.name}` in the workspace")
 
 
 st.title("Logs")

@@ -2,18 +2,24 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import appkit
 import streamlit as st
 
+from uuvlab.campaign.verdict import verdict
 from uuvlab.errors import UuvlabError
+from uuvlab.metrics.windows import Window
 from uuvlab.plots import mission as figs
 
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
+    from uuvlab.metrics.score import RunScore, Thresholds
+    from uuvlab.workspace import LogEntry
 
-def window_ui(default: Any) -> Any | None:
+
+def window_ui(default: Window) -> Window | None:
     """The evaluation window: the one ``uuvlab score`` uses, or another rule. None = the default."""
-    from uuvlab.metrics import Window
 
     choice = st.selectbox(
         "Evaluation window",
@@ -34,7 +40,7 @@ def window_ui(default: Any) -> Any | None:
     return Window.arrival()
 
 
-def table6_card(score: Any) -> None:
+def table6_card(score: RunScore) -> None:
     """max / mean / std of the deviation over the window, the window and pass/fail."""
     f = score.figures
     with st.container(border=True, key="table6"):
@@ -43,7 +49,7 @@ def table6_card(score: Any) -> None:
         c[0].metric("max |e| (deg)", appkit.fmt3(f["max_abs_deviation_deg"]))
         c[1].metric("mean e (deg)", appkit.fmt3(f["mean_deviation_deg"]))
         c[2].metric("std e (deg)", appkit.fmt3(f["std_deviation_deg"]))
-        c[3].metric("result", "PASS" if score.passed else "FAIL")
+        c[3].metric("result", verdict("ok", score.passed))  # a RunScore is a run scored "ok"
         if f["window_start_s"] is None:
             win = "empty (the heading never came within the band)"
         else:
@@ -58,22 +64,22 @@ def table6_card(score: Any) -> None:
             st.error("Failed: " + "; ".join(score.failures))
 
 
-def _thresholds(t: Any) -> str:
+def _thresholds(t: Thresholds) -> str:
     parts = [f"{k} <= {v:g}" for k, v in t.to_dict().items() if v is not None]
     return ", ".join(parts) or "none"
 
 
-def _half_width(log: Any) -> float | None:
+def _half_width(log: MissionLog) -> float | None:
     cfg = log.controller_config()
     return None if cfg is None else cfg.planner.tunnel_half_width_m
 
 
-def _max_thrust(log: Any) -> float | None:
+def _max_thrust(log: MissionLog) -> float | None:
     cfg = log.controller_config()
     return None if cfg is None else cfg.allocator.max_thrust_n
 
 
-def render(entry: Any) -> None:
+def render(entry: LogEntry) -> None:
     """The whole page for one library log."""
     log = appkit.load_log(entry)
     st.caption(f"{entry.name} · {log.meta.format} · {log.meta.duration_s:.1f} s")

@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import appkit
 import pandas as pd
 import streamlit as st
 
 from uuvlab.errors import UuvlabError
-from uuvlab.onboard import ControllerConfig
-from uuvlab.plots import openloop
+from uuvlab.metrics.openloop import open_loop_table6
 from uuvlab.plots import replay as rfigs
+
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
+    from uuvlab.onboard import ControllerConfig
+    from uuvlab.replay.result import ReplayResult
+    from uuvlab.workspace import LogEntry
 
 #: what-if keys: (label, config key, kind)
 WHATIF = (
@@ -57,7 +62,7 @@ def whatif_ui(base: ControllerConfig, sha: str) -> dict[str, Any] | None:
     return st.session_state.get(state_key) or None
 
 
-def verdict_banner(result: Any, what: str) -> None:
+def verdict_banner(result: ReplayResult, what: str) -> None:
     """The verdict and where the re-run first left the recorded outputs."""
     text = f"**{result.verdict}**: {what} ({result.events} input events, order: {result.order})"
     if result.verdict == "IDENTICAL":
@@ -76,7 +81,7 @@ def verdict_banner(result: Any, what: str) -> None:
         )
 
 
-def render(entry: Any) -> None:
+def render(entry: LogEntry) -> None:
     """The whole page for one library log."""
     log = appkit.load_log(entry)
     base = appkit.load_replay(entry)
@@ -88,46 +93,65 @@ def render(entry: Any) -> None:
         else f"re-run with the {base.config_source} config vs the recorded commands"
     )
     verdict_banner(result, what)
-
     c1, c2 = st.columns([3, 2])
     with c1:
-        st.markdown("**Per signal** (re-run vs recorded)")
-        per = result.to_pandas()
-        per["identical"] = [f"{i} / {m}" for i, m in zip(per["identical"], per["matched"])]
-        st.dataframe(
-            per[["signal", "identical", "max_abs_diff", "rms_diff", "first_divergence_t_s"]],
-            hide_index=True,
-            width="stretch",
-            height=260,
-            column_config={"identical": "identical / matched", "first_divergence_t_s": "first divergence (s)"},
-        )
+        signals_ui(result)
     with c2:
-        st.markdown("**Recorded config beside the one used**")
-        rec = result.recorded_config.to_dict() if result.recorded_config is not None else None
-        table = rfigs.config_table(rec, result.config.to_dict())
-        st.dataframe(
-            table.style.apply(lambda r: ["background-color: #fde9c8" if r["changed"] else ""] * len(r), axis=1),
-            hide_index=True,
-            width="stretch",
-            height=260,
-        )
+        configs_ui(result)
     if overrides:
-        st.markdown(
-            "**Table 6 the commands would have given, open-loop** (the vehicle's heading cannot change in "
-            "a replay; the commanded heading is scored as if the vehicle had tracked it)"
-        )
-        t6 = openloop.open_loop_table6(log, result, appkit.default_settings(entry.path))
-        st.dataframe(
-            t6.rename(
-                columns={
-                    "max_abs_deviation_deg": "max |e| (deg)",
-                    "mean_deviation_deg": "mean e (deg)",
-                    "std_deviation_deg": "std e (deg)",
-                }
-            ),
-            hide_index=True,
-            width="stretch",
-        )
+        open_loop_ui(log, result, entry)
+    overlays_ui(log, result, entry)
+
+
+def signals_ui(result: ReplayResult) -> None:
+    """Per signal: identical / matched, largest and RMS difference, first divergence."""
+    st.markdown("**Per signal** (re-run vs recorded)")
+    per = result.to_pandas()
+    per["identical"] = [f"{i} / {m}" for i, m in zip(per["identical"], per["matched"])]
+    st.dataframe(
+        per[["signal", "identical", "max_abs_diff", "rms_diff", "first_divergence_t_s"]],
+        hide_index=True,
+        width="stretch",
+        height=260,
+        column_config={"identical": "identical / matched", "first_divergence_t_s": "first divergence (s)"},
+    )
+
+
+def configs_ui(result: ReplayResult) -> None:
+    """The recorded controller config beside the one the re-run used, changed keys shaded."""
+    st.markdown("**Recorded config beside the one used**")
+    rec = result.recorded_config.to_dict() if result.recorded_config is not None else None
+    table = rfigs.config_table(rec, result.config.to_dict())
+    st.dataframe(
+        table.style.apply(lambda r: ["background-color: #fde9c8" if r["changed"] else ""] * len(r), axis=1),
+        hide_index=True,
+        width="stretch",
+        height=260,
+    )
+
+
+def open_loop_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None:
+    """Table 6 of the what-if commands, scored open-loop beside the recorded ones."""
+    st.markdown(
+        "**Table 6 the commands would have given, open-loop** (the vehicle's heading cannot change in "
+        "a replay; the commanded heading is scored as if the vehicle had tracked it)"
+    )
+    t6 = open_loop_table6(log, result, appkit.default_settings(entry.path))
+    st.dataframe(
+        t6.rename(
+            columns={
+                "max_abs_deviation_deg": "max |e| (deg)",
+                "mean_deviation_deg": "mean e (deg)",
+                "std_deviation_deg": "std e (deg)",
+            }
+        ),
+        hide_index=True,
+        width="stretch",
+    )
+
+
+def overlays_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None:
+    """Recorded vs re-run plots of the chosen signals over a time range."""
     t0, t1 = appkit.time_range_ui(log.meta.duration_s, key=f"replay_range_{entry.sha256}")
     chosen = st.multiselect(
         "Signals", rfigs.PLOTTABLE, default=list(rfigs.DEFAULT_SIGNALS), key=f"replay_signals_{entry.sha256}"

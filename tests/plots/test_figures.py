@@ -8,7 +8,8 @@ import numpy as np
 import pandas as pd
 
 from uuvlab.logs import open_log
-from uuvlab.plots import mission, openloop
+from uuvlab.metrics import openloop
+from uuvlab.plots import mission
 from uuvlab.plots import replay as rplots
 
 REPO = Path(__file__).resolve().parents[2]

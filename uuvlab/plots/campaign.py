@@ -7,7 +7,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from .mission import _LAYOUT
+from .layout import apply_layout
 
 TABLE6_LABELS = {
     "max_abs_deviation_deg": "max |e| (deg)",
@@ -56,6 +56,4 @@ def distributions_figure(runs: pd.DataFrame, std_limit_deg: float | None = 3.0) 
         fig.add_hline(
             y=std_limit_deg, line_dash="dot", line_color="#d62728", annotation_text="pass limit", row=1, col=3
         )
-    fig.update_layout(**{**_LAYOUT, "height": 360})
-    fig.update_layout(title_text="Table 6 across runs (green: passed, red: failed)")
-    return fig
+    return apply_layout(fig, "Table 6 across runs (green: passed, red: failed)", height=360)

@@ -97,7 +97,8 @@ def visible(
         sub = minmax(yy, max_points)
     else:
         raise ValueError(f"unknown downsampling method {method!r} (minmax, lttb)")
-    return idx[sub]
+    chosen: np.ndarray = idx[sub]
+    return chosen
 
 
 def span(t_s: np.ndarray) -> tuple[float, float]:

@@ -9,6 +9,7 @@ to the visible window (``downsample.visible``).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -18,18 +19,11 @@ from plotly.subplots import make_subplots
 from uuvlab.onboard import PROBES
 
 from .downsample import DEFAULT_POINTS, visible
+from .layout import apply_layout
 
 BAND_DEG = 2.0
 PROBE_COLOURS = {"bow_right": "#d62728", "stern_right": "#ff7f0e", "bow_left": "#1f77b4", "stern_left": "#17becf"}
 THRUST_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
-_LAYOUT = dict(
-    height=320,
-    margin=dict(l=60, r=20, t=70, b=40),
-    legend=dict(orientation="h", y=1.02, yanchor="bottom", x=1, xanchor="right"),
-    title=dict(y=0.97, yanchor="top"),
-    template="plotly_white",
-    uirevision="keep",
-)
 
 
 def trace(
@@ -42,7 +36,7 @@ def trace(
     *,
     x_col: str = "t_s",
     method: str = "minmax",
-    **kw,
+    **kw: Any,
 ) -> go.Scattergl:
     """One WebGL line of ``df[col]`` over ``df[x_col]``, cut to the window and downsampled."""
     if df.empty:
@@ -58,8 +52,7 @@ def trace(
 def _finish(
     fig: go.Figure, title: str, y_title: str, t0: float | None, t1: float | None, x_title: str = "time (s)"
 ) -> go.Figure:
-    fig.update_layout(**_LAYOUT)
-    fig.update_layout(title_text=title)
+    apply_layout(fig, title)
     fig.update_yaxes(title_text=y_title)
     fig.update_xaxes(title_text=x_title)
     if t0 is not None and t1 is not None and x_title == "time (s)":
@@ -144,8 +137,7 @@ def deviation_figure(
     fig.add_vrect(x0=-band_deg, x1=band_deg, fillcolor="#2ca02c", opacity=0.12, line_width=0, row=1, col=2)
     if window_start_s is not None:
         fig.add_vline(x=window_start_s, line_dash="dash", line_color="#7f7f7f", row=1, col=1)
-    fig.update_layout(**_LAYOUT)
-    fig.update_layout(title_text=f"Heading deviation e_h (band +-{band_deg:g} deg) and its histogram over the window")
+    apply_layout(fig, f"Heading deviation e_h (band +-{band_deg:g} deg) and its histogram over the window")
     fig.update_xaxes(title_text="time (s)", row=1, col=1)
     fig.update_xaxes(title_text="deviation in window (deg)", row=1, col=2)
     fig.update_yaxes(title_text="deviation (deg)", row=1, col=1)
@@ -296,8 +288,7 @@ def thrust_figure(
     if max_thrust_n:
         for y in (-max_thrust_n, max_thrust_n):
             fig.add_hline(y=y, line_dash="dot", line_color="#7f7f7f", row=2, col=1)
-    fig.update_layout(**{**_LAYOUT, "height": 460})
-    fig.update_layout(title_text="Yaw moment and thrust allocation (Fig. 4)")
+    apply_layout(fig, "Yaw moment and thrust allocation (Fig. 4)", height=460)
     fig.update_yaxes(title_text="N·m", row=1, col=1)
     fig.update_yaxes(title_text="N", row=2, col=1)
     fig.update_xaxes(title_text="time (s)", row=2, col=1)

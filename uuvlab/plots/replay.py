@@ -14,7 +14,7 @@ from uuvlab.metrics.deviation import wrap180_array
 from uuvlab.replay.comparison import HEADINGS, SIGNALS
 
 from .downsample import DEFAULT_POINTS, visible
-from .mission import _LAYOUT
+from .layout import apply_layout
 
 #: ``table.signal`` names that can be drawn (numbers and flags; the plan status is text).
 PLOTTABLE = tuple(f"{t}.{s}" for t, names in SIGNALS.items() for s in names if s != "status")
@@ -43,37 +43,7 @@ def overlay_figure(
     table, signal = name.split(".", 1)
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.07, row_heights=[0.65, 0.35])
     if not aligned.empty:
-        both = aligned[aligned["_side"] == "both"]
-        t = both["t_s"].to_numpy(dtype=float)
-        rec = both[f"{signal}_recorded"].to_numpy(dtype=float)
-        new = both[f"{signal}_rerun"].to_numpy(dtype=float)
-        res = residual(table, signal, rec, new)
-        if signal in HEADINGS and rec.size:
-            # drawn around the first recorded value, so a run near north does not jump 0 <-> 360
-            ref = float(rec[np.isfinite(rec)][0]) if np.isfinite(rec).any() else 0.0
-            rec, new = ref + wrap180_array(rec - ref), ref + wrap180_array(new - ref)
-        # the residual picks the samples: a divergence must survive downsampling
-        idx = visible(t, res, t0, t1, max_points)
-        x = t[idx].astype(np.float32)
-        fig.add_trace(
-            go.Scattergl(x=x, y=rec[idx].astype(np.float32), name="recorded", mode="lines", line=dict(color="#1f77b4")),
-            row=1,
-            col=1,
-        )
-        fig.add_trace(
-            go.Scattergl(
-                x=x, y=new[idx].astype(np.float32), name="re-run", mode="lines", line=dict(color="#ff7f0e", dash="dash")
-            ),
-            row=1,
-            col=1,
-        )
-        fig.add_trace(
-            go.Scattergl(
-                x=x, y=res[idx].astype(np.float32), name="re-run - recorded", mode="lines", line=dict(color="#d62728")
-            ),
-            row=2,
-            col=1,
-        )
+        _add_overlay(fig, aligned, table, signal, t0, t1, max_points)
     if first_divergence_t_s is not None:
         x = float(first_divergence_t_s)
         fig.add_vline(
@@ -86,14 +56,46 @@ def overlay_figure(
             annotation_position="top right",
         )
         fig.add_vline(x=x, line_dash="dash", line_color="#d62728", row=2, col=1)
-    fig.update_layout(**{**_LAYOUT, "height": 380})
-    fig.update_layout(title_text=name)
+    apply_layout(fig, name, height=380)
     fig.update_yaxes(title_text=signal, row=1, col=1)
     fig.update_yaxes(title_text="residual", row=2, col=1)
     fig.update_xaxes(title_text="time (s)", row=2, col=1)
     if t0 is not None and t1 is not None:
         fig.update_xaxes(range=[t0, t1])
     return fig
+
+
+def _add_overlay(
+    fig: go.Figure,
+    aligned: pd.DataFrame,
+    table: str,
+    signal: str,
+    t0: float | None,
+    t1: float | None,
+    max_points: int,
+) -> None:
+    """The recorded and re-run lines (row 1) and the residual (row 2) of the samples on both sides."""
+    both = aligned[aligned["_side"] == "both"]
+    t = both["t_s"].to_numpy(dtype=float)
+    rec = both[f"{signal}_recorded"].to_numpy(dtype=float)
+    new = both[f"{signal}_rerun"].to_numpy(dtype=float)
+    res = residual(table, signal, rec, new)
+    if signal in HEADINGS and rec.size:
+        # drawn around the first recorded value, so a run near north does not jump 0 <-> 360
+        ref = float(rec[np.isfinite(rec)][0]) if np.isfinite(rec).any() else 0.0
+        rec, new = ref + wrap180_array(rec - ref), ref + wrap180_array(new - ref)
+    # the residual picks the samples: a divergence must survive downsampling
+    idx = visible(t, res, t0, t1, max_points)
+    x = t[idx].astype(np.float32)
+    lines = (
+        (rec, "recorded", dict(color="#1f77b4"), 1),
+        (new, "re-run", dict(color="#ff7f0e", dash="dash"), 1),
+        (res, "re-run - recorded", dict(color="#d62728"), 2),
+    )
+    for y, label, line, row in lines:
+        fig.add_trace(
+            go.Scattergl(x=x, y=y[idx].astype(np.float32), name=label, mode="lines", line=line), row=row, col=1
+        )
 
 
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
