@@ -20,6 +20,10 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from streamlit.testing.v1 import AppTest
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -41,12 +45,13 @@ def make_log(folder: Path, hours: float) -> Path:
     return path
 
 
-def page_json_bytes(at) -> int:
+def page_json_bytes(at: AppTest) -> int:
     """Bytes of every Plotly figure spec on the page (what the browser receives for the plots)."""
     return sum(len(c.proto.spec.encode()) for c in at.get("plotly_chart"))
 
 
 def main() -> int:
+    """Time the cached selection -> full Mission render; 0 when within the issue's targets."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hours", type=float, default=1.0)
     parser.add_argument("--keep", type=Path, help="folder to keep the generated log in (reused next time)")
