@@ -7,6 +7,7 @@ outside the venv; these tests run them there.
 from __future__ import annotations
 
 import ast
+import importlib.util
 import json
 import os
 import subprocess
@@ -16,7 +17,8 @@ from pathlib import Path
 import pytest
 
 from uuvlab.cli import main as cli_main
-from uuvlab.live.run import REPO_ROOT, SYSTEM_PYTHON, LiveError, free_port, live_test, ros_env
+from uuvlab.live.run import SYSTEM_PYTHON, LiveError, live_test
+from uuvlab.live.session import REPO_ROOT, free_port, ros_env
 from uuvlab.logs.types import typestore
 from uuvlab.onboard import ControllerConfig
 
@@ -172,11 +174,7 @@ def test_cli_refuses_bad_outputs_without_starting_anything(tmp_path: Path, capsy
 
 
 def test_without_rospy_the_entry_point_says_so(capsys: pytest.CaptureFixture[str]) -> None:
-    try:
-        import rospy  # noqa: F401
-    except ImportError:
-        pass
-    else:
+    if importlib.util.find_spec("rospy") is not None:
         pytest.skip("rospy is importable here; the node would try to connect")
     from uuvlab.onboard.ros1_node import main
 
@@ -196,7 +194,7 @@ def test_without_rospy_the_entry_point_says_so(capsys: pytest.CaptureFixture[str
     ],
 )
 def test_malformed_fault_windows_are_refused(text: str, problem: str) -> None:
-    from uuvlab.live.ros_vehicle import parse_probe_silence
+    from uuvlab.live.vehicle_args import parse_probe_silence
     from uuvlab.sim.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match=problem):
@@ -204,7 +202,7 @@ def test_malformed_fault_windows_are_refused(text: str, problem: str) -> None:
 
 
 def test_fault_windows_parse() -> None:
-    from uuvlab.live.ros_vehicle import parse_probe_silence, parse_window
+    from uuvlab.live.vehicle_args import parse_probe_silence, parse_window
 
     assert parse_probe_silence("bow_left, stern_left@3:6.5") == (("bow_left", "stern_left"), (3.0, 6.5))
     assert parse_window("13:15", "--compass-silence") == (13.0, 15.0)

@@ -64,20 +64,10 @@ def _cmd_live_test(args: argparse.Namespace) -> int:
         }
         code = 0 if linked.verdict == "IDENTICAL" else 1
     if args.json:
-        _write_json(Path(args.json), summary)
+        from uuvlab.live.jsonfile import write_json
+
+        write_json(Path(args.json), summary)
     return code
-
-
-def _write_json(path: Path, data: object) -> None:
-    """Whole or not at all: a temp name in the same folder, then os.replace."""
-    import json
-    import os
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        json.dump(data, fh, indent=1, sort_keys=True)
-    os.replace(tmp, path)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -24,180 +24,39 @@ runner's, but not sent).
 The sensor models, dynamics and random streams are the runner's own
 (``uuvlab.sim.runner.ClosedLoop`` is subclassed through its transport seam): the same scenario and seed
 draw the same noise. Runs under Debian's ``/usr/bin/python3`` with
-``python3-rospy`` and ``python3-numpy``.
+``python3-rospy`` and ``python3-numpy``. Its command line is
+``uuvlab.live.vehicle_args``; its publishers and subscriptions ``uuvlab.live.ros_io``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import math
-import os
+import heapq
 import sys
-import tempfile
-import threading
 import time
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
-from uuvlab.logs.contract import (
+from uuvlab.logs.contract import HeadingReading
+from uuvlab.onboard import SonarFrameAssembler, ThrusterCommand, UuvlabError, wrap360, wrench
+from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     GROUND_TRUTH_TOPIC,
-    PLAN_TOPIC,
     SONAR_TOPICS,
     TARGET_TOPIC,
+    THRUST_APPLIED_TOPIC,
     THRUSTER_TOPIC,
-    HeadingReading,
 )
-from uuvlab.onboard import PROBES, SonarFrameAssembler, ThrusterCommand, UuvlabError, topics, wrap360, wrench
-from uuvlab.sim.errors import ScenarioError
 from uuvlab.sim.runner import APPLY, COMPASS, CONSUME, PROBE, TARGET, ClosedLoop, to_ns
-from uuvlab.sim.scenarios import Scenario, get_scenario
+from uuvlab.sim.scenarios import Scenario
+
+from .jsonfile import write_json
+from .ros_io import RosIO
+from .vehicle_args import ProbeSilence, Window, build_scenario, parse_args
 
 NODE_NAME = "uuvlab_vehicle"
-CLOCK_TOPIC = "/clock"
-APPLIED_TOPIC = topics.THRUST_APPLIED_TOPIC
 _NS = 1_000_000_000
-
-
-def parse_window(text: str, what: str) -> tuple[float, float]:
-    """``"20:35"`` -> (20.0, 35.0) seconds of simulated time (``"20"``: to the end); ScenarioError when malformed."""
-    start, sep, end = text.partition(":")
-    try:
-        lo, hi = float(start), float(end) if sep else math.inf
-    except ValueError:
-        raise ScenarioError(f"{what} {text!r}: expected START:END in seconds, e.g. 20:35") from None
-    if not (0 <= lo < hi):
-        raise ScenarioError(f"{what} {text!r}: need 0 <= START < END")
-    return lo, hi
-
-
-def parse_probe_silence(text: str) -> tuple[tuple[str, ...], tuple[float, float]]:
-    """``"bow_left,stern_left@20:35"`` -> (("bow_left", "stern_left"), (20.0, 35.0))."""
-    names, sep, window = text.partition("@")
-    probes = tuple(p.strip() for p in names.split(",") if p.strip())
-    if not sep or not probes:
-        raise ScenarioError(f"--probe-silence {text!r}: expected PROBES@START:END, e.g. bow_left,stern_left@20:35")
-    for p in probes:
-        if p not in PROBES:
-            raise ScenarioError(f"--probe-silence {text!r}: unknown probe {p!r}; expected {', '.join(PROBES)}")
-    return probes, parse_window(window, "--probe-silence")
-
-
-class _RosIO:
-    """Publishers, the thruster subscription and the lockstep hand-off of commands."""
-
-    def __init__(self, msgs: dict[str, Any]) -> None:
-        import rospy
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import Range
-
-        self.rospy = rospy
-        self.msgs = msgs
-        self._Range = Range
-        self._Clock = Clock
-        q = 1000  # nothing may be dropped: the recorder must see every message
-        self.clock_pub = rospy.Publisher(CLOCK_TOPIC, Clock, queue_size=q, latch=True)
-        self.pubs = {topic: rospy.Publisher(topic, Range, queue_size=q) for topic in SONAR_TOPICS.values()}
-        self.pubs[COMPASS_TOPIC] = rospy.Publisher(COMPASS_TOPIC, msgs["Heading"], queue_size=q)
-        self.pubs[TARGET_TOPIC] = rospy.Publisher(TARGET_TOPIC, msgs["Heading"], queue_size=q, latch=True)
-        self.pubs[GROUND_TRUTH_TOPIC] = rospy.Publisher(GROUND_TRUTH_TOPIC, msgs["GroundTruth"], queue_size=q)
-        self.pubs[APPLIED_TOPIC] = rospy.Publisher(APPLIED_TOPIC, msgs["ThrusterCommand"], queue_size=q)
-        self.published: dict[str, int] = dict.fromkeys(self.pubs, 0)
-        self._cond = threading.Condition()
-        self._cmds: dict[int, ThrusterCommand] = {}
-        self.received = 0
-        self.sub = rospy.Subscriber(
-            THRUSTER_TOPIC, msgs["ThrusterCommand"], self._on_command, queue_size=q, tcp_nodelay=True
-        )
-        self._plans: set = set()
-        self.plans_received = 0
-        self.plan_sub = rospy.Subscriber(PLAN_TOPIC, msgs["HeadingPlan"], self._on_plan, queue_size=q, tcp_nodelay=True)
-
-    def stamp(self, ns: int) -> Any:
-        return self.rospy.Time(ns // _NS, ns % _NS)
-
-    def _on_command(self, msg: Any) -> None:
-        stamp = int(msg.header.stamp.secs) * _NS + int(msg.header.stamp.nsecs)
-        cmd = ThrusterCommand(tuple(msg.thrust_n), msg.scale, msg.saturated, msg.yaw_saturated, stamp)
-        with self._cond:
-            self.received += 1
-            self._cmds[stamp] = cmd
-            self._cond.notify_all()
-
-    def _on_plan(self, msg: Any) -> None:
-        stamp = int(msg.header.stamp.secs) * _NS + int(msg.header.stamp.nsecs)
-        with self._cond:
-            self.plans_received += 1
-            self._plans.add(stamp)
-            self._cond.notify_all()
-
-    def wait_plan(self, stamp_ns: int, timeout_s: float) -> bool:
-        """Whether the plan of the sonar frame stamped ``stamp_ns`` came within the wall timeout."""
-        with self._cond:
-            got = self._cond.wait_for(lambda: stamp_ns in self._plans, timeout_s)
-            self._plans.clear()
-            return bool(got)
-
-    def wait_command(self, stamp_ns: int, timeout_s: float) -> ThrusterCommand | None:
-        """The command answering the compass reading ``stamp_ns``, if it comes within the wall timeout."""
-        with self._cond:
-            self._cond.wait_for(lambda: stamp_ns in self._cmds, timeout_s)
-            return self._cmds.pop(stamp_ns, None)
-
-    def take_late(self) -> list[ThrusterCommand]:
-        """Commands that arrived after their wait gave up, oldest first."""
-        with self._cond:
-            late = [self._cmds[k] for k in sorted(self._cmds)]
-            self._cmds.clear()
-            return late
-
-    def clock(self, ns: int) -> None:
-        self.clock_pub.publish(self._Clock(clock=self.stamp(ns)))
-
-    def publish(self, topic: str, msg: Any) -> None:
-        """Publish a contract message (RangeReading, HeadingReading, GroundTruth, ThrusterCommand)."""
-        if topic in self.pubs and topic.startswith("/sonar/"):
-            out = self._Range()
-            out.header.frame_id = msg.probe
-            out.radiation_type = self._Range.ULTRASOUND
-            out.field_of_view = msg.field_of_view_rad
-            out.min_range = msg.min_range_m
-            out.max_range = msg.max_range_m
-            out.range = msg.range_m
-        elif topic in (COMPASS_TOPIC, TARGET_TOPIC):
-            out = self.msgs["Heading"]()
-            out.heading_deg = msg.heading_deg
-        elif topic == GROUND_TRUTH_TOPIC:
-            out = self.msgs["GroundTruth"]()
-            for name in (
-                "x_m",
-                "y_m",
-                "heading_deg",
-                "lateral_offset_m",
-                "station_m",
-                "surge_mps",
-                "sway_mps",
-                "yaw_rate_dps",
-            ):
-                setattr(out, name, getattr(msg, name))
-        else:
-            out = self.msgs["ThrusterCommand"]()
-            out.thrust_n = list(msg.thrust_n)
-            out.scale = msg.scale
-            out.saturated = msg.saturated
-            out.yaw_saturated = msg.yaw_saturated
-        out.header.stamp = self.stamp(msg.stamp_ns)
-        self.pubs[topic].publish(out)
-        self.published[topic] += 1
-
-    def connections(self) -> dict[str, int]:
-        """Subscribers per published topic, and publishers of the thruster subscription."""
-        out = {t: p.get_num_connections() for t, p in self.pubs.items()}
-        out[CLOCK_TOPIC] = self.clock_pub.get_num_connections()
-        out[THRUSTER_TOPIC] = self.sub.get_num_connections()
-        return out
 
 
 class RosVehicle(ClosedLoop):
@@ -206,12 +65,12 @@ class RosVehicle(ClosedLoop):
     def __init__(
         self,
         sc: Scenario,
-        io: _RosIO,
+        io: RosIO,
         *,
         command_timeout_s: float = 0.5,
         reply_timeout_s: float = 2.0,
-        compass_silence: tuple[float, float] | None = None,
-        probe_silences: Sequence[tuple[tuple[str, ...], tuple[float, float]]] = (),
+        compass_silence: Window | None = None,
+        probe_silences: Sequence[ProbeSilence] = (),
     ) -> None:
         super().__init__(sc)
         self.io = io
@@ -234,15 +93,17 @@ class RosVehicle(ClosedLoop):
     # --- the runner's hooks, rerouted to ROS ----------------------------------------
 
     def record(self, topic: str, log_ns: int, message: Any) -> None:
-        # The recorder is a real one now; of the runner's own records only ground truth is ours to send.
+        """Publish ground truth; the real recorder stores everything else from the topics themselves."""
         if topic == GROUND_TRUTH_TOPIC:
             self.io.publish(topic, message)
 
     def publish_target(self, t_ns: int, heading_deg: float) -> None:
+        """Publish the operator's target (latched) on ROS."""
         self.target = heading_deg
         self.io.publish(TARGET_TOPIC, HeadingReading(self.t0 + t_ns, wrap360(heading_deg)))
 
     def deliver(self, t_ns: int, topic: str, msg: Any) -> None:
+        """Publish a sensor message, then wait (lockstep) for the node's answer to it, if it asks one."""
         if self._silent(t_ns, topic, msg):
             return  # the reading was drawn (noise streams stay aligned) but never sent
         self.io.publish(topic, msg)
@@ -283,7 +144,7 @@ class RosVehicle(ClosedLoop):
     def _apply(self, t_ns: int, cmd: ThrusterCommand) -> None:
         self.wrench = wrench(cmd.thrust_n, self.config.allocator)
         self.last_command_ns = t_ns
-        self.io.publish(APPLIED_TOPIC, replace(cmd, stamp_ns=self.t0 + t_ns))
+        self.io.publish(THRUST_APPLIED_TOPIC, replace(cmd, stamp_ns=self.t0 + t_ns))
 
     def _watchdog(self, until_ns: int) -> None:
         """Zero thrust at the moment the last command becomes too old, if that is before ``until_ns``."""
@@ -296,7 +157,9 @@ class RosVehicle(ClosedLoop):
             self.io.clock(self.t0 + deadline)
             self.wrench = (0.0, 0.0, 0.0)
             self.zeroed_at_ns.append(deadline)
-            self.io.publish(APPLIED_TOPIC, ThrusterCommand((0.0, 0.0, 0.0, 0.0), 0.0, False, False, self.t0 + deadline))
+            self.io.publish(
+                THRUST_APPLIED_TOPIC, ThrusterCommand((0.0, 0.0, 0.0, 0.0), 0.0, False, False, self.t0 + deadline)
+            )
 
     def start(self) -> None:
         """Sim time 0 on /clock and the operator's latched target: what late joiners must find."""
@@ -305,8 +168,6 @@ class RosVehicle(ClosedLoop):
 
     def run_live(self) -> dict[str, Any]:
         """Run the scenario to its end on simulated time; returns a summary."""
-        import heapq
-
         self.schedule_samples()
         is_shutdown = self.io.rospy.is_shutdown
         interrupted = False
@@ -353,63 +214,8 @@ class RosVehicle(ClosedLoop):
         }
 
 
-def _write_json(path: str, data: Any) -> None:
-    """Whole or not at all: a temp name in the same folder, then os.replace."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=folder)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        json.dump(data, fh, sort_keys=True, default=str)
-    os.replace(tmp, path)
-
-
-def _parse(argv: Sequence[str]) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="uuvlab-vehicle-node", description="The simulated vehicle as a ROS 1 node.")
-    p.add_argument("--scenario", required=True)
-    p.add_argument("--seed", type=int)
-    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
-    p.add_argument(
-        "--command-timeout",
-        type=float,
-        default=0.5,
-        help="zero thrust when no command for this many simulated seconds (default 0.5)",
-    )
-    p.add_argument(
-        "--reply-timeout",
-        type=float,
-        default=2.0,
-        help="wall seconds to wait for the command answering each compass reading (default 2)",
-    )
-    p.add_argument("--compass-silence", metavar="START:END", help="no compass readings over this window (s)")
-    p.add_argument(
-        "--probe-silence",
-        metavar="PROBES@START:END",
-        action="append",
-        default=[],
-        help="these probes (comma-separated) publish nothing over the window, e.g. bow_left,stern_left@20:40;"
-        " repeatable",
-    )
-    p.add_argument(
-        "--subscribers", type=int, default=1, help="wait until every sensor topic has this many subscribers (default 1)"
-    )
-    p.add_argument("--wait-param", help="then wait until this ROS parameter is true (set by uuvlab live-test)")
-    p.add_argument("--start-timeout", type=float, default=60.0, help="wall seconds to wait for the others")
-    p.add_argument("--summary", help="write the run's summary here (JSON) when done")
-    return p.parse_args(list(argv))
-
-
-def build_scenario(args: argparse.Namespace) -> tuple[Scenario, dict[str, Any]]:
-    """The scenario with the command line's options, and the faults; ScenarioError when any is wrong."""
-    sc = get_scenario(args.scenario).with_options(seed=args.seed, duration_s=args.duration)
-    if not args.command_timeout > 0:
-        raise ScenarioError("--command-timeout must be > 0")
-    faults = {
-        "compass_silence": parse_window(args.compass_silence, "--compass-silence") if args.compass_silence else None,
-        "probe_silences": [parse_probe_silence(text) for text in args.probe_silence],
-    }
-    return sc, faults
-
-
-def _wait_ready(io: _RosIO, args: argparse.Namespace) -> None:
+def _wait_ready(io: RosIO, args: argparse.Namespace) -> None:
+    """Block until every subscriber and the start parameter are there (UuvlabError past the timeout)."""
     rospy = io.rospy
     need = {
         **dict.fromkeys(SONAR_TOPICS.values(), args.subscribers),
@@ -440,12 +246,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from uuvlab.onboard.ros1_node import message_classes
 
-    args = _parse(rospy.myargv(raw)[1:])
+    args = parse_args(rospy.myargv(raw)[1:])
     try:
         sc, faults = build_scenario(args)
         msgs = message_classes()
         rospy.init_node(NODE_NAME, argv=raw, disable_rosout=False)
-        io = _RosIO(msgs)
+        io = RosIO(msgs)
         vehicle = RosVehicle(
             sc, io, command_timeout_s=args.command_timeout, reply_timeout_s=args.reply_timeout, **faults
         )
@@ -466,7 +272,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         vehicle.late,
     )
     if args.summary:
-        _write_json(args.summary, summary)
+        write_json(args.summary, summary)
     # Stay up until told to stop: the recorder is stopped first and must get every message we sent.
     rospy.spin()
     return 0

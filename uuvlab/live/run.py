@@ -15,7 +15,9 @@ When the recorder is connected to every topic (read from its own XML-RPC
 on simulated time. Then everything is stopped by PID, in order, whatever
 happened: recorder (SIGINT, the bag closes), heading node and vehicle
 (SIGINT), master (SIGTERM); SIGKILL only for a process that ignores them.
-The whole run is bounded by ``timeout_s`` of wall time.
+The whole run is bounded by ``timeout_s`` of wall time. Starting, watching
+and stopping the processes is ``uuvlab.live.session``; this module is the
+order of the steps.
 """
 
 from __future__ import annotations
@@ -24,27 +26,25 @@ import json
 import os
 import shutil
 import signal
-import socket
-import subprocess
 import sys
 import tempfile
 import time
-import xmlrpc.client
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from uuvlab.errors import UuvlabError
 from uuvlab.onboard import topics
 
-HOST = "127.0.0.1"
+from .session import LiveError, Session, free_port, recorder_missing
+
+if TYPE_CHECKING:
+    from uuvlab.sim.scenarios import Scenario
+
 RECORDER = "/usr/lib/rosbag/record"
 ROSMASTER = "rosmaster"
 SYSTEM_PYTHON = os.environ.get("UUVLAB_ROS_PYTHON", "/usr/bin/python3")
 GO_PARAM = "/uuvlab_live/go"
-CALLER = "/uuvlab_live_test"
-REPO_ROOT = str(Path(__file__).resolve().parents[2])
 
 #: What the recorder stores: the vehicle's whole contract plus the applied thrust.
 RECORDED_TOPICS: tuple[str, ...] = (
@@ -58,10 +58,6 @@ RECORDED_TOPICS: tuple[str, ...] = (
     topics.CONFIG_TOPIC,
     topics.THRUST_APPLIED_TOPIC,
 )
-
-
-class LiveError(UuvlabError):
-    """A live run that could not be carried out; names the step and the process that failed."""
 
 
 @dataclass(frozen=True)
@@ -91,111 +87,6 @@ class LiveRun:
         }
 
 
-def free_port() -> int:
-    """A TCP port on 127.0.0.1 that nothing listens on right now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind((HOST, 0))
-        return int(s.getsockname()[1])
-
-
-def ros_env(port: int, ros_home: str) -> dict[str, str]:
-    """The environment of every ROS process: loopback only, logs in ``ros_home``."""
-    env = dict(os.environ)
-    for key in ("ROS_IPV6", "ROS_NAMESPACE"):
-        env.pop(key, None)
-    env.update(
-        {
-            "ROS_MASTER_URI": f"http://{HOST}:{port}/",
-            "ROS_IP": HOST,
-            "ROS_HOSTNAME": HOST,
-            "ROS_HOME": ros_home,
-            "ROS_LOG_DIR": os.path.join(ros_home, "log"),
-            "PYTHONPATH": REPO_ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else ""),
-            "PYTHONUNBUFFERED": "1",
-            "PYTHONDONTWRITEBYTECODE": "1",
-            # genpy writes the generated uuv_msgs modules to a temp folder: keep it inside ours.
-            "TMPDIR": ros_home,
-        }
-    )
-    return env
-
-
-class _Proc:
-    """One child process, its log file and how to stop it."""
-
-    def __init__(self, name: str, argv: Sequence[str], env: dict[str, str], log_dir: str) -> None:
-        self.name = name
-        self.log_path = os.path.join(log_dir, name + ".log")
-        self._log = open(self.log_path, "wb")
-        try:
-            # Own session: a Ctrl-C at the terminal reaches us, and we stop the children in order.
-            self.popen = subprocess.Popen(
-                list(argv),
-                env=env,
-                stdout=self._log,
-                stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL,
-                start_new_session=True,
-            )
-        except OSError as err:
-            self._log.close()
-            raise LiveError(f"cannot start the {name} ({argv[0]}): {err}") from err
-
-    @property
-    def pid(self) -> int:
-        return self.popen.pid
-
-    def tail(self, lines: int = 3) -> str:
-        try:
-            with open(self.log_path, "rb") as fh:
-                text = fh.read().decode("utf-8", "replace")
-        except OSError:
-            return ""
-        kept = [ln.strip() for ln in text.splitlines() if ln.strip()]
-        return " | ".join(kept[-lines:])
-
-    def stop(self, sig: int, grace_s: float) -> int | None:
-        """Send ``sig``; escalate to SIGTERM then SIGKILL if the process outlives its grace."""
-        p = self.popen
-        for s, wait_s in ((sig, grace_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
-            if p.poll() is not None:
-                break
-            try:
-                p.send_signal(s)
-            except ProcessLookupError:
-                break
-            try:
-                p.wait(timeout=wait_s)
-            except subprocess.TimeoutExpired:
-                continue
-        code = p.poll()
-        self._log.close()
-        return code
-
-
-def _master(port: int) -> xmlrpc.client.ServerProxy:
-    return xmlrpc.client.ServerProxy(f"http://{HOST}:{port}/")
-
-
-def _call(proxy: Any, method: str, *args: Any) -> Any:
-    """One ROS XML-RPC call; None when it fails or answers with an error code."""
-    try:
-        code, _msg, value = getattr(proxy, method)(CALLER, *args)
-    except (OSError, xmlrpc.client.Error):
-        return None
-    return value if code == 1 else None
-
-
-def _recorder_connected(port: int, node: str, topics: Sequence[str]) -> list[str]:
-    """Topics the recorder has no live inbound connection on yet."""
-    uri = _call(_master(port), "lookupNode", node)
-    if not uri:
-        return list(topics)
-    info = _call(xmlrpc.client.ServerProxy(uri), "getBusInfo") or []
-    have = {entry[4] for entry in info if len(entry) > 5 and entry[2] == "i" and entry[5]}
-    return [t for t in topics if t not in have]
-
-
 def _discard_partial(out: Path, keep_logs: Path | None) -> None:
     """A failed run's bag is not a result: move it to ``keep_logs`` (if given) or delete it."""
     for p in (out, Path(str(out) + ".active")):
@@ -204,6 +95,91 @@ def _discard_partial(out: Path, keep_logs: Path | None) -> None:
                 shutil.move(str(p), str(keep_logs / p.name))
             else:
                 p.unlink()
+
+
+def _check_request(out: Path, duration_s: float) -> None:
+    """Refuse, before anything starts, a run that cannot succeed (bad output, no ROS tools)."""
+    from uuvlab.logs.errors import OutputExistsError
+
+    if out.suffix != ".bag":
+        raise LiveError(f"{out}: the recorder writes ROS 1 bags; give a name ending in .bag")
+    for p in (out, Path(str(out) + ".active")):
+        if p.exists() or p.is_symlink():
+            raise OutputExistsError(p, "exists already; uuvlab never overwrites (choose another --out)")
+    if not out.parent.is_dir():
+        raise LiveError(f"{out}: folder {out.parent} does not exist")
+    if not (duration_s > 0):
+        raise LiveError(f"--duration must be > 0 s, got {duration_s!r}")
+    for tool in (RECORDER, SYSTEM_PYTHON):
+        if not os.access(tool, os.X_OK):
+            raise LiveError(
+                f"{tool} is missing: install ros-core python3-rospy python3-rosbag (scripts/system-packages.txt)"
+            )
+    if shutil.which(ROSMASTER) is None:
+        raise LiveError("rosmaster is missing: install ros-core (scripts/system-packages.txt)")
+
+
+def _vehicle_argv(
+    sc: Scenario,
+    summary_path: str,
+    command_timeout_s: float,
+    timeout_s: float,
+    compass_silence: str | None,
+    probe_silence: Sequence[str],
+) -> list[str]:
+    """The vehicle node's command line (``uuvlab.live.vehicle_args``): two subscribers, start on GO_PARAM."""
+    argv = [SYSTEM_PYTHON, "-m", "uuvlab.live.ros_vehicle", "--scenario", sc.name, "--seed", str(sc.seed)]
+    argv += ["--duration", repr(sc.duration_s), "--command-timeout", repr(command_timeout_s)]
+    argv += ["--subscribers", "2", "--wait-param", GO_PARAM, "--summary", summary_path]
+    argv += ["--start-timeout", repr(max(1.0, timeout_s))]
+    if compass_silence:
+        argv += ["--compass-silence", compass_silence]
+    for text in probe_silence:
+        argv += ["--probe-silence", text]
+    return argv
+
+
+def _start_master(session: Session) -> None:
+    """The master on its free port, with simulated time on."""
+    session.start("master", "master", [ROSMASTER, "--core", "-p", str(session.port)])
+    session.wait_for("starting the master", lambda: session.master_call("getPid") is not None, 20.0)
+    session.set_param("/use_sim_time", True, "/use_sim_time")
+
+
+def _start_nodes(session: Session, vehicle_argv: Sequence[str], out: Path, cfg_path: str) -> None:
+    """The vehicle node (it latches /clock at 0 and waits), then the recorder and the heading node."""
+    session.start("vehicle node", "vehicle", vehicle_argv)
+    session.wait_for(
+        "starting the vehicle node", lambda: session.master_call("lookupNode", "/uuvlab_vehicle") is not None, 30.0
+    )
+    recorder = [RECORDER, "-O", str(out), "--tcpnodelay", "__name:=uuvlab_recorder", *RECORDED_TOPICS]
+    session.start("recorder", "recorder", recorder)
+    session.start("heading node", "heading", [SYSTEM_PYTHON, "-m", "uuvlab.onboard.ros1_node", "--config", cfg_path])
+
+
+def _record(session: Session, summary_path: str) -> dict[str, Any]:
+    """Once the recorder hears every topic, start the vehicle; its summary when the scenario has run."""
+    session.wait_for(
+        "connecting the recorder to every topic",
+        lambda: not recorder_missing(session.port, "/uuvlab_recorder", RECORDED_TOPICS),
+        30.0,
+    )
+    session.set_param(GO_PARAM, True, "the start parameter")
+    session.wait_for("running the scenario", lambda: os.path.exists(summary_path), session.remaining_s())
+    with open(summary_path, encoding="utf-8") as fh:
+        vehicle: dict[str, Any] = json.load(fh)
+    time.sleep(1.0)  # the last messages are still on their way to the recorder
+    session.check_alive("after the run")
+    return vehicle
+
+
+def _collect(codes: dict[str, int | None], tails: dict[str, str], out: Path, keep_logs: Path | None) -> None:
+    """A bag counts only if the recorder closed it cleanly; otherwise it is discarded and the run fails."""
+    if codes.get("recorder") not in (0, -signal.SIGINT):
+        _discard_partial(out, keep_logs)
+        raise LiveError(f"the recorder exited with status {codes.get('recorder')}: {tails.get('recorder')}")
+    if not out.exists():
+        raise LiveError(f"{out}: the recorder left no bag ({tails.get('recorder')})")
 
 
 def live_test(
@@ -229,137 +205,36 @@ def live_test(
     is stopped before it returns or raises, and a failed run leaves no bag
     at ``out`` (with ``keep_logs`` it is moved there, beside the logs).
     """
-    from uuvlab.logs.errors import OutputExistsError
     from uuvlab.sim.scenarios import get_scenario
 
     out = Path(out)
-    if out.suffix != ".bag":
-        raise LiveError(f"{out}: the recorder writes ROS 1 bags; give a name ending in .bag")
-    for p in (out, Path(str(out) + ".active")):
-        if p.exists() or p.is_symlink():
-            raise OutputExistsError(p, "exists already; uuvlab never overwrites (choose another --out)")
-    if not out.parent.is_dir():
-        raise LiveError(f"{out}: folder {out.parent} does not exist")
-    if not (duration_s > 0):
-        raise LiveError(f"--duration must be > 0 s, got {duration_s!r}")
-    for tool in (RECORDER, SYSTEM_PYTHON):
-        if not os.access(tool, os.X_OK):
-            raise LiveError(
-                f"{tool} is missing: install ros-core python3-rospy python3-rosbag (scripts/system-packages.txt)"
-            )
-    if shutil.which(ROSMASTER) is None:
-        raise LiveError("rosmaster is missing: install ros-core (scripts/system-packages.txt)")
+    _check_request(out, duration_s)
     sc = get_scenario(scenario).with_options(seed=seed, duration_s=duration_s)
     work = tempfile.mkdtemp(prefix="uuvlab-live-")
     cfg_path = os.path.join(work, "controller.json")
     with open(cfg_path, "w", encoding="utf-8") as fh:
         json.dump({"controller": sc.controller_config().to_dict() if config is None else config}, fh)
     summary_path = os.path.join(work, "vehicle-summary.json")
-    port = free_port()
-    env = ros_env(port, work)
-    started = time.monotonic()
-    deadline = started + timeout_s
-    procs: dict[str, _Proc] = {}
-    codes: dict[str, int | None] = {}
+    session = Session(free_port(), work, timeout_s)
     ok = False
-
-    def check_alive(step: str) -> None:
-        for name, proc in procs.items():
-            code = proc.popen.poll()
-            if code is not None:
-                raise LiveError(f"{step}: the {name} exited with status {code}: {proc.tail()}")
-        if time.monotonic() > deadline:
-            raise LiveError(f"{step}: not done within the {timeout_s:g} s wall-time bound")
-
-    def wait_for(step: str, ready: Any, bound_s: float) -> None:
-        limit = min(deadline, time.monotonic() + bound_s)
-        while not ready():
-            check_alive(step)
-            if time.monotonic() > limit:
-                raise LiveError(f"{step}: gave up after {bound_s:g} s")
-            time.sleep(0.05)
-
     try:
-        procs["master"] = _Proc("master", [ROSMASTER, "--core", "-p", str(port)], env, work)
-        wait_for("starting the master", lambda: _call(_master(port), "getPid") is not None, 20.0)
-        if _call(_master(port), "setParam", "/use_sim_time", True) is None:
-            raise LiveError("cannot set /use_sim_time on the master")
-        vehicle_argv = [
-            SYSTEM_PYTHON,
-            "-m",
-            "uuvlab.live.ros_vehicle",
-            "--scenario",
-            sc.name,
-            "--seed",
-            str(sc.seed),
-            "--duration",
-            repr(sc.duration_s),
-            "--command-timeout",
-            repr(command_timeout_s),
-            "--subscribers",
-            "2",
-            "--wait-param",
-            GO_PARAM,
-            "--summary",
-            summary_path,
-            "--start-timeout",
-            repr(max(1.0, timeout_s)),
-        ]
-        if compass_silence:
-            vehicle_argv += ["--compass-silence", compass_silence]
-        for text in probe_silence:
-            vehicle_argv += ["--probe-silence", text]
-        procs["vehicle node"] = _Proc("vehicle", vehicle_argv, env, work)
-        wait_for(
-            "starting the vehicle node", lambda: _call(_master(port), "lookupNode", "/uuvlab_vehicle") is not None, 30.0
-        )
-        procs["recorder"] = _Proc(
-            "recorder",
-            [RECORDER, "-O", str(out), "--tcpnodelay", "__name:=uuvlab_recorder", *RECORDED_TOPICS],
-            env,
-            work,
-        )
-        procs["heading node"] = _Proc(
-            "heading", [SYSTEM_PYTHON, "-m", "uuvlab.onboard.ros1_node", "--config", cfg_path], env, work
-        )
-        wait_for(
-            "connecting the recorder to every topic",
-            lambda: not _recorder_connected(port, "/uuvlab_recorder", RECORDED_TOPICS),
-            30.0,
-        )
-        if _call(_master(port), "setParam", GO_PARAM, True) is None:
-            raise LiveError("cannot set the start parameter on the master")
-        wait_for("running the scenario", lambda: os.path.exists(summary_path), max(1.0, deadline - time.monotonic()))
-        with open(summary_path, encoding="utf-8") as fh:
-            vehicle = json.load(fh)
-        time.sleep(1.0)  # the last messages are still on their way to the recorder
-        check_alive("after the run")
+        _start_master(session)
+        argv = _vehicle_argv(sc, summary_path, command_timeout_s, timeout_s, compass_silence, probe_silence)
+        _start_nodes(session, argv, out, cfg_path)
+        vehicle = _record(session, summary_path)
         ok = True
     finally:
         # In order, by PID, whatever happened above.
-        for name, sig, grace in (
-            ("recorder", signal.SIGINT, 15.0),
-            ("heading node", signal.SIGINT, 5.0),
-            ("vehicle node", signal.SIGINT, 5.0),
-            ("master", signal.SIGTERM, 5.0),
-        ):
-            if name in procs:
-                codes[name] = procs[name].stop(sig, grace)
-        failed_tails = {n: p.tail() for n, p in procs.items()}
+        codes = session.shutdown()
+        tails = session.tails()
         if keep_logs is not None:
-            keep_logs.mkdir(parents=True, exist_ok=True)
-            for name in os.listdir(work):
-                if name.endswith(".log"):
-                    shutil.copy(os.path.join(work, name), keep_logs / name)
+            session.keep_logs(keep_logs)
         shutil.rmtree(work, ignore_errors=True)
         if not ok:
             _discard_partial(out, keep_logs)
-    if codes.get("recorder") not in (0, -signal.SIGINT):
-        _discard_partial(out, keep_logs)
-        raise LiveError(f"the recorder exited with status {codes.get('recorder')}: {failed_tails.get('recorder')}")
-    if not out.exists():
-        raise LiveError(f"{out}: the recorder left no bag ({failed_tails.get('recorder')})")
-    return LiveRun(out, sc.name, sc.seed, sc.duration_s, time.monotonic() - started, port, vehicle, codes)
+    _collect(codes, tails, out, keep_logs)
+    wall_s = time.monotonic() - session.started
+    return LiveRun(out, sc.name, sc.seed, sc.duration_s, wall_s, session.port, vehicle, codes)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
