@@ -43,9 +43,8 @@ _DAMAGE = (
     MemoryError,
     OverflowError,
     AssertionError,
+    zstandard.ZstdError,
 )
-
-_DAMAGE = _DAMAGE + (zstandard.ZstdError,)
 
 
 def _connection(channel: Channel, schemas: dict[int, Schema]) -> Connection:
@@ -113,39 +112,47 @@ def _decompress(kind: str, body: bytes, size: int) -> bytes:
     if kind == "":
         return body
     if kind == "zstd":
-        return zstandard.ZstdDecompressor().decompress(body, max_output_size=size)
+        out: bytes = zstandard.ZstdDecompressor().decompress(body, max_output_size=size)
+        return out
     if kind == "lz4":
-        return lz4.frame.decompress(body)
+        plain: bytes = lz4.frame.decompress(body)
+        return plain
     raise _Cut(f"chunk compression {kind!r} is not supported")
 
 
 def _walk(
-    buf: memoryview, raw: RawLog, shown: Path, issues: list | None = None, emit: bool = True
+    top: memoryview, raw: RawLog, shown: Path, issues: list[LogIssue] | None = None, emit: bool = True
 ) -> Iterator[RawMessageTuple]:
     """The messages of an MCAP file in file order, chunks opened in place.
 
     A direct walk over the records (the mcap package's StreamReader builds an
     object per record, several times slower); every record is skipped by its
     declared length, so unknown and padded records read as the spec asks.
+    One loop reads the file's records and, in the middle of them, a chunk's:
+    at a Chunk it switches to the chunk's records and back when they end.
     """
     conns = raw.connections
     schemas: dict[int, tuple[str, str, bytes]] = {}
     read = 0
-    pos = len(_MAGIC)
-    end = len(buf)
+    buf, pos, end = top, len(_MAGIC), len(top)
+    resume = 0  # where the file's records go on after the open chunk; 0: no chunk open (no record starts at 0)
     where = "at the start"
     try:
-        if bytes(buf[:8]) != _MAGIC:
+        if bytes(top[:8]) != _MAGIC:
             raise _Cut("bad magic")
         while True:
-            where = f"at byte {pos}"
+            if not resume:
+                where = f"at byte {pos}"
+            elif pos >= end:  # the chunk's records are done: back to the file's
+                buf, pos, end, resume = top, resume, len(top), 0
+                continue
             if pos + 9 > end:
-                raise _Cut("file ends before its footer")
+                raise _Cut("record cut inside a chunk" if resume else "file ends before its footer")
             op, length = _REC.unpack_from(buf, pos)
             body = pos + 9
             nxt = body + length
             if nxt > end:
-                raise _Cut("record runs past the end of the file")
+                raise _Cut("record runs past its chunk" if resume else "record runs past the end of the file")
             if op == _OP_MESSAGE:
                 cid, _seq, log_time, _pub = _MSG.unpack_from(buf, body)
                 if log_time > _MAX_NS:
@@ -153,43 +160,16 @@ def _walk(
                 read += 1
                 if emit:
                     yield cid, log_time, bytes(buf[body + 22 : nxt])
-            elif op == _OP_CHUNK:
-                _st, _et, size, crc = _CHUNK_HEAD.unpack_from(buf, body)
-                kind, p = _string(buf, body + 28)
-                (rlen,) = _U64.unpack_from(buf, p)
-                if p + 8 + rlen > nxt:
-                    raise _Cut("chunk records run past the chunk")
-                inner = _decompress(kind, bytes(buf[p + 8 : p + 8 + rlen]), size)
-                if len(inner) != size:
-                    raise _Cut("chunk size differs from its header")
-                if crc and zlib.crc32(inner) != crc:
-                    raise _Cut("chunk CRC mismatch")
-                ib = memoryview(inner)
-                ipos, iend = 0, len(ib)
-                while ipos < iend:
-                    if ipos + 9 > iend:
-                        raise _Cut("record cut inside a chunk")
-                    iop, ilen = _REC.unpack_from(ib, ipos)
-                    ibody = ipos + 9
-                    inxt = ibody + ilen
-                    if inxt > iend:
-                        raise _Cut("record runs past its chunk")
-                    if iop == _OP_MESSAGE:
-                        cid, _seq, log_time, _pub = _MSG.unpack_from(ib, ibody)
-                        if log_time > _MAX_NS:
-                            raise _Cut(f"message log time {log_time} ns is not an int64")
-                        read += 1
-                        if emit:
-                            yield cid, log_time, bytes(ib[ibody + 22 : inxt])
-                    elif iop == _OP_CHANNEL:
-                        _channel(ib, ibody, conns, schemas)
-                    elif iop == _OP_SCHEMA:
-                        _schema(ib, ibody, schemas)
-                    ipos = inxt
             elif op == _OP_CHANNEL:
                 _channel(buf, body, conns, schemas)
             elif op == _OP_SCHEMA:
                 _schema(buf, body, schemas)
+            elif resume:
+                pass  # inside a chunk only schemas, channels and messages count
+            elif op == _OP_CHUNK:
+                buf, pos, resume = _chunk_records(buf, body, nxt), 0, nxt
+                end = len(buf)
+                continue
             elif op == _OP_STATISTICS:
                 _statistics(buf, body, raw)
             elif op == _OP_FOOTER:
@@ -200,6 +180,21 @@ def _walk(
     except (_Cut, struct.error, UnicodeDecodeError, zstandard.ZstdError, RuntimeError, ValueError) as err:
         # lz4 raises RuntimeError on damaged frames
         salvage(shown, raw.issues if issues is None else issues, read, err, where)
+
+
+def _chunk_records(buf: memoryview, body: int, nxt: int) -> memoryview:
+    """The records of the Chunk record at ``body`` (ending at ``nxt``), decompressed and CRC-checked."""
+    _st, _et, size, crc = _CHUNK_HEAD.unpack_from(buf, body)
+    kind, p = _string(buf, body + 28)
+    (rlen,) = _U64.unpack_from(buf, p)
+    if p + 8 + rlen > nxt:
+        raise _Cut("chunk records run past the chunk")
+    inner = _decompress(kind, bytes(buf[p + 8 : p + 8 + rlen]), size)
+    if len(inner) != size:
+        raise _Cut("chunk size differs from its header")
+    if crc and zlib.crc32(inner) != crc:
+        raise _Cut("chunk CRC mismatch")
+    return memoryview(inner)
 
 
 def _schema(buf: memoryview, pos: int, schemas: dict[int, tuple[str, str, bytes]]) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import bz2
 import struct
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import lz4.frame
@@ -27,7 +27,11 @@ _TIME = struct.Struct("<II")
 # a record header or chunk bigger than this is damage, not data
 _MAX_RECORD = 1 << 31
 
-_DECOMPRESS = {"none": lambda b: b, "bz2": bz2.decompress, "lz4": lz4.frame.decompress}
+_DECOMPRESS: dict[str, Callable[[bytes], bytes]] = {
+    "none": lambda b: b,
+    "bz2": bz2.decompress,
+    "lz4": lz4.frame.decompress,
+}
 
 
 class _Damage(Exception):
@@ -86,7 +90,8 @@ def _u32(header: dict[str, bytes], name: str) -> int:
     value = header.get(name)
     if value is None or len(value) != 4:
         raise _Damage(f"record field {name!r} missing or malformed")
-    return _U32.unpack(value)[0]
+    n: int = _U32.unpack(value)[0]
+    return n
 
 
 def _connection(header: dict[str, bytes], data: bytes) -> Connection:
@@ -156,67 +161,79 @@ def open_ros1(path: Path) -> RawLog:
         raise LogCorruptError(path, f"bag header unreadable: {err}") from err
     conns: dict[int, Connection] = dict(index_conns)
     raw = RawLog(path=path, format="ros1", connections=conns, iterate=lambda: iter(()), issues=issues)
-    if promised is not None:
-        for cid, n in promised.items():
-            if cid in conns:
-                raw.promised[conns[cid].topic] = raw.promised.get(conns[cid].topic, 0) + n
-
-    def iterate() -> Iterator[RawMessageTuple]:
-        read = 0
-        pos = len(MAGIC)
-        where = "at the start"
-        try:
-            header, _, _, pos = _record(buf, pos)  # bag header (padded to 4 KiB)
-            while pos < len(buf):
-                where = f"at byte {pos}"
-                header, d0, d1, pos = _record(buf, pos, allow_short=True)
-                cut = d1 == len(buf) and pos == len(buf)
-                op = _op(header)
-                if op == OP_CHUNK:
-                    comp = header.get("compression", b"none").decode("ascii", "replace")
-                    if comp not in _DECOMPRESS:
-                        raise _Damage(f"chunk compression {comp!r} is not supported")
-                    chunk = memoryview(_DECOMPRESS[comp](bytes(buf[d0:d1])))
-                    short = "size" in header and len(chunk) != _u32(header, "size")
-                    if short and not (cut and comp == "none"):
-                        raise _Damage("chunk size differs from its header")
-                    cpos = 0
-                    while cpos < len(chunk):
-                        try:
-                            h, c0, c1, cpos = _record(chunk, cpos)
-                        except _Damage:
-                            if short:  # an uncompressed chunk cut by truncation: keep its whole records
-                                raise _Damage("file ends inside a chunk") from None
-                            raise
-                        cop = _op(h)
-                        if cop == OP_MSGDATA:
-                            cid = _u32(h, "conn")
-                            t = h.get("time")
-                            if t is None or len(t) != 8:
-                                raise _Damage("message without a valid time")
-                            sec, nsec = _TIME.unpack(t)
-                            read += 1
-                            yield cid, sec * 1_000_000_000 + nsec, bytes(chunk[c0:c1])
-                        elif cop == OP_CONNECTION:
-                            conn = _connection(h, bytes(chunk[c0:c1]))
-                            conns.setdefault(conn.cid, conn)
-                elif op == OP_CONNECTION:
-                    conn = _connection(header, bytes(buf[d0:d1]))
-                    conns.setdefault(conn.cid, conn)
-                elif op == OP_MSGDATA:
-                    sec, nsec = _TIME.unpack(header["time"])
-                    read += 1
-                    yield _u32(header, "conn"), sec * 1_000_000_000 + nsec, bytes(buf[d0:d1])
-                # index data and chunk info records carry nothing new
-        except (_Damage, OSError, ValueError, KeyError, struct.error, EOFError, RuntimeError) as err:
-            # lz4/bz2 raise RuntimeError/OSError/ValueError on damaged chunks
-            salvage(path, issues, read, err, where)
-
-    raw.iterate = iterate
+    for cid, n in (promised or {}).items():
+        if cid in conns:
+            raw.promised[conns[cid].topic] = raw.promised.get(conns[cid].topic, 0) + n
+    raw.iterate = lambda: _Walk(buf, path, conns, issues).messages()
     # an unindexed bag keeps its connection records inside the chunks: find
     # them up front so that inspect and the decoder know every topic
     _collect_connections(buf, conns)
     return raw
+
+
+class _Walk:
+    """One pass over a bag's records in file order; damage ends it with a salvage finding."""
+
+    def __init__(self, buf: memoryview, path: Path, conns: dict[int, Connection], issues: list[LogIssue]) -> None:
+        self.buf = buf
+        self.path = path
+        self.conns = conns
+        self.issues = issues
+        self.read = 0
+
+    def messages(self) -> Iterator[RawMessageTuple]:
+        """(connection id, log time ns, data) of every message, chunks opened on the way."""
+        buf = self.buf
+        where = "at the start"
+        try:
+            header, _, _, pos = _record(buf, len(MAGIC))  # bag header (padded to 4 KiB)
+            while pos < len(buf):
+                where = f"at byte {pos}"
+                header, d0, d1, pos = _record(buf, pos, allow_short=True)
+                op = _op(header)
+                if op == OP_CHUNK:
+                    yield from self._chunk(header, d0, d1, cut=d1 == len(buf) and pos == len(buf))
+                elif op == OP_CONNECTION:
+                    conn = _connection(header, bytes(buf[d0:d1]))
+                    self.conns.setdefault(conn.cid, conn)
+                elif op == OP_MSGDATA:
+                    sec, nsec = _TIME.unpack(header["time"])
+                    self.read += 1
+                    yield _u32(header, "conn"), sec * 1_000_000_000 + nsec, bytes(buf[d0:d1])
+                # index data and chunk info records carry nothing new
+        except (_Damage, OSError, ValueError, KeyError, struct.error, EOFError, RuntimeError) as err:
+            # lz4/bz2 raise RuntimeError/OSError/ValueError on damaged chunks
+            salvage(self.path, self.issues, self.read, err, where)
+
+    def _chunk(self, header: dict[str, bytes], d0: int, d1: int, cut: bool) -> Iterator[RawMessageTuple]:
+        """The messages of one chunk record (data ``buf[d0:d1]``; ``cut``: the file ends inside it)."""
+        comp = header.get("compression", b"none").decode("ascii", "replace")
+        if comp not in _DECOMPRESS:
+            raise _Damage(f"chunk compression {comp!r} is not supported")
+        chunk = memoryview(_DECOMPRESS[comp](bytes(self.buf[d0:d1])))
+        short = "size" in header and len(chunk) != _u32(header, "size")
+        if short and not (cut and comp == "none"):
+            raise _Damage("chunk size differs from its header")
+        cpos = 0
+        while cpos < len(chunk):
+            try:
+                h, c0, c1, cpos = _record(chunk, cpos)
+            except _Damage:
+                if short:  # an uncompressed chunk cut by truncation: keep its whole records
+                    raise _Damage("file ends inside a chunk") from None
+                raise
+            cop = _op(h)
+            if cop == OP_MSGDATA:
+                cid = _u32(h, "conn")
+                t = h.get("time")
+                if t is None or len(t) != 8:
+                    raise _Damage("message without a valid time")
+                sec, nsec = _TIME.unpack(t)
+                self.read += 1
+                yield cid, sec * 1_000_000_000 + nsec, bytes(chunk[c0:c1])
+            elif cop == OP_CONNECTION:
+                conn = _connection(h, bytes(chunk[c0:c1]))
+                self.conns.setdefault(conn.cid, conn)
 
 
 def _collect_connections(buf: memoryview, conns: dict[int, Connection]) -> None:

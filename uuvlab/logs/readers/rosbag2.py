@@ -124,45 +124,66 @@ def open_rosbag2(path: Path) -> RawLog:
     """Open a rosbag2 folder or a bare storage file (.db3, .db3.zstd, .mcap.zstd)."""
     issues: list[LogIssue] = []
     tmp_holder: list[Path] = []
-    meta: dict[str, Any] | None = None
-    if path.is_dir():
-        folder = path
-        mfile = path / "metadata.yaml"
-        if mfile.is_file():
-            meta = _load_metadata(mfile)
-            rels = meta.get("relative_file_paths") or []
-            files = [folder / str(r) for r in rels]
-            missing = [f for f in files if not f.is_file()]
-            if missing or not files:
-                found = storage_files(folder)
-                if not found:
-                    what = ", ".join(str(m.name) for m in missing) or "no relative_file_paths"
-                    raise LogFormatError(path, f"storage files named in metadata.yaml are missing ({what})")
-                issues.append(
-                    LogIssue(
-                        "metadata",
-                        "storage files named in metadata.yaml are missing "
-                        f"({', '.join(m.name for m in missing)}): read {', '.join(f.name for f in found)} instead",
-                    )
-                )
-                files = found
-        else:
-            files = storage_files(folder)
-            issues.append(
-                LogIssue(
-                    "no-metadata",
-                    "no metadata.yaml: storage files read directly "
-                    f"({', '.join(f.name for f in files)}); message counts not checked",
-                )
-            )
-    else:
-        files = [path]
+    files, meta = _bag_files(path, issues)
     if meta is not None:
         _check_metadata(path, meta)
+    sources = _sources(files, tmp_holder)
+    storage = {k for _, _, k in sources}
+    fmt = "ros2-sqlite3" if storage == {SQLITE} else "ros2-mcap" if storage == {MCAP} else "ros2-mixed"
+    raw = RawLog(path=path, format=fmt, connections={}, iterate=lambda: iter(()), issues=issues)
+    raw.closers.append(lambda: _remove_all(tmp_holder))
+    if meta is not None:
+        raw.promised.update(_promised(meta))
+    conns = _Connections(raw, _serializations(meta) if meta is not None else {})
+    opened = [_open_storage(shown, real, kind, fmt, raw, conns, tmp_holder) for shown, real, kind in sources]
+    raw.iterate = lambda: _Messages(raw, conns).read_all(opened)
+    return raw
 
-    kinds = [(f, kind_of_bytes(read_magic(f))) for f in files]
-    sources: list[tuple[Path, Path, str | None]] = []  # (shown, readable path, kind)
-    for f, kind in kinds:
+
+def _remove_all(folders: list[Path]) -> None:
+    for t in folders:
+        shutil.rmtree(t, ignore_errors=True)
+
+
+def _bag_files(path: Path, issues: list[LogIssue]) -> tuple[list[Path], dict[str, Any] | None]:
+    """The storage files of a bag (split order) and its metadata (None: a bare file or no metadata.yaml)."""
+    if not path.is_dir():
+        return [path], None
+    mfile = path / "metadata.yaml"
+    if not mfile.is_file():
+        files = storage_files(path)
+        issues.append(
+            LogIssue(
+                "no-metadata",
+                "no metadata.yaml: storage files read directly "
+                f"({', '.join(f.name for f in files)}); message counts not checked",
+            )
+        )
+        return files, None
+    meta = _load_metadata(mfile)
+    files = [path / str(r) for r in meta.get("relative_file_paths") or []]
+    missing = [f for f in files if not f.is_file()]
+    if missing or not files:
+        found = storage_files(path)
+        if not found:
+            what = ", ".join(str(m.name) for m in missing) or "no relative_file_paths"
+            raise LogFormatError(path, f"storage files named in metadata.yaml are missing ({what})")
+        issues.append(
+            LogIssue(
+                "metadata",
+                "storage files named in metadata.yaml are missing "
+                f"({', '.join(m.name for m in missing)}): read {', '.join(f.name for f in found)} instead",
+            )
+        )
+        files = found
+    return files, meta
+
+
+def _sources(files: list[Path], tmp_holder: list[Path]) -> list[tuple[Path, Path, str | None]]:
+    """(shown path, readable path, storage kind) per file; zstd files decompressed to a temporary folder."""
+    sources: list[tuple[Path, Path, str | None]] = []
+    for f in files:
+        kind = kind_of_bytes(read_magic(f))
         if kind == ZSTD:
             if not tmp_holder:
                 tmp_holder.append(Path(tempfile.mkdtemp(prefix="uuvlab-zstd-")))
@@ -173,117 +194,148 @@ def open_rosbag2(path: Path) -> RawLog:
     for shown, _, kind in sources:
         if kind not in (SQLITE, MCAP):
             raise LogFormatError(shown, "is neither sqlite3 nor MCAP rosbag2 storage")
-    storage = {k for _, _, k in sources}
-    fmt = "ros2-sqlite3" if storage == {SQLITE} else "ros2-mcap" if storage == {MCAP} else "ros2-mixed"
+    return sources
 
-    raw = RawLog(path=path, format=fmt, connections={}, iterate=lambda: iter(()), issues=issues)
-    raw.closers.append(lambda: [shutil.rmtree(t, ignore_errors=True) for t in tmp_holder])
-    if meta is not None:
-        for entry in meta.get("topics_with_message_count") or []:
-            tm = entry.get("topic_metadata") or {}
-            if tm.get("name") is not None:
-                raw.promised[str(tm["name"])] = raw.promised.get(str(tm["name"]), 0) + int(
-                    entry.get("message_count") or 0
-                )
-        ser = {
-            str((e.get("topic_metadata") or {}).get("name")): str(
-                (e.get("topic_metadata") or {}).get("serialization_format", "")
-            )
-            for e in meta.get("topics_with_message_count") or []
-        }
-    else:
-        ser = {}
 
-    # Connection ids must be unique across the split files: topic name -> one id.
-    by_topic: dict[tuple[str, str], int] = {}
+def _topic_entries(meta: dict[str, Any]) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """(topic_metadata, the entry) of each topics_with_message_count entry of metadata.yaml."""
+    return [(e.get("topic_metadata") or {}, e) for e in meta.get("topics_with_message_count") or []]
 
-    def conn_id(topic: str, msgtype: str, text: str, fmt_: str, serialization: str) -> int:
+
+def _promised(meta: dict[str, Any]) -> dict[str, int]:
+    """Messages per topic the metadata promises."""
+    promised: dict[str, int] = {}
+    for tm, entry in _topic_entries(meta):
+        if tm.get("name") is not None:
+            name = str(tm["name"])
+            promised[name] = promised.get(name, 0) + int(entry.get("message_count") or 0)
+    return promised
+
+
+def _serializations(meta: dict[str, Any]) -> dict[str, str]:
+    """Each topic's serialization_format as the metadata states it."""
+    return {str(tm.get("name")): str(tm.get("serialization_format", "")) for tm, _ in _topic_entries(meta)}
+
+
+class _Connections:
+    """The bag's connections: one id per (topic, type), unique across the split files."""
+
+    def __init__(self, raw: RawLog, serializations: dict[str, str]) -> None:
+        self._raw = raw
+        self._ser = serializations
+        self._ids: dict[tuple[str, str], int] = {}
+
+    def id_of(self, topic: str, msgtype: str, text: str, fmt: str, serialization: str) -> int:
+        """The connection id of (topic, type), registered with its definition on first sight."""
         key = (topic, msgtype)
-        if key not in by_topic:
-            cid = len(by_topic) + 1
-            by_topic[key] = cid
+        if key not in self._ids:
+            cid = len(self._ids) + 1
+            self._ids[key] = cid
             # metadata.yaml's serialization_format wins when the storage leaves it empty
-            raw.connections[cid] = Connection(cid, topic, msgtype, text, fmt_, serialization or ser.get(topic, "cdr"))
-        return by_topic[key]
+            ser = serialization or self._ser.get(topic, "cdr")
+            self._raw.connections[cid] = Connection(cid, topic, msgtype, text, fmt, ser)
+        return self._ids[key]
 
-    opened: list[Any] = []
-    for shown, real, kind in sources:
-        if kind == SQLITE:
-            journal = shown.with_name(shown.name + "-journal")
-            if journal.is_file() and journal.stat().st_size > 0:
-                issues.append(
-                    LogIssue(
-                        "uncommitted",
-                        f"{journal.name} exists: the recorder stopped inside a "
-                        "transaction, its uncommitted messages are lost (not in the database)",
-                    )
-                )
-            db = _Sqlite(real, shown, tmp_holder)
-            raw.closers.append(db.con.close)
-            idmap = {}
-            for tid, name, typ, serialization in db.topics:
-                text, dfmt = db.defs.get(typ, ("", ""))
-                idmap[tid] = conn_id(name, typ, text, dfmt, serialization)
-            opened.append(("sqlite", db, idmap, shown))
-        else:
-            sub = open_mcap(real, fmt, source=shown)
-            raw.closers.append(sub.close)
-            idmap = {
-                ccid: conn_id(c.topic, c.msgtype, c.msgdef, c.msgdef_format, c.serialization)
-                for ccid, c in sub.connections.items()
-            }
-            opened.append(("mcap", sub, idmap, shown))
+    def of(self, c: Connection) -> int:
+        """The bag-wide id of a storage file's connection."""
+        return self.id_of(c.topic, c.msgtype, c.msgdef, c.msgdef_format, c.serialization)
 
-    def iterate() -> Iterator[RawMessageTuple]:
-        read = 0
-        dctx = zstandard.ZstdDecompressor()
+
+#: An opened storage file: sqlite3 or mcap, the file's topic/channel id -> connection id, its shown path.
+_Storage = tuple[str, Any, dict[int, int], Path]
+
+
+def _open_storage(
+    shown: Path, real: Path, kind: str | None, fmt: str, raw: RawLog, conns: _Connections, tmp_holder: list[Path]
+) -> _Storage:
+    """Open one storage file and register its topics."""
+    if kind != SQLITE:
+        sub = open_mcap(real, fmt, source=shown)
+        raw.closers.append(sub.close)
+        return ("mcap", sub, {ccid: conns.of(c) for ccid, c in sub.connections.items()}, shown)
+    journal = shown.with_name(shown.name + "-journal")
+    if journal.is_file() and journal.stat().st_size > 0:
+        raw.issues.append(
+            LogIssue(
+                "uncommitted",
+                f"{journal.name} exists: the recorder stopped inside a "
+                "transaction, its uncommitted messages are lost (not in the database)",
+            )
+        )
+    db = _Sqlite(real, shown, tmp_holder)
+    raw.closers.append(db.con.close)
+    idmap: dict[int, int] = {}
+    for tid, name, typ, serialization in db.topics:
+        text, dfmt = db.defs.get(typ, ("", ""))
+        idmap[tid] = conns.id_of(name, typ, text, dfmt, serialization)
+    return ("sqlite", db, idmap, shown)
+
+
+class _Messages:
+    """One pass over the storage files in split order; ``read`` counts across them for salvage findings."""
+
+    def __init__(self, raw: RawLog, conns: _Connections) -> None:
+        self._raw = raw
+        self._conns = conns
+        self._dctx = zstandard.ZstdDecompressor()
+        self.read = 0
+
+    def read_all(self, opened: list[_Storage]) -> Iterator[RawMessageTuple]:
+        """Every message of every storage file, in file order."""
         for kind, src, idmap, shown in opened:
             if kind == "sqlite":
-                before = read
-                try:
-                    cursor = src.messages(idmap)
-                    if src.compressed():  # rosbag2 per-message compression
-                        for cid, t, data in cursor:
-                            if data[:4] == ZSTD_MAGIC:
-                                data = dctx.decompress(data)
-                            read += 1
-                            yield cid, t, data
-                    else:
-                        # batches: the rows go out without a Python step each
-                        while batch := cursor.fetchmany(4096):
-                            yield from batch
-                            read += len(batch)
-                    # rows the SELECT skipped: topic ids the topics table does not know
-                    unknown = src.count() - (read - before)
-                    if unknown > 0:
-                        raw.issues.append(
-                            LogIssue(
-                                "unknown-topic-id",
-                                f"{shown.name} holds {unknown} messages whose "
-                                "topic id is not in its topics table: they cannot be read",
-                            )
-                        )
-                except (sqlite3.Error, zstandard.ZstdError) as err:
-                    salvage(shown, raw.issues, read, err, "in its messages table")
+                yield from self._sqlite(src, idmap, shown)
             else:
-                remap = idmap
-                for ccid, t, data in src.iterate():
-                    cid = remap.get(ccid)
-                    if cid is None:
-                        c = src.connections[ccid]
-                        cid = remap[ccid] = conn_id(c.topic, c.msgtype, c.msgdef, c.msgdef_format, c.serialization)
-                    if data[:4] == ZSTD_MAGIC:
-                        try:
-                            data = dctx.decompress(data)
-                        except zstandard.ZstdError as err:
-                            salvage(shown, raw.issues, read, err, "in a compressed message")
-                            break
-                    read += 1
-                    yield cid, t, data
-                raw.issues.extend(src.issues)
+                yield from self._mcap(src, idmap, shown)
+                self._raw.issues.extend(src.issues)
 
-    raw.iterate = iterate
-    return raw
+    def _sqlite(self, db: _Sqlite, idmap: dict[int, int], shown: Path) -> Iterator[RawMessageTuple]:
+        before = self.read
+        try:
+            cursor = db.messages(idmap)
+            if db.compressed():  # rosbag2 per-message compression
+                dctx = self._dctx
+                for cid, t, data in cursor:
+                    if data[:4] == ZSTD_MAGIC:
+                        data = dctx.decompress(data)
+                    self.read += 1
+                    yield cid, t, data
+            else:
+                # batches: the rows go out without a Python step each
+                while batch := cursor.fetchmany(4096):
+                    yield from batch
+                    self.read += len(batch)
+            # rows the SELECT skipped: topic ids the topics table does not know
+            unknown = db.count() - (self.read - before)
+            if unknown > 0:
+                self._raw.issues.append(
+                    LogIssue(
+                        "unknown-topic-id",
+                        f"{shown.name} holds {unknown} messages whose "
+                        "topic id is not in its topics table: they cannot be read",
+                    )
+                )
+        except (sqlite3.Error, zstandard.ZstdError) as err:
+            salvage(shown, self._raw.issues, self.read, err, "in its messages table")
+
+    def _mcap(self, sub: RawLog, remap: dict[int, int], shown: Path) -> Iterator[RawMessageTuple]:
+        dctx = self._dctx
+        read = self.read  # a local in the loop: this is the per-message path of mcap storage
+        try:
+            for ccid, t, data in sub.iterate():
+                cid = remap.get(ccid)
+                if cid is None:
+                    cid = remap[ccid] = self._conns.of(sub.connections[ccid])
+                if data[:4] == ZSTD_MAGIC:
+                    try:
+                        data = dctx.decompress(data)
+                    except zstandard.ZstdError as err:
+                        salvage(shown, self._raw.issues, read, err, "in a compressed message")
+                        break
+                read += 1
+                yield cid, t, data
+        finally:
+            self.read = read
 
 
 def _check_metadata(path: Path, meta: dict[str, Any]) -> None:
