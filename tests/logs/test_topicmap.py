@@ -16,7 +16,8 @@ from rosbags.typesys import Stores, get_typestore
 
 from uuvlab.logs import default_map, open_log, parse_map
 from uuvlab.logs.errors import TopicMapError
-from uuvlab.logs.topicmap import guess_map, load_map
+from uuvlab.logs.guess import guess_map
+from uuvlab.logs.topicmap import load_map
 
 S = 1_000_000_000
 T0 = 1_600_000_000 * S
@@ -171,12 +172,12 @@ def test_guess_keeps_contract_topics_and_reports_wrong_types():
     assert any("/heading/plan has type std_msgs/String" in g for g in m.guessed)
 
 
-def test_the_readme_example_map_is_valid():
+def test_the_documented_example_map_is_valid():
     import re
 
     from tests.logs.paths import REPO
 
-    text = (REPO / "README.md").read_text().split("### Topic maps", 1)[1]
+    text = (REPO / "docs" / "logs.md").read_text().split("## Topic maps", 1)[1]
     toml = re.search(r"```toml\n(.*?)```", text, re.S).group(1)
     m = parse_map(toml)
     assert {s.signal for s in m.sources} == {"heading", "target", "ranges", "plan", "control", "thrusters", "config"}

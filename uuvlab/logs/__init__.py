@@ -22,7 +22,7 @@ _LAZY = {
     "SignalSource": "topicmap",
     "TopicMap": "topicmap",
     "default_map": "topicmap",
-    "guess_map": "topicmap",
+    "guess_map": "guess",
     "load_map": "topicmap",
     "parse_map": "topicmap",
 }

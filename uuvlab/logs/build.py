@@ -18,11 +18,12 @@ from . import columns
 from .checks import Failures, check_failures, check_promised, check_series, refuse_if_unreadable, topic_stats
 from .decode import Decoders, Deserializer
 from .errors import MissingTypeError, PathLike
+from .guess import guess_map
 from .handlers import Handler, Msg, Table, finish, make_handler
 from .issues import LogIssue
 from .model import LogMeta, MissionLog
 from .readers.base import Connection, RawLog
-from .topicmap import FIXED, SignalSource, TopicMap, guess_map
+from .topicmap import FIXED, SignalSource, TopicMap
 
 #: What the loop does with one connection's messages: decode, then hand to the handler; None: skip.
 Route = tuple[Deserializer, Handler] | None

@@ -6,15 +6,15 @@ tables ``[[ranges]]`` (one per probe topic, or one topic carrying all
 probes). Each names a ``topic`` and, for the value signals, a ``field``
 path (``heading_deg``, ``orientation``, ``data[2]``), a ``convert``er and
 where the ``stamp`` comes from (``header`` or ``log_time``). The default is
-the vehicle contract (DESIGN 4); ``guess_map`` fills what a foreign log
-lacks from types and names and says what it guessed.
+the vehicle contract (DESIGN 4); ``uuvlab.logs.guess.guess_map`` fills what
+a foreign log lacks from types and names and says what it guessed.
 """
 
 from __future__ import annotations
 
 import json
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -217,164 +217,6 @@ def default_map() -> TopicMap:
     return TopicMap(tuple(src))
 
 
-# --- the guesser -----------------------------------------------------------------
-
-_PROBE_WORDS = {
-    "bow_right": (("bow", "front", "fore", "fwd"), ("right", "starboard", "stbd")),
-    "stern_right": (("stern", "rear", "aft", "back"), ("right", "starboard", "stbd")),
-    "bow_left": (("bow", "front", "fore", "fwd"), ("left", "port")),
-    "stern_left": (("stern", "rear", "aft", "back"), ("left", "port")),
-}
-_SHORT = {"bow_right": ("fr", "br"), "stern_right": ("rr", "sr"), "bow_left": ("fl", "bl"), "stern_left": ("rl", "sl")}
-
-
-def _words(topic: str) -> list[str]:
-    out, cur = [], ""
-    for ch in topic.lower():
-        if ch.isalnum():
-            cur += ch
-        else:
-            if cur:
-                out.append(cur)
-            cur = ""
-    return out + ([cur] if cur else [])
-
-
-def _probe_of(topic: str) -> str | None:
-    words = _words(topic)
-    joined = "_".join(words)
-    for probe, (fore_aft, side) in _PROBE_WORDS.items():
-        if any(w in joined for w in fore_aft) and any(w in words or w in joined for w in side):
-            return probe
-    for probe, shorts in _SHORT.items():
-        if any(s in words for s in shorts):
-            return probe
-    return None
-
-
-def _strip(msgtype: str) -> str:
-    return msgtype.replace("/msg/", "/")
-
-
-def guess_map(topics: Mapping[str, str], base: TopicMap | None = None) -> TopicMap:
-    """The map to use for a log with ``topics`` (name -> type, ROS 2 style or ROS 1).
-
-    Starts from ``base`` (default: the contract); every signal whose topic is
-    absent from the log (or of the wrong type) is guessed from types and names.
-    Returns the map with the guesses and the still-missing signals listed.
-    """
-    base = base or default_map()
-    types = {t: _strip(m) for t, m in topics.items()}
-    kept: list[SignalSource] = []
-    guessed: list[str] = []
-    missing: list[str] = []
-    need: dict[str, list[SignalSource]] = {}
-    for s in base.sources:
-        if s.topic in types and _type_fits(s, types[s.topic]):
-            kept.append(s)
-        else:
-            if s.topic in types:
-                guessed.append(f"{s.signal}: {s.topic} has type {types[s.topic]}, not usable as is")
-            need.setdefault(s.signal, []).append(s)
-    used = {s.topic for s in kept}
-
-    def free(pred) -> list[str]:
-        return sorted(t for t, m in types.items() if t not in used and pred(t, m))
-
-    if "ranges" in need:
-        have = {s.probe for s in kept if s.signal == "ranges"} | {p for s in kept for p in s.probes}
-        for s in need["ranges"]:
-            if s.probe in have:
-                continue
-            cands = [t for t in free(lambda t, m: m == "sensor_msgs/Range") if _probe_of(t) == s.probe]
-            if len(cands) == 1:
-                kept.append(
-                    SignalSource(
-                        "ranges", cands[0], field="range", probe=s.probe, min_field="min_range", max_field="max_range"
-                    )
-                )
-                used.add(cands[0])
-                guessed.append(f"ranges {s.probe}: {cands[0]} (sensor_msgs/Range, name matches)")
-            else:
-                missing.append(f"ranges {s.probe}" + (f" (candidates: {', '.join(cands)})" if cands else ""))
-    for signal in VALUE_SIGNALS:
-        if signal not in need:
-            continue
-        found = _guess_value(signal, free)
-        if found:
-            kept.append(found[0])
-            used.add(found[0].topic)
-            guessed.append(f"{signal}: {found[0].topic} ({found[1]})")
-        else:
-            missing.append(signal)
-    for signal, typ in FIXED.items():
-        if signal not in need:
-            continue
-        wanted = _strip(typ)
-        cands = free(lambda t, m, _typ=wanted: m == _typ)
-        if signal == "config":
-            cands = [t for t in cands if "config" in t.lower()]
-        if len(cands) == 1:
-            kept.append(SignalSource(signal, cands[0]))
-            used.add(cands[0])
-            guessed.append(f"{signal}: {cands[0]} (type {_strip(typ)})")
-        else:
-            missing.append(signal + (f" (candidates: {', '.join(cands)})" if cands else ""))
-    order = {s: i for i, s in enumerate(SIGNALS)}
-    kept.sort(key=lambda s: order[s.signal])
-    return TopicMap(tuple(kept), tuple(guessed), tuple(missing))
-
-
-def _type_fits(s: SignalSource, msgtype: str) -> bool:
-    if s.signal in FIXED:
-        return msgtype == _strip(FIXED[s.signal])
-    return True  # value signals: the field path is checked when decoding
-
-
-def _guess_value(signal: str, free) -> tuple[SignalSource, str] | None:
-    """A heading or target source from types and names."""
-    is_target = signal == "target"
-
-    def named(t: str) -> bool:
-        w = t.lower()
-        has_target = any(k in w for k in ("target", "setpoint", "desired", "goal"))
-        if is_target:
-            return has_target
-        return not has_target and any(k in w for k in ("heading", "compass", "yaw"))
-
-    c = free(lambda t, m: m == "uuv_msgs/Heading" and named(t))
-    if len(c) == 1:
-        return SignalSource(signal, c[0], field="heading_deg"), "uuv_msgs/Heading"
-    for typ in ("std_msgs/Float64", "std_msgs/Float32"):
-        c = free(lambda t, m, _typ=typ: m == _typ and named(t))
-        if len(c) == 1:
-            rad = "rad" in c[0].lower()
-            conv = "rad_to_deg" if rad else "none"
-            return (
-                SignalSource(signal, c[0], field="data", convert=conv, stamp="log_time"),
-                f"{typ} in {'radians' if rad else 'degrees'}, stamped with log time",
-            )
-    if not is_target:
-        for typ, fld, stamp in (
-            ("sensor_msgs/Imu", "orientation", "header"),
-            ("nav_msgs/Odometry", "pose.pose.orientation", "header"),
-            ("geometry_msgs/PoseStamped", "pose.orientation", "header"),
-        ):
-            c = free(lambda t, m, _typ=typ: m == _typ)
-            if len(c) == 1:
-                return (
-                    SignalSource(signal, c[0], field=fld, convert="enu_quat_to_heading", stamp=stamp),
-                    f"{typ} orientation, ENU quaternion -> compass heading",
-                )
-        c = free(lambda t, m: m == "sensor_msgs/MagneticField")
-        if len(c) == 1:
-            return (
-                SignalSource(signal, c[0], field="magnetic_field", convert="magnetic_field_to_heading"),
-                "sensor_msgs/MagneticField in a level body frame (x forward, y left), no declination",
-            )
-    return None
-
-
 def with_overrides(base: TopicMap, extra: Iterable[SignalSource]) -> TopicMap:
     """``base`` with every signal named in ``extra`` replaced by ``extra``'s sources."""
     extra = tuple(extra)
@@ -397,7 +239,6 @@ __all__ = [
     "parse_map",
     "load_map",
     "default_map",
-    "guess_map",
     "as_map",
     "CONVERTERS",
     "SIGNALS",
