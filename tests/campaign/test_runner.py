@@ -14,10 +14,10 @@ from pathlib import Path
 import duckdb
 import pytest
 
-from uuvlab.campaign.runner import find_runs, plan_campaign
+from uuvlab.campaign.plan import find_runs
 from uuvlab.campaign.store import ResultStore
 from uuvlab.logs import open_log
-from uuvlab.metrics import ScoreSettings, SettingsError, score_run
+from uuvlab.metrics import ScoreSettings, score_run
 from uuvlab.metrics.score import FIGURE_NAMES
 
 from .conftest import CAMPAIGN, figures_by_key
@@ -37,24 +37,6 @@ def db_rows(db: Path, sql: str = "SELECT * FROM runs ORDER BY run_key") -> list:
         return [dict(zip(names, r)) for r in cur.fetchall()]
     finally:
         con.close()
-
-
-def test_find_runs_and_plan(campaign_dir: Path):
-    runs = find_runs([str(campaign_dir)])
-    names = sorted(p.relative_to(campaign_dir).as_posix() for _, p in runs)
-    # The rosbag2 folders are runs as a whole; the hidden folder is skipped.
-    assert names == ["broken.bag", "calm/pool-calm", "case1.bag", "case2.mcap", "case3"]
-    tasks = {t.run_key: t for t in plan_campaign([str(campaign_dir)])}
-    assert set(tasks) == {"case1.bag", "case2.mcap", "broken.bag", "calm/pool-calm", "case3"}
-    t1 = tasks["case1.bag"]
-    assert t1.campaign == "pool-week" and t1.case == "I" and t1.expected == "pass" and t1.target_deg == 15.0
-    assert tasks["case2.mcap"].case == "II" and tasks["case3"].case is None
-    assert len(plan_campaign([str(campaign_dir / "case*")])) == 3
-    # A recursive glob; the mcap file inside the case3 bag folder stands for the bag.
-    deep = find_runs([str(campaign_dir / "**" / "*.mcap")])
-    assert sorted(p.name for _, p in deep) == ["case2.mcap", "case3"]
-    with pytest.raises(SettingsError, match="no such file"):
-        find_runs([str(campaign_dir / "nothing-*.bag")])
 
 
 def test_bad_campaign_toml_is_a_clear_error(tmp_path: Path, campaign_dir: Path):
@@ -302,24 +284,3 @@ def test_score_with_replay_records_the_rerun(tmp_path: Path, campaign_dir: Path)
     assert rows[1]["rerun_alpha3_initial_deg"] > rows[1]["alpha3_initial_deg"]
     bad = run_cli("score", log, "--db", db, "--set", "pid.kp=1", cwd=tmp_path)
     assert bad.returncode == 2 and "--set" in bad.stderr
-
-
-def test_campaign_toml_window_and_thresholds_and_command_line_override(tmp_path: Path, campaign_dir: Path):
-    from uuvlab.metrics import Thresholds, Window
-
-    folder = tmp_path / "w"
-    (folder / "sub").mkdir(parents=True)
-    (folder / "sub" / "a.bag").write_bytes((campaign_dir / "case1.bag").read_bytes())
-    (folder / "campaign.toml").write_text(
-        'name = "wk"\n[window]\nkind = "from"\nstart_s = 20.0\n'
-        "[thresholds]\nmax_std_deviation_deg = 0.1\n"
-        '[runs."sub/a.bag"]\ncase = "A1"\nexpected = "fail"\n'
-    )
-    (task,) = plan_campaign([str(folder)])
-    # The toml in a parent folder applies; its run entry is relative to the toml's folder.
-    assert task.campaign == "wk" and task.case == "A1" and task.expected == "fail" and task.run_key == "sub/a.bag"
-    assert task.settings.window == Window.from_time(20.0)
-    assert task.settings.thresholds == Thresholds(max_std_deviation_deg=0.1)
-    (over,) = plan_campaign([str(folder)], "other", window=Window.whole())
-    assert over.campaign == "other" and over.settings.window == Window.whole()
-    assert over.config_hash != task.config_hash

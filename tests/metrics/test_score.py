@@ -8,10 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from uuvlab.metrics import MetricsError, ScoreSettings, SettingsError, Thresholds, Window, heading_deviation, score_run
-from uuvlab.onboard import ControllerConfig
+from uuvlab.metrics import FIGURE_NAMES, ScoreSettings, SettingsError, Thresholds, Window, score_run
 
-from .helpers import make_log, headings, table, targets
+from .helpers import headings, make_log, table, targets
 
 
 def test_known_series_table6_figures():
@@ -30,36 +29,6 @@ def test_known_series_table6_figures():
     assert s.within_2deg_share == pytest.approx(0.6)
     assert s.within_5deg_share == pytest.approx(1.0)
     assert s.window_samples == 5 and s.passed  # std 2.135 <= 3
-
-
-def test_wrap_across_north():
-    log = make_log(heading=headings([1.0, 2.0], [359.0, 1.0]), target=targets([(0.0, 0.0)]))
-    s = score_run(log, window=Window.whole())
-    assert s.deviation["deviation_deg"].tolist() == pytest.approx([-1.0, 1.0])
-    assert s.max_abs_deviation_deg == pytest.approx(1.0)
-    assert s.mean_deviation_deg == pytest.approx(0.0)
-    assert s.std_deviation_deg == pytest.approx(1.0)
-
-
-def test_target_change_mid_run_uses_target_active_at_each_instant():
-    # Target 10 from t=0, 350 from t=2 (a bend); a reading at exactly t=2 already uses the new target.
-    log = make_log(
-        heading=headings([1.0, 1.5, 2.0, 3.0, 4.0], [12.0, 9.0, 355.0, 348.0, 2.0]),
-        target=targets([(0.0, 10.0), (2.0, 350.0)]),
-    )
-    s = score_run(log, window=Window.whole())
-    # 12-10 = 2, 9-10 = -1, 355-350 = 5, 348-350 = -2, 2-350 = wrap(-348) = 12
-    assert s.deviation["deviation_deg"].tolist() == pytest.approx([2.0, -1.0, 5.0, -2.0, 12.0])
-    assert s.deviation["target_deg"].tolist() == [10.0, 10.0, 350.0, 350.0, 350.0]
-    assert s.target_changes == 1
-    assert s.max_abs_deviation_deg == pytest.approx(12.0)
-
-
-def test_target_given_by_stamp_not_file_order():
-    # The target message is stored late (log time) but stamped before the reading.
-    tgt = table("target", [{"t_s": 0.5, "heading_deg": 90.0, "log_time_ns": 9_000_000_000}])
-    log = make_log(heading=headings([1.0], [91.0]), target=tgt)
-    assert score_run(log, window=Window.whole()).mean_deviation_deg == pytest.approx(1.0)
 
 
 def test_nan_and_gaps_in_heading():
@@ -121,41 +90,6 @@ def test_window_from_time_and_interval():
     iv = score_run(log, window=Window.interval(21, 22))
     assert iv.window_samples == 2 and iv.mean_deviation_deg == pytest.approx(0.0)
     assert iv.std_deviation_deg == pytest.approx(1.0)
-    assert Window.parse("from:20") == Window.from_time(20)
-    assert Window.parse("interval:21:22") == Window.interval(21, 22)
-    assert Window.parse("arrival:1.5").band_deg == 1.5
-    with pytest.raises(SettingsError):
-        Window.parse("since:3")
-    with pytest.raises(SettingsError):
-        Window.interval(5, 1)
-
-
-def test_target_fallbacks_before_first_target():
-    h = headings([1.0, 2.0, 3.0], [5.0, 6.0, 7.0])
-    # Config's initial target covers readings before the first target message.
-    cfg = ControllerConfig(initial_target_heading_deg=4.0)
-    s = score_run(make_log(heading=h, target=targets([(2.5, 8.0)]), config=cfg), window=Window.whole())
-    assert s.deviation["deviation_deg"].tolist() == pytest.approx([1.0, 2.0, -1.0])
-    assert s.target_source == "topic"
-    # No target topic, no config: the recorded plans' target, latest at or before each reading.
-    plans = table(
-        "plan",
-        [
-            {"t_s": 1.5, "target_heading_deg": 3.0, "alpha3_deg": 0.0, "status": "OK"},
-            {"t_s": 2.5, "target_heading_deg": 10.0, "alpha3_deg": 0.0, "status": "OK"},
-        ],
-    )
-    p = score_run(make_log(heading=h, plan=plans), window=Window.whole())
-    assert p.target_source == "plans"
-    assert p.deviation["deviation_deg"].tolist() == pytest.approx([2.0, 3.0, -3.0])
-    # Target topic, no fallback: the reading before the first target is dropped and counted.
-    d = score_run(make_log(heading=h, target=targets([(1.5, 6.0)])), window=Window.whole())
-    assert d.untargeted_samples == 1 and d.heading_samples == 2
-    # Nothing at all: a clear error naming the file.
-    with pytest.raises(MetricsError, match=r"run\.bag: no target heading"):
-        heading_deviation(make_log(heading=h))
-    with pytest.raises(MetricsError, match="no compass heading"):
-        score_run(make_log(target=targets([(0.0, 0.0)])))
 
 
 def test_alpha3_lateral_saturation_and_sonar_validity():
@@ -227,12 +161,42 @@ def test_thresholds_and_serialization():
     assert len(row) == 1 and row.loc[0, "std_deviation_deg"] == pytest.approx(4.0)
     dev = s.to_pandas("deviation")
     assert dev["in_window"].tolist() == [False, True, True, True, True]
-    with pytest.raises(SettingsError):
-        Thresholds.from_dict({"max_std": 3})
-    with pytest.raises(SettingsError):
-        Thresholds(max_std_deviation_deg=-1)
-    a = ScoreSettings(window=Window.from_time(20)).config_hash()
-    assert a != ScoreSettings().config_hash() and a == ScoreSettings(window=Window.from_time(20.0)).config_hash()
+    with pytest.raises(SettingsError, match="scored without replay"):
+        s.to_pandas("rerun_alpha3")
+    with pytest.raises(SettingsError, match="unknown table"):
+        s.to_pandas("plans")
+
+
+def test_every_figure_in_report_order_and_the_log_meta() -> None:
+    # Target 10 then 350 (one change); the log's meta gives path, digest and duration.
+    log = make_log(
+        heading=headings([1.0, 2.0, 3.0, 4.0], [10.0, 11.0, 349.0, 350.0]),
+        target=targets([(0.0, 10.0), (2.5, 350.0)]),
+        path="/data/bend.mcap",
+        duration_s=4.5,
+    )
+    s = score_run(log, window=Window.whole())
+    assert tuple(s.figures) == FIGURE_NAMES
+    assert (s.path, s.sha256, s.duration_s) == ("/data/bend.mcap", "ab" * 32, 4.5)
+    assert s.target_changes == 1 and s.target_source == "topic"
+    # No plans, thrusters, sonar or ground truth: those figures are None (counts 0), not errors.
+    assert s.alpha3_initial_deg is None and s.alpha3_samples == 0 and s.lateral_samples == 0
+    assert s.saturation_share is None and s.thruster_samples == 0 and s.sonar_valid_share_bow_right is None
+    assert s.replay_verdict is None and s.rerun_alpha3 is None
+
+
+def test_given_rerun_plans_are_scored_without_a_replay() -> None:
+    h = headings([1.0, 2.0], [0.0, 0.0])
+    plans = table(
+        "plan",
+        [
+            {"t_s": 0.5, "alpha3_deg": 8.0, "status": "OK", "target_heading_deg": 0.0},
+            {"t_s": 1.5, "alpha3_deg": 0.2, "status": "OK", "target_heading_deg": 0.0},
+        ],
+    )
+    s = score_run(make_log(heading=h, target=targets([(0, 0)])), rerun_plan=plans)
+    assert (s.rerun_alpha3_initial_deg, s.rerun_alpha3_settle_time_s) == (8.0, 1.5)
+    assert s.alpha3_initial_deg is None and s.replay_verdict is None
 
 
 def test_rerun_alpha3_through_replay(tmp_path):

@@ -113,6 +113,11 @@ def _frac(value: Any) -> str:
     return f"{100.0 * float(value):.1f} %"
 
 
+def _text(value: Any) -> str:
+    """A text cell, escaped; empty for the store's NULL (which reads back as None or NaN)."""
+    return "" if value is None or (isinstance(value, float) and pd.isna(value)) else html.escape(str(value))
+
+
 def _row_html(r: Any, result: str) -> str:
     """One ``<tr>`` of the scoreboard for a ``runs`` row (an ``itertuples`` record)."""
     exp = as_expected(r.status, r.passed, r.expected)
@@ -121,8 +126,8 @@ def _row_html(r: Any, result: str) -> str:
     why = "" if why in (None, "[]") or (isinstance(why, float) and pd.isna(why)) else why
     return (
         "<tr>"
-        f'<td class="l">{html.escape(str(r.run_key))}</td><td class="l">{html.escape(str(r.case_name or ""))}</td>'
-        f'<td class="{result.lower()}">{result}</td><td>{html.escape(str(r.expected or ""))}</td><td>{exp_text}</td>'
+        f'<td class="l">{html.escape(str(r.run_key))}</td><td class="l">{_text(r.case_name)}</td>'
+        f'<td class="{result.lower()}">{result}</td><td>{_text(r.expected)}</td><td>{exp_text}</td>'
         f"<td>{_num(r.max_abs_deviation_deg)}</td><td>{_num(r.mean_deviation_deg)}</td>"
         f"<td>{_num(r.std_deviation_deg)}</td><td>{_num(r.settling_time_s, 1)}</td>"
         f"<td>{_frac(r.within_5deg_share)}</td><td>{_num(r.alpha3_initial_deg, 1)}</td>"

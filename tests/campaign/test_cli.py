@@ -1,0 +1,74 @@
+"""The ``score`` / ``compare`` verbs' own pieces: the Table 6 printout, --set parsing, progress lines."""
+
+from __future__ import annotations
+
+import io
+import math
+
+import pandas as pd
+import pytest
+
+from uuvlab.campaign.cli import _parse_overrides, _progress_line, print_table6
+from uuvlab.errors import UsageError
+
+
+def _runs() -> pd.DataFrame:
+    rows = [
+        ("a.bag", "I", "ok", True, "pass", None, 10.0414773, 1.02771, 1.82664, 3.45),
+        ("b.bag", math.nan, "ok", False, "pass", None, 5.0, -0.5, 3.9876, None),
+        ("c.bag", "III", "ok", False, "fail", None, 6.0, 0.0, 4.0, 12.0),
+        ("d.bag", None, "error", None, "pass", "cannot read d.bag", None, None, None, None),
+    ]
+    cols = ["run_key", "case_name", "status", "passed", "expected", "error"]
+    cols += ["max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg", "settling_time_s"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def test_table6_printout() -> None:
+    out = io.StringIO()
+    print_table6(_runs(), out)
+    lines = out.getvalue().splitlines()
+    assert lines[0].split() == [
+        "run",
+        "case",
+        "max|e|",
+        "deg",
+        "mean",
+        "e",
+        "deg",
+        "std",
+        "e",
+        "deg",
+        "settle",
+        "s",
+        "result",
+    ]
+    assert set(lines[1]) == {"-"} and len(lines[1]) == len(lines[0])
+    # Three decimals for the figures, one for the settling time, "-" where there is none.
+    assert lines[2].split() == ["a.bag", "I", "10.041", "1.028", "1.827", "3.5", "PASS"]
+    assert lines[3].split() == ["b.bag", "5.000", "-0.500", "3.988", "-", "FAIL", "(expected", "pass)"]
+    assert lines[4].split() == ["c.bag", "III", "6.000", "0.000", "4.000", "12.0", "FAIL"]  # expected to fail
+    assert lines[5].split()[-4:] == ["ERROR:", "cannot", "read", "d.bag"]
+    assert lines[5].split()[1:5] == ["-", "-", "-", "-"]
+
+
+def test_progress_lines() -> None:
+    out = io.StringIO()
+    _progress_line({"status": "ok", "row": {"path": "a.bag", "passed": True, "std_deviation_deg": 1.23456}}, out)
+    _progress_line({"status": "ok", "row": {"path": "b.bag", "passed": False, "std_deviation_deg": None}}, out)
+    _progress_line({"status": "error", "row": {"path": "c.bag", "error": "bad"}}, out)
+    _progress_line({"status": "skipped", "row": {"path": "d.bag"}}, out)
+    assert out.getvalue().splitlines() == [
+        "scored  a.bag: std 1.235 deg PASS",
+        "scored  b.bag: std - deg FAIL",
+        "error   c.bag: bad",
+        "skipped d.bag (already scored)",
+    ]
+
+
+def test_set_overrides() -> None:
+    got = _parse_overrides(["pid.kp=0.6", " planner.rule =paper", "limits=[1, 2]", "x="])
+    assert got == (("pid.kp", 0.6), ("planner.rule", "paper"), ("limits", [1, 2]), ("x", ""))
+    for bad in ("pid.kp", "=3"):
+        with pytest.raises(UsageError, match="--set expects KEY=VALUE"):
+            _parse_overrides([bad])

@@ -1,0 +1,52 @@
+"""The one PASS / FAIL / ERROR rule and the as-expected rule, over the values a row can hold."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from uuvlab.campaign.verdict import ERROR, FAIL, PASS, RESULTS, as_expected, verdict
+
+
+@pytest.mark.parametrize(
+    ("status", "passed", "want"),
+    [
+        ("ok", True, PASS),
+        ("ok", np.bool_(True), PASS),
+        ("ok", False, FAIL),
+        ("ok", None, FAIL),  # scored, but no pass flag: not a pass
+        ("ok", math.nan, FAIL),
+        ("ok", pd.NA, FAIL),
+        ("error", True, ERROR),  # an error row never passes, whatever its flag says
+        ("error", None, ERROR),
+        (None, True, ERROR),
+        ("skipped", False, ERROR),
+    ],
+)
+def test_verdict(status: object, passed: object, want: str) -> None:
+    assert verdict(status, passed) == want
+
+
+@pytest.mark.parametrize(
+    ("status", "passed", "expected", "want"),
+    [
+        ("ok", True, "pass", True),
+        ("ok", False, "fail", True),
+        ("ok", True, "fail", False),
+        ("ok", False, "pass", False),
+        ("ok", True, None, None),  # nothing expected
+        ("ok", True, math.nan, None),  # the store's NULL
+        ("ok", True, "maybe", None),
+        ("ok", pd.NA, "pass", None),  # no result
+        ("error", False, "fail", None),  # an error is not the expected failure
+    ],
+)
+def test_as_expected(status: object, passed: object, expected: object, want: bool | None) -> None:
+    assert as_expected(status, passed, expected) is want
+
+
+def test_results_are_the_three_words() -> None:
+    assert RESULTS == ("PASS", "FAIL", "ERROR")
