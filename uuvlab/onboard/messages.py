@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Dict, List, Optional, Tuple, get_args, get_origin, get_type_hints
 
 #: Probe names in the order used by every 4-tuple (l1, l2, l3, l4 of the paper).
@@ -173,10 +172,15 @@ def _ros_type(owner: str, name: str, hint: object) -> str:
     raise TypeError(f"{owner}.{name}: {hint!r} has no uuv_msgs field type")
 
 
-@lru_cache(maxsize=None)
+_PAYLOAD: Dict[type, Tuple[str, ...]] = {}
+
+
 def payload_fields(cls: type) -> Tuple[str, ...]:
     """The field names of a message dataclass after its header stamp, in .msg order."""
-    return tuple(f.name for f in dataclasses.fields(cls) if f.name != STAMP_FIELD)
+    names = _PAYLOAD.get(cls)
+    if names is None:  # the node asks for every message it publishes: look the fields up once
+        names = _PAYLOAD[cls] = tuple(f.name for f in dataclasses.fields(cls) if f.name != STAMP_FIELD)
+    return names
 
 
 def msg_fields(cls: type) -> List[Tuple[str, str]]:

@@ -7,6 +7,9 @@ node consumes them), and publishes each plan, control and thrust command with
 the causal-link stamps the controller puts in them, so a log recorded live
 replays bit for bit. ``/uuvlab/config`` is published latched at start.
 
+The outputs are filled from the controller's message dataclasses field by
+field (``messages.payload_fields``), the same fields the .msg files declare.
+
 It imports nothing but the standard library, rospy/genpy and uuvlab.onboard,
 and runs with Debian's system Python (``python3-rospy``): the uuv_msgs types
 are generated at run time from ``uuvlab/onboard/msg`` with genpy's dynamic
@@ -34,6 +37,7 @@ import threading
 from typing import Any, Dict, List, Optional, Sequence
 
 from uuvlab.onboard import PROBES, ConfigError, ControllerConfig, HeadingController, UuvlabError, __version__
+from uuvlab.onboard.messages import payload_fields
 from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     CONFIG_TOPIC,
@@ -159,6 +163,15 @@ class HeadingNode:
     def _time(self, ns: int) -> Any:
         return self._rospy.Time(ns // _NS, ns % _NS)
 
+    def _message(self, name: str, stamp_ns: int, value: object) -> Any:
+        """The genpy ``name`` message of a message dataclass: header stamp, then its payload fields."""
+        out = self._msgs[name]()
+        out.header.stamp = self._time(stamp_ns)
+        for field in payload_fields(type(value)):
+            v = getattr(value, field)
+            setattr(out, field, list(v) if isinstance(v, tuple) else v)  # genpy keeps arrays as lists
+        return out
+
     def _on_target(self, msg: Any) -> None:
         with self._lock:
             self.consumed += 1
@@ -170,18 +183,7 @@ class HeadingNode:
             plan = self._ctl.on_range(_stamp_ns(msg.header), probe, msg.range, msg.min_range, msg.max_range)
             if plan is None:
                 return
-            out = self._msgs["HeadingPlan"]()
-            out.header.stamp = self._time(plan.stamp_ns)
-            out.heading_stamp_ns = plan.heading_stamp_ns
-            out.range_stamps_ns = list(plan.range_stamps_ns)
-            out.ranges_m = list(plan.ranges_m)
-            out.alpha1_deg = plan.alpha1_deg
-            out.alpha2_deg = plan.alpha2_deg
-            out.alpha3_deg = plan.alpha3_deg
-            out.desired_heading_deg = plan.desired_heading_deg
-            out.target_heading_deg = plan.target_heading_deg
-            out.lateral_offset_m = plan.lateral_offset_m
-            out.status = plan.status
+            out = self._message("HeadingPlan", plan.stamp_ns, plan)
             # Published under the lock, so outputs leave in the order they were made.
             self._pub_plan.publish(out)
 
@@ -192,25 +194,9 @@ class HeadingNode:
             if result is None:
                 return  # a non-finite heading: nothing new to command, and nothing stale repeated
             control, cmd = result
-            c = self._msgs["YawControl"]()
-            c.header.stamp = self._time(control.stamp_ns)
-            c.plan_stamp_ns = control.plan_stamp_ns
-            c.desired_heading_deg = control.desired_heading_deg
-            c.error_deg = control.error_deg
-            c.yaw_moment_nm = control.yaw_moment_nm
-            c.surge_force_n = control.surge_force_n
-            c.sway_force_n = control.sway_force_n
-            c.p_term = control.p_term
-            c.i_term = control.i_term
-            c.d_term = control.d_term
-            t = self._msgs["ThrusterCommand"]()
-            t.header.stamp = self._time(control.stamp_ns)
-            t.thrust_n = list(cmd.thrust_n)
-            t.scale = cmd.scale
-            t.saturated = cmd.saturated
-            t.yaw_saturated = cmd.yaw_saturated
-            self._pub_control.publish(c)
-            self._pub_thrust.publish(t)
+            # the command is stamped with its control's stamp: the causal link replay follows
+            self._pub_control.publish(self._message("YawControl", control.stamp_ns, control))
+            self._pub_thrust.publish(self._message("ThrusterCommand", control.stamp_ns, cmd))
 
 
 def _parse(argv: Sequence[str]) -> argparse.Namespace:
