@@ -18,16 +18,21 @@ N = 100_000
 TARGET_P99_US = 50.0
 
 
-def percentile(xs: list, q: float) -> float:
+def percentile(xs: list[int], q: float) -> float:
+    """The ``q`` quantile of ``xs`` (nearest rank, no interpolation)."""
     xs = sorted(xs)
     return xs[min(len(xs) - 1, int(q * len(xs)))]
 
 
 def main() -> None:
+    """Time both event kinds over a synthetic run and print the medians, p99s and the verdict."""
     rng = random.Random(5)
     ctl = HeadingController(ControllerConfig(initial_target_heading_deg=0.0))
     ns = time.perf_counter_ns
-    t_range, t_frame, t_heading, t_empty = [], [], [], []
+    t_range: list[int] = []
+    t_frame: list[int] = []
+    t_heading: list[int] = []
+    t_empty: list[int] = []
 
     def empty(*_a: object) -> None:
         return None
@@ -51,7 +56,7 @@ def main() -> None:
         t1 = ns()
         t_empty.append(t1 - t0)
 
-    def row(name: str, xs: list) -> str:
+    def row(name: str, xs: list[int]) -> str:
         return (
             f"{name:<28} n={len(xs):>6}  median {statistics.median(xs) / 1e3:6.2f} us  "
             f"p99 {percentile(xs, 0.99) / 1e3:6.2f} us  max {max(xs) / 1e3:8.2f} us"

@@ -86,5 +86,5 @@ def test_with_overrides() -> None:
 def test_configs_are_frozen_and_hashable() -> None:
     c = ControllerConfig()
     with pytest.raises(AttributeError):
-        c.cruise_surge_n = 3.0  # type: ignore[misc]
+        c.cruise_surge_n = 3.0  # type: ignore[misc]  # writing a frozen field is the point: it must raise
     assert hash(c) == hash(ControllerConfig())

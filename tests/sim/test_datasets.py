@@ -10,7 +10,7 @@ import pytest
 
 from uuvlab.datasets import DATASETS, Dataset, generate
 from uuvlab.logs import open_log
-from uuvlab.logs.contract import COMPASS_TOPIC, PLAN_TOPIC
+from uuvlab.onboard.topics import COMPASS_TOPIC, PLAN_TOPIC
 from uuvlab.sim import get_scenario, simulate
 
 ROOT = Path(__file__).resolve().parents[2] / "datasets"

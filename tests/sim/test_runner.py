@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import operator
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from uuvlab.logs.contract import (
+from uuvlab.onboard import ControllerConfig, HeadingController, __version__, wrap180
+from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     CONFIG_TOPIC,
     CONTROL_TOPIC,
@@ -18,7 +20,6 @@ from uuvlab.logs.contract import (
     TARGET_TOPIC,
     THRUSTER_TOPIC,
 )
-from uuvlab.onboard import ControllerConfig, HeadingController, __version__, wrap180
 from uuvlab.sim import SCENARIOS, ScenarioError, get_scenario, simulate
 
 NS = 1_000_000_000
@@ -99,7 +100,7 @@ def test_recorder_jitter_breaks_log_order_replay_but_not_the_links() -> None:
     assert log_times == sorted(log_times)
     plans, controls = replay_in_record_order(run)
     recorded = [r.message for r in run.topic(CONTROL_TOPIC)]
-    key = lambda m: m.stamp_ns  # noqa: E731
+    key = operator.attrgetter("stamp_ns")
     assert repr(sorted(controls, key=key)) != repr(sorted(recorded, key=key))
     # The links still name real inputs: every plan's heading stamp is a compass stamp.
     compass_stamps = {r.message.stamp_ns for r in run.topic(COMPASS_TOPIC)}

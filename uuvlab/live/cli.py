@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from uuvlab.live.vehicle_args import add_fault_options
+
 
 def _terminate(signum: int, frame: object) -> None:
     # SIGTERM would otherwise end us without stopping the master, recorder and nodes.
@@ -84,21 +86,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--duration", required=True, type=float, metavar="S", help="simulated seconds")
     p.add_argument("--out", required=True, metavar="BAG", help="the ROS 1 bag to write (name.bag; must not exist)")
     p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
-    p.add_argument("--compass-silence", metavar="START:END", help="fault: no compass readings over this window (s)")
-    p.add_argument(
-        "--probe-silence",
-        metavar="PROBES@START:END",
-        action="append",
-        default=[],
-        help="fault: these probes publish nothing over the window, e.g. bow_left,stern_left@20:40; repeatable",
-    )
-    p.add_argument(
-        "--command-timeout",
-        type=float,
-        default=0.5,
-        metavar="S",
-        help="the vehicle zeroes thrust after this long without a command (simulated s, default 0.5)",
-    )
+    add_fault_options(p)
     p.add_argument("--timeout", type=float, default=300.0, metavar="S", help="wall-time bound of the whole run")
     p.add_argument("--keep-logs", metavar="DIR", help="copy the processes' logs here")
     p.add_argument("--json", metavar="OUT", help="write the run's summary (and --check's verdicts) as JSON")

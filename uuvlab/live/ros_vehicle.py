@@ -38,8 +38,9 @@ from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
+from uuvlab.errors import UuvlabError
 from uuvlab.logs.contract import HeadingReading
-from uuvlab.onboard import SonarFrameAssembler, ThrusterCommand, UuvlabError, wrap360, wrench
+from uuvlab.onboard import SonarFrameAssembler, ThrusterCommand, wrap360, wrench
 from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     GROUND_TRUTH_TOPIC,

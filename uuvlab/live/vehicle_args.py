@@ -1,7 +1,9 @@
 """The vehicle node's command line: its options, the fault windows and the scenario they make.
 
 Kept apart from the node so the options can be parsed and checked (and
-tested) without rospy; ``uuvlab.live.run`` builds the same command line.
+tested) without rospy; ``uuvlab.live.run`` builds the same command line, and
+``uuvlab live-test`` offers the same fault options (``add_fault_options``).
+Light to import (no numpy): the CLI registers its verb from here.
 """
 
 from __future__ import annotations
@@ -9,11 +11,13 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uuvlab.onboard import PROBES
 from uuvlab.sim.errors import ScenarioError
-from uuvlab.sim.scenarios import Scenario, get_scenario
+
+if TYPE_CHECKING:
+    from uuvlab.sim.scenarios import Scenario
 
 #: A window of simulated time, (start s, end s); the end may be inf.
 Window = tuple[float, float]
@@ -45,32 +49,38 @@ def parse_probe_silence(text: str) -> ProbeSilence:
     return probes, parse_window(window, "--probe-silence")
 
 
+def add_fault_options(p: argparse.ArgumentParser) -> None:
+    """The vehicle's faults and its thrust watchdog, as options (the node's and ``uuvlab live-test``'s)."""
+    p.add_argument("--compass-silence", metavar="START:END", help="fault: no compass readings over this window (s)")
+    p.add_argument(
+        "--probe-silence",
+        metavar="PROBES@START:END",
+        action="append",
+        default=[],
+        help="fault: these probes (comma-separated) publish nothing over the window, e.g. "
+        "bow_left,stern_left@20:40; repeatable",
+    )
+    p.add_argument(
+        "--command-timeout",
+        type=float,
+        default=0.5,
+        metavar="S",
+        help="the vehicle zeroes thrust after this long without a command (simulated s, default 0.5)",
+    )
+
+
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     """The node's options (ROS remappings already removed from ``argv``)."""
     p = argparse.ArgumentParser(prog="uuvlab-vehicle-node", description="The simulated vehicle as a ROS 1 node.")
     p.add_argument("--scenario", required=True)
     p.add_argument("--seed", type=int)
     p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
-    p.add_argument(
-        "--command-timeout",
-        type=float,
-        default=0.5,
-        help="zero thrust when no command for this many simulated seconds (default 0.5)",
-    )
+    add_fault_options(p)
     p.add_argument(
         "--reply-timeout",
         type=float,
         default=2.0,
         help="wall seconds to wait for the command answering each compass reading (default 2)",
-    )
-    p.add_argument("--compass-silence", metavar="START:END", help="no compass readings over this window (s)")
-    p.add_argument(
-        "--probe-silence",
-        metavar="PROBES@START:END",
-        action="append",
-        default=[],
-        help="these probes (comma-separated) publish nothing over the window, e.g. bow_left,stern_left@20:40;"
-        " repeatable",
     )
     p.add_argument(
         "--subscribers", type=int, default=1, help="wait until every sensor topic has this many subscribers (default 1)"
@@ -83,6 +93,8 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
 
 def build_scenario(args: argparse.Namespace) -> tuple[Scenario, dict[str, Any]]:
     """The scenario with the command line's options, and the faults; ScenarioError when any is wrong."""
+    from uuvlab.sim.scenarios import get_scenario
+
     sc = get_scenario(args.scenario).with_options(seed=args.seed, duration_s=args.duration)
     if not args.command_timeout > 0:
         raise ScenarioError("--command-timeout must be > 0")
