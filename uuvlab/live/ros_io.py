@@ -17,6 +17,7 @@ import threading
 from typing import Any
 
 from uuvlab.onboard import ThrusterCommand
+from uuvlab.onboard.messages import UUV_MSGS, payload_fields
 from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     GROUND_TRUTH_TOPIC,
@@ -31,17 +32,8 @@ CLOCK_TOPIC = "/clock"
 _NS = 1_000_000_000
 _QUEUE = 1000  # nothing may be dropped: the recorder must see every message
 
-#: GroundTruth fields copied onto uuv_msgs/GroundTruth (after its header).
-_GROUND_TRUTH_FIELDS = (
-    "x_m",
-    "y_m",
-    "heading_deg",
-    "lateral_offset_m",
-    "station_m",
-    "surge_mps",
-    "sway_mps",
-    "yaw_rate_dps",
-)
+#: The uuv_msgs type of each message dataclass the vehicle publishes (HeadingReading -> "Heading").
+_UUV_TYPE: dict[type, str] = {cls: name for name, cls in UUV_MSGS.items()}
 
 
 def header_ns(msg: Any) -> int:
@@ -139,19 +131,12 @@ class RosIO:
             out.min_range = msg.min_range_m
             out.max_range = msg.max_range_m
             out.range = msg.range_m
-        elif topic in (COMPASS_TOPIC, TARGET_TOPIC):
-            out = self.msgs["Heading"]()
-            out.heading_deg = msg.heading_deg
-        elif topic == GROUND_TRUTH_TOPIC:
-            out = self.msgs["GroundTruth"]()
-            for name in _GROUND_TRUTH_FIELDS:
-                setattr(out, name, getattr(msg, name))
-        else:
-            out = self.msgs["ThrusterCommand"]()
-            out.thrust_n = list(msg.thrust_n)
-            out.scale = msg.scale
-            out.saturated = msg.saturated
-            out.yaw_saturated = msg.yaw_saturated
+            return out
+        # A uuv_msgs type: its payload fields are the dataclass's (uuvlab.onboard.messages).
+        out = self.msgs[_UUV_TYPE[type(msg)]]()
+        for name in payload_fields(type(msg)):
+            value = getattr(msg, name)
+            setattr(out, name, list(value) if isinstance(value, tuple) else value)  # genpy keeps arrays as lists
         return out
 
     def connections(self) -> dict[str, int]:
