@@ -53,6 +53,11 @@ _FINISHED_JS = (
     "return app !== null && app.getAttribute('data-test-script-state') === 'notRunning'"
     " && document.querySelector('[data-stale=\"true\"]') === null;"
 )
+# The main area shows the heading arguments[0] (st.title of the page).
+_TITLED_JS = (
+    "return Array.from(document.querySelectorAll('[data-testid=\"stMain\"] h1'))"
+    ".some(h => h.innerText.trim() === arguments[0]);"
+)
 # A Plotly chart is drawn once its container holds Plotly's SVG.
 _PLOTS_DRAWN_JS = (
     "return Array.from(document.querySelectorAll('[data-testid=\"stPlotlyChart\"]'))"
@@ -213,12 +218,8 @@ def open_page(drv: WebDriver, title: str, limit_s: float = 60.0) -> None:
     links = drv.find_elements(By.CSS_SELECTOR, '[data-testid="stSidebarNav"] a')
     link = next(a for a in links if a.text.strip().splitlines()[-1].strip() == title)
     link.click()
-
-    def titled(d: WebDriver) -> bool:
-        heads = d.find_elements(By.CSS_SELECTOR, '[data-testid="stMain"] h1')
-        return any(h.text.strip() == title for h in heads)
-
-    WebDriverWait(drv, limit_s).until(titled)
+    # read in the page, in one step: a heading held across two WebDriver calls may be replaced between them
+    WebDriverWait(drv, limit_s).until(lambda d: bool(d.execute_script(_TITLED_JS, title)))
     settle(drv, limit_s)
 
 
