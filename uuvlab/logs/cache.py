@@ -18,12 +18,12 @@ import shutil
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import columns
+from .errors import PathLike
 from .issues import LogIssue
 from .model import LogMeta, MissionLog, TopicInfo, column_dtype
 from .topicmap import TopicMap, parse_map
@@ -41,7 +41,7 @@ def cache_dir() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "uuvlab"
 
 
-def cache_key(sha256: str, topic_map: TopicMap | None, msg_dirs: Sequence[Any] = ()) -> str:
+def cache_key(sha256: str, topic_map: TopicMap | None, msg_dirs: Sequence[PathLike] = ()) -> str:
     """The entry name for a log digest read with a map (None = the default/guessed map)."""
     from uuvlab.onboard import __version__
 
@@ -116,8 +116,8 @@ def store(key: str, log: MissionLog) -> None:
     try:
         root.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root))
-        for name in columns.TABLES:
-            table = pa.Table.from_pandas(getattr(log, name), preserve_index=False)
+        for name, df in log.tables.items():
+            table = pa.Table.from_pandas(df, preserve_index=False)
             pq.write_table(table, tmp / f"{name}.parquet", compression="lz4")  # fastest to read back
         meta = dataclasses.asdict(log.meta)
         doc = {

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from rosbags.interfaces.typing import Typesdict
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.base import TypesysError
 from rosbags.typesys.store import Typestore
@@ -24,9 +25,9 @@ from .types import typestore, uuv_types
 Deserializer = Callable[[bytes], object]
 
 
-def _msg_dir_types(msg_dirs: Sequence[PathLike]) -> dict[str, object]:
+def _msg_dir_types(msg_dirs: Sequence[PathLike]) -> Typesdict:
     """Types of every ``.msg`` file under the given folders."""
-    out: dict[str, object] = {}
+    out: Typesdict = {}
     for d in msg_dirs:
         for f in sorted(Path(d).rglob("*.msg")):
             pkg = f.parent.parent.name if f.parent.name == "msg" else f.parent.name
@@ -34,12 +35,12 @@ def _msg_dir_types(msg_dirs: Sequence[PathLike]) -> dict[str, object]:
     return out
 
 
-def _embedded(conn: Connection) -> dict[str, object]:
+def _embedded(conn: Connection) -> Typesdict:
     """The types a connection's embedded definition declares (may raise TypesysError)."""
     if conn.msgdef_format == "msg":
         return dict(get_types_from_msg(conn.msgdef, conn.msgtype))
     sep = "=" * 80 + "\n"
-    typs: dict[str, object] = {}
+    typs: Typesdict = {}
     if conn.msgdef.startswith(f"{sep}IDL: "):
         for part in conn.msgdef.split(sep)[1:]:
             _, idl = part.split("\n", 1)
@@ -61,11 +62,11 @@ class Decoders:
         """Stock store + uuv_msgs (+ msg_dirs) for connections that carry no definition."""
         if flavour not in self._bases:
             if not self._extra:
-                self._bases[flavour] = typestore("ros1" if flavour == "ros1" else "ros2")  # type: ignore[arg-type]
+                self._bases[flavour] = typestore("ros1" if flavour == "ros1" else "ros2")
             else:
                 store = get_typestore(Stores.ROS1_NOETIC if flavour == "ros1" else Stores.ROS2_HUMBLE)
-                store.register(uuv_types())  # type: ignore[arg-type]
-                store.register(self._extra)  # type: ignore[arg-type]
+                store.register(uuv_types())
+                store.register(self._extra)
                 self._bases[flavour] = store
         return self._bases[flavour]
 
@@ -77,11 +78,11 @@ class Decoders:
         if store is None:
             store = self._embedded[flavour] = get_typestore(Stores.EMPTY)
         try:
-            store.register(typs)  # type: ignore[arg-type]
+            store.register(typs)
         except TypesysError:
             # two connections define one type differently: give this one its own store
             store = get_typestore(Stores.EMPTY)
-            store.register(typs)  # type: ignore[arg-type]
+            store.register(typs)
         return store
 
     def make(self, conn: Connection) -> tuple[Deserializer | None, str]:

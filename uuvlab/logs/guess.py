@@ -168,6 +168,14 @@ def _named(topic: str, is_target: bool) -> bool:
     return not has_target and any(k in w for k in ("heading", "compass", "yaw"))
 
 
+def _of_type(typ: str) -> Predicate:
+    return lambda t, m: m == typ
+
+
+def _named_of_type(typ: str, is_target: bool) -> Predicate:
+    return lambda t, m: m == typ and _named(t, is_target)
+
+
 def _guess_value(signal: str, free: Callable[[Predicate], list[str]]) -> tuple[SignalSource, str] | None:
     """A heading or target source from types and names, with what was assumed."""
     is_target = signal == "target"
@@ -175,7 +183,7 @@ def _guess_value(signal: str, free: Callable[[Predicate], list[str]]) -> tuple[S
     if len(c) == 1:
         return SignalSource(signal, c[0], field="heading_deg"), "uuv_msgs/Heading"
     for typ in ("std_msgs/Float64", "std_msgs/Float32"):
-        c = free(lambda t, m, _typ=typ: m == _typ and _named(t, is_target))
+        c = free(_named_of_type(typ, is_target))
         if len(c) == 1:
             rad = "rad" in c[0].lower()
             conv = "rad_to_deg" if rad else "none"
@@ -186,7 +194,7 @@ def _guess_value(signal: str, free: Callable[[Predicate], list[str]]) -> tuple[S
     if is_target:
         return None
     for typ, fld, stamp in _ORIENTED:
-        c = free(lambda t, m, _typ=typ: m == _typ)
+        c = free(_of_type(typ))
         if len(c) == 1:
             return (
                 SignalSource(signal, c[0], field=fld, convert="enu_quat_to_heading", stamp=stamp),

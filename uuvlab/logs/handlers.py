@@ -204,7 +204,7 @@ def _split_arrays(c: dict[str, Any]) -> None:
                 c[col] = arr[:, k]
 
 
-def _column(col: str, values: Any, n: int) -> Any:
+def _column(col: str, values: Any, n: int) -> np.ndarray | pd.Series:
     """One table column of ``n`` values in the column's dtype."""
     dt = column_dtype(col)
     if dt == "str":
@@ -221,11 +221,12 @@ def finish(table: Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
         return empty_table(table.name)
     cols = list(zip(*table.rows))
     table.rows = []
+    # each field's values: a tuple from zip(*rows), or an array once a fixed-size field is split
     c: dict[str, Any] = dict(zip(("stamp_ns", "log_time_ns", "_idx") + LAYOUT[table.name], cols))
     seq = rank[np.fromiter(c.pop("_idx"), dtype=np.int64, count=n)]
     _split_arrays(c)
     stamp = np.fromiter(c["stamp_ns"], dtype=np.int64, count=n)
-    data: dict[str, Any] = {}
+    data: dict[str, np.ndarray | pd.Series] = {}
     for col in columns.TABLES[table.name]:
         if col == "t_s":
             data[col] = (stamp - start_ns) / 1e9

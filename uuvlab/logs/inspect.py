@@ -53,7 +53,7 @@ def _cmd(args: argparse.Namespace) -> int:
     return run_inspect(args.log, args.topic_map, sys.stdout, cache=not args.no_cache)
 
 
-def add_inspect(sub: argparse._SubParsersAction) -> None:
+def add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``uuvlab inspect``."""
     p = sub.add_parser("inspect", help="show a log's format, topics, the signal map uuvlab would use, and its issues")
     p.add_argument("log", help="a .bag, .mcap, .db3 file, a rosbag2 folder, or a .zip of one")

@@ -12,6 +12,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
+from rosbags.interfaces.typing import Typesdict
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -31,9 +32,9 @@ def uuv_msg_texts() -> dict[str, str]:
     return {f"{UUV_PACKAGE}/msg/{p.stem}": p.read_text(encoding="utf-8") for p in sorted(MSG_DIR.glob("*.msg"))}
 
 
-def uuv_types() -> dict[str, object]:
+def uuv_types() -> Typesdict:
     """The uuv_msgs definitions parsed for ``Typestore.register``."""
-    out: dict[str, object] = {}
+    out: Typesdict = {}
     for name, text in uuv_msg_texts().items():
         out.update(get_types_from_msg(text, name))
     return out
@@ -47,7 +48,7 @@ def typestore(flavour: Flavour) -> Typestore:
     ``rosbags.typesys.get_typestore`` instead.
     """
     store = get_typestore(_STORES[flavour])
-    store.register(uuv_types())  # type: ignore[arg-type]
+    store.register(uuv_types())
     return store
 
 

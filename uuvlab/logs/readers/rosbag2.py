@@ -36,6 +36,7 @@ ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 SERIALIZATIONS = ("cdr", "ros1")
 
 
+# metadata.yaml as parsed: YAML of a layout that varies by rosbag2 version, read with .get() and checks
 def _load_metadata(path: Path) -> dict[str, Any]:
     try:
         doc = YAML(typ="safe", pure=True).load(path.read_text(encoding="utf-8"))
@@ -97,7 +98,7 @@ class _Sqlite:
         except sqlite3.Error as err:
             raise LogCorruptError(shown, f"sqlite3 storage unreadable: {err}") from err
 
-    def messages(self, idmap: dict[int, int]) -> Any:
+    def messages(self, idmap: dict[int, int]) -> sqlite3.Cursor:
         """A cursor over (connection id, timestamp, data), in rowid (= insertion = file) order.
 
         The topic id -> connection id mapping is done by sqlite, so rows come
@@ -241,8 +242,8 @@ class _Connections:
         return self.id_of(c.topic, c.msgtype, c.msgdef, c.msgdef_format, c.serialization)
 
 
-#: An opened storage file: sqlite3 or mcap, the file's topic/channel id -> connection id, its shown path.
-_Storage = tuple[str, Any, dict[int, int], Path]
+#: An opened storage file (sqlite3 or mcap), the file's topic/channel id -> connection id, its shown path.
+_Storage = tuple[_Sqlite | RawLog, dict[int, int], Path]
 
 
 def _open_storage(
@@ -252,7 +253,7 @@ def _open_storage(
     if kind != SQLITE:
         sub = open_mcap(real, fmt, source=shown)
         raw.closers.append(sub.close)
-        return ("mcap", sub, {ccid: conns.of(c) for ccid, c in sub.connections.items()}, shown)
+        return (sub, {ccid: conns.of(c) for ccid, c in sub.connections.items()}, shown)
     journal = shown.with_name(shown.name + "-journal")
     if journal.is_file() and journal.stat().st_size > 0:
         raw.issues.append(
@@ -268,7 +269,7 @@ def _open_storage(
     for tid, name, typ, serialization in db.topics:
         text, dfmt = db.defs.get(typ, ("", ""))
         idmap[tid] = conns.id_of(name, typ, text, dfmt, serialization)
-    return ("sqlite", db, idmap, shown)
+    return (db, idmap, shown)
 
 
 class _Messages:
@@ -282,8 +283,8 @@ class _Messages:
 
     def read_all(self, opened: list[_Storage]) -> Iterator[RawMessageTuple]:
         """Every message of every storage file, in file order."""
-        for kind, src, idmap, shown in opened:
-            if kind == "sqlite":
+        for src, idmap, shown in opened:
+            if isinstance(src, _Sqlite):
                 yield from self._sqlite(src, idmap, shown)
             else:
                 yield from self._mcap(src, idmap, shown)

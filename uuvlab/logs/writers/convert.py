@@ -21,7 +21,6 @@ from __future__ import annotations
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -66,18 +65,29 @@ _SCALARS: dict[str, Callable[[Any], object]] = {"int64": int, "float64": float, 
 _ARRAYS: dict[str, type[np.generic]] = {"int64": np.int64, "float64": np.float64}
 
 
-@cache
-def _payload_converters(cls: type) -> tuple[tuple[str, int, Callable[[Any], object]], ...]:
+#: field, fixed array size (0: a scalar), converter
+_Converter = tuple[str, int, Callable[[Any], object]]
+_CONVERTERS: dict[type, tuple[_Converter, ...]] = {}
+
+
+def _array_of(dtype: type[np.generic]) -> Callable[[Any], object]:
+    return lambda v: np.array(v, dtype=dtype)
+
+
+def _payload_converters(cls: type) -> tuple[_Converter, ...]:
     """(field, fixed array size or 0, converter) for each payload field of a uuv_msgs dataclass."""
-    out: list[tuple[str, int, Callable[[Any], object]]] = []
+    known = _CONVERTERS.get(cls)
+    if known is not None:
+        return known
+    out: list[_Converter] = []
     for ros_type, name in msg_fields(cls)[1:]:
         base, _, size = ros_type.partition("[")
         if size:
-            dtype = _ARRAYS[base]
-            out.append((name, int(size.rstrip("]")), lambda v, dt=dtype: np.array(v, dtype=dt)))
+            out.append((name, int(size.rstrip("]")), _array_of(_ARRAYS[base])))
         else:
             out.append((name, 0, _SCALARS[base]))
-    return tuple(out)
+    found = _CONVERTERS[cls] = tuple(out)
+    return found
 
 
 _PROBE_OF_TOPIC = {topic: probe for probe, topic in SONAR_TOPICS.items()}

@@ -92,7 +92,7 @@ def write_mcap(records: Iterable[object], staged: Path, path: Path, flavour: Fla
                 sequences[channel_id] = sequence + 1
                 writer.add_message(channel_id, enc.log_time_ns, enc.data, enc.log_time_ns, sequence)
                 count += 1
-            writer.finish()
+            writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish has no annotations
     except (McapError, OSError) as err:
         raise LogWriteError(path, f"writing the MCAP file failed: {err}") from err
     return count

@@ -34,7 +34,7 @@ def ros_lz4(data: bytes) -> bytes:
     checksum, size stored, linked blocks), which roslz4 rejects as
     "malformed data to decompress". rosbags reads both kinds.
     """
-    return lz4_frame.compress(
+    frame: bytes = lz4_frame.compress(
         data,
         compression_level=0,
         content_checksum=True,
@@ -42,6 +42,7 @@ def ros_lz4(data: bytes) -> bytes:
         block_linked=False,
         block_size=lz4_frame.BLOCKSIZE_MAX1MB,
     )
+    return frame
 
 
 def write_ros1(records: Iterable[object], staged: Path, path: Path, compression: str | None) -> int:

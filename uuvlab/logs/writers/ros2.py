@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Literal
 
 from rosbags.interfaces import (
     Connection,
@@ -31,7 +32,7 @@ from uuvlab.logs.types import typestore
 from uuvlab.logs.writers.convert import Encoder
 
 #: rosbag2 metadata version written (rosbags supports 8 and 9).
-METADATA_VERSION = 9
+METADATA_VERSION: Literal[8, 9] = 9
 
 #: Compression name -> rosbag2 compression mode. "zstd-file" compresses the
 #: storage file whole (the reader must unpack it first), "zstd-message" each
