@@ -87,8 +87,10 @@ def bare_read(paths: list[Path]) -> tuple[float, float]:
     return time.perf_counter() - t0, time.process_time() - c0
 
 
-def score(paths: list[Path], workers: int, db: Path) -> tuple[float, dict]:
-    from uuvlab.campaign.runner import plan_campaign, run_campaign
+def score(paths: list[Path], workers: int, db: Path) -> tuple[float, dict[str, float]]:
+    """Wall seconds of scoring ``paths`` with ``workers`` into ``db``, and the workers' summed timings."""
+    from uuvlab.campaign.plan import plan_campaign
+    from uuvlab.campaign.runner import run_campaign
     from uuvlab.campaign.store import ResultStore
 
     tasks = plan_campaign([str(p) for p in paths], "bench", cache=False)

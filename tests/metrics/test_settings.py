@@ -60,6 +60,7 @@ def test_from_dict_and_validation() -> None:
         Thresholds.from_dict({"max_std": 3})
     with pytest.raises(SettingsError, match="expected a table"):
         Thresholds.from_dict([3])
+    # What a TOML file can hold that is no limit: a negative, an infinity, a bool, a string.
     for bad in (-1, math.inf, True, "3"):
         with pytest.raises(SettingsError, match="thresholds.max_std_deviation_deg"):
             Thresholds(max_std_deviation_deg=bad)

@@ -29,7 +29,9 @@ What each figure means (times ``t_s`` are seconds from the log's start):
   valid when finite and within its own [min, max] range; None with no reading).
 
 ``passed`` is the verdict against ``Thresholds``; a run with an empty window
-fails.
+fails. ``score_run`` gathers the figure groups (``figures``: one pure function
+each) under the settings of ``settings``; the names and column types are
+``catalog.FIGURES``.
 """
 
 from __future__ import annotations
