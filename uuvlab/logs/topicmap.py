@@ -19,8 +19,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from uuvlab.onboard import PROBES
+from uuvlab.onboard.messages import UUV_MSGS
 
-from . import contract
+from . import columns, contract
 from .errors import PathLike, TopicMapError
 
 #: value converters for heading-like signals
@@ -34,12 +35,10 @@ CONVERTERS = (
     "magnetic_field_to_heading",
 )
 STAMPS = ("header", "log_time")
+_MSG_NAME = {cls: name for name, cls in UUV_MSGS.items()}
 #: signals whose messages are uuv_msgs (fixed fields), and their types
-FIXED = {
-    "plan": "uuv_msgs/msg/HeadingPlan",
-    "control": "uuv_msgs/msg/YawControl",
-    "thrusters": "uuv_msgs/msg/ThrusterCommand",
-    "ground_truth": "uuv_msgs/msg/GroundTruth",
+FIXED: dict[str, str] = {
+    **{table: f"uuv_msgs/msg/{_MSG_NAME[cls]}" for table, cls in columns.MESSAGE_TABLES.items()},
     "config": "std_msgs/msg/String",
 }
 VALUE_SIGNALS = ("heading", "target")
