@@ -30,7 +30,8 @@ def main() -> int:
     with web.streamlit_server(app, env, cwd=REPO) as url, web.chromium(tmp / "profile", (1400, 2500)) as drv:
         drv.get(url)
         web.wait_for(drv, '[data-testid="stFileUploaderDropzoneInput"]').send_keys(str(RUN))
-        web.wait_for(drv, '[data-testid="stMain"]', text="/compass/heading", limit_s=90)
+        # the run is one of the datasets: the upload selects that library entry in the sidebar
+        web.wait_for(drv, '[data-testid="stSidebar"]', text=RUN.name, limit_s=90)
         web.settle(drv)
         web.open_page(drv, "Mission", limit_s=90)
         web.wait_for(drv, ".st-key-table6 [data-testid='stMetricValue']", limit_s=90)

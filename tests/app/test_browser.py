@@ -57,10 +57,11 @@ def test_upload_table6_and_screenshots(server, browser, tmp_path):
     drv = browser
     drv.get(server)
     web.wait_for(drv, '[data-testid="stFileUploaderDropzoneInput"]').send_keys(str(UPLOAD))
-    # the Logs page shows the uploaded log's topics
-    web.wait_for(drv, '[data-testid="stMain"]', text="/compass/heading", limit_s=90)
+    # the upload becomes the sidebar's log (a dataset's topics are on the page before: not a sign)
+    web.wait_for(drv, '[data-testid="stSidebar"]', text="upload: case-1.bag", limit_s=90)
     web.settle(drv)
-    assert "case-1.bag" in web.main_text(drv)
+    main = web.main_text(drv)
+    assert "case-1.bag" in main and "/compass/heading" in main  # the uploaded log's details and topics
     drv.save_screenshot(str(ARTIFACTS / "logs.png"))
 
     web.open_page(drv, "Mission", limit_s=90)
