@@ -78,7 +78,7 @@ def load_log(entry: LogEntry) -> MissionLog:
 
 def default_settings(path: str) -> ScoreSettings:
     """The scoring settings ``uuvlab score PATH`` would use (campaign.toml beside the log included)."""
-    from uuvlab.campaign.runner import plan_campaign
+    from uuvlab.campaign.plan import plan_campaign
 
     return plan_campaign([path])[0].settings
 

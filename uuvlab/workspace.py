@@ -187,7 +187,7 @@ class Workspace:
 
     def preload(self, folder: PathLike) -> list[LogEntry]:
         """Register every log under ``folder`` (as ``uuvlab score`` finds them)."""
-        from uuvlab.campaign.runner import find_runs
+        from uuvlab.campaign.plan import find_runs
 
         return [self.register(log) for _, log in find_runs([str(folder)])]
 

@@ -117,7 +117,8 @@ def _rel(p: str) -> str:
 
 def score_folders(folders: list[str], rescore: bool, name: str | None = None) -> list[str]:
     """Score each folder as a campaign (or all as ``name``) with a progress bar; returns the campaign names."""
-    from uuvlab.campaign import plan_campaign, run_campaign
+    from uuvlab.campaign.plan import plan_campaign
+    from uuvlab.campaign.runner import run_campaign
 
     plans = []
     for folder in folders:
@@ -217,8 +218,7 @@ def scoreboard_ui(runs: pd.DataFrame) -> str | None:
 
 def compare_ui() -> None:
     """Two campaigns of the database, run by run."""
-    from uuvlab.campaign import compare_campaigns
-    from uuvlab.campaign.compare import RANKABLE
+    from uuvlab.campaign.compare import RANKABLE, compare_campaigns
 
     with _store() as store:
         known = store.campaigns()
