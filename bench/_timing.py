@@ -11,10 +11,11 @@ T = TypeVar("T")
 
 def best_of(n: int, fn: Callable[[], T]) -> tuple[float, T]:
     """Run ``fn`` n times; the best wall time in seconds and the last result."""
+    if n < 1:
+        raise ValueError("best_of needs at least one run")
     times = []
-    result = None
     for _ in range(n):
         t0 = time.perf_counter()
         result = fn()
         times.append(time.perf_counter() - t0)
-    return min(times), result  # type: ignore[return-value]
+    return min(times), result

@@ -97,7 +97,8 @@ def parse_tolerances(items: list[str]) -> dict[str, float]:
 
 def load_config_file(path: Path) -> ControllerConfig:
     """A ControllerConfig from a JSON or TOML file (bare, or under a "controller" key)."""
-    from uuvlab.onboard import ConfigError, ControllerConfig
+    from uuvlab.errors import ConfigError
+    from uuvlab.onboard import ControllerConfig
 
     try:
         text = path.read_text(encoding="utf-8")

@@ -10,33 +10,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from uuvlab.onboard import wrap180
+from uuvlab.logs import columns
+from uuvlab.onboard import PROBES, wrap180
 
-#: Compared signals per table, and which of them are compass angles (differences wrapped).
+#: Inputs a plan echoes (the frame it was made from): replay feeds them, so they are not outputs.
+_ECHOED = {f"{p}_{kind}" for p in PROBES for kind in ("stamp_ns", "range_m")}
+
+#: Compared signals per table: every output column of the table (columns.py), header columns aside.
 SIGNALS: dict[str, tuple[str, ...]] = {
-    "plan": (
-        "alpha1_deg",
-        "alpha2_deg",
-        "alpha3_deg",
-        "desired_heading_deg",
-        "target_heading_deg",
-        "lateral_offset_m",
-        "status",
-        "heading_stamp_ns",
-    ),
-    "control": (
-        "desired_heading_deg",
-        "error_deg",
-        "yaw_moment_nm",
-        "p_term",
-        "i_term",
-        "d_term",
-        "surge_force_n",
-        "sway_force_n",
-        "plan_stamp_ns",
-    ),
-    "thrusters": ("t1_n", "t2_n", "t3_n", "t4_n", "scale", "saturated", "yaw_saturated"),
+    table: tuple(c for c in columns.TABLES[table] if c not in columns.COMMON and c not in _ECHOED)
+    for table in ("plan", "control", "thrusters")
 }
+#: Signals that are compass angles (differences wrapped).
 HEADINGS = {"desired_heading_deg", "target_heading_deg"}
 
 IDENTICAL = "IDENTICAL"

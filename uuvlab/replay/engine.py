@@ -25,6 +25,7 @@ from uuvlab.onboard import (
     ThrusterCommand,
     YawControl,
 )
+from uuvlab.onboard.messages import STAMP_FIELD, payload_fields
 
 from .errors import ReplayError
 from .events import HEADING, RANGE, EventStream, Order, build_events
@@ -87,32 +88,10 @@ def run_events(config: ControllerConfig, stream: EventStream) -> RunOutputs:
     return RunOutputs(plans, plan_in, controls, commands, control_in)
 
 
-_PLAN_FIELDS = (
-    "stamp_ns",
-    "heading_stamp_ns",
-    "alpha1_deg",
-    "alpha2_deg",
-    "alpha3_deg",
-    "desired_heading_deg",
-    "target_heading_deg",
-    "lateral_offset_m",
-    "status",
-    "range_stamps_ns",
-    "ranges_m",
-)
-_CONTROL_FIELDS = (
-    "stamp_ns",
-    "plan_stamp_ns",
-    "desired_heading_deg",
-    "error_deg",
-    "yaw_moment_nm",
-    "surge_force_n",
-    "sway_force_n",
-    "p_term",
-    "i_term",
-    "d_term",
-)
-_COMMAND_FIELDS = ("stamp_ns", "thrust_n", "scale", "saturated", "yaw_saturated")
+# The output messages' fields, from the one schema source (uuvlab.onboard.messages).
+_PLAN_FIELDS = (STAMP_FIELD, *payload_fields(HeadingPlan))
+_CONTROL_FIELDS = (STAMP_FIELD, *payload_fields(YawControl))
+_COMMAND_FIELDS = (STAMP_FIELD, *payload_fields(ThrusterCommand))
 
 
 def _columns(objs: list[Any], names: tuple[str, ...]) -> dict[str, Any]:
