@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, BinaryIO
 
+from uuvlab.atomic import write_json_atomic, write_text_atomic
 from uuvlab.errors import UuvlabError
 from uuvlab.logs.detect import LOG_SUFFIXES
 
@@ -124,14 +125,7 @@ class Workspace:
         return data if isinstance(data, dict) else {}
 
     def _write_index(self, index: dict[str, dict[str, Any]]) -> None:
-        fd, tmp = tempfile.mkstemp(prefix=".index.", suffix=".partial", dir=self.root)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                json.dump(index, fh, indent=1, sort_keys=True)
-            os.replace(tmp, self._index_path())
-        except BaseException:
-            _unlink(Path(tmp))
-            raise
+        write_json_atomic(self._index_path(), index)
 
     # --- reading -------------------------------------------------------------------
 
@@ -270,15 +264,7 @@ class Workspace:
             raise WorkspaceError(sha256[:12], "not a sha256 digest")
         dest = self.root / "maps" / f"{sha256}.toml"
         parse_map(toml_text, dest)  # raises TopicMapError naming the problem
-        fd, tmp = tempfile.mkstemp(prefix=".map.", suffix=".partial", dir=dest.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(toml_text)
-            os.replace(tmp, dest)
-        except BaseException:
-            _unlink(Path(tmp))
-            raise
-        return dest
+        return write_text_atomic(dest, toml_text)
 
     def clear_map(self, sha256: str) -> None:
         """Drop a saved topic map (the log is read with the guessed map again)."""

@@ -8,14 +8,13 @@ an existing output is refused unless ``overwrite`` is set.
 from __future__ import annotations
 
 import html
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
+from uuvlab.atomic import write_text_atomic
 from uuvlab.logs.errors import OutputExistsError
 from uuvlab.metrics.catalog import FIGURE_NAMES
 from uuvlab.metrics.format import fmt_value
@@ -71,18 +70,7 @@ def write_atomic(path: str | Path, text: str, *, overwrite: bool = False) -> Pat
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise StoreError(path, f"folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
+    return write_text_atomic(path, text)
 
 
 def write_csv(runs: pd.DataFrame, path: str | Path, *, overwrite: bool = False) -> Path:

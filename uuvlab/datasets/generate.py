@@ -19,6 +19,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from uuvlab.atomic import write_text_atomic
 from uuvlab.logs.contract import GroundTruth
 from uuvlab.onboard.topics import GROUND_TRUTH_TOPIC
 from uuvlab.sim.runner import SimRun, simulate
@@ -112,19 +113,12 @@ def generate(
             flush=True,
         )
     for folder in sorted({ds.folder for ds in datasets}):
-        _write_text(
+        write_text_atomic(
             root / folder / "campaign.toml", render_campaign(folder, [ds for ds in datasets if ds.folder == folder])
         )
     results = rate_study(out) if study else []
-    _write_text(root / "README.md", render_readme(rows, results))
+    write_text_atomic(root / "README.md", render_readme(rows, results))
     return rows
-
-
-def _write_text(path: Path, text: str) -> None:
-    """Write a text file whole or not at all."""
-    staged = path.with_name(f".{path.name}.tmp")
-    staged.write_text(text)
-    os.replace(staged, path)
 
 
 def rate_study(out: TextIO = sys.stdout) -> list[dict[str, Any]]:

@@ -66,9 +66,9 @@ def _cmd_live_test(args: argparse.Namespace) -> int:
         }
         code = 0 if linked.verdict == "IDENTICAL" else 1
     if args.json:
-        from uuvlab.live.jsonfile import write_json
+        from uuvlab.atomic import write_json_atomic
 
-        write_json(Path(args.json), summary)
+        write_json_atomic(Path(args.json), summary)
     return code
 
 

@@ -38,6 +38,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
+from uuvlab.atomic import write_json_atomic
 from uuvlab.errors import UuvlabError
 from uuvlab.logs.contract import HeadingReading
 from uuvlab.onboard import SonarFrameAssembler, ThrusterCommand, wrap360, wrench
@@ -52,7 +53,6 @@ from uuvlab.onboard.topics import (
 from uuvlab.sim.runner import APPLY, COMPASS, CONSUME, PROBE, TARGET, ClosedLoop, to_ns
 from uuvlab.sim.scenarios import Scenario
 
-from .jsonfile import write_json
 from .ros_io import RosIO
 from .vehicle_args import ProbeSilence, Window, build_scenario, parse_args
 
@@ -273,7 +273,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         vehicle.late,
     )
     if args.summary:
-        write_json(args.summary, summary)
+        write_json_atomic(args.summary, summary)
     # Stay up until told to stop: the recorder is stopped first and must get every message we sent.
     rospy.spin()
     return 0

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 import tomllib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+from uuvlab.atomic import write_json_atomic
 from uuvlab.errors import UsageError
 
 if TYPE_CHECKING:  # the CLI registrar stays light: the onboard config and the result only for typing
@@ -118,19 +117,6 @@ def load_config_file(path: Path) -> ControllerConfig:
         raise UsageError(f"--config {path}: {err}") from err
 
 
-def write_json_atomically(path: Path, data: Any) -> None:
-    """Write JSON to a temp file beside ``path`` and rename it into place."""
-    path = path.resolve()
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=2, default=str)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def print_result(result: ReplayResult, out: TextIO, order_asked: str = "auto") -> None:
     """The verdict and the per-signal table, for a terminal."""
     out.write(f"{result.log_path}\n")
@@ -180,5 +166,5 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     result = replay(log, config=config, overrides=overrides or None, order=args.order, tolerances=tolerances)
     print_result(result, out, args.order)
     if args.json:
-        write_json_atomically(args.json, result.to_dict())
+        write_json_atomic(args.json, result.to_dict(), indent=2, sort_keys=False)
     return 1 if result.verdict == "DIVERGED" else 0

@@ -1,0 +1,39 @@
+"""Writing a file whole or not at all: the one helper for every result uuvlab writes.
+
+The text goes to a temporary name in the destination's folder (same file
+system, so the rename is atomic), then ``os.replace`` puts it in place; on any
+failure the temporary file is removed. A reader never sees half a file and an
+interrupted write leaves no partial output. Whether an existing file may be
+replaced is the caller's rule (it raises its own error before calling).
+Standard library only: the live vehicle node uses it under the system Python.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically; return the path."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_json_atomic(path: str | Path, data: Any, *, indent: int = 1, sort_keys: bool = True) -> Path:
+    """Write ``data`` as JSON to ``path`` atomically; values JSON cannot hold are written as strings."""
+    return write_text_atomic(path, json.dumps(data, indent=indent, sort_keys=sort_keys, default=str))
