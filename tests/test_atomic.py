@@ -15,7 +15,7 @@ def test_writes_the_text_and_replaces_an_older_file(tmp_path: Path) -> None:
     target = tmp_path / "report.html"
     target.write_text("old")
     assert write_text_atomic(target, "new\r\nline") == target
-    assert target.read_bytes() == "new\r\nline".encode()  # newlines kept as given
+    assert target.read_bytes() == b"new\r\nline"  # newlines kept as given
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report.html"]
 
 
