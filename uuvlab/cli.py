@@ -7,6 +7,7 @@ traceback reaches the user.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable
 from typing import TypeAlias
@@ -47,6 +48,16 @@ REGISTRARS: list[Callable[[Subparsers], None]] = [
 ]
 
 
+#: The install extra that brings each third-party module, for the message a bare install
+#: (the vehicle's package only) gives when a verb needs more.
+EXTRA_OF: dict[str, str] = {
+    **dict.fromkeys(("numpy", "pandas", "pyarrow", "rosbags", "mcap", "mcap_ros1", "mcap_ros2"), "analysis"),
+    **dict.fromkeys(("zstandard", "lz4", "ruamel"), "analysis"),
+    **dict.fromkeys(("duckdb", "dask", "distributed", "tqdm"), "campaign"),
+    **dict.fromkeys(("plotly", "streamlit"), "dashboard"),
+}
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every verb."""
     parser = argparse.ArgumentParser(prog="uuvlab", description="Log replay and post-mission analysis for tunnel UUVs.")
@@ -70,6 +81,20 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"uuvlab {args.verb}: interrupted", file=sys.stderr)
         return 130
+    except ModuleNotFoundError as err:
+        extra = EXTRA_OF.get((err.name or "").split(".")[0])
+        if extra is None:
+            raise
+        print(
+            f"uuvlab {args.verb}: error: needs the [{extra}] extra (no module {err.name!r}): "
+            f"pip install 'uuvlab[{extra}]'",
+            file=sys.stderr,
+        )
+        return 2
+    except BrokenPipeError:
+        # The reader went away (`uuvlab ... | head`): stop quietly; Python would still try to flush.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":
