@@ -1,0 +1,40 @@
+"""The top-level ``uuvlab`` command: what a bare install (the vehicle's package only) says."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+CASE1 = REPO / "datasets" / "paper" / "case-1.bag"
+
+# None in sys.modules makes an import fail with ModuleNotFoundError naming the module,
+# exactly as on a machine where the extra was never installed.
+_RUN = "import sys; sys.modules[{mod!r}] = None; from uuvlab.cli import main; sys.exit(main({argv!r}))"
+
+
+def _run(mod: str, argv: list[str]) -> subprocess.CompletedProcess[str]:
+    code = _RUN.format(mod=mod, argv=argv)
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=REPO)
+
+
+def test_a_verb_without_its_extra_names_the_extra_in_one_line() -> None:
+    done = _run("pyarrow", ["inspect", str(CASE1)])
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert lines == [
+        "uuvlab inspect: error: needs the [analysis] extra (no module 'pyarrow'): pip install 'uuvlab[analysis]'"
+    ]
+
+
+def test_the_campaign_extra_is_named_for_score(tmp_path: Path) -> None:
+    done = _run("distributed", ["score", str(CASE1), "--db", str(tmp_path / "x.duckdb")])
+    assert done.returncode == 2, done.stderr
+    assert "needs the [campaign] extra" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_demo_needs_nothing_but_the_onboard_package() -> None:
+    done = _run("numpy", ["demo"])
+    assert done.returncode == 0, done.stderr
+    assert "scripted poses" in done.stdout
