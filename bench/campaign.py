@@ -23,17 +23,19 @@ import shutil
 import sys
 import tempfile
 import time
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from uuvlab.logs.contract import Message
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 SCENARIOS = ("paper-case-1", "paper-case-2")
 
 
-def _shift(message: object, k_ns: int) -> object:
+def _shift(message: Message, k_ns: int) -> Message:
     """The message with every stamp moved by ``k_ns`` (0 stays 0: "none")."""
-    if not dataclasses.is_dataclass(message):
-        return message
-    changes = {}
+    changes: dict[str, Any] = {}
     for f in dataclasses.fields(message):
         if not f.name.endswith("_ns"):
             continue

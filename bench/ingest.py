@@ -25,7 +25,9 @@ import os
 import tempfile
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
+from typing import Any
 
 from _timing import best_of  # bench/ is on sys.path when a benchmark runs as a script
 
@@ -43,14 +45,14 @@ TOPIC_KEYS: dict[str, list[str]] = {
 }
 
 
-def interleaved(n: int, fns: dict[str, Callable[[], object]]) -> dict[str, tuple[float, float, object]]:
+def interleaved(n: int, fns: dict[str, Callable[[], Any]]) -> dict[str, tuple[float, float, Any]]:
     """Run the functions in turn ``n`` times; per function the best wall and CPU seconds and a result.
 
     On a shared machine the wall clock of two runs minutes apart measures the
     neighbours as much as the code: alternating the contenders and keeping
     the best of each (and the process CPU time) compares them fairly.
     """
-    best: dict[str, list] = {k: [float("inf"), float("inf"), None] for k in fns}
+    best: dict[str, list[Any]] = {k: [float("inf"), float("inf"), None] for k in fns}
     for _ in range(n):
         for k, fn in fns.items():
             w0, c0 = time.perf_counter(), time.process_time()
@@ -105,6 +107,8 @@ def floor_mcap(path: Path) -> int:
     with path.open("rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
+        if summary is None:
+            raise SystemExit(f"{path}: no MCAP summary")
         typs = {}
         for s in summary.schemas.values():
             typs.update(get_types_from_msg(s.data.decode(), normalize_msgtype(s.name)))
@@ -112,7 +116,8 @@ def floor_mcap(path: Path) -> int:
         ros1 = any(c.message_encoding == "ros1" for c in summary.channels.values())
         des = store.deserialize_ros1 if ros1 else store.deserialize_cdr
         for schema, _channel, message in reader.iter_messages():
-            des(message.data, normalize_msgtype(schema.name))
+            if schema is not None:
+                des(message.data, normalize_msgtype(schema.name))
             n += 1
     return n
 
@@ -148,15 +153,12 @@ def main() -> None:
 
     for fmt, path in paths.items():
         plain_mcap = fmt in ("mcap", "mcap-ros1")
-        floor = floor_mcap if plain_mcap else floor_anyreader
-        got = interleaved(
-            args.repeat,
-            {"floor": lambda f=floor, p=path: f(p), "open": lambda p=path: open_log(p, cache=False)},
-        )
-        df_s = best_of(1, lambda p=path: with_dataframe(p))[0] if not plain_mcap else float("nan")
+        floor: Callable[[Path], int] = floor_mcap if plain_mcap else floor_anyreader
+        got = interleaved(args.repeat, {"floor": partial(floor, path), "open": partial(open_log, path, cache=False)})
+        df_s = best_of(1, partial(with_dataframe, path))[0] if not plain_mcap else float("nan")
         shutil.rmtree(cache_dir(), ignore_errors=True)
         open_log(path)  # fills the cache
-        cached_s, _ = best_of(args.repeat, lambda p=path: open_log(p))
+        cached_s, _ = best_of(args.repeat, partial(open_log, path))
         log = got["open"][2]
         rows.append((fmt, log.meta.message_count, got["floor"][2], got["floor"][:2], got["open"][:2], df_s, cached_s))
     print()
