@@ -4,13 +4,24 @@ Caching: a ``MissionLog`` holds several DataFrames and is read-only once
 built, so it is kept with ``st.cache_resource`` (one object shared by every
 session, no pickling) keyed by the log's path, sha256 and topic map text.
 Scores and replays are cached the same way, keyed by what decides them.
+A log that cannot be opened is cached too, as its ``Failure`` (the one-line
+message), so a damaged log that takes seconds to refuse is refused once.
 Nothing here computes anything itself: every number comes from uuvlab.
+
+Unusable logs: every page draws what could fail inside ``guard(what)``, which
+turns a uuvlab error (``UuvlabError``: ``LogError`` and the others) into one
+``st.error`` line, and anything unexpected into the line "internal error,
+please report" with the traceback in an expander, never a page exception.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import traceback
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -62,18 +73,108 @@ def _map_text(ws: Workspace, sha: str) -> str:
     return p.read_text(encoding="utf-8") if p else ""
 
 
-@st.cache_resource(show_spinner="Reading the log...", max_entries=16)
-def _load_log(path: str, sha: str, map_text: str) -> MissionLog:
+# --- unusable logs: one line, never a traceback -----------------------------------
+
+
+@dataclass(frozen=True)
+class Failure:
+    """Why something could not be done: one line, and for an unexpected error the details."""
+
+    message: str
+    internal: bool = False  # not a uuvlab error: a bug to report
+    details: str = ""  # the traceback of an internal error
+
+
+class Unusable(UuvlabError):
+    """A log (or a result of it) that cannot be used; carries the ``Failure`` shown for it."""
+
+    def __init__(self, failure: Failure) -> None:
+        self.failure = failure
+        super().__init__(failure.message)
+
+
+def one_line(text: object) -> str:
+    """A message on one line (a reader's message may hold newlines), at most 400 characters."""
+    flat = " ".join(str(text).split())
+    return flat if len(flat) <= 400 else flat[:399] + "…"
+
+
+def failure_of(err: BaseException) -> Failure:
+    """The ``Failure`` of an exception: a uuvlab error's own message, else an internal error."""
+    if isinstance(err, Unusable):
+        return err.failure
+    if isinstance(err, UuvlabError):
+        return Failure(one_line(err))
+    text = "".join(traceback.format_exception(type(err), err, err.__traceback__))
+    return Failure(f"internal error, please report ({type(err).__name__}: {one_line(err)[:160]})", True, text)
+
+
+def show_failure(failure: Failure, what: str) -> None:
+    """One ``st.error`` line ``what: message``; an internal error's traceback goes in an expander."""
+    st.error(f"{what}: {failure.message}")
+    if failure.internal:
+        with st.expander("Details for the report"):
+            st.code(failure.details, language=None)
+
+
+@contextmanager
+def guard(what: str) -> Iterator[None]:
+    """Run a part of a page: any error becomes one line (``show_failure``), the page goes on.
+
+    Streamlit's own st.rerun / st.stop / st.switch_page pass through (they are
+    not ``Exception`` subclasses).
+    """
+    try:
+        yield
+    except Exception as err:  # noqa: BLE001 -- the page's last line of defence: shown as one line, never raised
+        show_failure(failure_of(err), what)
+
+
+@st.cache_resource(show_spinner="Reading the log...", max_entries=32)
+def _open_cached(path: str, sha: str, map_text: str) -> MissionLog | Failure:
     from uuvlab.logs.open import open_log
     from uuvlab.logs.topicmap import parse_map
 
-    tm = parse_map(map_text, f"topic map of {Path(path).name}") if map_text else None
-    return open_log(path, tm)
+    try:
+        tm = parse_map(map_text, f"topic map of {Path(path).name}") if map_text else None
+        return open_log(path, tm)
+    except Exception as err:  # noqa: BLE001 -- kept as its one-line Failure (see failure_of), raised by _load_log
+        return failure_of(err)
+
+
+def _load_log(path: str, sha: str, map_text: str) -> MissionLog:
+    got = _open_cached(path, sha, map_text)
+    if isinstance(got, Failure):
+        raise Unusable(got)
+    return got
 
 
 def load_log(entry: LogEntry) -> MissionLog:
-    """The MissionLog of a library entry, read with its saved topic map (if any)."""
+    """The MissionLog of a library entry, read with its saved topic map (if any).
+
+    Raises ``Unusable`` (a ``UuvlabError``) with the one-line reason when the log cannot be opened.
+    """
     return _load_log(entry.path, entry.sha256, _map_text(workspace(), entry.sha256))
+
+
+def log_note(log: MissionLog) -> tuple[str, str] | None:
+    """What a page says first about a log it can open but not fully use: (level, one line), or None.
+
+    ``level`` is ``"info"`` (a log that holds no messages) or ``"warning"`` (read with issues).
+    """
+    if log.meta.message_count == 0:
+        return "info", "the log holds no messages: nothing to show, score or replay"
+    if log.issues:
+        n = len(log.issues)
+        return "warning", f"read with {n} issue{'s' if n != 1 else ''} (damage or missing data: see the Logs page)"
+    return None
+
+
+def note_ui(name: str, log: MissionLog) -> None:
+    """``log_note`` of a log as one st.info / st.warning line (nothing for a clean log)."""
+    note = log_note(log)
+    if note is not None:
+        (st.info if note[0] == "info" else st.warning)(f"{name}: {note[1]}")
 
 
 def default_settings(path: str) -> ScoreSettings:
@@ -193,8 +294,8 @@ def fmt3(value: Any) -> str:
 
 
 def show_error(err: BaseException, what: str) -> None:
-    """A uuvlab error as a message on the page (never a traceback)."""
-    st.error(f"{what}: {err}")
+    """An error as one line on the page (never a traceback; see ``show_failure``)."""
+    show_failure(failure_of(err), what)
 
 
 def page_link(name: str, label: str) -> None:

@@ -37,7 +37,8 @@ def main() -> None:
     appkit.PAGES.update(pages)
     nav = st.navigation(list(pages.values()))
     st.sidebar.title("uuvlab")
-    appkit.log_picker_ui()
+    with st.sidebar, appkit.guard("Library"):  # e.g. an unreadable index.json: one line, the pages still run
+        appkit.log_picker_ui()
     nav.run()
 
 

@@ -12,7 +12,6 @@ import streamlit as st
 
 from uuvlab.campaign.store import latest_per_run
 from uuvlab.campaign.verdict import ERROR, FAIL, PASS, RESULTS, verdict
-from uuvlab.errors import UuvlabError
 from uuvlab.plots.campaign import distributions_figure
 
 if TYPE_CHECKING:
@@ -122,10 +121,8 @@ def score_folders(folders: list[str], rescore: bool, name: str | None = None) ->
 
     plans = []
     for folder in folders:
-        try:
+        with appkit.guard(f"{_rel(folder)} not scored"):  # one line per folder; the other folders are scored
             plans.append(plan_campaign([folder], name))
-        except UuvlabError as err:
-            appkit.show_error(err, f"{_rel(folder)} not scored")
     total = sum(len(p) for p in plans)
     if not total:
         return []
@@ -144,6 +141,13 @@ def score_folders(folders: list[str], rescore: bool, name: str | None = None) ->
                 names.append(tasks[0].campaign)
     bar.progress(1.0, text=f"{total} runs scored or already in the database")
     return names
+
+
+def errors_note(runs: pd.DataFrame) -> None:
+    """One line when some runs of the board could not be scored (the reason is in each row's error column)."""
+    bad = int((runs["result"] == ERROR).sum()) if "result" in runs else 0
+    if bad:
+        st.warning(f"{bad} of {len(runs)} runs could not be scored: the error column says why.")
 
 
 def board(campaigns: list[str]) -> pd.DataFrame:
@@ -257,7 +261,7 @@ def export_ui(runs: pd.DataFrame, title: str) -> None:
 
 
 st.title("Campaign")
-try:
+with appkit.guard("Campaign"):  # any error: one line, never a traceback
     src = source_ui()
     if src and src["mode"] == "score":
         st.session_state["camp_shown"] = score_folders(src["folders"], src["rescore"], src["name"])
@@ -267,6 +271,7 @@ try:
     if shown_names:
         runs = board(shown_names)
         st.subheader("Scoreboard: " + ", ".join(shown_names))
+        errors_note(runs)
         path = scoreboard_ui(runs)
         if path:
             entry = appkit.workspace().register(path)
@@ -274,7 +279,6 @@ try:
             st.switch_page(appkit.PAGES["mission"])
         st.plotly_chart(distributions_figure(runs), key="camp_dist")
         export_ui(runs, "uuvlab scoreboard: " + ", ".join(shown_names))
+with appkit.guard("Comparison"):
     st.subheader("Compare two campaigns")
     compare_ui()
-except UuvlabError as err:
-    appkit.show_error(err, "Campaign")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import appkit
 import pandas as pd
@@ -32,54 +32,95 @@ def upload_ui() -> list[UploadedFile]:
 
 
 def handle_uploads(files: list[UploadedFile]) -> list[LogEntry]:
-    """Store each upload in the workspace and read it once; a bad one is removed and reported."""
+    """Store each upload in the workspace and read it once; each file's outcome is one line.
+
+    An upload that cannot be opened is not kept (the user sees why, and nothing
+    broken is left in the library); one that opens is kept even when it is empty
+    or holds no vehicle signals, and says so. The outcome of each file is
+    remembered for the session and shown again on every run while the file is in
+    the uploader, so one file's failure never hides another's message.
+    """
     ws = appkit.workspace()
     done: list[LogEntry] = []
-    seen = st.session_state.setdefault("_uploads_seen", {})
+    seen: dict[str, dict[str, Any]] = st.session_state.setdefault("_uploads_seen", {})
     for f in files:
         fid = f.file_id or f"{f.name}:{f.size}"
-        if fid in seen:
-            if seen[fid]:
-                done.append(ws.get(seen[fid]))
-            continue
-        if f.size > ws.max_upload_bytes:
-            st.error(f"{f.name}: refused, larger than the upload limit of {ws.max_upload_bytes // 2**20} MB")
-            seen[fid] = ""
-            continue
-        known = {e.sha256 for e in ws.entries()}
-        try:
-            entry = ws.add_upload(f.name, f)
-        except UuvlabError as err:
-            appkit.show_error(err, "Upload refused")
-            seen[fid] = ""
-            continue
-        try:
-            appkit.load_log(entry)
-        except UuvlabError as err:
-            if entry.sha256 not in known:
-                ws.remove(entry.sha256)
-            appkit.show_error(err, f"{f.name} is not a readable log")
-            seen[fid] = ""
-            continue
-        if entry.sha256 in known:
-            st.info(f"{f.name}: already in the library as {entry.name} (one copy kept).")
-        else:
-            st.success(f"{f.name}: added to the library.")
-        seen[fid] = entry.sha256
-        done.append(entry)
+        if fid not in seen:
+            seen[fid] = _store_upload(f)
+        outcome = seen[fid]
+        _show_outcome(outcome)
+        if outcome["sha"]:
+            try:
+                done.append(ws.get(outcome["sha"]))
+            except UuvlabError:
+                pass  # removed from the library since
     return done
 
 
-def details(entry: LogEntry) -> None:
-    """Format, duration, topics, signal map (editable) and issues of one log."""
+def _outcome(level: str, text: str, sha: str = "", failure: appkit.Failure | None = None) -> dict[str, Any]:
+    return {"level": level, "text": text, "sha": sha, "failure": failure}
+
+
+def _store_upload(f: UploadedFile) -> dict[str, Any]:
+    """Add one upload to the library and open it; the outcome to show (and the entry's sha256 if kept)."""
+    ws = appkit.workspace()
+    if f.size > ws.max_upload_bytes:
+        return _outcome(
+            "error", f"{f.name}: refused, larger than the upload limit of {ws.max_upload_bytes // 2**20} MB"
+        )
+    try:
+        known = {e.sha256 for e in ws.entries()}
+        entry = ws.add_upload(f.name, f)
+    except Exception as err:  # noqa: BLE001 -- any failure of one file is that file's one-line outcome
+        return _outcome("error", "Upload refused", failure=appkit.failure_of(err))
     try:
         log = appkit.load_log(entry)
-    except UuvlabError as err:
-        appkit.show_error(err, f"{entry.name} cannot be read")
-        return
-    summary_ui(entry, log)
-    with st.expander("Signal map (topic map TOML): where each signal was read from", expanded=False):
-        signal_map_ui(entry, log.signal_map)
+    except UuvlabError as err:  # load_log raises only Unusable (internal errors included)
+        if entry.sha256 not in known:
+            ws.remove(entry.sha256)  # not kept: it could never be used
+        return _outcome("error", f"{f.name} is not a readable log", failure=appkit.failure_of(err))
+    if entry.sha256 in known:
+        return _outcome("info", f"{f.name}: already in the library as {entry.name} (one copy kept).", entry.sha256)
+    note = appkit.log_note(log)
+    if note is not None:
+        return _outcome("warning", f"{f.name}: added to the library; {note[1]}.", entry.sha256)
+    return _outcome("success", f"{f.name}: added to the library.", entry.sha256)
+
+
+def _show_outcome(outcome: dict[str, Any]) -> None:
+    failure = outcome["failure"]
+    if failure is not None:
+        appkit.show_failure(failure, outcome["text"])
+    else:
+        {"success": st.success, "info": st.info, "warning": st.warning}.get(outcome["level"], st.error)(outcome["text"])
+
+
+def details(entry: LogEntry) -> None:
+    """Format, duration, topics, signal map (editable) and issues of one log; one line if it cannot be read."""
+    with appkit.guard(f"{entry.name} cannot be read"):
+        log = appkit.load_log(entry)
+        appkit.note_ui(entry.name, log)
+        summary_ui(entry, log)
+        with st.expander("Signal map (topic map TOML): where each signal was read from", expanded=False):
+            signal_map_ui(entry, log.signal_map)
+    remove_ui(entry)
+
+
+def remove_ui(entry: LogEntry) -> None:
+    """A button that forgets a log (an upload is deleted; a dataset's files stay where they are)."""
+    what = "Delete this upload from the library" if entry.source == "upload" else "Forget this log (files stay)"
+    if st.button(what, key=f"remove_{entry.sha256}"):
+        appkit.workspace().remove(entry.sha256)
+        st.rerun()
+
+
+def topics_frame(log: MissionLog) -> pd.DataFrame:
+    """One row per topic (name, type, messages, rate), indexed by topic; no rows for a log without topics."""
+    rows = [
+        {"topic": t.name, "type": t.msgtype, "messages": t.count, "rate (Hz)": f"{t.rate_hz:.2f}"}
+        for t in log.meta.topics
+    ]
+    return pd.DataFrame(rows, columns=["topic", "type", "messages", "rate (Hz)"]).set_index("topic")
 
 
 def summary_ui(entry: LogEntry, log: MissionLog) -> None:
@@ -93,14 +134,11 @@ def summary_ui(entry: LogEntry, log: MissionLog) -> None:
     c[3].metric("issues", f"{len(log.issues)}")
     st.caption(f"`{m.path}` · sha256 `{m.sha256}` · software {log.software_version or 'not recorded'}")
     st.markdown("**Topics**")
-    st.table(
-        pd.DataFrame(
-            [
-                {"topic": t.name, "type": t.msgtype, "messages": t.count, "rate (Hz)": f"{t.rate_hz:.2f}"}
-                for t in m.topics
-            ]
-        ).set_index("topic")
-    )
+    topics = topics_frame(log)
+    if topics.empty:
+        st.caption("No topics in this log.")
+    else:
+        st.table(topics)
     st.markdown("**Issues**")
     rows = appkit.issue_rows(log)
     if rows:
@@ -126,7 +164,7 @@ def signal_map_ui(entry: LogEntry, sm: TopicMap) -> None:
         try:
             ws.save_map(entry.sha256, text)  # checked by the log layer's parser first
             appkit.load_log(entry)
-        except UuvlabError as err:
+        except UuvlabError as err:  # load_log's Unusable included (an internal error keeps its details)
             # back to the map that was in use: a map that parses but reads nothing is refused too
             if before is not None:
                 ws.save_map(entry.sha256, before)
@@ -147,9 +185,11 @@ st.caption(
     "Upload logs or pick one from the library (sidebar). Uploads are stored once per content (sha256) in the workspace."
 )
 new = handle_uploads(upload_ui())
-if new and st.session_state.get(appkit.LOG_KEY) != new[-1].sha256:
-    appkit.request_log(new[-1].sha256)
-    st.rerun()
+if new and new[-1].sha256 != st.session_state.get("_upload_selected"):
+    st.session_state["_upload_selected"] = new[-1].sha256  # once per upload: the user may pick another log after
+    if st.session_state.get(appkit.LOG_KEY) != new[-1].sha256:
+        appkit.request_log(new[-1].sha256)
+        st.rerun()
 
 entry = appkit.selected_entry()
 if entry is not None:
@@ -159,7 +199,7 @@ for other in [e for e in new if entry is None or e.sha256 != entry.sha256]:
     with st.expander(f"Also uploaded: {other.name}"):  # several files dropped at once: each one's details
         details(other)
 
-with st.expander("Library", expanded=entry is None):
+with st.expander("Library", expanded=entry is None), appkit.guard("Library"):
     lib = appkit.workspace().entries()
     st.dataframe(
         pd.DataFrame(

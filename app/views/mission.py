@@ -8,7 +8,6 @@ import appkit
 import streamlit as st
 
 from uuvlab.campaign.verdict import verdict
-from uuvlab.errors import UuvlabError
 from uuvlab.metrics.windows import Window
 from uuvlab.plots import mission as figs
 
@@ -83,6 +82,7 @@ def render(entry: LogEntry) -> None:
     """The whole page for one library log."""
     log = appkit.load_log(entry)
     st.caption(f"{entry.name} · {log.meta.format} · {log.meta.duration_s:.1f} s")
+    appkit.note_ui(entry.name, log)
     window = window_ui(appkit.default_settings(entry.path).window)
     score = appkit.load_score(entry, window)
     table6_card(score)
@@ -108,7 +108,5 @@ entry = appkit.selected_entry()
 if entry is None:
     st.info("Pick a log in the sidebar, or upload one on the Logs page.")
 else:
-    try:
+    with appkit.guard(f"{entry.name} cannot be scored"):  # any error: one line, never a traceback
         render(entry)
-    except UuvlabError as err:
-        appkit.show_error(err, f"{entry.name} cannot be scored")

@@ -8,7 +8,6 @@ import appkit
 import pandas as pd
 import streamlit as st
 
-from uuvlab.errors import UuvlabError
 from uuvlab.metrics.openloop import open_loop_table6
 from uuvlab.plots import replay as rfigs
 
@@ -84,6 +83,7 @@ def verdict_banner(result: ReplayResult, what: str) -> None:
 def render(entry: LogEntry) -> None:
     """The whole page for one library log."""
     log = appkit.load_log(entry)
+    appkit.note_ui(entry.name, log)
     base = appkit.load_replay(entry)
     overrides = whatif_ui(base.config, entry.sha256)
     result = appkit.load_replay(entry, overrides) if overrides else base
@@ -173,7 +173,5 @@ else:
         f"{entry.name}: the recorded sonar and compass streams through the same onboard planner, "
         "PID and allocator, compared output by output."
     )
-    try:
+    with appkit.guard(f"{entry.name} cannot be replayed"):  # any error: one line, never a traceback
         render(entry)
-    except UuvlabError as err:
-        appkit.show_error(err, f"{entry.name} cannot be replayed")
