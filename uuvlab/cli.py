@@ -1,7 +1,10 @@
 """The ``uuvlab`` command line: parses, calls the library, prints.
 
-Every ``UuvlabError`` becomes one line on stderr and exit status 2; no
-traceback reaches the user.
+One handler around every verb: a ``UuvlabError`` (and an argument error)
+becomes one line on stderr and exit status 2; anything else is a bug in
+uuvlab: one line "uuvlab VERB: internal error, please report: <class: message>"
+and exit status 3, with the traceback only under ``--debug``. No traceback
+reaches the user otherwise.
 """
 
 from __future__ import annotations
@@ -9,8 +12,9 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import traceback
 from collections.abc import Callable
-from typing import TypeAlias
+from typing import NoReturn, TypeAlias
 
 from uuvlab.campaign.cli import register as _add_campaign
 from uuvlab.errors import UuvlabError
@@ -58,43 +62,86 @@ EXTRA_OF: dict[str, str] = {
 }
 
 
+USAGE_EXIT, INTERNAL_EXIT = 2, 3
+
+
+def one_line(text: object) -> str:
+    """``text`` on one line (a message may quote a multi-line value from a file)."""
+    return " ".join(str(text).split())
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (no usage block) and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``PROG: error: MESSAGE (see PROG --help)`` and exit 2."""
+        self.exit(USAGE_EXIT, f"{self.prog}: error: {one_line(message)} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every verb."""
-    parser = argparse.ArgumentParser(prog="uuvlab", description="Log replay and post-mission analysis for tunnel UUVs.")
-    sub = parser.add_subparsers(dest="verb", metavar="VERB")
+    """The argument parser with every verb (each also takes ``--debug``)."""
+    parser: argparse.ArgumentParser = OneLineParser(
+        prog="uuvlab", description="Log replay and post-mission analysis for tunnel UUVs."
+    )
+    debug_help = "on an internal error, print the traceback too"
+    parser.add_argument("--debug", action="store_true", help=debug_help)
+    sub = parser.add_subparsers(dest="verb", metavar="VERB")  # verb parsers are OneLineParsers too
     sub.required = True
     for add in REGISTRARS:
         add(sub)
+    for verb_parser in sub.choices.values():
+        # SUPPRESS: `uuvlab VERB --debug` sets it, and without it the global flag's value stays.
+        verb_parser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug_help)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``uuvlab`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def _missing_extra(verb: str, err: ModuleNotFoundError) -> int | None:
+    """The one-line message for a module a bare install lacks (exit 2); None for any other module."""
+    extra = EXTRA_OF.get((err.name or "").split(".")[0])
+    if extra is None:
+        return None
+    print(
+        f"uuvlab {verb}: error: needs the [{extra}] extra (no module {err.name!r}): pip install 'uuvlab[{extra}]'",
+        file=sys.stderr,
+    )
+    return USAGE_EXIT
+
+
+def _internal(verb: str, err: BaseException, debug: bool) -> int:
+    """A bug: one line (and the traceback with --debug), exit 3."""
+    if debug:
+        traceback.print_exception(err, file=sys.stderr)
+    print(f"uuvlab {verb}: internal error, please report: {type(err).__name__}: {one_line(err)}", file=sys.stderr)
+    return INTERNAL_EXIT
+
+
+def run_verb(args: argparse.Namespace) -> int:
+    """Run the parsed verb under the one top-level handler; its exit status."""
     handler: Handler = args.handler
+    verb, debug = args.verb, bool(getattr(args, "debug", False))
     try:
         return handler(args)
     except UuvlabError as err:
-        print(f"uuvlab {args.verb}: error: {err}", file=sys.stderr)
-        return 2
+        print(f"uuvlab {verb}: error: {one_line(err)}", file=sys.stderr)
+        return USAGE_EXIT
     except KeyboardInterrupt:
-        print(f"uuvlab {args.verb}: interrupted", file=sys.stderr)
+        print(f"uuvlab {verb}: interrupted", file=sys.stderr)
         return 130
     except ModuleNotFoundError as err:
-        extra = EXTRA_OF.get((err.name or "").split(".")[0])
-        if extra is None:
-            raise
-        print(
-            f"uuvlab {args.verb}: error: needs the [{extra}] extra (no module {err.name!r}): "
-            f"pip install 'uuvlab[{extra}]'",
-            file=sys.stderr,
-        )
-        return 2
+        code = _missing_extra(verb, err)
+        return _internal(verb, err, debug) if code is None else code
     except BrokenPipeError:
         # The reader went away (`uuvlab ... | head`): stop quietly; Python would still try to flush.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    except Exception as err:  # noqa: BLE001 - the top-level handler: every other error is a bug, said in one line
+        return _internal(verb, err, debug)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``uuvlab`` console script."""
+    args = build_parser().parse_args(argv)
+    return run_verb(args)
 
 
 if __name__ == "__main__":

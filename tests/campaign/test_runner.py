@@ -16,6 +16,7 @@ import pytest
 
 from uuvlab.campaign.plan import find_runs
 from uuvlab.campaign.store import ResultStore
+from uuvlab.logs import errors as log_errors
 from uuvlab.logs import open_log
 from uuvlab.metrics import ScoreSettings, score_run
 from uuvlab.metrics.score import FIGURE_NAMES
@@ -55,12 +56,13 @@ def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Pa
     r = run_cli("score", str(campaign_dir), "--workers", "2", "--csv", "out.csv", "--html", "out.html", cwd=tmp_path)
     # The damaged bag is recorded with its error; the others are scored: exit 1.
     assert r.returncode == 1, r.stderr
-    assert "5 runs: 4 scored, 0 already in the database, 1 could not be scored" in r.stdout
+    assert "5 runs: 3 passed, 1 failed, 1 could not be scored (5 scored now, 0 already in the database)" in r.stdout
     rows = db_rows(db)
     assert len(rows) == 5
     by_key = {row["run_key"]: row for row in rows}
     broken = by_key["broken.bag"]
     assert broken["status"] == "error" and "broken.bag" in broken["error"] and broken["std_deviation_deg"] is None
+    assert issubclass(getattr(log_errors, broken["error_class"]), log_errors.LogError) and "\n" not in broken["error"]
     # Every scored row equals scoring the same file directly, in this process, without the campaign machinery.
     for name, *_ in CAMPAIGN:
         direct = score_run(open_log(campaign_dir / name, cache=False)).to_dict()
@@ -91,10 +93,13 @@ def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Pa
     page = (tmp_path / "out.html").read_text()
     assert page.startswith("<!DOCTYPE html>") and "PASS" in page and "ERROR" in page
     assert "<script" not in page and "http" not in page.split("</style>")[1].replace("http-equiv", "")
-    # Again: nothing is re-scored (the damaged file neither: same bytes, same error).
+    # Again: nothing is re-scored (the damaged file neither: same bytes, same error), and the
+    # exit status still says a run of the campaign is ERROR in the store.
     again = run_cli("score", str(campaign_dir), "--workers", "1", cwd=tmp_path)
-    assert "5 runs: 0 scored, 5 already in the database, 0 could not be scored" in again.stdout, again.stderr
-    assert again.returncode == 0
+    assert "5 runs: 3 passed, 1 failed, 1 could not be scored (0 scored now, 5 already in the database)" in (
+        again.stdout
+    ), again.stderr
+    assert again.returncode == 1
     assert [(x["run_key"], x["scored_at"]) for x in db_rows(db)] == [(x["run_key"], x["scored_at"]) for x in rows]
     # Outputs are never overwritten silently.
     third = run_cli("score", str(campaign_dir), "--workers", "0", "--csv", "out.csv", cwd=tmp_path)
@@ -134,10 +139,10 @@ def test_datasets_campaign_rescored_skipped_killed_and_finished(tmp_path: Path):
     # 04-compass-10hz fails by design (a limit cycle); a failed verdict is still a scored run.
     assert first.returncode == 0, first.stderr
     assert "campaign 'datasets'" in first.stdout and "FAIL" in first.stdout
-    assert f"{n} runs: {n} scored, 0 already in the database, 0 could not be scored" in first.stdout
+    assert f"{n} runs: {n - 1} passed, 1 failed, 0 could not be scored ({n} scored now, 0 already" in first.stdout
     assert "paper/case-1.bag" in first.stdout and "max|e| deg" in first.stdout
     again = run_cli("score", str(DATASETS), "--workers", "1", cwd=tmp_path)
-    assert f"{n} runs: 0 scored, {n} already in the database" in again.stdout, again.stderr
+    assert f"(0 scored now, {n} already in the database)" in again.stdout, again.stderr
     assert len(db_rows(tmp_path / "uuvlab.duckdb")) == n
 
     # A fresh scoring into a new database, killed with SIGKILL after three runs.
@@ -161,7 +166,9 @@ def test_datasets_campaign_rescored_skipped_killed_and_finished(tmp_path: Path):
     done = len(rows)
     r = run_cli("score", str(DATASETS), "--db", str(db), "--workers", "1", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert f"{n} runs: {n - done} scored, {done} already in the database" in r.stdout
+    assert (
+        f"{n} runs: {n - 1} passed, 1 failed, 0 could not be scored ({n - done} scored now, {done} already" in r.stdout
+    )
     after = db_rows(db)
     assert sorted(x["run_key"] for x in after) == sorted(p.relative_to(DATASETS).as_posix() for _, p in logs)
     assert len({x["sha256"] for x in after}) == n

@@ -49,8 +49,8 @@ def test_same_key_replaces_the_row_and_its_issues(tmp_path: Path) -> None:
         runs = store.runs()
         assert sorted(zip(runs["config_hash"], runs["std_deviation_deg"])) == [("cfg1", 1.0), ("cfg2", 3.0)]
         assert store.issues().empty
-        assert store.scored_sha256s("A", "cfg1", "0.0.test") == {"sha-a.bag"}
-        assert store.scored_sha256s("A", "cfg1", "other-version") == set()
+        assert store.stored_sha256s("A", "cfg1", "0.0.test") == {"a.bag": "sha-a.bag"}
+        assert store.stored_sha256s("A", "cfg1", "other-version") == {}
 
 
 def test_row_without_a_key_is_refused_and_nothing_is_written(tmp_path: Path) -> None:

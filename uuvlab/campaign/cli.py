@@ -1,8 +1,10 @@
 """The ``uuvlab score`` and ``uuvlab compare`` verbs (registered in ``uuvlab.cli``).
 
-``score`` exits 0 when every run was scored (whether it passed or not), 1 when
-some run could not be opened or scored (each is stored with its error), 2 on
-a usage or setup error.
+``score`` exits 0 when every run of the campaign was scored (whether it
+passed or not), 1 when the store holds any of them as could not be opened or
+scored (``ERROR``; each stored with its error), whether this invocation scored
+it or found it already in the store; 2 on a usage or setup error (an existing
+``--csv`` / ``--html`` among them: refused before anything is scored).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from uuvlab.errors import UsageError
 from uuvlab.metrics.format import fmt_value
 
 from .store import DEFAULT_DB
-from .verdict import ERROR, as_expected, verdict
+from .verdict import ERROR, FAIL, PASS, as_expected, verdict
 
 if TYPE_CHECKING:  # the registrar stays light: pandas and the runner only when a verb runs
     import pandas as pd
@@ -41,6 +43,8 @@ def _parse_overrides(items: Iterable[str]) -> tuple[tuple[str, Any], ...]:
             value = json.loads(text)
         except json.JSONDecodeError:
             value = text
+        except RecursionError:
+            raise UsageError(f"--set {key}: value nested too deeply") from None
         out.append((key.strip(), value))
     return tuple(out)
 
@@ -80,6 +84,36 @@ def _progress_line(res: dict[str, Any], out: TextIO) -> None:
         )
 
 
+def _check_overrides(overrides: tuple[tuple[str, Any], ...]) -> None:
+    """``--set`` overrides that the controller config takes (a UsageError before any scoring)."""
+    from uuvlab.errors import ConfigError
+    from uuvlab.onboard import ControllerConfig
+
+    try:
+        ControllerConfig().with_overrides(dict(overrides))
+    except ConfigError as err:
+        raise UsageError(f"--set: {err}") from None
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """--csv / --html that would be refused after scoring are refused now, before it."""
+    from pathlib import Path
+
+    from uuvlab.logs.errors import OutputExistsError
+
+    for option, out in (("--csv", args.csv), ("--html", args.html)):
+        if out is None:
+            continue
+        path = Path(out)
+        if (path.exists() or path.is_symlink()) and not args.force:
+            raise OutputExistsError(path, "exists already (pass --force to replace it)")
+        folder = path.parent if str(path.parent) else Path(".")
+        if not folder.is_dir():
+            raise UsageError(f"{option} {out}: folder {folder} does not exist")
+        if path.is_dir():
+            raise UsageError(f"{option} {out}: is a folder")
+
+
 def _plan(args: argparse.Namespace) -> list[RunTask]:
     """The campaign's tasks from the command line (usage errors before anything is scored)."""
     from uuvlab.metrics.settings import ScoreSettings, Thresholds
@@ -94,6 +128,8 @@ def _plan(args: argparse.Namespace) -> list[RunTask]:
     base = ScoreSettings(replay=args.replay, replay_overrides=_parse_overrides(args.set or ()))
     if args.set and not args.replay:
         raise UsageError("--set changes the replayed controller: use it with --replay")
+    _check_overrides(base.replay_overrides)
+    _check_outputs(args)
     window = Window.parse(args.window) if args.window else None
     thresholds = Thresholds(max_std_deviation_deg=args.max_std) if args.max_std is not None else None
     return plan_campaign(
@@ -101,11 +137,21 @@ def _plan(args: argparse.Namespace) -> list[RunTask]:
     )
 
 
-def _this_campaign(runs: pd.DataFrame, result: CampaignResult, code_version: str) -> pd.DataFrame:
-    """The stored rows of the runs just scored or skipped (not older settings or versions), by run key."""
-    wanted = {(r["row"]["sha256"], r["row"]["config_hash"]) for r in result.results}
-    runs = runs[[(s, c) in wanted for s, c in zip(runs["sha256"], runs["config_hash"])]]
+def _this_campaign(runs: pd.DataFrame, tasks: list[RunTask], code_version: str) -> pd.DataFrame:
+    """The stored rows of this invocation's runs (one per task: its key, settings, code version), by run key."""
+    wanted = {(t.run_key, t.config_hash) for t in tasks}
+    runs = runs[[(k, c) in wanted for k, c in zip(runs["run_key"], runs["config_hash"])]]
     return runs[runs["code_version"] == code_version].sort_values("run_key", kind="stable").reset_index(drop=True)
+
+
+def summary_line(runs: pd.DataFrame, result: CampaignResult) -> str:
+    """The closing line, counted from the stored rows (so it always agrees with the store and the CSV)."""
+    results = [verdict(s, p) for s, p in zip(runs["status"], runs["passed"])]
+    return (
+        f"{len(runs)} runs: {results.count(PASS)} passed, {results.count(FAIL)} failed, "
+        f"{results.count(ERROR)} could not be scored ({result.scored + result.failed} scored now, "
+        f"{result.skipped} already in the database)"
+    )
 
 
 def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, settings: ScoreSettings) -> None:
@@ -140,17 +186,15 @@ def _cmd_score(args: argparse.Namespace) -> int:
             on_result=lambda res: _progress_line(res, out),
         )
         campaign, settings = tasks[0].campaign, tasks[0].settings
-        runs = _this_campaign(store.runs(campaign), result, CODE_VERSION)
+        runs = _this_campaign(store.runs(campaign), tasks, CODE_VERSION)
     print("", file=out)
     print(f"campaign {campaign!r} ({settings.window.describe()}; uuvlab {CODE_VERSION}; db {args.db})", file=out)
     print_table6(runs, out)
-    print(
-        f"{len(tasks)} runs: {result.scored} scored, {result.skipped} already in the database, "
-        f"{result.failed} could not be scored",
-        file=out,
-    )
+    print(summary_line(runs, result), file=out)
     _write_reports(args, runs, campaign, settings)
-    return 1 if result.failed else 0
+    # The store's state decides, not what this invocation did: a run stored as ERROR stays one.
+    errors = sum(verdict(s, p) == ERROR for s, p in zip(runs["status"], runs["passed"]))
+    return 1 if errors or len(runs) != len(tasks) else 0
 
 
 def _yes_no(passed: object) -> str:
@@ -238,4 +282,4 @@ def register(sub: _Subparsers) -> None:
     add_compare(sub)
 
 
-__all__: list[str] = ["register", "add_score", "add_compare", "print_table6"]
+__all__: list[str] = ["register", "add_score", "add_compare", "print_table6", "summary_line"]

@@ -15,3 +15,7 @@ class StoreError(UuvlabError):
         self.path = Path(path)
         self.problem = problem
         super().__init__(f"{self.path}: {problem}")
+
+
+class WorkerError(UuvlabError):
+    """A Dask worker died on a run (killed, out of memory): recorded as the run's error."""

@@ -24,7 +24,7 @@ import glob
 import os
 import tomllib
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +50,8 @@ class RunTask:
     target_deg: float | None = None
     expected: str | None = None
     cache: bool = True
-    known_sha256: frozenset[str] = field(default_factory=frozenset)
+    #: the sha256 the store holds for this run's key (skipped when the file still has it)
+    stored_sha256: str | None = None
 
     @property
     def config_hash(self) -> str:
@@ -75,6 +76,8 @@ def read_campaign_toml(path: Path) -> CampaignToml:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
         raise SettingsError(str(path), f"cannot read campaign file: {err}") from err
+    except RecursionError:
+        raise SettingsError(str(path), "cannot read campaign file: nested too deeply") from None
     for key in data:
         if key not in _TOML_KEYS:
             raise SettingsError(f"{path}: {key}", f"unknown key (known: {', '.join(sorted(_TOML_KEYS))})")
@@ -209,7 +212,16 @@ def plan_campaign(
                 cache=cache,
             )
         )
-    return tasks
+    return _unique_keys(tasks)
+
+
+def _unique_keys(tasks: list[RunTask]) -> list[RunTask]:
+    """The tasks with distinct run keys: logs of two folders that share a relative path
+    (``a/x.bag`` and ``b/x.bag`` named on one command line) are keyed by their full path."""
+    count: dict[str, int] = {}
+    for task in tasks:
+        count[task.run_key] = count.get(task.run_key, 0) + 1
+    return [replace(t, run_key=Path(t.path).resolve().as_posix()) if count[t.run_key] > 1 else t for t in tasks]
 
 
 def _inside(path: Path, folder: Path) -> bool:

@@ -32,6 +32,7 @@ CSV_LEAD = (
     "expected",
     "status",
     "error",
+    "error_class",
     "passed",
     "max_abs_deviation_deg",
     "mean_deviation_deg",

@@ -5,9 +5,15 @@ by default, or an existing cluster given by its scheduler address); each
 worker returns a plain result dict, and only this process writes the store,
 one transaction per run. A run whose sha256, scoring config hash and code
 version are already in the store is skipped (hashing is done by the worker,
-before the log is parsed). A run that cannot be opened or scored is stored
+before the log is parsed; the digest is handed to ``open_log``, so the file
+is hashed once). A run that cannot be opened or scored is stored
 with status ``error`` and its message; the campaign goes on. What a campaign
 is (folders, globs, ``campaign.toml``) is ``uuvlab.campaign.plan``.
+
+Runs are keyed by campaign and run key (the log's path relative to the
+folder scored), so two paths holding the same bytes are two runs. A run is
+skipped when the store holds its key with the sha256 its file has now
+(computed from the file by the worker, never remembered).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 from uuvlab.metrics.catalog import FIGURE_NAMES
 from uuvlab.onboard import __version__ as CODE_VERSION
 
+from .errors import WorkerError
 from .plan import RunTask, find_runs, plan_campaign, read_campaign_toml
 
 if TYPE_CHECKING:
@@ -59,10 +66,23 @@ def _base_row(task: RunTask) -> dict[str, Any]:
     }
 
 
-def _error(row: dict[str, Any], text: str, issues: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+def _error(row: dict[str, Any], err: BaseException, issues: list[dict[str, Any]] | None = None) -> dict[str, Any]:
     """The result of a run that could not be scored: stored with its error, the campaign goes on."""
-    row.update(status="error", error=text)
+    row.update(status="error", error=error_message(err), error_class=type(err).__name__)
     return {"status": "error", "row": row, "issues": issues or []}
+
+
+def error_message(err: BaseException) -> str:
+    """The one-line message stored for a run that failed: a uuvlab error's own message, else
+    "internal error" (a bug: the class is stored beside it, the Python text is not shown)."""
+    from uuvlab.errors import UuvlabError
+
+    if isinstance(err, UuvlabError):
+        lines = str(err).strip().splitlines()
+        return " ".join(line.strip() for line in lines) or type(err).__name__
+    if isinstance(err, OSError):
+        return f"cannot be read: {err.strerror or type(err).__name__}"
+    return f"internal error ({type(err).__name__}), please report: uuvlab --debug inspect PATH shows where"
 
 
 def score_task(task: RunTask) -> dict[str, Any]:
@@ -71,7 +91,6 @@ def score_task(task: RunTask) -> dict[str, Any]:
     ``status`` is ``ok``, ``error`` (with ``error``) or ``skipped`` (already in
     the store). ``row`` is the ``runs`` row, ``issues`` the log's issues.
     """
-    from uuvlab.errors import UuvlabError
     from uuvlab.logs import open_log, sha256_of  # in the worker: the log layer is the heavy import
     from uuvlab.metrics.score import score_run
 
@@ -79,18 +98,18 @@ def score_task(task: RunTask) -> dict[str, Any]:
     cpu0 = time.process_time()
     t_hash = time.perf_counter()
     try:
-        # remember=: with the cache on, open_log below finds this digest instead of hashing again.
-        row["sha256"] = sha256_of(task.path, remember=task.cache)
+        row["sha256"] = sha256_of(task.path)  # from the file, in this process: the run's identity
         row["hash_s"] = time.perf_counter() - t_hash
     except Exception as err:  # noqa: BLE001 - an unreadable file is recorded like any failing run
         row["sha256"] = "unreadable:" + task.path
-        return _error(row, str(err))
-    if row["sha256"] in task.known_sha256:
+        return _error(row, err)
+    if row["sha256"] == task.stored_sha256:
         return {"status": "skipped", "row": row, "issues": []}
     issues: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     try:
-        log = open_log(task.path, cache=task.cache)
+        # sha256=: the digest just computed above, so the file is not hashed twice.
+        log = open_log(task.path, cache=task.cache, sha256=row["sha256"])
         t1 = time.perf_counter()
         row["read_s"] = t1 - t0
         row.update(_log_columns(log))
@@ -99,12 +118,13 @@ def score_task(task: RunTask) -> dict[str, Any]:
         row["score_s"] = time.perf_counter() - t1
         row["cpu_s"] = time.process_time() - cpu0
     except Exception as err:  # noqa: BLE001 - one bad run must not stop the campaign; recorded with its error
-        return _error(row, str(err) if isinstance(err, UuvlabError) else f"{type(err).__name__}: {err}", issues)
+        return _error(row, err, issues)
     d = score.to_dict()
     row.update({k: d[k] for k in FIGURE_NAMES})
     row.update(
         status="ok",
         error=None,
+        error_class=None,
         failures=list(score.failures),
         score_json=json.dumps(d, sort_keys=True, allow_nan=False),
     )
@@ -140,14 +160,16 @@ class CampaignResult:
 
 
 def _with_known(tasks: Sequence[RunTask], store: ResultStore, rescore: bool) -> list[RunTask]:
-    """The tasks, each with the digests already stored under its keys (one query per key)."""
+    """The tasks, each with the sha256 stored under its key, if any (one query per settings)."""
+    if rescore:
+        return list(tasks)
     keyed = []
-    known_cache: dict[tuple[str, str], frozenset[str]] = {}
+    stored: dict[tuple[str, str], dict[str, str]] = {}
     for task in tasks:
         k = (task.campaign, task.config_hash)
-        if k not in known_cache:
-            known_cache[k] = frozenset() if rescore else frozenset(store.scored_sha256s(*k, CODE_VERSION))
-        keyed.append(replace(task, known_sha256=known_cache[k]))
+        if k not in stored:
+            stored[k] = store.stored_sha256s(*k, CODE_VERSION)
+        keyed.append(replace(task, stored_sha256=stored[k].get(task.run_key)))
     return keyed
 
 
@@ -245,7 +267,7 @@ def _run_dask(
                 res = fut.result()
             except Exception as err:  # noqa: BLE001 - a worker that died (killed, out of memory): record, go on
                 row = {**_base_row(task), "sha256": "unscored:" + task.path}
-                res = _error(row, f"worker failed: {type(err).__name__}: {err}")
+                res = _error(row, WorkerError(f"worker failed ({type(err).__name__}): {err}"))
             take(res)
             bar.update(1)
             fut.release()

@@ -2,11 +2,16 @@
 
 Tables:
 
-* ``runs``: one row per (campaign, sha256, config_hash, code_version): the
-  run's path and key, campaign.toml metadata, status (``ok`` / ``error``) and
-  error, time spent reading and scoring, every figure of ``score.FIGURES``,
-  the failures and the full ``RunScore.to_dict()`` as JSON.
+* ``runs``: one row per (campaign, run_key, config_hash, code_version), the
+  run key being the log's path relative to the folder scored: the log's
+  sha256 (a column: two paths with the same bytes are two runs), path,
+  campaign.toml metadata, status (``ok`` / ``error``) with the error's
+  one-line message and class, time spent reading and scoring, every figure
+  of ``score.FIGURES``, the failures and the full ``RunScore.to_dict()`` as JSON.
 * ``issues``: the log layer's issues of each run (code, message, topic).
+
+A database written before runs were keyed by run key (keyed by sha256) is
+migrated when opened for writing: the same rows under the new key.
 
 Each run is written in one transaction (its row and its issues together), so
 a campaign killed at any point leaves only complete runs. Only the process
@@ -30,7 +35,7 @@ if TYPE_CHECKING:  # light to import: the CLI registrar reads DEFAULT_DB before 
 
 DEFAULT_DB = "uuvlab.duckdb"
 
-KEY_COLUMNS = ("campaign", "sha256", "config_hash", "code_version")
+KEY_COLUMNS = ("campaign", "run_key", "config_hash", "code_version")
 
 #: Columns of ``runs`` besides the figures, with their DuckDB types.
 RUN_COLUMNS = (
@@ -38,13 +43,14 @@ RUN_COLUMNS = (
     ("sha256", "VARCHAR NOT NULL"),
     ("config_hash", "VARCHAR NOT NULL"),
     ("code_version", "VARCHAR NOT NULL"),
-    ("run_key", "VARCHAR"),
+    ("run_key", "VARCHAR NOT NULL"),
     ("path", "VARCHAR"),
     ("case_name", "VARCHAR"),
     ("target_deg", "DOUBLE"),
     ("expected", "VARCHAR"),
     ("status", "VARCHAR NOT NULL"),
     ("error", "VARCHAR"),
+    ("error_class", "VARCHAR"),
     ("log_format", "VARCHAR"),
     ("software_version", "VARCHAR"),
     ("controller_config_hash", "VARCHAR"),
@@ -57,6 +63,7 @@ RUN_COLUMNS = (
 TAIL_COLUMNS = (("failures", "VARCHAR"), ("score_json", "VARCHAR"))
 ISSUE_COLUMNS = (
     ("campaign", "VARCHAR"),
+    ("run_key", "VARCHAR"),
     ("sha256", "VARCHAR"),
     ("config_hash", "VARCHAR"),
     ("code_version", "VARCHAR"),
@@ -97,19 +104,66 @@ class ResultStore:
             con.close()
 
     def _create(self) -> None:
-        cols = ", ".join(f"{n} {t}" for n, t in RUN_COLUMNS + FIGURES + TAIL_COLUMNS)
-        self._exec(f"CREATE TABLE IF NOT EXISTS runs ({cols}, PRIMARY KEY ({', '.join(KEY_COLUMNS)}))")
+        self._exec(f"CREATE TABLE IF NOT EXISTS runs ({_runs_schema()})")
         self._exec("CREATE TABLE IF NOT EXISTS issues (" + ", ".join(f"{n} {t}" for n, t in ISSUE_COLUMNS) + ")")
-        # A database made by an older uuvlab lacks newer figures: add them (NULL for old rows).
-        have = {
-            r[0]
-            for r in self._exec(
-                "SELECT column_name FROM information_schema.columns WHERE table_name = 'runs'"
-            ).fetchall()
-        }
-        for name, kind in RUN_COLUMNS + FIGURES + TAIL_COLUMNS:
-            if name not in have and "NOT NULL" not in kind:
-                self._exec(f"ALTER TABLE runs ADD COLUMN {name} {kind}")
+        # A database made by an older uuvlab lacks newer columns: add them (NULL for old rows).
+        for table, spec in (("runs", RUN_COLUMNS + FIGURES + TAIL_COLUMNS), ("issues", ISSUE_COLUMNS)):
+            have = {
+                r[0]
+                for r in self._exec(
+                    "SELECT column_name FROM information_schema.columns WHERE table_name = ?", [table]
+                ).fetchall()
+            }
+            for name, kind in spec:
+                if name not in have and "NOT NULL" not in kind:
+                    self._exec(f"ALTER TABLE {table} ADD COLUMN {name} {kind}")
+        pk = self._exec(
+            "SELECT constraint_column_names FROM duckdb_constraints() "
+            "WHERE table_name = 'runs' AND constraint_type = 'PRIMARY KEY'"
+        ).fetchall()
+        if not pk or tuple(pk[0][0]) != KEY_COLUMNS:
+            self._rekey()
+
+    def _rekey(self) -> None:
+        """Key an older ``runs`` table by run key (it was keyed by sha256), in one transaction.
+
+        Rows without a run key take their path; of rows that now share a key the
+        one scored last is kept. Issues take their run's key.
+        """
+        cols = ", ".join(ALL_RUN_COLUMNS)
+        picked = ", ".join(
+            "COALESCE(run_key, path, sha256) AS run_key" if c == "run_key" else c for c in ALL_RUN_COLUMNS
+        )
+        part = "campaign, COALESCE(run_key, path, sha256), config_hash, code_version"
+        old_key = " AND ".join(f"o.{k} = issues.{k}" for k in ("campaign", "sha256", "config_hash", "code_version"))
+        steps = (
+            "ALTER TABLE runs RENAME TO runs_by_sha256",
+            f"CREATE TABLE runs ({_runs_schema()})",
+            f"INSERT INTO runs ({cols}) SELECT {cols} FROM (SELECT {picked}, row_number() OVER "
+            f"(PARTITION BY {part} ORDER BY scored_at DESC NULLS LAST) AS _n FROM runs_by_sha256) WHERE _n = 1",
+            f"UPDATE issues SET run_key = COALESCE(o.run_key, o.path, o.sha256) FROM runs_by_sha256 o "
+            f"WHERE issues.run_key IS NULL AND {old_key}",
+            "DROP TABLE runs_by_sha256",
+        )
+        self._transaction(steps)
+
+    def _transaction(self, statements: Iterable[str]) -> None:
+        """Run ``statements`` in one transaction (rolled back on any error)."""
+        self._exec("BEGIN TRANSACTION")
+        try:
+            for sql in statements:
+                self._exec(sql)
+            self._exec("COMMIT")
+        except BaseException:
+            self._rollback()
+            raise
+
+    def _rollback(self) -> None:
+        if self._con is not None:
+            try:
+                self._con.execute("ROLLBACK")
+            except Exception:  # noqa: BLE001 - the original error is the one to report
+                pass
 
     def _exec(self, sql: str, params: Iterable[Any] | None = None) -> duckdb.DuckDBPyConnection:
         import duckdb
@@ -121,17 +175,17 @@ class ResultStore:
         except duckdb.Error as err:
             raise StoreError(self.path, f"database error: {err}") from err
 
-    def scored_sha256s(self, campaign: str, config_hash: str, code_version: str) -> set[str]:
-        """sha256 of the runs already stored under these keys (scored or failed)."""
+    def stored_sha256s(self, campaign: str, config_hash: str, code_version: str) -> dict[str, str]:
+        """run key -> sha256 of the runs already stored under these keys (scored or failed)."""
         rows = self._exec(
-            "SELECT sha256 FROM runs WHERE campaign = ? AND config_hash = ? AND code_version = ?",
+            "SELECT run_key, sha256 FROM runs WHERE campaign = ? AND config_hash = ? AND code_version = ?",
             [campaign, config_hash, code_version],
         ).fetchall()
-        return {r[0] for r in rows}
+        return {r[0]: r[1] for r in rows}
 
     def write_run(self, row: Mapping[str, Any], issues: Iterable[Mapping[str, Any]] = ()) -> None:
         """Store one run (replacing an older row with the same key) in one transaction."""
-        for column in KEY_COLUMNS + ("status",):
+        for column in KEY_COLUMNS + ("sha256", "status"):
             if not row.get(column):
                 raise StoreError(self.path, f"run row without {column!r}")
         values = [_db_value(row.get(name)) for name in ALL_RUN_COLUMNS]
@@ -145,18 +199,16 @@ class ResultStore:
                 f"INSERT INTO runs ({', '.join(ALL_RUN_COLUMNS)}) VALUES ({', '.join('?' for _ in ALL_RUN_COLUMNS)})",
                 values,
             )
+            names = ", ".join(n for n, _ in ISSUE_COLUMNS)
             for issue in issues:
                 self._exec(
-                    "INSERT INTO issues VALUES (?, ?, ?, ?, ?, ?, ?)",
-                    key + [issue.get("code"), issue.get("message"), issue.get("topic")],
+                    f"INSERT INTO issues ({names}) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                    [row["campaign"], row["run_key"], row["sha256"], row["config_hash"], row["code_version"]]
+                    + [issue.get("code"), issue.get("message"), issue.get("topic")],
                 )
             self._exec("COMMIT")
         except BaseException:
-            if self._con is not None:
-                try:
-                    self._con.execute("ROLLBACK")
-                except Exception:  # noqa: BLE001 - the original error is the one to report
-                    pass
+            self._rollback()
             raise
 
     def runs(self, campaign: str | None = None) -> pd.DataFrame:
@@ -178,6 +230,12 @@ class ResultStore:
     def campaigns(self) -> list[str]:
         """Names of the campaigns in the database."""
         return [r[0] for r in self._exec("SELECT DISTINCT campaign FROM runs ORDER BY campaign").fetchall()]
+
+
+def _runs_schema() -> str:
+    """The column list and key of the ``runs`` table."""
+    cols = ", ".join(f"{n} {t}" for n, t in RUN_COLUMNS + FIGURES + TAIL_COLUMNS)
+    return f"{cols}, PRIMARY KEY ({', '.join(KEY_COLUMNS)})"
 
 
 def _db_value(value: Any) -> Any:

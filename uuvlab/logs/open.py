@@ -20,26 +20,18 @@ from .safezip import extracted
 from .topicmap import TopicMap, as_map
 
 
-def sha256_of(path: PathLike, *, remember: bool = False) -> str:
+def sha256_of(path: PathLike) -> str:
     """sha256 of a file, or of a folder (its files' relative names and digests, sorted).
 
-    ``remember``: reuse / record digests in the cache folder, keyed by each
-    file's inode, size, mtime and ctime (any write changes the ctime), so a
-    cached open does not re-read a large log just to name it.
+    Always computed from the bytes on disk: the log's identity is never
+    remembered between processes (a cache can be damaged; the file is the truth).
     """
     p = Path(path)
     if p.is_dir():
         h = hashlib.sha256()
         for f in sorted(x for x in p.rglob("*") if x.is_file()):
-            h.update(str(f.relative_to(p)).encode() + b"\0" + sha256_of(f, remember=remember).encode() + b"\n")
+            h.update(str(f.relative_to(p)).encode() + b"\0" + sha256_of(f).encode() + b"\n")
         return h.hexdigest()
-    if remember:
-        known = _cache.known_digest(p)
-        if known is not None:
-            return known
-        digest = sha256_of(p)
-        _cache.remember_digest(p, digest)
-        return digest
     h = hashlib.sha256()
     try:
         with p.open("rb") as fh:
@@ -48,20 +40,6 @@ def sha256_of(path: PathLike, *, remember: bool = False) -> str:
     except OSError as err:
         raise LogFormatError(p, f"cannot be read: {err.strerror or err}") from err
     return h.hexdigest()
-
-
-def known_sha256(path: PathLike) -> str | None:
-    """The sha256 of ``path`` if every file of it has a remembered, still valid digest; else None."""
-    p = Path(path)
-    if p.is_dir():
-        h = hashlib.sha256()
-        for f in sorted(x for x in p.rglob("*") if x.is_file()):
-            d = _cache.known_digest(f)
-            if d is None:
-                return None
-            h.update(str(f.relative_to(p)).encode() + b"\0" + d.encode() + b"\n")
-        return h.hexdigest()
-    return _cache.known_digest(p)
 
 
 @contextmanager
@@ -99,34 +77,43 @@ def open_log(
     *,
     cache: bool = True,
     msg_dirs: Sequence[PathLike] = (),
+    sha256: str | None = None,
 ) -> MissionLog:
     """Read any ROS 1 / ROS 2 / MCAP log (or a zip of one) into a MissionLog.
 
     ``topic_map``: a TopicMap, a TOML file, or None (the vehicle contract,
     with guesses for what the log lacks). ``cache=False`` bypasses the
     Parquet cache. ``msg_dirs``: extra ``.msg`` folders for ROS 2 bags that
-    carry no definitions.
+    carry no definitions. ``sha256``: the log's digest when the caller has
+    just computed it with ``sha256_of`` in this process (the campaign worker
+    does, for its skip check), so the file is not hashed twice; never a
+    remembered value. Without it the file is hashed here.
     """
     p = Path(path)
     kind = detect(p)  # a path that is no log fails here, before any cache lookup
     tm = as_map(topic_map)
-    if cache:
-        known = known_sha256(p)
-        if known is not None:
-            hit = _cache.load(_cache.cache_key(known, tm, msg_dirs), p)
-            if hit is not None:
-                return hit
-    # Not cached: hash in a thread while the log is read (hashlib releases the
-    # GIL), so naming the log costs no extra time on a multi-core machine.
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        digest = pool.submit(sha256_of, p, remember=cache)
-        with _opened(p, kind) as (raw, fmt):
-            shown = p if fmt is not None else None
-            log = build_mission(raw, tm, sha256="", msg_dirs=msg_dirs, shown_path=shown, fmt=fmt)
-        sha = digest.result()
+    if not cache:
+        # Hash in a thread while the log is read (hashlib releases the GIL),
+        # so naming the log costs no extra time on a multi-core machine.
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            digest = pool.submit(sha256_of, p) if sha256 is None else None
+            log = _read(p, kind, tm, msg_dirs)
+            log.meta = replace(log.meta, sha256=digest.result() if digest is not None else str(sha256))
+        return log
+    sha = sha256_of(p) if sha256 is None else sha256
+    key = _cache.cache_key(sha, tm, msg_dirs)
+    hit = _cache.load(key, p, sha256=sha)
+    if hit is not None:
+        return hit
+    log = _read(p, kind, tm, msg_dirs)
     log.meta = replace(log.meta, sha256=sha)
-    if cache:
-        key = _cache.cache_key(sha, tm, msg_dirs)
-        if _cache.load(key, p) is None:  # another process may have stored it meanwhile
-            _cache.store(key, log)
+    if _cache.load(key, p, sha256=sha) is None:  # another process may have stored it meanwhile
+        _cache.store(key, log)
     return log
+
+
+def _read(p: Path, kind: str, tm: TopicMap | None, msg_dirs: Sequence[PathLike]) -> MissionLog:
+    """The MissionLog of ``p`` read from the file (its sha256 still empty)."""
+    with _opened(p, kind) as (raw, fmt):
+        shown = p if fmt is not None else None
+        return build_mission(raw, tm, sha256="", msg_dirs=msg_dirs, shown_path=shown, fmt=fmt)

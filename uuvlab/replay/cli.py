@@ -59,12 +59,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(handler=run)
 
 
+#: a --config file larger than this is no controller config (read whole otherwise)
+CONFIG_MAX_BYTES = 1 << 20
+
+
 def _value(text: str) -> Any:
     """A --set value: JSON when it parses (numbers, true, lists), else the bare text."""
     try:
         return json.loads(text)
     except ValueError:
         return text  # a bare word such as paper or exact
+    except RecursionError:
+        raise UsageError(f"--set value {text[:20]!r}...: nested too deeply") from None
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:
@@ -78,12 +84,27 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
     return out
 
 
+def tolerance_names() -> set[str]:
+    """The names ``--tolerance`` takes: every compared signal, bare and as ``table.signal``."""
+    from .comparison import SIGNALS
+
+    return {n for table, names in SIGNALS.items() for s in names for n in (s, f"{table}.{s}")}
+
+
 def parse_tolerances(items: list[str]) -> dict[str, float]:
-    """``["1e-9", "yaw_moment_nm=1e-6"]`` -> ``{"*": 1e-9, "yaw_moment_nm": 1e-6}``."""
+    """``["1e-9", "yaw_moment_nm=1e-6"]`` -> ``{"*": 1e-9, "yaw_moment_nm": 1e-6}``; unknown signals refused."""
     out: dict[str, float] = {}
+    known: set[str] | None = None
     for item in items:
         key, sep, value = item.rpartition("=")
         name = key.strip() if sep else "*"
+        if name != "*":
+            known = tolerance_names() if known is None else known
+            if name not in known:
+                from .comparison import SIGNALS
+
+                listed = ", ".join(f"{t}.{s}" for t, names in SIGNALS.items() for s in names)
+                raise UsageError(f"--tolerance {item!r}: unknown signal {name!r} (known: {listed})")
         try:
             tol = float(value)
         except ValueError:
@@ -99,22 +120,39 @@ def load_config_file(path: Path) -> ControllerConfig:
     from uuvlab.errors import ConfigError
     from uuvlab.onboard import ControllerConfig
 
+    kind = "TOML" if path.suffix.lower() == ".toml" else "JSON"
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as fh:
+            raw = fh.read(CONFIG_MAX_BYTES + 1)
     except OSError as err:
         raise UsageError(f"--config {path}: cannot read: {err.strerror or err}") from err
+    if len(raw) > CONFIG_MAX_BYTES:
+        raise UsageError(f"--config {path}: larger than {CONFIG_MAX_BYTES} bytes: no controller config")
     try:
-        data = tomllib.loads(text) if path.suffix.lower() == ".toml" else json.loads(text)
-    except (ValueError, tomllib.TOMLDecodeError) as err:
-        raise UsageError(
-            f"--config {path}: not valid {'TOML' if path.suffix.lower() == '.toml' else 'JSON'}: {err}"
-        ) from err
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise UsageError(f"--config {path}: not UTF-8 text (a binary file?), expected {kind}") from None
+    try:
+        data = tomllib.loads(text) if kind == "TOML" else json.loads(text)
+    except ValueError as err:  # tomllib.TOMLDecodeError and json's errors are ValueErrors
+        raise UsageError(f"--config {path}: not valid {kind}: {err}") from err
+    except RecursionError:
+        raise UsageError(f"--config {path}: nested too deeply to be a controller config") from None
     if isinstance(data, dict) and "controller" in data:
         data = data["controller"]
     try:
         return ControllerConfig.from_dict(data)
     except ConfigError as err:
         raise UsageError(f"--config {path}: {err}") from err
+
+
+def check_json_out(path: Path) -> None:
+    """A ``--json`` target that can be written: not a folder, in a folder that exists (checked before replaying)."""
+    if path.is_dir():
+        raise UsageError(f"--json {path}: is a folder (name a file)")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise UsageError(f"--json {path}: folder {folder} does not exist")
 
 
 def print_result(result: ReplayResult, out: TextIO, order_asked: str = "auto") -> None:
@@ -162,9 +200,14 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     overrides = parse_overrides(args.overrides)
     tolerances = parse_tolerances(args.tolerance)
     config = load_config_file(args.config) if args.config else None
+    if args.json:
+        check_json_out(args.json)
     log = open_log(args.log, topic_map=args.topic_map)
     result = replay(log, config=config, overrides=overrides or None, order=args.order, tolerances=tolerances)
     print_result(result, out, args.order)
     if args.json:
-        write_json_atomic(args.json, result.to_dict(), indent=2, sort_keys=False)
+        try:
+            write_json_atomic(args.json, result.to_dict(), indent=2, sort_keys=False)
+        except OSError as err:
+            raise UsageError(f"--json {args.json}: cannot write: {err.strerror or err}") from err
     return 1 if result.verdict == "DIVERGED" else 0
