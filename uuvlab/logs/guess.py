@@ -84,7 +84,8 @@ class _Guess:
     """A map being guessed: the sources kept, the topics they use, what was guessed and what is missing."""
 
     def __init__(self, topics: Mapping[str, str]) -> None:
-        self.types = {t: _strip(m) for t, m in topics.items()}
+        # a damaged log may hand over a topic without name or type (None): it can fit no signal
+        self.types = {t: _strip(m) for t, m in topics.items() if isinstance(t, str) and isinstance(m, str)}
         self.kept: list[SignalSource] = []
         self.used: set[str] = set()
         self.guessed: list[str] = []

@@ -1,8 +1,11 @@
 """Safe extraction of a zipped log: nothing outside the target, bounded size and count.
 
 Every entry is checked before anything is written: absolute paths, ``..``
-components, drive letters, symlinks (by their Unix mode bits), too many
-entries or too many bytes refuse the whole archive.
+components, drive letters, symlinks (by their Unix mode bits), encrypted
+entries, too many entries or too many bytes refuse the whole archive. The
+log inside is checked too: a rosbag2 folder's metadata.yaml must be valid
+and name only files inside that folder (``readers.metadata.check_folder``),
+so an archive cannot make the reader open a file elsewhere on the machine.
 """
 
 from __future__ import annotations
@@ -11,11 +14,12 @@ import shutil
 import stat
 import tempfile
 import zipfile
+import zlib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path, PurePosixPath
 
-from .errors import LogCorruptError, PathLike, UnsafeArchiveError
+from .errors import LogCorruptError, LogFormatError, PathLike, UnsafeArchiveError
 
 MAX_FILES = 1000
 MAX_TOTAL_BYTES = 8 * 1024**3
@@ -34,6 +38,8 @@ def _check(zf: zipfile.ZipFile, src: Path, max_files: int, max_bytes: int) -> No
             raise UnsafeArchiveError(src, f"zip entry {name!r} has an absolute path")
         if ".." in pure.parts:
             raise UnsafeArchiveError(src, f"zip entry {name!r} points outside the archive ('..')")
+        if info.flag_bits & 0x1:
+            raise UnsafeArchiveError(src, f"zip entry {name!r} is encrypted: password-protected archives are not read")
         mode = info.external_attr >> 16
         if stat.S_ISLNK(mode):
             raise UnsafeArchiveError(src, f"zip entry {name!r} is a symbolic link")
@@ -76,7 +82,7 @@ def extract_zip(
                         fo.write(chunk)
     except zipfile.BadZipFile as err:
         raise LogCorruptError(s, f"damaged zip archive: {err}") from err
-    except (zipfile.LargeZipFile, NotImplementedError, EOFError, OSError, ValueError) as err:
+    except (zipfile.LargeZipFile, NotImplementedError, EOFError, OSError, ValueError, RuntimeError, zlib.error) as err:
         if isinstance(err, UnsafeArchiveError):
             raise
         raise LogCorruptError(s, f"zip archive cannot be extracted: {type(err).__name__}: {err}") from err
@@ -84,7 +90,20 @@ def extract_zip(
 
 
 def log_inside(folder: Path, src: Path) -> Path:
-    """The one log an extracted archive holds (a file, or a rosbag2 folder)."""
+    """The one log an extracted archive holds (a file, or a rosbag2 folder, its metadata checked)."""
+    log = _find_log(folder, src)
+    if log.is_dir() and (log / "metadata.yaml").is_file():
+        from .readers.metadata import check_folder
+
+        try:
+            check_folder(log)
+        except LogFormatError as err:
+            inner = (log / "metadata.yaml").relative_to(folder)
+            raise UnsafeArchiveError(src, f"{inner}: {err.problem}") from err
+    return log
+
+
+def _find_log(folder: Path, src: Path) -> Path:
     from .detect import detect, storage_files
 
     cur = folder

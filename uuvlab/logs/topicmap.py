@@ -13,10 +13,12 @@ a foreign log lacks from types and names and says what it guessed.
 from __future__ import annotations
 
 import json
+import math
 import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 from uuvlab.onboard import PROBES
 from uuvlab.onboard.messages import UUV_MSGS
@@ -152,13 +154,21 @@ def _toml_value(v: object) -> str:
     return str(v)
 
 
+#: keys whose value is a TOML string, and those whose value is a number
+_TEXT_KEYS = ("topic", "field", "convert", "stamp", "probe", "min_field", "max_field")
+_NUMBER_KEYS = ("min_range_m", "max_range_m")
+
+
 def parse_map(text: str, where: PathLike = "<topic map>") -> TopicMap:
-    """Parse a TOML topic map; unknown keys and impossible entries raise TopicMapError."""
+    """Parse a TOML topic map; unknown keys, values of the wrong type and impossible entries raise TopicMapError."""
     wpath = Path(where)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise TopicMapError(wpath, f"not valid TOML: {err}") from err
+    except RecursionError as err:  # tomllib recurses once per nested array or inline table
+        key, line = _deepest_key(text)
+        raise TopicMapError(wpath, f"key {key!r} (line {line}) is nested too deeply to be a topic map value") from err
     known = {f for f in SignalSource.__dataclass_fields__ if f != "signal"}
     sources: list[SignalSource] = []
     for signal, body in doc.items():
@@ -173,12 +183,7 @@ def parse_map(text: str, where: PathLike = "<topic map>") -> TopicMap:
             bad = set(e) - known
             if bad:
                 raise TopicMapError(wpath, f"[{signal}] unknown key(s): {', '.join(sorted(bad))}")
-            kw = dict(e)
-            if "probes" in kw:
-                kw["probes"] = tuple(kw["probes"])
-            for k in ("min_range_m", "max_range_m"):
-                if k in kw:
-                    kw[k] = float(kw[k])
+            kw: dict[str, Any] = {k: _typed(signal, k, v, wpath) for k, v in e.items()}
             try:
                 src = SignalSource(signal=signal, **kw)
             except TypeError as err:
@@ -186,6 +191,63 @@ def parse_map(text: str, where: PathLike = "<topic map>") -> TopicMap:
             src.check(wpath)
             sources.append(src)
     return TopicMap(tuple(sources))
+
+
+def _typed(signal: str, key: str, value: object, where: Path) -> object:
+    """``value`` of ``key`` checked for its type (probes as a tuple, the limits as floats)."""
+    name = f"[{signal}] {key}"
+    if key in _TEXT_KEYS and not isinstance(value, str):
+        raise TopicMapError(where, f"{name} must be a string, not {_kind(value)}")
+    if key == "probes":
+        if not isinstance(value, list) or not all(isinstance(p, str) for p in value):
+            raise TopicMapError(where, f"{name} must be an array of strings, not {_kind(value)}")
+        return tuple(value)
+    if key in _NUMBER_KEYS:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise TopicMapError(where, f"{name} must be a finite number, not {_kind(value)}")
+        return float(value)
+    return value
+
+
+def _kind(value: object) -> str:
+    """What a TOML value is, for a message: the type and a short text of the value."""
+    kinds = {bool: "boolean", int: "integer", float: "float", str: "string", list: "array", dict: "table"}
+    kind = kinds.get(type(value), type(value).__name__)
+    shown = repr(value) if not isinstance(value, (list, dict)) else f"of {len(value)}"
+    return f"the {kind} {shown if len(shown) <= 40 else shown[:37] + '...'}"
+
+
+def _deepest_key(text: str) -> tuple[str, int]:
+    """The key (and its line) whose value opens the most nested brackets: where a too-deep value is.
+
+    A plain scan that skips comments and strings; good enough to point at the
+    culprit after tomllib gave up on it.
+    """
+    key, line, depth, best = "?", 1, 0, ("?", 1, -1)
+    i, n, start = 0, len(text), 0
+    while i < n:
+        c = text[i]
+        if c == "\n":
+            line, start = line + 1, i + 1
+        elif c == "#":
+            i = text.find("\n", i) - 1 if "\n" in text[i:] else n
+        elif c in "\"'":
+            q = c * 3 if text.startswith(c * 3, i) else c
+            j = i + len(q)
+            while j < n and not text.startswith(q, j):
+                j += 2 if c == '"' and text[j] == "\\" else 1
+            line += text.count("\n", i, j)
+            i = j + len(q) - 1
+        elif c in "[{":
+            depth += 1
+            if depth > best[2]:
+                best = (key, line, depth)
+        elif c in "]}":
+            depth = max(depth - 1, 0)
+        elif c == "=" and depth == 0:
+            key = text[start:i].strip() or "?"
+        i += 1
+    return best[0], best[1]
 
 
 def load_map(path: PathLike) -> TopicMap:

@@ -15,37 +15,21 @@ temporary folder; per-message zstd compression is undone message by message.
 from __future__ import annotations
 
 import shutil
-import sqlite3
 import tempfile
-import urllib.parse
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
 import zstandard
-from ruamel.yaml import YAML
-from ruamel.yaml.error import YAMLError
 
 from ..detect import MCAP, SQLITE, ZSTD, kind_of_bytes, read_magic, storage_files
 from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
 from .base import Connection, RawLog, RawMessageTuple, salvage
 from .mcap import open_mcap
+from .metadata import BagMetadata, check_folder
+from .rosbag2_sqlite import SQLITE_DAMAGE, ZSTD_MAGIC, Sqlite
 
-ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 SERIALIZATIONS = ("cdr", "ros1")
-
-
-# metadata.yaml as parsed: YAML of a layout that varies by rosbag2 version, read with .get() and checks
-def _load_metadata(path: Path) -> dict[str, Any]:
-    try:
-        doc = YAML(typ="safe", pure=True).load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, YAMLError) as err:
-        raise LogFormatError(path, f"metadata.yaml unreadable: {err}") from err
-    info = doc.get("rosbag2_bagfile_information") if isinstance(doc, dict) else None
-    if not isinstance(info, dict):
-        raise LogFormatError(path, "metadata.yaml has no rosbag2_bagfile_information section")
-    return info
 
 
 def _decompress_file(src: Path, tmp: Path) -> Path:
@@ -57,68 +41,6 @@ def _decompress_file(src: Path, tmp: Path) -> Path:
     except (OSError, zstandard.ZstdError) as err:
         raise LogCorruptError(src, f"zstd-compressed storage file cannot be decompressed: {err}") from err
     return out
-
-
-def _sqlite_connect(db: Path, tmp_holder: list[Path]) -> sqlite3.Connection:
-    """Open a .db3 read-only without touching the folder it is in."""
-    wal = db.with_name(db.name + "-wal")
-    if wal.is_file() and wal.stat().st_size > 0:
-        # immutable=1 would ignore the un-checkpointed pages: read a copy instead
-        tmp = Path(tempfile.mkdtemp(prefix="uuvlab-db3-"))
-        tmp_holder.append(tmp)
-        shutil.copy2(db, tmp / db.name)
-        shutil.copy2(wal, tmp / wal.name)
-        return sqlite3.connect(str(tmp / db.name))
-    uri = "file:" + urllib.parse.quote(str(db.resolve())) + "?mode=ro&immutable=1"
-    return sqlite3.connect(uri, uri=True)
-
-
-class _Sqlite:
-    """One sqlite3 storage file: its topics and a message iterator."""
-
-    def __init__(self, db: Path, shown: Path, tmp_holder: list[Path]) -> None:
-        self.shown = shown
-        try:
-            self.con = _sqlite_connect(db, tmp_holder)
-            tables = {r[0] for r in self.con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
-        except sqlite3.Error as err:
-            raise LogCorruptError(shown, f"sqlite3 storage unreadable: {err}") from err
-        if not {"topics", "messages"} <= tables:
-            raise LogFormatError(shown, "sqlite3 file is not rosbag2 storage (no topics/messages tables)")
-        try:
-            self.topics = list(self.con.execute("SELECT id, name, type, serialization_format FROM topics ORDER BY id"))
-            self.defs: dict[str, tuple[str, str]] = {}
-            if "message_definitions" in tables:
-                for typ, enc, text in self.con.execute(
-                    "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions"
-                ):
-                    fmt = {"ros2msg": "msg", "ros2idl": "idl"}.get(enc, "")
-                    if fmt and text:
-                        self.defs[typ] = (text, fmt)
-        except sqlite3.Error as err:
-            raise LogCorruptError(shown, f"sqlite3 storage unreadable: {err}") from err
-
-    def messages(self, idmap: dict[int, int]) -> sqlite3.Cursor:
-        """A cursor over (connection id, timestamp, data), in rowid (= insertion = file) order.
-
-        The topic id -> connection id mapping is done by sqlite, so rows come
-        out ready to use (no per-row Python work in the common case).
-        """
-        known = ",".join(str(int(t)) for t in idmap) or "NULL"
-        if all(t == c for t, c in idmap.items()):
-            col = "topic_id"
-        else:
-            col = "CASE topic_id " + " ".join(f"WHEN {int(t)} THEN {int(c)}" for t, c in idmap.items()) + " END"
-        return self.con.execute(f"SELECT {col}, timestamp, data FROM messages WHERE topic_id IN ({known}) ORDER BY id")
-
-    def count(self) -> int:
-        """All rows of the messages table (sqlite counts them on the small timestamp index)."""
-        return int(self.con.execute("SELECT COUNT(*) FROM messages").fetchone()[0])
-
-    def compressed(self) -> bool:
-        """Whether the messages carry rosbag2 per-message zstd compression (judged on the first one)."""
-        row = self.con.execute("SELECT data FROM messages ORDER BY id LIMIT 1").fetchone()
-        return bool(row) and bytes(row[0][:4]) == ZSTD_MAGIC
 
 
 def open_rosbag2(path: Path) -> RawLog:
@@ -146,8 +68,11 @@ def _remove_all(folders: list[Path]) -> None:
         shutil.rmtree(t, ignore_errors=True)
 
 
-def _bag_files(path: Path, issues: list[LogIssue]) -> tuple[list[Path], dict[str, Any] | None]:
-    """The storage files of a bag (split order) and its metadata (None: a bare file or no metadata.yaml)."""
+def _bag_files(path: Path, issues: list[LogIssue]) -> tuple[list[Path], BagMetadata | None]:
+    """The storage files of a bag (split order) and its metadata (None: a bare file or no metadata.yaml).
+
+    metadata.yaml and every file it names must be inside the bag's folder (``check_folder``).
+    """
     if not path.is_dir():
         return [path], None
     mfile = path / "metadata.yaml"
@@ -161,9 +86,8 @@ def _bag_files(path: Path, issues: list[LogIssue]) -> tuple[list[Path], dict[str
             )
         )
         return files, None
-    meta = _load_metadata(mfile)
-    files = [path / str(r) for r in meta.get("relative_file_paths") or []]
-    missing = [f for f in files if not f.is_file()]
+    meta, files = check_folder(path)
+    missing = [f for f in files if not _is_file(f)]
     if missing or not files:
         found = storage_files(path)
         if not found:
@@ -178,6 +102,13 @@ def _bag_files(path: Path, issues: list[LogIssue]) -> tuple[list[Path], dict[str
         )
         files = found
     return files, meta
+
+
+def _is_file(p: Path) -> bool:
+    try:
+        return p.is_file()
+    except (OSError, ValueError):  # a name too long for the file system, say
+        return False
 
 
 def _sources(files: list[Path], tmp_holder: list[Path]) -> list[tuple[Path, Path, str | None]]:
@@ -198,24 +129,18 @@ def _sources(files: list[Path], tmp_holder: list[Path]) -> list[tuple[Path, Path
     return sources
 
 
-def _topic_entries(meta: dict[str, Any]) -> list[tuple[dict[str, Any], dict[str, Any]]]:
-    """(topic_metadata, the entry) of each topics_with_message_count entry of metadata.yaml."""
-    return [(e.get("topic_metadata") or {}, e) for e in meta.get("topics_with_message_count") or []]
-
-
-def _promised(meta: dict[str, Any]) -> dict[str, int]:
+def _promised(meta: BagMetadata) -> dict[str, int]:
     """Messages per topic the metadata promises."""
     promised: dict[str, int] = {}
-    for tm, entry in _topic_entries(meta):
-        if tm.get("name") is not None:
-            name = str(tm["name"])
-            promised[name] = promised.get(name, 0) + int(entry.get("message_count") or 0)
+    for e in meta.topics:
+        if e.name is not None:
+            promised[e.name] = promised.get(e.name, 0) + e.message_count
     return promised
 
 
-def _serializations(meta: dict[str, Any]) -> dict[str, str]:
+def _serializations(meta: BagMetadata) -> dict[str, str]:
     """Each topic's serialization_format as the metadata states it."""
-    return {str(tm.get("name")): str(tm.get("serialization_format", "")) for tm, _ in _topic_entries(meta)}
+    return {e.name: e.serialization_format or "" for e in meta.topics if e.name is not None}
 
 
 class _Connections:
@@ -243,7 +168,7 @@ class _Connections:
 
 
 #: An opened storage file (sqlite3 or mcap), the file's topic/channel id -> connection id, its shown path.
-_Storage = tuple[_Sqlite | RawLog, dict[int, int], Path]
+_Storage = tuple[Sqlite | RawLog, dict[int, int], Path]
 
 
 def _open_storage(
@@ -263,8 +188,16 @@ def _open_storage(
                 "transaction, its uncommitted messages are lost (not in the database)",
             )
         )
-    db = _Sqlite(real, shown, tmp_holder)
+    db = Sqlite(real, shown, tmp_holder)
     raw.closers.append(db.con.close)
+    if db.bad_topics:
+        raw.issues.append(
+            LogIssue(
+                "damaged-topic",
+                f"{shown.name}: topics row(s) {', '.join(db.bad_topics[:5])} hold values of the wrong type "
+                "(NULL name or type, text id, ...): their messages cannot be read",
+            )
+        )
     idmap: dict[int, int] = {}
     for tid, name, typ, serialization in db.topics:
         text, dfmt = db.defs.get(typ, ("", ""))
@@ -284,13 +217,13 @@ class _Messages:
     def read_all(self, opened: list[_Storage]) -> Iterator[RawMessageTuple]:
         """Every message of every storage file, in file order."""
         for src, idmap, shown in opened:
-            if isinstance(src, _Sqlite):
+            if isinstance(src, Sqlite):
                 yield from self._sqlite(src, idmap, shown)
             else:
                 yield from self._mcap(src, idmap, shown)
                 self._raw.issues.extend(src.issues)
 
-    def _sqlite(self, db: _Sqlite, idmap: dict[int, int], shown: Path) -> Iterator[RawMessageTuple]:
+    def _sqlite(self, db: Sqlite, idmap: dict[int, int], shown: Path) -> Iterator[RawMessageTuple]:
         before = self.read
         try:
             cursor = db.messages(idmap)
@@ -298,7 +231,7 @@ class _Messages:
                 dctx = self._dctx
                 for cid, t, data in cursor:
                     if data[:4] == ZSTD_MAGIC:
-                        data = dctx.decompress(data)
+                        data = _unzstd(dctx, data)
                     self.read += 1
                     yield cid, t, data
             else:
@@ -306,30 +239,45 @@ class _Messages:
                 while batch := cursor.fetchmany(4096):
                     yield from batch
                     self.read += len(batch)
-            # rows the SELECT skipped: topic ids the topics table does not know
-            unknown = db.count() - (self.read - before)
-            if unknown > 0:
-                self._raw.issues.append(
-                    LogIssue(
-                        "unknown-topic-id",
-                        f"{shown.name} holds {unknown} messages whose "
-                        "topic id is not in its topics table: they cannot be read",
-                    )
-                )
-        except (sqlite3.Error, zstandard.ZstdError) as err:
+            skipped = db.count() - (self.read - before)
+            if skipped > 0:
+                self._skipped(db, idmap, shown, skipped)
+        except (*SQLITE_DAMAGE, zstandard.ZstdError) as err:
             salvage(shown, self._raw.issues, self.read, err, "in its messages table")
+
+    def _skipped(self, db: Sqlite, idmap: dict[int, int], shown: Path, skipped: int) -> None:
+        """Say why rows the SELECT left out were not read: an unknown topic id, or values of the wrong type."""
+        damaged = db.damaged(idmap)
+        if damaged:
+            what = f"{shown.name} holds {damaged} messages whose timestamp or data is not stored as an integer / a blob"
+            if self.read == 0:
+                raise LogCorruptError(shown, f"damaged messages table, no message could be read ({what})")
+            self._raw.issues.append(LogIssue("damaged-rows", f"{what} (NULL, text, ...): skipped as damage"))
+        if skipped - damaged > 0:
+            self._raw.issues.append(
+                LogIssue(
+                    "unknown-topic-id",
+                    f"{shown.name} holds {skipped - damaged} messages whose "
+                    "topic id is not in its topics table (or is damaged there): they cannot be read",
+                )
+            )
 
     def _mcap(self, sub: RawLog, remap: dict[int, int], shown: Path) -> Iterator[RawMessageTuple]:
         dctx = self._dctx
         read = self.read  # a local in the loop: this is the per-message path of mcap storage
+        stray: dict[int, int] = {}  # channel id no Channel record defines -> messages
         try:
             for ccid, t, data in sub.iterate():
                 cid = remap.get(ccid)
                 if cid is None:
-                    cid = remap[ccid] = self._conns.of(sub.connections[ccid])
+                    conn = sub.connections.get(ccid)
+                    if conn is None:
+                        stray[ccid] = stray.get(ccid, 0) + 1
+                        continue
+                    cid = remap[ccid] = self._conns.of(conn)
                 if data[:4] == ZSTD_MAGIC:
                     try:
-                        data = dctx.decompress(data)
+                        data = _unzstd(dctx, data)
                     except zstandard.ZstdError as err:
                         salvage(shown, self._raw.issues, read, err, "in a compressed message")
                         break
@@ -337,17 +285,36 @@ class _Messages:
                 yield cid, t, data
         finally:
             self.read = read
+            if stray:
+                ids = ", ".join(str(i) for i in sorted(stray)[:5]) + (", ..." if len(stray) > 5 else "")
+                self._raw.issues.append(
+                    LogIssue(
+                        "unknown-connection",
+                        f"{sum(stray.values())} message(s) of channel id(s) {ids}, which {shown.name} does not "
+                        "define, were not read (damaged ids?)",
+                    )
+                )
 
 
-def _check_metadata(path: Path, meta: dict[str, Any]) -> None:
+#: The most one message may declare uncompressed (a zstd frame header states it; decompress allocates it).
+MESSAGE_CAP = 1 << 30
+
+
+def _unzstd(dctx: zstandard.ZstdDecompressor, data: bytes) -> bytes:
+    """One per-message zstd frame decompressed; a frame declaring more than ``MESSAGE_CAP`` is damage."""
+    if zstandard.frame_content_size(data) > MESSAGE_CAP:
+        raise zstandard.ZstdError(f"a message declares more than {MESSAGE_CAP >> 30} GiB uncompressed")
+    return dctx.decompress(data)
+
+
+def _check_metadata(path: Path, meta: BagMetadata) -> None:
     """Refuse bags whose metadata says no topic is serialized in a format uuvlab reads."""
-    entries = [e.get("topic_metadata") or {} for e in meta.get("topics_with_message_count") or []]
     bad = [
-        (str(tm.get("name")), str(tm.get("serialization_format", "")))
-        for tm in entries
-        if str(tm.get("serialization_format", "cdr")) not in SERIALIZATIONS
+        (str(e.name), e.serialization_format)
+        for e in meta.topics
+        if e.serialization_format is not None and e.serialization_format not in SERIALIZATIONS
     ]
-    if entries and len(bad) == len(entries):
+    if meta.topics and len(bad) == len(meta.topics):
         topic, ser = bad[0]
         raise LogFormatError(
             path, f"topics are serialized as {ser!r} (e.g. {topic}); uuvlab reads {' and '.join(SERIALIZATIONS)} only"

@@ -1,0 +1,128 @@
+"""The sqlite3 storage of a rosbag2 bag, read as possibly damaged.
+
+sqlite3 files are opened ``mode=ro&immutable=1``, so no ``-shm``/``-wal``
+file ever appears next to an input; a database with a non-empty ``-wal``
+(not checkpointed) is copied with it to a temporary folder and read there.
+
+SQLite's column types are advisory: any cell may hold NULL, an integer,
+text or a blob whatever the schema says. Every value read is checked with
+``typeof()`` in the query itself (no per-row Python step): a topics row
+whose id, name or type has the wrong type is not used, and a messages row
+whose timestamp is not an integer or whose data is not a blob is left out
+and counted (``Sqlite.damaged``). A damaged byte in a text is U+FFFD, and
+sqlite errors (including a damaged schema, whose text Python may fail to
+decode) are ``SQLITE_DAMAGE``.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sqlite3
+import tempfile
+import urllib.parse
+from pathlib import Path
+
+from ..errors import LogCorruptError, LogFormatError
+
+ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
+
+
+def _sqlite_connect(db: Path, tmp_holder: list[Path]) -> sqlite3.Connection:
+    """Open a .db3 read-only without touching the folder it is in."""
+    wal = db.with_name(db.name + "-wal")
+    if wal.is_file() and wal.stat().st_size > 0:
+        # immutable=1 would ignore the un-checkpointed pages: read a copy instead
+        tmp = Path(tempfile.mkdtemp(prefix="uuvlab-db3-"))
+        tmp_holder.append(tmp)
+        shutil.copy2(db, tmp / db.name)
+        shutil.copy2(wal, tmp / wal.name)
+        return sqlite3.connect(str(tmp / db.name))
+    uri = "file:" + urllib.parse.quote(str(db.resolve())) + "?mode=ro&immutable=1"
+    return sqlite3.connect(uri, uri=True)
+
+
+#: The topics table, with whether the row's values have the types rosbag2 writes (sqlite's are advisory).
+_TOPICS = (
+    "SELECT id, name, type, serialization_format, typeof(id) = 'integer' AND typeof(name) = 'text' "
+    "AND typeof(type) = 'text' AND typeof(serialization_format) IN ('text', 'null') FROM topics ORDER BY id"
+)
+#: A messages row is read only when its timestamp is an integer and its data a blob; others are damage.
+_ROW_OK = "typeof(timestamp) = 'integer' AND typeof(data) = 'blob'"
+SQLITE_DAMAGE = (sqlite3.Error, UnicodeDecodeError)
+
+
+def _text(b: bytes) -> str:
+    """sqlite TEXT as str; a damaged byte becomes U+FFFD instead of an exception."""
+    return b.decode("utf-8", "replace")
+
+
+def _sqlite_why(err: BaseException) -> str:
+    # sqlite's message quotes the damaged schema text, which Python may fail to decode
+    if isinstance(err, UnicodeDecodeError) and isinstance(err.object, bytes):
+        return err.object.decode("utf-8", "replace")
+    return str(err)
+
+
+class Sqlite:
+    """One sqlite3 storage file: its topics and a message iterator."""
+
+    def __init__(self, db: Path, shown: Path, tmp_holder: list[Path]) -> None:
+        self.shown = shown
+        #: rows of the topics table that cannot be used, as (id, name) shown to the user
+        self.bad_topics: list[str] = []
+        try:
+            self.con = _sqlite_connect(db, tmp_holder)
+            self.con.text_factory = _text
+            tables = {r[0] for r in self.con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+            if not {"topics", "messages"} <= tables:
+                raise LogFormatError(shown, "sqlite3 file is not rosbag2 storage (no topics/messages tables)")
+            self.topics: list[tuple[int, str, str, str]] = []
+            for tid, name, typ, ser, ok in self.con.execute(_TOPICS):
+                if ok:
+                    self.topics.append((tid, name, typ, ser or ""))
+                else:
+                    self.bad_topics.append(f"{tid!r} ({name!r}, {typ!r})")
+            self.defs = self._definitions() if "message_definitions" in tables else {}
+        except SQLITE_DAMAGE as err:
+            raise LogCorruptError(shown, f"sqlite3 storage unreadable: {_sqlite_why(err)}") from err
+
+    def _definitions(self) -> dict[str, tuple[str, str]]:
+        defs: dict[str, tuple[str, str]] = {}
+        for typ, enc, text in self.con.execute(
+            "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions"
+        ):
+            fmt = {"ros2msg": "msg", "ros2idl": "idl"}.get(enc, "") if isinstance(enc, str) else ""
+            if fmt and isinstance(typ, str) and isinstance(text, str) and text:
+                defs[typ] = (text, fmt)
+        return defs
+
+    def messages(self, idmap: dict[int, int]) -> sqlite3.Cursor:
+        """A cursor over (connection id, timestamp, data), in rowid (= insertion = file) order.
+
+        The topic id -> connection id mapping is done by sqlite, so rows come
+        out ready to use (no per-row Python work in the common case). Rows
+        whose timestamp or data has the wrong type are left out (``damaged``).
+        """
+        known = ",".join(str(int(t)) for t in idmap) or "NULL"
+        if all(t == c for t, c in idmap.items()):
+            col = "topic_id"
+        else:
+            col = "CASE topic_id " + " ".join(f"WHEN {int(t)} THEN {int(c)}" for t, c in idmap.items()) + " END"
+        return self.con.execute(
+            f"SELECT {col}, timestamp, data FROM messages WHERE topic_id IN ({known}) AND {_ROW_OK} ORDER BY id"
+        )
+
+    def count(self) -> int:
+        """All rows of the messages table (sqlite counts them on the small timestamp index)."""
+        return int(self.con.execute("SELECT COUNT(*) FROM messages").fetchone()[0])
+
+    def damaged(self, idmap: dict[int, int]) -> int:
+        """Rows of known topics that ``messages`` left out for a timestamp or data of the wrong type."""
+        known = ",".join(str(int(t)) for t in idmap) or "NULL"
+        q = f"SELECT COUNT(*) FROM messages WHERE topic_id IN ({known}) AND NOT ({_ROW_OK})"
+        return int(self.con.execute(q).fetchone()[0])
+
+    def compressed(self) -> bool:
+        """Whether the messages carry rosbag2 per-message zstd compression (judged on the first one)."""
+        row = self.con.execute(f"SELECT data FROM messages WHERE {_ROW_OK} ORDER BY id LIMIT 1").fetchone()
+        return bool(row) and bytes(row[0][:4]) == ZSTD_MAGIC
