@@ -190,6 +190,13 @@ def _open_storage(
         )
     db = Sqlite(real, shown, tmp_holder)
     raw.closers.append(db.con.close)
+    if db.damage:
+        raw.issues.append(
+            LogIssue(
+                "salvaged",
+                f"{shown.name}: sqlite refused the file as damaged ({db.damage}): read what its intact pages hold",
+            )
+        )
     if db.bad_topics:
         raw.issues.append(
             LogIssue(
@@ -253,7 +260,11 @@ class _Messages:
             if self.read == 0:
                 raise LogCorruptError(shown, f"damaged messages table, no message could be read ({what})")
             self._raw.issues.append(LogIssue("damaged-rows", f"{what} (NULL, text, ...): skipped as damage"))
-        if skipped - damaged > 0:
+        if skipped - damaged > 0 and db.damage:
+            self._raw.issues.append(
+                LogIssue("salvaged", f"{shown.name}: {skipped - damaged} stored messages are in its damaged pages")
+            )
+        elif skipped - damaged > 0:
             self._raw.issues.append(
                 LogIssue(
                     "unknown-topic-id",

@@ -11,7 +11,8 @@ whose id, name or type has the wrong type is not used, and a messages row
 whose timestamp is not an integer or whose data is not a blob is left out
 and counted (``Sqlite.damaged``). A damaged byte in a text is U+FFFD, and
 sqlite errors (including a damaged schema, whose text Python may fail to
-decode) are ``SQLITE_DAMAGE``.
+decode) are ``SQLITE_DAMAGE``. A file sqlite refuses as a whole (truncated,
+damaged schema) is read as far as its intact pages go (``Sqlite.damage``).
 """
 
 from __future__ import annotations
@@ -70,10 +71,12 @@ class Sqlite:
         self.shown = shown
         #: rows of the topics table that cannot be used, as (id, name) shown to the user
         self.bad_topics: list[str] = []
+        #: why sqlite refused the file before it was read past its damage ("" when it did not)
+        self.damage = ""
         try:
             self.con = _sqlite_connect(db, tmp_holder)
             self.con.text_factory = _text
-            tables = {r[0] for r in self.con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+            tables = self._tables()
             if not {"topics", "messages"} <= tables:
                 raise LogFormatError(shown, "sqlite3 file is not rosbag2 storage (no topics/messages tables)")
             self.topics: list[tuple[int, str, str, str]] = []
@@ -85,6 +88,22 @@ class Sqlite:
             self.defs = self._definitions() if "message_definitions" in tables else {}
         except SQLITE_DAMAGE as err:
             raise LogCorruptError(shown, f"sqlite3 storage unreadable: {_sqlite_why(err)}") from err
+
+    def _tables(self) -> set[str]:
+        """The table names; a file sqlite refuses as a whole is opened again to read its intact pages.
+
+        sqlite refuses a truncated file (fewer pages than its header says) or a
+        damaged schema text outright; with ``writable_schema`` (harmless on a
+        read-only connection) it reads what the intact pages hold, and a read
+        that reaches the damage fails there (the messages before it are kept).
+        """
+        query = "SELECT name FROM sqlite_master WHERE type='table'"
+        try:
+            return {r[0] for r in self.con.execute(query)}
+        except SQLITE_DAMAGE as err:
+            self.damage = _sqlite_why(err)
+        self.con.execute("PRAGMA writable_schema = ON")
+        return {r[0] for r in self.con.execute(query)}
 
     def _definitions(self) -> dict[str, tuple[str, str]]:
         defs: dict[str, tuple[str, str]] = {}
