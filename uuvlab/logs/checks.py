@@ -36,12 +36,7 @@ def topic_stats(
         by_topic.setdefault(c.topic, []).append(cid)
     # one sort by (topic, log time) instead of a mask and a sort per topic
     topic_ids = {t: k for k, t in enumerate(sorted(by_topic))}
-    lut = np.full(int(ca.max()) + 1 if len(ca) else 1, -1, dtype=np.int64)
-    for topic, cids in by_topic.items():
-        for cid in cids:
-            if 0 <= cid < len(lut):
-                lut[cid] = topic_ids[topic]
-    tid = lut[ca] if len(ca) else ca
+    tid = _topic_index(conns, topic_ids, ca, issues)
     order = np.lexsort((lt, tid))
     st, sl = tid[order], lt[order]
     bounds = np.searchsorted(st, np.arange(len(topic_ids) + 1))
@@ -62,6 +57,38 @@ def topic_stats(
                 issues.append(gap)
         infos.append(TopicInfo(topic, conns[by_topic[topic][0]].msgtype, n, rate))
     return tuple(infos), counts
+
+
+def _topic_index(
+    conns: dict[int, Connection], topic_ids: dict[str, int], ca: np.ndarray, issues: list[LogIssue]
+) -> np.ndarray:
+    """Per message, the index of its topic in ``topic_ids`` (-1: a connection id the file does not define).
+
+    Looked up by a search in the sorted ids that exist, never by a table
+    sized by an id read from the file (one damaged byte can make it 2^32).
+    Messages of undefined connections are reported as ``unknown-connection``.
+    """
+    known = np.asarray(sorted(conns), dtype=np.int64)
+    of_known = np.asarray([topic_ids[conns[int(cid)].topic] for cid in known], dtype=np.int64)
+    if not len(ca):
+        return ca
+    if not len(known):
+        tid = np.full(len(ca), -1, dtype=np.int64)
+    else:
+        at = np.minimum(np.searchsorted(known, ca), len(known) - 1)
+        tid = np.where(known[at] == ca, of_known[at], -1)
+    stray = tid < 0
+    if stray.any():
+        ids = np.unique(ca[stray])
+        shown = ", ".join(str(int(i)) for i in ids[:5]) + (", ..." if len(ids) > 5 else "")
+        issues.append(
+            LogIssue(
+                "unknown-connection",
+                f"{int(stray.sum())} message(s) of connection/channel id(s) {shown}, which the file does not "
+                "define, were not read (damaged ids?)",
+            )
+        )
+    return tid
 
 
 def _gap_issue(topic: str, ts: np.ndarray, t0: int) -> LogIssue | None:

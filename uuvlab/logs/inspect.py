@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import struct
 import sys
+from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 if TYPE_CHECKING:  # pandas is heavy: the CLI imports this module to register the verb
@@ -18,6 +20,7 @@ def describe(log: MissionLog) -> str:
         f"format:    {m.format}",
         f"sha256:    {m.sha256}",
         f"duration:  {m.duration_s:.3f} s ({m.message_count} messages, start {m.start_ns} ns)",
+        f"checksums: {checksum_note(Path(m.path), m.format)}",
     ]
     if log.software_version:
         out.append(f"software:  {log.software_version}")
@@ -38,6 +41,58 @@ def describe(log: MissionLog) -> str:
     out.append(f"issues ({len(log.issues)}):" if log.issues else "issues: none")
     out += [f"  - {i}" for i in log.issues]
     return "\n".join(out) + "\n"
+
+
+_NONE = {
+    "ros1": "none: ROS 1 bags carry no checksums (damage shows only where it breaks the structure)",
+    "ros2-sqlite3": "none: the sqlite3 storage carries no checksums (damage shows only where it breaks the structure)",
+}
+_REC = struct.Struct("<BQ")
+
+
+def checksum_note(path: Path, fmt: str) -> str:
+    """What the file offers to check its bytes against: nothing (ROS 1, sqlite3, MCAP with CRC 0) or CRCs."""
+    base = fmt.removeprefix("zip:")
+    if base in _NONE:
+        return _NONE[base]
+    if fmt.startswith("zip:"):
+        return "MCAP CRCs are checked while reading where the file has them (not inspected inside a zip)"
+    files = sorted(path.glob("*.mcap")) if path.is_dir() else [path]
+    if not files:
+        return "not inspected (compressed storage file: the zstd frames' own checks only)"
+    with_crc = total = 0
+    for f in files:
+        a, b = _chunk_crcs(f)
+        with_crc, total = with_crc + a, total + b
+    if total == 0:
+        return "none: no MCAP chunks to check"
+    if with_crc == 0:
+        return f"none: the CRCs of all {total} MCAP chunks are 0 (the writer did not compute them)"
+    if with_crc < total:
+        return f"partial: {with_crc} of {total} MCAP chunks carry a CRC (checked); the others cannot be checked"
+    return f"MCAP chunk CRCs, checked while reading ({total} chunks)"
+
+
+def _chunk_crcs(path: Path) -> tuple[int, int]:
+    """(chunks with a non-zero CRC, chunks) of an MCAP file, from the record headers only."""
+    with_crc = total = 0
+    try:
+        with path.open("rb") as f:
+            end = f.seek(0, 2)
+            pos = 8
+            while pos + 9 <= end:
+                f.seek(pos)
+                op, length = _REC.unpack(f.read(9))
+                if op == 0x06:
+                    f.seek(pos + 9 + 24)
+                    total += 1
+                    with_crc += struct.unpack("<I", f.read(4))[0] != 0
+                elif op in (0x0F, 0x02):  # data end, footer: no chunks after it
+                    break
+                pos += 9 + length
+    except (OSError, struct.error):
+        pass  # a damaged tail: the reading reported it; count what was seen
+    return with_crc, total
 
 
 def run_inspect(path: str, topic_map: str | None, out: TextIO, *, cache: bool = True) -> int:

@@ -14,17 +14,16 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import BinaryIO
 
-import lz4.frame
 import zstandard
 from mcap.exceptions import McapError
-from mcap.reader import SeekingReader
-from mcap.records import Channel, Header, Schema
+from mcap.records import Header
 from mcap.stream_reader import CRCValidationError, StreamReader
 from rosbags.typesys.msg import normalize_msgtype
 
 from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
 from .base import Connection, RawLog, RawMessageTuple, salvage
+from .inflate import InflateError, inflate
 
 _MAX_NS = 2**63 - 1
 _SCHEMA_FORMATS = {"ros1msg": "msg", "ros2msg": "msg", "ros2idl": "idl"}
@@ -47,22 +46,6 @@ _DAMAGE = (
 )
 
 
-def _connection(channel: Channel, schemas: dict[int, Schema]) -> Connection:
-    schema = schemas.get(channel.schema_id)
-    if schema is None:
-        return Connection(channel.id, channel.topic, "", "", "", channel.message_encoding)
-    fmt = _SCHEMA_FORMATS.get(schema.encoding, "")
-    text = schema.data.decode("utf-8", "replace") if fmt else ""
-    return Connection(
-        channel.id,
-        channel.topic,
-        normalize_msgtype(schema.name) if schema.name else "",
-        text,
-        fmt,
-        channel.message_encoding,
-    )
-
-
 def open_mcap(path: Path, fmt: str | None = None, *, source: Path | None = None) -> RawLog:
     """Open an MCAP file; ``fmt`` overrides the format name (rosbag2 storage).
 
@@ -76,12 +59,12 @@ def open_mcap(path: Path, fmt: str | None = None, *, source: Path | None = None)
     raw = RawLog(path=shown, format=fmt or "mcap", connections={}, iterate=lambda: iter(()))
     raw.closers.append(f.close)
     _scan_header(f, raw, shown)
-    _prescan(f, raw)
+    stop = _prescan(f, raw)
 
     def iterate() -> Iterator[RawMessageTuple]:
         f.seek(0)
         data = f.read()
-        yield from _walk(memoryview(data), raw, shown)
+        yield from _walk(memoryview(data), raw, shown, stop=stop)
 
     raw.iterate = iterate
     return raw
@@ -108,22 +91,18 @@ def _string(buf: memoryview, pos: int) -> tuple[str, int]:
     return bytes(buf[pos + 4 : end]).decode("utf-8"), end
 
 
-def _decompress(kind: str, body: bytes, size: int) -> bytes:
-    if kind == "":
-        return body
-    if kind == "zstd":
-        out: bytes = zstandard.ZstdDecompressor().decompress(body, max_output_size=size)
-        return out
-    if kind == "lz4":
-        plain: bytes = lz4.frame.decompress(body)
-        return plain
-    raise _Cut(f"chunk compression {kind!r} is not supported")
-
-
 def _walk(
-    top: memoryview, raw: RawLog, shown: Path, issues: list[LogIssue] | None = None, emit: bool = True
+    top: memoryview,
+    raw: RawLog,
+    shown: Path,
+    issues: list[LogIssue] | None = None,
+    emit: bool = True,
+    stop: int = 0,
 ) -> Iterator[RawMessageTuple]:
     """The messages of an MCAP file in file order, chunks opened in place.
+
+    ``stop``: where the data section ends (the summary start of a file whose
+    footer was found); the walk ends there. 0: walk to the footer.
 
     A direct walk over the records (the mcap package's StreamReader builds an
     object per record, several times slower); every record is skipped by its
@@ -142,6 +121,10 @@ def _walk(
             raise _Cut("bad magic")
         while True:
             if not resume:
+                if stop and pos >= stop:
+                    if pos > stop:
+                        raise _Cut("a data record runs into the summary section")
+                    return
                 where = f"at byte {pos}"
             elif pos >= end:  # the chunk's records are done: back to the file's
                 buf, pos, end, resume = top, resume, len(top), 0
@@ -189,7 +172,12 @@ def _chunk_records(buf: memoryview, body: int, nxt: int) -> memoryview:
     (rlen,) = _U64.unpack_from(buf, p)
     if p + 8 + rlen > nxt:
         raise _Cut("chunk records run past the chunk")
-    inner = _decompress(kind, bytes(buf[p + 8 : p + 8 + rlen]), size)
+    try:
+        inner = (
+            bytes(buf[p + 8 : p + 8 + rlen]) if kind == "" else inflate(kind, bytes(buf[p + 8 : p + 8 + rlen]), size)
+        )
+    except InflateError as err:
+        raise _Cut(str(err)) from None
     if len(inner) != size:
         raise _Cut("chunk size differs from its header")
     if crc and zlib.crc32(inner) != crc:
@@ -236,32 +224,126 @@ def _statistics(buf: memoryview, pos: int, raw: RawLog) -> None:
     raw.promised.update(promised)
 
 
-def _prescan(f: BinaryIO, raw: RawLog) -> None:
-    """Know every channel before the messages: from the summary, else from a pass over the records.
+def _prescan(f: BinaryIO, raw: RawLog) -> int:
+    """Know every channel before the messages: from the summary, else from a pass over the data section.
 
     The topic map is chosen from the full topic list, so it must be known
-    before the first message is decoded.
+    before the first message is decoded. The summary is taken only when its
+    CRC (if any) matches and it agrees with the data section's structure;
+    otherwise the channels are rebuilt from the data section and an issue
+    says so. Returns where the data section ends (0: no footer found).
     """
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    try:
-        f.seek(0)  # SeekingReader checks the magic where the file stands
-        summary = SeekingReader(f).get_summary()
-    except _DAMAGE:
-        summary = None
-    if summary is not None and summary.channels:
-        schemas, channels = dict(summary.schemas), dict(summary.channels)
-    else:
-        # no summary: one quick pass over the records for the Channel records
+    size = f.seek(0, 2)
+    stop, trusted = _summary(f, raw, size)
+    if not trusted or not raw.connections:
         f.seek(0)
         try:
-            for _ in _walk(memoryview(f.read()), raw, raw.path, issues=[], emit=False):
+            for _ in _walk(memoryview(f.read()), raw, raw.path, issues=[], emit=False, stop=stop):
                 pass
         except LogCorruptError:
             pass  # the message pass reports the damage
-    for cid, ch in channels.items():
-        raw.connections.setdefault(cid, _connection(ch, schemas))
+        raw.promised.clear()  # counts from an untrusted summary are not promises
     f.seek(0)
+    return stop
+
+
+_FOOTER = struct.Struct("<BQQQI")  # op, length 20, summary_start, summary_offset_start, summary_crc
+_SUMMARY_OPS = {_OP_SCHEMA, _OP_CHANNEL, _OP_STATISTICS, 0x08, 0x0A, 0x0D}  # + chunk/attachment/metadata indexes
+_OP_SUMMARY_OFFSET = 0x0E
+
+
+def _summary(f: BinaryIO, raw: RawLog, size: int) -> tuple[int, bool]:
+    """(data section end, whether the summary was taken) from the footer and the summary section."""
+    tail_at = size - _FOOTER.size - len(_MAGIC)
+    if tail_at < len(_MAGIC):
+        return 0, False
+    f.seek(tail_at)
+    tail = f.read(_FOOTER.size + len(_MAGIC))
+    op, length, start, offsets, crc = _FOOTER.unpack_from(tail)
+    if op != _OP_FOOTER or length != 20 or tail[-8:] != _MAGIC:
+        return 0, False  # no footer (truncated, still being written): the walk reports it
+    if start == 0:
+        return 0, False  # no summary
+    if not len(_MAGIC) < start <= tail_at or not (offsets == 0 or start <= offsets <= tail_at):
+        _distrust(raw, "its footer points outside the file")
+        return 0, False
+    f.seek(start)
+    blob = memoryview(f.read(tail_at + 1 + 8 + 16 - start))
+    if crc and zlib.crc32(blob) != crc:
+        _distrust(raw, "its CRC does not match")
+        return start, False
+    try:
+        why = _take_summary(f, blob, (offsets or tail_at) - start, tail_at - start, start, raw)
+    except (_Cut, struct.error, UnicodeDecodeError) as err:
+        why = f"it is malformed ({err})"
+    if why:
+        _distrust(raw, why)
+        raw.connections.clear()
+        return start, False
+    return start, True
+
+
+def _distrust(raw: RawLog, why: str) -> None:
+    raw.issues.append(
+        LogIssue("summary-damaged", f"the MCAP summary is not used ({why}): channels rebuilt from the data section")
+    )
+
+
+def _take_summary(f: BinaryIO, blob: memoryview, offsets: int, end: int, start: int, raw: RawLog) -> str:
+    """Read the summary records into ``raw``; a reason it disagrees with the data section, or "" if it agrees."""
+    schemas: dict[int, tuple[str, str, bytes]] = {}
+    stats: list[int] = []
+    chunk_channels: set[int] = set()
+    pos = 0
+    while pos < end:
+        op, length = _REC.unpack_from(blob, pos)
+        body, nxt = pos + 9, pos + 9 + length
+        if nxt > end or (op != _OP_SUMMARY_OFFSET if pos >= offsets else op not in _SUMMARY_OPS and op < 0x80):
+            return f"a record of opcode 0x{op:02x} at byte {start + pos} does not belong in it"
+        if op == _OP_SCHEMA:
+            _schema(blob, body, schemas)
+        elif op == _OP_CHANNEL:
+            _channel(blob, body, raw.connections, schemas)
+        elif op == _OP_STATISTICS:
+            stats.append(body)
+        elif op == 0x08:
+            why = _chunk_index(f, blob, body, start, chunk_channels)
+            if why:
+                return why
+        pos = nxt
+    return _check_summary(blob, stats, schemas, chunk_channels, raw)
+
+
+def _chunk_index(f: BinaryIO, blob: memoryview, body: int, start: int, channels: set[int]) -> str:
+    """Check a Chunk Index against the chunk it points at; collect the channels it indexes."""
+    at, length, n = struct.unpack_from("<QQI", blob, body + 16)
+    if at + length > start:
+        return f"a chunk index points at byte {at}, beyond the data section"
+    f.seek(at)
+    head = f.read(9)
+    if len(head) < 9 or _REC.unpack(head) != (_OP_CHUNK, length - 9):
+        return f"a chunk index points at byte {at}, where no chunk of its length starts"
+    for p in range(body + 36, body + 36 + n - 9, 10):
+        channels.add(_U16.unpack_from(blob, p)[0])
+    return ""
+
+
+def _check_summary(
+    blob: memoryview, stats: list[int], schemas: dict[int, tuple[str, str, bytes]], chunked: set[int], raw: RawLog
+) -> str:
+    conns = raw.connections
+    if chunked - set(conns):
+        return f"the chunks hold channel(s) {sorted(chunked - set(conns))} it does not list"
+    if len(stats) > 1:
+        return "it holds several Statistics records"
+    if stats:
+        nschema, nchan = struct.unpack_from("<HI", blob, stats[0] + 8)
+        if nchan != len(conns) or nschema != len(schemas):
+            return (
+                f"its statistics count {nchan} channels and {nschema} schemas, it lists {len(conns)} and {len(schemas)}"
+            )
+        _statistics(blob, stats[0], raw)
+    return ""
 
 
 def _scan_header(f: BinaryIO, raw: RawLog, shown: Path) -> None:

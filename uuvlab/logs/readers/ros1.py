@@ -8,17 +8,16 @@ is damaged still yields every message before the damage.
 
 from __future__ import annotations
 
-import bz2
 import struct
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
-import lz4.frame
 from rosbags.typesys.msg import normalize_msgtype
 
 from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
 from .base import Connection, RawLog, RawMessageTuple, salvage
+from .inflate import InflateError, inflate
 
 MAGIC = b"#ROSBAG V2.0\n"
 OP_MSGDATA, OP_BAGHEADER, OP_IDXDATA, OP_CHUNK, OP_CHUNK_INFO, OP_CONNECTION = 2, 3, 4, 5, 6, 7
@@ -27,11 +26,7 @@ _TIME = struct.Struct("<II")
 # a record header or chunk bigger than this is damage, not data
 _MAX_RECORD = 1 << 31
 
-_DECOMPRESS: dict[str, Callable[[bytes], bytes]] = {
-    "none": lambda b: b,
-    "bz2": bz2.decompress,
-    "lz4": lz4.frame.decompress,
-}
+_COMPRESSIONS = ("none", "bz2", "lz4")
 
 
 class _Damage(Exception):
@@ -207,13 +202,7 @@ class _Walk:
 
     def _chunk(self, header: dict[str, bytes], d0: int, d1: int, cut: bool) -> Iterator[RawMessageTuple]:
         """The messages of one chunk record (data ``buf[d0:d1]``; ``cut``: the file ends inside it)."""
-        comp = header.get("compression", b"none").decode("ascii", "replace")
-        if comp not in _DECOMPRESS:
-            raise _Damage(f"chunk compression {comp!r} is not supported")
-        chunk = memoryview(_DECOMPRESS[comp](bytes(self.buf[d0:d1])))
-        short = "size" in header and len(chunk) != _u32(header, "size")
-        if short and not (cut and comp == "none"):
-            raise _Damage("chunk size differs from its header")
+        chunk, short = _chunk_data(header, self.buf[d0:d1], cut)
         cpos = 0
         while cpos < len(chunk):
             try:
@@ -236,27 +225,53 @@ class _Walk:
                 self.conns.setdefault(conn.cid, conn)
 
 
+def _chunk_data(header: dict[str, bytes], data: memoryview, cut: bool) -> tuple[memoryview, bool]:
+    """A chunk record's records, inflated within its declared ``size``; and whether they are cut short.
+
+    ``cut``: the file ends inside this chunk record; an uncompressed chunk is
+    then returned as far as it goes (its whole records are still messages).
+    """
+    comp = header.get("compression", b"none").decode("ascii", "replace")
+    if comp not in _COMPRESSIONS:
+        raise _Damage(f"chunk compression {comp!r} is not supported")
+    declared = _u32(header, "size") if "size" in header else None
+    if comp == "none":
+        if declared is None or len(data) == declared:
+            return data, False
+        if cut and len(data) < declared:
+            return data, True
+        raise _Damage("chunk size differs from its header")
+    try:
+        return memoryview(inflate(comp, bytes(data), declared)), False
+    except InflateError as err:
+        raise _Damage(str(err)) from None
+
+
 def _collect_connections(buf: memoryview, conns: dict[int, Connection]) -> None:
-    """Find connection records (in the index, or inside chunks) without reading messages."""
+    """Find connection records (in the index, or inside chunks) without reading messages.
+
+    Damage ends the search with what was found so far (a chunk cut by
+    truncation still gives the connections before the cut); the message walk
+    reports the damage itself.
+    """
     if conns:
         return
     pos = len(MAGIC)
     try:
         _, _, _, pos = _record(buf, pos)
         while pos < len(buf):
-            header, d0, d1, pos = _record(buf, pos)
+            header, d0, d1, pos = _record(buf, pos, allow_short=True)
             op = _op(header)
             if op == OP_CONNECTION:
                 conn = _connection(header, bytes(buf[d0:d1]))
                 conns.setdefault(conn.cid, conn)
             elif op == OP_CHUNK:
-                comp = header.get("compression", b"none").decode("ascii", "replace")
-                chunk = memoryview(_DECOMPRESS[comp](bytes(buf[d0:d1])))
+                chunk, _short = _chunk_data(header, buf[d0:d1], cut=pos == len(buf))
                 cpos = 0
                 while cpos < len(chunk):
                     h, c0, c1, cpos = _record(chunk, cpos)
                     if _op(h) == OP_CONNECTION:
                         conn = _connection(h, bytes(chunk[c0:c1]))
                         conns.setdefault(conn.cid, conn)
-    except Exception:  # noqa: BLE001 - damage is reported by the message walk itself
-        return
+    except (_Damage, OSError, ValueError, struct.error, EOFError, RuntimeError):
+        return  # damage is reported by the message walk itself
