@@ -167,7 +167,7 @@ def confine(folder: Path, mfile: Path, names: tuple[str, ...]) -> list[Path]:
     root = _resolved(folder, mfile)
     out: list[Path] = []
     for i, name in enumerate(names):
-        where = f"relative_file_paths[{i}] {_show_text(name)}"
+        where = f"relative_file_paths[{i}] {_cut(repr(name), 300)}"
         if Path(name).is_absolute() or name.startswith("\\") or (len(name) > 1 and name[1] == ":"):
             raise LogFormatError(mfile, f"{where} is an absolute path: a bag's files must be inside its folder")
         target = _resolved(folder / name, mfile)
