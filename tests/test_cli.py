@@ -38,3 +38,17 @@ def test_demo_needs_nothing_but_the_onboard_package() -> None:
     done = _run("numpy", ["demo"])
     assert done.returncode == 0, done.stderr
     assert "scripted poses" in done.stdout
+
+
+def test_a_missing_module_that_is_no_extra_is_an_internal_error_in_one_line() -> None:
+    # Not an extra's module: a bug (a broken install), exit 3 and one line, not a traceback.
+    done = _run("uuvlab.demo", ["demo"])
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 3 and len(lines) == 1, done.stderr
+    assert lines[0].startswith("uuvlab demo: internal error, please report: ModuleNotFoundError")
+
+
+def test_with_debug_the_internal_error_brings_its_traceback() -> None:
+    done = _run("uuvlab.demo", ["--debug", "demo"])
+    assert done.returncode == 3 and done.stderr.startswith("Traceback"), done.stderr
+    assert done.stderr.strip().splitlines()[-1].startswith("uuvlab demo: internal error, please report")
