@@ -223,6 +223,8 @@ class _Walk:
             elif cop == OP_CONNECTION:
                 conn = _connection(h, bytes(chunk[c0:c1]))
                 self.conns.setdefault(conn.cid, conn)
+        if short:  # cut on a record boundary: every record read, the chunk still incomplete
+            raise _Damage("file ends inside a chunk")
 
 
 def _chunk_data(header: dict[str, bytes], data: memoryview, cut: bool) -> tuple[memoryview, bool]:
