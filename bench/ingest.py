@@ -13,9 +13,14 @@ Per format, side by side (best of ``--repeat``):
   instead), bags only;
 - a second, cached ``open_log``.
 
+Then what a cached open costs, part by part (issue 12, D10): hashing the log
+itself (its sha256, always computed from the file), loading the cache entry
+with its BLAKE2b digests checked, and the same load without the check; the
+difference is the verification's cost.
+
 Targets (issue 4): open_log within 1.3x of the floor; a cached open under 0.2 s.
 
-    .venv/bin/python bench/ingest.py [--hours 1] [--workdir DIR] [--repeat 3]
+    .venv/bin/python bench/ingest.py [--hours 1] [--workdir DIR] [--repeat 3] [--cache-only]
 """
 
 from __future__ import annotations
@@ -136,11 +141,50 @@ def with_dataframe(path: Path) -> int:
     return n
 
 
+def cache_costs(path: Path, repeat: int) -> tuple[float, float, float, float, int]:
+    """Best-of seconds: sha256 of the log, verified entry load, unverified load, whole cached open; entry bytes."""
+    from uuvlab.logs import cache as log_cache
+    from uuvlab.logs import open_log, sha256_of
+
+    open_log(path)  # the entry exists
+    sha = sha256_of(path)
+    key = log_cache.cache_key(sha, None)
+    entry = log_cache.cache_dir() / key
+    size = sum(f.stat().st_size for f in entry.iterdir())
+    hash_s, _ = best_of(repeat, partial(sha256_of, path))
+    verified_s, hit = best_of(repeat, partial(log_cache.load, key, path, sha256=sha))
+    unverified_s, _ = best_of(repeat, partial(log_cache.load, key, path, sha256=sha, verify=False))
+    if hit is None:
+        raise SystemExit(f"{path}: the cache entry did not load")
+    cached_s, _ = best_of(repeat, partial(open_log, path))
+    return hash_s, verified_s, unverified_s, cached_s, size
+
+
+def print_cache_costs(paths: dict[str, Path], repeat: int) -> None:
+    """The cached-open table: hashing the log, the entry load with and without digest checks."""
+    print(
+        f"\n{'format':<13} {'log MB':>7} {'entry MB':>8} {'sha256 s':>8} {'load s':>7} {'unverified s':>12} "
+        f"{'verify s':>8} {'cached open s':>13}"
+    )
+    for fmt, path in paths.items():
+        hash_s, verified_s, unverified_s, cached_s, size = cache_costs(path, repeat)
+        log_mb = sum(f.stat().st_size for f in ([path] if path.is_file() else path.rglob("*"))) / 1e6
+        print(
+            f"{fmt:<13} {log_mb:>7.1f} {size / 1e6:>8.1f} {hash_s:>8.3f} {verified_s:>7.3f} {unverified_s:>12.3f} "
+            f"{verified_s - unverified_s:>8.3f} {cached_s:>13.3f}"
+        )
+    print(
+        "(cached open = sha256 of the log, from the file, + the verified load; verify = the BLAKE2b check of "
+        "the entry's files, load - unverified)"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hours", type=float, default=1.0)
     ap.add_argument("--workdir", type=Path, default=Path(tempfile.gettempdir()) / "uuvlab-bench-ingest")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--cache-only", action="store_true", help="only the cached-open costs (no floor comparison)")
     args = ap.parse_args()
     args.workdir.mkdir(parents=True, exist_ok=True)
     os.environ["UUVLAB_CACHE_DIR"] = str(args.workdir / "cache")
@@ -148,6 +192,9 @@ def main() -> None:
     from uuvlab.logs.cache import cache_dir
 
     paths = make_logs(args.workdir, args.hours)
+    if args.cache_only:
+        print_cache_costs(paths, args.repeat)
+        return
     rows = []
     import shutil
 
@@ -175,6 +222,7 @@ def main() -> None:
         "\ntargets: ratio <= 1.3, cached < 0.2 s  (floor: rosbags deserialize loop over the mapped topics;"
         " best of --repeat, floor and open_log alternating)"
     )
+    print_cache_costs(paths, args.repeat)
 
 
 if __name__ == "__main__":
