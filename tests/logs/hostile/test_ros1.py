@@ -144,9 +144,14 @@ def test_a_damaged_connection_id_is_not_an_allocation(plain_bag, tmp_path):
 
 @functools.cache
 def _bomb(compression: str) -> bytes:
+    """256 MiB of zeros compressed in 1 MiB steps (the test process never holds the 256 MiB:
+    a child's peak RSS counts its parent's at the fork)."""
+    block = bytes(1 << 20)
     if compression == "bz2":
-        return bz2.compress(b"\0" * BOMB, 9)
-    return lz4.frame.compress(b"\0" * BOMB, store_size=False)
+        bc = bz2.BZ2Compressor(9)
+        return b"".join(bc.compress(block) for _ in range(BOMB >> 20)) + bc.flush()
+    lc = lz4.frame.LZ4FrameCompressor()  # begin() without a source size: no content size
+    return lc.begin() + b"".join(lc.compress(block) for _ in range(BOMB >> 20)) + lc.flush()
 
 
 def _bomb_bag(tmp_path: Path, compression: str, which: int) -> Path:

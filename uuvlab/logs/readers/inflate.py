@@ -43,7 +43,7 @@ def limit_for(declared: int | None) -> int:
     return declared
 
 
-def inflate(kind: str, data: bytes, declared: int | None) -> bytes:
+def inflate(kind: str, data: bytes, declared: int | None) -> bytes | bytearray:
     """``data`` decompressed with ``kind`` ("bz2", "lz4" frame, "zstd"), bounded by ``declared``.
 
     ``declared`` is the chunk header's uncompressed size (None: the format
@@ -64,7 +64,7 @@ def inflate(kind: str, data: bytes, declared: int | None) -> bytes:
     return out
 
 
-def _bz2(data: bytes, limit: int, declared: int | None) -> bytes:
+def _bz2(data: bytes, limit: int, declared: int | None) -> bytes | bytearray:
     # BZ2Decompressor grows its output in blocks up to max_length: memory follows the output
     d = bz2.BZ2Decompressor()
     out = d.decompress(data, max_length=limit + 1)
@@ -73,42 +73,38 @@ def _bz2(data: bytes, limit: int, declared: int | None) -> bytes:
     return out
 
 
-def _lz4(data: bytes, limit: int, declared: int | None) -> bytes:
+def _lz4(data: bytes, limit: int, declared: int | None) -> bytes | bytearray:
     stated = lz4.frame.get_frame_info(data).get("content_size", 0)
     if stated:
         if stated > limit or (declared is not None and stated != declared):
             raise InflateError(f"lz4 frame holds {stated} bytes, its chunk header declares {declared}")
         plain: bytes = lz4.frame.decompress(data)
         return plain
+    # grown in place: the peak is the output, not the output and its pieces
     d = lz4.frame.LZ4FrameDecompressor()
-    pieces = [d.decompress(data, max_length=min(STEP, limit + 1))]
-    total = len(pieces[0])
-    while not d.eof and total <= limit and not d.needs_input:
-        piece = d.decompress(b"", max_length=min(STEP, limit + 1 - total))
-        pieces.append(piece)
-        total += len(piece)
-    if total <= limit and not d.eof:
+    out = bytearray(d.decompress(data, max_length=min(STEP, limit + 1)))
+    while not d.eof and len(out) <= limit and not d.needs_input:
+        out += d.decompress(b"", max_length=min(STEP, limit + 1 - len(out)))
+    if len(out) <= limit and not d.eof:
         raise InflateError("compressed chunk data cut short")
-    return b"".join(pieces)
+    return out
 
 
-def _zstd(data: bytes, limit: int, declared: int | None) -> bytes:
+def _zstd(data: bytes, limit: int, declared: int | None) -> bytes | bytearray:
     stated = zstandard.get_frame_parameters(data).content_size
     if stated != zstandard.CONTENTSIZE_UNKNOWN:
         if stated > limit or (declared is not None and stated != declared):
             raise InflateError(f"zstd frame holds {stated} bytes, its chunk header declares {declared}")
         plain: bytes = zstandard.ZstdDecompressor().decompress(data)
         return plain
-    pieces: list[bytes] = []
-    total = 0
+    out = bytearray()
     with zstandard.ZstdDecompressor().stream_reader(data, read_across_frames=True) as reader:
-        while total <= limit:
-            piece = reader.read(min(STEP, limit + 1 - total))
+        while len(out) <= limit:
+            piece = reader.read(min(STEP, limit + 1 - len(out)))
             if not piece:
                 break
-            pieces.append(piece)
-            total += len(piece)
-    return b"".join(pieces)
+            out += piece
+    return out
 
 
-_CODECS: dict[str, Callable[[bytes, int, int | None], bytes]] = {"bz2": _bz2, "lz4": _lz4, "zstd": _zstd}
+_CODECS: dict[str, Callable[[bytes, int, int | None], bytes | bytearray]] = {"bz2": _bz2, "lz4": _lz4, "zstd": _zstd}
