@@ -4,8 +4,9 @@ Caching: a ``MissionLog`` holds several DataFrames and is read-only once
 built, so it is kept with ``st.cache_resource`` (one object shared by every
 session, no pickling) keyed by the log's path, sha256 and topic map text.
 Scores and replays are cached the same way, keyed by what decides them.
-A log that cannot be opened is cached too, as its ``Failure`` (the one-line
-message), so a damaged log that takes seconds to refuse is refused once.
+A log the log layer refuses (a ``UuvlabError``) is cached too, as its
+``Failure`` (the one-line message), so a damaged log that takes seconds to
+refuse is refused once; an unexpected error is not cached (it may be transient).
 Nothing here computes anything itself: every number comes from uuvlab.
 
 Unusable logs: every page draws what could fail inside ``guard(what)``, which
@@ -83,6 +84,12 @@ class Failure:
     message: str
     internal: bool = False  # not a uuvlab error: a bug to report
     details: str = ""  # the traceback of an internal error
+    problem: str = ""  # the message without the file's path (a log or workspace error's ``problem``)
+
+    @property
+    def short(self) -> str:
+        """The message without the server's path of the file, when the error gave one apart."""
+        return self.problem or self.message
 
 
 class Unusable(UuvlabError):
@@ -104,7 +111,8 @@ def failure_of(err: BaseException) -> Failure:
     if isinstance(err, Unusable):
         return err.failure
     if isinstance(err, UuvlabError):
-        return Failure(one_line(err))
+        problem = getattr(err, "problem", None)  # LogError and WorkspaceError: the message minus the path
+        return Failure(one_line(err), problem=one_line(problem) if isinstance(problem, str) else "")
     text = "".join(traceback.format_exception(type(err), err, err.__traceback__))
     return Failure(f"internal error, please report ({type(err).__name__}: {one_line(err)[:160]})", True, text)
 
@@ -138,12 +146,15 @@ def _open_cached(path: str, sha: str, map_text: str) -> MissionLog | Failure:
     try:
         tm = parse_map(map_text, f"topic map of {Path(path).name}") if map_text else None
         return open_log(path, tm)
-    except Exception as err:  # noqa: BLE001 -- kept as its one-line Failure (see failure_of), raised by _load_log
+    except UuvlabError as err:  # the log layer's refusal: the same every time, so kept (a bomb is refused once)
         return failure_of(err)
 
 
 def _load_log(path: str, sha: str, map_text: str) -> MissionLog:
-    got = _open_cached(path, sha, map_text)
+    try:
+        got = _open_cached(path, sha, map_text)
+    except Exception as err:  # a bug (maybe transient, e.g. MemoryError): not cached; re-raised as one line
+        raise Unusable(failure_of(err)) from err
     if isinstance(got, Failure):
         raise Unusable(got)
     return got
@@ -160,14 +171,25 @@ def load_log(entry: LogEntry) -> MissionLog:
 def log_note(log: MissionLog) -> tuple[str, str] | None:
     """What a page says first about a log it can open but not fully use: (level, one line), or None.
 
-    ``level`` is ``"info"`` (a log that holds no messages) or ``"warning"`` (read with issues).
+    ``"info"`` for a log that holds no messages; ``"warning"`` for one read with
+    damage issues, or without a compass heading (not a vehicle log); None otherwise.
     """
     if log.meta.message_count == 0:
         return "info", "the log holds no messages: nothing to show, score or replay"
-    if log.issues:
-        n = len(log.issues)
-        return "warning", f"read with {n} issue{'s' if n != 1 else ''} (damage or missing data: see the Logs page)"
+    damage = [i for i in log.issues if i.code not in _NOT_DAMAGE]
+    if damage:
+        n = len(damage)
+        return "warning", f"read with {n} issue{'s' if n != 1 else ''} (see the Issues on the Logs page)"
+    missing = [i.message for i in log.issues if i.code == "signal-missing"]
+    if "heading" in missing:
+        return (
+            "warning",
+            f"no vehicle signals found (missing: {', '.join(missing[:4])}{', ...' if len(missing) > 4 else ''})",
+        )
     return None
+
+
+_NOT_DAMAGE = ("signal-missing", "no-messages")  # issue codes that say what a log lacks, not that it is damaged
 
 
 def note_ui(name: str, log: MissionLog) -> None:
@@ -240,17 +262,31 @@ def log_picker_ui() -> LogEntry | None:
         return None
     if st.session_state.get(LOG_KEY) not in by_sha:
         st.session_state[LOG_KEY] = entries[0].sha256
+    labels = picker_labels(entries)
     sha = st.sidebar.selectbox(
         "Log",
         list(by_sha),
         key=LOG_KEY,
-        format_func=lambda s: _short(by_sha[s]),
+        format_func=lambda s: labels[s],
         help="Every dataset and every earlier upload (the library).",
     )
     e = by_sha.get(sha)
     if e is not None:
         st.sidebar.caption(f"{e.source}: `{_shown_path(e)}`  \nsha256 {e.sha256[:16]}…")
     return e
+
+
+def picker_labels(entries: list[LogEntry]) -> dict[str, str]:
+    """sha256 -> the label the sidebar shows; labels are unique (Streamlit tells options apart by label).
+
+    Two logs of the same name (e.g. ``wrong_rmw_test`` in an mcap and a sqlite3
+    folder) get their short digest appended.
+    """
+    short = {e.sha256: _short(e) for e in entries}
+    counts: dict[str, int] = {}
+    for label in short.values():
+        counts[label] = counts.get(label, 0) + 1
+    return {sha: (f"{label} ({sha[:8]})" if counts[label] > 1 else label) for sha, label in short.items()}
 
 
 def _short(e: LogEntry) -> str:

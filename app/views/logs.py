@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import appkit
@@ -58,6 +59,8 @@ def handle_uploads(files: list[UploadedFile]) -> list[LogEntry]:
 
 
 def _outcome(level: str, text: str, sha: str = "", failure: appkit.Failure | None = None) -> dict[str, Any]:
+    if failure is not None and not failure.internal:  # the user's file name, not the server's path of it
+        failure = replace(failure, message=failure.short)
     return {"level": level, "text": text, "sha": sha, "failure": failure}
 
 
@@ -72,7 +75,7 @@ def _store_upload(f: UploadedFile) -> dict[str, Any]:
         known = {e.sha256 for e in ws.entries()}
         entry = ws.add_upload(f.name, f)
     except Exception as err:  # noqa: BLE001 -- any failure of one file is that file's one-line outcome
-        return _outcome("error", "Upload refused", failure=appkit.failure_of(err))
+        return _outcome("error", f"{f.name}: upload refused", failure=appkit.failure_of(err))
     try:
         log = appkit.load_log(entry)
     except UuvlabError as err:  # load_log raises only Unusable (internal errors included)
