@@ -70,7 +70,7 @@ def checksum_note(path: Path, fmt: str) -> str:
         return f"none: the CRCs of all {total} MCAP chunks are 0 (the writer did not compute them)"
     if with_crc < total:
         return f"partial: {with_crc} of {total} MCAP chunks carry a CRC (checked); the others cannot be checked"
-    return f"MCAP chunk CRCs, checked while reading ({total} chunks)"
+    return f"MCAP chunk CRCs, checked while reading ({total} chunk{'s' if total > 1 else ''})"
 
 
 def _chunk_crcs(path: Path) -> tuple[int, int]:
