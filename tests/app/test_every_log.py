@@ -372,3 +372,19 @@ def test_several_uploads_each_report_their_own_outcome(workspace_env, tmp_path, 
     empty = next(e for e in uploads if e.name == "no-messages.bag")
     _pick(at, empty)
     assert "no-messages.bag: the log holds no messages: nothing to show, score or replay" in [i.value for i in at.info]
+    at.button(key=f"remove_{empty.sha256}").click().run()  # and it can be taken out of the library again
+    assert not at.exception
+    assert "no-messages.bag" not in {e.name for e in Workspace(workspace_env).entries()}
+    assert not (workspace_env / "logs" / empty.sha256).exists()
+
+
+def test_an_unreadable_library_index_is_one_line_on_every_page(workspace_env, tmp_path, monkeypatch):
+    monkeypatch.setenv("UUVLAB_DATASETS", str(tmp_path / "no-datasets"))
+    workspace_env.mkdir(parents=True)
+    (workspace_env / "index.json").write_text("{not json")
+    at = _app()
+    for page in ("logs", "mission", "replay", "campaign"):
+        at.switch_page(f"views/{page}.py").run()
+        assert not at.exception, (page, at.exception)
+        _check_one_line(at, page)
+        assert any(e.value.startswith("Library: ") and "library index unreadable" in e.value for e in at.error), page
