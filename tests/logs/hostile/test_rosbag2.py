@@ -11,13 +11,10 @@ a bounded child (``bounded.open_bounded``: RLIMIT_AS 2 GiB, a timeout).
 from __future__ import annotations
 
 import io
-import json
 import math
 import shutil
 import sqlite3
 import struct
-import subprocess
-import sys
 import zlib
 from pathlib import Path
 from typing import Any
@@ -26,12 +23,11 @@ import pytest
 from ruamel.yaml import YAML
 
 from tests.logs.hostile.bounded import REPO, open_bounded
+from tests.logs.hostile.test_zip import DB3_BAG, bomb, opened_under, read_meta
 from uuvlab.logs import open_log
 from uuvlab.logs.errors import LogCorruptError, LogError, LogFormatError
 
-DB3_BAG = REPO / "datasets" / "pool-campaign" / "07-dropout-burst"
 MCAP_BAG = REPO / "datasets" / "pool-campaign" / "02-case2-right"
-HOSTILE = (REPO / ".." / "shared" / "data" / "hostile").resolve()
 
 
 def copy_bag(src: Path, dest: Path) -> Path:
@@ -40,11 +36,6 @@ def copy_bag(src: Path, dest: Path) -> Path:
     for p in dest.iterdir():
         p.chmod(0o644)
     return dest
-
-
-def read_meta(bag: Path) -> dict[str, Any]:
-    """The bag's metadata.yaml as Python objects."""
-    return YAML(typ="safe", pure=True).load((bag / "metadata.yaml").read_text())
 
 
 def write_meta(bag: Path, doc: object) -> None:
@@ -65,33 +56,6 @@ def assert_one_line(err: BaseException, *needles: str) -> None:
     assert "\n" not in text, text
     for n in needles:
         assert n in text, (n, text)
-
-
-_AUDIT = r"""
-import json, sys
-seen = []
-def hook(event, args):
-    if event in ("open", "sqlite3.connect", "os.listdir", "os.scandir") and args and isinstance(args[0], (str, bytes)):
-        seen.append(args[0].decode() if isinstance(args[0], bytes) else args[0])
-sys.addaudithook(hook)
-from uuvlab.logs import open_log
-from uuvlab.logs.errors import LogError
-try:
-    open_log(sys.argv[1], cache=False)
-    out = "ok"
-except LogError as err:
-    out = "LogError: " + str(err)
-print(json.dumps({"out": out, "opened": [s for s in seen if sys.argv[2] in s]}))
-"""
-
-
-def opened_under(log: Path, outside: Path) -> tuple[str, list[str]]:
-    """Open ``log`` in a child with an audit hook: its outcome and every path under ``outside`` it opened."""
-    done = subprocess.run(
-        [sys.executable, "-c", _AUDIT, str(log), str(outside)], capture_output=True, text=True, timeout=120, cwd=REPO
-    )
-    rec = json.loads(done.stdout.strip().splitlines()[-1])
-    return rec["out"], rec["opened"]
 
 
 # --- D1: every path metadata.yaml names stays inside the bag's folder ---------------------------------
@@ -212,21 +176,14 @@ def test_d5_fields_not_read_are_not_checked(tmp_path):
 # --- D6: nesting, anchors and aliases refused before any object is built; size bounded -------------------
 
 
-def _bomb(levels: int = 8, fanout: int = 10) -> str:
-    lines = ["a0: &a0 [" + ",".join(["x"] * fanout) + "]"]
-    for k in range(1, levels):
-        lines.append(f"a{k}: &a{k} [" + ",".join([f"*a{k - 1}"] * fanout) + "]")
-    return "\n".join(lines) + f"\nrosbag2_bagfile_information:\n  relative_file_paths: *a{levels - 1}\n"
-
-
 D6_TEXTS = {
     "deep-flow": ("rosbag2_bagfile_information: " + "[" * 50_000 + "]" * 50_000 + "\n", "nested deeper than 32"),
     "deep-block": (
         "rosbag2_bagfile_information:\n" + "".join(" " * (i + 2) + f"k{i}:\n" for i in range(2000)),
         "nested deeper than 32",
     ),
-    "alias-bomb": (_bomb(), "YAML anchor &a0"),
-    "alias-bomb-16x16": (_bomb(16, 16), "YAML anchor &a0"),
+    "alias-bomb": (bomb(), "YAML anchor &a0"),
+    "alias-bomb-16x16": (bomb(16, 16), "YAML anchor &a0"),
     "oversized": ("rosbag2_bagfile_information: {}\n# " + "x" * (5 << 20) + "\n", "larger than 4 MiB"),
     "not-utf8": ("rosbag2_bagfile_information: {}\n# \udcff\n", "not UTF-8"),
 }
@@ -432,36 +389,3 @@ def test_truncated_db3_keeps_the_messages_of_its_intact_pages(tmp_path):
     p.write_bytes(data[: page * 2])
     with pytest.raises(LogError):
         open_log(p, cache=False)
-
-
-# --- the shared reproducers, bounded ------------------------------------------------------------------------
-
-REPRODUCERS = {
-    "R03-ros2-mcap-flip-56159": ("ok", "unknown-connection"),
-    "R04a-meta-count-string": ("LogFormatError", "message_count is 'many'"),
-    "R04b-meta-relpaths-int": ("LogFormatError", "relative_file_paths is 5"),
-    "R04c-meta-topics-list-of-null": ("LogFormatError", "topics_with_message_count[0] is null"),
-    "R05-meta-deep-nesting": ("LogFormatError", "nested deeper than"),
-    "R06-meta-anchor-bomb/ros2-db3": ("LogFormatError", "YAML anchor"),
-    "R07-db3-flip-3043-20-to-df.db3": ("ok", "salvaged"),
-    "R08a-db3-data-integer/bag.db3": ("ok", "damaged-rows"),
-    "R08b-db3-timestamp-text/bag.db3": ("ok", "damaged-rows"),
-    "R08c-db3-data-null/bag.db3": ("ok", "damaged-rows"),
-    "R08d-db3-topic-name-null/bag.db3": ("ok", "damaged-topic"),
-}
-
-
-@pytest.mark.parametrize("entry", sorted(REPRODUCERS))
-def test_shared_reproducers(entry):
-    path = HOSTILE / entry
-    if not path.exists():
-        pytest.skip(f"{path} not found (../shared beside the clone)")
-    want, needle = REPRODUCERS[entry]
-    out = open_bounded(path, timeout_s=60)
-    assert out.maxrss_mb < 600
-    if want == "ok":
-        assert out.outcome == "ok", (out.error, out.message, out.traceback[-800:])
-        assert needle in out.codes() and sum(out.rows.values()) > 0
-    else:
-        assert out.log_error and want in out.mro, (out.error, out.message, out.traceback[-800:])
-        assert needle in out.message and "\n" not in out.message

@@ -6,29 +6,78 @@ or an entry's encrypted flag set in both of its headers (found by structure:
 the local header at the entry's offset, the central directory from the end
 record). ``open_log`` runs in a bounded child; the upload goes through
 ``Workspace.add_upload``, which must refuse and store nothing.
+
+Also here, shared with ``test_rosbag2``: the dataset bag, an alias bomb, the
+audit-hook child that lists what an open touched outside the log, and the
+run of the shared reproducers of the rosbag2 defects (R03-R08), bounded.
 """
 
 from __future__ import annotations
 
 import io
+import json
 import shutil
 import struct
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import pytest
+from ruamel.yaml import YAML
 
-from tests.logs.hostile.bounded import open_bounded
-from tests.logs.hostile.test_rosbag2 import DB3_BAG, HOSTILE, _bomb, opened_under, read_meta
+from tests.logs.hostile.bounded import REPO, open_bounded
 from uuvlab.logs import open_log
 from uuvlab.logs.errors import LogError, UnsafeArchiveError
 from uuvlab.logs.safezip import extract_zip
 from uuvlab.workspace import Workspace
 
+DB3_BAG = REPO / "datasets" / "pool-campaign" / "07-dropout-burst"
+HOSTILE = (REPO / ".." / "shared" / "data" / "hostile").resolve()
+
+
+def read_meta(bag: Path) -> dict[str, Any]:
+    """The bag's metadata.yaml as Python objects."""
+    return YAML(typ="safe", pure=True).load((bag / "metadata.yaml").read_text())
+
+
+def bomb(levels: int = 8, fanout: int = 10) -> str:
+    """A YAML alias bomb: ``levels`` anchors, each ``fanout`` aliases of the one before."""
+    lines = ["a0: &a0 [" + ",".join(["x"] * fanout) + "]"]
+    for k in range(1, levels):
+        lines.append(f"a{k}: &a{k} [" + ",".join([f"*a{k - 1}"] * fanout) + "]")
+    return "\n".join(lines) + f"\nrosbag2_bagfile_information:\n  relative_file_paths: *a{levels - 1}\n"
+
+
+_AUDIT = r"""
+import json, sys
+seen = []
+def hook(event, args):
+    if event in ("open", "sqlite3.connect", "os.listdir", "os.scandir") and args and isinstance(args[0], (str, bytes)):
+        seen.append(args[0].decode() if isinstance(args[0], bytes) else args[0])
+sys.addaudithook(hook)
+from uuvlab.logs import open_log
+from uuvlab.logs.errors import LogError
+try:
+    open_log(sys.argv[1], cache=False)
+    out = "ok"
+except LogError as err:
+    out = "LogError: " + str(err)
+print(json.dumps({"out": out, "opened": [s for s in seen if sys.argv[2] in s]}))
+"""
+
+
+def opened_under(log: Path, outside: Path) -> tuple[str, list[str]]:
+    """Open ``log`` in a child with an audit hook: its outcome and every path under ``outside`` it opened."""
+    done = subprocess.run(
+        [sys.executable, "-c", _AUDIT, str(log), str(outside)], capture_output=True, text=True, timeout=120, cwd=REPO
+    )
+    rec = json.loads(done.stdout.strip().splitlines()[-1])
+    return rec["out"], rec["opened"]
+
 
 def _meta_text(doc: object) -> str:
-    from ruamel.yaml import YAML
-
     buf = io.StringIO()
     YAML(typ="safe", pure=True).dump(doc, buf)
     return buf.getvalue()
@@ -83,7 +132,7 @@ def test_d1_escaping_zip_uploaded_to_the_dashboard_is_refused_and_not_stored(tmp
 def test_upload_with_an_alias_bomb_metadata_is_refused(tmp_path):
     ws = Workspace(tmp_path / "ws")
     with pytest.raises(UnsafeArchiveError, match="YAML anchor"):
-        ws.add_upload("bomb.zip", _bag_zip(_bomb(), with_db3=True))
+        ws.add_upload("bomb.zip", _bag_zip(bomb(), with_db3=True))
     assert ws.entries() == []
 
 
@@ -149,3 +198,36 @@ def test_shared_reproducer_r12_encrypted_flag():
         pytest.skip(f"{path} not found (../shared beside the clone)")
     out = open_bounded(path, timeout_s=60)
     assert out.log_error and "UnsafeArchiveError" in out.mro and "encrypted" in out.message
+
+
+# --- the shared reproducers, bounded ------------------------------------------------------------------------
+
+REPRODUCERS = {
+    "R03-ros2-mcap-flip-56159": ("ok", "unknown-connection"),
+    "R04a-meta-count-string": ("LogFormatError", "message_count is 'many'"),
+    "R04b-meta-relpaths-int": ("LogFormatError", "relative_file_paths is 5"),
+    "R04c-meta-topics-list-of-null": ("LogFormatError", "topics_with_message_count[0] is null"),
+    "R05-meta-deep-nesting": ("LogFormatError", "nested deeper than"),
+    "R06-meta-anchor-bomb/ros2-db3": ("LogFormatError", "YAML anchor"),
+    "R07-db3-flip-3043-20-to-df.db3": ("ok", "salvaged"),
+    "R08a-db3-data-integer/bag.db3": ("ok", "damaged-rows"),
+    "R08b-db3-timestamp-text/bag.db3": ("ok", "damaged-rows"),
+    "R08c-db3-data-null/bag.db3": ("ok", "damaged-rows"),
+    "R08d-db3-topic-name-null/bag.db3": ("ok", "damaged-topic"),
+}
+
+
+@pytest.mark.parametrize("entry", sorted(REPRODUCERS))
+def test_shared_reproducers_of_the_rosbag2_defects(entry):
+    path = HOSTILE / entry
+    if not path.exists():
+        pytest.skip(f"{path} not found (../shared beside the clone)")
+    want, needle = REPRODUCERS[entry]
+    out = open_bounded(path, timeout_s=60)
+    assert out.maxrss_mb < 600
+    if want == "ok":
+        assert out.outcome == "ok", (out.error, out.message, out.traceback[-800:])
+        assert needle in out.codes() and sum(out.rows.values()) > 0
+    else:
+        assert out.log_error and want in out.mro, (out.error, out.message, out.traceback[-800:])
+        assert needle in out.message and "\n" not in out.message
