@@ -3,7 +3,14 @@
 The records are walked front to back (the summary only tells the channels
 up front and, in its Statistics, how many messages each should hold), so a
 file without summary or index still reads, and a truncated or damaged file
-yields the messages before the damage. Chunk CRCs are checked.
+yields the messages before the damage. Chunk CRCs are checked; the summary is
+checked (CRC, structure) before its channels are taken.
+
+The walk is direct over the records (the mcap package's StreamReader builds an
+object per record, several times slower); every record is skipped by its
+declared length, so unknown and padded records read as the spec asks. One
+loop reads the file's records and, in the middle of them, a chunk's: at a
+Chunk it switches to the chunk's records and back when they end.
 """
 
 from __future__ import annotations
@@ -64,7 +71,7 @@ def open_mcap(path: Path, fmt: str | None = None, *, source: Path | None = None)
     def iterate() -> Iterator[RawMessageTuple]:
         f.seek(0)
         data = f.read()
-        yield from _walk(memoryview(data), raw, shown, stop=stop)
+        yield from _walk(memoryview(data), raw, stop=stop)
 
     raw.iterate = iterate
     return raw
@@ -92,28 +99,18 @@ def _string(buf: memoryview, pos: int) -> tuple[str, int]:
 
 
 def _walk(
-    top: memoryview,
-    raw: RawLog,
-    shown: Path,
-    issues: list[LogIssue] | None = None,
-    emit: bool = True,
-    stop: int = 0,
+    top: memoryview, raw: RawLog, issues: list[LogIssue] | None = None, emit: bool = True, stop: int = 0
 ) -> Iterator[RawMessageTuple]:
-    """The messages of an MCAP file in file order, chunks opened in place.
+    """The messages of an MCAP file in file order, chunks opened in place (see the module docstring).
 
     ``stop``: where the data section ends (the summary start of a file whose
     footer was found); the walk ends there. 0: walk to the footer.
-
-    A direct walk over the records (the mcap package's StreamReader builds an
-    object per record, several times slower); every record is skipped by its
-    declared length, so unknown and padded records read as the spec asks.
-    One loop reads the file's records and, in the middle of them, a chunk's:
-    at a Chunk it switches to the chunk's records and back when they end.
     """
     conns = raw.connections
     schemas: dict[int, tuple[str, str, bytes]] = {}
     read = 0
-    buf, pos, end = top, len(_MAGIC), len(top)
+    limit = stop or len(top)
+    buf, pos, end = top, len(_MAGIC), limit
     resume = 0  # where the file's records go on after the open chunk; 0: no chunk open (no record starts at 0)
     where = "at the start"
     try:
@@ -121,13 +118,11 @@ def _walk(
             raise _Cut("bad magic")
         while True:
             if not resume:
-                if stop and pos >= stop:
-                    if pos > stop:
-                        raise _Cut("a data record runs into the summary section")
+                if pos == stop:
                     return
                 where = f"at byte {pos}"
             elif pos >= end:  # the chunk's records are done: back to the file's
-                buf, pos, end, resume = top, resume, len(top), 0
+                buf, pos, end, resume = top, resume, limit, 0
                 continue
             if pos + 9 > end:
                 raise _Cut("record cut inside a chunk" if resume else "file ends before its footer")
@@ -162,7 +157,7 @@ def _walk(
             pos = nxt
     except (_Cut, struct.error, UnicodeDecodeError, zstandard.ZstdError, RuntimeError, ValueError) as err:
         # lz4 raises RuntimeError on damaged frames
-        salvage(shown, raw.issues if issues is None else issues, read, err, where)
+        salvage(raw.path, raw.issues if issues is None else issues, read, err, where)
 
 
 def _chunk_records(buf: memoryview, body: int, nxt: int) -> memoryview:
@@ -238,7 +233,7 @@ def _prescan(f: BinaryIO, raw: RawLog) -> int:
     if not trusted or not raw.connections:
         f.seek(0)
         try:
-            for _ in _walk(memoryview(f.read()), raw, raw.path, issues=[], emit=False, stop=stop):
+            for _ in _walk(memoryview(f.read()), raw, issues=[], emit=False, stop=stop):
                 pass
         except LogCorruptError:
             pass  # the message pass reports the damage
