@@ -141,41 +141,47 @@ def with_dataframe(path: Path) -> int:
     return n
 
 
-def cache_costs(path: Path, repeat: int) -> tuple[float, float, float, float, int]:
-    """Best-of seconds: sha256 of the log, verified entry load, unverified load, whole cached open; entry bytes."""
+def cache_costs(path: Path, repeat: int) -> tuple[dict[str, tuple[float, float, Any]], int]:
+    """Best (wall s, CPU s) of: sha256 of the log, verified entry load, unverified load, whole cached open;
+    and the entry's size in bytes. Alternated (``interleaved``), so a busy neighbour hits all four alike."""
     from uuvlab.logs import cache as log_cache
     from uuvlab.logs import open_log, sha256_of
 
     open_log(path)  # the entry exists
     sha = sha256_of(path)
     key = log_cache.cache_key(sha, None)
-    entry = log_cache.cache_dir() / key
-    size = sum(f.stat().st_size for f in entry.iterdir())
-    hash_s, _ = best_of(repeat, partial(sha256_of, path))
-    verified_s, hit = best_of(repeat, partial(log_cache.load, key, path, sha256=sha))
-    unverified_s, _ = best_of(repeat, partial(log_cache.load, key, path, sha256=sha, verify=False))
-    if hit is None:
+    size = sum(f.stat().st_size for f in (log_cache.cache_dir() / key).iterdir())
+    got = interleaved(
+        repeat,
+        {
+            "sha256": partial(sha256_of, path),
+            "load": partial(log_cache.load, key, path, sha256=sha),
+            "unverified": partial(log_cache.load, key, path, sha256=sha, verify=False),
+            "open": partial(open_log, path),
+        },
+    )
+    if got["load"][2] is None:
         raise SystemExit(f"{path}: the cache entry did not load")
-    cached_s, _ = best_of(repeat, partial(open_log, path))
-    return hash_s, verified_s, unverified_s, cached_s, size
+    return got, size
 
 
 def print_cache_costs(paths: dict[str, Path], repeat: int) -> None:
     """The cached-open table: hashing the log, the entry load with and without digest checks."""
     print(
-        f"\n{'format':<13} {'log MB':>7} {'entry MB':>8} {'sha256 s':>8} {'load s':>7} {'unverified s':>12} "
-        f"{'verify s':>8} {'cached open s':>13}"
+        f"\n{'format':<13} {'log MB':>7} {'entry MB':>8} {'sha256 s':>8} {'load s':>7} {'(cpu)':>6} "
+        f"{'unverified s':>12} {'(cpu)':>6} {'verify cpu s':>12} {'cached open s':>13} {'(cpu)':>6}"
     )
     for fmt, path in paths.items():
-        hash_s, verified_s, unverified_s, cached_s, size = cache_costs(path, repeat)
+        got, size = cache_costs(path, repeat)
         log_mb = sum(f.stat().st_size for f in ([path] if path.is_file() else path.rglob("*"))) / 1e6
+        (hw, _, _), (lw, lc, _), (uw, uc, _), (ow, oc, _) = (got[k] for k in ("sha256", "load", "unverified", "open"))
         print(
-            f"{fmt:<13} {log_mb:>7.1f} {size / 1e6:>8.1f} {hash_s:>8.3f} {verified_s:>7.3f} {unverified_s:>12.3f} "
-            f"{verified_s - unverified_s:>8.3f} {cached_s:>13.3f}"
+            f"{fmt:<13} {log_mb:>7.1f} {size / 1e6:>8.1f} {hw:>8.3f} {lw:>7.3f} {lc:>6.3f} {uw:>12.3f} {uc:>6.3f} "
+            f"{lc - uc:>12.3f} {ow:>13.3f} {oc:>6.3f}"
         )
     print(
         "(cached open = sha256 of the log, from the file, + the verified load; verify = the BLAKE2b check of "
-        "the entry's files, load - unverified)"
+        "the entry's files: load - unverified, CPU seconds; best of --repeat, alternating)"
     )
 
 
