@@ -28,13 +28,14 @@ import pytest
 from ruamel.yaml import YAML
 
 from tests.logs.hostile.bounded import REPO, open_bounded
+from tests.logs.paths import PUBLIC
 from uuvlab.logs import open_log
 from uuvlab.logs.errors import LogError, UnsafeArchiveError
 from uuvlab.logs.safezip import extract_zip
 from uuvlab.workspace import Workspace
 
 DB3_BAG = REPO / "datasets" / "pool-campaign" / "07-dropout-burst"
-HOSTILE = (REPO / ".." / "shared" / "data" / "hostile").resolve()
+HOSTILE = PUBLIC.parent / "hostile"  # ../shared/data/hostile beside the clone, as the suite finds it
 
 
 def read_meta(bag: Path) -> dict[str, Any]:
