@@ -203,3 +203,23 @@ def test_a_store_keyed_by_sha256_is_migrated(tmp_path: Path):
         assert len(store.runs("A")) == 3
     with ResultStore(db, read_only=True) as store:
         assert len(store.runs("A")) == 3
+
+
+HOSTILE = REPO.parent / "shared" / "data" / "hostile"
+
+
+@pytest.mark.skipif(not HOSTILE.is_dir(), reason="the shared hostile reproducers are not on this machine")
+def test_the_hostile_set_scored_as_a_campaign_gives_messages_not_python_text(tmp_path: Path):
+    from tests.logs.hostile.bounded import cli_bounded
+
+    db = tmp_path / "h.duckdb"
+    done = cli_bounded(["score", str(HOSTILE), "--db", str(db), "--workers", "0", "--quiet"], timeout_s=600)
+    assert done.returncode in (0, 1) and "Traceback" not in done.stderr, done.stderr[-3000:]
+    stored = rows(db)
+    n, passed, failed, errors, *_ = summary(done.stdout)
+    assert n == len(stored) and passed + failed + errors == n
+    assert (done.returncode == 1) == (errors > 0)
+    for x in stored:
+        if x["status"] == "error":
+            assert issubclass(getattr(log_errors, x["error_class"]), log_errors.LogError), x
+            assert "internal error" not in x["error"] and "\n" not in x["error"]

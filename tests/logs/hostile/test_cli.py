@@ -163,8 +163,4 @@ def test_no_reproducer_reaches_the_internal_error_handler_through_replay(entry: 
     done = cli_bounded(["replay", str(target)])
     lines = done.stderr.strip().splitlines()
     assert "Traceback" not in done.stderr and len(lines) <= 1, done.stderr[-3000:]
-    if done.returncode == 3:
-        # The handler held (one line, no traceback); the reader's own defect (D2-D9, the
-        # readers' part of the issue) is what reached it: strict in test_reproducers.py.
-        pytest.xfail(f"a reader defect reaches the internal-error handler: {lines[0]}")
-    assert done.returncode in (0, 1, 2), done.stderr[-3000:]
+    assert done.returncode in (0, 1, 2) and "internal error" not in done.stderr, done.stderr[-3000:]
