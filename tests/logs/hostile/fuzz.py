@@ -846,7 +846,7 @@ class Sql(Op):
         rowid = rows[self.row % len(rows)] if rows else 0
         values = (*_SQL_VALUES, self.extra)
         value = values[self.value % len(values)]
-        action = self.action % 6
+        action = self.action % 7
         statement, params = {
             0: (f'UPDATE "{t}" SET "{c}" = ? WHERE rowid = ?', (value, rowid)),
             1: (f'UPDATE "{t}" SET "{c}" = CAST(? AS TEXT) WHERE rowid = ?', (self.extra or b"\xff", rowid)),
@@ -854,7 +854,16 @@ class Sql(Op):
             3: (f'DELETE FROM "{t}" WHERE rowid = ?', (rowid,)),
             4: (f'INSERT INTO "{t}" SELECT * FROM "{t}" WHERE rowid = ?', (rowid,)),
             5: (f'DROP TABLE "{t}"', ()),
+            6: (f'UPDATE "{t}" SET "{c}" = ? WHERE rowid = ?', (None, rowid)),
         }[action]
+        if action == 6:  # one value damaged in place: a byte flipped (a blob's CDR, a text), or cut short
+            old = con.execute(f'SELECT "{c}" FROM "{t}" WHERE rowid = ?', (rowid,)).fetchone()
+            if old is None or not isinstance(old[0], bytes | str) or not old[0]:
+                return
+            raw = old[0] if isinstance(old[0], bytes) else old[0].encode()
+            at = self.value % len(raw)
+            raw = raw[:at] if self.extra[:1] == b"\x00" else raw[:at] + bytes([raw[at] ^ 0x5A]) + raw[at + 1 :]
+            params = (raw if isinstance(old[0], bytes) else raw.decode("utf-8", "replace"), rowid)
         if action == 4:  # a doubled row under a new id: every column but the first (the INTEGER PRIMARY KEY)
             others = ", ".join(f'"{x}"' for x in cols[1:]) or "rowid"
             statement = f'INSERT INTO "{t}" ({others}) SELECT {others} FROM "{t}" WHERE rowid = ?'
@@ -1103,9 +1112,10 @@ def child(target: Target, seeds: Path, out: Path, seconds: float, skip: int, max
     if work.exists():
         shutil.rmtree(work)
     work.mkdir(parents=True)
-    shutil.copytree(seeds / target.seed, work / target.seed) if (seeds / target.seed).is_dir() else shutil.copyfile(
-        seeds / target.seed, work / target.seed
-    )
+    if (seeds / target.seed).is_dir():
+        shutil.copytree(seeds / target.seed, work / target.seed)
+    else:
+        shutil.copyfile(seeds / target.seed, work / target.seed)
     member, opened = work / target.member, work / target.seed
     seed = (seeds / target.member).read_bytes()
     donors = sorted((str(p.relative_to(seeds)), p.read_bytes()) for p in seeds.rglob("*") if p.is_file())
