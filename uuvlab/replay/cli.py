@@ -10,7 +10,6 @@ import argparse
 import json
 import sys
 import tomllib
-import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
@@ -204,11 +203,7 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     if args.json:
         check_json_out(args.json)
     log = open_log(args.log, topic_map=args.topic_map)
-    with warnings.catch_warnings():
-        # A damaged log can hold values whose differences overflow when squared for the rms:
-        # the table shows inf for them; numpy's warning is no message for the user.
-        warnings.filterwarnings("ignore", "overflow encountered", RuntimeWarning)
-        result = replay(log, config=config, overrides=overrides or None, order=args.order, tolerances=tolerances)
+    result = replay(log, config=config, overrides=overrides or None, order=args.order, tolerances=tolerances)
     print_result(result, out, args.order)
     if args.json:
         try:

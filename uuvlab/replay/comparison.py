@@ -32,6 +32,14 @@ NOTHING_TO_COMPARE = "NOTHING_TO_COMPARE"
 _wrap = np.frompyfunc(wrap180, 1, 1)
 
 
+def _rms(values: np.ndarray) -> float:
+    """Root mean square of finite non-negative values, scaled so that huge ones do not overflow."""
+    top = float(values.max()) if len(values) else 0.0
+    if top < 1e150:  # squares cannot overflow: the plain formula, to the last bit as before
+        return math.sqrt(float(np.mean(np.square(values)))) if len(values) else 0.0
+    return top * math.sqrt(float(np.mean(np.square(values / top))))
+
+
 @dataclass(frozen=True)
 class Divergence:
     """Where a signal first left its tolerance, and the input behind it."""
@@ -130,7 +138,8 @@ def compare_signal(
         return SignalComparison(table, signal, 0, 0, 0, 0.0, 0.0, tolerance, None)
     identical = _bits_equal(rec, new)
     if rec.dtype.kind == "f":
-        diff = new - rec
+        with np.errstate(over="ignore", invalid="ignore"):  # a damaged log's 1e308s differ by inf: reported as inf
+            diff = new - rec
         if signal in HEADINGS:
             far = np.abs(diff) > 180.0  # only those need wrapping (the scalar helper is slow)
             if far.any():
@@ -141,7 +150,7 @@ def compare_signal(
         absdiff = np.where(np.isnan(absdiff), np.inf, absdiff)
         within = identical | (absdiff <= tolerance)
         max_abs = float(absdiff.max())
-        rms = float(math.sqrt(float(np.mean(np.square(np.where(np.isinf(absdiff), 0.0, absdiff))))))
+        rms = _rms(np.where(np.isinf(absdiff), 0.0, absdiff))
     else:
         within = identical
         wrong = ~identical

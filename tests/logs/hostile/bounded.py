@@ -32,7 +32,9 @@ try:
 except BaseException as err:  # the record says what it was; the parent decides
     out.update(outcome="error", error=type(err).__name__, mro=[c.__name__ for c in type(err).__mro__],
                message=str(err), traceback=traceback.format_exc())
-out["maxrss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+# VmHWM is this process's own peak; ru_maxrss can carry the parent's peak over the fork.
+hwm = [ln for ln in open("/proc/self/status") if ln.startswith("VmHWM:")]
+out["maxrss_mb"] = int(hwm[0].split()[1]) / 1024 if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 print(json.dumps(out))
 """
 

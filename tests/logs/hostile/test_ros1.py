@@ -217,3 +217,18 @@ def test_reproducer_r11_bz2_bomb_is_bounded():
     got = open_bounded(_shared("R11-ros1-bz2-chunk-bomb-1GiB/bomb.bag"), timeout_s=30)
     assert got.log_error, got.traceback
     assert got.maxrss_mb < BOMB_RSS_MB
+
+
+def test_a_closed_bag_with_no_messages_is_empty_not_damaged(tmp_path: Path) -> None:
+    """rosbags writes an empty bag whose index starts exactly at the end of the file."""
+    from rosbags.rosbag1 import Writer
+
+    from uuvlab.logs import open_log
+
+    bag = tmp_path / "empty.bag"
+    with Writer(bag):
+        pass
+    log = open_log(bag, cache=False)
+    codes = [i.code for i in log.issues]
+    assert "no-messages" in codes and "index-damaged" not in codes
+    assert log.meta.message_count == 0

@@ -78,7 +78,9 @@ class RawLog:
 
 def salvage(path: Path, issues: list[LogIssue], read: int, err: BaseException, where: str) -> None:
     """Record damage found after ``read`` messages; raise if nothing could be read."""
-    what = f"{type(err).__name__}: {err}" if str(err) else type(err).__name__
+    name = type(err).__name__
+    # A reader's own private damage class says nothing to a user; a codec's class name does.
+    what = (str(err) if name.startswith("_") else f"{name}: {err}") if str(err) else name
     if read == 0:
         raise LogCorruptError(path, f"damaged {where}, no message could be read ({what})") from err
     issues.append(LogIssue("salvaged", f"file damaged {where}: kept the {read} messages before the damage ({what})"))

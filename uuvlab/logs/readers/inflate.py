@@ -49,14 +49,20 @@ def inflate(kind: str, data: bytes, declared: int | None) -> bytes | bytearray:
     ``declared`` is the chunk header's uncompressed size (None: the format
     did not say; then only ``CHUNK_CAP`` bounds it). Raises ``InflateError``
     when the declared size is beyond the cap, when the data would inflate
-    past it, or (declared given) when it inflates to less; the codecs' own
-    errors (``OSError``, ``RuntimeError``, ``zstandard.ZstdError``) pass through.
+    past it, (declared given) when it inflates to less, and for whatever the
+    codecs raise on damaged data (``OSError``, ``RuntimeError``, ``EOFError``,
+    ``zstandard.ZstdError``): one error for the readers to turn into salvage.
     """
     limit = limit_for(declared)
     fn = _CODECS.get(kind)
     if fn is None:
         raise InflateError(f"chunk compression {kind!r} is not supported")
-    out = fn(data, limit, declared)
+    try:
+        out = fn(data, limit, declared)
+    except InflateError:
+        raise
+    except (OSError, RuntimeError, EOFError, ValueError, zstandard.ZstdError) as err:
+        raise InflateError(f"{kind} data damaged: {err}") from err
     if len(out) > limit:
         raise InflateError(f"chunk inflates beyond the {_mib(limit)} its header declares")
     if declared is not None and len(out) != declared:

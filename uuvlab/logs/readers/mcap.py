@@ -160,6 +160,9 @@ def _walk(
         salvage(raw.path, raw.issues if issues is None else issues, read, err, where)
 
 
+_MCAP_COMPRESSIONS = frozenset({"", "lz4", "zstd"})
+
+
 def _chunk_records(buf: memoryview, body: int, nxt: int) -> memoryview:
     """The records of the Chunk record at ``body`` (ending at ``nxt``), decompressed and CRC-checked."""
     _st, _et, size, crc = _CHUNK_HEAD.unpack_from(buf, body)
@@ -167,6 +170,8 @@ def _chunk_records(buf: memoryview, body: int, nxt: int) -> memoryview:
     (rlen,) = _U64.unpack_from(buf, p)
     if p + 8 + rlen > nxt:
         raise _Cut("chunk records run past the chunk")
+    if kind not in _MCAP_COMPRESSIONS:  # inflate() knows ROS 1's bz2 too, MCAP defines only these
+        raise _Cut(f"chunk compression {kind!r} is not an MCAP compression")
     try:
         inner = (
             bytes(buf[p + 8 : p + 8 + rlen]) if kind == "" else inflate(kind, bytes(buf[p + 8 : p + 8 + rlen]), size)

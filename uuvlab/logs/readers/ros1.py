@@ -113,7 +113,7 @@ def _read_index(buf: memoryview, path: Path) -> tuple[dict[int, int] | None, lis
         return None, issues, {}
     counts: dict[int, int] = {}
     conns: dict[int, Connection] = {}
-    if index_pos >= len(buf):
+    if index_pos > len(buf):  # == len: an empty index, as a bag with no messages has
         issues.append(
             LogIssue(
                 "index-damaged",

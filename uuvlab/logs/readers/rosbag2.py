@@ -32,12 +32,28 @@ from .rosbag2_sqlite import SQLITE_DAMAGE, ZSTD_MAGIC, Sqlite
 SERIALIZATIONS = ("cdr", "ros1")
 
 
+#: A whole-file zstd storage file may inflate this many times its size at most (a bomb is refused),
+#: and never into the last MAX_DISK_MARGIN bytes of the temporary folder's disk.
+MAX_FILE_RATIO = 200
+MAX_DISK_MARGIN = 256 << 20
+_PIECE = 4 << 20
+
+
 def _decompress_file(src: Path, tmp: Path) -> Path:
-    """Decompress one zstd storage file into ``tmp``."""
+    """Decompress one zstd storage file into ``tmp``, streaming, bounded by ratio and free disk."""
     out = tmp / src.name[: -len(".zstd")] if src.name.endswith(".zstd") else tmp / (src.name + ".raw")
     try:
+        limit = min(max(64 << 20, MAX_FILE_RATIO * src.stat().st_size), shutil.disk_usage(tmp).free - MAX_DISK_MARGIN)
+        written = 0
         with src.open("rb") as fi, out.open("wb") as fo:
-            zstandard.ZstdDecompressor().copy_stream(fi, fo)
+            reader = zstandard.ZstdDecompressor().stream_reader(fi)
+            while piece := reader.read(_PIECE):
+                written += len(piece)
+                if written > limit:
+                    raise LogCorruptError(
+                        src, f"zstd-compressed storage file inflates beyond {limit >> 20} MiB: refused (bomb?)"
+                    )
+                fo.write(piece)
     except (OSError, zstandard.ZstdError) as err:
         raise LogCorruptError(src, f"zstd-compressed storage file cannot be decompressed: {err}") from err
     return out
