@@ -16,6 +16,7 @@ import traceback
 from collections.abc import Callable
 from typing import NoReturn, TypeAlias
 
+from uuvlab.campaign.check_cli import register as _add_check
 from uuvlab.campaign.cli import register as _add_campaign
 from uuvlab.errors import UuvlabError
 from uuvlab.live.cli import register as _add_live_test
@@ -45,6 +46,7 @@ def _add_demo(sub: Subparsers) -> None:
 REGISTRARS: list[Callable[[Subparsers], None]] = [
     _add_demo,
     _add_campaign,
+    _add_check,
     _add_inspect,
     _add_simulate,
     _add_replay,
