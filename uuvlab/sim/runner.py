@@ -41,7 +41,7 @@ from uuvlab.onboard.topics import (
 
 from .scenarios import Scenario
 from .tunnel import heading_unit
-from .vehicle import VehicleState, rk4_step
+from .vehicle import VehicleState, dynamics
 
 _NS = 1_000_000_000
 
@@ -121,6 +121,13 @@ class ClosedLoop:
         self.paper = sc.mode == "paper"
         hold = sc.paper_speed_mps if self.paper else math.nan
         self.hold = hold
+        self.dynamics = dynamics(sc.vehicle)
+        self.still_water = (
+            sc.current_cross_mps == 0.0 and sc.current_along_mps == 0.0 and sc.current_variation_mps == 0.0
+        )
+        # One segment: every point's axis is the same, so it is worked out once and not per step.
+        straight = len(self.tunnel.centreline) == 2
+        self.straight_axis = heading_unit(self.tunnel.axis_heading_deg(0.0)) if straight else None
         x, y = self.tunnel.point_at(sc.start_station_m, sc.start_offset_m)
         surge = sc.paper_speed_mps if self.paper else sc.initial_surge_mps
         self.state = VehicleState(x, y, wrap360(sc.initial_heading_deg), surge, 0.0, 0.0)
@@ -157,27 +164,43 @@ class ClosedLoop:
 
     def current_en(self) -> tuple[float, float]:
         """Water velocity (east, north) at the vehicle: cross and along the local axis."""
-        sc = self.sc
-        if sc.current_cross_mps == 0.0 and sc.current_along_mps == 0.0 and sc.current_variation_mps == 0.0:
+        return self.current_at(self.now_ns, self.state.x_m, self.state.y_m)
+
+    def current_at(self, t_ns: int, x_m: float, y_m: float) -> tuple[float, float]:
+        """Water velocity (east, north) at a time and place: cross and along the local axis."""
+        if self.still_water:
             return (0.0, 0.0)
-        t_s = self.now_ns / _NS
+        sc = self.sc
+        t_s = t_ns / _NS
         cross = sc.current_cross_mps + sc.current_variation_mps * math.sin(2.0 * math.pi * t_s / sc.current_period_s)
-        axis = self.tunnel.locate((self.state.x_m, self.state.y_m)).axis_heading_deg
-        ax, ay = heading_unit(axis)
+        if self.straight_axis is not None:
+            ax, ay = self.straight_axis
+        else:
+            ax, ay = heading_unit(self.tunnel.locate((x_m, y_m)).axis_heading_deg)
         rx, ry = ay, -ax  # right of the axis
         return (cross * rx + sc.current_along_mps * ax, cross * ry + sc.current_along_mps * ay)
 
     def advance(self, to_ns: int) -> None:
         """Integrate the dynamics to ``to_ns``: fixed steps on a global grid, cut at events."""
-        while self.now_ns < to_ns:
-            cell = self.now_ns // self.step_ns
-            stop = min(to_ns, (cell + 1) * self.step_ns)
-            fx, fy, n = self.wrench
-            w = (fx, fy, n + self.gusts.at(cell))
-            self.state = rk4_step(
-                self.sc.vehicle, self.state, (stop - self.now_ns) / _NS, w, self.current_en(), self.hold
-            )
-            self.now_ns = stop
+        now = self.now_ns
+        if now >= to_ns:
+            return
+        # The state lives in plain floats over the steps and becomes a VehicleState once at the end:
+        # this loop runs a hundred times per simulated second.
+        st = self.state
+        x, y, hd, u, v, r = st.x_m, st.y_m, st.heading_deg, st.surge_mps, st.sway_mps, st.yaw_rate_rps
+        step, gust, current_at = self.dynamics.step, self.gusts.at, self.current_at
+        step_ns, hold, still = self.step_ns, self.hold, self.still_water
+        fx, fy, n = self.wrench
+        while now < to_ns:
+            cell = now // step_ns
+            stop = min(to_ns, (cell + 1) * step_ns)
+            g = n + gust(cell)
+            cx, cy = (0.0, 0.0) if still else current_at(now, x, y)
+            x, y, hd, u, v, r = step(x, y, hd, u, v, r, (stop - now) / _NS, fx, fy, g, cx, cy, hold)
+            now = stop
+        self.now_ns = now
+        self.state = VehicleState(x, y, hd, u, v, r)
 
     # --- the run --------------------------------------------------------------------
 

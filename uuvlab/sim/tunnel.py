@@ -41,12 +41,15 @@ class Tunnel:
     half_width_m: float
     # Derived once from the two fields above (rays are cast against it at every probe reading).
     _walls: tuple[tuple[Point, Point], ...] = field(init=False, repr=False, compare=False)
+    # Likewise (``locate`` runs at every compass reading and, with a current in a bent tunnel, every step).
+    _segs: tuple[tuple[Point, Point, float, float], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if len(self.centreline) < 2:
             raise ValueError("a tunnel centreline needs at least two points")
         if not self.half_width_m > 0:
             raise ValueError(f"tunnel half-width must be > 0, got {self.half_width_m!r}")
+        object.__setattr__(self, "_segs", self._build_segments())
         object.__setattr__(self, "_walls", self._build_walls())
 
     @classmethod
@@ -69,15 +72,18 @@ class Tunnel:
 
     # --- geometry -----------------------------------------------------------------
 
-    def _segments(self) -> list[tuple[Point, Point, float, float]]:
+    def _segments(self) -> tuple[tuple[Point, Point, float, float], ...]:
         """(start, unit direction, length, station at start) per centreline segment."""
+        return self._segs
+
+    def _build_segments(self) -> tuple[tuple[Point, Point, float, float], ...]:
         out = []
         station = 0.0
         for (x0, y0), (x1, y1) in zip(self.centreline, self.centreline[1:]):
             length = math.hypot(x1 - x0, y1 - y0)
             out.append(((x0, y0), ((x1 - x0) / length, (y1 - y0) / length), length, station))
             station += length
-        return out
+        return tuple(out)
 
     def _build_walls(self) -> tuple[tuple[Point, Point], ...]:
         """Wall segments: the centreline offset by +-R with mitred joints."""

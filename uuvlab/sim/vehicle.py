@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 from uuvlab.onboard import wrap360
 
@@ -89,29 +90,85 @@ def body_accelerations(
     return du, dv, dr
 
 
-def _derivative(
-    p: VehicleParams,
-    s: Vec6,
-    wrench: tuple[float, float, float],
-    current_en: tuple[float, float],
-    hold_surge_mps: float,
-) -> Vec6:
-    """d/dt of (x, y, psi_rad, u, v, r); ``hold_surge_mps`` (not NaN) pins u and v (paper mode)."""
-    _x, _y, psi, u, v, r = s
-    fx, fy, n = wrench
-    du, dv, dr = body_accelerations(p, u, v, r, fx, fy, n)
-    if hold_surge_mps == hold_surge_mps:
-        du = dv = 0.0
-    c, sn = math.cos(psi), math.sin(psi)
-    # Body (forward, starboard) to (east, north) for a compass heading psi.
-    dx = u * sn + v * c + current_en[0]
-    dy = u * c - v * sn + current_en[1]
-    return (dx, dy, r, du, dv, dr)
+class Dynamics:
+    """Eq. 8 with its constants worked out once, stepped on plain floats.
+
+    This is the simulator's inner loop (a hundred steps per simulated second),
+    so one step is one call with no tuples, dataclasses or arrays inside. Every
+    expression keeps the operand order of ``body_accelerations`` and of the
+    textbook RK4 sum, so the results are the same floats bit for bit as the
+    generic form (the committed datasets are compared bit for bit).
+    """
+
+    __slots__ = ("mx", "my", "mpsi", "mxy", "xu", "xuu", "yv", "yvv", "nr", "nrr")
+
+    def __init__(self, p: VehicleParams) -> None:
+        self.mx, self.my, self.mpsi = p.m_x, p.m_y, p.m_psi
+        self.mxy = self.mx - self.my
+        self.xu, self.xuu = p.linear_damping_surge, p.quadratic_damping_surge
+        self.yv, self.yvv = p.linear_damping_sway, p.quadratic_damping_sway
+        self.nr, self.nrr = p.linear_damping_yaw, p.quadratic_damping_yaw
+
+    def step(
+        self, x: float, y: float, heading_deg: float, u: float, v: float, r: float,
+        h: float, fx: float, fy: float, n: float, cx: float, cy: float, hold: float,
+    ) -> Vec6:  # fmt: skip
+        """One RK4 step of ``h`` s; returns (x, y, heading_deg, u, v, r). Arguments as for ``rk4_step``."""
+        mx, my, mpsi, mxy = self.mx, self.my, self.mpsi, self.mxy
+        xu, xuu, yv, yvv, nr, nrr = self.xu, self.xuu, self.yv, self.yvv, self.nr, self.nrr
+        cos, sin = math.cos, math.sin
+        free = hold != hold  # NaN: surge and sway are dynamic; else pinned (paper mode), yaw stays dynamic
+        if not free:
+            u, v = hold, 0.0
+        psi = math.radians(heading_deg)
+        half = 0.5 * h
+        du1 = dv1 = du2 = dv2 = du3 = dv3 = du4 = dv4 = 0.0
+        # Stage 1 at the start. Position does not enter the rates, so its stage values are never formed.
+        if free:
+            du1 = (my * v * r - xu * u - xuu * u * abs(u) + fx) / mx
+            dv1 = (-mx * u * r - yv * v - yvv * v * abs(v) + fy) / my
+        dr1 = (mxy * u * v - nr * r - nrr * r * abs(r) + n) / mpsi
+        c, s = cos(psi), sin(psi)
+        dx1, dy1, dp1 = u * s + v * c + cx, u * c - v * s + cy, r
+        # Stage 2 at the midpoint along stage 1's rates.
+        u2, v2, r2, p2 = u + half * du1, v + half * dv1, r + half * dr1, psi + half * dp1
+        if free:
+            du2 = (my * v2 * r2 - xu * u2 - xuu * u2 * abs(u2) + fx) / mx
+            dv2 = (-mx * u2 * r2 - yv * v2 - yvv * v2 * abs(v2) + fy) / my
+        dr2 = (mxy * u2 * v2 - nr * r2 - nrr * r2 * abs(r2) + n) / mpsi
+        c, s = cos(p2), sin(p2)
+        dx2, dy2, dp2 = u2 * s + v2 * c + cx, u2 * c - v2 * s + cy, r2
+        # Stage 3 at the midpoint along stage 2's rates.
+        u3, v3, r3, p3 = u + half * du2, v + half * dv2, r + half * dr2, psi + half * dp2
+        if free:
+            du3 = (my * v3 * r3 - xu * u3 - xuu * u3 * abs(u3) + fx) / mx
+            dv3 = (-mx * u3 * r3 - yv * v3 - yvv * v3 * abs(v3) + fy) / my
+        dr3 = (mxy * u3 * v3 - nr * r3 - nrr * r3 * abs(r3) + n) / mpsi
+        c, s = cos(p3), sin(p3)
+        dx3, dy3, dp3 = u3 * s + v3 * c + cx, u3 * c - v3 * s + cy, r3
+        # Stage 4 at the end along stage 3's rates.
+        u4, v4, r4, p4 = u + h * du3, v + h * dv3, r + h * dr3, psi + h * dp3
+        if free:
+            du4 = (my * v4 * r4 - xu * u4 - xuu * u4 * abs(u4) + fx) / mx
+            dv4 = (-mx * u4 * r4 - yv * v4 - yvv * v4 * abs(v4) + fy) / my
+        dr4 = (mxy * u4 * v4 - nr * r4 - nrr * r4 * abs(r4) + n) / mpsi
+        c, s = cos(p4), sin(p4)
+        dx4, dy4 = u4 * s + v4 * c + cx, u4 * c - v4 * s + cy
+        w = h / 6.0
+        return (
+            x + w * (dx1 + 2.0 * dx2 + 2.0 * dx3 + dx4),
+            y + w * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4),
+            wrap360(math.degrees(psi + w * (dp1 + 2.0 * dp2 + 2.0 * dp3 + r4))),
+            u + w * (du1 + 2.0 * du2 + 2.0 * du3 + du4),
+            v + w * (dv1 + 2.0 * dv2 + 2.0 * dv3 + dv4),
+            r + w * (dr1 + 2.0 * dr2 + 2.0 * dr3 + dr4),
+        )
 
 
-def _along(s: Vec6, c: float, k: Vec6) -> Vec6:
-    """``s + c * k``, element by element."""
-    return (s[0] + c * k[0], s[1] + c * k[1], s[2] + c * k[2], s[3] + c * k[3], s[4] + c * k[4], s[5] + c * k[5])
+@lru_cache(maxsize=64)
+def dynamics(p: VehicleParams) -> Dynamics:
+    """The stepper for one set of parameters (cached: ``VehicleParams`` is frozen)."""
+    return Dynamics(p)
 
 
 def rk4_step(
@@ -128,28 +185,13 @@ def rk4_step(
     m/s) are held over the step. ``hold_surge_mps`` pins the surge speed and
     zeroes sway (the paper's kinematic mode, section 4.2); yaw stays dynamic.
     """
-    s0: Vec6 = (
-        state.x_m,
-        state.y_m,
-        math.radians(state.heading_deg),
-        state.surge_mps,
-        state.sway_mps,
-        state.yaw_rate_rps,
-    )
-    if hold_surge_mps == hold_surge_mps:
-        s0 = (s0[0], s0[1], s0[2], hold_surge_mps, 0.0, s0[5])
-    h = dt_s
-
-    def f(s: Vec6) -> Vec6:
-        return _derivative(p, s, wrench, current_en, hold_surge_mps)
-
-    half = 0.5 * h
-    k1 = f(s0)
-    k2 = f(_along(s0, half, k1))
-    k3 = f(_along(s0, half, k2))
-    k4 = f(_along(s0, h, k3))
-    s1 = tuple(a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(s0, k1, k2, k3, k4))
-    return VehicleState(s1[0], s1[1], wrap360(math.degrees(s1[2])), s1[3], s1[4], s1[5])
+    s = state
+    return VehicleState(
+        *dynamics(p).step(
+            s.x_m, s.y_m, s.heading_deg, s.surge_mps, s.sway_mps, s.yaw_rate_rps,
+            dt_s, wrench[0], wrench[1], wrench[2], current_en[0], current_en[1], hold_surge_mps,
+        )
+    )  # fmt: skip
 
 
 def integrate(
