@@ -1,10 +1,10 @@
 """Simulator speed: one hour of paper-case-1, the old inner loop against the new, and the ratio to replay.
 
 The old path is the simulator's inner loop as it was before issue 13 (a
-generic RK4 over 6-tuples, a derivative function per stage, a VehicleState per
-step), kept here only as the reference: ``ClosedLoop`` with its ``advance``
-replaced by that code. Both runs must give the same records (checked, bit for
-bit). The new run's log is written to MCAP, read back, and ``uuvlab.replay.replay``
+generic RK4 over 6-tuples, a derivative function per stage, a VehicleState
+per step, the cyclic collector running), kept here only as the reference:
+``ClosedLoop`` with its ``advance`` replaced by that code. Both runs must give
+the same records (checked, bit for bit). The new run's log is written to MCAP, read back, and ``uuvlab.replay.replay``
 (re-run and comparison) timed on it in the same run: the issue's figure is the
 simulation as a multiple of that replay.
 
@@ -14,6 +14,7 @@ simulation as a multiple of that replay.
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import tempfile
 from pathlib import Path
@@ -69,6 +70,11 @@ def _old_rk4_step(
 
 class OldLoop(ClosedLoop):
     """The closed loop with the old ``advance`` (a VehicleState and a current look-up per step)."""
+
+    def _loop(self) -> None:
+        # The old loop ran with the cyclic collector on; ``run`` now pauses it.
+        gc.enable()
+        super()._loop()
 
     def advance(self, to_ns: int) -> None:
         while self.now_ns < to_ns:

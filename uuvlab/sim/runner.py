@@ -18,6 +18,7 @@ records, and switching one disturbance on does not reshuffle the others.
 
 from __future__ import annotations
 
+import gc
 import heapq
 import json
 import math
@@ -237,6 +238,20 @@ class ClosedLoop:
         self.record(CONFIG_TOPIC, 0, ConfigText(cfg_json))
         self.push(0, TARGET, sc.target_heading_deg)
         self.schedule_samples()
+        # The loop makes hundreds of thousands of records and no reference cycles, so the cyclic
+        # collector would only rescan the growing record list (about a tenth of an hour's run).
+        gc_was_on = gc.isenabled()
+        gc.disable()
+        try:
+            self._loop()
+        finally:
+            if gc_was_on:
+                gc.enable()
+        self.out.sort(key=lambda item: (item[0], item[1]))
+        return SimRun(sc, self.config, tuple(r for _t, _i, r in self.out))
+
+    def _loop(self) -> None:
+        """Handle the queued events in order until none are left."""
         while self.queue:
             t_ns, kind, _seq, payload = heapq.heappop(self.queue)
             self.advance(t_ns)
@@ -250,8 +265,6 @@ class ClosedLoop:
                 self.sample_probe(t_ns, payload)
             else:
                 self.consume(t_ns, payload)
-        self.out.sort(key=lambda item: (item[0], item[1]))
-        return SimRun(sc, self.config, tuple(r for _t, _i, r in self.out))
 
     def publish_target(self, t_ns: int, heading_deg: float) -> None:
         """The operator sends a new target heading (a seam: the live vehicle publishes it on ROS)."""
