@@ -35,6 +35,14 @@ def _suite(path: Path) -> ET.Element:
     return suite
 
 
+def _read_by_junitparser(path: Path) -> list[tuple[str, bool]]:
+    """(name, passed) per testcase as junitparser, the library CI plugins use, reads the file."""
+    from junitparser import JUnitXml
+
+    xml = JUnitXml.fromfile(str(path))
+    return [(case.name, case.is_passed) for suite in xml for case in suite]
+
+
 def test_datasets_pass(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "out.xml"
     out.write_text("stale")  # a CI artifact: replaced
@@ -45,6 +53,8 @@ def test_datasets_pass(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> No
     names = {c.get("name") for c in cases}
     assert {"paper/case-1.bag", "paper/case-3", "pool-campaign/13-bend.mcap"} <= names
     assert "16 of 16 passed" in capsys.readouterr().out
+    read = _read_by_junitparser(out)
+    assert len(read) == 16 and all(ok for _, ok in read)
 
 
 def test_what_if_diverges(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -64,6 +74,7 @@ def test_what_if_diverges(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
             assert part in message, (part, message)
         assert f"::error file={PAPER / name}," in text
     assert text.count("::error file=") == 3
+    assert sorted(_read_by_junitparser(out)) == [("case-1.bag", False), ("case-2.mcap", False), ("case-3", False)]
     assert "0 of 3 passed" in summary.read_text()
 
 
