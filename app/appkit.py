@@ -316,11 +316,9 @@ def selected_entry() -> LogEntry | None:
 
 def time_range_ui(duration_s: float, key: str) -> tuple[float, float]:
     """A time-range slider (seconds from the log's start) that every plot of the page follows."""
-    end = max(float(duration_s), 0.1)
+    end = max(float(duration_s), 0.1)  # bounded by the log's duration (meta.duration_s), never past it
     step = 0.1 if end <= 600 else 1.0
-    t0, t1 = st.slider(
-        "Time range (s): every plot follows", 0.0, round(end + step, 1), (0.0, round(end + step, 1)), step=step, key=key
-    )
+    t0, t1 = st.slider("Time range (s): every plot follows", 0.0, end, (0.0, end), step=step, key=key)
     return float(t0), float(t1)
 
 

@@ -55,12 +55,18 @@ def table6_card(score: RunScore) -> None:
             win = f"{f['window_start_s']:.2f} s .. {f['window_end_s']:.2f} s, {f['window_samples']} compass readings"
         st.caption(
             f"Window: {score.settings.window.describe()}: {win}. "
-            f"Settling time {appkit.fmt3(f['settling_time_s'])} s; "
+            f"Settling time {_settling(f['settling_time_s'])}; "
             f"pass rule: {_thresholds(score.settings.thresholds)}. Paper (pool, Cases I-III): "
             "max 5.925 / 4.428 / 4.583, mean 1.049 / 1.688 / -1.081, std 1.829 / 1.512 / 1.249 deg."
         )
         if score.failures:
             st.error("Failed: " + "; ".join(score.failures))
+
+
+def _settling(value: float | None) -> str:
+    """The settling time through the one formatter, or "not settled" when the heading never settled."""
+    shown = appkit.fmt3(value)
+    return "not settled" if shown == "-" else f"{shown} s"
 
 
 def _thresholds(t: Thresholds) -> str:

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import re
 from typing import TYPE_CHECKING, Any
 
 import appkit
 import pandas as pd
 import streamlit as st
 
+from uuvlab.metrics.format import fmt_value
 from uuvlab.metrics.openloop import open_loop_table6
 from uuvlab.plots import replay as rfigs
 
@@ -61,8 +63,8 @@ def whatif_ui(base: ControllerConfig, sha: str) -> dict[str, Any] | None:
     return st.session_state.get(state_key) or None
 
 
-def verdict_banner(result: ReplayResult, what: str) -> None:
-    """The verdict and where the re-run first left the recorded outputs."""
+def verdict_banner(result: ReplayResult, what: str, start_ns: int) -> None:
+    """The verdict and where the re-run first left the recorded outputs (times from the log's start)."""
     text = f"**{result.verdict}**: {what} ({result.events} input events, order: {result.order})"
     if result.verdict == "IDENTICAL":
         st.success(text)
@@ -75,9 +77,31 @@ def verdict_banner(result: ReplayResult, what: str) -> None:
     d = result.first_divergence
     if d is not None:
         st.markdown(
-            f"First divergence at **t = {d.t_s:.3f} s** in `{d.table}.{d.signal}`: recorded "
-            f"`{d.recorded}`, re-run `{d.rerun}`; caused by the input {d.input}."
+            f"First divergence at **t = {fmt_value(d.t_s)} s** from the log's start in `{d.table}.{d.signal}`: "
+            f"recorded `{_shown(d.recorded)}`, re-run `{_shown(d.rerun)}`; caused by the input "
+            f"{_input_from_start(d.input, start_ns)}."
         )
+        st.caption(f"Raw stamps: output {d.stamp_ns} ns; input: {d.input}.")
+
+
+_STAMPED = re.compile(r"stamped (\d+) ns")
+
+
+def _input_from_start(text: str, start_ns: int) -> str:
+    """An input's description with its raw ``stamped <ns> ns`` as ``at t = <s> s`` from the log's start."""
+    return _STAMPED.sub(lambda m: f"at t = {fmt_value((int(m.group(1)) - start_ns) / 1e9)} s", text)
+
+
+def _shown(value: object) -> str:
+    """A recorded / re-run value: numbers through the one formatter, the rest as they are."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return str(value)
+    return fmt_value(value)
+
+
+def gains_only(overrides: dict[str, Any] | None) -> bool:
+    """True when a what-if changed only PID gains (``pid.*`` keys)."""
+    return bool(overrides) and all(k.startswith("pid.") for k in overrides or {})
 
 
 def render(entry: LogEntry) -> None:
@@ -92,24 +116,42 @@ def render(entry: LogEntry) -> None:
         if overrides
         else f"re-run with the {base.config_source} config vs the recorded commands"
     )
-    verdict_banner(result, what)
+    verdict_banner(result, what, log.meta.start_ns)
     c1, c2 = st.columns([3, 2])
     with c1:
         signals_ui(result)
     with c2:
         configs_ui(result)
     if overrides:
+        if gains_only(overrides):
+            st.info(
+                "PID gains cannot change the planner's commanded heading: this what-if changed only PID gains, "
+                "so the open-loop rows below equal the recorded ones (until the closed-loop re-simulation lands)."
+            )
         open_loop_ui(log, result, entry)
     overlays_ui(log, result, entry)
 
 
+def signal_order(per: pd.DataFrame) -> pd.DataFrame:
+    """Diverged signals first, by first divergence time (ties in table order), then the unchanged ones."""
+    diverged = per["first_divergence_t_s"].notna()
+    first = per[diverged].sort_values("first_divergence_t_s", kind="stable")
+    return pd.concat([first, per[~diverged]]).reset_index(drop=True)
+
+
+def _fmt_columns(df: pd.DataFrame, columns: list[str]) -> Any:
+    """``df`` styled with the one formatter (``fmt_value``, 3 decimals, '-' for none) on ``columns``."""
+    return df.style.format(fmt_value, subset=pd.Index(columns))
+
+
 def signals_ui(result: ReplayResult) -> None:
-    """Per signal: identical / matched, largest and RMS difference, first divergence."""
-    st.markdown("**Per signal** (re-run vs recorded)")
-    per = result.to_pandas()
+    """Per signal: identical / matched, largest and RMS difference, first divergence; diverged first."""
+    st.markdown("**Per signal** (re-run vs recorded; diverged signals first)")
+    per = signal_order(result.to_pandas())
     per["identical"] = [f"{i} / {m}" for i, m in zip(per["identical"], per["matched"])]
+    shown = per[["signal", "identical", "max_abs_diff", "rms_diff", "first_divergence_t_s"]]
     st.dataframe(
-        per[["signal", "identical", "max_abs_diff", "rms_diff", "first_divergence_t_s"]],
+        _fmt_columns(shown, ["max_abs_diff", "rms_diff", "first_divergence_t_s"]),
         hide_index=True,
         width="stretch",
         height=260,
@@ -127,7 +169,17 @@ def configs_ui(result: ReplayResult) -> None:
         hide_index=True,
         width="stretch",
         height=260,
+        column_config=CONFIG_COLUMNS,
     )
+
+
+#: widths that fit the config table's four columns in the page's narrower column
+CONFIG_COLUMNS = {
+    "key": st.column_config.TextColumn("key", width="medium"),
+    "recorded": st.column_config.TextColumn("recorded", width="small"),
+    "used": st.column_config.TextColumn("used", width="small"),
+    "changed": st.column_config.CheckboxColumn("changed", width="small"),
+}
 
 
 def open_loop_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None:
@@ -137,17 +189,15 @@ def open_loop_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None
         "a replay; the commanded heading is scored as if the vehicle had tracked it)"
     )
     t6 = open_loop_table6(log, result, appkit.default_settings(entry.path))
-    st.dataframe(
-        t6.rename(
-            columns={
-                "max_abs_deviation_deg": "max |e| (deg)",
-                "mean_deviation_deg": "mean e (deg)",
-                "std_deviation_deg": "std e (deg)",
-            }
-        ),
-        hide_index=True,
-        width="stretch",
+    t6 = t6.rename(
+        columns={
+            "max_abs_deviation_deg": "max |e| (deg)",
+            "mean_deviation_deg": "mean e (deg)",
+            "std_deviation_deg": "std e (deg)",
+        }
     )
+    numeric = [c for c in t6.columns if pd.api.types.is_float_dtype(t6[c])]
+    st.dataframe(_fmt_columns(t6, numeric), hide_index=True, width="stretch")
 
 
 def overlays_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None:
