@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -10,8 +11,11 @@ import appkit
 import pandas as pd
 import streamlit as st
 
+from uuvlab.campaign.cli import window_lines
+from uuvlab.campaign.compare import split_key
 from uuvlab.campaign.store import latest_per_run
 from uuvlab.campaign.verdict import ERROR, FAIL, PASS, RESULTS, verdict
+from uuvlab.metrics.windows import Window
 from uuvlab.plots.campaign import distributions_figure
 
 if TYPE_CHECKING:
@@ -23,6 +27,7 @@ BOARD_COLUMNS = [
     "case_name",
     "result",
     "expected",
+    "window",
     "max_abs_deviation_deg",
     "mean_deviation_deg",
     "std_deviation_deg",
@@ -31,7 +36,8 @@ BOARD_COLUMNS = [
     "path",
     "error",
 ]
-SHOWN_COLUMNS = [c for c in BOARD_COLUMNS if c != "path"] + ["file"]
+SHOWN_COLUMNS = [c for c in BOARD_COLUMNS if c != "path"] + ["file", "digest"]
+
 RESULT_COLOURS = {
     PASS: "background-color: #d9f2d9",
     FAIL: "background-color: #f8d0d0",
@@ -159,28 +165,90 @@ def board(campaigns: list[str]) -> pd.DataFrame:
         return pd.DataFrame(columns=BOARD_COLUMNS)
     runs = pd.concat(frames, ignore_index=True)
     runs["result"] = [verdict(s, p) for s, p in zip(runs["status"], runs["passed"])]
+    runs["window"] = [run_window(j) for j in runs["score_json"]] if "score_json" in runs else ""
     return runs
+
+
+def run_window(score_json: object) -> str:
+    """The evaluation window a run was scored with, from its stored score ('' when unscored)."""
+    if not isinstance(score_json, str):
+        return ""
+    try:
+        return Window.from_dict(json.loads(score_json)["settings"]["window"]).describe()
+    except (ValueError, KeyError, TypeError):  # SettingsError is a ValueError
+        return ""
+
+
+def window_caption(runs: pd.DataFrame) -> str:
+    """The window in words: one for the board, or, where the runs differ, which runs have which."""
+    windows = {f"{c}/{k}": w for c, k, w in zip(runs["campaign"], runs["run_key"], runs["window"]) if w}
+    phrase, lines = window_lines(windows)
+    if not lines:
+        return f"Evaluation window: {phrase}."
+    return f"Evaluation {phrase}; the window column says each run's."
+
+
+def default_pair(runs: pd.DataFrame) -> tuple[str, str] | None:
+    """The two most recent campaigns (by ``scored_at``) that share runs, older first; None when none do."""
+    if runs.empty:
+        return None
+    latest = runs.groupby("campaign")["scored_at"].max().sort_values(ascending=False, kind="stable")
+    keys = {str(c): set(g["run_key"]) for c, g in runs.groupby("campaign")}
+    names = [str(c) for c in latest.index]
+    pairs = [(i, j) for j in range(len(names)) for i in range(j) if keys[names[i]] & keys[names[j]]]
+    if not pairs:
+        return None
+    i, j = min(pairs, key=lambda ij: (max(ij), min(ij)))  # the pair whose older member is most recent
+    return names[j], names[i]
 
 
 def _colour(v: Any) -> str:
     return RESULT_COLOURS.get(v, "")
 
 
+def shown_frame(runs: pd.DataFrame) -> pd.DataFrame:
+    """The scoreboard's rows as shown: the board columns, empty text for none, figures as numbers."""
+    shown = runs.reindex(columns=BOARD_COLUMNS).reset_index(drop=True)
+    for c in ("case_name", "error", "expected", "log_format"):
+        shown[c] = shown[c].astype(object).where(shown[c].notna(), "")
+    for c in FIGURE_FORMATS:
+        shown[c] = pd.to_numeric(shown[c], errors="coerce")
+    shown["file"] = [_rel(p) if isinstance(p, str) else "" for p in shown["path"]]
+    shown["digest"] = [split_key(k)[1] for k in shown["run_key"]]
+    shown["run_key"] = [split_key(k)[0] for k in shown["run_key"]]
+    shown["window"] = shown["window"].astype(object).where(shown["window"].notna(), "")
+    return shown
+
+
+def _as_text(value: Any, fmt: Any) -> str:
+    """One cell as the table prints it ('' for none)."""
+    if value is None or (not isinstance(value, str) and bool(pd.isna(value))):
+        return ""
+    return fmt.format(value) if isinstance(fmt, str) else str(value)
+
+
+def text_filter(shown: pd.DataFrame, text: str) -> pd.DataFrame:
+    """The rows where any shown column, read as text, contains ``text`` (case-insensitive).
+
+    Each cell is turned into text one by one (an empty cell is ''), so an empty
+    column never turns the comparison into NaN and drops every row.
+    """
+    needle = text.strip().casefold()
+    if not needle:
+        return shown
+    cols = [c for c in SHOWN_COLUMNS + ["path"] if c in shown.columns]
+    hits = [
+        any(needle in _as_text(row[c], FIGURE_FORMATS.get(c)).casefold() for c in cols) for _, row in shown.iterrows()
+    ]
+    return shown[hits].reset_index(drop=True)
+
+
 def scoreboard_ui(runs: pd.DataFrame) -> str | None:
     """The filterable, sortable scoreboard; returns the path of a run the user opens, if any."""
     c1, c2 = st.columns([2, 1])
-    text = c1.text_input("Filter (run, case or path contains)", key="camp_filter")
+    text = c1.text_input("Filter (text in any column)", key="camp_filter")
     results = c2.multiselect("Result", list(RESULTS), default=list(RESULTS), key="camp_res")
-    shown = runs[runs["result"].isin(results)]
-    if text:
-        hay = shown["run_key"].astype(str) + " " + shown["case_name"].astype(str) + " " + shown["path"].astype(str)
-        shown = shown[hay.str.contains(text, case=False, regex=False)]
-    shown = shown[BOARD_COLUMNS].reset_index(drop=True)
-    shown["case_name"] = shown["case_name"].fillna("")
-    shown["error"] = shown["error"].fillna("")
-    for c in ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg", "settling_time_s"):
-        shown[c] = pd.to_numeric(shown[c], errors="coerce")
-    shown["file"] = [_rel(p) for p in shown["path"]]
+    shown = text_filter(shown_frame(runs[runs["result"].isin(results)]), text)
     st.caption(f"{len(shown)} of {len(runs)} runs · click a row, then open it in the Mission page")
     event = st.dataframe(
         shown[SHOWN_COLUMNS].style.map(_colour, subset=["result"]).format(FIGURE_FORMATS, na_rep="-"),
@@ -222,16 +290,18 @@ def scoreboard_ui(runs: pd.DataFrame) -> str | None:
 
 def compare_ui() -> None:
     """Two campaigns of the database, run by run."""
-    from uuvlab.campaign.compare import RANKABLE, compare_campaigns
+    from uuvlab.campaign.compare import RANKABLE, compare_campaigns, unmatched_text
 
     with _store() as store:
         known = store.campaigns()
     if len(known) < 2:
         st.caption("Comparison needs two campaigns in the database.")
         return
+    with _store() as store:
+        pair = default_pair(store.runs()) or (known[0], known[1])
     c = st.columns(3)
-    a = c[0].selectbox("Campaign A", known, index=0, key="cmp_a")
-    b = c[1].selectbox("Campaign B", known, index=1, key="cmp_b")
+    a = c[0].selectbox("Campaign A", known, index=known.index(pair[0]), key="cmp_a")
+    b = c[1].selectbox("Campaign B", known, index=known.index(pair[1]), key="cmp_b")
     metric = c[2].selectbox("by", sorted(RANKABLE), index=sorted(RANKABLE).index("std_deviation_deg"), key="cmp_m")
     st.caption(
         "Runs are matched by run key (the campaign.toml case, else the file's path within the scored "
@@ -242,9 +312,12 @@ def compare_ui() -> None:
     s = cmp.summary
     st.markdown(
         f"matched {s['matched']} runs: **{s['better']} better, {s['worse']} worse, {s['same']} same**; "
-        f"mean {appkit.fmt3(s['mean_a'])} → {appkit.fmt3(s['mean_b'])}; passed {s['passed_a']} → {s['passed_b']}"
+        f"mean {appkit.fmt3(s['mean_a'])} → {appkit.fmt3(s['mean_b'])}; " + unmatched_text(s).replace("->", "→")
     )
-    st.dataframe(cmp.table, hide_index=True, width="stretch")
+    table = cmp.table.copy()
+    table.insert(1, "digest", [split_key(k)[1] for k in table["run_key"]])
+    table["run_key"] = [split_key(k)[0] for k in table["run_key"]]
+    st.dataframe(table, hide_index=True, width="stretch", column_config={"run_key": "run"})
 
 
 def export_ui(runs: pd.DataFrame, title: str) -> None:
@@ -271,6 +344,7 @@ with appkit.guard("Campaign"):  # any error: one line, never a traceback
     if shown_names:
         runs = board(shown_names)
         st.subheader("Scoreboard: " + ", ".join(shown_names))
+        st.caption(window_caption(runs))
         errors_note(runs)
         path = scoreboard_ui(runs)
         if path:

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import argparse
 import io
 import math
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from uuvlab.campaign.cli import _parse_overrides, _progress_line, print_table6
+from uuvlab.campaign.cli import _cmd_compare, _parse_overrides, _progress_line, print_table6, window_lines
+from uuvlab.campaign.store import ResultStore
 from uuvlab.errors import UsageError
+
+from .rows import run_row
 
 
 def _runs() -> pd.DataFrame:
@@ -72,3 +77,39 @@ def test_set_overrides() -> None:
     for bad in ("pid.kp", "=3"):
         with pytest.raises(UsageError, match="--set expects KEY=VALUE"):
             _parse_overrides([bad])
+
+
+def test_window_said_once_or_per_run() -> None:
+    same = {"a.bag": "from first arrival within 2 deg", "b.bag": "from first arrival within 2 deg"}
+    assert window_lines(same) == ("from first arrival within 2 deg", [])
+    pool = {"p/01.bag": "from t = 20 s", "p/02.bag": "from t = 20 s", "paper/case-1.bag": "whole run"}
+    assert window_lines(pool) == (
+        "windows differ by run: from t = 20 s (2 runs), whole run (1 run)",
+        ["  window from t = 20 s: p/01.bag, p/02.bag", "  window whole run: paper/case-1.bag"],
+    )
+
+
+def test_compare_printout_counts_unmatched_apart_and_names_uploads(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    digest = "cd" * 32
+    db = tmp_path / "c.duckdb"
+    with ResultStore(db) as store:
+        for row in (
+            run_row("a.bag", "A", std_deviation_deg=1.0),
+            run_row(f"{digest}/up.bag", "A", std_deviation_deg=2.0, passed=False),
+            run_row("a.bag", "B", std_deviation_deg=0.5),
+            run_row("b.bag", "B", std_deviation_deg=1.0),
+            run_row("c.bag", "B", std_deviation_deg=1.0, passed=False),
+        ):
+            store.write_run(row)
+    args = argparse.Namespace(db=str(db), campaign_a="A", campaign_b="B", metric="std_deviation_deg", csv=None)
+    assert _cmd_compare(args) == 0
+    lines = capsys.readouterr().out.splitlines()
+    up = next(line for line in lines if line.startswith("up.bag"))
+    assert up.split()[-1] == digest[:12] and "only in A" in up
+    # a.bag: matched, passed in both; A alone: the upload (failed); B alone: b (passed), c (failed).
+    assert lines[-1] == (
+        "matched 1 of 2 (A) / 3 (B) runs: 1 better, 0 worse, 0 same; mean 1.000 -> 0.500; "
+        "passed 1 -> 1 of the 1 matched runs; not matched: 1 only in A (0 passed), 2 only in B (1 passed)"
+    )

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from uuvlab.campaign.compare import compare_campaigns
+from uuvlab.campaign.compare import compare_campaigns, unmatched_text
 from uuvlab.campaign.errors import StoreError
 from uuvlab.campaign.store import ResultStore
 from uuvlab.metrics.errors import SettingsError
@@ -89,3 +89,20 @@ def test_bad_metric_or_campaign(store: ResultStore) -> None:
         compare_campaigns(store, "A", "B", metric="passed")
     with pytest.raises(StoreError, match="no campaign 'C' \\(known: A, B\\)"):
         compare_campaigns(store, "A", "C")
+
+
+def test_pass_counts_of_matched_and_unmatched_runs_apart(store: ResultStore) -> None:
+    # Matched (better/worse/same): a, b, c. A passes a, b (c failed); B passes a, b (c failed).
+    # Only in A: d (passed). Only in B: f (passed). e: in both, no A figure (not comparable).
+    s = compare_campaigns(store, "A", "B").summary
+    assert {k: s[k] for k in ("matched_passed_a", "matched_passed_b", "only_a", "only_b")} == {
+        "matched_passed_a": 2,
+        "matched_passed_b": 2,
+        "only_a": 1,
+        "only_b": 1,
+    }
+    assert (s["only_a_passed"], s["only_b_passed"], s["not_comparable"]) == (1, 1, 1)
+    assert unmatched_text(s) == (
+        "passed 2 -> 2 of the 3 matched runs; not matched: 1 only in A (1 passed), 1 only in B (1 passed), "
+        "1 in both without a figure to compare"
+    )

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING, Any, TextIO
 
 from uuvlab.errors import UsageError
@@ -23,8 +23,6 @@ from .verdict import ERROR, FAIL, PASS, as_expected, verdict
 
 if TYPE_CHECKING:  # the registrar stays light: pandas and the runner only when a verb runs
     import pandas as pd
-
-    from uuvlab.metrics.settings import ScoreSettings
 
     from .runner import CampaignResult, RunTask
 
@@ -154,7 +152,26 @@ def summary_line(runs: pd.DataFrame, result: CampaignResult) -> str:
     )
 
 
-def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, settings: ScoreSettings) -> None:
+def window_lines(windows: Mapping[str, str]) -> tuple[str, list[str]]:
+    """The evaluation window in words: one phrase when every run has the same one, else per run.
+
+    ``windows`` maps a run (its key) to its window's description. Returns the
+    header's phrase and, when the runs' windows differ, one line per window
+    naming its runs, the most common first (e.g. a campaign.toml's ``from:20`` beside the default).
+    """
+    groups: dict[str, list[str]] = {}
+    for key, desc in sorted(windows.items()):
+        groups.setdefault(desc, []).append(key)
+    if len(groups) <= 1:
+        return next(iter(groups), "no run"), []
+    groups = dict(sorted(groups.items(), key=lambda dk: -len(dk[1])))  # the most common window first
+    phrase = "windows differ by run: " + ", ".join(
+        f"{d} ({len(k)} run{'' if len(k) == 1 else 's'})" for d, k in groups.items()
+    )
+    return phrase, [f"  window {d}: {', '.join(k)}" for d, k in groups.items()]
+
+
+def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, window: str) -> None:
     """The --csv / --html outputs asked for."""
     from .report import write_csv, write_html
     from .runner import CODE_VERSION
@@ -163,7 +180,7 @@ def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, 
         write_csv(runs, args.csv, overwrite=args.force)
         print(f"wrote {args.csv}", file=sys.stdout)
     if args.html:
-        notes = [f"Evaluation window: {settings.window.describe()}. uuvlab {CODE_VERSION}."]
+        notes = [f"Evaluation window: {window}. uuvlab {CODE_VERSION}."]
         write_html(runs, args.html, f"uuvlab scoreboard: {campaign}", notes, overwrite=args.force)
         print(f"wrote {args.html}", file=sys.stdout)
 
@@ -185,13 +202,16 @@ def _cmd_score(args: argparse.Namespace) -> int:
             rescore=args.rescore,
             on_result=lambda res: _progress_line(res, out),
         )
-        campaign, settings = tasks[0].campaign, tasks[0].settings
+        campaign = tasks[0].campaign
         runs = _this_campaign(store.runs(campaign), tasks, CODE_VERSION)
+    window, per_run = window_lines({t.run_key: t.settings.window.describe() for t in tasks})
     print("", file=out)
-    print(f"campaign {campaign!r} ({settings.window.describe()}; uuvlab {CODE_VERSION}; db {args.db})", file=out)
+    print(f"campaign {campaign!r} ({window}; uuvlab {CODE_VERSION}; db {args.db})", file=out)
+    for line in per_run:
+        print(line, file=out)
     print_table6(runs, out)
     print(summary_line(runs, result), file=out)
-    _write_reports(args, runs, campaign, settings)
+    _write_reports(args, runs, campaign, window)
     # The store's state decides, not what this invocation did: a run stored as ERROR stays one.
     errors = sum(verdict(s, p) == ERROR for s, p in zip(runs["status"], runs["passed"]))
     return 1 if errors or len(runs) != len(tasks) else 0
@@ -204,7 +224,7 @@ def _yes_no(passed: object) -> str:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     """Handler of ``uuvlab compare``: the per-run table and the summary line."""
-    from .compare import compare_campaigns
+    from .compare import compare_campaigns, split_key, unmatched_text
     from .report import write_atomic
     from .store import ResultStore
 
@@ -212,20 +232,21 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         cmp = compare_campaigns(store, args.campaign_a, args.campaign_b, metric=args.metric)
     out = sys.stdout
     print(f"{cmp.metric}: A = {cmp.campaign_a!r}, B = {cmp.campaign_b!r}", file=out)
-    header = f"{'run':<34} {'A':>10} {'B':>10} {'B - A':>10}  change      pass A/B"
+    header = f"{'run':<34} {'A':>10} {'B':>10} {'B - A':>10}  change      pass A/B  digest"
     print(header, file=out)
     print("-" * len(header), file=out)
     for r in cmp.table.itertuples():
+        name, digest = split_key(r.run_key)  # an upload: its name here, its sha256 (first 12) at the end
         print(
-            f"{str(r.run_key)[:34]:<34} {fmt_value(r.a):>10} {fmt_value(r.b):>10} {fmt_value(r.delta):>10}  "
-            f"{r.change:<11} {_yes_no(r.passed_a)}/{_yes_no(r.passed_b)}",
+            f"{name[:34]:<34} {fmt_value(r.a):>10} {fmt_value(r.b):>10} {fmt_value(r.delta):>10}  "
+            f"{r.change:<11} {_yes_no(r.passed_a) + '/' + _yes_no(r.passed_b):<9} {digest[:12]}".rstrip(),
             file=out,
         )
     s = cmp.summary
     print(
         f"matched {s['matched']} of {s['runs_a']} (A) / {s['runs_b']} (B) runs: {s['better']} better, "
         f"{s['worse']} worse, {s['same']} same; mean {fmt_value(s['mean_a'])} -> {fmt_value(s['mean_b'])}; "
-        f"passed {s['passed_a']} -> {s['passed_b']}",
+        f"{unmatched_text(s)}",
         file=out,
     )
     if args.csv:

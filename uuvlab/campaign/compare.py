@@ -5,12 +5,13 @@ that was scored; several runs may share a campaign.toml ``case``), so
 ``uuvlab score v1/ --campaign A`` and ``uuvlab score v2/ --campaign B`` line
 up file by file. Per run: the metric in A and B, B - A, and whether B is
 better, worse or the same (within ``tolerance``); in aggregate: the means,
-the counts, the pass counts.
+the counts, the pass counts (of the matched runs apart from the others).
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -24,6 +25,9 @@ from .store import latest_per_run
 
 if TYPE_CHECKING:
     from .store import ResultStore
+
+#: An upload's run key: ``<sha256>/name`` (the workspace keeps each upload under its digest).
+DIGEST_KEY = re.compile(r"^([0-9a-f]{64})/(.+)$")
 
 #: Metrics a comparison can rank by, and whether a larger value is better.
 RANKABLE: dict[str, bool] = {
@@ -113,8 +117,42 @@ def compare_campaigns(
         "mean_b": _mean(both["b"]),
         "passed_a": int(table["passed_a"].eq(True).sum()),
         "passed_b": int(table["passed_b"].eq(True).sum()),
+        **_split_counts(table, both),
     }
     return Comparison(campaign_a, campaign_b, metric, table, summary)
+
+
+def _split_counts(table: pd.DataFrame, both: pd.DataFrame) -> dict[str, int]:
+    """Pass counts of the matched runs apart from those of the runs only one campaign has.
+
+    ``passed_a`` / ``passed_b`` count every run of A / B; these say how many of
+    them are matched runs (``matched_passed_*``) and how many are runs the other
+    campaign lacks or cannot be compared (``only_*``, ``only_*_passed``, ``not_comparable``).
+    """
+    only_a = table[table["change"] == "only in A"]
+    only_b = table[table["change"] == "only in B"]
+    return {
+        "matched_passed_a": int(both["passed_a"].eq(True).sum()),
+        "matched_passed_b": int(both["passed_b"].eq(True).sum()),
+        "only_a": int(len(only_a)),
+        "only_b": int(len(only_b)),
+        "only_a_passed": int(only_a["passed_a"].eq(True).sum()),
+        "only_b_passed": int(only_b["passed_b"].eq(True).sum()),
+        "not_comparable": int((table["change"] == "not comparable").sum()),
+    }
+
+
+def unmatched_text(summary: dict[str, Any]) -> str:
+    """The pass counts in words: matched runs first, then the runs only one campaign has."""
+    s = summary
+    text = (
+        f"passed {s['matched_passed_a']} -> {s['matched_passed_b']} of the {s['matched']} matched runs; "
+        f"not matched: {s['only_a']} only in A ({s['only_a_passed']} passed), "
+        f"{s['only_b']} only in B ({s['only_b_passed']} passed)"
+    )
+    if s["not_comparable"]:
+        text += f", {s['not_comparable']} in both without a figure to compare"
+    return text
 
 
 def _value(row: pd.Series | None, metric: str) -> float | None:
@@ -136,3 +174,12 @@ def _mean(values: pd.Series) -> float | None:
     """Mean of the finite values, None when there is none."""
     v = pd.to_numeric(values, errors="coerce").to_numpy(dtype=float)
     return float(np.nanmean(v)) if np.isfinite(v).any() else None
+
+
+def split_key(run_key: object) -> tuple[str, str]:
+    """(name, digest) of a run key: an upload's ``<sha256>/name.bag`` is shown by its name, the digest apart.
+
+    Any other key is its own name, with no digest ('').
+    """
+    m = DIGEST_KEY.match(str(run_key))
+    return (m.group(2), m.group(1)) if m else (str(run_key), "")
