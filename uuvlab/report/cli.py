@@ -1,0 +1,82 @@
+"""The ``report`` verb (registered in ``uuvlab.cli``): a run as one HTML file to hand on.
+
+Exit 0 when the report is written; 2 (one line naming the file) when a log cannot
+be opened, scored or replayed, or an output cannot be written or printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from uuvlab.errors import UsageError
+
+if TYPE_CHECKING:  # the registrar stays light
+    _Subparsers = argparse._SubParsersAction[argparse.ArgumentParser]
+
+
+def register(sub: _Subparsers) -> None:
+    """Add the ``report`` verb."""
+    p = sub.add_parser(
+        "report",
+        help="one self-contained HTML report of a run (Table 6, replay verdict, Mission plots, manifest)",
+        description="Write one HTML file that opens without network (Plotly embedded): LOG's Table 6 card, "
+        "its replay verdict, the Mission plots, the runs of --compare side by side, the log issues and a "
+        "manifest (log names and sha256, uuvlab version, config, window, thresholds, this command). "
+        "Exit 0: written; 2: unusable input or output.",
+    )
+    p.add_argument("log", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap or .zip")
+    p.add_argument("--compare", action="append", default=[], metavar="LOG", help="a run to show beside; repeatable")
+    p.add_argument("--html", type=Path, required=True, metavar="OUT.html", help="the report (replaced if it exists)")
+    p.add_argument("--pdf", type=Path, metavar="OUT.pdf", help="also print it to PDF with headless Chromium")
+    p.add_argument(
+        "--anonymise",
+        action="store_true",
+        help="leave out file paths, absolute times and the wall-clock start (a report for a client)",
+    )
+    p.set_defaults(handler=run)
+
+
+def _command(args: argparse.Namespace) -> str:
+    """The command line of this report, as the manifest records it (names only when anonymised)."""
+
+    def shown(path: str | Path) -> str:
+        return Path(path).name if args.anonymise else str(path)
+
+    argv = ["uuvlab", "report", shown(args.log)]
+    for other in args.compare:
+        argv += ["--compare", shown(other)]
+    argv += ["--html", shown(args.html)]
+    if args.pdf is not None:
+        argv += ["--pdf", shown(args.pdf)]
+    if args.anonymise:
+        argv.append("--anonymise")
+    return shlex.join(argv)
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse an output that is one of the input logs or lies in a folder that does not exist."""
+    inputs = {Path(p).resolve() for p in (args.log, *args.compare)}
+    for out in (args.html, args.pdf):
+        if out is None:
+            continue
+        if out.resolve() in inputs:
+            raise UsageError(f"{out}: is an input log; input logs are never overwritten")
+        if not out.resolve().parent.is_dir():
+            raise UsageError(f"{out}: its folder {out.parent} does not exist")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build and write the report; print where it went."""
+    from uuvlab.report.build import build_report, write_report
+
+    _check_outputs(args)
+    report = build_report(args.log, args.compare, anonymise=args.anonymise, command=_command(args))
+    write_report(report, args.html, args.pdf)
+    size_mb = len(report.html.encode()) / 1e6
+    print(f"wrote {args.html} ({size_mb:.1f} MB, {report.figures} figures)")
+    if args.pdf is not None:
+        print(f"wrote {args.pdf}")
+    return 0

@@ -1,0 +1,52 @@
+"""What a report shows of one run, from library calls only: the log, its score and its replay."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from .errors import ReportError
+
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
+    from uuvlab.metrics.score import RunScore, ScoreSettings
+    from uuvlab.replay.result import ReplayResult
+
+
+@dataclass(frozen=True, eq=False)
+class RunContent:
+    """One run of a report: its name (the file or folder name, never its path) and results."""
+
+    name: str
+    log: MissionLog
+    score: RunScore
+    replay: ReplayResult
+
+    @property
+    def settings(self) -> ScoreSettings:
+        """The scoring settings the run was scored with (those of ``uuvlab score``)."""
+        return self.score.settings
+
+
+def gather(path: str | Path, settings: ScoreSettings | None = None) -> RunContent:
+    """Open, score and replay the log at ``path``.
+
+    ``settings`` default to what ``uuvlab score PATH`` would use (a ``campaign.toml``
+    beside the log included). The replay's re-run plans feed the score, so the log is
+    replayed once. A folder of several logs is a ``ReportError``; raises the log layer's ``LogError``, ``MetricsError`` (no heading or
+    target to score) or ``ReplayError`` (no inputs to replay), each naming the file.
+    """
+    from uuvlab.campaign.plan import plan_campaign
+    from uuvlab.logs.open import open_log
+    from uuvlab.metrics.score import score_run
+    from uuvlab.replay.api import replay
+
+    tasks = plan_campaign([str(path)])
+    if len(tasks) != 1:
+        raise ReportError(path, f"holds {len(tasks)} logs; a report is about one log (name it, or use --compare)")
+    p = Path(tasks[0].path)  # a ROS 2 bag's storage file names its folder, the run
+    log = open_log(p)
+    result = replay(log)
+    score = score_run(log, settings=settings or tasks[0].settings, rerun_plan=result.plan)
+    return RunContent(name=p.name, log=log, score=score, replay=result)

@@ -1,0 +1,85 @@
+"""The report's figures: the Mission page's builders (``uuvlab.plots``), drawn as SVG.
+
+The dashboard draws WebGL traces (``Scattergl``); a report is printed to PDF and
+opened in whatever browser its reader has, where WebGL canvases print blank and a
+page may hold only so many WebGL contexts. The same traces are drawn as SVG
+(``Scatter``) here: the builders downsample to ``DEFAULT_POINTS`` per trace, so SVG
+stays light.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import plotly.graph_objects as go
+
+from uuvlab.plots import mission as mfigs
+from uuvlab.plots import replay as rfigs
+from uuvlab.plots.downsample import DEFAULT_POINTS
+from uuvlab.plots.layout import apply_layout
+
+if TYPE_CHECKING:
+    from .content import RunContent
+
+
+def as_svg(fig: go.Figure) -> go.Figure:
+    """``fig`` with every ``Scattergl`` trace redrawn as the same ``Scatter`` (SVG)."""
+    traces = []
+    for t in fig.data:
+        if t.type == "scattergl":
+            spec = t.to_plotly_json()
+            spec.pop("type", None)
+            traces.append(go.Scatter(**spec))
+        else:
+            traces.append(t)
+    return go.Figure(data=traces, layout=fig.layout)
+
+
+def mission_figures(run: RunContent) -> list[go.Figure]:
+    """The Mission page's figures of ``run`` over the whole log (heading, deviation, alpha3,
+    probe ranges, lateral offset, path when simulated, thrusts)."""
+    log, dev = run.log, run.score.deviation
+    ws0 = run.score.figures["window_start_s"]
+    cfg = log.controller_config()
+    figs = [
+        mfigs.heading_figure(dev, window_start_s=ws0),
+        mfigs.deviation_figure(dev, window_start_s=ws0),
+        mfigs.alpha3_figure(log.plan, rerun_plan=run.replay.plan),
+        mfigs.ranges_figure(log.ranges),
+        mfigs.lateral_figure(log.plan, log.ground_truth),
+    ]
+    if not log.ground_truth.empty:
+        figs.append(mfigs.path_figure(log.ground_truth, None if cfg is None else cfg.planner.tunnel_half_width_m))
+    figs.append(
+        mfigs.thrust_figure(
+            log.control, log.thrusters, max_thrust_n=None if cfg is None else cfg.allocator.max_thrust_n
+        )
+    )
+    return [as_svg(f) for f in figs]
+
+
+def divergence_figure(run: RunContent) -> go.Figure | None:
+    """Recorded vs re-run of the signal that diverged first (None when nothing diverged)."""
+    d = run.replay.first_divergence
+    if d is None:
+        return None
+    aligned = run.replay.aligned.get(d.table)
+    if aligned is None or aligned.empty:
+        return None
+    return as_svg(rfigs.overlay_figure(aligned, f"{d.table}.{d.signal}", d.t_s))
+
+
+def compare_figure(runs: Sequence[RunContent], max_points: int = DEFAULT_POINTS) -> go.Figure:
+    """The heading deviation of every run over time from its log's start, on one plot."""
+    fig = go.Figure()
+    for run in runs:
+        dev = run.score.deviation
+        fig.add_trace(mfigs.trace(dev, "deviation_deg", run.name, None, None, max_points))
+    band = mfigs.BAND_DEG
+    fig.add_hrect(y0=-band, y1=band, fillcolor="#2ca02c", opacity=0.12, line_width=0)
+    apply_layout(fig, f"Heading deviation e_h of each run (band +-{band:g} deg)")
+    fig.update_xaxes(title_text="time from the log's start (s)")
+    fig.update_yaxes(title_text="deviation (deg)")
+    return as_svg(fig)
+
