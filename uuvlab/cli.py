@@ -22,6 +22,7 @@ from uuvlab.errors import UuvlabError
 from uuvlab.live.cli import register as _add_live_test
 from uuvlab.logs.inspect import add_inspect as _add_inspect
 from uuvlab.replay.cli import register as _add_replay
+from uuvlab.report.cli import register as _add_report
 from uuvlab.sim.cli import register as _add_simulate
 
 Handler = Callable[[argparse.Namespace], int]
@@ -50,6 +51,7 @@ REGISTRARS: list[Callable[[Subparsers], None]] = [
     _add_inspect,
     _add_simulate,
     _add_replay,
+    _add_report,
     _add_live_test,
 ]
 
