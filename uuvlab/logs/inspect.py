@@ -21,6 +21,7 @@ def describe(log: MissionLog) -> str:
         f"sha256:    {m.sha256}",
         f"duration:  {m.duration_s:.3f} s ({m.message_count} messages, start {m.start_ns} ns)",
         f"checksums: {checksum_note(Path(m.path), m.format)}",
+        f"time base: {m.time_note or m.time_base}",
     ]
     if log.software_version:
         out.append(f"software:  {log.software_version}")
