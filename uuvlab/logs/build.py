@@ -23,6 +23,7 @@ from .handlers import Handler, Msg, Table, finish, make_handler
 from .issues import LogIssue
 from .model import LogMeta, MissionLog
 from .readers.base import Connection, RawLog
+from .timebase import align
 from .topicmap import FIXED, SignalSource, TopicMap
 
 #: What the loop does with one connection's messages: decode, then hand to the handler; None: skip.
@@ -180,7 +181,10 @@ def _build(
     elif not any(len(f) for f in frames.values()) and not router.config_texts:
         refuse_if_unreadable(path, raw, decoders, counts, router.lost)
     issues += [LogIssue("signal-missing", m) for m in chosen.missing]
-    check_series(frames, issues, chosen)
+    check_series(frames, issues, chosen)  # on the header stamps as recorded
+    # one time axis for the whole log, on the built columns (DESIGN 2: t_s from the log's start)
+    frames, base, start_ns, end_ns, found = align(frames, chosen, start_ns, end_ns)
+    issues += found
 
     meta = LogMeta(
         path=str(path),
@@ -191,6 +195,8 @@ def _build(
         duration_s=(end_ns - start_ns) / 1e9,
         topics=topics,
         message_count=n,
+        time_base=base.axis,
+        time_note=base.note(),
     )
     config = router.config_texts[-1] if router.config_texts else None
     return MissionLog(meta, frames, issues, config, chosen)

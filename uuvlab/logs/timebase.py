@@ -1,0 +1,218 @@
+"""One time axis per log: header stamps checked against log time, topic by topic.
+
+A recorder stores every message with its log time (the recorder's clock); the
+header stamp is the sender's clock. They are often different clocks: simulated
+time against the wall clock (``use_sim_time`` recordings start the stamps at 0),
+stamps since the sensor's boot, stamps left at 0, one driver stamping on its
+own. Metrics align heading and target by stamp and replay orders its inputs by
+stamp, so mixed clocks give wrong numbers, not only wrong axes.
+
+Per topic the offsets ``log time - header stamp`` decide (``classify``):
+
+- ``header``: the stamps are on the log's clock (median offset within
+  ``AGREE_S``): kept as they are;
+- ``offset``: another clock that runs with the log's (the offsets stay within
+  a band): shifted onto log time by the clock's offset (topics whose offsets agree
+  share one clock and one shift, so their relative timing is kept);
+- ``log_time``: stamps 0, missing, frozen or drifting: the log time is used.
+
+Single stamps further than ``OUTLIER_S`` from the rest of their topic get the
+message's log time. The log's axis (``TimeBase.axis``) is ``header`` when every
+mapped topic is on the log's clock, else ``log_time``; either way ``t_s`` runs
+from the earliest stamp or log time of the log, so it lies in [0, duration].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .issues import LogIssue
+from .topicmap import TopicMap
+
+S = 1_000_000_000
+#: median |log time - stamp| under which a topic's stamps are taken to be on the log's clock
+AGREE_S = 10.0
+#: a single stamp this far from its topic's usual offset is damaged: its log time is used
+OUTLIER_S = 30.0
+#: offsets of two topics this close: one clock
+SAME_CLOCK_S = 2.0
+
+
+@dataclass(frozen=True)
+class TopicClock:
+    """How one topic's header stamps relate to log time, and what was done with them."""
+
+    topic: str
+    kind: str  # "header" | "offset" | "log_time"
+    offset_ns: int  # added to the header stamps (kind "offset")
+    reason: str
+    outliers: int = 0
+
+
+@dataclass(frozen=True)
+class TimeBase:
+    """The log's time axis and the per-topic clocks behind it."""
+
+    axis: str  # "header" | "log_time"
+    clocks: tuple[TopicClock, ...]
+
+    def note(self) -> str:
+        """One line for ``meta`` and ``inspect``: the axis and what was changed to get it."""
+        changed = [c for c in self.clocks if c.kind != "header" or c.outliers]
+        if not changed:
+            return "header stamps (on the recorder's clock)"
+        parts = [f"{c.topic}: {c.reason}" for c in changed]
+        return "log time; " + "; ".join(parts)
+
+
+def classify(topic: str, stamp: np.ndarray, log_time: np.ndarray) -> tuple[TopicClock, float]:
+    """The clock of one topic from its stamps and log times (int64 ns), with its median offset in s."""
+    n = len(stamp)
+    if (stamp <= 0).sum() * 2 >= n:
+        return TopicClock(topic, "log_time", 0, "header stamps are 0 or missing: log time used"), 0.0
+    if n >= 3 and np.ptp(stamp) == 0 and np.ptp(log_time) > 0:
+        return TopicClock(topic, "log_time", 0, "header stamps never change: log time used"), 0.0
+    d_ns = log_time - stamp
+    d = d_ns.astype(np.float64) / S
+    med = float(np.median(d))
+    near = np.abs(d - med) <= OUTLIER_S
+    outliers = int(len(d) - near.sum())
+    core = d[near]
+    if abs(med) <= AGREE_S:
+        why = f"{outliers} stamp(s) over {OUTLIER_S:g} s from log time replaced by log time"
+        return TopicClock(topic, "header", 0, why, outliers), med
+    span = float(np.ptp(log_time)) / S
+    spread = float(np.percentile(core, 95) - np.percentile(core, 5))
+    if spread > max(1.0, 0.02 * span):
+        why = f"header stamps drift against log time ({spread:.3g} s over {span:.3g} s): log time used"
+        return TopicClock(topic, "log_time", 0, why), med
+    # the 1st percentile as an order statistic, in integer ns (a float of 1.7e18 ns loses the last digits)
+    ordered = np.sort(d_ns[near])
+    off = int(ordered[int(0.01 * (len(ordered) - 1))])
+    return TopicClock(topic, "offset", off, "", outliers), med
+
+
+def _share_clocks(found: list[tuple[TopicClock, float]]) -> list[TopicClock]:
+    """Topics on another clock whose offsets agree get one shift (the smallest), so they stay in step."""
+    offs = sorted((med, k) for k, (c, med) in enumerate(found) if c.kind == "offset")
+    out = [c for c, _ in found]
+    group: list[int] = []
+    last = None
+    for med, k in offs + [(float("inf"), -1)]:
+        if last is not None and med - last > SAME_CLOCK_S:
+            shift = min(out[j].offset_ns for j in group)
+            for j in group:
+                c = out[j]
+                extra = f"; {c.outliers} far stamp(s) replaced by log time" if c.outliers else ""
+                why = f"header stamps on another clock, shifted by {shift / S:+.3f} s onto log time{extra}"
+                out[j] = TopicClock(c.topic, "offset", shift, why, c.outliers)
+            group = []
+        group.append(k)
+        last = med
+    return out
+
+
+def _row_topics(name: str, df: pd.DataFrame, topic_map: TopicMap) -> np.ndarray | str | None:
+    """The topic of each row of table ``name`` (one name for a single-topic table)."""
+    srcs = topic_map.for_signal(name)
+    if not srcs:
+        return None
+    if name != "ranges":
+        return srcs[0].topic
+    by_probe = {s.probe: s.topic for s in srcs if s.probe}
+    by_probe.update({p: s.topic for s in srcs for p in s.probes})
+    return df["probe"].map(by_probe).fillna("?").to_numpy(dtype=object)
+
+
+def _per_topic(frames: dict[str, pd.DataFrame], topic_map: TopicMap) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per topic, the stamps and log times of its messages (once each: by seq) over every table it feeds."""
+    parts: dict[str, list[np.ndarray]] = {}
+    for name, df in frames.items():
+        if df.empty:
+            continue
+        rows = _row_topics(name, df, topic_map)
+        if rows is None:
+            continue
+        cols = df[["seq", "stamp_ns", "log_time_ns"]].to_numpy(np.int64)
+        if isinstance(rows, str):
+            parts.setdefault(rows, []).append(cols)
+            continue
+        for topic in pd.unique(rows):
+            parts.setdefault(str(topic), []).append(cols[rows == topic])
+    out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for topic, p in parts.items():
+        both = np.concatenate(p)
+        _, first = np.unique(both[:, 0], return_index=True)  # a message feeding two tables counts once
+        once = both[np.sort(first)]
+        out[topic] = (once[:, 1], once[:, 2])
+    return out
+
+
+def _aligned(st: np.ndarray, lt: np.ndarray, c: TopicClock) -> np.ndarray:
+    """A topic's stamps on the log's axis."""
+    if c.kind == "log_time":
+        return lt.copy()
+    out = st + c.offset_ns
+    if c.outliers:
+        far = np.abs((lt - out).astype(np.float64) - float(np.median(lt - out))) > OUTLIER_S * S
+        out = np.where(far, lt, out)
+    return out
+
+
+def _apply(name: str, df: pd.DataFrame, topic_map: TopicMap, clocks: dict[str, TopicClock]) -> pd.DataFrame:
+    """Table ``name`` with its stamps (and the stamps it links to on the same clock) on the log's axis."""
+    rows = _row_topics(name, df, topic_map)
+    if rows is None or df.empty:
+        return df
+    st, lt = df["stamp_ns"].to_numpy(np.int64), df["log_time_ns"].to_numpy(np.int64)
+    topics = [rows] if isinstance(rows, str) else [str(t) for t in pd.unique(rows)]
+    todo = [clocks[t] for t in topics if t in clocks and (clocks[t].kind != "header" or clocks[t].outliers)]
+    if not todo:
+        return df
+    new = st.copy()
+    links = {c: df[c].to_numpy(np.int64).copy() for c in df.columns if c.endswith("_stamp_ns")}
+    for c in todo:
+        m = np.ones(len(st), bool) if isinstance(rows, str) else rows == c.topic
+        new[m] = _aligned(st[m], lt[m], c)
+        if c.kind == "offset":
+            for arr in links.values():
+                arr[m] += c.offset_ns  # the stamps a uuv_msgs output links to come from the same node's clock
+    return df.assign(stamp_ns=new, **links)
+
+
+def align(
+    frames: dict[str, pd.DataFrame], topic_map: TopicMap, log_start_ns: int, log_end_ns: int
+) -> tuple[dict[str, pd.DataFrame], TimeBase, int, int, list[LogIssue]]:
+    """Put every table on one time axis; returns the tables, the TimeBase, the log's span and the findings.
+
+    ``t_s`` is recomputed from the span's start (the earliest of the log
+    times and the aligned stamps), so it lies in [0, duration].
+    """
+    series = _per_topic(frames, topic_map)
+    found = [classify(t, st, lt) for t, (st, lt) in sorted(series.items())]
+    clocks = {c.topic: c for c in _share_clocks(found)}
+    out = {name: _apply(name, df, topic_map, clocks) for name, df in frames.items()}
+    moved = {name for name in out if out[name] is not frames[name]}
+    axis = "header" if all(c.kind == "header" and not c.outliers for c in clocks.values()) else "log_time"
+    base = TimeBase(axis, tuple(clocks.values()))
+    start, end = log_start_ns, log_end_ns
+    for df in out.values():
+        if len(df):
+            start, end = min(start, int(df["stamp_ns"].min())), max(end, int(df["stamp_ns"].max()))
+    if start != log_start_ns or moved:
+        # t_s from the span's start; a table nothing moved keeps its column when the start did not move
+        out = {
+            name: df.assign(t_s=(df["stamp_ns"].to_numpy(np.int64) - start) / 1e9)
+            if start != log_start_ns or name in moved
+            else df
+            for name, df in out.items()
+        }
+    issues = [
+        LogIssue("stamp-timebase", f"{c.reason} (median log time - stamp {med:+.3f} s)", c.topic)
+        for c, (_, med) in zip(clocks.values(), found)
+        if c.kind != "header" or c.outliers
+    ]
+    return out, base, start, end, issues
