@@ -87,10 +87,20 @@ class _Gusts:
         return self._value
 
 
-def simulate(scenario: Scenario, *, seed: int | None = None, duration_s: float | None = None) -> SimRun:
-    """Run a scenario in closed loop and return every record the vehicle's recorder would store."""
+def simulate(
+    scenario: Scenario,
+    *,
+    seed: int | None = None,
+    duration_s: float | None = None,
+    config: ControllerConfig | None = None,
+) -> SimRun:
+    """Run a scenario in closed loop and return every record the vehicle's recorder would store.
+
+    ``config`` replaces the scenario's controller config (a what-if); the world and its noise
+    streams stay those of the scenario and seed.
+    """
     sc = scenario.with_options(seed=seed, duration_s=duration_s)
-    return ClosedLoop(sc).run()
+    return ClosedLoop(sc, config=config).run()
 
 
 class ClosedLoop:
@@ -106,9 +116,9 @@ class ClosedLoop:
     it over ROS, with the same scenario giving the same physics and noise.
     """
 
-    def __init__(self, sc: Scenario) -> None:
+    def __init__(self, sc: Scenario, *, config: ControllerConfig | None = None) -> None:
         self.sc = sc
-        self.config = sc.controller_config()
+        self.config = sc.controller_config() if config is None else config
         self.tunnel = sc.tunnel()
         self.ctl = HeadingController(self.config)
         streams = np.random.SeedSequence(sc.seed).spawn(6)
@@ -193,6 +203,8 @@ class ClosedLoop:
         step, gust, current_at = self.dynamics.step, self.gusts.at, self.current_at
         step_ns, hold, still = self.step_ns, self.hold, self.still_water
         fx, fy, n = self.wrench
+        if self.sc.yaw_disturbance_nm:  # only when set, so that the runs without one keep every bit
+            n += self.sc.yaw_disturbance_nm
         while now < to_ns:
             cell = now // step_ns
             stop = min(to_ns, (cell + 1) * step_ns)

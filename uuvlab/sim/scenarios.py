@@ -10,7 +10,8 @@ defaults are Table 5).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 from uuvlab.onboard import ControllerConfig
@@ -46,7 +47,8 @@ class Scenario:
     ``current_along_mps`` (+ with the vehicle) in the tunnel's frame, the cross
     part varying by ``current_variation_mps`` over ``current_period_s``; yaw gusts
     a first-order Gauss-Markov moment of std ``gust_std_nm`` and correlation
-    time ``gust_time_constant_s``.
+    time ``gust_time_constant_s``, on top of a constant yaw moment ``yaw_disturbance_nm``
+    (a world reconstructed from a log carries its identified disturbance there).
 
     Timing: the compass samples at ``compass_rate_hz``; the sonar makes frames at
     ``sonar_rate_hz``, the four probes firing in sequence a quarter frame apart.
@@ -81,6 +83,7 @@ class Scenario:
     current_period_s: float = 60.0
     gust_std_nm: float = 0.0
     gust_time_constant_s: float = 1.0
+    yaw_disturbance_nm: float = 0.0
     transport_latency_s: float = 0.002
     compute_latency_s: float = 0.001
     recorder_jitter_s: float = 0.0
@@ -155,6 +158,52 @@ class Scenario:
         """JSON-ready dict (the "scenario" entry of /uuvlab/config)."""
         data: dict[str, Any] = _jsonable(asdict(self))
         return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
+        """The scenario a ``to_dict()`` came from (a log's recorded "scenario"), value for value.
+
+        Raises ``ScenarioError`` naming the key when the dict is not one ``to_dict`` writes.
+        """
+        if not isinstance(data, Mapping):
+            raise ScenarioError("the recorded scenario is not a JSON object")
+        known = {f.name: f for f in fields(cls)}
+        unknown = sorted(set(data) - set(known))
+        if unknown:
+            raise ScenarioError(f"the recorded scenario has unknown keys: {', '.join(unknown)}")
+        kw: dict[str, Any] = {}
+        try:
+            for key, value in data.items():
+                kw[key] = _field_value(key, value)
+            return cls(**kw)
+        except (TypeError, ValueError, KeyError) as err:
+            raise ScenarioError(f"the recorded scenario is unusable: {err}") from err
+
+
+_NESTED: dict[str, type] = {"sonar": SonarModel, "compass": CompassModel, "vehicle": VehicleParams}
+_PAIRS = ("legs", "target_changes", "controller_overrides")
+
+
+def _restore(value: Any) -> Any:
+    """The inverse of ``_jsonable`` for one scalar: "inf" / "-inf" / "nan" strings back to floats."""
+    if isinstance(value, str) and value in ("inf", "-inf", "nan"):
+        return float(value)
+    return value
+
+
+def _field_value(key: str, value: Any) -> Any:
+    """One recorded scenario field as the dataclass holds it (nested models, tuples of pairs)."""
+    if key in _NESTED:
+        model = _NESTED[key]
+        if not isinstance(value, Mapping):
+            raise ValueError(f"{key} is not an object")
+        inner = {k: tuple(v) if isinstance(v, list) else _restore(v) for k, v in value.items()}
+        return model(**inner)
+    if key in _PAIRS:
+        if key == "controller_overrides":
+            return tuple((str(k), v) for k, v in value)
+        return tuple((float(_restore(a)), float(_restore(b))) for a, b in value)
+    return _restore(value)
 
 
 def _jsonable(value: Any) -> Any:

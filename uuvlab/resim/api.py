@@ -1,0 +1,129 @@
+"""``resim``: the recorded config (baseline) and a what-if, in closed loop, in the log's world."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import replace
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from uuvlab.errors import ConfigError
+from uuvlab.metrics.errors import MetricsError
+from uuvlab.metrics.score import RunScore, ScoreSettings, score_run
+from uuvlab.onboard import ControllerConfig
+from uuvlab.replay.engine import log_name
+from uuvlab.sim.runner import simulate
+from uuvlab.sim.scenarios import Scenario
+
+from .credibility import judge
+from .ensemble import draw_vehicle
+from .errors import ResimError, UnusableLogError
+from .memlog import log_of_records
+from .result import TABLE6_KEYS, ResimResult, ResimRun
+from .world import World, world_of
+
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
+
+
+def _score(log: MissionLog, settings: ScoreSettings | None, name: str, what: str) -> RunScore:
+    """``score_run`` of one run; a run that cannot be scored is an unusable log, said in one line."""
+    try:
+        return score_run(log, settings=settings)
+    except MetricsError as err:
+        raise UnusableLogError(name, f"the {what} cannot be scored: {err}") from err
+
+
+def simulated_run(
+    label: str, scenario: Scenario, config: ControllerConfig, settings: ScoreSettings | None, name: str
+) -> ResimRun:
+    """Simulate ``scenario`` with ``config`` and score it as a log read back would be."""
+    run = simulate(scenario, config=config)
+    log = log_of_records(run.records, f"{name} [{label}]")
+    return ResimRun(label, log, _score(log, settings, name, label), config, run.records)
+
+
+def whatif_config(
+    base: ControllerConfig, config: ControllerConfig | None, overrides: Mapping[str, Any] | None, name: str
+) -> ControllerConfig:
+    """``config`` (or the baseline's) with ``overrides``; a bad key or value is a ``ResimError``."""
+    used = config if config is not None else base
+    if not overrides:
+        return used
+    try:
+        return used.with_overrides(overrides)
+    except (ConfigError, ValueError, TypeError) as err:
+        raise ResimError(f"{name}: what-if settings refused: {err}") from err
+
+
+def ensemble_seeds(seed: int, n: int) -> tuple[int, ...]:
+    """``n`` fresh noise seeds derived from ``seed`` (the same ``seed`` and ``n`` give the same ones)."""
+    state = np.random.SeedSequence([int(seed), 13]).generate_state(n, dtype=np.uint32)
+    return tuple(int(s) for s in state)
+
+
+def ensemble_scenario(world: World, scenario: Scenario, index: int, seed: int) -> Scenario:
+    """The world of one ensemble run: fresh noise seed, and yaw parameters drawn from the
+    model's 95 % region when the world was identified from the log."""
+    drawn = replace(scenario, seed=seed)
+    if world.model is None:
+        return drawn
+    return draw_vehicle(drawn, world.model, np.random.default_rng([seed, index]))
+
+
+def resim(
+    log: MissionLog,
+    overrides: Mapping[str, Any] | None = None,
+    config: ControllerConfig | None = None,
+    *,
+    world: str = "auto",
+    ensemble: int = 0,
+    seed: int | None = None,
+    settings: ScoreSettings | None = None,
+) -> ResimResult:
+    """Re-simulate ``log`` in closed loop: the recorded config (baseline), then the what-if.
+
+    ``overrides`` (``{"pid.kp": 0.8}``, the keys of replay's ``--set``) and ``config`` (replacing
+    the recorded config) make the what-if; both runs share the world and the noise streams of
+    ``seed`` (default: the recorded scenario's), so the setting is their only difference.
+    ``world``: "scenario" (the recorded scenario, exactly), "log" (reconstructed from the
+    log's data with an identified yaw model) or "auto" (the first when there is one).
+    ``ensemble=N`` adds N what-if runs with fresh noise seeds (and, for a reconstructed
+    world, yaw parameters drawn from their confidence region). ``settings``: how every run
+    is scored (``score_run``'s). Raises ``UnusableLogError`` naming what the log lacks.
+    """
+    name = log_name(log)
+    if ensemble < 0:
+        raise ResimError(f"{name}: ensemble must be >= 0, got {ensemble}")
+    recorded_score = _score(log, settings, name, "recording")
+    used_world = world_of(log, world, name)
+    scenario = used_world.scenario if seed is None else replace(used_world.scenario, seed=int(seed))
+    base_cfg = log.controller_config() or scenario.controller_config()
+    what_cfg = whatif_config(base_cfg, config, overrides, name)
+    baseline = simulated_run("baseline", scenario, base_cfg, settings, name)
+    if what_cfg == base_cfg:
+        whatif = replace(baseline, label="whatif")  # the same config in the same world: the same run
+    else:
+        whatif = simulated_run("whatif", scenario, what_cfg, settings, name)
+    recorded = ResimRun("recorded", log, recorded_score, log.controller_config())
+    cred = judge(log, baseline.log, recorded.table6, baseline.table6)
+    seeds = ensemble_seeds(scenario.seed, ensemble)
+    band = []
+    for i, s in enumerate(seeds):
+        run = simulated_run(
+            f"ensemble-{i + 1}", ensemble_scenario(used_world, scenario, i, s), what_cfg, settings, name
+        )
+        band.append({k: run.score.figures[k] for k in TABLE6_KEYS})
+    return ResimResult(
+        name,
+        dict(overrides or {}),
+        scenario.seed,
+        used_world,
+        recorded,
+        baseline,
+        whatif,
+        cred,
+        tuple(band),
+        seeds,
+    )

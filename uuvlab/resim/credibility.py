@@ -1,0 +1,137 @@
+"""How far to trust a what-if: the baseline (recorded config, re-simulated) against the recording.
+
+``EXACT``: every plan, control and thrust command of the baseline is IDENTICAL to the
+recorded one (replay's comparison, ``uuvlab.replay.comparison``): the world is the one
+the log was made in, so the what-if is what that world would have done.
+``CLOSE``: not identical, but the baseline's Table 6 is within ``CLOSE_BOUNDS`` of the
+recorded Table 6 and the heading RMS between baseline and recording within its bound.
+``POOR``: anything else; the what-if says nothing reliable about this log.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from uuvlab.logs.model import MissionLog
+from uuvlab.onboard import wrap180
+from uuvlab.replay.comparison import (
+    IDENTICAL,
+    SIGNALS,
+    SignalComparison,
+    align,
+    compare_signal,
+    tolerance_for,
+    verdict_of,
+)
+
+EXACT = "EXACT"
+CLOSE = "CLOSE"
+POOR = "POOR"
+
+#: The three Table 6 figures (DESIGN 7), in the paper's order.
+TABLE6_FIGURES: tuple[str, ...] = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
+
+#: CLOSE when every |baseline - recorded| is within these (deg). A third of the paper's
+#: 3 deg reference std for the std and mean, a degree for the peak, and a heading RMS
+#: below the pool runs' own deviation std: differences a gain change is expected to exceed.
+CLOSE_BOUNDS: dict[str, float] = {
+    "max_abs_deviation_deg": 1.0,
+    "mean_deviation_deg": 0.5,
+    "std_deviation_deg": 0.5,
+    "heading_rms_deg": 2.0,
+}
+
+
+@dataclass(frozen=True)
+class Credibility:
+    """The verdict and the figures behind it.
+
+    ``replay_verdict`` is replay's verdict of the baseline's commands against the
+    recorded ones; ``table6_diff`` the baseline minus recorded Table 6 figures;
+    ``heading_rms_deg`` the RMS heading difference at the recorded compass stamps.
+    """
+
+    verdict: str
+    replay_verdict: str
+    signals_identical: int
+    signals_compared: int
+    table6_diff: dict[str, float]
+    heading_rms_deg: float
+    bounds: dict[str, float] = field(default_factory=lambda: dict(CLOSE_BOUNDS))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return {
+            "verdict": self.verdict,
+            "replay_verdict": self.replay_verdict,
+            "signals_identical": self.signals_identical,
+            "signals_compared": self.signals_compared,
+            "table6_diff": dict(self.table6_diff),
+            "heading_rms_deg": self.heading_rms_deg,
+            "bounds": dict(self.bounds),
+        }
+
+
+def compare_commands(recorded: MissionLog, baseline: MissionLog) -> tuple[str, list[SignalComparison]]:
+    """Replay's verdict and per-signal comparison of the baseline's outputs against the recorded ones."""
+    signals: list[SignalComparison] = []
+    unmatched: dict[str, tuple[int, int]] = {}
+    recorded_any = False
+    for table, names in SIGNALS.items():
+        rec, new = getattr(recorded, table), getattr(baseline, table)
+        recorded_any = recorded_any or len(rec) > 0
+        if len(rec) == 0:
+            unmatched[table] = (0, len(new))
+            continue
+        a = align(rec, new, table)
+        side = a["_side"]
+        unmatched[table] = (int((side == "recorded").sum()), int((side == "rerun").sum()))
+        both = a[side == "both"]
+        for name in names:
+            signals.append(
+                compare_signal(both, table, name, tolerance_for({}, table, name), lambda s: f"baseline output seq {s}")
+            )
+    return verdict_of(signals, unmatched, recorded_any), signals
+
+
+def heading_rms_deg(recorded: pd.DataFrame, baseline: pd.DataFrame) -> float:
+    """RMS of wrap180(baseline - recorded) heading at the recorded compass stamps (baseline interpolated)."""
+    if len(recorded) == 0 or len(baseline) == 0:
+        return math.nan
+    t_rec = recorded["stamp_ns"].to_numpy(np.int64)
+    t_base = baseline["stamp_ns"].to_numpy(np.int64)
+    h_base = baseline["heading_deg"].to_numpy(np.float64)
+    h_rec = recorded["heading_deg"].to_numpy(np.float64)
+    if np.array_equal(t_rec, t_base):
+        diff = h_base - h_rec
+    else:
+        unwrapped = np.rad2deg(np.unwrap(np.deg2rad(h_base)))
+        diff = np.interp(t_rec.astype(np.float64), t_base.astype(np.float64), unwrapped) - h_rec
+    wrapped = np.array([wrap180(float(d)) for d in diff]) if np.any(np.abs(diff) > 180.0) else diff
+    finite = wrapped[np.isfinite(wrapped)]
+    return float(np.sqrt(np.mean(finite**2))) if len(finite) else math.nan
+
+
+def judge(
+    recorded: MissionLog,
+    baseline: MissionLog,
+    recorded_table6: dict[str, Any],
+    baseline_table6: dict[str, Any],
+) -> Credibility:
+    """The credibility of a re-simulation from its baseline and the recording."""
+    replay_verdict, signals = compare_commands(recorded, baseline)
+    diff = {k: float(baseline_table6[k]) - float(recorded_table6[k]) for k in TABLE6_FIGURES}
+    rms = heading_rms_deg(recorded.heading, baseline.heading)
+    identical = sum(1 for s in signals if s.identical == s.matched)
+    if replay_verdict == IDENTICAL:
+        verdict = EXACT
+    elif all(abs(diff[k]) <= CLOSE_BOUNDS[k] for k in TABLE6_FIGURES) and rms <= CLOSE_BOUNDS["heading_rms_deg"]:
+        verdict = CLOSE
+    else:
+        verdict = POOR
+    return Credibility(verdict, replay_verdict, identical, len(signals), diff, rms)

@@ -1,0 +1,134 @@
+"""ResimResult: what a re-simulation found, as data (rendering lives elsewhere)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import pandas as pd
+
+from uuvlab.logs.contract import Record
+from uuvlab.logs.model import MissionLog
+from uuvlab.metrics.score import RunScore
+from uuvlab.onboard import ControllerConfig
+
+from .credibility import TABLE6_FIGURES, Credibility
+from .world import World
+
+#: The Table 6 row of a run: the three figures and the verdict.
+TABLE6_KEYS: tuple[str, ...] = (*TABLE6_FIGURES, "passed")
+
+#: The runs of a result, in the order they are shown.
+RUNS: tuple[str, ...] = ("recorded", "baseline", "whatif")
+
+
+@dataclass(frozen=True, eq=False)
+class ResimRun:
+    """One run of a re-simulation: the log (recorded or simulated), its score, its config.
+
+    ``records`` holds a simulated run's records (what ``--out`` writes); None for the recording.
+    """
+
+    label: str
+    log: MissionLog = field(repr=False)
+    score: RunScore = field(repr=False)
+    config: ControllerConfig | None = field(repr=False)
+    records: tuple[Record, ...] | None = field(default=None, repr=False)
+
+    @property
+    def table6(self) -> dict[str, Any]:
+        """``{max_abs_deviation_deg, mean_deviation_deg, std_deviation_deg, passed}``."""
+        return {k: self.score.figures[k] for k in TABLE6_KEYS}
+
+    def series(self) -> dict[str, pd.DataFrame]:
+        """The run's series: ``heading`` (t_s, heading_deg, target_deg, deviation_deg), ``alpha3``
+        and ``lateral`` (t_s and the plan's alpha3_deg / lateral_offset_m), ``thrusts`` (t_s, t1_n..t4_n)."""
+        dev = self.score.deviation
+        plan, thr = self.log.plan, self.log.thrusters
+        return {
+            "heading": dev[["t_s", "heading_deg", "target_deg", "deviation_deg"]].reset_index(drop=True),
+            "alpha3": plan[["t_s", "alpha3_deg"]].reset_index(drop=True),
+            "lateral": plan[["t_s", "lateral_offset_m"]].reset_index(drop=True),
+            "thrusts": thr[["t_s", "t1_n", "t2_n", "t3_n", "t4_n"]].reset_index(drop=True),
+        }
+
+
+def _plain(value: Any) -> Any:
+    """A figure for JSON: NaN as None, numpy scalars as Python values."""
+    if hasattr(value, "item"):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+@dataclass(frozen=True, eq=False)
+class ResimResult:
+    """Recorded, baseline and what-if runs, their scores, the world, the credibility, the ensemble.
+
+    ``ensemble`` holds the Table 6 of each ensemble run (what-if setting, parameters drawn
+    from the model's confidence region when there is one, fresh noise seeds); ``band`` their
+    range, the main what-if included.
+    """
+
+    log_path: str
+    overrides: dict[str, Any]
+    seed: int
+    world: World
+    recorded: ResimRun
+    baseline: ResimRun
+    whatif: ResimRun
+    credibility: Credibility
+    ensemble: tuple[dict[str, Any], ...] = ()
+    ensemble_seeds: tuple[int, ...] = ()
+
+    @property
+    def model(self) -> Any:
+        """The identified yaw model (world="log"), or None."""
+        return self.world.model
+
+    def run(self, label: str) -> ResimRun:
+        """``"recorded"``, ``"baseline"`` or ``"whatif"``."""
+        if label not in RUNS:
+            raise KeyError(label)
+        run: ResimRun = getattr(self, label)
+        return run
+
+    @property
+    def band(self) -> dict[str, tuple[float, float]]:
+        """Per Table 6 figure, (min, max) over the what-if and the ensemble runs; empty without one."""
+        if not self.ensemble:
+            return {}
+        rows = [self.whatif.table6, *self.ensemble]
+        return {k: (min(float(r[k]) for r in rows), max(float(r[k]) for r in rows)) for k in TABLE6_FIGURES}
+
+    def table6(self) -> dict[str, dict[str, Any]]:
+        """The three Table 6 rows."""
+        return {label: {k: _plain(v) for k, v in self.run(label).table6.items()} for label in RUNS}
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``world``, ``credibility``, ``model``, ``table6``, the figures, the ensemble."""
+        model = self.model
+        return {
+            "log": self.log_path,
+            "overrides": dict(self.overrides),
+            "seed": self.seed,
+            "world": self.world.to_dict(),
+            "credibility": self.credibility.to_dict(),
+            "model": None if model is None else model.to_dict(),
+            "table6": self.table6(),
+            "figures": {label: {k: _plain(v) for k, v in self.run(label).score.figures.items()} for label in RUNS},
+            "ensemble": {
+                "runs": len(self.ensemble),
+                "seeds": list(self.ensemble_seeds),
+                "table6": [{k: _plain(v) for k, v in r.items()} for r in self.ensemble],
+                "band": {k: list(v) for k, v in self.band.items()},
+            },
+        }
+
+    def to_pandas(self) -> pd.DataFrame:
+        """Every score figure, one row per run (recorded, baseline, whatif, then ensemble-1...)."""
+        rows = [{"run": label, **self.run(label).score.figures} for label in RUNS]
+        rows += [{"run": f"ensemble-{i + 1}", **r} for i, r in enumerate(self.ensemble)]
+        return pd.DataFrame(rows)
