@@ -48,7 +48,7 @@ class DeviationSeries:
     ``frame`` has the columns of ``SERIES_COLUMNS``: ``segment`` numbers the
     stretches of constant target (0, 1, ... at every target change).
     ``target_source`` says where the target came from: ``"topic"``,
-    ``"config"`` (initial target of the recorded config) or ``"plans"``.
+    ``"given"`` (a target the user gave, ``MissionLog.with_target``), ``"config"`` (initial target of the recorded config) or ``"plans"``.
     """
 
     frame: pd.DataFrame
@@ -95,7 +95,10 @@ def target_steps(log: MissionLog) -> tuple[np.ndarray, np.ndarray, float | None,
     first_plan = float(plans["target_heading_deg"].iloc[0]) if not plans.empty else None
     if not tgt.empty:
         before = from_config if from_config is not None else first_plan
-        return (tgt["stamp_ns"].to_numpy(dtype=np.int64), tgt["heading_deg"].to_numpy(dtype=float), before, "topic")
+        # a target the user gave for a log without one (MissionLog.with_target) is named as such
+        given = str(getattr(log, "target_origin", "log")).startswith("given")
+        source = "given" if given else "topic"
+        return (tgt["stamp_ns"].to_numpy(dtype=np.int64), tgt["heading_deg"].to_numpy(dtype=float), before, source)
     if from_config is not None:
         return np.zeros(0, dtype=np.int64), np.zeros(0), from_config, "config"
     if first_plan is not None:
@@ -108,7 +111,8 @@ def target_steps(log: MissionLog) -> tuple[np.ndarray, np.ndarray, float | None,
     raise MetricsError(
         log.meta.path,
         "no target heading: no /heading/target message, no "
-        "initial_target_heading_deg in the recorded config and no recorded plan",
+        "initial_target_heading_deg in the recorded config and no recorded plan "
+        "(give one: --target-deg, or target_deg in campaign.toml)",
     )
 
 
