@@ -1,0 +1,151 @@
+"""``uuvlab resim LOG``: the recorded, baseline and what-if Table 6 rows and the credibility.
+
+Exit 0 when the re-simulation ran (whatever its credibility, which it prints first),
+2 for a log that cannot be re-simulated (one line naming what is missing) or a bad
+request. The verb is registered by ``uuvlab.campaign.sweep``, which adds ``--sweep``
+(several logs and settings, scored into the campaign store) on top of these options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, TextIO
+
+from uuvlab.errors import UsageError
+
+if TYPE_CHECKING:  # the registrar stays light
+    from .result import ResimResult
+
+#: --out suffix -> the writer format used when --format is not given.
+_SUFFIX_FORMAT = {".bag": "ros1", ".mcap": "mcap", ".db3": "ros2-sqlite3"}
+OUT_FORMATS = ("ros1", "ros2-mcap", "ros2-sqlite3", "mcap", "mcap-ros1")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of one re-simulation (``uuvlab resim LOG ...``)."""
+    p.add_argument("logs", nargs="+", metavar="LOG", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap or .zip")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change one config key for the what-if, e.g. pid.kp=0.8 or planner.planning_distance_m=5; repeatable",
+    )
+    p.add_argument("--config", type=Path, help="controller config (JSON or TOML) replacing the recorded one")
+    p.add_argument(
+        "--world",
+        choices=("auto", "scenario", "log"),
+        default="auto",
+        help="the recorded scenario, a world reconstructed from the log's data, or auto (scenario when recorded)",
+    )
+    p.add_argument("--ensemble", type=int, default=0, metavar="N", help="N more what-if runs: the band of Table 6")
+    p.add_argument("--seed", type=int, help="noise seed of both runs (default: the recorded scenario's)")
+    p.add_argument("--topic-map", type=Path, help="TOML topic map for logs with other topic names")
+    p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON")
+    p.add_argument("--out", type=Path, metavar="LOG", help="write the what-if run as a log (must not exist)")
+    p.add_argument("--format", choices=OUT_FORMATS, help="format of --out (default by suffix: .bag ros1, .mcap mcap)")
+
+
+def out_format(path: Path, given: str | None) -> str:
+    """The writer format of ``--out``: as given, else by the file's suffix (a folder: rosbag2 with mcap)."""
+    return given or _SUFFIX_FORMAT.get(path.suffix.lower(), "ros2-mcap")
+
+
+def _row(label: str, t6: dict[str, object]) -> str:
+    from uuvlab.metrics.format import fmt_value
+
+    passed = "PASS" if t6["passed"] else "FAIL"
+    return (
+        f"{label:<10} {fmt_value(t6['max_abs_deviation_deg']):>11} {fmt_value(t6['mean_deviation_deg']):>11} "
+        f"{fmt_value(t6['std_deviation_deg']):>10}  {passed}\n"
+    )
+
+
+def credibility_line(result: ResimResult) -> str:
+    """The verdict and what it rests on, in one line."""
+    c = result.credibility
+    if c.verdict == "EXACT":
+        why = f"baseline IDENTICAL to the recording, {c.signals_identical} of {c.signals_compared} signals bit for bit"
+    else:
+        d = c.table6_diff
+        b = c.bounds
+        why = (
+            f"baseline - recorded: max|e| {d['max_abs_deviation_deg']:+.3f} (bound {b['max_abs_deviation_deg']:g}), "
+            f"mean {d['mean_deviation_deg']:+.3f} ({b['mean_deviation_deg']:g}), "
+            f"std {d['std_deviation_deg']:+.3f} ({b['std_deviation_deg']:g}) deg; "
+            f"heading RMS {c.heading_rms_deg:.3f} deg ({b['heading_rms_deg']:g}); commands {c.replay_verdict}"
+        )
+    return f"credibility: {c.verdict} ({why})\n"
+
+
+def print_result(result: ResimResult, out: TextIO) -> None:
+    """Credibility first, then the three Table 6 rows (and the model and band when there are)."""
+    out.write(f"{result.log_path}\n")
+    out.write(f"world: {result.world.describe()}\n")
+    out.write(credibility_line(result))
+    setting = ", ".join(f"{k}={v!r}" for k, v in result.overrides.items()) or "none (the recorded config)"
+    out.write(f"what-if: {setting}; seed {result.seed}\n")
+    model = result.model
+    if model is not None:
+        parts = []
+        for key, label in (
+            ("yaw_inertia_kgm2", "M_psi"),
+            ("yaw_damping_linear", "N_r"),
+            ("yaw_damping_quadratic", "N_r|r|"),
+        ):
+            e = getattr(model, key)
+            parts.append(f"{label} {e.value:.4g} [{e.ci95_lo:.4g}, {e.ci95_hi:.4g}]")
+        out.write("model: " + ", ".join(parts) + "\n")
+    out.write(f"\n{'run':<10} {'max|e| deg':>11} {'mean e deg':>11} {'std e deg':>10}  verdict\n")
+    for label, t6 in result.table6().items():
+        out.write(_row("what-if" if label == "whatif" else label, t6))
+    band = result.band
+    if band:
+        out.write(
+            f"\nensemble of {len(result.ensemble)} (+ the what-if): "
+            + ", ".join(f"{k} [{lo:.3f}, {hi:.3f}]" for k, (lo, hi) in band.items())
+            + "\n"
+        )
+
+
+def check_out(path: Path) -> None:
+    """``--out`` must not exist (checked before simulating, so no run is wasted)."""
+    if path.exists() or path.is_symlink():
+        raise UsageError(f"--out {path}: exists already; uuvlab never overwrites (choose another --out)")
+
+
+def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
+    """Handler of ``uuvlab resim LOG`` (one log, one setting)."""
+    from uuvlab.atomic import write_json_atomic
+    from uuvlab.logs import open_log
+    from uuvlab.replay.cli import check_json_out, load_config_file, parse_overrides
+
+    from .api import resim
+
+    out = out or sys.stdout
+    if len(args.logs) != 1:
+        raise UsageError("give one LOG, or several with --sweep KEY=LO:HI:N")
+    overrides = parse_overrides(args.overrides)
+    config = load_config_file(args.config) if args.config else None
+    if args.json:
+        check_json_out(args.json)
+    if args.out:
+        check_out(args.out)
+    log = open_log(args.logs[0], topic_map=args.topic_map)
+    result = resim(log, overrides or None, config, world=args.world, ensemble=args.ensemble, seed=args.seed)
+    print_result(result, out)
+    if args.out:
+        from uuvlab.logs.writers import write_log
+
+        records = result.whatif.records or ()
+        write_log(records, args.out, out_format(args.out, args.format))
+        out.write(f"what-if run written to {args.out}\n")
+    if args.json:
+        try:
+            write_json_atomic(args.json, result.to_dict(), indent=2, sort_keys=False)
+        except OSError as err:
+            raise UsageError(f"--json {args.json}: cannot write: {err.strerror or err}") from err
+    return 0
