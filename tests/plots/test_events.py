@@ -1,0 +1,72 @@
+"""Event markers and spans on a figure: where each lands, one legend entry per kind, toggling, budgets."""
+
+from __future__ import annotations
+
+import numpy as np
+import plotly.graph_objects as go
+
+from uuvlab.metrics.events import Event, EventSet
+from uuvlab.plots import events as pev
+
+
+def _fig() -> go.Figure:
+    return go.Figure(go.Scatter(x=[0.0, 10.0], y=[0.0, 1.0]))
+
+
+def _by_group(fig: go.Figure) -> dict[str, list]:
+    out: dict[str, list] = {}
+    for s in fig.layout.shapes:
+        out.setdefault(s.legendgroup, []).append(s)
+    return out
+
+
+def test_instants_are_lines_and_spans_are_rects_across_the_figure() -> None:
+    es = EventSet(
+        "/run.bag",
+        (
+            Event("target", "target 10 deg", 2.0),
+            Event("target", "target 20 deg", 4.0),
+            Event("status", "ONE_SIDE", 3.0, 5.5),
+        ),
+    )
+    groups = _by_group(pev.add_events(_fig(), es))
+    lines = groups["event-target"]
+    assert [(s.type, s.x0, s.x1) for s in lines] == [("line", 2.0, 2.0), ("line", 4.0, 4.0)]
+    (rect,) = groups["event-status"]
+    assert (rect.type, rect.x0, rect.x1, rect.yref, rect.y0, rect.y1) == ("rect", 3.0, 5.5, "paper", 0, 1)
+    # one legend entry per kind, named with its count; the others of the group follow its toggle
+    assert [s.showlegend for s in lines] == [True, False]
+    assert lines[0].name == "target change (2)" and rect.name == "planner ONE_SIDE / NO_WALLS (1)"
+
+
+def test_hidden_kinds_start_legend_only_and_kinds_filter() -> None:
+    es = [Event("saturation", "saturated", 1.0, 2.0), Event("gap", "no compass", 3.0, 4.0)]
+    groups = _by_group(pev.add_events(_fig(), es))
+    assert groups["event-saturation"][0].visible == "legendonly"  # saturation flickers: hidden at first
+    assert groups["event-gap"][0].visible is True
+    only_gaps = pev.add_events(_fig(), es, kinds=("gap",), hidden=("gap",))
+    assert [(s.legendgroup, s.visible) for s in only_gaps.layout.shapes] == [("event-gap", "legendonly")]
+
+
+def test_x_of_moves_events_onto_an_aligned_axis_and_drops_unmapped_ones() -> None:
+    es = [Event("target", "t", 5.0), Event("window", "w", 4.0, 9.0), Event("mode", "m", 99.0)]
+
+    def x_of(t: np.ndarray) -> np.ndarray:
+        return np.where(np.asarray(t) < 50, np.asarray(t) - 4.0, np.nan)  # arrival at 4 s; nothing past 50 s
+
+    fig = pev.add_events(_fig(), es, x_of=x_of)
+    assert sorted((s.legendgroup, s.x0, s.x1) for s in fig.layout.shapes) == [
+        ("event-target", 1.0, 1.0),
+        ("event-window", 0.0, 5.0),
+    ]
+
+
+def test_many_spans_are_joined_to_the_budget_keeping_the_widest_separations() -> None:
+    spans = [(0.0, 0.1), (0.2, 0.3), (5.0, 5.1), (5.15, 5.2)]
+    # three spans allowed: the two closest neighbours (5.1 -> 5.15) are joined
+    assert pev._merge_spans(spans, 3) == [(0.0, 0.1), (0.2, 0.3), (5.0, 5.2)]
+    flicker = [Event("saturation", "saturated", float(i), i + 0.5) for i in range(1000)]
+    fig = pev.add_events(_fig(), flicker)
+    rects = fig.layout.shapes
+    assert len(rects) == pev.MAX_PER_KIND
+    assert rects[0].x0 == 0.0 and max(s.x1 for s in rects) == 999.5  # still covers the whole stretch

@@ -1,0 +1,191 @@
+"""The Compare view's figure: several runs overlaid on one aligned axis.
+
+``compare_figure(runs, alignment)`` stacks four panels on a shared x (the
+alignment's axis, ``uuvlab.metrics.align``): heading deviation e_h, the
+planner's alpha3, the lateral offset (ground truth where the run has it, else
+the sonar estimate of the plans) and the thrust (the largest |T_i| of each
+command, or one thruster). Each run is one colour and one legend group: a
+click on its name hides it in every panel. Traces are cut to the visible x
+range and downsampled the way the Mission page does it
+(``downsample.visible``, min-max), under a point budget for the whole figure
+so ten one-hour runs stay small; each run's events can be drawn too
+(``plots.events``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from uuvlab.metrics.align import Alignment, RunAxis
+from uuvlab.metrics.events import EventSet
+
+from .downsample import DEFAULT_POINTS, visible
+from .events import add_events
+from .layout import apply_layout
+
+#: Okabe-Ito, then darker companions: one colour per run, told apart with any colour vision.
+RUN_COLOURS = (
+    "#0072B2",
+    "#E69F00",
+    "#009E73",
+    "#CC79A7",
+    "#D55E00",
+    "#56B4E9",
+    "#F0E442",
+    "#000000",
+    "#8c564b",
+    "#7f7f7f",
+)
+#: Points for the whole figure: ten runs x four panels stay well under 2 MB of JSON.
+FIGURE_POINTS = 48_000
+#: The least a trace is given, however many runs are overlaid.
+MIN_POINTS = 400
+PANELS = ("heading deviation e_h (deg)", "alpha3 (deg)", "lateral offset (m, + right)", "thrust (N)")
+THRUST_CHOICES = ("max |T|", "T1", "T2", "T3", "T4")
+
+
+@dataclass(frozen=True, eq=False)
+class CompareRun:
+    """One run to overlay: its name, axis, and the series drawn (MissionLog tables / a RunScore's deviation)."""
+
+    name: str
+    axis: RunAxis
+    deviation: pd.DataFrame
+    plan: pd.DataFrame
+    ground_truth: pd.DataFrame
+    thrusters: pd.DataFrame
+    events: EventSet | None = None
+
+
+def points_per_trace(n_traces: int, max_points: int = DEFAULT_POINTS) -> int:
+    """The budget of one trace when ``n_traces`` share the figure's ``FIGURE_POINTS``."""
+    if n_traces <= 0:
+        return max_points
+    return max(MIN_POINTS, min(max_points, FIGURE_POINTS // n_traces))
+
+
+def thrust_series(thrusters: pd.DataFrame, choice: str) -> pd.DataFrame:
+    """``t_s`` and ``thrust_n``: the largest |T_i| of each command (``max |T|``) or one thruster's thrust."""
+    if choice not in THRUST_CHOICES:
+        raise ValueError(f"unknown thrust choice {choice!r} (one of {', '.join(THRUST_CHOICES)})")
+    if thrusters.empty:
+        return pd.DataFrame({"t_s": [], "thrust_n": []})
+    if choice == "max |T|":
+        value = thrusters[[f"t{k}_n" for k in range(1, 5)]].abs().max(axis=1)
+    else:
+        value = thrusters[f"t{choice[1]}_n"]
+    return pd.DataFrame({"t_s": thrusters["t_s"].to_numpy(dtype=float), "thrust_n": value.to_numpy(dtype=float)})
+
+
+def _lateral(run: CompareRun) -> tuple[pd.DataFrame, str]:
+    """The lateral offset to draw: ground truth when the run has it, else the plans' sonar estimate."""
+    if not run.ground_truth.empty:
+        return run.ground_truth, "ground truth"
+    plan = run.plan
+    good = plan[plan["status"].isin(("OK", "ONE_SIDE"))] if not plan.empty else plan
+    return good, "sonar estimate"
+
+
+def aligned_trace(
+    df: pd.DataFrame,
+    col: str,
+    axis: RunAxis,
+    x_range: tuple[float, float] | None,
+    max_points: int,
+    **kw: object,
+) -> go.Scatter:
+    """One line of ``df[col]`` on the aligned x: cut to ``x_range``, downsampled (min-max) under ``max_points``."""
+    if df.empty:
+        return go.Scatter(x=[], y=[], mode="lines", **kw)
+    x = axis.x(df["t_s"].to_numpy(dtype=float))
+    y = df[col].to_numpy(dtype=float)
+    keep = np.isfinite(x)
+    x, y = x[keep], y[keep]
+    lo, hi = (None, None) if x_range is None else x_range
+    idx = visible(x, y, lo, hi, max_points, "minmax")
+    return go.Scatter(x=x[idx].astype(np.float32), y=y[idx].astype(np.float32), mode="lines", **kw)
+
+
+def _run_traces(
+    run: CompareRun, colour: str, x_range: tuple[float, float] | None, n: int, thrust: str
+) -> list[go.Scatter]:
+    """The four traces of one run (panel order), one legend entry for all of them."""
+    lateral, source = _lateral(run)
+    series = (
+        (run.deviation, "deviation_deg", ""),
+        (run.plan, "alpha3_deg", ""),
+        (lateral, "lateral_offset_m", f" ({source})"),
+        (thrust_series(run.thrusters, thrust), "thrust_n", f" ({thrust})"),
+    )
+    out = []
+    for row, (df, col, note) in enumerate(series):
+        out.append(
+            aligned_trace(
+                df,
+                col,
+                run.axis,
+                x_range,
+                n,
+                name=run.name,
+                legendgroup=f"run-{run.name}",
+                showlegend=row == 0,
+                line=dict(color=colour, width=1.4),
+                hovertemplate=f"{run.name}{note}<br>x %{{x:.2f}}<br>%{{y:.3f}}<extra></extra>",
+            )
+        )
+    return out
+
+
+def compare_figure(
+    runs: Sequence[CompareRun],
+    alignment: Alignment,
+    *,
+    x_range: tuple[float, float] | None = None,
+    thrust: str = "max |T|",
+    event_kinds: Sequence[str] = (),
+    max_points: int = DEFAULT_POINTS,
+    band_deg: float = 2.0,
+) -> go.Figure:
+    """The four panels of every aligned run (see the module docstring); unaligned runs are left out.
+
+    ``event_kinds``: which kinds of each run's events to draw (none by default).
+    """
+    shown = [r for r in runs if r.axis.ok]
+    n = points_per_trace(4 * len(shown), max_points)
+    fig = make_subplots(rows=4, cols=1, shared_xaxes=True, vertical_spacing=0.05, subplot_titles=PANELS)
+    for i, run in enumerate(shown):
+        colour = RUN_COLOURS[i % len(RUN_COLOURS)]
+        for row, tr in enumerate(_run_traces(run, colour, x_range, n, thrust), start=1):
+            fig.add_trace(tr, row=row, col=1)
+    fig.add_hrect(y0=-band_deg, y1=band_deg, fillcolor="#009E73", opacity=0.10, line_width=0, row=1, col=1)
+    if event_kinds:
+        for run in shown:
+            if run.events is not None:
+                add_events(fig, run.events, kinds=event_kinds, x_of=run.axis.x)
+        _one_legend_entry_per_kind(fig)
+    apply_layout(fig, f"{len(shown)} runs, {alignment.describe()}", height=980)
+    for row, title in enumerate(("e_h (deg)", "alpha3 (deg)", "offset (m)", "thrust (N)"), start=1):
+        fig.update_yaxes(title_text=title, row=row, col=1)
+    fig.update_xaxes(title_text=alignment.x_title, row=4, col=1)
+    if x_range is not None:
+        fig.update_xaxes(range=list(x_range))
+    return fig
+
+
+def _one_legend_entry_per_kind(fig: go.Figure) -> None:
+    """Several runs' events of one kind share a group: only the first shape of a group keeps a legend entry."""
+    seen: set[str] = set()
+    for shape in fig.layout.shapes:
+        group = shape.legendgroup
+        if group is None or not group.startswith("event-"):
+            continue
+        shape.showlegend = group not in seen
+        if group not in seen:
+            shape.name = shape.name.rsplit(" (", 1)[0]  # the count was one run's
+        seen.add(group)

@@ -1,0 +1,132 @@
+"""Mission events on any time figure: marker lines for instants, shaded spans for stretches.
+
+``add_events(fig, events)`` draws the events of ``uuvlab.metrics.events``
+(an ``EventSet`` or a sequence of ``Event``) as Plotly shapes across the
+whole figure height (every subplot of a shared time axis). Each kind is one
+legend group with one legend entry ("target change (3)"), so a click on the
+legend shows or hides every event of that kind; ``hidden`` kinds start as
+legend-only. ``x_of`` maps log times to the figure's x (an aligned axis of
+the Compare view); by default x is the log time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import plotly.graph_objects as go
+
+from uuvlab.metrics.events import KINDS, Event, EventSet
+
+
+@dataclass(frozen=True)
+class EventStyle:
+    """How one kind of event is drawn: its legend name, colour, and line dash or span opacity."""
+
+    legend: str
+    colour: str
+    dash: str = "dash"
+    opacity: float = 0.15
+
+
+#: The style of every kind (Okabe-Ito colours: told apart with any colour vision).
+STYLES: dict[str, EventStyle] = {
+    "target": EventStyle("target change", "#009E73", "dash"),
+    "status": EventStyle("planner ONE_SIDE / NO_WALLS", "#E69F00", opacity=0.18),
+    "saturation": EventStyle("saturated command", "#D55E00", opacity=0.18),
+    "gap": EventStyle("gap (no data)", "#7f7f7f", opacity=0.25),
+    "mode": EventStyle("mode change", "#CC79A7", "dot"),
+    "window": EventStyle("evaluation window", "#56B4E9", opacity=0.08),
+    "divergence": EventStyle("first divergence", "#000000", "solid"),
+}
+#: Kinds shown from the start; the rest begin hidden (one click on the legend shows them).
+SHOWN_KINDS = ("target", "status", "gap", "mode", "window", "divergence")
+#: At most this many shapes per kind: a long log's saturation flicker must not cost the page.
+MAX_PER_KIND = 300
+
+
+def _events(events: EventSet | Iterable[Event]) -> tuple[Event, ...]:
+    return events.events if isinstance(events, EventSet) else tuple(events)
+
+
+def _merge_spans(spans: Sequence[tuple[float, float]], max_count: int) -> list[tuple[float, float]]:
+    """Spans in order; when there are more than ``max_count``, neighbours closest together are joined."""
+    out = sorted(spans)
+    if len(out) <= max_count:
+        return out
+    gaps = np.array([b[0] - a[1] for a, b in zip(out[:-1], out[1:])])
+    # keep the max_count - 1 widest separations; every other neighbour pair becomes one span
+    cut = set(np.argsort(-gaps, kind="stable")[: max_count - 1].tolist())
+    merged = [out[0]]
+    for i, span in enumerate(out[1:]):
+        if i in cut:
+            merged.append(span)
+        else:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], span[1]))
+    return merged
+
+
+def _positions(
+    found: Sequence[Event], x_of: Callable[[np.ndarray], np.ndarray] | None
+) -> list[tuple[float, float | None]]:
+    """(x0, x1) per event (x1 None for an instant) in the figure's x, dropping what maps to no x."""
+    start = np.array([e.start_s for e in found], dtype=float)
+    end = np.array([e.end_s if e.end_s is not None else np.nan for e in found], dtype=float)
+    if x_of is not None:
+        start, end = x_of(start), x_of(end)
+    out: list[tuple[float, float | None]] = []
+    for e, a, b in zip(found, start.tolist(), end.tolist()):
+        if not np.isfinite(a):
+            continue
+        out.append((a, b if e.is_span and np.isfinite(b) else None))
+    return out
+
+
+def _shapes(kind: str, found: Sequence[Event], x_of: Callable[[np.ndarray], np.ndarray] | None) -> list[dict[str, Any]]:
+    """The shapes of one kind, without their legend fields."""
+    st = STYLES[kind]
+    pos = _positions(found, x_of)
+    spans = _merge_spans([(a, b) for a, b in pos if b is not None], MAX_PER_KIND)
+    instants = sorted(a for a, b in pos if b is None)[:MAX_PER_KIND]
+    common = dict(xref="x", yref="paper", y0=0, y1=1, layer="below")
+    out = [
+        dict(type="rect", x0=a, x1=max(b, a), fillcolor=st.colour, opacity=st.opacity, line_width=0, **common)
+        for a, b in spans
+    ]
+    out += [
+        dict(type="line", x0=a, x1=a, line=dict(color=st.colour, dash=st.dash, width=1.5), **common) for a in instants
+    ]
+    return out
+
+
+def add_events(
+    fig: go.Figure,
+    events: EventSet | Iterable[Event],
+    *,
+    kinds: Sequence[str] | None = None,
+    hidden: Sequence[str] | None = None,
+    x_of: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> go.Figure:
+    """Draw ``events`` on ``fig`` (see the module docstring); returns ``fig``.
+
+    ``kinds``: which kinds to draw (default: every kind present); ``hidden``:
+    the kinds that start legend-only (default: those not in ``SHOWN_KINDS``).
+    """
+    found = _events(events)
+    hidden_kinds = set(KINDS) - set(SHOWN_KINDS) if hidden is None else set(hidden)
+    for kind in KINDS:
+        if kinds is not None and kind not in kinds:
+            continue
+        of_kind = [e for e in found if e.kind == kind]
+        shapes = _shapes(kind, of_kind, x_of) if of_kind else []
+        for i, shape in enumerate(shapes):
+            fig.add_shape(
+                **shape,
+                name=f"{STYLES[kind].legend} ({len(of_kind)})",
+                legendgroup=f"event-{kind}",
+                showlegend=i == 0,
+                visible="legendonly" if kind in hidden_kinds else True,
+            )
+    return fig
