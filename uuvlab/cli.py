@@ -62,7 +62,7 @@ REGISTRARS: list[Callable[[Subparsers], None]] = [
 #: (the vehicle's package only) gives when a verb needs more.
 EXTRA_OF: dict[str, str] = {
     **dict.fromkeys(("numpy", "pandas", "pyarrow", "rosbags", "mcap", "mcap_ros1", "mcap_ros2"), "analysis"),
-    **dict.fromkeys(("zstandard", "lz4", "ruamel"), "analysis"),
+    **dict.fromkeys(("zstandard", "lz4", "ruamel", "pymavlink"), "analysis"),
     **dict.fromkeys(("duckdb", "dask", "distributed", "tqdm"), "campaign"),
     **dict.fromkeys(("plotly", "streamlit"), "dashboard"),
 }
