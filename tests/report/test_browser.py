@@ -1,0 +1,60 @@
+"""The report in a real browser with the network off: every figure drawn, nothing fetched.
+
+Headless Chromium (uuvlab.devtools.browser) opens the file:// page with the
+network emulated offline; the page's loader inflates Plotly and draws every
+figure, then sets ``<body data-ready="drawn">``: the wait is on that condition.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from uuvlab.devtools import browser as web
+
+from .conftest import Made
+
+pytestmark = pytest.mark.skipif(
+    not web.have_browser(),
+    reason="Debian chromium / chromium-driver not installed (scripts/system-packages.txt; make setup installs them)",
+)
+
+# Per plot: its SVG line paths and bars with geometry (what a reader sees drawn).
+_DRAWN_JS = """
+return Array.from(document.querySelectorAll('.js-plotly-plot')).map(p => {
+  const lines = Array.from(p.querySelectorAll('.scatterlayer path.js-line'))
+    .filter(e => (e.getAttribute('d') || '').length > 10).length;
+  const bars = Array.from(p.querySelectorAll('.barlayer .point path'))
+    .filter(e => (e.getAttribute('d') || '').length > 4).length;
+  return {id: p.id, lines: lines, bars: bars};
+});
+"""
+_FETCHED_JS = "return performance.getEntriesByType('resource').map(e => e.name);"
+
+
+@pytest.fixture
+def offline_browser(tmp_path):
+    """A headless Chromium whose network is emulated offline before any page is opened."""
+    with web.chromium(tmp_path / "profile", window_size=(1300, 1600)) as drv:
+        drv.set_network_conditions(offline=True, latency=0, download_throughput=0, upload_throughput=0)
+        yield drv
+
+
+@pytest.mark.parametrize("which", ["plain", "anonymous"])
+def test_report_draws_every_figure_offline(offline_browser, request, which) -> None:
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    made: Made = request.getfixturevalue(which)
+    drv = offline_browser
+    drv.get(made.html_path.as_uri())
+    WebDriverWait(drv, 120).until(lambda d: d.execute_script("return document.body.dataset.ready") != "no")
+    status = drv.execute_script("return document.getElementById('report-status').textContent")
+    assert drv.execute_script("return document.body.dataset.ready") == "drawn", status
+    plots = drv.execute_script(_DRAWN_JS)
+    expected = made.text.count('class="uuvlab-figure"')
+    assert len(plots) == expected >= 7
+    for p in plots:
+        assert p["lines"] + p["bars"] > 0, p
+    # the deviation figure holds its histogram: bars drawn there
+    assert any(p["bars"] > 5 for p in plots)
+    assert not [u for u in drv.execute_script(_FETCHED_JS) if u.startswith(("http:", "https:"))]
+    assert "Table 6" in drv.find_element("css selector", "#table6").text

@@ -1,0 +1,113 @@
+"""``uuvlab report``: the page's content, manifest, anonymising, PDF and refusals, on dataset logs."""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from datetime import UTC, datetime
+
+import pytest
+from plotly.offline import get_plotlyjs
+
+from uuvlab.cli import main
+from uuvlab.logs.open import open_log
+from uuvlab.report.build import build_report
+
+from .conftest import CASE1, Made
+
+# datasets/README.md, row `paper/case-1.bag` (written by `make datasets`): max |e|, mean e, std e (deg)
+CASE1_TABLE6 = ("10.04", "1.03", "1.83")
+URL = re.compile(r"https?://", re.I)
+
+
+def test_the_one_bundle_is_the_installed_plotly(plain: Made) -> None:
+    assert plain.bundle_js == get_plotlyjs()
+    assert plain.text.count("uuvlab-plotly-bundle") == 2  # the element and the loader's lookup
+
+
+def test_no_url_outside_the_plotly_bundle(plain: Made) -> None:
+    assert URL.search(plain.outside_bundle) is None, URL.search(plain.outside_bundle)
+    assert "<link" not in plain.outside_bundle and " src=" not in plain.outside_bundle
+
+
+def test_manifest_names_the_log_by_its_bytes(plain: Made) -> None:
+    runs = plain.manifest["runs"]
+    assert runs[0]["name"] == "case-1.bag" and runs[0]["role"] == "reported"
+    assert runs[0]["sha256"] == hashlib.sha256(plain.log.read_bytes()).hexdigest()
+    assert runs[1]["name"] == "case-2.mcap" and runs[1]["role"] == "compared"
+    assert runs[1]["sha256"] == hashlib.sha256((plain.log.parent / "case-2.mcap").read_bytes()).hexdigest()
+    assert plain.manifest["uuvlab_version"] == "0.1.0"
+    assert runs[0]["thresholds"]["max_std_deviation_deg"] == 3.0  # datasets/paper/campaign.toml
+    assert runs[0]["window"]["describe"] == "from first arrival within 2 deg"
+    assert runs[0]["config"]["pid"]["kp"] == open_log(plain.log).controller_config().pid.kp
+    cmd = plain.manifest["command"]
+    assert cmd.startswith(f"uuvlab report {plain.log} --compare ") and "--pdf" in cmd
+    assert runs[0]["path"] == str(plain.log)
+
+
+def test_table6_card_and_verdict(plain: Made) -> None:
+    card = plain.text.split("id='table6'", 1)[1].split("</section>", 1)[0]
+    cells = re.findall(r"<td class=num>([^<]*)</td>", card)
+    assert [f"{float(c):.2f}" for c in cells[:3]] == list(CASE1_TABLE6)
+    assert "Result: PASS" in card
+    assert "IDENTICAL: re-run with the recorded config" in plain.text
+    assert plain.text.count('class="uuvlab-figure"') == 8  # 7 Mission plots + the compare overlay
+
+
+def test_runs_side_by_side(plain: Made) -> None:
+    part = plain.text.split("id='compare'", 1)[1].split("</section>", 1)[0]
+    rows = re.findall(r"<tr><td>(case-[12][^<]*)</td><td class=num>([^<]*)</td>", part)
+    # datasets/README.md: max |e| of case-1 10.04, of case-2 1.99
+    assert [(n, f"{float(v):.2f}") for n, v in rows[:2]] == [("case-1.bag", "10.04"), ("case-2.mcap", "1.99")]
+
+
+def test_start_is_the_logs_first_stamp(plain: Made) -> None:
+    meta = open_log(plain.log).meta
+    run = plain.manifest["runs"][0]
+    assert run["start_ns"] == meta.start_ns
+    assert datetime.fromisoformat(run["start_utc"]) == datetime.fromtimestamp(meta.start_ns // 10**6 / 1e3, UTC)
+
+
+def test_anonymise_drops_paths_and_absolute_times(plain: Made, anonymous: Made) -> None:
+    meta = open_log(anonymous.log).meta
+    start_utc = plain.manifest["runs"][0]["start_utc"]
+    private = [str(anonymous.log.parent), str(meta.start_ns), str(meta.end_ns), start_utc[:19]]
+    for text in private:
+        assert text in plain.text  # the plain report holds them: the check below can fail
+        assert text not in anonymous.outside_bundle, text
+    run = anonymous.manifest["runs"][0]
+    assert not {"path", "start_ns", "end_ns", "start_utc"} & set(run)
+    assert run["name"] == "case-1.bag" and run["sha256"] == plain.manifest["runs"][0]["sha256"]
+    assert anonymous.manifest["command"] == "uuvlab report case-1.bag --html anonymous.html --anonymise"
+
+
+def test_same_inputs_same_bytes(work) -> None:
+    log = work / "logs" / CASE1.name
+    assert build_report(log, anonymise=True).html == build_report(log, anonymise=True).html
+
+
+def test_pdf_is_printed(plain: Made) -> None:
+    data = plain.html_path.with_suffix(".pdf").read_bytes()
+    assert data.startswith(b"%PDF-") and b"%%EOF" in data[-1024:]
+    assert len(re.findall(rb"/Type\s*/Page\b", data)) >= 2
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["{logs}", "--html", "{out}"], "holds 2 logs; a report is about one log"),
+        (["{logs}/case-1.bag", "--html", "{logs}/case-1.bag"], "is an input log"),
+        (["{logs}/case-1.bag", "--html", "{logs}/no/such/r.html"], "does not exist"),
+        (["{work}/notalog.txt", "--html", "{out}"], "notalog.txt"),
+    ],
+)
+def test_refusals_are_one_line_exit_2(work, capsys, args, message) -> None:
+    (work / "notalog.txt").write_text("hello\n")
+    before = (work / "logs" / "case-1.bag").read_bytes()
+    out = work / "refused.html"
+    argv = [a.format(logs=work / "logs", out=out, work=work) for a in args]
+    assert main(["report", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and err.startswith("uuvlab report: error: ")
+    assert not out.exists()
+    assert (work / "logs" / "case-1.bag").read_bytes() == before
