@@ -142,7 +142,7 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
 
         records = result.whatif.records or ()
         write_log(records, args.out, out_format(args.out, args.format))
-        out.write(f"what-if run written to {args.out}\n")
+        out.write(f"--out: the what-if run is written to {args.out}\n")
     if args.json:
         try:
             write_json_atomic(args.json, result.to_dict(), indent=2, sort_keys=False)
