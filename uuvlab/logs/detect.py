@@ -15,6 +15,12 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 SQLITE_MAGIC = b"SQLite format 3\x00"
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 ZIP_MAGICS: tuple[bytes, ...] = (b"PK\x03\x04", b"PK\x05\x06")
+#: an ArduPilot DataFlash log opens with a record header (0xA3 0x95) of its FMT record (type 0x80)
+DATAFLASH_MAGIC = b"\xa3\x95\x80"
+#: MAVLink packet start bytes (v2, v1)
+MAVLINK_STX = (0xFD, 0xFE)
+#: a tlog record's time (UNIX microseconds) lies between 2000 and 2100
+_TLOG_US = (946_684_800_000_000, 4_102_444_800_000_000)
 
 #: Kinds ``detect`` returns.
 ROS1 = "ros1"
@@ -23,10 +29,12 @@ SQLITE = "sqlite3"
 ZSTD = "zstd"
 ZIP = "zip"
 ROS2_DIR = "ros2-dir"
+DATAFLASH = "dataflash"
+TLOG = "tlog"
 
 STORAGE_SUFFIXES = (".db3", ".mcap", ".db3.zstd", ".mcap.zstd")
 #: File endings searched for in folders and accepted as uploads: logs and zipped ROS 2 bag folders.
-LOG_SUFFIXES = (".bag", ".mcap", ".db3", ".zip")
+LOG_SUFFIXES = (".bag", ".mcap", ".db3", ".zip", ".BIN", ".bin", ".tlog")
 
 
 def read_magic(path: Path, size: int = 16) -> bytes:
@@ -50,7 +58,18 @@ def kind_of_bytes(head: bytes) -> str | None:
         return ZSTD
     if any(head.startswith(m) for m in ZIP_MAGICS):
         return ZIP
+    if head.startswith(DATAFLASH_MAGIC):
+        return DATAFLASH
+    if _is_tlog(head):
+        return TLOG
     return None
+
+
+def _is_tlog(head: bytes) -> bool:
+    """Whether ``head`` opens like a tlog: a plausible 8-byte big-endian UNIX time, then a MAVLink packet."""
+    if len(head) < 10 or head[8] not in MAVLINK_STX:
+        return False
+    return _TLOG_US[0] <= int.from_bytes(head[:8], "big") < _TLOG_US[1]
 
 
 def storage_files(folder: Path) -> list[Path]:
@@ -67,7 +86,7 @@ def storage_files(folder: Path) -> list[Path]:
 
 
 def detect(path: PathLike) -> str:
-    """The kind of log at ``path``: one of ros1, mcap, sqlite3, zstd, zip, ros2-dir.
+    """The kind of log at ``path``: one of ros1, mcap, sqlite3, zstd, zip, ros2-dir, dataflash, tlog.
 
     Raises ``LogFormatError`` naming the path when it is missing, empty, or of
     no kind uuvlab reads.
@@ -87,5 +106,7 @@ def detect(path: PathLike) -> str:
     kind = kind_of_bytes(head)
     if kind is None:
         shown = head[:8]
-        raise LogFormatError(p, f"is not a ROS 1 bag, rosbag2 storage, MCAP or zip file (starts with {shown!r})")
+        raise LogFormatError(
+            p, f"is not a ROS 1 bag, rosbag2 storage, MCAP, zip, DataFlash or tlog file (starts with {shown!r})"
+        )
     return kind
