@@ -1,0 +1,118 @@
+"""ArduSub knowledge: its flight modes, PWM normalisation, and the built-in map onto the vehicle contract.
+
+An ArduSub DataFlash (``.BIN``) or MAVLink telemetry (``.tlog``) log is read as
+one topic per message type (``/ATT``, ``/RCOU``, ``/ATTITUDE``, ...; fields as
+the log names them, in the units pymavlink gives). On top of those, the
+readers derive the contract topics (DESIGN 4) the rest of uuvlab reads, as
+``DERIVED`` says:
+
+- ``/compass/heading`` from ``ATT.Yaw`` (DataFlash, degrees, NED: already a
+  compass heading) or ``ATTITUDE.yaw`` (tlog, radians in [-pi, pi], NED);
+- ``/heading/target`` from ``ATT.DesYaw`` (the attitude controller's yaw
+  target) or ``NAV_CONTROLLER_OUTPUT.nav_bearing`` (ArduSub sends its attitude
+  target's yaw there, whole degrees);
+- ``/thrusters/command`` from ``RCOU.C1..C4`` / ``SERVO_OUTPUT_RAW.servo1..4_raw``:
+  ArduSub's motors 1..4 (the horizontal ones on the BlueROV2 frames) as
+  normalised commands in [-1, 1] (``pwm_to_command``), *not* newtons: the log
+  records no thrust. The raw PWM stays on ``/RCOU`` / ``/SERVO_OUTPUT_RAW``.
+
+A user's topic map can name the raw topics like any ROS topic
+(``topic = "/ATT"``, ``field = "DesYaw"``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from uuvlab.onboard import wrap360
+
+from . import contract
+
+#: ArduSub's flight modes by number (``MODE.ModeNum``, ``HEARTBEAT.custom_mode``; ArduSub/mode.h).
+MODES: dict[int, str] = {
+    0: "STABILIZE",
+    1: "ACRO",
+    2: "ALT_HOLD",
+    3: "AUTO",
+    4: "GUIDED",
+    7: "CIRCLE",
+    9: "SURFACE",
+    16: "POSHOLD",
+    19: "MANUAL",
+    20: "MOTOR_DETECT",
+    21: "SURFTRAK",
+}
+
+#: ArduSub's neutral output and half range (MOT_PWM_MIN/MAX defaults 1100/1900 us).
+PWM_NEUTRAL_US = 1500.0
+PWM_HALF_RANGE_US = 400.0
+#: motors named T1..T4 in the thrusters table (ArduSub motor numbers 1..4, horizontal on the BlueROV2)
+THRUSTER_COUNT = 4
+
+
+def mode_name(number: int) -> str:
+    """The ArduSub name of flight mode ``number`` (``MODE_<n>`` for numbers ArduSub does not define)."""
+    return MODES.get(int(number), f"MODE_{int(number)}")
+
+
+def pwm_to_command(pwm_us: float) -> float:
+    """A motor's PWM (us) as a command in [-1, 1] around 1500 us; 0 us (output off) or NaN gives NaN."""
+    if not pwm_us > 0:  # also catches NaN
+        return math.nan
+    return max(-1.0, min(1.0, (float(pwm_us) - PWM_NEUTRAL_US) / PWM_HALF_RANGE_US))
+
+
+def _degrees(v: float) -> float:
+    return wrap360(float(v))
+
+
+def _radians(v: float) -> float:
+    return wrap360(math.degrees(float(v)))
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """One contract topic made from fields of one ArduPilot message type.
+
+    ``kind``: ``heading`` (one value through ``convert`` -> a uuv_msgs/Heading)
+    or ``thrusters`` (PWM fields -> a uuv_msgs/ThrusterCommand of commands).
+    """
+
+    source: str
+    topic: str
+    fields: tuple[str, ...]
+    kind: str
+    convert: Callable[[float], float] = float
+    #: tlog only: the MAVLink component the message must come from (1: the autopilot), 0: any
+    component: int = 0
+
+
+DERIVED: dict[str, tuple[Derivation, ...]] = {
+    "dataflash": (
+        Derivation("ATT", contract.COMPASS_TOPIC, ("Yaw",), "heading", _degrees),
+        Derivation("ATT", contract.TARGET_TOPIC, ("DesYaw",), "heading", _degrees),
+        Derivation("RCOU", contract.THRUSTER_TOPIC, tuple(f"C{k + 1}" for k in range(THRUSTER_COUNT)), "thrusters"),
+    ),
+    "tlog": (
+        Derivation("ATTITUDE", contract.COMPASS_TOPIC, ("yaw",), "heading", _radians, component=1),
+        Derivation("NAV_CONTROLLER_OUTPUT", contract.TARGET_TOPIC, ("nav_bearing",), "heading", _degrees, component=1),
+        Derivation(
+            "SERVO_OUTPUT_RAW",
+            contract.THRUSTER_TOPIC,
+            tuple(f"servo{k + 1}_raw" for k in range(THRUSTER_COUNT)),
+            "thrusters",
+            component=1,
+        ),
+    ),
+}
+
+
+def thruster_command(pwm_us: tuple[float, ...]) -> tuple[tuple[float, ...], bool]:
+    """The normalised commands of the motors' PWM and whether any is at its end stop."""
+    cmds = tuple(pwm_to_command(p) for p in pwm_us)
+    return cmds, any(abs(c) >= 1.0 for c in cmds if not math.isnan(c))
+
+
+__all__ = ["MODES", "DERIVED", "Derivation", "mode_name", "pwm_to_command", "thruster_command"]
