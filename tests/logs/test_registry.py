@@ -16,7 +16,16 @@ from uuvlab.logs.writers import COMPRESSIONS, FORMATS, WRITERS, LogFormat, write
 
 
 def test_every_kind_detect_reports_has_a_reader_except_the_zip_container():
-    detected = {kinds.ROS1, kinds.MCAP, kinds.SQLITE, kinds.ZSTD, kinds.ZIP, kinds.ROS2_DIR}
+    detected = {
+        kinds.ROS1,
+        kinds.MCAP,
+        kinds.SQLITE,
+        kinds.ZSTD,
+        kinds.ZIP,
+        kinds.ROS2_DIR,
+        kinds.DATAFLASH,
+        kinds.TLOG,
+    }
     assert set(registry.READERS) == detected - {kinds.ZIP}
 
 

@@ -11,12 +11,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Protocol
 
-from ..detect import MCAP, ROS1, ROS2_DIR, SQLITE, ZSTD
+from ..detect import DATAFLASH, MCAP, ROS1, ROS2_DIR, SQLITE, TLOG, ZSTD
 from ..errors import LogFormatError
 from .base import RawLog
+from .dataflash import open_dataflash
 from .mcap import open_mcap
 from .ros1 import open_ros1
 from .rosbag2 import open_rosbag2
+from .tlog import open_tlog
 
 
 class Reader(Protocol):
@@ -34,6 +36,8 @@ READERS: dict[str, Reader] = {
     SQLITE: open_rosbag2,
     ZSTD: open_rosbag2,
     ROS2_DIR: open_rosbag2,
+    DATAFLASH: open_dataflash,
+    TLOG: open_tlog,
 }
 
 
