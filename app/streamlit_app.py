@@ -33,6 +33,7 @@ def main() -> None:
         "mission": st.Page(str(_HERE / "views" / "mission.py"), title="Mission", icon=":material/explore:"),
         "replay": st.Page(str(_HERE / "views" / "replay.py"), title="Replay", icon=":material/replay:"),
         "campaign": st.Page(str(_HERE / "views" / "campaign.py"), title="Campaign", icon=":material/leaderboard:"),
+        "compare": st.Page(str(_HERE / "views" / "compare.py"), title="Compare runs", icon=":material/compare:"),
     }
     appkit.PAGES.update(pages)
     nav = st.navigation(list(pages.values()))

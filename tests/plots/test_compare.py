@@ -88,3 +88,16 @@ def test_ten_one_hour_runs_stay_under_the_budget() -> None:
     assert per == 1200 and all(len(tr.x) <= per for tr in fig.data)
     assert figure_bytes([fig]) < 2_000_000
     assert pc.points_per_trace(4) == 2000 and pc.points_per_trace(1000) == pc.MIN_POINTS
+
+
+def test_settings_diff_keeps_only_what_differs() -> None:
+    a = {"pid": {"kp": 0.53, "ki": 0.4}, "cruise_surge_n": 20.0}
+    b = {"pid": {"kp": 0.6, "ki": 0.4}, "cruise_surge_n": 20.0}
+    diff = pc.settings_diff({"a": a, "b": b, "c": None})
+    assert diff.to_dict("records") == [
+        {"setting": "cruise_surge_n", "a": "20.0", "b": "20.0", "c": "(no config)"},
+        {"setting": "pid.ki", "a": "0.4", "b": "0.4", "c": "(no config)"},
+        {"setting": "pid.kp", "a": "0.53", "b": "0.6", "c": "(no config)"},
+    ]
+    assert pc.settings_diff({"a": a, "b": dict(a)}).empty
+    assert list(pc.settings_diff({"a": a, "b": b}).columns) == ["setting", "a", "b"]

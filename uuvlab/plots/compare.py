@@ -14,8 +14,9 @@ so ten one-hour runs stay small; each run's events can be drawn too
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -189,3 +190,30 @@ def _one_legend_entry_per_kind(fig: go.Figure) -> None:
         if group not in seen:
             shape.name = shape.name.rsplit(" (", 1)[0]  # the count was one run's
         seen.add(group)
+
+
+def _flatten(doc: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in doc.items():
+        if isinstance(value, Mapping):
+            out.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def settings_diff(configs: Mapping[str, Mapping[str, Any] | None]) -> pd.DataFrame:
+    """The recorded controller settings that differ between runs: one row per setting (dotted name, e.g.
+    ``pid.kp``), one column per run (``configs``: run name -> ``ControllerConfig.to_dict()``, or None
+    when the log records none: shown as ``(no config)``). Empty when every run has the same settings.
+
+    A stand-in until ``uuvlab.campaign.diff`` (the settings that differ between two logs) lands.
+    """
+    flat = {name: (None if cfg is None else _flatten(cfg)) for name, cfg in configs.items()}
+    keys = sorted({k for f in flat.values() if f is not None for k in f})
+    rows = []
+    for key in keys:
+        values = {name: ("(no config)" if f is None else f.get(key, "(not set)")) for name, f in flat.items()}
+        if len({repr(v) for v in values.values()}) > 1:
+            rows.append({"setting": key, **{name: str(v) for name, v in values.items()}})
+    return pd.DataFrame(rows, columns=["setting", *configs])

@@ -1,0 +1,162 @@
+"""The Compare runs page in AppTest: three dataset runs in each alignment mode, Table 6 as `uuvlab score`
+prints it, the settings that differ, the log issues, runs that cannot be aligned named."""
+
+from __future__ import annotations
+
+import pytest
+from streamlit.testing.v1 import AppTest
+
+from uuvlab.logs import sha256_of
+
+from .conftest import APP, DATASETS, cli_table6
+
+CASE1 = DATASETS / "paper" / "case-1.bag"
+BEND = DATASETS / "pool-campaign" / "13-bend.mcap"
+DEAD = DATASETS / "pool-campaign" / "08-dead-probe.mcap"
+RUNS = (CASE1, BEND, DEAD)
+
+
+@pytest.fixture(scope="module")
+def expected(tmp_path_factory):
+    """Table 6 of each run as the CLI prints it (an independent process)."""
+    tmp = tmp_path_factory.mktemp("cli")
+    return {p.name: cli_table6(p, tmp) for p in RUNS}
+
+
+def _compare_page() -> AppTest:
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.switch_page("views/compare.py").run()
+    assert not at.exception, at.exception
+    at.multiselect(key="cmp_runs").set_value([sha256_of(p) for p in RUNS]).run()
+    assert not at.exception, at.exception
+    return at
+
+
+def _figure(at: AppTest) -> dict:
+    import json
+
+    (chart,) = at.get("plotly_chart")
+    return json.loads(chart.proto.spec)
+
+
+def _drawn(fig: dict) -> set[str]:
+    return {t["name"] for t in fig["data"] if t.get("showlegend")}
+
+
+#: A column that only each of the page's tables has (Streamlit's AppTest sees no dataframe keys).
+TABLES = {"cmp_table6": "max |e| (deg)", "cmp_diff": "setting", "cmp_issues": "code", "cmp_events": "kind"}
+
+
+def _table(at: AppTest, key: str):
+    return next(d.value for d in at.dataframe if TABLES[key] in d.value.columns)
+
+
+def _warnings(at: AppTest) -> str:
+    return "\n".join(str(w.value) for w in at.warning)
+
+
+def test_three_runs_in_every_alignment_mode(workspace_env, expected):
+    at = _compare_page()
+    assert not at.error
+    # Table 6: one row per run, the figures `uuvlab score` prints
+    t6 = _table(at, "cmp_table6")
+    assert len(t6) == 3
+    for path, row in zip(RUNS, t6.to_dict("records")):
+        want = expected[path.name]
+        assert path.name in row["run"]
+        assert (row["max |e| (deg)"], row["mean e (deg)"], row["std e (deg)"], row["result"]) == (
+            want["max"],
+            want["mean"],
+            want["std"],
+            want["result"],
+        )
+    fig = _figure(at)
+    assert len(_drawn(fig)) == 3 and fig["layout"]["xaxis4"]["title"]["text"] == "time from start (s)"
+
+    # time since arrival: every run arrives; each is shifted by its own arrival (Table 6's window start)
+    at.radio(key="cmp_align").set_value("arrival").run()
+    assert not at.exception, at.exception
+    fig = _figure(at)
+    assert fig["layout"]["xaxis4"]["title"]["text"] == "time since arrival within 2 deg (s)"
+    assert len(_drawn(fig)) == 3
+    origins = _table(at, "cmp_table6")["aligned at (s)"].tolist()
+    assert all(o != "-" for o in origins)
+
+    # station: the three are simulated runs, with ground truth
+    at.radio(key="cmp_align").set_value("station").run()
+    assert not at.exception, at.exception
+    fig = _figure(at)
+    assert fig["layout"]["xaxis4"]["title"]["text"] == "distance along the tunnel (m)" and len(_drawn(fig)) == 3
+
+    # a mission event: only the bend changes its target; the other two are named, not drawn
+    at.radio(key="cmp_align").set_value("event").run()
+    assert not at.exception, at.exception
+    fig = _figure(at)
+    assert fig["layout"]["xaxis4"]["title"]["text"] == "time since first target change (s)"
+    assert len(_drawn(fig)) == 1 and BEND.name in next(iter(_drawn(fig)))
+    warn = _warnings(at)
+    assert f"{CASE1.name} is not drawn: no first target change in this run." in warn
+    assert "08-dead-probe.mcap is not drawn" in warn
+    assert _table(at, "cmp_table6")["aligned at (s)"].tolist()[1] == "31.050"
+
+    # planner status events: the dead probe's planner runs on one side (ONE_SIDE) from its first plan
+    at.selectbox(key="cmp_event").set_value("status").run()
+    assert not at.exception, at.exception
+    assert len(_drawn(_figure(at))) == 1 and DEAD.name in next(iter(_drawn(_figure(at))))
+
+
+def test_settings_that_differ_issues_and_events(workspace_env):
+    at = _compare_page()
+    diff = _table(at, "cmp_diff")
+    rows = {r["setting"]: r for r in diff.to_dict("records")}
+    # case 1 of the paper cruises at 20 N with probes on the hull's axis; the pool campaign at 40 N, 0.17 m
+    assert set(rows) == {"cruise_surge_n", "planner.probe_lateral_offset_m"}
+    names = [c for c in diff.columns if c != "setting"]
+    assert [rows["cruise_surge_n"][n] for n in names] == ["20.0", "40.0", "40.0"]
+    issues = _table(at, "cmp_issues")
+    assert issues.to_dict("records") == [
+        {"run": names[2], "code": "signal-missing", "topic": "", "message": "ranges stern_left"}
+    ]
+    events = _table(at, "cmp_events")
+    bend_targets = events[(events["run"] == names[1]) & (events["kind"] == "target")]
+    assert bend_targets["start_s"].iloc[0] == pytest.approx(31.05)
+    assert set(events[events["run"] == names[2]]["label"]) >= {"ONE_SIDE", "evaluation window"}
+    # the event markers are shapes with one legend entry per kind
+    shapes = _figure(at)["layout"]["shapes"]
+    legends = [s["name"] for s in shapes if s.get("showlegend")]
+    assert "target change" in legends and "planner ONE_SIDE / NO_WALLS" in legends
+
+
+def test_fewer_than_two_runs_asks_for_more(workspace_env):
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.switch_page("views/compare.py").run()
+    assert not at.exception
+    at.multiselect(key="cmp_runs").set_value([sha256_of(CASE1)]).run()
+    assert "Pick two or more runs to compare them." in [i.value for i in at.info]
+    assert not at.get("plotly_chart")
+
+
+def test_runs_picked_from_a_scored_campaign(workspace_env):
+    import subprocess
+    import sys
+
+    from uuvlab.campaign.store import DEFAULT_DB
+
+    db = workspace_env / DEFAULT_DB
+    db.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [sys.executable, "-m", "uuvlab.cli", "score", str(DATASETS / "paper"), "--db", str(db), "--workers", "0"]
+    subprocess.run([*cmd, "--quiet"], check=True, capture_output=True, timeout=300)
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.switch_page("views/compare.py").run()
+    at.radio(key="cmp_source").set_value("A campaign in the database").run()
+    assert not at.exception, at.exception
+    assert at.selectbox(key="cmp_campaign").value == "paper"
+    at.multiselect(key="cmp_campaign_runs").set_value(["case-1.bag", "case-2.mcap", "case-3"]).run()
+    assert not at.exception, at.exception
+    assert not at.error
+    t6 = _table(at, "cmp_table6")
+    assert len(t6) == 3 and t6["result"].tolist() == ["PASS", "PASS", "PASS"]  # campaign.toml expects all three to pass
+    assert len(_drawn(_figure(at))) == 3
