@@ -73,7 +73,9 @@ class YawFit:
     two readings before it and the moment; ``free_run_heading_rms_deg``: the whole log
     simulated from its first readings with the recorded moments only; ``r_squared``: the
     share of the interval rate changes the model explains; ``yaw_rate_p95_dps``: the 95th
-    and 99th percentiles of |yaw rate| over the compass intervals (the span the damping curve is valid over).
+    and 99th percentiles of |yaw rate| over the compass intervals (the span the damping curve is valid over);
+    ``heading_residual_std_deg``: the output-error residual's standard deviation (degrees of freedom
+    of the segment starts and disturbances taken off), an estimate of the compass noise.
     """
 
     one_step_heading_rms_deg: float
@@ -83,11 +85,18 @@ class YawFit:
     segments_used: int
     yaw_rate_p95_dps: float
     yaw_rate_p99_dps: float
+    heading_residual_std_deg: float
 
 
 @dataclass(frozen=True)
 class YawModel:
-    """The identified yaw row of Eq. 8 (``yaw_inertia_kgm2`` is M_psi, added inertia included)."""
+    """The identified yaw row of Eq. 8 (``yaw_inertia_kgm2`` is M_psi, added inertia included).
+
+    ``disturbance_std_nm`` and ``disturbance_time_constant_s`` describe how the segments' own
+    disturbance moments vary about the constant one (yaw gusts): their spread less what their
+    estimation noise explains, and the correlation time from neighbouring segments (NaN when
+    they are uncorrelated or anti-correlated).
+    """
 
     yaw_inertia_kgm2: Estimate
     yaw_damping_linear: Estimate
@@ -95,6 +104,8 @@ class YawModel:
     disturbance_moment_nm: Estimate
     compass_delay_s: Estimate
     fit: YawFit
+    disturbance_std_nm: float
+    disturbance_time_constant_s: float
     method: str
     moment_source: str
     log_path: str
@@ -111,6 +122,8 @@ class YawModel:
         ):
             out[name] = getattr(self, name).to_dict()
         out["fit"] = asdict(self.fit)
+        out["disturbance_std_nm"] = self.disturbance_std_nm
+        out["disturbance_time_constant_s"] = self.disturbance_time_constant_s
         out.update(method=self.method, moment_source=self.moment_source, log_path=self.log_path)
         return out
 
@@ -385,8 +398,11 @@ def _covariance(seg: _Segments, st: _State, e: Array, sens: Array, sse: float, l
     if local_dist:
         dist = st.dist
         d_var = s2 * inv[:, 2, 2]
-        # The constant disturbance is the segments' mean; its variance from their spread.
-        mean_var = float(np.var(dist, ddof=1)) / nseg if nseg > 1 else math.inf
+        # The constant disturbance is the segments' mean; its variance from their spread, widened by
+        # their correlation (gusts outlast a segment): the AR(1) factor (1 + rho) / (1 - rho).
+        c = dist - dist.mean()
+        rho = min(max(float(c[:-1] @ c[1:]) / float(c @ c), 0.0), 0.95) if nseg > 2 and float(c @ c) > 0 else 0.0
+        mean_var = float(np.var(dist, ddof=1)) / nseg * (1 + rho) / (1 - rho) if nseg > 1 else math.inf
         full = np.zeros((4, 4))
         full[:3, :3], full[3, 3] = cov, mean_var
         theta = np.append(st.theta, float(np.mean(dist)))
@@ -501,8 +517,21 @@ def identify_yaw(log: MissionLog, *, compass_delay_s: float | None = None) -> Ya
         segments_used=len(fit.segment_dist_nm),
         yaw_rate_p95_dps=math.degrees(float(np.percentile(rates, 95))),
         yaw_rate_p99_dps=math.degrees(float(np.percentile(rates, 99))),
+        heading_residual_std_deg=math.degrees(math.sqrt(fit.sse / max(fit.dof, 1))),
     )
-    return YawModel(est[0], est[1], est[2], est[3], delay, stats, _METHOD, source, log.meta.path)
+    g_std, g_tau = _gust_stats(fit, length * h_med)
+    return YawModel(est[0], est[1], est[2], est[3], delay, stats, g_std, g_tau, _METHOD, source, log.meta.path)
+
+
+def _gust_stats(fit: _OutputErrorFit, segment_s: float) -> tuple[float, float]:
+    """(std N·m, correlation time s) of the segment disturbances about their mean (see ``YawModel``)."""
+    d = fit.segment_dist_nm
+    if len(d) < 3:
+        return 0.0, math.nan
+    std = math.sqrt(max(float(np.var(d, ddof=1)) - float(np.mean(fit.segment_dist_var)), 0.0))
+    c = d - d.mean()
+    rho = float(c[:-1] @ c[1:]) / float(c @ c) if float(c @ c) > 0 else 0.0
+    return std, (-segment_s / math.log(rho) if 0.0 < rho < 1.0 else math.nan)
 
 
 def _fit_at(log: MissionLog, delay_s: float, length: int) -> tuple[YawSeries, _OutputErrorFit]:
