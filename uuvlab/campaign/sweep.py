@@ -1,32 +1,321 @@
 """Closed-loop sweeps: ``resim_sweep(logs, grid)`` and the ``uuvlab resim`` verb.
 
-A sweep re-simulates every log once per setting of the grid (``uuvlab.resim``) and scores
-each what-if into the campaign store as a campaign of its own, one per setting, so that
-``uuvlab compare`` and the Campaign page read it like any scored campaign.
+A sweep re-simulates every log once per setting of the grid (``uuvlab.resim``: the
+log's world, the what-if through the real controller) and scores each what-if into
+the campaign store as a campaign of its own, one per setting, named
+``"<campaign> resim <key>=<value>,..."``. The runs keep the keys and scoring
+settings of the recorded campaign (its campaign.toml window and thresholds), so
+``uuvlab compare "<campaign>" "<campaign> resim pid.kp=0.6"`` and the Campaign page
+read a sweep like any scored campaign. The best setting is the one with the lowest
+mean of the chosen figure over the runs (|mean| for the mean deviation).
 """
 
 from __future__ import annotations
 
 import argparse
-from typing import TextIO
+import itertools
+import sys
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, TextIO
 
+from uuvlab.errors import UsageError
 from uuvlab.resim.cli import add_arguments
 from uuvlab.resim.cli import run as run_one
 
+if TYPE_CHECKING:  # the registrar stays light: pandas, the store and the plan only when a sweep runs
+    import pandas as pd
+
+    from .plan import RunTask
+    from .store import ResultStore
+
+Grid = Mapping[str, Sequence[Any]] | Iterable[Mapping[str, Any]]
+
+
+def grid_settings(grid: Grid) -> list[dict[str, Any]]:
+    """A grid as its list of override dicts (a mapping of lists: their cartesian product)."""
+    if isinstance(grid, Mapping):
+        keys = list(grid)
+        return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
+    return [dict(s) for s in grid]
+
+
+def setting_name(setting: Mapping[str, Any]) -> str:
+    """``pid.kp=0.6,pid.kd=0.1`` (values as ``repr`` would shorten them: 0.6, not 0.6000000000000001)."""
+    return ",".join(f"{k}={_short(v)}" for k, v in setting.items()) or "recorded"
+
+
+def _short(value: Any) -> str:
+    return f"{value:.10g}" if isinstance(value, float) else str(value)
+
+
+def parse_sweep(items: Sequence[str]) -> dict[str, list[Any]]:
+    """``["pid.kp=0.4:0.8:5", "pid.kd=0,0.1"]`` -> ``{"pid.kp": [0.4, 0.5, ...], "pid.kd": [0.0, 0.1]}``."""
+    grid: dict[str, list[Any]] = {}
+    for item in items:
+        key, sep, spec = item.partition("=")
+        if not sep or not key.strip() or not spec.strip():
+            raise UsageError(f"--sweep {item!r}: expected KEY=LO:HI:N or KEY=V1,V2,...")
+        try:
+            if ":" in spec:
+                lo, hi, n = spec.split(":")
+                count = int(n)
+                if count < 1:
+                    raise ValueError("N must be >= 1")
+                a, b = float(lo), float(hi)
+                values: list[Any] = [a] if count == 1 else [a + (b - a) * i / (count - 1) for i in range(count)]
+            else:
+                values = [float(v) for v in spec.split(",")]
+        except ValueError as err:
+            raise UsageError(f"--sweep {item!r}: {err}") from None
+        grid[key.strip()] = values
+    return grid
+
+
+def sweep_campaign(base: str, setting: Mapping[str, Any]) -> str:
+    """The store campaign name of one setting of a sweep over campaign ``base``."""
+    return f"{base} resim {setting_name(setting)}"
+
+
+def _row(task: RunTask, campaign: str) -> dict[str, Any]:
+    from .runner import CODE_VERSION
+
+    return {
+        "campaign": campaign,
+        "config_hash": task.config_hash,
+        "code_version": CODE_VERSION,
+        "run_key": task.run_key,
+        "path": task.path,
+        "case_name": task.case,
+        "target_deg": task.target_deg,
+        "expected": task.expected,
+    }
+
+
+def resim_task(
+    task: RunTask, settings: Sequence[Mapping[str, Any]], world: str, ensemble: int, seed: int | None
+) -> list[dict[str, Any]]:
+    """Re-simulate one log for every setting: one store result per setting, never an exception."""
+    import json
+    import time
+
+    from uuvlab.logs import open_log
+    from uuvlab.metrics.catalog import FIGURE_NAMES
+    from uuvlab.resim import resim
+
+    from .runner import error_message
+
+    out = []
+    try:
+        log = open_log(task.path, cache=task.cache)
+    except Exception as err:  # noqa: BLE001 - an unreadable log is stored as a failed run, the sweep goes on
+        log, failure = None, err
+    for setting in settings:
+        row = _row(task, sweep_campaign(task.campaign, setting))
+        t0 = time.process_time()
+        try:
+            if log is None:
+                raise failure
+            row["sha256"] = log.meta.sha256
+            result = resim(log, setting, world=world, ensemble=ensemble, seed=seed, settings=task.settings)
+        except Exception as err:  # noqa: BLE001 - one bad run must not stop the sweep; stored with its error
+            row.setdefault("sha256", "unreadable:" + task.path)
+            row.update(status="error", error=error_message(err), error_class=type(err).__name__)
+            out.append({"status": "error", "row": row, "issues": []})
+            continue
+        d = result.whatif.score.to_dict()
+        d["resim"] = {k: v for k, v in result.to_dict().items() if k not in ("figures", "world")}
+        row.update({k: d[k] for k in FIGURE_NAMES})
+        row.update(
+            status="ok",
+            error=None,
+            error_class=None,
+            log_format=log.meta.format,
+            software_version=log.software_version,
+            score_s=time.process_time() - t0,
+            cpu_s=time.process_time() - t0,
+            failures=list(result.whatif.score.failures),
+            score_json=json.dumps(d, sort_keys=True, default=str),
+        )
+        out.append({"status": "ok", "row": row, "issues": [], "credibility": result.credibility.verdict})
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    """What a sweep stored: one row per (setting, run), the aggregate per setting, the best setting."""
+
+    by: str
+    runs: pd.DataFrame = field(repr=False)
+    settings: pd.DataFrame = field(repr=False)
+    best: dict[str, Any] | None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return {"by": self.by, "best": self.best, "settings": self.settings.to_dict(orient="records")}
+
+
+def _aggregate(runs: pd.DataFrame, by: str) -> tuple[pd.DataFrame, dict[str, Any] | None]:
+    """Per setting: runs, passed, credibility counts, mean of ``by``; the best by that mean."""
+    import pandas as pd
+
+    rows = []
+    for campaign, group in runs.groupby("campaign", sort=False):
+        ok = group[group["status"] == "ok"]
+        values = ok[by].astype(float)
+        score = values.abs().mean() if by == "mean_deviation_deg" else values.mean()
+        rows.append(
+            {
+                "campaign": campaign,
+                "setting": group["setting"].iloc[0],
+                "runs": len(group),
+                "scored": len(ok),
+                "passed": int(ok["passed"].fillna(False).astype(bool).sum()),
+                "exact": int((ok["credibility"] == "EXACT").sum()),
+                f"mean_{by}": float(score) if len(ok) else float("nan"),
+            }
+        )
+    table = pd.DataFrame(rows)
+    scored = table[table["scored"] > 0]
+    if scored.empty:
+        return table, None
+    at = int(scored[f"mean_{by}"].to_numpy(dtype=float).argmin())
+    best: dict[str, Any] = {str(k): v for k, v in scored.iloc[at].to_dict().items()}
+    return table, best
+
+
+def resim_sweep(
+    logs: Sequence[str],
+    grid: Grid,
+    *,
+    store: ResultStore,
+    campaign: str | None = None,
+    world: str = "auto",
+    ensemble: int = 0,
+    seed: int | None = None,
+    by: str = "std_deviation_deg",
+    workers: int = 0,
+) -> SweepResult:
+    """Re-simulate every log of ``logs`` (files or campaign folders) once per setting of ``grid``
+    and store each what-if's score in ``store`` as campaign ``"<campaign> resim <setting>"``.
+
+    ``grid``: ``{"pid.kp": [0.4, 0.6]}`` (cartesian product) or a list of override dicts.
+    ``workers`` > 0 re-simulates the logs in that many processes. ``by``: the figure the
+    best setting is chosen by (lowest mean over the runs).
+    """
+    from datetime import UTC, datetime
+
+    import pandas as pd
+
+    from uuvlab.metrics.catalog import FIGURE_NAMES
+
+    from .plan import plan_campaign
+
+    if by not in FIGURE_NAMES:
+        raise UsageError(f"--by {by!r}: not a figure (e.g. std_deviation_deg, max_abs_deviation_deg)")
+    settings = grid_settings(grid)
+    if not settings:
+        raise UsageError("the sweep grid is empty")
+    tasks = plan_campaign(list(logs), campaign)
+    records = []
+    for results, _task in _each(tasks, settings, world, ensemble, seed, workers):
+        for setting, res in zip(settings, results):
+            res["row"]["scored_at"] = datetime.now(UTC).replace(tzinfo=None)
+            store.write_run(res["row"], res["issues"])
+            records.append({**res["row"], "setting": setting_name(setting), "credibility": res.get("credibility")})
+    runs = pd.DataFrame(records)
+    table, best = _aggregate(runs, by)
+    return SweepResult(by, runs, table, best)
+
+
+def _each(
+    tasks: Sequence[RunTask],
+    settings: Sequence[Mapping[str, Any]],
+    world: str,
+    ensemble: int,
+    seed: int | None,
+    workers: int,
+) -> Iterable[tuple[list[dict[str, Any]], RunTask]]:
+    """(results, task) per log, in this process or in ``workers`` spawned processes."""
+    if workers <= 0:
+        for task in tasks:
+            yield resim_task(task, settings, world, ensemble, seed), task
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [(pool.submit(resim_task, t, settings, world, ensemble, seed), t) for t in tasks]
+        for future, task in futures:
+            yield future.result(), task
+
+
+def print_sweep(result: SweepResult, out: TextIO) -> None:
+    """One line per setting, then the best and how to compare it."""
+    key = f"mean_{result.by}"
+    out.write(f"{'setting':<40} {'runs':>5} {'passed':>6} {'EXACT':>6} {key:>26}\n")
+    for row in result.settings.to_dict(orient="records"):
+        out.write(f"{row['setting']:<40} {row['runs']:>5} {row['passed']:>6} {row['exact']:>6} {row[key]:>26.4f}\n")
+    if result.best is None:
+        out.write("best: none (no run could be re-simulated)\n")
+        return
+    base = result.best["campaign"].split(" resim ")[0]
+    out.write(f"best by {result.by}: {result.best['setting']} ({result.best[key]:.4f})\n")
+    out.write(f'compare: uuvlab compare "{base}" "{result.best["campaign"]}"\n')
+
 
 def _cmd_resim(args: argparse.Namespace, out: TextIO | None = None) -> int:
-    return run_one(args, out)
+    if not args.sweep:
+        return run_one(args, out)
+    from .store import ResultStore
+
+    out = out or sys.stdout
+    if args.overrides or args.out or args.config:
+        raise UsageError("--sweep takes no --set, --config or --out (each setting is its own campaign)")
+    grid = parse_sweep(args.sweep)
+    with ResultStore(args.db) as store:
+        result = resim_sweep(
+            args.logs,
+            grid,
+            store=store,
+            campaign=args.campaign,
+            world=args.world,
+            ensemble=args.ensemble,
+            seed=args.seed,
+            by=args.by,
+            workers=args.workers,
+        )
+    print_sweep(result, out)
+    if args.json:
+        from uuvlab.atomic import write_json_atomic
+
+        write_json_atomic(args.json, result.to_dict(), indent=2, sort_keys=False)
+    return 0
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``resim`` verb."""
+    from .store import DEFAULT_DB
+
     p = sub.add_parser(
         "resim",
         help="re-simulate a log in closed loop with other settings (what-if), with a credibility verdict",
         description="Re-simulate LOG in the world it was recorded in (its scenario, or one reconstructed "
         "from its data): the recorded config (baseline, which says how far to trust the answer) and the "
         "what-if, both through the real onboard controller. Prints the recorded, baseline and what-if "
-        "Table 6 rows. Exit 0: done; 2: unusable log or bad request.",
+        "Table 6 rows. With --sweep, every LOG (files or campaign folders) once per setting, each setting "
+        "scored into the campaign database as a campaign of its own. Exit 0: done; 2: unusable log or bad request.",
     )
     add_arguments(p)
+    p.add_argument(
+        "--sweep",
+        action="append",
+        default=[],
+        metavar="KEY=LO:HI:N",
+        help="sweep a key over N values from LO to HI (or KEY=V1,V2,...); repeatable: the grid is their product",
+    )
+    p.add_argument("--db", default=DEFAULT_DB, help=f"results database of --sweep (default ./{DEFAULT_DB})")
+    p.add_argument("--campaign", help="campaign the sweep is named after (default: campaign.toml's name)")
+    p.add_argument("--by", default="std_deviation_deg", help="figure the best setting is chosen by (lowest mean)")
+    p.add_argument("--workers", type=int, default=0, help="processes re-simulating logs in parallel (default 0: here)")
     p.set_defaults(handler=_cmd_resim)
