@@ -27,6 +27,7 @@ from .page import BUNDLE_ID, figure_block, page
 if TYPE_CHECKING:
     import plotly.graph_objects as go
 
+    from uuvlab.logs.topicmap import TopicMap
     from uuvlab.metrics.score import ScoreSettings
 
 
@@ -50,17 +51,20 @@ def build_report(
     anonymise: bool = False,
     command: str | None = None,
     settings: ScoreSettings | None = None,
+    name: str | None = None,
+    topic_map: TopicMap | None = None,
 ) -> Report:
     """The report of the log at ``log``, with the runs at ``compare`` beside it.
 
     ``command`` is the command line written in the manifest (default: the
     ``uuvlab report`` line that makes this report); ``settings`` the scoring
-    settings (default: those ``uuvlab score`` would use for each log).
+    settings (default: those ``uuvlab score`` would use for each log); ``name`` and
+    ``topic_map`` the reported log's name and topic map (see ``content.gather``).
     Raises what opening, scoring or replaying a log raises (one line naming the
     file), and ``ReportError`` when an anonymised page would still hold a path or
     an absolute time.
     """
-    runs = [gather(p, settings) for p in (log, *compare)]
+    runs = [gather(log, settings, name=name, topic_map=topic_map), *(gather(p, settings) for p in compare)]
     if command is None:
         names = [r.name if anonymise else str(p) for r, p in zip(runs, (log, *compare), strict=True)]
         command = default_command(names[0], names[1:], "report.html", anonymise=anonymise)

@@ -10,6 +10,7 @@ from .errors import ReportError
 
 if TYPE_CHECKING:
     from uuvlab.logs.model import MissionLog
+    from uuvlab.logs.topicmap import TopicMap
     from uuvlab.metrics.score import RunScore, ScoreSettings
     from uuvlab.replay.result import ReplayResult
 
@@ -29,8 +30,17 @@ class RunContent:
         return self.score.settings
 
 
-def gather(path: str | Path, settings: ScoreSettings | None = None) -> RunContent:
-    """Open, score and replay the log at ``path``.
+def gather(
+    path: str | Path,
+    settings: ScoreSettings | None = None,
+    *,
+    name: str | None = None,
+    topic_map: TopicMap | None = None,
+) -> RunContent:
+    """Open (with ``topic_map``, when given), score and replay the log at ``path``.
+
+    ``name`` is what the report calls the run (default: the file or folder name;
+    the dashboard passes an upload's own name, not its name in the library).
 
     ``settings`` default to what ``uuvlab score PATH`` would use (a ``campaign.toml``
     beside the log included). The replay's re-run plans feed the score, so the log is
@@ -46,7 +56,7 @@ def gather(path: str | Path, settings: ScoreSettings | None = None) -> RunConten
     if len(tasks) != 1:
         raise ReportError(path, f"holds {len(tasks)} logs; a report is about one log (name it, or use --compare)")
     p = Path(tasks[0].path)  # a ROS 2 bag's storage file names its folder, the run
-    log = open_log(p)
+    log = open_log(p, topic_map)
     result = replay(log)
     score = score_run(log, settings=settings or tasks[0].settings, rerun_plan=result.plan)
-    return RunContent(name=p.name, log=log, score=score, replay=result)
+    return RunContent(name=name or p.name, log=log, score=score, replay=result)

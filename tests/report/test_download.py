@@ -1,0 +1,92 @@
+"""The download button of the Mission, Replay and Campaign pages: there, and its file is the report.
+
+The button's data is deferred (built when clicked, on Streamlit's own thread):
+the test keeps the callable Streamlit's media file manager registers for it
+(the real one, wrapped to record it) and calls it as a click would.
+"""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from streamlit.runtime.media_file_manager import MediaFileManager
+from streamlit.testing.v1 import AppTest
+
+from uuvlab.logs import sha256_of
+from uuvlab.report.build import build_report
+
+from .conftest import CASE1, REPO
+
+APP = REPO / "app" / "streamlit_app.py"
+LABEL = "Download report (HTML)"
+
+
+@pytest.fixture
+def app_env(tmp_path, monkeypatch):
+    monkeypatch.setenv("UUVLAB_WORKSPACE", str(tmp_path / "ws"))
+    monkeypatch.setenv("UUVLAB_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("UUVLAB_DATASETS", raising=False)
+    registered: dict[str, object] = {}
+    real = MediaFileManager.add_deferred
+
+    def recording(self, data_callable, mimetype, coordinates, file_name=None, **kw):
+        registered[file_name] = (data_callable, mimetype)
+        return real(self, data_callable, mimetype, coordinates, file_name, **kw)
+
+    monkeypatch.setattr(MediaFileManager, "add_deferred", recording)
+    return registered
+
+
+def _page(path: str) -> AppTest:
+    at = AppTest.from_file(str(APP), default_timeout=120)
+    at.run()
+    at.sidebar.selectbox(key="log_sha").set_value(sha256_of(CASE1)).run()
+    at.switch_page(path).run()
+    assert not at.exception
+    return at
+
+
+def _manifest_sha(html: str) -> str:
+    m = re.search(r'"sha256": "([0-9a-f]{64})"', html)
+    assert m is not None
+    return m.group(1)
+
+
+@pytest.mark.parametrize("page", ["views/mission.py", "views/replay.py"])
+def test_page_offers_the_report_of_its_log(app_env, page) -> None:
+    at = _page(page)
+    buttons = [b for b in at.get("download_button") if b.proto.label == LABEL]
+    assert len(buttons) == 1 and buttons[0].proto.deferred_file_id
+    made, mime = app_env["case-1-report.html"]
+    assert mime == "text/html"
+    html = made().decode()
+    expected = build_report(CASE1, command=re.search(r"Made again with: <code>([^<]*)</code>", html).group(1)).html
+    # the same page as `uuvlab report` of the same file, but named as the library names it
+    assert html == expected
+    assert _manifest_sha(html) == sha256_of(CASE1)
+
+
+def test_anonymised_toggle_gives_the_anonymised_report(app_env) -> None:
+    at = _page("views/mission.py")
+    at.toggle(key="mission_report_anonymise").set_value(True).run()
+    assert not at.exception
+    html = app_env["case-1-report.html"][0]().decode()
+    assert str(CASE1.parent) not in html.split("uuvlab-plotly-bundle", 1)[0]
+    assert "uuvlab report case-1.bag --html case-1-report.html --anonymise" in html
+
+
+def test_campaign_page_offers_the_report_of_the_picked_run(app_env) -> None:
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.switch_page("views/campaign.py").run()
+    assert not at.exception
+    # score datasets/paper as the page does, then the "Run to open" pick names the report's run
+    at.multiselect(key="camp_folders").set_value([str(CASE1.parent)]).run()
+    at.button(key="camp_go").click().run()
+    assert not at.exception
+    pick = at.selectbox(key="camp_open_pick")
+    assert [b.proto.label for b in at.get("download_button")].count(LABEL) == 1
+    name = pick.value.rsplit("/", 1)[-1]
+    made = app_env[f"{name.rsplit('.', 1)[0]}-report.html"][0]
+    assert f"uuvlab report: {name}" in made().decode()
