@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING
 
 import appkit
 import streamlit as st
+from views.report_button import report_download
 
 from uuvlab.campaign.verdict import verdict
 from uuvlab.metrics.windows import Window
@@ -92,6 +93,7 @@ def render(entry: LogEntry) -> None:
     window = window_ui(appkit.default_settings(entry.path).window)
     score = appkit.load_score(entry, window)
     table6_card(score)
+    report_download(entry, key="mission_report")
     t0, t1 = appkit.time_range_ui(log.meta.duration_s, key=f"mission_range_{entry.sha256}")
     ws0 = score.figures["window_start_s"]
     dev = score.deviation
