@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import appkit
 import pandas as pd
 import streamlit as st
+from views.report_button import report_download
 
 from uuvlab.metrics.format import fmt_value
 from uuvlab.metrics.openloop import open_loop_table6
@@ -117,6 +118,7 @@ def render(entry: LogEntry) -> None:
         else f"re-run with the {base.config_source} config vs the recorded commands"
     )
     verdict_banner(result, what, log.meta.start_ns)
+    report_download(entry, key="replay_report")
     c1, c2 = st.columns([3, 2])
     with c1:
         signals_ui(result)
