@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING, Any
 import appkit
 import pandas as pd
 import streamlit as st
-from views.report_button import report_download
 
 from uuvlab.campaign.cli import window_lines
 from uuvlab.campaign.compare import split_key
@@ -354,7 +353,6 @@ with appkit.guard("Campaign"):  # any error: one line, never a traceback
             st.switch_page(appkit.PAGES["mission"])
         st.plotly_chart(distributions_figure(runs), key="camp_dist")
         export_ui(runs, "uuvlab scoreboard: " + ", ".join(shown_names))
-        report_download(st.session_state.get("camp_open_pick"), key="campaign_report")  # the run picked above
 with appkit.guard("Comparison"):
     st.subheader("Compare two campaigns")
     compare_ui()

@@ -1,4 +1,4 @@
-"""The download button of the Mission, Replay and Campaign pages: there, and its file is the report.
+"""The download button of the Mission and Replay pages: there, and its file is the report.
 
 The button's data is deferred (built when clicked, on Streamlit's own thread):
 the test keeps the callable Streamlit's media file manager registers for it
@@ -75,18 +75,3 @@ def test_anonymised_toggle_gives_the_anonymised_report(app_env) -> None:
     assert str(CASE1.parent) not in html.split("uuvlab-plotly-bundle", 1)[0]
     assert "uuvlab report case-1.bag --html case-1-report.html --anonymise" in html
 
-
-def test_campaign_page_offers_the_report_of_the_picked_run(app_env) -> None:
-    at = AppTest.from_file(str(APP), default_timeout=180)
-    at.run()
-    at.switch_page("views/campaign.py").run()
-    assert not at.exception
-    # score datasets/paper as the page does, then the "Run to open" pick names the report's run
-    at.multiselect(key="camp_folders").set_value([str(CASE1.parent)]).run()
-    at.button(key="camp_go").click().run()
-    assert not at.exception
-    pick = at.selectbox(key="camp_open_pick")
-    assert [b.proto.label for b in at.get("download_button")].count(LABEL) == 1
-    name = pick.value.rsplit("/", 1)[-1]
-    made = app_env[f"{name.rsplit('.', 1)[0]}-report.html"][0]
-    assert f"uuvlab report: {name}" in made().decode()
