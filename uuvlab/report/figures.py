@@ -82,4 +82,3 @@ def compare_figure(runs: Sequence[RunContent], max_points: int = DEFAULT_POINTS)
     fig.update_xaxes(title_text="time from the log's start (s)")
     fig.update_yaxes(title_text="deviation (deg)")
     return as_svg(fig)
-
