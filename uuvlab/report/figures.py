@@ -16,8 +16,6 @@ import plotly.graph_objects as go
 
 from uuvlab.plots import mission as mfigs
 from uuvlab.plots import replay as rfigs
-from uuvlab.plots.downsample import DEFAULT_POINTS
-from uuvlab.plots.layout import apply_layout
 
 if TYPE_CHECKING:
     from .content import RunContent
@@ -70,15 +68,17 @@ def divergence_figure(run: RunContent) -> go.Figure | None:
     return as_svg(rfigs.overlay_figure(aligned, f"{d.table}.{d.signal}", d.t_s))
 
 
-def compare_figure(runs: Sequence[RunContent], max_points: int = DEFAULT_POINTS) -> go.Figure:
-    """The heading deviation of every run over time from its log's start, on one plot."""
-    fig = go.Figure()
-    for run in runs:
-        dev = run.score.deviation
-        fig.add_trace(mfigs.trace(dev, "deviation_deg", run.name, None, None, max_points))
-    band = mfigs.BAND_DEG
-    fig.add_hrect(y0=-band, y1=band, fillcolor="#2ca02c", opacity=0.12, line_width=0)
-    apply_layout(fig, f"Heading deviation e_h of each run (band +-{band:g} deg)")
-    fig.update_xaxes(title_text="time from the log's start (s)")
-    fig.update_yaxes(title_text="deviation (deg)")
-    return as_svg(fig)
+def compare_figure(runs: Sequence[RunContent]) -> go.Figure:
+    """The Compare view's figure of the runs (e_h, alpha3, lateral offset, thrust), by time from each start."""
+    from uuvlab.metrics.align import Alignment, align_run
+    from uuvlab.plots.compare import CompareRun
+    from uuvlab.plots.compare import compare_figure as overlay
+
+    alignment = Alignment("time")
+    shown = [
+        CompareRun(
+            r.name, align_run(r.log, alignment), r.score.deviation, r.log.plan, r.log.ground_truth, r.log.thrusters
+        )
+        for r in runs
+    ]
+    return as_svg(overlay(shown, alignment))

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from uuvlab.campaign.verdict import verdict
 from uuvlab.metrics.format import fmt_value
+from uuvlab.plots.compare import settings_diff
 
 from .page import esc, table
 
@@ -129,13 +130,9 @@ def mission_section(figures: Sequence[go.Figure], add_figure: AddFigure, has_gro
     return f"<section id='mission'><h2>Mission plots</h2>{note}{blocks}</section>"
 
 
-def _flat(cfg: dict[str, Any]) -> dict[str, Any]:
-    """A controller config's ``{"group": {"key": v}}`` as ``{"group.key": v}``."""
-    return {f"{g}.{k}": v for g, vals in cfg.items() for k, v in (vals.items() if isinstance(vals, dict) else [])}
-
-
 def compare_section(runs: Sequence[RunContent], add_figure: AddFigure, overlay: go.Figure) -> str:
-    """Table 6 of every run in one table, the config keys that differ between them, and an overlay."""
+    """Table 6 of every run in one table, the settings that differ between them (the Compare view's
+    ``settings_diff`` of the configs each replay used), and the Compare view's overlay."""
     header = ["run", "max |e| (deg)", "mean e (deg)", "std e (deg)", "settling (s)", "result", "replay", "duration (s)"]
     rows = []
     for r in runs:
@@ -152,13 +149,10 @@ def compare_section(runs: Sequence[RunContent], add_figure: AddFigure, overlay: 
                 fmt_value(r.log.meta.duration_s, 1),
             ]
         )
-    flats = [_flat(r.replay.config.to_dict()) for r in runs]
-    keys = sorted({k for fl in flats for k in fl})
-    differ = [k for k in keys if len({json.dumps(fl.get(k), sort_keys=True) for fl in flats}) > 1]
-    diff_rows = [[k, *(fl.get(k, "-") for fl in flats)] for k in differ]
+    diff_frame = settings_diff({r.name: r.replay.config.to_dict() for r in runs})
     diff = (
-        table(["setting", *(r.name for r in runs)], diff_rows)
-        if diff_rows
+        table(list(diff_frame.columns), diff_frame.astype(str).values.tolist())
+        if not diff_frame.empty
         else "<p>Every run used the same controller settings.</p>"
     )
     return (
