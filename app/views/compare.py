@@ -26,6 +26,8 @@ MODE_LABELS = {
     "station": "distance along the tunnel (station)",
     "event": "a mission event",
 }
+#: Event kinds not drawn until asked for: several runs' evaluation windows overlap into one shade.
+_OFF_AT_FIRST = ("window",)
 EVENT_LABELS = {k: STYLES[k].legend for k in KINDS if k != "divergence"}  # divergence needs a replay: Replay page
 
 
@@ -173,7 +175,7 @@ def figure_ui(entries: list[LogEntry], names: dict[str, str], alignment: Alignme
     kinds = cols[1].multiselect(
         "Events on the plot (click a legend entry to hide or show it)",
         list(EVENT_LABELS),
-        default=[k for k in SHOWN_KINDS if k in EVENT_LABELS],
+        default=[k for k in SHOWN_KINDS if k in EVENT_LABELS and k not in _OFF_AT_FIRST],
         format_func=_event_label,
         key="cmp_kinds",
     )

@@ -170,7 +170,9 @@ def compare_figure(
             if run.events is not None:
                 add_events(fig, run.events, kinds=event_kinds, x_of=run.axis.x)
         _one_legend_entry_per_kind(fig)
-    apply_layout(fig, f"{len(shown)} runs, {alignment.describe()}", height=980)
+    apply_layout(fig, f"{len(shown)} runs, {alignment.describe()}", height=1000)
+    # room for a legend of up to ten runs and the event kinds on two or three rows under the title
+    fig.update_layout(margin=dict(t=150), title=dict(y=0.99), legend=dict(y=1.03))
     for row, title in enumerate(("e_h (deg)", "alpha3 (deg)", "offset (m)", "thrust (N)"), start=1):
         fig.update_yaxes(title_text=title, row=row, col=1)
     fig.update_xaxes(title_text=alignment.x_title, row=4, col=1)
