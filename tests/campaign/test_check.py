@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -125,3 +127,85 @@ def test_unknown_signal_in_check_toml(tmp_path: Path, capsys: pytest.CaptureFixt
     (folder / "check.toml").write_text('[logs."case-1.bag"]\nreason = "x"\nignore = ["control.nope"]\n')
     assert main(["check", str(folder)]) == 2
     assert "control.nope" in capsys.readouterr().err
+
+
+# --- --json and --baseline -----------------------------------------------------------------
+
+CASE1 = PAPER / "case-1.bag"
+
+
+def _json_of(tmp_path: Path, name: str, *args: str) -> tuple[int, dict]:
+    out = tmp_path / name
+    code = main(["check", str(CASE1), "--json", str(out), *args])
+    return code, json.loads(out.read_text())
+
+
+def test_json_holds_each_logs_finding(tmp_path: Path) -> None:
+    code, doc = _json_of(tmp_path, "clean.json")
+    assert code == 0 and doc["format"] == "uuvlab-check" and doc["version"] == 1
+    (entry,) = doc["logs"]
+    assert entry["name"] == "case-1.bag" and entry["status"] == "PASS" and entry["verdict"] == "IDENTICAL"
+    assert entry["sha256"] == hashlib.sha256(CASE1.read_bytes()).hexdigest()
+    code, doc = _json_of(tmp_path, "kp.json", "--set", "pid.kp=0.6")
+    d = replay(open_log(CASE1), overrides={"pid.kp": 0.6}).first_divergence
+    assert code == 1 and d is not None
+    first = doc["logs"][0]["first_divergence"]
+    assert (first["table"], first["signal"], first["t_s"], first["rerun"]) == (d.table, d.signal, d.t_s, d.rerun)
+
+
+def _baseline(tmp_path: Path, edit=None) -> Path:
+    """The --json of case-1 under pid.kp=0.6 (its first divergence edited by ``edit``)."""
+    path = tmp_path / "baseline.json"
+    assert main(["check", str(CASE1), "--set", "pid.kp=0.6", "--json", str(path)]) == 1
+    if edit is not None:
+        doc = json.loads(path.read_text())
+        edit(doc["logs"][0]["first_divergence"])
+        path.write_text(json.dumps(doc))
+    return path
+
+
+def _check_against(baseline: Path, tmp_path: Path, *args: str) -> tuple[int, str]:
+    out = tmp_path / "vs.xml"
+    code = main(["check", str(CASE1), "--baseline", str(baseline), "--junit", str(out), *args])
+    (case,) = _suite(out).findall("testcase")
+    bad = case.find("failure")
+    return code, "PASS" if bad is None else bad.get("message", "")
+
+
+def test_baseline_accepts_the_same_divergence_and_fails_a_worse_one(tmp_path: Path, capsys) -> None:
+    base = _baseline(tmp_path)
+    assert _check_against(base, tmp_path, "--set", "pid.kp=0.6") == (0, "PASS")
+    assert "[same: baseline FAIL DIVERGED" in capsys.readouterr().out
+    # the same place, another re-run value: the code does something else there
+    code, msg = _check_against(base, tmp_path, "--set", "pid.kp=0.9")
+    assert code == 1 and "[worse:" in msg and "re-ran to 15.0, now 22.5" in msg
+    # no what-if at all: IDENTICAL is better than the baseline's DIVERGED
+    assert _check_against(base, tmp_path) == (0, "PASS")
+
+
+def test_baseline_judges_where_the_first_divergence_moved(tmp_path: Path) -> None:
+    later = _baseline(tmp_path, lambda d: d.update(t_s=d["t_s"] + 5.0))  # now diverging 5 s earlier than then
+    code, msg = _check_against(later, tmp_path, "--set", "pid.kp=0.6")
+    assert code == 1 and "[worse:" in msg and "at t=5.000 s, now control.yaw_moment_nm at t=0.000 s" in msg
+    other = _baseline(tmp_path, lambda d: d.update(signal="yaw_moment_other"))
+    assert _check_against(other, tmp_path, "--set", "pid.kp=0.6")[0] == 1
+
+
+def test_baseline_of_a_clean_run_fails_any_divergence(tmp_path: Path, capsys) -> None:
+    base = tmp_path / "clean.json"
+    assert main(["check", str(PAPER), "--json", str(base)]) == 0
+    code, msg = _check_against(base, tmp_path, "--set", "pid.kp=0.6")
+    assert code == 1 and "[worse: baseline PASS IDENTICAL, now FAIL DIVERGED]" in msg
+    assert "not checked this time: case-2.mcap, case-3" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("text", "problem"),
+    [("not json", "not valid JSON"), ('{"logs": []}', "not a baseline"), ('{"format": "uuvlab-check"}', "version")],
+)
+def test_bad_baseline_is_one_line(tmp_path: Path, capsys, text: str, problem: str) -> None:
+    base = tmp_path / "b.json"
+    base.write_text(text)
+    assert main(["check", str(CASE1), "--baseline", str(base)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(base) in err and problem in err

@@ -21,6 +21,7 @@ from xml.etree import ElementTree as ET
 from uuvlab.errors import UuvlabError
 from uuvlab.metrics.errors import SettingsError
 
+from .check_baseline import Baseline, judged
 from .plan import find_runs
 
 CHECK_TOML = "check.toml"
@@ -71,17 +72,22 @@ class LogCheck:
     message: str
     first_divergence: dict[str, Any] | None = None
     exception: Declared | None = None
+    sha256: str | None = None
+    #: against ``--baseline``: change (same / better / worse / new), text, the baseline's finding
+    baseline: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready."""
         return {
             "name": self.name,
             "path": self.path,
+            "sha256": self.sha256,
             "status": self.status,
             "verdict": self.verdict,
             "message": self.message,
             "first_divergence": self.first_divergence,
             "exception": None if self.exception is None else self.exception.to_dict(),
+            "baseline": self.baseline,
         }
 
 
@@ -92,6 +98,9 @@ class CheckResult:
     logs: tuple[LogCheck, ...]
     exceptions: tuple[Declared, ...]
     overrides: dict[str, Any]
+    #: the ``--baseline`` file, and its logs that were not checked this time
+    baseline_path: str | None = None
+    not_checked: tuple[str, ...] = ()
 
     @property
     def failures(self) -> int:
@@ -114,8 +123,17 @@ class CheckResult:
         return [e for e in self.exceptions if id(e) not in used]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary."""
+        """JSON-ready summary: what ``--json`` writes and ``--baseline`` reads (check_baseline.FORMAT)."""
+        from uuvlab.onboard.version import __version__
+
+        from .check_baseline import FORMAT, VERSION
+
         return {
+            "format": FORMAT,
+            "version": VERSION,
+            "uuvlab_version": __version__,
+            "baseline": self.baseline_path,
+            "not_checked": list(self.not_checked),
             "tests": len(self.logs),
             "failures": self.failures,
             "errors": self.errors,
@@ -252,17 +270,22 @@ def _check_one(
     if exc is not None:
         tol.update(exc.tolerances)
     try:
-        result = replay(open_log(log), overrides=dict(overrides) or None, tolerances=tol)
+        opened = open_log(log)
+        result = replay(opened, overrides=dict(overrides) or None, tolerances=tol)
     except UuvlabError as err:
         return LogCheck(name, str(log), ERROR, "ERROR", " ".join(str(err).split()), None, exc)
     status, verdict, message, first = _judge(result, exc)
-    return LogCheck(name, str(log), status, verdict, message, first, exc)
+    return LogCheck(name, str(log), status, verdict, message, first, exc, opened.meta.sha256)
 
 
 def check(
-    paths: Sequence[str], overrides: Mapping[str, Any] | None = None, tolerances: Mapping[str, float] | None = None
+    paths: Sequence[str],
+    overrides: Mapping[str, Any] | None = None,
+    tolerances: Mapping[str, float] | None = None,
+    baseline: Baseline | None = None,
 ) -> CheckResult:
-    """Replay every log under ``paths`` and judge it against its declared exceptions.
+    """Replay every log under ``paths`` and judge it against its declared exceptions
+    (and, given a ``baseline``, against its earlier finding: ``check_baseline``).
 
     A bad PATH or a malformed ``check.toml`` raises (SettingsError); a log
     that cannot be replayed is an ERROR finding, the others still checked.
@@ -274,7 +297,11 @@ def check(
         for root, log, exc in runs
     )
     declared = tuple(e for entries in cache.values() if entries for e in entries)
-    return CheckResult(logs, declared, dict(overrides or {}))
+    if baseline is None:
+        return CheckResult(logs, declared, dict(overrides or {}))
+    logs = tuple(judged(c, baseline) for c in logs)
+    missing = tuple(sorted(set(baseline.entries) - {c.name for c in logs}))
+    return CheckResult(logs, declared, dict(overrides or {}), baseline.path, missing)
 
 
 def junit_xml(result: CheckResult, suite: str = "uuvlab check") -> str:
@@ -307,6 +334,11 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
+def not_checked_text(result: CheckResult) -> str:
+    """``; not checked this time: a, b`` for the baseline's logs this check did not see ('' for none)."""
+    return "; not checked this time: " + ", ".join(result.not_checked) if result.not_checked else ""
+
+
 def markdown(result: CheckResult) -> str:
     """A Markdown summary: the counts, one row per log, every declared exception."""
     n = len(result.logs)
@@ -315,6 +347,8 @@ def markdown(result: CheckResult) -> str:
     if result.overrides:
         lines += ["Overrides: " + ", ".join(f"`{k}={v!r}`" for k, v in result.overrides.items()), ""]
     lines += [f"**{passed} of {n} passed**, {result.failures} failed, {result.errors} errors.", ""]
+    if result.baseline_path is not None:
+        lines += [f"Judged against the baseline `{_cell(result.baseline_path)}`" + not_checked_text(result) + ".", ""]
     lines += ["| log | result | verdict | detail |", "|---|---|---|---|"]
     for c in result.logs:
         lines.append(f"| `{_cell(c.name)}` | {c.status} | {c.verdict} | {_cell(c.message)} |")

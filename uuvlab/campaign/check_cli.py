@@ -8,6 +8,7 @@ a malformed check.toml, a log that cannot be replayed).
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
@@ -55,6 +56,20 @@ def register(sub: _Subparsers) -> None:
     p.add_argument(
         "--summary", type=Path, metavar="OUT.md", help="write a Markdown summary (an existing file is replaced)"
     )
+    p.add_argument(
+        "--json",
+        type=Path,
+        metavar="OUT.json",
+        help="write the results as JSON (per log: name, sha256, status, verdict, first divergence); "
+        "an existing file is replaced; what --baseline reads",
+    )
+    p.add_argument(
+        "--baseline",
+        type=Path,
+        metavar="FILE",
+        help="the --json of an earlier check: a log that failed there fails only if it got worse "
+        "(higher verdict, earlier first divergence); every other log as without it",
+    )
     p.set_defaults(handler=run)
 
 
@@ -94,7 +109,11 @@ def print_report(result: CheckResult, out: TextIO) -> None:
         for e in result.exceptions:
             note = " (matched no checked log)" if id(e) in unused else ""
             print(f"  {e.log} ({e.file}): {e.describe()}; reason: {e.reason}{note}", file=out)
+    from .check import not_checked_text
+
     n = len(result.logs)
+    if result.baseline_path is not None:
+        print(f"judged against the baseline {result.baseline_path}{not_checked_text(result)}", file=out)
     print(
         f"{n - result.failures - result.errors} of {n} passed, {result.failures} failed, {result.errors} errors",
         file=out,
@@ -106,16 +125,20 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     from uuvlab.replay.cli import parse_overrides, parse_tolerances
 
     from .check import check, junit_xml, markdown
+    from .check_baseline import read_baseline
 
     out = out or sys.stdout
     overrides = parse_overrides(args.overrides)
     tolerances = parse_tolerances(args.tolerance)
-    _check_out("--junit", args.junit)
-    _check_out("--summary", args.summary)
-    result = check(args.paths, overrides, tolerances)
+    for flag, path in (("--junit", args.junit), ("--summary", args.summary), ("--json", args.json)):
+        _check_out(flag, path)
+    baseline = read_baseline(args.baseline) if args.baseline is not None else None
+    result = check(args.paths, overrides, tolerances, baseline)
     print_report(result, out)
     _write("--junit", args.junit, junit_xml(result))
     _write("--summary", args.summary, markdown(result))
+    if args.json is not None:
+        _write("--json", args.json, json.dumps(result.to_dict(), indent=1, sort_keys=True, default=str) + "\n")
     if result.errors:
         first = next(c for c in result.logs if c.status == "ERROR")
         raise UsageError(f"{result.errors} log(s) could not be replayed; first: {first.name}: {first.message}")
