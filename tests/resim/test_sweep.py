@@ -47,7 +47,7 @@ def test_sweep_lands_in_the_store_and_compares_with_the_recorded_campaign(
     # kp = 0.8: the closed-loop what-if scored with the campaign's window (from 20 s)
     settings = ScoreSettings(window=Window.from_time(20.0))
     expected = resim(open_log(PATHS[0], cache=False), {"pid.kp": 0.8}, settings=settings).whatif.score.figures
-    assert math.isclose(float(other.loc[RUNS[0], "std_deviation_deg"]), expected["std_deviation_deg"], abs_tol=1e-12)
+    assert math.isclose(other["std_deviation_deg"].to_dict()[RUNS[0]], expected["std_deviation_deg"], abs_tol=1e-12)
     assert other.loc[RUNS[0], "std_deviation_deg"] != recorded.loc[RUNS[0], "std_deviation_deg"]
     assert main(["compare", "pool-campaign", "pool-campaign resim pid.kp=0.53", "--db", db]) == 0
     assert "matched 3 of 3 (A) / 3 (B) runs: 0 better, 0 worse, 3 same" in capsys.readouterr().out

@@ -10,6 +10,7 @@ Writing and reading an hour's run would cost more than simulating it.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import attrgetter
 
 import numpy as np
 
@@ -26,6 +27,7 @@ from uuvlab.onboard.topics import (
     TARGET_TOPIC,
     THRUSTER_TOPIC,
 )
+from uuvlab.replay.engine import no_gc
 
 _MESSAGE_TABLE = {
     PLAN_TOPIC: "plan",
@@ -36,23 +38,32 @@ _MESSAGE_TABLE = {
 
 
 def _fill(records: Sequence[Record], tables: dict[str, Table]) -> str | None:
-    """Every record into its table's rows; returns the last config text."""
+    """Every record into its table's rows (grouped by topic first: one attrgetter per table); the last config."""
+    by_topic: dict[str, list[tuple[int, Record]]] = {}
+    for item in enumerate(records):
+        by_topic.setdefault(item[1].topic, []).append(item)
     config: str | None = None
-    getters = {name: LAYOUT[name] for name in _MESSAGE_TABLE.values()}
-    for i, rec in enumerate(records):
-        msg, t = rec.message, rec.log_time_ns
-        if isinstance(msg, RangeReading):
-            tables["ranges"].rows.append((msg.stamp_ns, t, i, msg.probe, msg.range_m, msg.min_range_m, msg.max_range_m))
-        elif isinstance(msg, HeadingReading):
-            name = "target" if rec.topic == TARGET_TOPIC else "heading" if rec.topic == COMPASS_TOPIC else None
-            if name is not None:
-                tables[name].rows.append((msg.stamp_ns, t, i, msg.heading_deg))
-        elif isinstance(msg, ConfigText):
-            config = msg.json
+    for topic, items in by_topic.items():
+        first = items[0][1].message
+        if isinstance(first, RangeReading):
+            get = attrgetter("stamp_ns", "probe", "range_m", "min_range_m", "max_range_m")
+            rows = tables["ranges"].rows
+        elif isinstance(first, HeadingReading):
+            name = "target" if topic == TARGET_TOPIC else "heading" if topic == COMPASS_TOPIC else None
+            if name is None:
+                continue
+            get, rows = attrgetter("stamp_ns", "heading_deg"), tables[name].rows
+        elif isinstance(first, ConfigText):
+            config = items[-1][1].message.json  # type: ignore[union-attr]  # every message of the topic is one
+            continue
+        elif topic in _MESSAGE_TABLE:
+            name = _MESSAGE_TABLE[topic]
+            get, rows = attrgetter("stamp_ns", *LAYOUT[name]), tables[name].rows
         else:
-            name = _MESSAGE_TABLE.get(rec.topic)
-            if name is not None:
-                tables[name].rows.append((msg.stamp_ns, t, i, *(getattr(msg, f) for f in getters[name])))
+            continue
+        for i, rec in items:
+            values = get(rec.message)
+            rows.append((values[0], rec.log_time_ns, i, *values[1:]))
     return config
 
 
@@ -62,7 +73,8 @@ def log_of_records(records: Sequence[Record], path: str, fmt: str = "resim") -> 
     ``path`` names the run in messages and scores (nothing is read or written there).
     """
     tables = {name: Table(name) for name in columns.TABLES}
-    config = _fill(records, tables)
+    with no_gc():  # hundreds of thousands of acyclic row tuples: the cyclic collector would rescan them all
+        config = _fill(records, tables)
     lt = np.fromiter((r.log_time_ns for r in records), dtype=np.int64, count=len(records))
     start_ns = int(lt.min()) if len(lt) else 0
     end_ns = int(lt.max()) if len(lt) else 0

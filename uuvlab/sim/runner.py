@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from uuvlab.logs.contract import ConfigText, GroundTruth, HeadingReading, RangeReading, Record
-from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrap360, wrench
+from uuvlab.logs.contract import ConfigText, GroundTruth, HeadingReading, Record
+from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrap360
 from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     CONFIG_TOPIC,
@@ -40,6 +40,7 @@ from uuvlab.onboard.topics import (
     THRUSTER_TOPIC,
 )
 
+from .fast import RangeMaker, WrenchOf
 from .scenarios import Scenario
 from .tunnel import heading_unit
 from .vehicle import VehicleState, dynamics
@@ -148,6 +149,8 @@ class ClosedLoop:
         self.seq = 0
         self.out: list[tuple[int, int, Record]] = []
         self.target = sc.target_heading_deg
+        self.wrench_of = WrenchOf(self.config.allocator)
+        self.range_maker = RangeMaker(sc.sonar.min_range_m, sc.sonar.max_range_m, sc.sonar.field_of_view_rad)
 
     # --- plumbing -------------------------------------------------------------------
 
@@ -259,7 +262,7 @@ class ClosedLoop:
         finally:
             if gc_was_on:
                 gc.enable()
-        self.out.sort(key=lambda item: (item[0], item[1]))
+        self.out.sort()  # (log time, running counter, record): the counter is unique, records never compared
         return SimRun(sc, self.config, tuple(r for _t, _i, r in self.out))
 
     def _loop(self) -> None:
@@ -268,7 +271,7 @@ class ClosedLoop:
             t_ns, kind, _seq, payload = heapq.heappop(self.queue)
             self.advance(t_ns)
             if kind == APPLY:
-                self.wrench = wrench(payload.thrust_n, self.config.allocator)
+                self.wrench = self.wrench_of(payload.thrust_n)
             elif kind == TARGET:
                 self.publish_target(t_ns, payload)
             elif kind == COMPASS:
@@ -314,9 +317,7 @@ class ClosedLoop:
         reported = sonar.measure(true_m, self.rng_sonar)
         if not sonar.publishes(probe, t_ns / _NS, self.rng_drop):
             return
-        msg = RangeReading(
-            self.t0 + t_ns, probe, reported, sonar.min_range_m, sonar.max_range_m, sonar.field_of_view_rad
-        )
+        msg = self.range_maker.make(self.t0 + t_ns, probe, reported)
         self.deliver(t_ns, SONAR_TOPICS[probe], msg)
 
     def deliver(self, t_ns: int, topic: str, msg: Any) -> None:
