@@ -30,17 +30,64 @@ def _quiet(*args: object, **kwargs: object) -> None:
     """pymavlink's DFReader prints its findings; here they become issues instead."""
 
 
+#: the name given to a message type whose FMT record is damaged (its records are skipped)
+DAMAGED = "DAMAGED_FMT_"
+
+
+def _tolerant_formats(DFReader: Any) -> None:
+    """Make pymavlink's DFFormat accept a damaged FMT record instead of failing the whole log.
+
+    Both of pymavlink's indexers raise on a format character they do not know
+    (one flipped byte in one of ~150 FMT records); the type is named
+    ``DAMAGED_FMT_<id>`` instead, with no fields, so its records are skipped.
+    """
+    base = DFReader.DFFormat
+    if getattr(base, "uuvlab_tolerant", False):
+        return
+
+    class TolerantFormat(base):  # type: ignore[misc, valid-type]  # pymavlink is untyped
+        uuvlab_tolerant = True
+
+        def __init__(self, ftype: int, name: str, flen: int, fmt: str, columns: str, oldfmt: object = None) -> None:
+            try:
+                super().__init__(ftype, name, flen, fmt, columns, oldfmt)
+            except Exception:  # noqa: BLE001 - pymavlink raises a bare Exception for an unknown format character
+                super().__init__(ftype, f"{DAMAGED}{ftype}", flen, "B" * max(int(flen) - 3, 0), "", oldfmt)
+
+        def set_unit_ids(self, unit_ids: str, unit_lookup: object) -> None:
+            try:  # a damaged FMTU (or one naming a damaged type) leaves the units unset, not the log unread
+                super().set_unit_ids(unit_ids, unit_lookup)
+            except (IndexError, KeyError, TypeError, ValueError):
+                self.instance_field = None
+
+        def set_mult_ids(self, mult_ids: str, mult_lookup: object) -> None:
+            try:
+                super().set_mult_ids(mult_ids, mult_lookup)
+            except (IndexError, KeyError, TypeError, ValueError):
+                pass
+
+    DFReader.DFFormat = TolerantFormat
+
+
 def _reader(path: Path) -> Any:
     """pymavlink's DataFlash reader of ``path`` (it indexes the whole file when opened)."""
     from pymavlink import DFReader
 
     # DFReader prints through the builtin; a module global shadows it for that module only.
     DFReader.print = _quiet
+    _tolerant_formats(DFReader)
+
+    class PythonIndexed(DFReader.DFReader_binary):  # type: ignore[misc]  # pymavlink is untyped
+        """The Python indexer: the C one writes its findings to file descriptor 2 (no faster on small.BIN)."""
+
+        def init_arrays_fast(self, progress_callback: object = None) -> None:
+            self.init_arrays(progress_callback)
+
     try:
-        return DFReader.DFReader_binary(str(path), zero_time_base=False)
+        return PythonIndexed(str(path), zero_time_base=False)
     except OSError as err:
         raise LogFormatError(path, f"cannot be read: {err.strerror or err}") from err
-    except Exception as err:
+    except Exception as err:  # pymavlink raises anything on damaged bytes
         raise LogCorruptError(path, f"damaged DataFlash log ({type(err).__name__}: {err})") from err
 
 
@@ -55,16 +102,24 @@ def open_dataflash(path: Path) -> RawLog:
     """A DataFlash log as a RawLog: a connection per message type its index lists."""
     r = _reader(path)
     schemas: dict[str, Schema] = {}
+    damaged: list[str] = []
     for mtype, fmt in r.formats.items():
-        if fmt.name not in _SCHEMA_TYPES and r.counts[mtype] > 0:
+        if fmt.name.startswith(DAMAGED) and r.counts[mtype] > 0:
+            damaged.append(f"type {mtype} ({r.counts[mtype]} records)")
+        elif fmt.name not in _SCHEMA_TYPES and r.counts[mtype] > 0:
             schemas[fmt.name] = _schema(fmt)
     if not schemas:
         r.close()
         raise LogCorruptError(path, "DataFlash log without any message after its format records")
     offset_ns = _wall_offset_ns(r)
     r.rewind()
-    src = Source(path, "dataflash", schemas, lambda issues: _records(r, schemas, offset_ns, issues), r.close)
-    return as_rawlog(src)
+    found = [LogIssue("bad-data", f"damaged format record(s), their records skipped: {', '.join(damaged)}")]
+
+    def records(issues: list[LogIssue]) -> Iterator[Record]:
+        issues.extend(found if damaged else ())
+        return _records(r, schemas, offset_ns, issues)
+
+    return as_rawlog(Source(path, "dataflash", schemas, records, r.close))
 
 
 def _wall_offset_ns(r: Any) -> int:
@@ -98,7 +153,7 @@ def _records(r: Any, schemas: dict[str, Schema], offset_ns: int, issues: list[Lo
         name = m.fmt.name
         s = schemas.get(name)
         if s is None:
-            if name not in _SCHEMA_TYPES:
+            if name not in _SCHEMA_TYPES and not name.startswith(DAMAGED):
                 yield name, max(last, 0), max(last, 0), (), (), 0  # the RawLog side drops and counts it
             continue
         nums = tuple(_number(getattr(m, c)) for c in s.numbers)

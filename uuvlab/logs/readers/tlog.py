@@ -58,7 +58,7 @@ def _read_all(path: Path) -> tuple[dict[str, Schema], list[Record], list[LogIssu
     issues: list[LogIssue] = []
     schemas: dict[str, Schema] = {}
     records: list[Record] = []
-    bad = jumps = 0
+    bad = unknown = jumps = 0
     last = -1
     try:
         while True:
@@ -66,26 +66,43 @@ def _read_all(path: Path) -> tuple[dict[str, Schema], list[Record], list[LogIssu
             if m is None:
                 break
             name = m.get_type()
-            if name == "BAD_DATA":
-                bad += 1
+            if name == "BAD_DATA" or name.startswith("UNKNOWN_"):
+                # UNKNOWN_<id>: an id the dialect lacks, so no CRC could be checked (often damage)
+                bad, unknown = bad + (name == "BAD_DATA"), unknown + (name != "BAD_DATA")
                 continue
-            s = schemas.get(name)
-            if s is None:
-                s = schemas[name] = _schema(m)
             t = round(float(m._timestamp) * 1e6) * 1000
             if last >= 0 and abs(t - last) > MAX_JUMP_NS:
                 jumps, t = jumps + 1, last
             last = t
-            nums = tuple(_number(getattr(m, c)) for c in s.numbers)
-            texts = tuple(str(getattr(m, c)) for c in s.texts)
-            records.append((name, _boot_ns(s, nums), t, nums, texts, int(m.get_srcComponent())))
+            rec = _record(schemas, m, name, t)
+            if rec is None:
+                bad += 1
+            else:
+                records.append(rec)
     except Exception as err:  # noqa: BLE001 - pymavlink raises anything on damaged bytes
         salvage(path, issues, len(records), err, f"at byte {f.f.tell()}")
     finally:
         leftover = f.mav.buf_len() if hasattr(f.mav, "buf_len") else 0
         f.close()
+    if unknown:
+        issues.append(
+            LogIssue("bad-data", f"{unknown} packets of message ids the ardupilotmega dialect lacks, skipped")
+        )
     _issues(path, records, bad, jumps, leftover, issues)
     return schemas, _on_receive_clock(records), issues
+
+
+def _record(schemas: dict[str, Schema], m: Any, name: str, t: int) -> Record | None:
+    """One packet as a record (its type's schema made on first sight); None when its fields are unusable."""
+    try:
+        s = schemas.get(name)
+        if s is None:
+            s = schemas[name] = _schema(m)
+        nums = tuple(_number(getattr(m, c)) for c in s.numbers)
+        texts = tuple(str(getattr(m, c)) for c in s.texts)
+        return name, _boot_ns(s, nums), t, nums, texts, int(m.get_srcComponent())
+    except (AttributeError, ValueError, TypeError, IndexError):
+        return None
 
 
 #: a time_usec below this (11.6 days) counts from boot; above, it is a UNIX time
