@@ -63,6 +63,21 @@ _PLOTS_DRAWN_JS = (
     "return Array.from(document.querySelectorAll('[data-testid=\"stPlotlyChart\"]'))"
     ".every(c => c.querySelector('.main-svg') !== null);"
 )
+#: Every Plotly div has drawn all its traces: SVG traces as trace groups, WebGL (``*gl``) ones on a sized canvas.
+TRACES_DRAWN_JS = """
+const charts = Array.from(document.querySelectorAll('[data-testid="stPlotlyChart"]'));
+const plots = Array.from(document.querySelectorAll('.js-plotly-plot'));
+if (plots.length < charts.length) return false;
+return plots.every(p => {
+  if (!p._fullData || !p._fullLayout) return false;
+  const shown = p._fullData.filter(t => t.visible === true);
+  const svg = shown.filter(t => !String(t.type).endsWith('gl')).length;
+  if (p.querySelectorAll('g.trace').length < svg) return false;
+  if (shown.length === svg) return true;
+  const c = p.querySelector('canvas');
+  return c !== null && c.width > 0;
+});
+"""
 
 
 def have_browser() -> bool:
@@ -162,6 +177,7 @@ def chromium(profile_dir: Path, window_size: tuple[int, int] = (1500, 2200)) -> 
     opts.binary_location = str(CHROMIUM)
     for flag in (*CHROMIUM_FLAGS, f"--user-data-dir={profile_dir}", f"--window-size={window_size[0]},{window_size[1]}"):
         opts.add_argument(flag)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})  # the console, for console_lines()
     drv = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
     drv.set_page_load_timeout(60)
     try:
@@ -200,6 +216,28 @@ def settle(drv: WebDriver, limit_s: float = 60.0) -> None:
     assert not shown, shown[0].text
 
 
+def wait_drawn(drv: WebDriver, title: str, limit_s: float = 180.0, poll_s: float = 0.02) -> None:
+    """Until the page ``title`` is shown, its script run is over and every chart has drawn all its traces.
+
+    The finer wait of a benchmark: ``settle`` only waits for each chart's first SVG.
+    """
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    wait = WebDriverWait(drv, limit_s, poll_frequency=poll_s)
+    wait.until(lambda d: bool(d.execute_script(_TITLED_JS, title)))
+    wait.until(lambda d: bool(d.execute_script(_FINISHED_JS)))
+    wait.until(lambda d: bool(d.execute_script(TRACES_DRAWN_JS)))
+
+
+def console_lines(drv: WebDriver) -> list[str]:
+    """The browser console's messages since the last call (Chromium hands each line out once)."""
+    from selenium.webdriver.chromium.webdriver import ChromiumDriver
+
+    assert isinstance(drv, ChromiumDriver), "the console log is Chromium's (goog:loggingPrefs)"
+    entries = drv.get_log("browser")  # type: ignore[no-untyped-call]  # selenium's get_log is not annotated
+    return [str(e.get("message", "")) for e in entries]
+
+
 def main_text(drv: WebDriver) -> str:
     """The text of the page's main area (the sidebar left out)."""
     from selenium.webdriver.common.by import By
@@ -207,17 +245,22 @@ def main_text(drv: WebDriver) -> str:
     return str(drv.find_element(By.CSS_SELECTOR, '[data-testid="stMain"]').text)
 
 
+def nav_link(drv: WebDriver, title: str) -> WebElement:
+    """The sidebar's link to the page ``title``."""
+    from selenium.webdriver.common.by import By
+
+    links = drv.find_elements(By.CSS_SELECTOR, '[data-testid="stSidebarNav"] a')
+    return next(a for a in links if a.text.strip().splitlines()[-1].strip() == title)
+
+
 def open_page(drv: WebDriver, title: str, limit_s: float = 60.0) -> None:
     """Click the sidebar link of the page ``title`` and wait until that page has rendered.
 
     Each page starts with ``st.title(title)``: its heading is the sign the new run began.
     """
-    from selenium.webdriver.common.by import By
     from selenium.webdriver.support.ui import WebDriverWait
 
-    links = drv.find_elements(By.CSS_SELECTOR, '[data-testid="stSidebarNav"] a')
-    link = next(a for a in links if a.text.strip().splitlines()[-1].strip() == title)
-    link.click()
+    nav_link(drv, title).click()
     # read in the page, in one step: a heading held across two WebDriver calls may be replaced between them
     WebDriverWait(drv, limit_s).until(lambda d: bool(d.execute_script(_TITLED_JS, title)))
     settle(drv, limit_s)
@@ -250,14 +293,18 @@ __all__ = [
     "CHROMIUM",
     "CHROMIUM_FLAGS",
     "chromium",
+    "TRACES_DRAWN_JS",
     "click_button",
+    "console_lines",
     "free_port",
     "have_browser",
     "main_text",
+    "nav_link",
     "open_page",
     "set_number",
     "settle",
     "streamlit_server",
     "wait_for",
+    "wait_drawn",
     "wait_healthy",
 ]
