@@ -70,3 +70,21 @@ def test_many_spans_are_joined_to_the_budget_keeping_the_widest_separations() ->
     rects = fig.layout.shapes
     assert len(rects) == pev.MAX_PER_KIND
     assert rects[0].x0 == 0.0 and max(s.x1 for s in rects) == 999.5  # still covers the whole stretch
+
+
+def test_with_events_puts_the_events_on_every_time_figure_of_a_module() -> None:
+    import pandas as pd
+
+    from uuvlab.plots import mission
+
+    es = EventSet("/run.bag", (Event("target", "target 10 deg", 2.0), Event("gap", "no compass", 3.0, 4.0)))
+    figs = pev.with_events(mission, es)
+    plan = pd.DataFrame({"t_s": [0.0, 5.0], "alpha3_deg": [1.0, 2.0]})
+    alpha3 = figs.alpha3_figure(plan)
+    assert sorted((s.legendgroup, s.x0) for s in alpha3.layout.shapes) == [("event-gap", 3.0), ("event-target", 2.0)]
+    # the path is drawn along the tunnel (metres), not over time: no event there
+    gt = pd.DataFrame({"t_s": [0.0, 1.0], "station_m": [0.0, 1.0], "lateral_offset_m": [0.0, 0.1]})
+    path = figs.path_figure(gt, 3.25)
+    assert not [s for s in path.layout.shapes if (s.legendgroup or "").startswith("event-")]
+    assert figs.BAND_DEG == mission.BAND_DEG  # other names are the module's own
+    assert pev.is_time_figure(alpha3) and not pev.is_time_figure(path)

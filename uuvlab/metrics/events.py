@@ -120,19 +120,19 @@ def flag_spans(t_s: np.ndarray, labels: np.ndarray, kind: str) -> tuple[Event, .
     A span runs from its first sample to the next sample with another label
     (the last sample when it lasts to the end); an empty label is no event.
     """
-    out: list[Event] = []
     n = len(t_s)
-    i = 0
-    while i < n:
-        label = str(labels[i])
-        j = i + 1
-        while j < n and str(labels[j]) == label:
-            j += 1
-        if label:
+    if not n:
+        return ()
+    lab = np.asarray(labels).astype(str)
+    # run-length boundaries, found at once: an hour of 20 Hz commands is 72 000 labels
+    starts = np.concatenate([[0], np.flatnonzero(lab[1:] != lab[:-1]) + 1])
+    ends = np.concatenate([starts[1:], [n]])
+    out = []
+    for i, j in zip(starts.tolist(), ends.tolist()):
+        if lab[i]:
             end = float(t_s[j]) if j < n else float(t_s[n - 1])
             count = j - i
-            out.append(Event(kind, label, float(t_s[i]), end, f"{count} message{'s' if count != 1 else ''}"))
-        i = j
+            out.append(Event(kind, str(lab[i]), float(t_s[i]), end, f"{count} message{'s' if count != 1 else ''}"))
     return tuple(out)
 
 

@@ -11,6 +11,7 @@ the Compare view); by default x is the log time.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -130,3 +131,55 @@ def add_events(
                 visible="legendonly" if kind in hidden_kinds else True,
             )
     return fig
+
+
+def is_time_figure(fig: go.Figure) -> bool:
+    """True when one of the figure's x axes is a time axis (its title starts with "time"): events belong there."""
+    for name in fig.layout:
+        if name.startswith("xaxis"):
+            title = fig.layout[name].title.text
+            if isinstance(title, str) and title.startswith("time"):
+                return True
+    return False
+
+
+class FiguresWithEvents:
+    """A figure module seen through ``with_events``: every ``*_figure`` builder adds the events to the time
+    figures it returns (figures over another x, e.g. the path along the tunnel, are left as they are);
+    every other name is the module's own."""
+
+    def __init__(
+        self, module: Any, events: EventSet | Iterable[Event], kinds: Sequence[str] | None, hidden: Sequence[str] | None
+    ) -> None:
+        self._module = module
+        self._events = _events(events)
+        self._kinds = kinds
+        self._hidden = hidden
+
+    def __getattr__(self, name: str) -> Any:
+        attr = getattr(self._module, name)
+        if not (name.endswith("_figure") and callable(attr)):
+            return attr
+
+        @functools.wraps(attr)
+        def build(*args: Any, **kwargs: Any) -> Any:
+            fig = attr(*args, **kwargs)
+            if isinstance(fig, go.Figure) and is_time_figure(fig):
+                add_events(fig, self._events, kinds=self._kinds, hidden=self._hidden)
+            return fig
+
+        return build
+
+
+def with_events(
+    module: Any,
+    events: EventSet | Iterable[Event],
+    *,
+    kinds: Sequence[str] | None = None,
+    hidden: Sequence[str] | None = None,
+) -> Any:
+    """``module`` (e.g. ``uuvlab.plots.mission``) whose figure builders draw ``events`` on every time figure.
+
+    The one call a page makes to put the events on all its plots: ``figs = with_events(figs, events)``.
+    """
+    return FiguresWithEvents(module, events, kinds, hidden)
