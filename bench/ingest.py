@@ -1,24 +1,25 @@
-"""Ingestion throughput of ``open_log`` on a one-hour mission log, per format.
+"""Ingestion throughput of ``open_log`` on a one-hour mission log, per format (issue 15).
 
-The log: the simulator's ``pool-compass-10hz`` scenario for an hour (10 Hz
-sonar per probe and compass, plus plan, control, thrusters and ground truth:
-~360k messages), written by ``uuvlab.logs.writers`` in every format.
+The log: the simulator's ``paper-case-1`` scenario for an hour (20 Hz
+compass, 10 Hz sonar per probe, plan, control, thrusters and ground truth:
+~468k messages), written by ``uuvlab.logs.writers`` in every format.
 
-Per format, side by side (best of ``--repeat``):
-- floor: a bare loop that reads and deserializes every message of the mapped
-  topics with rosbags (``AnyReader`` for bags; for plain MCAP files, which
-  AnyReader does not open, mcap's reader + the same rosbags typestore);
-- ``open_log(cache=False)``: the whole MissionLog (all tables, issues, stats);
-- ``rosbags-dataframe``'s ``get_dataframe`` per topic (what a user would write
-  instead), bags only;
-- a second, cached ``open_log``.
+Per format, alternated, best of ``--repeat``, each measurement in a fresh
+child process (so its peak RSS is its own, ``resource.getrusage``):
+- raw: rosbags' ``AnyReader.messages()`` over every connection with no
+  deserialization (for plain MCAP, which AnyReader does not open, mcap's
+  ``make_reader(...).iter_messages()``): the floor of walking the file;
+- ``open_log(cache=False)``: the whole MissionLog (all tables, issues, stats).
+
+Printed beside them: the file size, the decoded tables' size
+(``DataFrame.memory_usage(deep=True)``) and open_log's peak RSS.
+Targets (issue 15): open_log <= 1.0x raw on ROS 1, ROS 2 mcap and ROS 2
+sqlite3, <= 0.5x on plain MCAP; peak RSS <= 1.5x the decoded tables + 64 MB.
 
 Then what a cached open costs, part by part (issue 12, D10): hashing the log
 itself (its sha256, always computed from the file), loading the cache entry
 with its BLAKE2b digests checked, and the same load without the check; the
 difference is the verification's cost.
-
-Targets (issue 4): open_log within 1.3x of the floor; a cached open under 0.2 s.
 
     .venv/bin/python bench/ingest.py [--hours 1] [--workdir DIR] [--repeat 3] [--cache-only]
 """
@@ -26,7 +27,11 @@ Targets (issue 4): open_log within 1.3x of the floor; a cached open under 0.2 s.
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import resource
+import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -34,20 +39,9 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from _timing import best_of  # bench/ is on sys.path when a benchmark runs as a script
-
-TOPIC_KEYS: dict[str, list[str]] = {
-    **{
-        f"/sonar/{p}": ["header.stamp.sec", "range", "min_range", "max_range"]
-        for p in ("bow_right", "stern_right", "bow_left", "stern_left")
-    },
-    "/compass/heading": ["header.stamp.sec", "heading_deg"],
-    "/heading/target": ["header.stamp.sec", "heading_deg"],
-    "/heading/plan": ["header.stamp.sec", "alpha1_deg", "alpha3_deg", "desired_heading_deg", "status"],
-    "/heading/control": ["header.stamp.sec", "error_deg", "yaw_moment_nm", "p_term"],
-    "/thrusters/command": ["header.stamp.sec", "thrust_n", "scale", "saturated"],
-    "/sim/ground_truth": ["header.stamp.sec", "x_m", "y_m", "heading_deg"],
-}
+#: the formats compared with their floor, and whose floor is mcap's reader
+FLOOR_FORMATS = ("ros1", "ros2-mcap", "ros2-sqlite3", "mcap")
+TARGET = {"ros1": 1.0, "ros2-mcap": 1.0, "ros2-sqlite3": 1.0, "mcap": 0.5, "mcap-ros1": 0.5}
 
 
 def interleaved(n: int, fns: dict[str, Callable[[], Any]]) -> dict[str, tuple[float, float, Any]]:
@@ -68,17 +62,17 @@ def interleaved(n: int, fns: dict[str, Callable[[], Any]]) -> dict[str, tuple[fl
     return {k: (v[0], v[1], v[2]) for k, v in best.items()}
 
 
-def make_logs(workdir: Path, hours: float) -> dict[str, Path]:
+def make_logs(workdir: Path, hours: float, scenario: str = "paper-case-1") -> dict[str, Path]:
     from uuvlab.logs.writers import FORMATS, write_log
     from uuvlab.sim.runner import simulate
     from uuvlab.sim.scenarios import get_scenario
 
     suffix = {"ros1": ".bag", "mcap": ".mcap", "mcap-ros1": ".mcap"}
-    paths = {fmt: workdir / f"hours-{hours:g}-{fmt}{suffix.get(fmt, '')}" for fmt in FORMATS}
+    paths = {fmt: workdir / f"{scenario}-{hours:g}h-{fmt}{suffix.get(fmt, '')}" for fmt in FORMATS}
     if all(p.exists() for p in paths.values()):
         return paths
     t0 = time.perf_counter()
-    run = simulate(get_scenario("pool-compass-10hz"), seed=1, duration_s=hours * 3600.0)
+    run = simulate(get_scenario(scenario), seed=1, duration_s=hours * 3600.0)
     print(f"simulated {len(run.records)} records in {time.perf_counter() - t0:.1f} s")
     for fmt, p in paths.items():
         if not p.exists():
@@ -88,57 +82,106 @@ def make_logs(workdir: Path, hours: float) -> dict[str, Path]:
     return paths
 
 
-def floor_anyreader(path: Path) -> int:
+def raw_anyreader(path: Path) -> int:
+    """rosbags' walk of every message, no deserialization."""
     from rosbags.highlevel import AnyReader
 
     from uuvlab.logs.types import typestore
 
     n = 0
     with AnyReader([path], default_typestore=typestore("ros2")) as reader:
-        conns = [c for c in reader.connections if c.topic in TOPIC_KEYS or c.topic == "/uuvlab/config"]
-        for conn, _t, data in reader.messages(connections=conns):
-            reader.deserialize(data, conn.msgtype)
+        for _ in reader.messages():
             n += 1
     return n
 
 
-def floor_mcap(path: Path) -> int:
+def raw_mcap(path: Path) -> int:
+    """mcap's reader over every message (plain MCAP: AnyReader does not open it), no deserialization."""
     from mcap.reader import make_reader
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-    from rosbags.typesys.msg import normalize_msgtype
 
-    store = get_typestore(Stores.EMPTY)
     n = 0
     with path.open("rb") as f:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        if summary is None:
-            raise SystemExit(f"{path}: no MCAP summary")
-        typs = {}
-        for s in summary.schemas.values():
-            typs.update(get_types_from_msg(s.data.decode(), normalize_msgtype(s.name)))
-        store.register(typs)
-        ros1 = any(c.message_encoding == "ros1" for c in summary.channels.values())
-        des = store.deserialize_ros1 if ros1 else store.deserialize_cdr
-        for schema, _channel, message in reader.iter_messages():
-            if schema is not None:
-                des(message.data, normalize_msgtype(schema.name))
+        for _ in make_reader(f).iter_messages():
             n += 1
     return n
 
 
-def with_dataframe(path: Path) -> int:
-    from rosbags.dataframe import get_dataframe
-    from rosbags.highlevel import AnyReader
+def _tables_bytes(log: Any) -> int:
+    return int(sum(df.memory_usage(deep=True, index=True).sum() for df in log.tables.values()))
 
-    from uuvlab.logs.types import typestore
 
-    n = 0
-    with AnyReader([path], default_typestore=typestore("ros2")) as reader:
-        for topic, keys in TOPIC_KEYS.items():
-            if topic in reader.topics:
-                n += len(get_dataframe(reader, topic, keys))
-    return n
+#: a small log opened first in every child: the process's own memory (interpreter, pandas, pyarrow,
+#: rosbags' typestores, first-use imports) is measured there, so the peak over it is what the big log costs
+WARM = Path(__file__).resolve().parent.parent / "datasets" / "paper" / "case-1.bag"
+
+
+def child(what: str, path: Path, fmt: str) -> None:
+    """One measurement in this (fresh) process: prints a JSON line of wall, CPU, peak RSS, counts."""
+    if what == "open":
+        from uuvlab.logs import open_log
+
+        open_log(WARM, cache=False)
+        fn: Callable[[], Any] = partial(open_log, path, cache=False)
+    else:
+        fn = partial(raw_mcap if fmt in ("mcap", "mcap-ros1") else raw_anyreader, path)
+        fn_warm = raw_anyreader if WARM.suffix == ".bag" else raw_mcap
+        fn_warm(WARM)
+    warm_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    w0, c0 = time.perf_counter(), time.process_time()
+    got = fn()
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # KiB on Linux
+    out = {"wall": wall, "cpu": cpu, "rss": rss, "warm_rss": warm_rss}
+    if what == "open":
+        out |= {"n": got.meta.message_count, "tables": _tables_bytes(got), "issues": len(got.issues)}
+    else:
+        out["n"] = got
+    print(json.dumps(out))
+
+
+def measure(what: str, path: Path, fmt: str) -> dict[str, float]:
+    """Run ``child`` in a new interpreter and return what it printed."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--child", what, "--format", fmt, str(path)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    got: dict[str, float] = json.loads(proc.stdout.strip().splitlines()[-1])
+    return got
+
+
+def size_of(path: Path) -> int:
+    return sum(f.stat().st_size for f in ([path] if path.is_file() else path.rglob("*")) if f.is_file())
+
+
+def compare_floor(paths: dict[str, Path], repeat: int) -> None:
+    """The raw-vs-open_log table (alternating fresh processes, best of ``repeat``)."""
+    print(
+        f"\n{'format':<13} {'messages':>9} {'file MB':>8} {'raw s':>7} {'(cpu)':>6} {'open_log s':>10} {'(cpu)':>6} "
+        f"{'ratio':>6} {'cpu ratio':>9} {'target':>6} {'tables MB':>9} {'peak RSS MB':>11} {'over warm':>9} "
+        f"{'RSS limit':>9}"
+    )
+    for fmt, path in paths.items():
+        best: dict[str, dict[str, float]] = {}
+        for _ in range(repeat):
+            for what in ("raw", "open"):
+                got = measure(what, path, fmt)
+                if what not in best or got["wall"] < best[what]["wall"]:
+                    best[what] = {**got, "rss": min(got["rss"], best.get(what, got)["rss"])}
+        r, o = best["raw"], best["open"]
+        ratio = o["wall"] / r["wall"]
+        limit = 1.5 * o["tables"] + (64 << 20)
+        over = o["rss"] - o["warm_rss"]
+        ok = "OK" if ratio <= TARGET[fmt] and over <= limit else "MISSED"
+        print(
+            f"{fmt:<13} {int(o['n']):>9} {size_of(path) / 1e6:>8.1f} {r['wall']:>7.3f} {r['cpu']:>6.2f} "
+            f"{o['wall']:>10.3f} {o['cpu']:>6.2f} {ratio:>6.2f} {o['cpu'] / r['cpu']:>9.2f} {TARGET[fmt]:>6.1f} "
+            f"{o['tables'] / 1e6:>9.1f} {o['rss'] / 1e6:>11.1f} {over / 1e6:>9.1f} {limit / 1e6:>9.1f} {ok}",
+            flush=True,
+        )
+    print(
+        "(raw: AnyReader.messages() without deserializing, mcap's iter_messages for plain MCAP; each run a fresh "
+        "process, raw and open_log alternating, best of --repeat; open_log's CPU includes its sha256 thread; "
+        "over warm = peak RSS - the RSS after opening a small log first in the same process (the interpreter, "
+        "pandas, pyarrow, rosbags); RSS limit = 1.5 x tables + 64 MB, compared with 'over warm')"
+    )
 
 
 def cache_costs(path: Path, repeat: int) -> tuple[dict[str, tuple[float, float, Any]], int]:
@@ -188,47 +231,25 @@ def print_cache_costs(paths: dict[str, Path], repeat: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hours", type=float, default=1.0)
+    ap.add_argument("--scenario", default="paper-case-1")
     ap.add_argument("--workdir", type=Path, default=Path(tempfile.gettempdir()) / "uuvlab-bench-ingest")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--formats", default=",".join(FLOOR_FORMATS), help="comma-separated formats to compare")
     ap.add_argument("--cache-only", action="store_true", help="only the cached-open costs (no floor comparison)")
+    ap.add_argument("--child", choices=("raw", "open"), help=argparse.SUPPRESS)
+    ap.add_argument("--format", help=argparse.SUPPRESS)
+    ap.add_argument("path", nargs="?", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.child:
+        child(args.child, args.path, args.format)
+        return
     args.workdir.mkdir(parents=True, exist_ok=True)
     os.environ["UUVLAB_CACHE_DIR"] = str(args.workdir / "cache")
-    from uuvlab.logs import open_log
-    from uuvlab.logs.cache import cache_dir
-
-    paths = make_logs(args.workdir, args.hours)
-    if args.cache_only:
-        print_cache_costs(paths, args.repeat)
-        return
-    rows = []
-    import shutil
-
-    for fmt, path in paths.items():
-        plain_mcap = fmt in ("mcap", "mcap-ros1")
-        floor: Callable[[Path], int] = floor_mcap if plain_mcap else floor_anyreader
-        got = interleaved(args.repeat, {"floor": partial(floor, path), "open": partial(open_log, path, cache=False)})
-        df_s = best_of(1, partial(with_dataframe, path))[0] if not plain_mcap else float("nan")
-        shutil.rmtree(cache_dir(), ignore_errors=True)
-        open_log(path)  # fills the cache
-        cached_s, _ = best_of(args.repeat, partial(open_log, path))
-        log = got["open"][2]
-        rows.append((fmt, log.meta.message_count, got["floor"][2], got["floor"][:2], got["open"][:2], df_s, cached_s))
-    print()
-    print(
-        f"{'format':<13} {'messages':>9} {'floor s':>8} {'(cpu)':>6} {'floor msg/s':>12} {'open_log s':>10} "
-        f"{'(cpu)':>6} {'msg/s':>9} {'ratio':>6} {'cpu ratio':>9} {'dataframe s':>11} {'cached s':>8}"
-    )
-    for fmt, n, n_floor, (fw, fc), (ow, oc), df_s, cached_s in rows:
-        print(
-            f"{fmt:<13} {n:>9} {fw:>8.3f} {fc:>6.2f} {n_floor / fw:>12,.0f} {ow:>10.3f} {oc:>6.2f} "
-            f"{n / ow:>9,.0f} {ow / fw:>6.2f} {oc / fc:>9.2f} {df_s:>11.3f} {cached_s:>8.3f}"
-        )
-    print(
-        "\ntargets: ratio <= 1.3, cached < 0.2 s  (floor: rosbags deserialize loop over the mapped topics;"
-        " best of --repeat, floor and open_log alternating)"
-    )
-    print_cache_costs(paths, args.repeat)
+    paths = make_logs(args.workdir, args.hours, args.scenario)
+    chosen = {f: paths[f] for f in args.formats.split(",")}
+    if not args.cache_only:
+        compare_floor(chosen, args.repeat)
+    print_cache_costs(chosen, args.repeat)
 
 
 if __name__ == "__main__":

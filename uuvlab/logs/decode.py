@@ -10,6 +10,7 @@ parent's name).
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -23,6 +24,14 @@ from .readers.base import Connection
 from .types import typestore, uuv_types
 
 Deserializer = Callable[[bytes], object]
+
+#: deserializer -> (its typestore, message type, "ros1" or "cdr"): what batch decoding (``vector``) needs
+_VECTOR: weakref.WeakKeyDictionary[Deserializer, tuple[Typestore, str, str]] = weakref.WeakKeyDictionary()
+
+
+def vector_of(des: Deserializer) -> tuple[Typestore, str, str] | None:
+    """The typestore, type and serialization behind a deserializer ``Decoders.make`` made (else None)."""
+    return _VECTOR.get(des)
 
 
 def _msg_dir_types(msg_dirs: Sequence[PathLike]) -> Typesdict:
@@ -99,7 +108,9 @@ class Decoders:
             store.get_msgdef(conn.msgtype)  # resolve dependencies now, not mid-loop
         except Exception as err:  # noqa: BLE001 - a damaged definition can make rosbags' code generator raise anything
             return None, f"definition of {conn.msgtype!r} unusable: {type(err).__name__}: {err}"
-        return _lean(store, conn.msgtype, flavour), ""
+        des = _lean(store, conn.msgtype, flavour)
+        _VECTOR[des] = (store, conn.msgtype, flavour)
+        return des, ""
 
 
 def _lean(store: Typestore, name: str, flavour: str) -> Deserializer:

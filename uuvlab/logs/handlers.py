@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import operator
 import re
+import weakref
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -81,11 +82,26 @@ LAYOUT: dict[str, tuple[str, ...]] = {
 
 
 class Table:
-    """The rows of one MissionLog table being filled: one tuple per row, columns built at the end."""
+    """The rows of one MissionLog table being filled, columns built at the end.
+
+    ``rows``: one tuple per row from the per-message path; ``chunks``: column
+    dicts from the batch path (``intake``), keyed as ``LAYOUT`` with
+    ``stamp_ns``, ``log_time_ns`` and ``_idx`` first.
+    """
 
     def __init__(self, name: str) -> None:
         self.name = name
         self.rows: list[Row] = []
+        self.chunks: list[dict[str, Any]] = []
+
+
+#: handler -> (its source, its table): what the batch path needs to produce the same rows as columns
+_SPECS: weakref.WeakKeyDictionary[Handler, tuple[SignalSource, Table]] = weakref.WeakKeyDictionary()
+
+
+def spec_of(handler: Handler) -> tuple[SignalSource, Table] | None:
+    """The source and table of a handler ``make_handler`` made (None for any other function)."""
+    return _SPECS.get(handler)
 
 
 def make_handler(src: SignalSource, table: Table) -> Handler:
@@ -96,12 +112,15 @@ def make_handler(src: SignalSource, table: Table) -> Handler:
     """
     add = table.rows.append
     if src.signal == "ranges":
-        return _ranges_handler(src, add)
-    if src.signal in ("heading", "target"):
-        return _value_handler(src, add)
-    if src.signal in columns.MESSAGE_TABLES:
-        return _message_handler(payload_fields(columns.MESSAGE_TABLES[src.signal]), add)
-    raise AssertionError(src.signal)
+        h = _ranges_handler(src, add)
+    elif src.signal in ("heading", "target"):
+        h = _value_handler(src, add)
+    elif src.signal in columns.MESSAGE_TABLES:
+        h = _message_handler(payload_fields(columns.MESSAGE_TABLES[src.signal]), add)
+    else:
+        raise AssertionError(src.signal)
+    _SPECS[h] = (src, table)
+    return h
 
 
 def _ranges_handler(src: SignalSource, add: _Append) -> Handler:
@@ -188,7 +207,9 @@ def _message_handler(fields: tuple[str, ...], add: _Append) -> Handler:
 
 
 def _stack(arrays: Sequence[Any], width: int, dtype: type[np.generic]) -> np.ndarray:
-    """n fixed-size arrays (numpy arrays or lists) as an (n, width) array."""
+    """n fixed-size arrays (numpy arrays or lists, or one (n, width) array) as an (n, width) array."""
+    if isinstance(arrays, np.ndarray):
+        return arrays.astype(dtype, copy=False).reshape(-1, width)
     if arrays and isinstance(arrays[0], np.ndarray):
         return np.concatenate(arrays).astype(dtype, copy=False).reshape(-1, width)
     return np.asarray(arrays, dtype=dtype).reshape(-1, width)
@@ -214,18 +235,39 @@ def _column(col: str, values: Any, n: int) -> np.ndarray | pd.Series:
     return np.fromiter(values, dtype=dt, count=n)
 
 
+def _row_fields(table: Table) -> list[dict[str, Any]]:
+    """The table's rows and chunks as field dicts (fixed-size arrays split), in the order they came."""
+    parts: list[dict[str, Any]] = []
+    names = ("stamp_ns", "log_time_ns", "_idx") + LAYOUT[table.name]
+    if table.rows:
+        # each field's values: a tuple from zip(*rows)
+        parts.append(dict(zip(names, zip(*table.rows))))
+    table.rows = []
+    parts += table.chunks
+    table.chunks = []
+    for c in parts:
+        _split_arrays(c)
+    return parts
+
+
+def _merged(col: str, parts: list[dict[str, Any]]) -> np.ndarray | pd.Series:
+    """One column of every part, in the column's dtype."""
+    if len(parts) == 1:
+        values = parts[0][col]
+        return _column(col, values, len(values))
+    if column_dtype(col) == "str":
+        return pd.Series([v for c in parts for v in c[col]], dtype="str")
+    return np.concatenate([np.asarray(_column(col, c[col], len(c[col]))) for c in parts])
+
+
 def finish(table: Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
     """Build the table's DataFrame once, sorted by seq (``rank``: seq by file index)."""
-    n = len(table.rows)
-    if n == 0:
+    parts = _row_fields(table)
+    if not parts:
         return empty_table(table.name)
-    cols = list(zip(*table.rows))
-    table.rows = []
-    # each field's values: a tuple from zip(*rows), or an array once a fixed-size field is split
-    c: dict[str, Any] = dict(zip(("stamp_ns", "log_time_ns", "_idx") + LAYOUT[table.name], cols))
-    seq = rank[np.fromiter(c.pop("_idx"), dtype=np.int64, count=n)]
-    _split_arrays(c)
-    stamp = np.fromiter(c["stamp_ns"], dtype=np.int64, count=n)
+    seq = rank[_index(parts)]
+    n = len(seq)
+    stamp = np.asarray(_merged("stamp_ns", parts), dtype=np.int64)
     data: dict[str, np.ndarray | pd.Series] = {}
     for col in columns.TABLES[table.name]:
         if col == "t_s":
@@ -235,9 +277,13 @@ def finish(table: Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
         elif col == "stamp_ns":
             data[col] = stamp
         else:
-            data[col] = _column(col, c[col], n)
+            data[col] = _merged(col, parts)
     df = pd.DataFrame(data)
     order = np.argsort(seq, kind="stable")
     if not np.array_equal(order, np.arange(n)):
         df = df.iloc[order].reset_index(drop=True)
     return df
+
+
+def _index(parts: list[dict[str, Any]]) -> np.ndarray:
+    return np.concatenate([np.fromiter(c["_idx"], dtype=np.int64, count=len(c["_idx"])) for c in parts])

@@ -1,0 +1,236 @@
+"""The message intake of ``build_mission``: every log time kept, the mapped topics decoded in batches.
+
+A connection whose route is one signal handler over a rosbags deserializer
+(the common case) is batched: its payloads are kept, and every ``BATCH``
+messages (and at the end) decoded at once by layout (``vector``), the rows
+going to the table as column chunks (``handlers.Table.chunks``). What the
+layout decoder leaves (a message whose layout differs, a damaged one) and
+every other route (a topic feeding several signals, the config text, a
+converter with no column form) take the per-message path, rosbags'
+deserializer and the handler, as before; decoding failures are counted per
+connection either way (``checks.check_failures``).
+"""
+
+from __future__ import annotations
+
+import math
+from array import array
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import columns
+from .decode import vector_of
+from .handlers import CONVERT, LAYOUT, Table, spec_of
+from .vector import COUNTERS, Grouped, Path, decode_batch
+
+if TYPE_CHECKING:
+    from .checks import Failures
+    from .readers.base import RawLog
+    from .topicmap import SignalSource
+
+#: Messages of one connection decoded per batch (bounds the payloads held at once).
+BATCH = 8192
+Route = Any  # build.Route: (deserializer, handler) or None
+Chunk = dict[str, Any]
+
+
+def intake(
+    raw: RawLog, routes: dict[int, Route], setup: Callable[[int], None], failures: Failures
+) -> tuple[np.ndarray, np.ndarray]:
+    """Read every message of ``raw``: (log times, connection ids) in file order; the tables filled."""
+    lt, cids = array("q"), array("q")
+    lt_append, cid_append = lt.append, cids.append
+    pending: dict[int, _Pending | None] = {}
+    i = 0
+    for cid, t, data in raw.iterate():
+        lt_append(t)
+        cid_append(cid)
+        try:
+            p = pending[cid]
+        except KeyError:
+            if cid not in routes:
+                setup(cid)
+            p = pending[cid] = _Pending.of(routes[cid])
+        if p is not None:
+            p.add(data, t, i)
+            if len(p.data) >= BATCH:
+                p.flush(cid, failures)
+        else:
+            route = routes[cid]
+            if route is not None:
+                try:
+                    route[1](route[0](data), t, i)
+                except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
+                    _fail(failures, cid, err)
+        i += 1
+    for cid, p in pending.items():
+        if p is not None:
+            p.flush(cid, failures)
+    return np.frombuffer(lt, dtype=np.int64), np.frombuffer(cids, dtype=np.int64)
+
+
+def _fail(failures: Failures, cid: int, err: BaseException) -> None:
+    count, first = failures.get(cid, (0, err))
+    failures[cid] = (count + 1, first)
+
+
+class _Pending:
+    """The undecoded messages of one batched connection."""
+
+    def __init__(self, route: Route, vector: tuple[Any, str, str], spec: tuple[SignalSource, Table]) -> None:
+        self.route = route
+        self.store, self.msgtype, self.flavour = vector
+        self.src, self.table = spec
+        self.data: list[bytes] = []
+        self.times = array("q")
+        self.index = array("q")
+        self.add_data = self.data.append
+        self.add_time = self.times.append
+        self.add_index = self.index.append
+
+    @classmethod
+    def of(cls, route: Route) -> _Pending | None:
+        """A batch for ``route`` when it can be decoded by layout, else None (the per-message path)."""
+        if route is None:
+            return None
+        vector, spec = vector_of(route[0]), spec_of(route[1])
+        if vector is None or spec is None or not _extractable(spec[0]):
+            COUNTERS["per_message_routes"] += 1
+            return None
+        return cls(route, vector, spec)
+
+    def add(self, data: bytes, t: int, i: int) -> None:
+        self.add_data(data)
+        self.add_time(t)
+        self.add_index(i)
+
+    def flush(self, cid: int, failures: Failures) -> None:
+        """Decode what is pending: groups as column chunks, the rest message by message."""
+        if not self.data:
+            return
+        data, times, index = self.data, np.frombuffer(self.times, np.int64), np.frombuffer(self.index, np.int64)
+        got: Grouped = decode_batch(self.store, self.msgtype, data, self.flavour)
+        for pos, cols in got.groups:
+            chunk = extract(self.src, cols, times[pos], index[pos])
+            if chunk is None:  # a field the map names is not where the column form looks: per message
+                COUNTERS["fallback_messages"] += len(pos)
+                got.rest = np.concatenate([got.rest, pos])
+            else:
+                self.table.chunks.append(chunk)
+        des, handler = self.route
+        for k in np.sort(got.rest).tolist():
+            try:
+                handler(des(data[k]), int(times[k]), int(index[k]))
+            except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
+                _fail(failures, cid, err)
+        self.data.clear()
+        self.times, self.index = array("q"), array("q")
+        self.add_time, self.add_index = self.times.append, self.index.append
+
+
+#: Converters with a column form (quaternions and magnetic fields go message by message).
+_COLUMN_CONVERT = {"none", "rad_to_deg", "enu_yaw_deg_to_heading", "enu_yaw_rad_to_heading"}
+
+
+def _extractable(src: SignalSource) -> bool:
+    if src.signal == "config":
+        return False
+    if src.signal in ("heading", "target"):
+        return src.convert in _COLUMN_CONVERT
+    return True
+
+
+def _path(text: str) -> tuple[Path, int | None]:
+    """A field path ``a.b`` or ``a.b[3]`` as a column key and the element index."""
+    if text.endswith("]") and "[" in text:
+        inner, idx = text[:-1].rsplit("[", 1)
+        return tuple(inner.split(".")), int(idx)
+    return tuple(text.split(".")), None
+
+
+def _get(cols: dict[Path, Any], text: str) -> Any:
+    """The column of field path ``text`` (None when the layout has no such numeric field)."""
+    key, idx = _path(text)
+    col = cols.get(key)
+    if not isinstance(col, np.ndarray):
+        return None
+    if idx is None:
+        return col
+    return col[:, idx] if col.ndim == 2 and idx < col.shape[1] else None
+
+
+def _stamp(cols: dict[Path, Any]) -> Any:
+    sec, nsec = cols.get(("header", "stamp", "sec")), cols.get(("header", "stamp", "nanosec"))
+    if not isinstance(sec, np.ndarray) or not isinstance(nsec, np.ndarray) or sec.ndim != 1:
+        return None
+    return sec.astype(np.int64) * 1_000_000_000 + nsec.astype(np.int64)
+
+
+def extract(src: SignalSource, cols: dict[Path, Any], times: np.ndarray, index: np.ndarray) -> Chunk | None:
+    """The rows one group of messages gives ``src``'s table, as columns (``handlers.finish`` merges them).
+
+    The same values the per-message handler appends, computed on columns:
+    floats widened from the field's type, stamps as sec * 1e9 + nanosec.
+    None when a field is not a numeric column of this layout.
+    """
+    stamp = times if src.stamp == "log_time" else _stamp(cols)
+    if stamp is None:
+        return None
+    n = len(times)
+    head: Chunk = {"stamp_ns": stamp, "log_time_ns": times, "_idx": index}
+    if src.signal == "ranges":
+        return _ranges(src, cols, head, n)
+    if src.signal in ("heading", "target"):
+        v = _get(cols, src.field or "heading_deg")
+        if v is None or v.ndim != 1:
+            return None
+        if src.convert == "none":
+            return {**head, "heading_deg": v.astype(np.float64)}
+        conv = CONVERT[src.convert]
+        return {**head, "heading_deg": np.fromiter(map(conv, v.tolist()), dtype=np.float64, count=n)}
+    out = dict(head)
+    for name in LAYOUT[src.signal]:
+        col = cols.get((name,))
+        if isinstance(col, np.ndarray):
+            out[name] = col
+        elif isinstance(col, str) and name in columns.STR_COLUMNS:
+            out[name] = [col] * n
+        else:
+            return None
+    return out
+
+
+def _ranges(src: SignalSource, cols: dict[Path, Any], head: Chunk, n: int) -> Chunk | None:
+    v = _get(cols, src.field or "range")
+    lo = _get(cols, src.min_field) if src.min_field else np.full(n, _const(src.min_range_m))
+    hi = _get(cols, src.max_field) if src.max_field else np.full(n, _const(src.max_range_m))
+    if v is None or lo is None or hi is None or lo.ndim != 1 or hi.ndim != 1:
+        return None
+    if src.probe:
+        if v.ndim != 1:
+            return None
+        return {
+            **head,
+            "probe": [src.probe] * n,
+            "range_m": v.astype(np.float64),
+            "min_range_m": lo.astype(np.float64),
+            "max_range_m": hi.astype(np.float64),
+        }
+    k = len(src.probes)
+    if v.ndim != 2 or v.shape[1] < k:
+        return None
+    rep = {name: np.repeat(col, k) for name, col in head.items()}
+    vals = v[:, :k].astype(np.float64).reshape(-1)
+    return {
+        **rep,
+        "probe": list(src.probes) * n,
+        "range_m": vals,
+        "min_range_m": np.repeat(lo.astype(np.float64), k),
+        "max_range_m": np.repeat(hi.astype(np.float64), k),
+    }
+
+
+def _const(v: float | None) -> float:
+    return math.nan if v is None else float(v)
