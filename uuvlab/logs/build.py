@@ -9,7 +9,7 @@ statistics); only the mapped topics are decoded, straight into row tuples
 from __future__ import annotations
 
 import gc
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +20,7 @@ from .decode import Decoders, Deserializer
 from .errors import MissingTypeError, PathLike
 from .guess import guess_map
 from .handlers import Handler, Msg, Table, finish, make_handler
+from .intake import intake
 from .issues import LogIssue
 from .model import LogMeta, MissionLog
 from .readers.base import Connection, RawLog
@@ -161,11 +162,8 @@ def _build(
     chosen = settle_map(raw, topic_map)
     tables = {name: Table(name) for name in columns.TABLES}
     router = Router(raw, chosen, decoders, tables, path)
-    log_times: list[int] = []
-    cids: list[int] = []
     failures: Failures = {}
-    _loop(raw, router.routes, router.setup, failures, log_times.append, cids.append)
-    lt = np.asarray(log_times, dtype=np.int64)
+    lt, cid_of = intake(raw, router.routes, router.setup, failures)
     n = len(lt)
     start_ns = int(lt.min()) if n else 0
     end_ns = int(lt.max()) if n else 0
@@ -173,7 +171,7 @@ def _build(
     frames = {name: finish(tab, rank, start_ns) for name, tab in tables.items()}
 
     issues = raw.issues + router.issues  # reader findings first
-    topics, counts = topic_stats(raw.connections, lt, np.asarray(cids, dtype=np.int64), issues)
+    topics, counts = topic_stats(raw.connections, lt, cid_of, issues)
     check_promised(raw, counts, issues)
     check_failures(raw, failures, issues)
     if n == 0:
@@ -207,34 +205,3 @@ def _rank(lt: np.ndarray) -> np.ndarray:
     rank = np.empty(len(lt), dtype=np.int64)
     rank[np.argsort(lt, kind="stable")] = np.arange(len(lt), dtype=np.int64)
     return rank
-
-
-def _loop(
-    raw: RawLog,
-    routes: dict[int, Route],
-    setup: Callable[[int], None],
-    failures: Failures,
-    lt_append: Callable[[int], None],
-    cid_append: Callable[[int], None],
-) -> None:
-    """The per-message loop: keep every log time, decode and dispatch the mapped topics."""
-    i = 0
-    for cid, t, data in raw.iterate():
-        lt_append(t)
-        cid_append(cid)
-        try:
-            p = routes[cid]
-        except KeyError:
-            setup(cid)
-            p = routes[cid]
-        if p is not None:
-            try:
-                p[1](p[0](data), t, i)
-            except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
-                _fail(failures, cid, err)
-        i += 1
-
-
-def _fail(failures: Failures, cid: int, err: BaseException) -> None:
-    count, first = failures.get(cid, (0, err))
-    failures[cid] = (count + 1, first)
