@@ -72,6 +72,30 @@ def ensemble_scenario(world: World, scenario: Scenario, index: int, seed: int) -
     return draw_vehicle(drawn, world.model, np.random.default_rng([seed, index]))
 
 
+def run_ensemble(
+    world: World,
+    scenario: Scenario,
+    seeds: tuple[int, ...],
+    configs: tuple[ControllerConfig, ControllerConfig],
+    settings: ScoreSettings | None,
+    name: str,
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Table 6 of each ensemble pair: (what-ifs, baselines), each pair in its own drawn world."""
+    base_cfg, what_cfg = configs
+    band: list[dict[str, Any]] = []
+    bases: list[dict[str, Any]] = []
+    for i, s in enumerate(seeds):
+        drawn = ensemble_scenario(world, scenario, i, s)
+        run = simulated_run(f"ensemble-{i + 1}", drawn, what_cfg, settings, name)
+        band.append({k: run.score.figures[k] for k in TABLE6_KEYS})
+        if what_cfg == base_cfg:
+            bases.append(band[-1])
+        else:
+            base = simulated_run(f"ensemble-{i + 1} baseline", drawn, base_cfg, settings, name)
+            bases.append({k: base.score.figures[k] for k in TABLE6_KEYS})
+    return band, bases
+
+
 def resim(
     log: MissionLog,
     overrides: Mapping[str, Any] | None = None,
@@ -89,8 +113,9 @@ def resim(
     ``seed`` (default: the recorded scenario's), so the setting is their only difference.
     ``world``: "scenario" (the recorded scenario, exactly), "log" (reconstructed from the
     log's data with an identified yaw model) or "auto" (the first when there is one).
-    ``ensemble=N`` adds N what-if runs with fresh noise seeds (and, for a reconstructed
-    world, yaw parameters drawn from their confidence region). ``settings``: how every run
+    ``ensemble=N`` adds N pairs of runs (baseline and what-if) with fresh noise seeds (and,
+    for a reconstructed world, yaw parameters drawn from their confidence region): the band
+    of the what-if and of its estimate (recorded + what-if - baseline). ``settings``: how every run
     is scored (``score_run``'s). Raises ``UnusableLogError`` naming what the log lacks.
     """
     name = log_name(log)
@@ -109,12 +134,7 @@ def resim(
     recorded = ResimRun("recorded", log, recorded_score, log.controller_config())
     cred = judge(log, baseline.log, recorded.table6, baseline.table6)
     seeds = ensemble_seeds(scenario.seed, ensemble)
-    band = []
-    for i, s in enumerate(seeds):
-        run = simulated_run(
-            f"ensemble-{i + 1}", ensemble_scenario(used_world, scenario, i, s), what_cfg, settings, name
-        )
-        band.append({k: run.score.figures[k] for k in TABLE6_KEYS})
+    band, bases = run_ensemble(used_world, scenario, seeds, (base_cfg, what_cfg), settings, name)
     return ResimResult(
         name,
         dict(overrides or {}),
@@ -126,4 +146,5 @@ def resim(
         cred,
         tuple(band),
         seeds,
+        tuple(bases),
     )

@@ -102,10 +102,16 @@ def print_result(result: ResimResult, out: TextIO) -> None:
     out.write(f"\n{'run':<10} {'max|e| deg':>11} {'mean e deg':>11} {'std e deg':>10}  verdict\n")
     for label, t6 in result.table6().items():
         out.write(_row("what-if" if label == "whatif" else label, t6))
-    band = result.band
+    exact = result.credibility.verdict == "EXACT"
+    if not exact:
+        est = {**result.estimate, "passed": result.whatif.table6["passed"]}
+        out.write(_row("estimate", est))
+        out.write("(estimate = recorded + what-if - baseline: the setting's change carried onto the recording)\n")
+    band = result.band if exact else result.estimate_band
     if band:
+        what = "what-if" if exact else "estimate"
         out.write(
-            f"\nensemble of {len(result.ensemble)} (+ the what-if): "
+            f"\nensemble of {len(result.ensemble)} (+ the what-if), {what} band: "
             + ", ".join(f"{k} [{lo:.3f}, {hi:.3f}]" for k, (lo, hi) in band.items())
             + "\n"
         )

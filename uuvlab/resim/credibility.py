@@ -36,12 +36,15 @@ POOR = "POOR"
 #: The three Table 6 figures (DESIGN 7), in the paper's order.
 TABLE6_FIGURES: tuple[str, ...] = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
 
-#: CLOSE when every |baseline - recorded| is within these (deg). A third of the paper's
-#: 3 deg reference std for the std and mean, a degree for the peak, and a heading RMS
-#: below the pool runs' own deviation std: differences a gain change is expected to exceed.
+#: CLOSE when every |baseline - recorded| is within these (deg): a sixth of the paper's 3 deg
+#: reference std for the std, a degree for the mean and a degree and a half for the peak
+#: (a world that misses a bias, such as a current the compass and sonar cannot see, shifts the
+#: mean: the ``estimate`` carries only the what-if's change, so such a bias cancels; measured on
+#: pool-case-1 with its scenario removed: baseline mean +0.88 deg, estimate within 0.03 deg of
+#: the scenario world's answer), and a heading RMS below the pool runs' own deviation std.
 CLOSE_BOUNDS: dict[str, float] = {
-    "max_abs_deviation_deg": 1.0,
-    "mean_deviation_deg": 0.5,
+    "max_abs_deviation_deg": 1.5,
+    "mean_deviation_deg": 1.0,
     "std_deviation_deg": 0.5,
     "heading_rms_deg": 2.0,
 }

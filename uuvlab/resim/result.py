@@ -82,6 +82,7 @@ class ResimResult:
     credibility: Credibility
     ensemble: tuple[dict[str, Any], ...] = ()
     ensemble_seeds: tuple[int, ...] = ()
+    ensemble_baselines: tuple[dict[str, Any], ...] = ()
 
     @property
     def model(self) -> Any:
@@ -102,6 +103,34 @@ class ResimResult:
             return {}
         rows = [self.whatif.table6, *self.ensemble]
         return {k: (min(float(r[k]) for r in rows), max(float(r[k]) for r in rows)) for k in TABLE6_FIGURES}
+
+    @property
+    def estimate(self) -> dict[str, float]:
+        """The what-if's Table 6 as the recording would have changed: recorded + (what-if - baseline).
+
+        In an EXACT world the baseline is the recording and this is the what-if itself; in a
+        reconstructed one it carries over only the change the setting makes, so that what the
+        world gets wrong about the run (a bias it does not model) cancels out.
+        """
+        rec, base, what = self.recorded.table6, self.baseline.table6, self.whatif.table6
+        if self.credibility.verdict == "EXACT":
+            return {k: float(what[k]) for k in TABLE6_FIGURES}
+        return {k: float(rec[k]) + (float(what[k]) - float(base[k])) for k in TABLE6_FIGURES}
+
+    @property
+    def estimate_band(self) -> dict[str, tuple[float, float]]:
+        """Per Table 6 figure, (min, max) of ``estimate`` over the what-if and each ensemble pair
+        (its own what-if minus its own baseline, in its drawn world); empty without an ensemble."""
+        if not self.ensemble or len(self.ensemble_baselines) != len(self.ensemble):
+            return {}
+        rec = self.recorded.table6
+        out = {}
+        for k in TABLE6_FIGURES:
+            values = [self.estimate[k]] + [
+                float(rec[k]) + (float(w[k]) - float(b[k])) for w, b in zip(self.ensemble, self.ensemble_baselines)
+            ]
+            out[k] = (min(values), max(values))
+        return out
 
     def table6(self) -> dict[str, dict[str, Any]]:
         """The three Table 6 rows."""
@@ -124,7 +153,9 @@ class ResimResult:
                 "seeds": list(self.ensemble_seeds),
                 "table6": [{k: _plain(v) for k, v in r.items()} for r in self.ensemble],
                 "band": {k: list(v) for k, v in self.band.items()},
+                "baselines_table6": [{k: _plain(v) for k, v in r.items()} for r in self.ensemble_baselines],
             },
+            "estimate": {"table6": self.estimate, "band": {k: list(v) for k, v in self.estimate_band.items()}},
         }
 
     def to_pandas(self) -> pd.DataFrame:

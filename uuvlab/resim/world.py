@@ -90,12 +90,8 @@ def log_world(log: MissionLog, name: str) -> World:
         raise ResimError(f"{name}: a world from the log's data needs uuvlab.resim.identify/reconstruct: {err}") from err
     model = identify_yaw(log)
     rebuilt = world_from_log(log, model)
-    notes = tuple(str(n) for n in getattr(rebuilt, "notes", ()))
-    details: dict[str, Any] = {}
-    noise = getattr(rebuilt, "sensor_noise", None)
-    if noise is not None:
-        details["sensor_noise"] = noise.to_dict() if hasattr(noise, "to_dict") else noise
-    return World("log", rebuilt.scenario, notes, model, details)
+    details = {k: v for k, v in rebuilt.to_dict().items() if k in ("tunnel", "sensor_noise")}
+    return World("log", rebuilt.scenario, tuple(str(n) for n in rebuilt.notes), model, details)
 
 
 def world_of(log: MissionLog, kind: str, name: str) -> World:
