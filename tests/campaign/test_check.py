@@ -209,3 +209,84 @@ def test_bad_baseline_is_one_line(tmp_path: Path, capsys, text: str, problem: st
     assert main(["check", str(CASE1), "--baseline", str(base)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and str(base) in err and problem in err
+
+
+# --- --resim: the closed-loop Table 6 within declared bounds -------------------------------------
+
+
+def _resim_folder(tmp_path: Path, toml: str | None) -> Path:
+    folder = tmp_path / "runs"
+    folder.mkdir()
+    shutil.copy2(CASE1, folder / CASE1.name)
+    if toml is not None:
+        (folder / "check.toml").write_text(toml)
+    return folder
+
+
+def test_resim_within_and_out_of_bounds(tmp_path: Path, capsys) -> None:
+    folder = _resim_folder(tmp_path, "[resim]\nmax_std_deviation_deg = 2.0\nmax_abs_deviation_deg = 11.0\n")
+    out = tmp_path / "r.json"
+    assert main(["check", str(folder), "--resim", "--json", str(out)]) == 0
+    (entry,) = json.loads(out.read_text())["logs"]
+    # case-1's world is its recorded scenario: the closed-loop baseline is the recording itself, whose
+    # Table 6 is datasets/README.md's (10.04, 1.03, 1.83)
+    t6 = entry["resim"]["table6"]
+    assert [round(t6[k], 2) for k in ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")] == [
+        10.04,
+        1.03,
+        1.83,
+    ]
+    assert entry["resim"]["credibility"] == "EXACT" and entry["resim"]["failures"] == []
+    assert "within bounds" in capsys.readouterr().out
+    (folder / "check.toml").write_text(
+        '[resim]\nmax_std_deviation_deg = 2.0\n\n[logs."case-1.bag"]\nreason = "tighter for this run"\n'
+        "resim = { max_abs_deviation_deg = 10.0 }\n"
+    )
+    junit = tmp_path / "r.xml"
+    assert main(["check", str(folder), "--resim", "--junit", str(junit)]) == 1
+    (case,) = _suite(junit).findall("testcase")
+    message = case.find("failure").get("message", "")
+    assert "IDENTICAL; closed loop (scenario world, EXACT)" in message
+    assert message.endswith("out of bounds: max |deviation| (deg) 10.041 > 10")  # the log's own bound replaces [resim]
+
+
+def test_resim_what_if_is_the_simulated_what_if(tmp_path: Path) -> None:
+    from uuvlab.campaign.plan import plan_campaign
+    from uuvlab.logs.writers import write_log
+    from uuvlab.metrics import score_run
+    from uuvlab.sim.runner import simulate
+    from uuvlab.sim.scenarios import get_scenario
+
+    folder = _resim_folder(tmp_path, "[resim]\nmax_abs_deviation_deg = 11.0\n")
+    out = tmp_path / "w.json"
+    main(["check", str(folder), "--resim", "--set", "pid.kp=0.3", "--json", str(out)])
+    (entry,) = json.loads(out.read_text())["logs"]
+    assert entry["verdict"] == "DIVERGED" and entry["status"] == "FAIL"
+    # independently: the dataset's scenario simulated with kp = 0.3, written, read back and scored
+    config = open_log(CASE1).controller_config().with_overrides({"pid.kp": 0.3})
+    path = tmp_path / "kp03.bag"
+    write_log(simulate(get_scenario("paper-case-1"), config=config).records, path, "ros1")
+    expected = score_run(open_log(path), settings=plan_campaign([str(CASE1)])[0].settings).figures
+    for key in ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg"):
+        assert entry["resim"]["table6"][key] == pytest.approx(expected[key], abs=1e-9), key
+
+
+def test_resim_without_bounds_says_so(tmp_path: Path, capsys) -> None:
+    folder = _resim_folder(tmp_path, None)
+    assert main(["check", str(folder), "--resim"]) == 0
+    assert "no bounds declared" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("toml", "problem"),
+    [
+        ("[resim]\nmax_std_deg = 1.0\n", "[resim]: resim: thresholds.max_std_deg: unknown key"),
+        ('[logs."case-1.bag"]\nreason = "x"\nresim = 3\n', "resim: expected a table of bounds"),
+        ("[resim]\nmax_std_deviation_deg = -1\n", "must be a number >= 0"),
+    ],
+)
+def test_bad_resim_bounds_are_one_line(tmp_path: Path, capsys, toml: str, problem: str) -> None:
+    folder = _resim_folder(tmp_path, toml)
+    assert main(["check", str(folder), "--resim"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "check.toml" in err and problem in err

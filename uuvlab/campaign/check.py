@@ -22,11 +22,12 @@ from uuvlab.errors import UuvlabError
 from uuvlab.metrics.errors import SettingsError
 
 from .check_baseline import Baseline, judged
+from .check_resim import RESIM_KEY, parse_bounds, toml_bounds, with_closed_loop
 from .plan import find_runs
 
 CHECK_TOML = "check.toml"
 PASS, FAIL, ERROR = "PASS", "FAIL", "ERROR"
-_ENTRY_KEYS = {"reason", "tolerance", "ignore", "nothing_to_compare"}
+_ENTRY_KEYS = {"reason", "tolerance", "ignore", "nothing_to_compare", "resim"}
 _TABLE_ORDER = {"plan": 0, "control": 1, "thrusters": 2}
 
 
@@ -40,6 +41,8 @@ class Declared:
     tolerances: dict[str, float] = field(default_factory=dict)
     ignore: tuple[str, ...] = ()
     nothing_to_compare: bool = False
+    #: closed-loop bounds of this log (``--resim``), replacing the check.toml's [resim] table
+    resim: dict[str, float] | None = None
 
     def describe(self) -> str:
         """What this exception allows, in one line (without the reason)."""
@@ -47,6 +50,8 @@ class Declared:
         parts += [f"ignore {s}" for s in self.ignore]
         if self.nothing_to_compare:
             parts.append("NOTHING_TO_COMPARE accepted")
+        if self.resim is not None:
+            parts.append("closed-loop bounds " + ", ".join(f"{k}={v:g}" for k, v in self.resim.items()))
         return ", ".join(parts) or "nothing"
 
     def to_dict(self) -> dict[str, Any]:
@@ -58,6 +63,7 @@ class Declared:
             "tolerances": dict(self.tolerances),
             "ignore": list(self.ignore),
             "nothing_to_compare": self.nothing_to_compare,
+            "resim": self.resim,
         }
 
 
@@ -75,6 +81,8 @@ class LogCheck:
     sha256: str | None = None
     #: against ``--baseline``: change (same / better / worse / new), text, the baseline's finding
     baseline: dict[str, Any] | None = None
+    #: with ``--resim``: world, credibility, closed-loop Table 6, bounds and the failed ones
+    resim: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready."""
@@ -88,6 +96,7 @@ class LogCheck:
             "first_divergence": self.first_divergence,
             "exception": None if self.exception is None else self.exception.to_dict(),
             "baseline": self.baseline,
+            "resim": self.resim,
         }
 
 
@@ -183,7 +192,8 @@ def _entry(path: Path, log: str, raw: Any, known: set[str]) -> Declared:
     ntc = raw.get("nothing_to_compare", False)
     if not isinstance(ntc, bool):
         raise SettingsError(where, "nothing_to_compare: expected true or false")
-    return Declared(str(path), log, reason.strip(), tolerances, tuple(ignore), ntc)
+    bounds = parse_bounds(where, raw[RESIM_KEY]) if RESIM_KEY in raw else None
+    return Declared(str(path), log, reason.strip(), tolerances, tuple(ignore), ntc, bounds)
 
 
 def read_check_toml(path: Path) -> list[Declared]:
@@ -194,9 +204,11 @@ def read_check_toml(path: Path) -> list[Declared]:
         raise SettingsError(str(path), f"cannot read: {err}") from err
     except tomllib.TOMLDecodeError as err:
         raise SettingsError(str(path), f"not valid TOML: {err}") from err
-    extra = sorted(set(data) - {"logs"})
+    extra = sorted(set(data) - {"logs", RESIM_KEY})
     if extra:
         raise SettingsError(str(path), f'unknown key(s) {", ".join(extra)} (exceptions go under [logs."NAME"])')
+    if RESIM_KEY in data:
+        parse_bounds(f"{path}: [resim]", data[RESIM_KEY])
     logs = data.get("logs", {})
     if not isinstance(logs, dict):
         raise SettingsError(f"{path}: logs", 'expected tables [logs."NAME"]')
@@ -219,13 +231,19 @@ def _toml_of(log: Path, root: Path, cache: dict[Path, list[Declared] | None]) ->
         folder = folder.parent
 
 
-def _exception_for(log: Path, root: Path, cache: dict[Path, list[Declared] | None]) -> Declared | None:
+def _exception_for(
+    log: Path, root: Path, cache: dict[Path, list[Declared] | None]
+) -> tuple[Declared | None, dict[str, float] | None]:
+    """The log's declared exception, and its closed-loop bounds (its own, else the [resim] table's)."""
     hit = _toml_of(log, root, cache)
     if hit is None:
-        return None
+        return None, None
     folder, entries = hit
     rel = log.resolve().relative_to(folder).as_posix()
-    return next((e for e in entries if e.log == rel), None)
+    exc = next((e for e in entries if e.log == rel), None)
+    if exc is not None and exc.resim is not None:
+        return exc, exc.resim
+    return exc, toml_bounds(folder / CHECK_TOML)
 
 
 def _divergence_text(d: Mapping[str, Any]) -> str:
@@ -261,7 +279,12 @@ def _judge(result: Any, exc: Declared | None) -> tuple[str, str, str, dict[str, 
 
 
 def _check_one(
-    name: str, log: Path, exc: Declared | None, overrides: Mapping[str, Any], tolerances: Mapping[str, float]
+    name: str,
+    log: Path,
+    exc: Declared | None,
+    overrides: Mapping[str, Any],
+    tolerances: Mapping[str, float],
+    closed_loop: tuple[bool, dict[str, float] | None] = (False, None),
 ) -> LogCheck:
     from uuvlab.logs import open_log
     from uuvlab.replay import replay
@@ -275,7 +298,8 @@ def _check_one(
     except UuvlabError as err:
         return LogCheck(name, str(log), ERROR, "ERROR", " ".join(str(err).split()), None, exc)
     status, verdict, message, first = _judge(result, exc)
-    return LogCheck(name, str(log), status, verdict, message, first, exc, opened.meta.sha256)
+    found = LogCheck(name, str(log), status, verdict, message, first, exc, opened.meta.sha256)
+    return with_closed_loop(found, opened, overrides, closed_loop[1]) if closed_loop[0] else found
 
 
 def check(
@@ -283,18 +307,21 @@ def check(
     overrides: Mapping[str, Any] | None = None,
     tolerances: Mapping[str, float] | None = None,
     baseline: Baseline | None = None,
+    *,
+    resim: bool = False,
 ) -> CheckResult:
     """Replay every log under ``paths`` and judge it against its declared exceptions
-    (and, given a ``baseline``, against its earlier finding: ``check_baseline``).
+    (and, given a ``baseline``, against its earlier finding: ``check_baseline``; with
+    ``resim``, its closed-loop Table 6 against the declared bounds: ``check_resim``).
 
     A bad PATH or a malformed ``check.toml`` raises (SettingsError); a log
     that cannot be replayed is an ERROR finding, the others still checked.
     """
     cache: dict[Path, list[Declared] | None] = {}
-    runs = [(root, log, _exception_for(log, root, cache)) for root, log in find_runs(paths)]
+    runs = [(root, log, *_exception_for(log, root, cache)) for root, log in find_runs(paths)]
     logs = tuple(
-        _check_one(log.relative_to(root).as_posix(), log, exc, overrides or {}, tolerances or {})
-        for root, log, exc in runs
+        _check_one(log.relative_to(root).as_posix(), log, exc, overrides or {}, tolerances or {}, (resim, bounds))
+        for root, log, exc, bounds in runs
     )
     declared = tuple(e for entries in cache.values() if entries for e in entries)
     if baseline is None:

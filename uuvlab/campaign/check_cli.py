@@ -64,6 +64,12 @@ def register(sub: _Subparsers) -> None:
         "an existing file is replaced; what --baseline reads",
     )
     p.add_argument(
+        "--resim",
+        action="store_true",
+        help="also re-simulate each log in closed loop (installed code, --set applied) and check its Table 6 "
+        "against the bounds of check.toml ([resim], or a log's resim = {...})",
+    )
+    p.add_argument(
         "--baseline",
         type=Path,
         metavar="FILE",
@@ -133,7 +139,7 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     for flag, path in (("--junit", args.junit), ("--summary", args.summary), ("--json", args.json)):
         _check_out(flag, path)
     baseline = read_baseline(args.baseline) if args.baseline is not None else None
-    result = check(args.paths, overrides, tolerances, baseline)
+    result = check(args.paths, overrides, tolerances, baseline, resim=args.resim)
     print_report(result, out)
     _write("--junit", args.junit, junit_xml(result))
     _write("--summary", args.summary, markdown(result))
