@@ -10,7 +10,6 @@ from views.report_button import report_download
 
 from uuvlab.campaign.verdict import verdict
 from uuvlab.metrics.windows import Window
-from uuvlab.plots import mission as figs
 
 if TYPE_CHECKING:
     from uuvlab.logs.model import MissionLog
@@ -97,6 +96,12 @@ def render(entry: LogEntry) -> None:
     t0, t1 = appkit.time_range_ui(log.meta.duration_s, key=f"mission_range_{entry.sha256}")
     ws0 = score.figures["window_start_s"]
     dev = score.deviation
+    from uuvlab.metrics.events import mission_events  # events on every time plot (issue 16), one call
+    from uuvlab.plots.events import with_events
+
+    figs = with_events(  # uuvlab.plots.mission, its builders drawing the events
+        "uuvlab.plots.mission", mission_events(log, window=(ws0, score.figures["window_end_s"]))
+    )
     st.plotly_chart(figs.heading_figure(dev, t0, t1, window_start_s=ws0), key="fig_heading")
     st.plotly_chart(figs.deviation_figure(dev, t0, t1, window_start_s=ws0), key="fig_deviation")
     st.plotly_chart(figs.alpha3_figure(log.plan, t0, t1), key="fig_alpha3")
