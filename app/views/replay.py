@@ -125,12 +125,9 @@ def render(entry: LogEntry) -> None:
     with c2:
         configs_ui(result)
     if overrides:
-        if gains_only(overrides):
-            st.info(
-                "PID gains cannot change the planner's commanded heading: this what-if changed only PID gains, "
-                "so the open-loop rows below equal the recorded ones (until the closed-loop re-simulation lands)."
-            )
-        open_loop_ui(log, result, entry)
+        from views.resim_panel import render_resim  # the closed-loop what-if (issue 13) replaces the open-loop rows
+
+        render_resim(entry, overrides)
     overlays_ui(log, result, entry)
 
 
@@ -209,10 +206,14 @@ def overlays_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None:
         "Signals", rfigs.PLOTTABLE, default=list(rfigs.DEFAULT_SIGNALS), key=f"replay_signals_{entry.sha256}"
     )
     first = result.first_divergence.t_s if result.first_divergence is not None else None
+    from uuvlab.metrics.events import mission_events  # events on every time plot (issue 16), one call
+    from uuvlab.plots.events import with_events
+
+    efigs = with_events(rfigs, mission_events(log, divergence=result.first_divergence))
     for name in chosen:
         table = name.split(".", 1)[0]
         st.plotly_chart(
-            rfigs.overlay_figure(result.aligned.get(table, pd.DataFrame()), name, first, t0, t1), key=f"overlay_{name}"
+            efigs.overlay_figure(result.aligned.get(table, pd.DataFrame()), name, first, t0, t1), key=f"overlay_{name}"
         )
 
 
