@@ -31,16 +31,31 @@ from uuvlab.logs.model import MissionLog
 from uuvlab.onboard import AllocatorConfig, wrap180
 from uuvlab.onboard.allocator import b_matrix
 
+from .yawfit import (
+    OutputErrorFit,
+    YawSeries,
+    cut_segments,
+    fit_output_error,
+    fit_prediction_error,
+    interval_fit,
+    interval_rows,
+    kalman_gains,
+    simulate_heading,
+)
+
 Array = npt.NDArray[np.float64]
 
 #: Length of one output-error segment, s: long enough that the heading carries the
 #: inertia and damping, short enough that unmodelled gusts do not steer the fit.
 SEGMENT_S = 0.5
-#: RK4 steps per compass interval in the simulated heading.
-_SUBSTEPS = 4
 _Z95 = 1.959963984540054
 LOCAL_DIST = True
-_METHOD = "output-error, multiple shooting (Gauss-Newton); 95 % CI from the segment-clustered Jacobian covariance"
+GAUSS_MARKOV = True
+METHOD_OE = "output error over 0.5 s segments (multiple shooting, Gauss-Newton); CI: segment-clustered sandwich"
+METHOD_PEM = (
+    "prediction error, innovations form with a random-walk disturbance state (Gauss-Newton, started from the "
+    "output-error fit); CI: s^2 (J'J)^-1 of the innovations (N_0: the output-error segments, clustered)"
+)
 
 
 class IdentificationError(UuvlabError, ValueError):
@@ -138,23 +153,6 @@ def damping_moment_nm(model: YawModel, r_rad_s: Any) -> Any:
 # --- the series: heading, and the moment in force over each compass interval ----------
 
 
-@dataclass(frozen=True)
-class YawSeries:
-    """Compass readings and the moment held over each interval between them.
-
-    Interval ``k`` runs from ``t_s[k]`` to ``t_s[k+1]``; ``n_before_nm[k]`` is in force at
-    its start and ``n_after_nm[k]`` from ``switch_s[k]`` (seconds into the interval) on.
-    ``usable[k]`` is False where the moment is unknown or the interval is a time gap.
-    """
-
-    t_s: Array
-    psi_rad: Array
-    n_before_nm: Array
-    n_after_nm: Array
-    switch_s: Array
-    usable: npt.NDArray[np.bool_]
-
-
 def unwrap_heading_rad(heading_deg: Array) -> Array:
     """Compass headings as one continuous angle (rad): every step taken the short way round."""
     steps = [wrap180(float(b) - float(a)) for a, b in zip(heading_deg[:-1], heading_deg[1:], strict=True)]
@@ -227,233 +225,9 @@ def log_series(log: MissionLog, compass_delay_s: float = 0.0) -> tuple[YawSeries
     return series, source
 
 
-# --- simulation of the heading over segments -------------------------------------------
-
-
-@dataclass(frozen=True)
-class _Segments:
-    """Equal-length stretches of usable intervals: (nseg, S) interval data, (nseg, S+1) headings."""
-
-    h: Array
-    switch: Array
-    n0: Array
-    n1: Array
-    psi: Array
-    rate0: Array
-
-
-def _segments(s: YawSeries, length: int) -> _Segments:
-    """Cut the usable intervals into segments of ``length`` consecutive intervals (the rest is dropped)."""
-    starts: list[int] = []
-    k, n = 0, len(s.usable)
-    while k < n:
-        if not s.usable[k]:
-            k += 1
-            continue
-        end = k
-        while end < n and s.usable[end]:
-            end += 1
-        starts.extend(range(k, end - length + 1, length))
-        k = end
-    if not starts:
-        raise ValueError("no stretch of usable intervals is long enough")
-    idx = np.asarray(starts)[:, None] + np.arange(length)[None, :]
-    h = np.diff(s.t_s)[idx]
-    psi = s.psi_rad[np.concatenate([idx, idx[:, -1:] + 1], axis=1)]
-    rate0 = (psi[:, 1] - psi[:, 0]) / h[:, 0]
-    return _Segments(h, s.switch_s[idx], s.n_before_nm[idx], s.n_after_nm[idx], psi, rate0)
-
-
-def _rk4(psi: Array, r: Array, dt: Array, n: Array, th: tuple[Array, ...], steps: int) -> tuple[Array, Array]:
-    """``steps`` RK4 steps of the yaw row over ``dt`` with the moment ``n`` held; ``th`` = (M, N_r, N_rr, N_0)."""
-    m, nr, nrr, d = th
-    h = dt / steps
-
-    def f(x: Array) -> Array:
-        out: Array = (n + d - nr * x - nrr * np.abs(x) * x) / m
-        return out
-
-    for _ in range(steps):
-        k1 = f(r)
-        k2 = f(r + 0.5 * h * k1)
-        k3 = f(r + 0.5 * h * k2)
-        k4 = f(r + h * k3)
-        psi = psi + h / 6.0 * (r + 2.0 * (r + 0.5 * h * k1) + 2.0 * (r + 0.5 * h * k2) + (r + h * k3))
-        r = r + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return psi, r
-
-
-def simulate_heading(seg: _Segments, theta: Array, dist: Array, psi0: Array, r0: Array) -> Array:
-    """Headings (P, nseg, S+1) for P parameter sets: ``theta`` (P, 3) = (M, N_r, N_rr); the disturbance
-    moment ``dist`` and the starts ``psi0``, ``r0`` are (P, nseg)."""
-    th = (theta[:, 0:1], theta[:, 1:2], theta[:, 2:3], dist)
-    psi, r = psi0, r0
-    out = [psi]
-    for j in range(seg.h.shape[1]):
-        sw, h = seg.switch[:, j], seg.h[:, j]
-        psi, r = _rk4(psi, r, sw, seg.n0[:, j], th, 1)
-        psi, r = _rk4(psi, r, h - sw, seg.n1[:, j], th, _SUBSTEPS)
-        out.append(psi)
-    return np.stack(out, axis=-1)
-
-
-@dataclass(frozen=True)
-class _OutputErrorFit:
-    """theta = (M, N_r, N_rr, N_0) with its covariance; per segment the disturbance and its variance."""
-
-    theta: Array
-    cov: Array
-    sse: float
-    dof: int
-    segment_dist_nm: Array
-    segment_dist_var: Array
-
-
-@dataclass
-class _State:
-    theta: Array  # (M, N_r, N_rr)
-    dist: Array  # (nseg,)
-    psi0: Array
-    r0: Array
-
-
-def _sensitivities(seg: _Segments, st: _State) -> tuple[Array, Array]:
-    """Residuals (nseg, W) and their sensitivities (nseg, W, 5) to M, N_r, N_rr, the disturbance and r0.
-
-    Forward differences in one batched run; a segment's heading depends only on its own start and
-    disturbance, so moving them all at once gives every segment's own sensitivity.
-    """
-    steps = 1e-6 * np.maximum(np.abs(st.theta), 0.05)
-    dd = 1e-6 * max(float(np.max(np.abs(st.dist))), 0.05)
-    dr = 1e-6 * max(float(np.max(np.abs(st.r0))), 0.05)
-    thetas = np.vstack([st.theta, st.theta + np.diag(steps), st.theta, st.theta])
-    dists = np.vstack([np.tile(st.dist, (4, 1)), st.dist + dd, st.dist])
-    r0s = np.vstack([np.tile(st.r0, (5, 1)), st.r0 + dr])
-    with np.errstate(all="ignore"):  # a runaway trial step is rejected by its non-finite cost
-        sims = simulate_heading(seg, thetas, dists, np.tile(st.psi0, (6, 1)), r0s)
-        base = sims[0]
-        sens = np.stack([(sims[1 + i] - base) / w for i, w in enumerate((*steps, dd, dr))], axis=-1)
-    return seg.psi - base, sens
-
-
-def _reduced(e: Array, sens: Array, local_dist: bool) -> tuple[Array, Array, Array, Array, Array, Array]:
-    """The segment starts (and disturbances) projected out of the Gauss-Newton system.
-
-    Returns (H, gradient, scores per segment, (B'B)^-1, B'A, B'e), A being the sensitivities to the
-    shared parameters and B those to a segment's own.
-    """
-    ones = np.ones(e.shape + (1,))
-    if local_dist:
-        a, b = sens[..., :3], np.concatenate([ones, sens[..., 4:5], sens[..., 3:4]], axis=-1)
-    else:
-        a, b = sens[..., :4], np.concatenate([ones, sens[..., 4:5]], axis=-1)
-    inv = np.linalg.inv(np.einsum("swl,swm->slm", b, b))
-    bta, bte = np.einsum("swl,swg->slg", b, a), np.einsum("swl,sw->sl", b, e)
-    a_t = a - np.einsum("swl,slm,smg->swg", b, inv, bta)
-    e_t = e - np.einsum("swl,slm,sm->sw", b, inv, bte)
-    scores = np.einsum("swg,sw->sg", a_t, e_t)
-    return np.einsum("swg,swh->gh", a_t, a_t), scores.sum(axis=0), scores, inv, bta, bte
-
-
-def _fit_output_error(seg: _Segments, theta0: Array, *, local_dist: bool, iterations: int = 40) -> _OutputErrorFit:
-    """Levenberg-Marquardt on the segments' heading residuals; the covariance clustered by segment."""
-    nseg = seg.psi.shape[0]
-    d0 = float(theta0[3]) if np.isfinite(theta0[3]) else 0.0
-    st = _State(theta0[:3].astype(float), np.full(nseg, d0), seg.psi[:, 0].copy(), seg.rate0.copy())
-    e, sens = _sensitivities(seg, st)
-    if not np.all(np.isfinite(sens)):
-        # A start whose damping makes the simulated rate run away: start from inertia alone.
-        st.theta = np.array([max(st.theta[0], 0.05), 0.0, 0.0])
-        e, sens = _sensitivities(seg, st)
-    sse, lam = float(np.sum(e * e)), 1e-3
-    for _ in range(iterations):
-        hess, grad, _scores, inv, bta, bte = _reduced(e, sens, local_dist)
-        dg = np.linalg.solve(hess + lam * np.diag(np.diag(hess) + 1e-12), grad)
-        dl = np.einsum("slm,sm->sl", inv, bte - bta @ dg)
-        cand = _State(
-            st.theta + dg[:3], st.dist + (dl[:, 2] if local_dist else dg[3]), st.psi0 + dl[:, 0], st.r0 + dl[:, 1]
-        )
-        e2, sens2 = _sensitivities(seg, cand) if cand.theta[0] > 0 else (e, sens * np.nan)
-        sse2 = float(np.sum(e2 * e2)) if np.all(np.isfinite(sens2)) else math.inf
-        if sse2 < sse:
-            done = sse - sse2 < 1e-10 * sse
-            st, e, sens, sse, lam = cand, e2, sens2, sse2, max(lam / 10.0, 1e-9)
-            if done:
-                break
-        else:
-            lam *= 10.0
-            if lam > 1e8:
-                break
-    return _covariance(seg, st, e, sens, sse, local_dist)
-
-
-def _covariance(seg: _Segments, st: _State, e: Array, sens: Array, sse: float, local_dist: bool) -> _OutputErrorFit:
-    """The sandwich covariance of the shared parameters with the segments as independent clusters."""
-    hess, _grad, scores, inv, _bta, _bte = _reduced(e, sens, local_dist)
-    nseg, width = e.shape
-    bread = np.linalg.pinv(hess)
-    cov = bread @ (scores.T @ scores) @ bread * (nseg / max(nseg - 1, 1))
-    dof = nseg * width - len(hess) - nseg * inv.shape[1]
-    s2 = sse / max(dof, 1)
-    if local_dist:
-        dist = st.dist
-        d_var = s2 * inv[:, 2, 2]
-        # The constant disturbance is the segments' mean; its variance from their spread, widened by
-        # their correlation (gusts outlast a segment): the AR(1) factor (1 + rho) / (1 - rho).
-        c = dist - dist.mean()
-        rho = min(max(float(c[:-1] @ c[1:]) / float(c @ c), 0.0), 0.95) if nseg > 2 and float(c @ c) > 0 else 0.0
-        mean_var = float(np.var(dist, ddof=1)) / nseg * (1 + rho) / (1 - rho) if nseg > 1 else math.inf
-        full = np.zeros((4, 4))
-        full[:3, :3], full[3, 3] = cov, mean_var
-        theta = np.append(st.theta, float(np.mean(dist)))
-    else:
-        dist, d_var, full, theta = st.dist, np.full(nseg, cov[3, 3]), cov, np.append(st.theta, st.dist[0])
-    return _OutputErrorFit(theta, full, sse, dof, dist, d_var)
-
-
-# --- the interval (equation-error) relation: starting point, one-step error, R^2 ---------
-
-
-def _interval_rows(s: YawSeries) -> tuple[Array, Array, Array]:
-    """Per pair of usable intervals (k-1, k): the rate change, the regressors and h_k.
-
-    With the acceleration piecewise constant per interval, ``w_k - w_{k-1} = (h_{k-1} a_{k-1} + h_k a_k) / 2``
-    exactly (w = the mean rate over an interval, from the compass); ``a_j = (N_j + N_0 - D(w_j)) / M`` with
-    ``N_j`` the time average of the moment held over interval j.
-    """
-    h = np.diff(s.t_s)
-    w = np.diff(s.psi_rad) / h
-    nbar = (s.switch_s * s.n_before_nm + (h - s.switch_s) * s.n_after_nm) / h
-    pair = s.usable[:-1] & s.usable[1:]
-    a, b = np.flatnonzero(pair), np.flatnonzero(pair) + 1
-    dw = w[b] - w[a]
-    x = 0.5 * np.column_stack(
-        [
-            h[a] * nbar[a] + h[b] * nbar[b],
-            h[a] + h[b],
-            -(h[a] * w[a] + h[b] * w[b]),
-            -(h[a] * np.abs(w[a]) * w[a] + h[b] * np.abs(w[b]) * w[b]),
-        ]
-    )
-    return dw, x, h[b]
-
-
-def interval_fit(s: YawSeries) -> Array:
-    """Equation-error least squares of the interval relation: theta = (M, N_r, N_rr, N_0).
-
-    Consistent for exact headings (it is the held-moment form, not a central difference against one
-    command); biased by compass noise and closed-loop disturbances, so only a starting point here.
-    """
-    dw, x, _h = _interval_rows(s)
-    c, *_ = np.linalg.lstsq(x, dw, rcond=None)
-    if not c[0] > 0:
-        return np.array([1.0, 0.0, 0.0, 0.0])
-    return np.array([1.0 / c[0], c[2] / c[0], c[3] / c[0], c[1] / c[0]])
-
-
 def _one_step(s: YawSeries, theta: Array) -> tuple[float, float]:
     """(one-step heading RMS in deg, R^2 of the interval rate changes) of a model."""
-    dw, x, h = _interval_rows(s)
+    dw, x, h = interval_rows(s)
     m, nr, nrr, d = theta
     pred = x @ np.array([1.0 / m, d / m, nr / m, nrr / m])
     resid = dw - pred
@@ -477,7 +251,7 @@ def _free_run_rms_deg(s: YawSeries, theta: Array) -> float:
     part = YawSeries(
         s.t_s[a : b + 1], s.psi_rad[a : b + 1], s.n_before_nm[a:b], s.n_after_nm[a:b], s.switch_s[a:b], s.usable[a:b]
     )
-    seg = _segments(part, b - a)
+    seg = cut_segments(part, b - a)
     with np.errstate(all="ignore"):  # an unstable model's free run is reported as inf, not warned about
         sim = simulate_heading(seg, theta[None, :3], theta[None, 3:], seg.psi[None, :, 0], seg.rate0[None, :])[0]
     return math.degrees(float(np.sqrt(np.mean((sim - seg.psi) ** 2))))
@@ -501,29 +275,55 @@ def identify_yaw(log: MissionLog, *, compass_delay_s: float | None = None) -> Ya
         fits = [_fit_at(log, float(dl), length) for dl in grid]
         best = int(np.argmin([f[1].sse for f in fits]))
         delay = _delay_estimate(grid, np.array([f[1].sse for f in fits]), best, fits[best][1])
-        series, fit = fits[best]
+        series, fit = fits[best] if delay.value == grid[best] else _fit_at(log, delay.value, length)
     else:
         series, fit = _fit_at(log, compass_delay_s, length)
         delay = Estimate(compass_delay_s, compass_delay_s, compass_delay_s)
-    sd = np.sqrt(np.maximum(np.diag(fit.cov), 0.0))
-    est = [Estimate(float(v), float(v - _Z95 * e), float(v + _Z95 * e)) for v, e in zip(fit.theta, sd, strict=True)]
-    one_step, r2 = _one_step(series, fit.theta)
+    g_std, g_tau = _gust_stats(fit, length * h_med)
+    resid_deg = math.degrees(math.sqrt(fit.sse / max(fit.dof, 1)))
+    theta, cov, method = _refine(series, fit, h_med, g_std, g_tau, resid_deg)
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    est = [Estimate(float(v), float(v - _Z95 * e), float(v + _Z95 * e)) for v, e in zip(theta, sd, strict=True)]
+    one_step, r2 = _one_step(series, theta)
     rates = np.abs(np.diff(series.psi_rad) / np.diff(series.t_s))[series.usable]
     stats = YawFit(
         one_step_heading_rms_deg=one_step,
-        free_run_heading_rms_deg=_free_run_rms_deg(series, fit.theta),
+        free_run_heading_rms_deg=_free_run_rms_deg(series, theta),
         r_squared=r2,
         intervals_used=int(series.usable.sum()),
         segments_used=len(fit.segment_dist_nm),
         yaw_rate_p95_dps=math.degrees(float(np.percentile(rates, 95))),
         yaw_rate_p99_dps=math.degrees(float(np.percentile(rates, 99))),
-        heading_residual_std_deg=math.degrees(math.sqrt(fit.sse / max(fit.dof, 1))),
+        heading_residual_std_deg=resid_deg,
     )
-    g_std, g_tau = _gust_stats(fit, length * h_med)
-    return YawModel(est[0], est[1], est[2], est[3], delay, stats, g_std, g_tau, _METHOD, source, log.meta.path)
+    return YawModel(est[0], est[1], est[2], est[3], delay, stats, g_std, g_tau, method, source, log.meta.path)
 
 
-def _gust_stats(fit: _OutputErrorFit, segment_s: float) -> tuple[float, float]:
+def _refine(
+    series: YawSeries, fit: OutputErrorFit, h_s: float, g_std: float, g_tau: float, resid_deg: float
+) -> tuple[Array, Array, str]:
+    """(M, N_r, N_rr, N_0), their covariance and the method: the prediction-error fit from the output-error one.
+
+    Without compass noise or gusts the output-error fit is exact (nothing for the controller to
+    correlate) and is kept; otherwise the prediction-error fit starts from it, with the gains of a
+    steady-state filter for the gusts and noise the segments showed. N_0 stays the segments' mean.
+    """
+    if resid_deg < 0.01 and g_std < 0.01:
+        return fit.theta, fit.cov, METHOD_OE
+    q = 2.0 * g_std**2 / (g_tau if math.isfinite(g_tau) else 1.0)
+    gains = kalman_gains(float(fit.theta[0]), h_s, max(q, 1e-6), math.radians(max(resid_deg, 0.01)) ** 2)
+    decay = math.exp(-h_s / g_tau) if GAUSS_MARKOV and math.isfinite(g_tau) else 1.0
+    pem = fit_prediction_error(
+        series, np.concatenate([fit.theta[:3], gains]), decay=decay, offset_nm=float(fit.theta[3]) * (decay < 1.0)
+    )
+    if not np.all(np.isfinite(pem.cov)):
+        return fit.theta, fit.cov, METHOD_OE
+    cov = np.zeros((4, 4))
+    cov[:3, :3], cov[3, 3] = pem.cov[:3, :3], fit.cov[3, 3]
+    return np.append(pem.theta[:3], fit.theta[3]), cov, METHOD_PEM
+
+
+def _gust_stats(fit: OutputErrorFit, segment_s: float) -> tuple[float, float]:
     """(std N·m, correlation time s) of the segment disturbances about their mean (see ``YawModel``)."""
     d = fit.segment_dist_nm
     if len(d) < 3:
@@ -534,17 +334,17 @@ def _gust_stats(fit: _OutputErrorFit, segment_s: float) -> tuple[float, float]:
     return std, (-segment_s / math.log(rho) if 0.0 < rho < 1.0 else math.nan)
 
 
-def _fit_at(log: MissionLog, delay_s: float, length: int) -> tuple[YawSeries, _OutputErrorFit]:
+def _fit_at(log: MissionLog, delay_s: float, length: int) -> tuple[YawSeries, OutputErrorFit]:
     """The output-error fit with the compass delay fixed."""
     series, _source = log_series(log, delay_s)
     try:
-        seg = _segments(series, length)
+        seg = cut_segments(series, length)
     except ValueError as err:
         raise IdentificationError(log.meta.path, f"no {length} consecutive compass intervals with a moment") from err
-    return series, _fit_output_error(seg, interval_fit(series), local_dist=LOCAL_DIST)
+    return series, fit_output_error(seg, interval_fit(series), local_dist=LOCAL_DIST)
 
 
-def _delay_estimate(grid: Array, sse: Array, best: int, fit: _OutputErrorFit) -> Estimate:
+def _delay_estimate(grid: Array, sse: Array, best: int, fit: OutputErrorFit) -> Estimate:
     """The delay at the cost's minimum (a parabola through the best grid point and its neighbours).
 
     Its interval comes from the parabola's curvature: var = 2 s^2 / (d^2 SSE / d delay^2).

@@ -1,0 +1,373 @@
+"""The numerical fits behind ``uuvlab.resim.identify`` (issue 13): the yaw row of Eq. 8 fitted to
+a compass series with the moment held over each interval.
+
+- ``interval_fit``: equation-error least squares of the exact interval relation (a start only).
+- ``fit_output_error``: output error over short segments, each with its own start and
+  disturbance moment (multiple shooting); segment-clustered sandwich covariance. It gives the
+  compass noise (its residual) and the gust level (the segments' disturbances).
+- ``fit_prediction_error``: the prediction-error method in innovations form, a random-walk
+  disturbance state in the predictor with its gains fitted too (the direct closed-loop PEM:
+  consistent although the controller correlates the moment with the disturbance, because
+  the predictor only uses past readings); covariance s^2 (J'J)^-1 of white innovations.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
+
+#: RK4 steps per compass interval in the simulated heading.
+_SUBSTEPS = 4
+
+
+@dataclass(frozen=True)
+class YawSeries:
+    """Compass readings and the moment held over each interval between them.
+
+    Interval ``k`` runs from ``t_s[k]`` to ``t_s[k+1]``; ``n_before_nm[k]`` is in force at
+    its start and ``n_after_nm[k]`` from ``switch_s[k]`` (seconds into the interval) on.
+    ``usable[k]`` is False where the moment is unknown or the interval is a time gap.
+    """
+
+    t_s: Array
+    psi_rad: Array
+    n_before_nm: Array
+    n_after_nm: Array
+    switch_s: Array
+    usable: npt.NDArray[np.bool_]
+
+
+# --- simulation of the heading over segments -------------------------------------------
+
+
+@dataclass(frozen=True)
+class Segments:
+    """Equal-length stretches of usable intervals: (nseg, S) interval data, (nseg, S+1) headings."""
+
+    h: Array
+    switch: Array
+    n0: Array
+    n1: Array
+    psi: Array
+    rate0: Array
+
+
+def cut_segments(s: YawSeries, length: int) -> Segments:
+    """Cut the usable intervals into segments of ``length`` consecutive intervals (the rest is dropped)."""
+    starts: list[int] = []
+    k, n = 0, len(s.usable)
+    while k < n:
+        if not s.usable[k]:
+            k += 1
+            continue
+        end = k
+        while end < n and s.usable[end]:
+            end += 1
+        starts.extend(range(k, end - length + 1, length))
+        k = end
+    if not starts:
+        raise ValueError("no stretch of usable intervals is long enough")
+    idx = np.asarray(starts)[:, None] + np.arange(length)[None, :]
+    h = np.diff(s.t_s)[idx]
+    psi = s.psi_rad[np.concatenate([idx, idx[:, -1:] + 1], axis=1)]
+    rate0 = (psi[:, 1] - psi[:, 0]) / h[:, 0]
+    return Segments(h, s.switch_s[idx], s.n_before_nm[idx], s.n_after_nm[idx], psi, rate0)
+
+
+def _rk4(psi: Array, r: Array, dt: Array, n: Array, th: tuple[Array, ...], steps: int) -> tuple[Array, Array]:
+    """``steps`` RK4 steps of the yaw row over ``dt`` with the moment ``n`` held; ``th`` = (M, N_r, N_rr, N_0)."""
+    m, nr, nrr, d = th
+    h = dt / steps
+
+    def f(x: Array) -> Array:
+        out: Array = (n + d - nr * x - nrr * np.abs(x) * x) / m
+        return out
+
+    for _ in range(steps):
+        k1 = f(r)
+        k2 = f(r + 0.5 * h * k1)
+        k3 = f(r + 0.5 * h * k2)
+        k4 = f(r + h * k3)
+        psi = psi + h / 6.0 * (r + 2.0 * (r + 0.5 * h * k1) + 2.0 * (r + 0.5 * h * k2) + (r + h * k3))
+        r = r + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return psi, r
+
+
+def simulate_heading(seg: Segments, theta: Array, dist: Array, psi0: Array, r0: Array) -> Array:
+    """Headings (P, nseg, S+1) for P parameter sets: ``theta`` (P, 3) = (M, N_r, N_rr); the disturbance
+    moment ``dist`` and the starts ``psi0``, ``r0`` are (P, nseg)."""
+    th = (theta[:, 0:1], theta[:, 1:2], theta[:, 2:3], dist)
+    psi, r = psi0, r0
+    out = [psi]
+    for j in range(seg.h.shape[1]):
+        sw, h = seg.switch[:, j], seg.h[:, j]
+        psi, r = _rk4(psi, r, sw, seg.n0[:, j], th, 1)
+        psi, r = _rk4(psi, r, h - sw, seg.n1[:, j], th, _SUBSTEPS)
+        out.append(psi)
+    return np.stack(out, axis=-1)
+
+
+@dataclass(frozen=True)
+class OutputErrorFit:
+    """theta = (M, N_r, N_rr, N_0) with its covariance; per segment the disturbance and its variance."""
+
+    theta: Array
+    cov: Array
+    sse: float
+    dof: int
+    segment_dist_nm: Array
+    segment_dist_var: Array
+
+
+@dataclass
+class _State:
+    theta: Array  # (M, N_r, N_rr)
+    dist: Array  # (nseg,)
+    psi0: Array
+    r0: Array
+
+
+def _sensitivities(seg: Segments, st: _State) -> tuple[Array, Array]:
+    """Residuals (nseg, W) and their sensitivities (nseg, W, 5) to M, N_r, N_rr, the disturbance and r0.
+
+    Forward differences in one batched run; a segment's heading depends only on its own start and
+    disturbance, so moving them all at once gives every segment's own sensitivity.
+    """
+    steps = 1e-6 * np.maximum(np.abs(st.theta), 0.05)
+    dd = 1e-6 * max(float(np.max(np.abs(st.dist))), 0.05)
+    dr = 1e-6 * max(float(np.max(np.abs(st.r0))), 0.05)
+    thetas = np.vstack([st.theta, st.theta + np.diag(steps), st.theta, st.theta])
+    dists = np.vstack([np.tile(st.dist, (4, 1)), st.dist + dd, st.dist])
+    r0s = np.vstack([np.tile(st.r0, (5, 1)), st.r0 + dr])
+    with np.errstate(all="ignore"):  # a runaway trial step is rejected by its non-finite cost
+        sims = simulate_heading(seg, thetas, dists, np.tile(st.psi0, (6, 1)), r0s)
+        base = sims[0]
+        sens = np.stack([(sims[1 + i] - base) / w for i, w in enumerate((*steps, dd, dr))], axis=-1)
+    return seg.psi - base, sens
+
+
+def _reduced(e: Array, sens: Array, local_dist: bool) -> tuple[Array, Array, Array, Array, Array, Array]:
+    """The segment starts (and disturbances) projected out of the Gauss-Newton system.
+
+    Returns (H, gradient, scores per segment, (B'B)^-1, B'A, B'e), A being the sensitivities to the
+    shared parameters and B those to a segment's own.
+    """
+    ones = np.ones(e.shape + (1,))
+    if local_dist:
+        a, b = sens[..., :3], np.concatenate([ones, sens[..., 4:5], sens[..., 3:4]], axis=-1)
+    else:
+        a, b = sens[..., :4], np.concatenate([ones, sens[..., 4:5]], axis=-1)
+    inv = np.linalg.inv(np.einsum("swl,swm->slm", b, b))
+    bta, bte = np.einsum("swl,swg->slg", b, a), np.einsum("swl,sw->sl", b, e)
+    a_t = a - np.einsum("swl,slm,smg->swg", b, inv, bta)
+    e_t = e - np.einsum("swl,slm,sm->sw", b, inv, bte)
+    scores = np.einsum("swg,sw->sg", a_t, e_t)
+    return np.einsum("swg,swh->gh", a_t, a_t), scores.sum(axis=0), scores, inv, bta, bte
+
+
+def fit_output_error(seg: Segments, theta0: Array, *, local_dist: bool, iterations: int = 40) -> OutputErrorFit:
+    """Levenberg-Marquardt on the segments' heading residuals; the covariance clustered by segment."""
+    nseg = seg.psi.shape[0]
+    d0 = float(theta0[3]) if np.isfinite(theta0[3]) else 0.0
+    st = _State(theta0[:3].astype(float), np.full(nseg, d0), seg.psi[:, 0].copy(), seg.rate0.copy())
+    e, sens = _sensitivities(seg, st)
+    if not np.all(np.isfinite(sens)):
+        # A start whose damping makes the simulated rate run away: start from inertia alone.
+        st.theta = np.array([max(st.theta[0], 0.05), 0.0, 0.0])
+        e, sens = _sensitivities(seg, st)
+    sse, lam = float(np.sum(e * e)), 1e-3
+    for _ in range(iterations):
+        hess, grad, _scores, inv, bta, bte = _reduced(e, sens, local_dist)
+        dg = np.linalg.solve(hess + lam * np.diag(np.diag(hess) + 1e-12), grad)
+        dl = np.einsum("slm,sm->sl", inv, bte - bta @ dg)
+        cand = _State(
+            st.theta + dg[:3], st.dist + (dl[:, 2] if local_dist else dg[3]), st.psi0 + dl[:, 0], st.r0 + dl[:, 1]
+        )
+        e2, sens2 = _sensitivities(seg, cand) if cand.theta[0] > 0 else (e, sens * np.nan)
+        sse2 = float(np.sum(e2 * e2)) if np.all(np.isfinite(sens2)) else math.inf
+        if sse2 < sse:
+            done = sse - sse2 < 1e-10 * sse
+            st, e, sens, sse, lam = cand, e2, sens2, sse2, max(lam / 10.0, 1e-9)
+            if done:
+                break
+        else:
+            lam *= 10.0
+            if lam > 1e8:
+                break
+    return _covariance(seg, st, e, sens, sse, local_dist)
+
+
+def _covariance(seg: Segments, st: _State, e: Array, sens: Array, sse: float, local_dist: bool) -> OutputErrorFit:
+    """The sandwich covariance of the shared parameters with the segments as independent clusters."""
+    hess, _grad, scores, inv, _bta, _bte = _reduced(e, sens, local_dist)
+    nseg, width = e.shape
+    bread = np.linalg.pinv(hess)
+    cov = bread @ (scores.T @ scores) @ bread * (nseg / max(nseg - 1, 1))
+    dof = nseg * width - len(hess) - nseg * inv.shape[1]
+    s2 = sse / max(dof, 1)
+    if local_dist:
+        dist = st.dist
+        d_var = s2 * inv[:, 2, 2]
+        # The constant disturbance is the segments' mean; its variance from their spread, widened by
+        # their correlation (gusts outlast a segment): the AR(1) factor (1 + rho) / (1 - rho).
+        c = dist - dist.mean()
+        rho = min(max(float(c[:-1] @ c[1:]) / float(c @ c), 0.0), 0.95) if nseg > 2 and float(c @ c) > 0 else 0.0
+        mean_var = float(np.var(dist, ddof=1)) / nseg * (1 + rho) / (1 - rho) if nseg > 1 else math.inf
+        full = np.zeros((4, 4))
+        full[:3, :3], full[3, 3] = cov, mean_var
+        theta = np.append(st.theta, float(np.mean(dist)))
+    else:
+        dist, d_var, full, theta = st.dist, np.full(nseg, cov[3, 3]), cov, np.append(st.theta, st.dist[0])
+    return OutputErrorFit(theta, full, sse, dof, dist, d_var)
+
+
+# --- the interval (equation-error) relation: starting point, one-step error, R^2 ---------
+
+
+def interval_rows(s: YawSeries) -> tuple[Array, Array, Array]:
+    """Per pair of usable intervals (k-1, k): the rate change, the regressors and h_k.
+
+    With the acceleration piecewise constant per interval, ``w_k - w_{k-1} = (h_{k-1} a_{k-1} + h_k a_k) / 2``
+    exactly (w = the mean rate over an interval, from the compass); ``a_j = (N_j + N_0 - D(w_j)) / M`` with
+    ``N_j`` the time average of the moment held over interval j.
+    """
+    h = np.diff(s.t_s)
+    w = np.diff(s.psi_rad) / h
+    nbar = (s.switch_s * s.n_before_nm + (h - s.switch_s) * s.n_after_nm) / h
+    pair = s.usable[:-1] & s.usable[1:]
+    a, b = np.flatnonzero(pair), np.flatnonzero(pair) + 1
+    dw = w[b] - w[a]
+    x = 0.5 * np.column_stack(
+        [
+            h[a] * nbar[a] + h[b] * nbar[b],
+            h[a] + h[b],
+            -(h[a] * w[a] + h[b] * w[b]),
+            -(h[a] * np.abs(w[a]) * w[a] + h[b] * np.abs(w[b]) * w[b]),
+        ]
+    )
+    return dw, x, h[b]
+
+
+def interval_fit(s: YawSeries) -> Array:
+    """Equation-error least squares of the interval relation: theta = (M, N_r, N_rr, N_0).
+
+    Consistent for exact headings (it is the held-moment form, not a central difference against one
+    command); biased by compass noise and closed-loop disturbances, so only a starting point here.
+    """
+    dw, x, _h = interval_rows(s)
+    c, *_ = np.linalg.lstsq(x, dw, rcond=None)
+    if not c[0] > 0:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    return np.array([1.0 / c[0], c[2] / c[0], c[3] / c[0], c[1] / c[0]])
+
+
+# --- prediction error: innovations form with a disturbance state ---------------------------
+
+#: Readings after a start or a gap that only settle the predictor (not scored).
+BURN_IN = 20
+#: The prediction-error fit uses at most this many compass intervals (the first ones): its cost
+#: grows with the log, and a few minutes of closed-loop data already pin the yaw row down.
+PEM_MAX_INTERVALS = 3000
+
+
+@dataclass(frozen=True)
+class PredictionErrorFit:
+    """theta = (M, N_r, N_rr, K_psi, K_r, K_d) with its covariance; the innovations' variance."""
+
+    theta: Array
+    cov: Array
+    sse: float
+    scored: int
+
+
+def predict_innovations(s: YawSeries, th: Array, decay: float = 1.0, offset_nm: float = 0.0) -> Array:
+    """One-step innovations (P, n+1) for P parameter sets ``th`` (P, 6); NaN where not scored.
+
+    The predictor carries (heading, rate, disturbance moment): each reading corrects it by the
+    gains times the innovation, then Eq. 8's yaw row carries it over the interval with the
+    moment held (switching when the command was published), the disturbance ``offset_nm`` plus
+    a Gauss-Markov part that shrinks by ``decay`` per interval (1: a random walk). A gap
+    restarts it at the reading.
+    """
+    m, nr, nrr, k_psi, k_r, k_d = (th[:, i] for i in range(6))
+    y, h, n = s.psi_rad, np.diff(s.t_s), len(s.usable)
+    psi, r, d = np.full(len(th), y[0]), np.full(len(th), (y[1] - y[0]) / h[0]), np.zeros(len(th))
+    out = np.full((len(th), n + 1), np.nan)
+    since = 0
+    for k in range(n + 1):
+        e = y[k] - psi
+        if since >= BURN_IN:
+            out[:, k] = e
+        if k == n:
+            break
+        psi, r, d = psi + k_psi * e, r + k_r * e, d + k_d * e
+        if not s.usable[k]:
+            psi, r, since = np.full(len(th), y[k + 1]), (y[k + 1] - y[k]) / h[k] + 0.0 * r, 0
+            continue
+        par = (m, nr, nrr, d + offset_nm)
+        if s.switch_s[k] > 0:
+            psi, r = _rk4(psi, r, s.switch_s[k], s.n_before_nm[k], par, 1)
+        psi, r = _rk4(psi, r, h[k] - s.switch_s[k], s.n_after_nm[k], par, 2)
+        d, since = d * decay, since + 1
+    return out
+
+
+def kalman_gains(m: float, h: float, q: float, r_var: float) -> Array:
+    """Steady-state filter gains (heading, rate, disturbance) of the linearised yaw row.
+
+    A random-walk disturbance of intensity ``q`` (N^2 m^2 / s) and compass noise variance ``r_var``
+    (rad^2): the starting point of the fitted gains.
+    """
+    a = np.array([[1.0, h, h * h / (2 * m)], [0.0, 1.0, h / m], [0.0, 0.0, 1.0]])
+    c, p = np.array([[1.0, 0.0, 0.0]]), np.eye(3) * 1e-2
+    qm = np.diag([0.0, 0.0, q * h])
+    k = np.zeros((3, 1))
+    for _ in range(3000):
+        k = p @ c.T / (float((c @ p @ c.T)[0, 0]) + r_var)
+        p = a @ ((np.eye(3) - k @ c) @ p) @ a.T + qm
+    return k.ravel()
+
+
+def _innovations(s: YawSeries, th: Array, decay: float, offset_nm: float) -> tuple[Array, Array]:
+    """Scored innovations and their Jacobian in theta by forward differences (one batched run)."""
+    steps = 1e-6 * np.maximum(np.abs(th), np.array([0.05, 0.05, 0.05, 1e-3, 1e-2, 1e-2]))
+    with np.errstate(all="ignore"):  # an unstable trial predictor is rejected by its non-finite cost
+        big = predict_innovations(s, np.vstack([th, th + np.diag(steps)]), decay, offset_nm)
+        ok = np.isfinite(big[0])
+        jac = ((big[1:, ok] - big[0, ok]) / steps[:, None]).T
+    return big[0, ok], jac
+
+
+def fit_prediction_error(
+    s: YawSeries, theta0: Array, *, decay: float = 1.0, offset_nm: float = 0.0, iterations: int = 15
+) -> PredictionErrorFit:
+    """Levenberg-Marquardt on the innovations from ``theta0`` = (M, N_r, N_rr, gains); see ``predict_innovations``."""
+    if len(s.usable) > PEM_MAX_INTERVALS:
+        k = PEM_MAX_INTERVALS
+        s = YawSeries(
+            s.t_s[: k + 1], s.psi_rad[: k + 1], s.n_before_nm[:k], s.n_after_nm[:k], s.switch_s[:k], s.usable[:k]
+        )
+    th = theta0.astype(float)
+    e, jac = _innovations(s, th, decay, offset_nm)
+    sse, lam = float(e @ e), 1e-3
+    for _ in range(iterations):
+        hess = jac.T @ jac
+        cand = th - np.linalg.solve(hess + lam * np.diag(np.diag(hess) + 1e-12), jac.T @ e)
+        e2, jac2 = _innovations(s, cand, decay, offset_nm) if cand[0] > 0 else (e, jac * np.nan)
+        sse2 = float(e2 @ e2) if len(e2) == len(e) and np.all(np.isfinite(jac2)) else math.inf
+        if sse2 < sse:
+            done = sse - sse2 < 1e-7 * sse
+            th, e, jac, sse, lam = cand, e2, jac2, sse2, max(lam / 10.0, 1e-9)
+            if done:
+                break
+        else:
+            lam *= 10.0
+            if lam > 1e8:
+                break
+    s2 = sse / max(len(e) - len(th), 1)
+    return PredictionErrorFit(th, np.asarray(s2 * np.linalg.pinv(jac.T @ jac), dtype=float), sse, len(e))
