@@ -181,7 +181,7 @@ def log_note(log: MissionLog) -> tuple[str, str] | None:
         n = len(damage)
         return "warning", f"read with {n} issue{'s' if n != 1 else ''} (see the Issues on the Logs page)"
     missing = [i.message for i in log.issues if i.code == "signal-missing"]
-    if "heading" in missing:
+    if any(m == "heading" or m.startswith("heading:") for m in missing):  # the guesser adds how to map it
         return (
             "warning",
             f"no vehicle signals found (missing: {', '.join(missing[:4])}{', ...' if len(missing) > 4 else ''})",
@@ -189,7 +189,8 @@ def log_note(log: MissionLog) -> tuple[str, str] | None:
     return None
 
 
-_NOT_DAMAGE = ("signal-missing", "no-messages")  # issue codes that say what a log lacks, not that it is damaged
+# issue codes that say what a log lacks or how its clocks were read, not that it is damaged
+_NOT_DAMAGE = ("signal-missing", "no-messages", "stamp-timebase")
 
 
 def note_ui(name: str, log: MissionLog) -> None:
@@ -197,6 +198,15 @@ def note_ui(name: str, log: MissionLog) -> None:
     note = log_note(log)
     if note is not None:
         (st.info if note[0] == "info" else st.warning)(f"{name}: {note[1]}")
+
+
+def own_run(log: MissionLog) -> bool:
+    """True for a run recorded by uuvlab's own vehicle code (its controller config is in the log).
+
+    Only beside those do the paper's figure numbers and Table 6 figures mean something; a
+    foreign log (another vehicle, a topic map) gets no paper-specific caption.
+    """
+    return log.controller_config() is not None
 
 
 def default_settings(path: str) -> ScoreSettings:
