@@ -14,11 +14,11 @@ from pathlib import Path
 import duckdb
 import pytest
 
-from uuvlab.campaign.plan import find_runs
+from uuvlab.campaign.plan import find_runs, plan_campaign
 from uuvlab.campaign.store import ResultStore
 from uuvlab.logs import errors as log_errors
 from uuvlab.logs import open_log
-from uuvlab.metrics import ScoreSettings, score_run
+from uuvlab.metrics import score_run
 from uuvlab.metrics.score import FIGURE_NAMES
 
 from .conftest import CAMPAIGN, figures_by_key
@@ -64,10 +64,12 @@ def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Pa
     assert broken["status"] == "error" and "broken.bag" in broken["error"] and broken["std_deviation_deg"] is None
     assert issubclass(getattr(log_errors, broken["error_class"]), log_errors.LogError) and "\n" not in broken["error"]
     # Every scored row equals scoring the same file directly, in this process, without the campaign machinery.
+    # the result key: the settings, and the target campaign.toml gives (a changed target scores again)
+    keys = {t.path: t.config_hash for t in plan_campaign([str(campaign_dir)])}
     for name, *_ in CAMPAIGN:
         direct = score_run(open_log(campaign_dir / name, cache=False)).to_dict()
         row = next(x for x in rows if x["path"] == str(campaign_dir / name))
-        assert row["status"] == "ok" and row["code_version"] and row["config_hash"] == ScoreSettings().config_hash()
+        assert row["status"] == "ok" and row["code_version"] and row["config_hash"] == keys[row["path"]]
         assert row["sha256"] == direct["sha256"]
         for k in FIGURE_NAMES:
             assert row[k] == pytest.approx(direct[k]) if isinstance(direct[k], float) else row[k] == direct[k], k

@@ -103,8 +103,8 @@ def test_sim_time_from_zero_is_shifted_onto_log_time_keeping_the_topics_in_step(
     m = parse_map(IMU_BOTH.replace('"/imu"', '"/ref"').replace('"/ref"', '"/odom"', 1))
     log = open_log(bag, m, cache=False)
     assert log.meta.time_base == "log_time"
-    codes = {i.topic: i.message for i in _issues(log, "stamp-timebase")}
-    assert set(codes) == {"/odom", "/ref"} and "shifted" in codes["/odom"]
+    (issue,) = _issues(log, "stamp-timebase")  # one clock: one issue naming both topics and the shift
+    assert "shifted by +1688042870.002 s" in issue.message and "/odom, /ref" in issue.message
     # one shift for the one clock: the smallest lag (2 ms), so stamp differences between topics are kept
     shift = WALL0 + 2_000_000
     assert log.heading["stamp_ns"].tolist() == [k * S // 10 + shift for k in range(50)]

@@ -24,6 +24,9 @@ from .verdict import ERROR, FAIL, PASS, as_expected, verdict
 if TYPE_CHECKING:  # the registrar stays light: pandas and the runner only when a verb runs
     import pandas as pd
 
+    from uuvlab.logs.model import TargetSchedule
+
+    from .plan import MapText
     from .runner import CampaignResult, RunTask
 
     _Subparsers = argparse._SubParsersAction[argparse.ArgumentParser]  # subscriptable for typing only
@@ -130,9 +133,39 @@ def _plan(args: argparse.Namespace) -> list[RunTask]:
     _check_outputs(args)
     window = Window.parse(args.window) if args.window else None
     thresholds = Thresholds(max_std_deviation_deg=args.max_std) if args.max_std is not None else None
+    topic_map, target = _map_and_target(args)
     return plan_campaign(
-        args.paths, args.campaign, base=base, window=window, thresholds=thresholds, cache=not args.no_cache
+        args.paths,
+        args.campaign,
+        base=base,
+        window=window,
+        thresholds=thresholds,
+        cache=not args.no_cache,
+        topic_map=topic_map,
+        target=target,
     )
+
+
+def _map_and_target(args: argparse.Namespace) -> tuple[MapText | None, TargetSchedule | None]:
+    """``--topic-map`` (read and checked now) and ``--target-deg`` (parsed now)."""
+    from pathlib import Path
+
+    from uuvlab.logs.model import parse_target
+    from uuvlab.logs.topicmap import load_map
+
+    from .plan import MapText
+
+    topic_map = None
+    if args.topic_map:
+        load_map(args.topic_map)  # a bad map is one line before anything is scored
+        topic_map = MapText(Path(args.topic_map).read_text(encoding="utf-8"), str(args.topic_map))
+    target = None
+    if args.target_deg is not None:
+        try:
+            target = parse_target(args.target_deg)
+        except ValueError as err:
+            raise UsageError(f"--target-deg: {err}") from None
+    return topic_map, target
 
 
 def _this_campaign(runs: pd.DataFrame, tasks: list[RunTask], code_version: str) -> pd.DataFrame:
@@ -210,11 +243,25 @@ def _cmd_score(args: argparse.Namespace) -> int:
     for line in per_run:
         print(line, file=out)
     print_table6(runs, out)
+    _target_lines(runs, tasks, out)
     print(summary_line(runs, result), file=out)
     _write_reports(args, runs, campaign, window)
     # The store's state decides, not what this invocation did: a run stored as ERROR stays one.
     errors = sum(verdict(s, p) == ERROR for s, p in zip(runs["status"], runs["passed"]))
     return 1 if errors or len(runs) != len(tasks) else 0
+
+
+def _target_lines(runs: pd.DataFrame, tasks: list[RunTask], out: TextIO) -> None:
+    """Which runs were scored against a given target (their logs have none), and which target."""
+    from uuvlab.logs.model import describe_target
+
+    given = set(runs.loc[runs["target_source"] == "given", "run_key"]) if "target_source" in runs else set()
+    by_target: dict[str, list[str]] = {}
+    for t in tasks:
+        if t.run_key in given and t.target is not None:
+            by_target.setdefault(describe_target(t.target), []).append(t.run_key)
+    for text, keys in by_target.items():
+        print(f"target given ({text}), the log has none: {', '.join(keys)}", file=out)
 
 
 def _yes_no(passed: object) -> str:
@@ -270,6 +317,14 @@ def add_score(sub: _Subparsers) -> None:
         action="append",
         metavar="KEY=VALUE",
         help="with --replay: a controller config override, e.g. pid.kp=0.6 (repeatable)",
+    )
+    p.add_argument(
+        "--topic-map", metavar="TOML", help="topic map for the runs campaign.toml gives none (see uuvlab inspect)"
+    )
+    p.add_argument(
+        "--target-deg",
+        metavar="DEG|T:DEG,...",
+        help="target heading for logs without one: fixed (45) or a schedule (0:45,60:90; t in s from the start)",
     )
     p.add_argument("--window", help="evaluation window: arrival[:BAND] (default), whole, from:T, interval:T0:T1")
     p.add_argument("--max-std", type=float, help="pass threshold on the std deviation, deg (default 3)")

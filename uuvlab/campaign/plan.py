@@ -12,30 +12,56 @@ metadata::
     start_s = 20.0
     [thresholds]                   # optional, the Thresholds fields
     max_std_deviation_deg = 3.0
+    topic_map = "rov.toml"         # optional: a topic map (relative to this folder) for the
+                                   # runs under it, or an inline [topic_map] table
     [runs."case1.bag"]             # path relative to this file's folder
     case = "I"
-    target_deg = 0.0
+    target_deg = 0.0               # or a schedule [[0, 15], [60, 90]] (t_s, deg): used when
+                                   # the log has no target of its own
     expected = "pass"              # "pass" or "fail"
+    topic_map = "other.toml"       # optional, this run's own map (a path or an inline table)
+
+What a run's table says wins over the campaign-level ``topic_map``, which
+wins over ``--topic-map`` / ``--target-deg`` (the command line fills in what
+campaign.toml leaves open). A map and a given target are part of the run's
+result key: a changed map or target scores the run again.
 """
 
 from __future__ import annotations
 
 import glob
+import hashlib
+import json
 import os
 import tomllib
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from uuvlab.logs.detect import LOG_SUFFIXES
+from uuvlab.logs.model import TargetSchedule, parse_target
 from uuvlab.metrics.errors import SettingsError
 from uuvlab.metrics.settings import ScoreSettings, Thresholds
 from uuvlab.metrics.windows import Window
 
 TOML_NAME = "campaign.toml"
-_RUN_META_KEYS = {"case", "target_deg", "expected"}
-_TOML_KEYS = {"name", "window", "thresholds", "runs"}
+_RUN_META_KEYS = {"case", "target_deg", "expected", "topic_map"}
+_TOML_KEYS = {"name", "window", "thresholds", "runs", "topic_map"}
+
+
+@dataclass(frozen=True)
+class MapText:
+    """A topic map as TOML text and where it came from (picklable; parsed in the worker)."""
+
+    text: str
+    where: str
+
+    def digest(self) -> str:
+        """sha256 (16 hex digits) of the map's sources: part of the run's result key."""
+        from uuvlab.logs.topicmap import parse_map
+
+        return hashlib.sha256(parse_map(self.text, self.where).key().encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -52,11 +78,19 @@ class RunTask:
     cache: bool = True
     #: the sha256 the store holds for this run's key (skipped when the file still has it)
     stored_sha256: str | None = None
+    #: the topic map to read the log with (None: the contract, guesses for the rest)
+    topic_map: MapText | None = None
+    #: the target to use when the log has none (``uuvlab.logs.model.parse_target``)
+    target: TargetSchedule | None = None
 
     @property
     def config_hash(self) -> str:
-        """Hash of the scoring settings (part of the store key)."""
-        return self.settings.config_hash()
+        """Hash of the scoring settings, the topic map and the given target (part of the store key)."""
+        base = self.settings.config_hash()
+        if self.topic_map is None and self.target is None:
+            return base
+        extra = json.dumps([base, self.topic_map.digest() if self.topic_map else None, self.target])
+        return hashlib.sha256(extra.encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -68,6 +102,9 @@ class CampaignToml:
     window: Window | None
     thresholds: Thresholds | None
     runs: dict[str, dict[str, Any]]
+    topic_map: MapText | None = None
+    #: per run, its target and topic map as parsed (``target``: TargetSchedule, ``topic_map``: MapText)
+    parsed: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 def read_campaign_toml(path: Path) -> CampaignToml:
@@ -89,18 +126,69 @@ def read_campaign_toml(path: Path) -> CampaignToml:
     runs = data.get("runs", {})
     if not isinstance(runs, dict):
         raise SettingsError(f"{path}: runs", "expected a table of runs")
+    known = ", ".join(sorted(_RUN_META_KEYS))
+    checked: dict[str, dict[str, Any]] = {}
     for name, meta in runs.items():
         if not isinstance(meta, dict):
-            raise SettingsError(f"{path}: runs.{name}", "expected a table (case, target_deg, expected)")
+            raise SettingsError(f"{path}: runs.{name}", f"expected a table ({known})")
         for key in meta:
             if key not in _RUN_META_KEYS:
-                raise SettingsError(f"{path}: runs.{name}.{key}", "unknown key (case, target_deg, expected)")
+                raise SettingsError(f"{path}: runs.{name}.{key}", f"unknown key ({known})")
         if meta.get("expected") not in (None, "pass", "fail"):
             raise SettingsError(f"{path}: runs.{name}.expected", f"must be 'pass' or 'fail', got {meta['expected']!r}")
+        checked[name] = _run_meta(path, name, meta)
     name = data.get("name")
     if name is not None and not isinstance(name, str):
         raise SettingsError(f"{path}: name", "expected a string")
-    return CampaignToml(path.parent, name, window, thresholds, runs)
+    top = _map_of(path, "topic_map", data["topic_map"]) if "topic_map" in data else None
+    return CampaignToml(path.parent, name, window, thresholds, runs, top, checked)
+
+
+def _run_meta(path: Path, name: str, meta: dict[str, Any]) -> dict[str, Any]:
+    """A run's table with its target parsed and its map read (errors name the file and the key)."""
+    out = dict(meta)
+    if "target_deg" in meta:
+        try:
+            out["target"] = parse_target(meta["target_deg"])
+        except ValueError as err:
+            raise SettingsError(f"{path}: runs.{name}.target_deg", str(err)) from None
+        out["target_deg"] = _fixed(out["target"])
+    if "topic_map" in meta:
+        out["topic_map"] = _map_of(path, f"runs.{name}.topic_map", meta["topic_map"])
+    return out
+
+
+def _map_of(path: Path, key: str, value: object) -> MapText:
+    """A ``topic_map`` value of campaign.toml: a file relative to its folder, or an inline table."""
+    from uuvlab.errors import UuvlabError
+    from uuvlab.logs.topicmap import load_map, parse_map
+
+    try:
+        if isinstance(value, str):
+            f = path.parent / value
+            load_map(f)  # checked now, before anything is scored
+            return MapText(f.read_text(encoding="utf-8"), str(f))
+        if isinstance(value, dict):
+            text = _inline_map_text(value)
+            parse_map(text, f"{path}: {key}")
+            return MapText(text, f"{path}: {key}")
+    except UuvlabError as err:
+        raise SettingsError(f"{path}: {key}", str(err)) from None
+    raise SettingsError(f"{path}: {key}", "expected a map file name or a [topic_map] table")
+
+
+def _inline_map_text(doc: dict[str, Any]) -> str:
+    """An inline ``[topic_map]`` table as topic map TOML (the tables it holds, one per signal)."""
+    from uuvlab.logs.topicmap import toml_value
+
+    lines: list[str] = []
+    for signal, body in doc.items():
+        for entry in body if isinstance(body, list) else [body]:
+            lines.append(f"[[{signal}]]" if isinstance(body, list) else f"[{signal}]")
+            if not isinstance(entry, dict):
+                raise SettingsError(f"topic_map.{signal}", "expected a table")
+            lines += [f"{k} = {toml_value(v)}" for k, v in entry.items()]
+    return "\n".join(lines) + "\n"
 
 
 def _is_ros2_dir(path: Path) -> bool:
@@ -176,9 +264,12 @@ def plan_campaign(
     window: Window | None = None,
     thresholds: Thresholds | None = None,
     cache: bool = True,
+    topic_map: MapText | None = None,
+    target: TargetSchedule | None = None,
 ) -> list[RunTask]:
     """The tasks of a campaign. ``window`` / ``thresholds`` given here override
-    the campaign.toml ones, which override ``base``'s."""
+    the campaign.toml ones, which override ``base``'s; ``topic_map`` / ``target``
+    apply to the runs for which campaign.toml names none."""
     base = base or ScoreSettings()
     tomls: dict[Path, CampaignToml | None] = {}
     runs = find_runs(paths)
@@ -198,7 +289,7 @@ def plan_campaign(
         meta: dict[str, Any] = {}
         if toml is not None:
             rel = log.resolve().relative_to(toml.folder.resolve()).as_posix() if _inside(log, toml.folder) else None
-            meta = toml.runs.get(rel, {}) if rel else {}
+            meta = toml.parsed.get(rel, {}) if rel else {}
         key = log.resolve().relative_to(root.resolve()).as_posix() if log != root else log.name
         tasks.append(
             RunTask(
@@ -207,12 +298,19 @@ def plan_campaign(
                 run_key=key,
                 settings=replace(base, window=w, thresholds=t),
                 case=meta.get("case"),
-                target_deg=meta.get("target_deg"),
+                target_deg=meta.get("target_deg") if "target" in meta else _fixed(target),
                 expected=meta.get("expected"),
                 cache=cache,
+                topic_map=meta.get("topic_map") or (toml.topic_map if toml else None) or topic_map,
+                target=meta.get("target") or target,
             )
         )
     return _unique_keys(tasks)
+
+
+def _fixed(target: TargetSchedule | None) -> float | None:
+    """The one heading of a fixed target (the store's target_deg column), None for a schedule."""
+    return target[0][1] if target and len(target) == 1 else None
 
 
 def _unique_keys(tasks: list[RunTask]) -> list[RunTask]:

@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from tqdm import tqdm
 
     from uuvlab.logs.model import MissionLog
+    from uuvlab.logs.topicmap import TopicMap
 
     from .store import ResultStore
 
@@ -109,7 +110,9 @@ def score_task(task: RunTask) -> dict[str, Any]:
     t0 = time.perf_counter()
     try:
         # sha256=: the digest just computed above, so the file is not hashed twice.
-        log = open_log(task.path, cache=task.cache, sha256=row["sha256"])
+        log = open_log(task.path, _map_of(task), cache=task.cache, sha256=row["sha256"])
+        if task.target is not None and log.target.empty:
+            log = log.with_target(task.target)  # a heading-only log scored against the target given
         t1 = time.perf_counter()
         row["read_s"] = t1 - t0
         row.update(_log_columns(log))
@@ -129,6 +132,13 @@ def score_task(task: RunTask) -> dict[str, Any]:
         score_json=json.dumps(d, sort_keys=True, allow_nan=False),
     )
     return {"status": "ok", "row": row, "issues": issues}
+
+
+def _map_of(task: RunTask) -> TopicMap | None:
+    """The run's topic map, parsed in the worker (None: the contract, with guesses)."""
+    from uuvlab.logs.topicmap import parse_map
+
+    return None if task.topic_map is None else parse_map(task.topic_map.text, task.topic_map.where)
 
 
 def _log_columns(log: MissionLog) -> dict[str, Any]:

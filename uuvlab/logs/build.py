@@ -9,7 +9,7 @@ statistics); only the mapped topics are decoded, straight into row tuples
 from __future__ import annotations
 
 import gc
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +19,7 @@ from .checks import Failures, check_failures, check_promised, check_series, refu
 from .decode import Decoders, Deserializer
 from .errors import MissingTypeError, PathLike
 from .guess import guess_map
-from .handlers import Handler, Msg, Table, finish, make_handler
+from .handlers import CONVERT, Handler, Msg, Table, field_getter, finish, make_handler
 from .intake import intake
 from .issues import LogIssue
 from .model import LogMeta, MissionLog
@@ -98,6 +98,8 @@ class Router:
         #: topic -> why its type cannot be decoded
         self.lost: dict[str, str] = {}
         self.config_texts: list[str] = []
+        #: foreign thruster commands, one (stamp, log time, file index, thruster 0-3 or -1: all, values) each
+        self.thrust_parts: list[tuple[int, int, int, int, tuple[float, ...]]] = []
 
     def setup(self, cid: int) -> None:
         """Make the route of connection ``cid`` (None when it is not mapped or not decodable)."""
@@ -122,7 +124,7 @@ class Router:
 
     def _type_fits(self, conn: Connection, s: SignalSource) -> bool:
         want = FIXED.get(s.signal)
-        if want and conn.msgtype.replace("/msg/", "/") != want.replace("/msg/", "/"):
+        if want and not s.foreign and conn.msgtype.replace("/msg/", "/") != want.replace("/msg/", "/"):
             self.issues.append(
                 LogIssue("wrong-type", f"{s.signal} needs {want}, the topic has {conn.msgtype}", conn.topic)
             )
@@ -133,6 +135,10 @@ class Router:
         if s.signal == "config":
             keep = self.config_texts.append
             return lambda msg, t, i: keep(msg.data)
+        if s.signal == "thrusters" and s.foreign:
+            return thrust_handler(s, self.thrust_parts.append)
+        if s.signal == "ground_truth" and s.foreign:
+            return pose_handler(s, self._tables["ground_truth"].rows.append)
         return make_handler(s, self._tables[s.signal])
 
 
@@ -164,6 +170,7 @@ def _build(
     router = Router(raw, chosen, decoders, tables, path)
     failures: Failures = {}
     lt, cid_of = intake(raw, router.routes, router.setup, failures)
+    tables["thrusters"].rows += merge_thrusts(router.thrust_parts)
     n = len(lt)
     start_ns = int(lt.min()) if n else 0
     end_ns = int(lt.max()) if n else 0
@@ -205,3 +212,52 @@ def _rank(lt: np.ndarray) -> np.ndarray:
     rank = np.empty(len(lt), dtype=np.int64)
     rank[np.argsort(lt, kind="stable")] = np.arange(len(lt), dtype=np.int64)
     return rank
+
+
+def _stamp_of(src: SignalSource) -> Callable[[Msg, int], int]:
+    if src.stamp == "log_time":
+        return lambda msg, t: t
+    return lambda msg, t: msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def thrust_handler(src: SignalSource, add: Callable[[tuple[int, int, int, int, tuple[float, ...]]], None]) -> Handler:
+    """A thruster command from a foreign type: one thruster's float (``thruster``) or an array of all four."""
+    get, stamp, k = field_getter(src.field), _stamp_of(src), src.thruster - 1
+
+    def h(msg: Msg, t: int, i: int) -> None:
+        v = get(msg)
+        add((stamp(msg, t), t, i, k, (float(v),) if k >= 0 else tuple(float(v[j]) for j in range(4))))
+
+    return h
+
+
+def merge_thrusts(parts: list[tuple[int, int, int, int, tuple[float, ...]]]) -> list[tuple[object, ...]]:
+    """Rows of the thrusters table from foreign commands, in file order: per-thruster topics are
+    merged, a row (the latest of each, stamped by the message completing it) each time all four
+    thrusters have been heard since the last row."""
+    rows: list[tuple[object, ...]] = []
+    latest = [float("nan")] * 4
+    fresh = [False] * 4
+    nan = float("nan")
+    for st, t, i, k, vals in sorted(parts, key=lambda p: p[2]):
+        if k < 0:
+            latest, fresh = list(vals), [True] * 4
+        else:
+            latest[k], fresh[k] = vals[0], True
+        if all(fresh):
+            rows.append((st, t, i, np.asarray(latest, dtype=np.float64), nan, False, False))
+            fresh = [False] * 4
+    return rows
+
+
+def pose_handler(src: SignalSource, add: Callable[[tuple[object, ...]], None]) -> Handler:
+    """Ground truth from a pose (``field`` names a geometry_msgs/Pose: position and ENU orientation)."""
+    get, stamp, conv = field_getter(src.field), _stamp_of(src), CONVERT["enu_quat_to_heading"]
+    nan = float("nan")
+
+    def h(msg: Msg, t: int, i: int) -> None:
+        pose = get(msg)
+        p = pose.position
+        add((stamp(msg, t), t, i, float(p.x), float(p.y), conv(pose.orientation), nan, nan, nan, nan, nan))
+
+    return h

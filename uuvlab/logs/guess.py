@@ -1,16 +1,24 @@
 """``guess_map``: the topic map of a log that does not follow the vehicle contract.
 
-Each signal the contract's topics do not provide (absent, or of a type
-that does not fit) is looked for among the log's other topics by type and
-name: a ``sensor_msgs/Range`` whose name says which probe, a heading-like
-value (uuv_msgs/Heading, Float64, IMU / odometry / pose orientation,
-magnetic field), the uuv_msgs types by type alone. A signal is taken only
-when exactly one topic fits; every guess and every gap is listed.
+Each signal the contract's topics do not provide (absent, or of a type that
+does not fit) is looked for among the log's other topics by type and name
+(``candidates``): the heading in an estimator's orientation (nav_msgs/Odometry,
+geometry_msgs/PoseStamped / PoseWithCovarianceStamped, sensor_msgs/Imu: ENU
+quaternions turned into compass headings) or a Float64 named heading / yaw /
+compass; ground truth (``*_gt``, ``ground_truth``) is never the heading but
+the ground-truth table; targets are named reference / setpoint / target /
+desired / cmd; ranges are sensor_msgs/Range or single-beam LaserScans named
+like the probes; thruster commands are per-thruster float topics or one array.
+A scanning sonar's head angle (``/tritech_micron/heading``) is not a heading.
+Where several topics fit, the best is taken, and the guess says so and lists
+the others; a signal nothing fits is listed as missing with how to map it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
 
 from .topicmap import FIXED, SIGNALS, VALUE_SIGNALS, SignalSource, TopicMap, default_map
 
@@ -21,27 +29,45 @@ _PROBE_WORDS = {
     "stern_left": (("stern", "rear", "aft", "back"), ("left", "port")),
 }
 _SHORT = {"bow_right": ("fr", "br"), "stern_right": ("rr", "sr"), "bow_left": ("fl", "bl"), "stern_left": ("rl", "sl")}
-#: heading-like messages whose orientation quaternion gives the compass heading: type, field, stamp
-_ORIENTED = (
-    ("sensor_msgs/Imu", "orientation", "header"),
-    ("nav_msgs/Odometry", "pose.pose.orientation", "header"),
-    ("geometry_msgs/PoseStamped", "pose.orientation", "header"),
-)
+_GT = ("gt", "groundtruth", "truth")
+_TARGET = ("reference", "ref", "setpoint", "target", "desired", "cmd", "goal", "command")
+_SONAR = ("sonar", "micron", "tritech", "ping", "scan", "sss", "mbes", "echosounder", "pan", "tilt")
+_ESTIMATE = ("filtered", "ekf", "ukf", "estimate", "estimated", "est", "nav", "odom", "odometry", "state", "fused")
+_HEADING = ("heading", "compass", "yaw")
+_THRUST = ("thruster", "thrusters", "thrust", "motor", "motors", "prop")
+#: orientation-carrying types: the field of the quaternion, and of the whole Pose (for ground truth)
+_ORIENTED = {
+    "nav_msgs/Odometry": ("pose.pose.orientation", "pose.pose"),
+    "geometry_msgs/PoseWithCovarianceStamped": ("pose.pose.orientation", "pose.pose"),
+    "geometry_msgs/PoseStamped": ("pose.orientation", "pose"),
+    "sensor_msgs/Imu": ("orientation", ""),
+}
+_FLOATS = ("std_msgs/Float64", "std_msgs/Float32")
+#: how to fill a missing signal, said once in every missing-signal message
+HOW = "map it in the Logs page's map editor or a --topic-map file (uuvlab inspect --suggest-map LOG writes one)"
 
-#: (topic, ROS 1 style type) -> whether a topic qualifies
-Predicate = Callable[[str, str], bool]
+
+@dataclass(frozen=True)
+class Candidate:
+    """A topic that could give a signal: the source it would be, and why it fits."""
+
+    source: SignalSource
+    why: str
 
 
 def _words(topic: str) -> list[str]:
-    out, cur = [], ""
-    for ch in topic.lower():
-        if ch.isalnum():
-            cur += ch
-        else:
-            if cur:
-                out.append(cur)
-            cur = ""
-    return out + ([cur] if cur else [])
+    return [w for w in re.split(r"[^a-z0-9]+", topic.lower()) if w]
+
+
+def _has(topic: str, keys: tuple[str, ...]) -> bool:
+    words = _words(topic)
+    joined = "_".join(words)
+    return any(k in words for k in keys) or any(len(k) > 4 and k in joined for k in keys)
+
+
+def is_ground_truth(topic: str) -> bool:
+    """Whether a topic's name says it is the simulator's ground truth (``*_gt``, ``ground_truth``)."""
+    return _has(topic, _GT) or "ground_truth" in topic.lower()
 
 
 def _probe_of(topic: str) -> str | None:
@@ -60,151 +86,183 @@ def _strip(msgtype: str) -> str:
     return msgtype.replace("/msg/", "/")
 
 
+def _rank_estimate(topic: str) -> int:
+    return 0 if _has(topic, _ESTIMATE) else 1
+
+
+def _value_candidates(signal: str, types: Mapping[str, str]) -> list[Candidate]:
+    """Heading or target candidates, best first."""
+    want_target = signal == "target"
+    out: list[tuple[tuple[int, int, str], Candidate]] = []
+    for t, m in types.items():
+        if is_ground_truth(t) or _has(t, _THRUST) or (_has(t, _TARGET) != want_target):
+            continue
+        named = _has(t, _HEADING)
+        if m == "uuv_msgs/Heading":
+            out.append(((0, 0, t), Candidate(SignalSource(signal, t, field="heading_deg"), "uuv_msgs/Heading")))
+        elif m in _FLOATS and (named or want_target) and not _has(t, _SONAR):
+            rad = "rad" in t.lower()
+            src = SignalSource(signal, t, field="data", convert="rad_to_deg" if rad else "none", stamp="log_time")
+            why = f"{m} in {'radians' if rad else 'degrees'}, stamped with log time"
+            out.append(((1, 0, t), Candidate(src, why)))
+        elif m in _ORIENTED and not _has(t, _SONAR):
+            rank = list(_ORIENTED).index(m)
+            src = SignalSource(signal, t, field=_ORIENTED[m][0], convert="enu_quat_to_heading")
+            why = f"{m} orientation, ENU quaternion -> compass heading"
+            out.append(((2 + rank, _rank_estimate(t), t), Candidate(src, why)))
+        elif m == "sensor_msgs/MagneticField" and not want_target:
+            src = SignalSource(signal, t, field="magnetic_field", convert="magnetic_field_to_heading")
+            why = "sensor_msgs/MagneticField in a level body frame (x forward, y left), no declination"
+            out.append(((9, 0, t), Candidate(src, why)))
+    return [c for _, c in sorted(out, key=lambda kc: kc[0])]
+
+
+def _ground_truth_candidates(types: Mapping[str, str]) -> list[Candidate]:
+    out = [
+        Candidate(SignalSource("ground_truth", t), "uuv_msgs/GroundTruth")
+        for t, m in sorted(types.items())
+        if m == _strip(FIXED["ground_truth"])
+    ]
+    for t, m in sorted(types.items()):
+        if m in _ORIENTED and _ORIENTED[m][1] and is_ground_truth(t):
+            src = SignalSource("ground_truth", t, field=_ORIENTED[m][1])
+            out.append(Candidate(src, f"{m} named as ground truth: position and ENU heading"))
+    return out
+
+
+def _index_of(topic: str) -> int | None:
+    digits = [w for w in _words(topic) if w.isdigit()]
+    if digits:
+        return int(digits[-1])
+    m = re.search(r"(\d+)$", _words(topic)[-1]) if _words(topic) else None
+    return int(m.group(1)) if m else None
+
+
+def _thruster_candidates(types: Mapping[str, str]) -> list[list[Candidate]]:
+    """Sets of thruster sources, best first: a uuv_msgs command, per-thruster float topics, an array."""
+    sets = [
+        [Candidate(SignalSource("thrusters", t), "uuv_msgs/ThrusterCommand")]
+        for t, m in sorted(types.items())
+        if m == _strip(FIXED["thrusters"])
+    ]
+    per: dict[int, str] = {}
+    for t, m in types.items():
+        scalar = m in _FLOATS or m.endswith("/FloatStamped")
+        idx = _index_of(t) if scalar and _has(t, _THRUST) else None
+        if idx is not None:
+            per.setdefault(idx, t)
+    if len(per) >= 4:
+        chosen = sorted(per.items())[:4]
+        sets.append(
+            [
+                Candidate(
+                    SignalSource("thrusters", t, field="data", thruster=k + 1, stamp=_float_stamp(types[t])),
+                    f"{types[t]}, one topic per thruster",
+                )
+                for k, (_, t) in enumerate(chosen)
+            ]
+        )
+    for t, m in sorted(types.items()):
+        if m in ("std_msgs/Float32MultiArray", "std_msgs/Float64MultiArray") and _has(t, _THRUST):
+            sets.append([Candidate(SignalSource("thrusters", t, field="data", stamp="log_time"), f"{m}, data[0..3]")])
+    return sets
+
+
+def _float_stamp(msgtype: str) -> str:
+    return "log_time" if msgtype in _FLOATS else "header"
+
+
+def _range_candidates(probe: str, types: Mapping[str, str]) -> list[Candidate]:
+    out = []
+    for t, m in sorted(types.items()):
+        if _probe_of(t) != probe:
+            continue
+        if m == "sensor_msgs/Range":
+            src = SignalSource("ranges", t, field="range", probe=probe, min_field="min_range", max_field="max_range")
+            out.append(Candidate(src, "sensor_msgs/Range, name matches"))
+        elif m == "sensor_msgs/LaserScan":
+            src = SignalSource(
+                "ranges", t, field="ranges[0]", probe=probe, min_field="range_min", max_field="range_max"
+            )
+            out.append(Candidate(src, "sensor_msgs/LaserScan, first beam, name matches"))
+    return out
+
+
+def candidates(topics: Mapping[str, str]) -> dict[str, list[list[Candidate]]]:
+    """Per signal (per probe for ranges: ``ranges:<probe>``), the sets of sources that could give it, best first."""
+    types = {t: _strip(m) for t, m in topics.items() if isinstance(t, str) and isinstance(m, str)}
+    out: dict[str, list[list[Candidate]]] = {}
+    for probe in _PROBE_WORDS:
+        out[f"ranges:{probe}"] = [[c] for c in _range_candidates(probe, types)]
+    for signal in VALUE_SIGNALS:
+        out[signal] = [[c] for c in _value_candidates(signal, types)]
+    for signal, typ in FIXED.items():
+        if signal == "thrusters":
+            out[signal] = _thruster_candidates(types)
+        elif signal == "ground_truth":
+            out[signal] = [[c] for c in _ground_truth_candidates(types)]
+        else:
+            cands = sorted(t for t, m in types.items() if m == _strip(typ))
+            if signal == "config":
+                cands = [t for t in cands if "config" in t.lower()]
+            out[signal] = [[Candidate(SignalSource(signal, t), f"type {_strip(typ)}")] for t in cands]
+    return out
+
+
 def guess_map(topics: Mapping[str, str], base: TopicMap | None = None) -> TopicMap:
     """The map to use for a log with ``topics`` (name -> type, ROS 2 style or ROS 1).
 
     Starts from ``base`` (default: the contract); every signal whose topic is
     absent from the log (or of the wrong type) is guessed from types and names.
-    Returns the map with the guesses and the still-missing signals listed.
+    Returns the map with the guesses (and the other candidates) and the
+    still-missing signals listed.
     """
-    g = _Guess(topics)
-    need = g.keep_fitting(base or default_map())
-    if "ranges" in need:
-        g.ranges(need["ranges"])
-    for signal in VALUE_SIGNALS:
-        if signal in need:
-            g.value(signal)
-    for signal, typ in FIXED.items():
-        if signal in need:
-            g.fixed(signal, typ)
-    return g.result()
-
-
-class _Guess:
-    """A map being guessed: the sources kept, the topics they use, what was guessed and what is missing."""
-
-    def __init__(self, topics: Mapping[str, str]) -> None:
-        # a damaged log may hand over a topic without name or type (None): it can fit no signal
-        self.types = {t: _strip(m) for t, m in topics.items() if isinstance(t, str) and isinstance(m, str)}
-        self.kept: list[SignalSource] = []
-        self.used: set[str] = set()
-        self.guessed: list[str] = []
-        self.missing: list[str] = []
-
-    def keep_fitting(self, base: TopicMap) -> dict[str, list[SignalSource]]:
-        """Keep the base's sources the log provides; the others, by signal, are to be guessed."""
-        need: dict[str, list[SignalSource]] = {}
-        for s in base.sources:
-            if s.topic in self.types and _type_fits(s, self.types[s.topic]):
-                self.kept.append(s)
-            else:
-                if s.topic in self.types:
-                    self.guessed.append(f"{s.signal}: {s.topic} has type {self.types[s.topic]}, not usable as is")
-                need.setdefault(s.signal, []).append(s)
-        self.used = {s.topic for s in self.kept}
-        return need
-
-    def free(self, pred: Predicate) -> list[str]:
-        """The topics no kept source uses that ``pred`` accepts, sorted."""
-        return sorted(t for t, m in self.types.items() if t not in self.used and pred(t, m))
-
-    def _take(self, src: SignalSource, why: str) -> None:
-        self.kept.append(src)
-        self.used.add(src.topic)
-        self.guessed.append(why)
-
-    def ranges(self, wanted: list[SignalSource]) -> None:
-        """Per missing probe, the one free sensor_msgs/Range topic whose name names that probe."""
-        have = {s.probe for s in self.kept if s.signal == "ranges"} | {p for s in self.kept for p in s.probes}
-        for s in wanted:
-            if s.probe in have:
-                continue
-            cands = [t for t in self.free(lambda t, m: m == "sensor_msgs/Range") if _probe_of(t) == s.probe]
-            if len(cands) == 1:
-                src = SignalSource(
-                    "ranges", cands[0], field="range", probe=s.probe, min_field="min_range", max_field="max_range"
-                )
-                self._take(src, f"ranges {s.probe}: {cands[0]} (sensor_msgs/Range, name matches)")
-            else:
-                self.missing.append(f"ranges {s.probe}" + (f" (candidates: {', '.join(cands)})" if cands else ""))
-
-    def value(self, signal: str) -> None:
-        """A heading or target source from types and names."""
-        found = _guess_value(signal, self.free)
-        if found:
-            self._take(found[0], f"{signal}: {found[0].topic} ({found[1]})")
+    types = {t: _strip(m) for t, m in topics.items() if isinstance(t, str) and isinstance(m, str)}
+    kept: list[SignalSource] = []
+    guessed: list[str] = []
+    missing: list[str] = []
+    need: list[str] = []
+    for s in (base or default_map()).sources:
+        key = f"ranges:{s.probe}" if s.signal == "ranges" else s.signal
+        if s.topic in types and _type_fits(s, types[s.topic]):
+            kept.append(s)
         else:
-            self.missing.append(signal)
+            if s.topic in types:
+                guessed.append(f"{s.signal}: {s.topic} has type {types[s.topic]}, not usable as is")
+            if key not in need:
+                need.append(key)
+    used = {s.topic for s in kept}
+    cands = candidates(topics)
+    for key in need:
+        sets = [cs for cs in cands.get(key, []) if not any(c.source.topic in used for c in cs)]
+        name = key.replace(":", " ")
+        if not sets:
+            missing.append(_missing(key, types) if key in _TOLD else name)
+            continue
+        best = sets[0]
+        kept += [c.source for c in best]
+        used |= {c.source.topic for c in best}
+        shown = best[0].source.topic if len(best) == 1 else ", ".join(c.source.topic for c in best)
+        others = [cs[0].source.topic for cs in sets[1:]]
+        more = f"; other candidates: {', '.join(others)}" if others else ""
+        guessed.append(f"{name}: {shown} ({best[0].why}){more}")
+    order = {s: i for i, s in enumerate(SIGNALS)}
+    kept.sort(key=lambda s: order[s.signal])
+    return TopicMap(tuple(kept), tuple(guessed), tuple(missing))
 
-    def fixed(self, signal: str, typ: str) -> None:
-        """A uuv_msgs (or config) signal: the one free topic of its type (config: named so)."""
-        wanted = _strip(typ)
-        cands = self.free(lambda t, m: m == wanted)
-        if signal == "config":
-            cands = [t for t in cands if "config" in t.lower()]
-        if len(cands) == 1:
-            self._take(SignalSource(signal, cands[0]), f"{signal}: {cands[0]} (type {wanted})")
-        else:
-            self.missing.append(signal + (f" (candidates: {', '.join(cands)})" if cands else ""))
 
-    def result(self) -> TopicMap:
-        """The guessed map, its sources in signal order."""
-        order = {s: i for i, s in enumerate(SIGNALS)}
-        kept = sorted(self.kept, key=lambda s: order[s.signal])
-        return TopicMap(tuple(kept), tuple(self.guessed), tuple(self.missing))
+#: the signals whose absence a user of a foreign log can do something about (not the recorded outputs)
+_TOLD = ("heading", "target")
+
+
+def _missing(signal: str, types: Mapping[str, str]) -> str:
+    """A missing heading or target: how to map it, and the topics a map could name (of a type that can carry it)."""
+    near = sorted(t for t, m in types.items() if m in _ORIENTED or m in _FLOATS or m == "uuv_msgs/Heading")
+    shown = ", ".join(near[:8]) + (", ..." if len(near) > 8 else "")
+    return f"{signal}: no topic fits" + (f" (topics that could carry it: {shown})" if near else "") + f"; {HOW}"
 
 
 def _type_fits(s: SignalSource, msgtype: str) -> bool:
-    if s.signal in FIXED:
+    if s.signal in FIXED and not s.foreign:
         return msgtype == _strip(FIXED[s.signal])
     return True  # value signals: the field path is checked when decoding
-
-
-def _named(topic: str, is_target: bool) -> bool:
-    """Whether a topic's name says it is a target heading (``is_target``) or a measured one."""
-    w = topic.lower()
-    has_target = any(k in w for k in ("target", "setpoint", "desired", "goal"))
-    if is_target:
-        return has_target
-    return not has_target and any(k in w for k in ("heading", "compass", "yaw"))
-
-
-def _of_type(typ: str) -> Predicate:
-    return lambda t, m: m == typ
-
-
-def _named_of_type(typ: str, is_target: bool) -> Predicate:
-    return lambda t, m: m == typ and _named(t, is_target)
-
-
-def _guess_value(signal: str, free: Callable[[Predicate], list[str]]) -> tuple[SignalSource, str] | None:
-    """A heading or target source from types and names, with what was assumed."""
-    is_target = signal == "target"
-    c = free(lambda t, m: m == "uuv_msgs/Heading" and _named(t, is_target))
-    if len(c) == 1:
-        return SignalSource(signal, c[0], field="heading_deg"), "uuv_msgs/Heading"
-    for typ in ("std_msgs/Float64", "std_msgs/Float32"):
-        c = free(_named_of_type(typ, is_target))
-        if len(c) == 1:
-            rad = "rad" in c[0].lower()
-            conv = "rad_to_deg" if rad else "none"
-            return (
-                SignalSource(signal, c[0], field="data", convert=conv, stamp="log_time"),
-                f"{typ} in {'radians' if rad else 'degrees'}, stamped with log time",
-            )
-    if is_target:
-        return None
-    for typ, fld, stamp in _ORIENTED:
-        c = free(_of_type(typ))
-        if len(c) == 1:
-            return (
-                SignalSource(signal, c[0], field=fld, convert="enu_quat_to_heading", stamp=stamp),
-                f"{typ} orientation, ENU quaternion -> compass heading",
-            )
-    c = free(lambda t, m: m == "sensor_msgs/MagneticField")
-    if len(c) == 1:
-        return (
-            SignalSource(signal, c[0], field="magnetic_field", convert="magnetic_field_to_heading"),
-            "sensor_msgs/MagneticField in a level body frame (x forward, y left), no declination",
-        )
-    return None

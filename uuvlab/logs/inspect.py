@@ -96,17 +96,22 @@ def _chunk_crcs(path: Path) -> tuple[int, int]:
     return with_crc, total
 
 
-def run_inspect(path: str, topic_map: str | None, out: TextIO, *, cache: bool = True) -> int:
-    """Open ``path`` and print its description to ``out``."""
+def run_inspect(path: str, topic_map: str | None, out: TextIO, *, cache: bool = True, suggest: bool = False) -> int:
+    """Open ``path`` and print its description to ``out`` (``suggest``: a complete topic map for it instead)."""
     from . import open_log
 
     log = open_log(path, topic_map, cache=cache)
+    if suggest:
+        from .suggest import suggest_map
+
+        out.write(suggest_map({t.name: t.msgtype for t in log.meta.topics}, log.meta.path))
+        return 0
     out.write(describe(log))
     return 0
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    return run_inspect(args.log, args.topic_map, sys.stdout, cache=not args.no_cache)
+    return run_inspect(args.log, args.topic_map, sys.stdout, cache=not args.no_cache, suggest=args.suggest_map)
 
 
 def add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -115,4 +120,7 @@ def add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p.add_argument("log", help="a .bag, .mcap, .db3 file, a rosbag2 folder, or a .zip of one")
     p.add_argument("--topic-map", metavar="TOML", default=None, help="a topic map instead of the default/guessed one")
     p.add_argument("--no-cache", action="store_true", help="read the log even if a cached copy exists")
+    p.add_argument(
+        "--suggest-map", action="store_true", help="print a complete TOML topic map for the log, alternatives commented"
+    )
     p.set_defaults(handler=_cmd)

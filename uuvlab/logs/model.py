@@ -10,9 +10,11 @@ readings, a re-simulated run) is a new ``MissionLog`` from ``with_tables``.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import numpy as np
 import pandas as pd
 
 from . import columns
@@ -102,6 +104,56 @@ def read_config(config_json: str | None) -> RecordedConfig:
         return RecordedConfig(None, version, (issue,))
 
 
+#: A target heading given by the user, not read from the log: (t_s from the log's start, heading deg)
+#: steps in time order; a fixed target is one step at 0.
+TargetSchedule = tuple[tuple[float, float], ...]
+
+
+def parse_target(value: object) -> TargetSchedule:
+    """A fixed target or a schedule from a number, a list of ``[t_s, deg]`` pairs, or a text.
+
+    Text: ``"45"`` (fixed) or ``"0:45,60:90"`` (45 deg from t = 0 s, 90 deg
+    from 60 s). Raises ValueError saying what is wrong.
+    """
+    if isinstance(value, str):
+        text = value.strip()
+        if ":" not in text:
+            return parse_target(_number(text))
+        pairs = [part.split(":") for part in text.split(",") if part.strip()]
+        if any(len(p) != 2 for p in pairs):
+            raise ValueError(f"expected DEG or T:DEG,T:DEG..., got {value!r}")
+        return parse_target([[_number(a), _number(b)] for a, b in pairs])
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return parse_target([[0.0, value]])
+    if not isinstance(value, (list, tuple)) or not value:
+        raise ValueError(f"expected a heading in deg or a list of [t_s, deg] pairs, got {value!r}")
+    steps: list[tuple[float, float]] = []
+    for pair in value:
+        ok = isinstance(pair, (list, tuple)) and len(pair) == 2
+        nums = ok and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in pair)
+        if not nums or not all(math.isfinite(float(x)) for x in pair):
+            raise ValueError(f"each step must be [t_s, deg] with finite numbers, got {pair!r}")
+        steps.append((float(pair[0]), float(pair[1])))
+    times = [t for t, _ in steps]
+    if times != sorted(times) or len(set(times)) != len(times) or times[0] < 0:
+        raise ValueError(f"the steps' times must start at >= 0 and increase, got {times}")
+    return tuple(steps)
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"not a number: {text!r}") from None
+
+
+def describe_target(schedule: TargetSchedule) -> str:
+    """The schedule in words: ``fixed 45 deg`` or ``45 deg from 0 s, 90 deg from 60 s``."""
+    if len(schedule) == 1 and schedule[0][0] == 0.0:
+        return f"fixed {schedule[0][1]:g} deg"
+    return ", ".join(f"{d:g} deg from {t:g} s" for t, d in schedule)
+
+
 class MissionLog:
     """The signals of one log (DataFrames of ``columns.TABLES``), its metadata and issues."""
 
@@ -120,8 +172,11 @@ class MissionLog:
         issues: list[LogIssue],
         config_json: str | None,
         signal_map: TopicMap,
+        target_origin: str = "log",
     ) -> None:
         self.meta = meta
+        #: where the target table comes from: "log" (its topic) or "given: <schedule in words>"
+        self.target_origin = target_origin
         for name in columns.TABLES:
             setattr(self, name, tables[name] if name in tables else empty_table(name))
         self.config_json = config_json
@@ -145,7 +200,26 @@ class MissionLog:
         unknown = set(tables) - set(columns.TABLES)
         if unknown:
             raise ValueError(f"not MissionLog tables: {sorted(unknown)}")
-        return MissionLog(self.meta, {**self.tables, **tables}, self.issues, self.config_json, self.signal_map)
+        return MissionLog(
+            self.meta, {**self.tables, **tables}, self.issues, self.config_json, self.signal_map, self.target_origin
+        )
+
+    def with_target(self, schedule: TargetSchedule) -> MissionLog:
+        """A new MissionLog whose target table is ``schedule`` (a user's target for a log without one)."""
+        t = np.asarray([s for s, _ in schedule], dtype=float)
+        stamps = self.meta.start_ns + np.round(t * 1e9).astype(np.int64)
+        table = pd.DataFrame(
+            {
+                "t_s": t,
+                "stamp_ns": stamps,
+                "log_time_ns": stamps,
+                "seq": np.full(len(t), -1, dtype=np.int64),  # given, not a message of the file
+                "heading_deg": np.asarray([d for _, d in schedule], dtype=float),
+            }
+        )
+        log = self.with_tables(target=table)
+        log.target_origin = "given: " + describe_target(schedule)
+        return log
 
     def __repr__(self) -> str:
         m = self.meta

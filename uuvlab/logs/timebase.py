@@ -61,11 +61,18 @@ class TimeBase:
 
     def note(self) -> str:
         """One line for ``meta`` and ``inspect``: the axis and what was changed to get it."""
-        changed = [c for c in self.clocks if c.kind != "header" or c.outliers]
-        if not changed:
+        groups = self.changed()
+        if not groups:
             return "header stamps (on the recorder's clock)"
-        parts = [f"{c.topic}: {c.reason}" for c in changed]
-        return "log time; " + "; ".join(parts)
+        return "log time; " + "; ".join(f"{', '.join(topics)}: {reason}" for reason, topics in groups.items())
+
+    def changed(self) -> dict[str, list[str]]:
+        """The topics whose stamps were changed, by what was done (one clock: one entry)."""
+        out: dict[str, list[str]] = {}
+        for c in self.clocks:
+            if c.kind != "header" or c.outliers:
+                out.setdefault(c.reason, []).append(c.topic)
+        return out
 
 
 def classify(topic: str, stamp: np.ndarray, log_time: np.ndarray) -> tuple[TopicClock, float]:
@@ -210,9 +217,10 @@ def align(
             else df
             for name, df in out.items()
         }
-    issues = [
-        LogIssue("stamp-timebase", f"{c.reason} (median log time - stamp {med:+.3f} s)", c.topic)
-        for c, (_, med) in zip(clocks.values(), found)
-        if c.kind != "header" or c.outliers
-    ]
+    med = {c.topic: m for c, m in found}
+    issues = []
+    for reason, topics in base.changed().items():
+        offsets = ", ".join(dict.fromkeys(f"{med[t]:+.3f} s" for t in topics))
+        named = f"; topics: {', '.join(topics)}" if len(topics) > 1 else ""
+        issues.append(LogIssue("stamp-timebase", f"{reason} (median log time - stamp {offsets}){named}", topics[0]))
     return out, base, start, end, issues

@@ -44,6 +44,8 @@ FIXED: dict[str, str] = {
     "config": "std_msgs/msg/String",
 }
 VALUE_SIGNALS = ("heading", "target")
+#: signals given as arrays of tables ([[ranges]] per probe topic, [[thrusters]] per thruster topic)
+ARRAY_SIGNALS = ("ranges", "thrusters")
 SIGNALS = ("ranges",) + VALUE_SIGNALS + tuple(FIXED)
 
 
@@ -68,6 +70,8 @@ class SignalSource:
     max_field: str = ""
     min_range_m: float | None = None
     max_range_m: float | None = None
+    #: thrusters from per-thruster topics: which one (1-4); 0 with a ``field``: an array of all four
+    thruster: int = 0
 
     def check(self, where: Path) -> None:
         """Raise TopicMapError when this entry is impossible."""
@@ -88,6 +92,13 @@ class SignalSource:
                     raise TopicMapError(where, f"{name}: probe {p!r} is not one of {', '.join(PROBES)}")
         elif self.probe or self.probes:
             raise TopicMapError(where, f"{name}: probe/probes only apply to [[ranges]]")
+        if self.thruster and (self.signal != "thrusters" or not 1 <= self.thruster <= 4 or not self.field):
+            raise TopicMapError(where, f"{name}: thruster = 1..4 applies to [[thrusters]] with a field")
+
+    @property
+    def foreign(self) -> bool:
+        """A uuv_msgs signal (thrusters, ground truth) read from another type through a ``field``."""
+        return bool(self.field) and self.signal in ("thrusters", "ground_truth")
 
 
 @dataclass(frozen=True)
@@ -117,7 +128,7 @@ class TopicMap:
         lines += [f"# missing: {m}" for m in self.missing]
         for s in self.sources:
             lines.append("")
-            lines.append(f"[[{s.signal}]]" if s.signal == "ranges" else f"[{s.signal}]")
+            lines.append(f"[[{s.signal}]]" if s.signal in ARRAY_SIGNALS else f"[{s.signal}]")
             for k, v in _entry(s).items():
                 if k != "signal":
                     lines.append(f"{k} = {_toml_value(v)}")
@@ -137,11 +148,17 @@ def _entry(s: SignalSource) -> dict[str, object]:
         ("max_field", ""),
         ("min_range_m", None),
         ("max_range_m", None),
+        ("thruster", 0),
     ):
         v = getattr(s, name)
         if v != default:
             out[name] = list(v) if isinstance(v, tuple) else v
     return out
+
+
+def toml_value(v: object) -> str:
+    """A scalar or array as TOML text (strings as JSON strings, which TOML reads the same)."""
+    return _toml_value(v)
 
 
 def _toml_value(v: object) -> str:
@@ -175,7 +192,7 @@ def parse_map(text: str, where: PathLike = "<topic map>") -> TopicMap:
         if signal not in SIGNALS:
             raise TopicMapError(wpath, f"unknown signal table [{signal}] (known: {', '.join(SIGNALS)})")
         entries = body if isinstance(body, list) else [body]
-        if signal != "ranges" and len(entries) != 1:
+        if signal not in ARRAY_SIGNALS and len(entries) != 1:
             raise TopicMapError(wpath, f"[{signal}] must be a single table")
         for e in entries:
             if not isinstance(e, dict) or "topic" not in e:
@@ -202,6 +219,10 @@ def _typed(signal: str, key: str, value: object, where: Path) -> object:
         if not isinstance(value, list) or not all(isinstance(p, str) for p in value):
             raise TopicMapError(where, f"{name} must be an array of strings, not {_kind(value)}")
         return tuple(value)
+    if key == "thruster":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise TopicMapError(where, f"{name} must be an integer 1-4, not {_kind(value)}")
+        return value
     if key in _NUMBER_KEYS:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise TopicMapError(where, f"{name} must be a finite number, not {_kind(value)}")

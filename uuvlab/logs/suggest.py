@@ -1,0 +1,60 @@
+"""``uuvlab inspect --suggest-map``: a complete topic map for a log, with the alternatives commented.
+
+The map is what the guesser would use (``guess.guess_map``): the contract's
+topics the log has, and per other signal the best candidate; every other
+candidate follows its signal as a commented-out table, ready to swap in, and a
+signal nothing fits is a comment saying so. ``parse_map`` reads the text back
+as the guessed map (the comments are only comments).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from .guess import Candidate, candidates, guess_map
+from .topicmap import SIGNALS, SignalSource, TopicMap
+
+
+def _toml(sources: tuple[SignalSource, ...]) -> list[str]:
+    """The TOML tables of some sources (without the map's own header comment)."""
+    return [line for line in TopicMap(sources).to_toml().splitlines() if line and not line.startswith("#")]
+
+
+def _key(s: SignalSource) -> str:
+    return f"ranges:{s.probe}" if s.signal == "ranges" and s.probe else s.signal
+
+
+def suggest_map(topics: Mapping[str, str], where: str = "") -> str:
+    """The suggested map for a log with ``topics`` (name -> type) as TOML text."""
+    chosen = guess_map(topics)
+    cands = candidates(topics)
+    lines = [f"# uuvlab topic map suggested for {where}" if where else "# uuvlab topic map (suggested)"]
+    lines.append("# the best candidate per signal; the others are commented out below it: swap to use one")
+    keys: list[str] = []
+    for s in chosen.sources:
+        if _key(s) not in keys:
+            keys.append(_key(s))
+    for key in [k for k in cands if k not in keys]:
+        keys.append(key)
+    keys.sort(key=lambda k: SIGNALS.index(k.split(":")[0]))
+    for key in keys:
+        used = tuple(s for s in chosen.sources if _key(s) == key)
+        lines.append("")
+        if used:
+            lines += _toml(used)
+        else:
+            name = key.replace(":", " ")
+            told = next((m for m in chosen.missing if m.startswith(name + ":")), None)
+            lines.append(f"# {told}" if told else f"# {name}: no topic fits")
+        lines += _alternatives(cands.get(key, []), {s.topic for s in used})
+    return "\n".join(lines) + "\n"
+
+
+def _alternatives(sets: list[list[Candidate]], taken: set[str]) -> list[str]:
+    out: list[str] = []
+    for cs in sets:
+        if {c.source.topic for c in cs} <= taken:
+            continue
+        out.append(f"# alternative: {', '.join(c.source.topic for c in cs)} ({cs[0].why})")
+        out += ["# " + line for line in _toml(tuple(c.source for c in cs))]
+    return out
