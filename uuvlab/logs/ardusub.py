@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from uuvlab.onboard import wrap360
 
@@ -115,4 +116,36 @@ def thruster_command(pwm_us: tuple[float, ...]) -> tuple[tuple[float, ...], bool
     return cmds, any(abs(c) >= 1.0 for c in cmds if not math.isnan(c))
 
 
-__all__ = ["MODES", "DERIVED", "Derivation", "mode_name", "pwm_to_command", "thruster_command"]
+#: the message types holding parameters, and their name and value fields
+PARAMETER_SOURCES: dict[str, tuple[str, str]] = {
+    "/PARM": ("Name", "Value"),
+    "/PARAM_VALUE": ("param_id", "param_value"),
+}
+
+
+def read_parameters(path: str | Path) -> dict[str, float]:
+    """An ArduPilot log's parameters (``PARM`` / ``PARAM_VALUE``), the last value of each, sorted by name.
+
+    Any other log gives ``{}``. Read through the log layer's raw reader and
+    decoders, so a damaged file fails as it does for ``open_log``.
+    """
+    from .decode import Decoders
+    from .open import open_raw
+
+    out: dict[str, float] = {}
+    decoders = Decoders()
+    with open_raw(path) as raw:
+        if raw.format not in DERIVED:
+            return {}
+        fields = {cid: PARAMETER_SOURCES[c.topic] for cid, c in raw.connections.items() if c.topic in PARAMETER_SOURCES}
+        decode = {cid: decoders.make(raw.connections[cid])[0] for cid in fields}
+        for cid, _, data in raw.iterate():
+            des = decode.get(cid)
+            if des is not None:
+                msg = des(data)
+                name, value = fields[cid]
+                out[str(getattr(msg, name))] = float(getattr(msg, value))
+    return dict(sorted(out.items()))
+
+
+__all__ = ["MODES", "DERIVED", "Derivation", "mode_name", "pwm_to_command", "read_parameters", "thruster_command"]
