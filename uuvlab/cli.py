@@ -18,6 +18,7 @@ from typing import NoReturn, TypeAlias
 
 from uuvlab.campaign.check_cli import register as _add_check
 from uuvlab.campaign.cli import register as _add_campaign
+from uuvlab.campaign.diff import register as _add_diff
 from uuvlab.campaign.sweep import register as _add_resim
 from uuvlab.errors import UuvlabError
 from uuvlab.live.cli import register as _add_live_test
@@ -55,6 +56,7 @@ REGISTRARS: list[Callable[[Subparsers], None]] = [
     _add_resim,
     _add_report,
     _add_live_test,
+    _add_diff,
 ]
 
 
