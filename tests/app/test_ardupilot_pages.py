@@ -1,0 +1,48 @@
+"""The Mission page on the two real ArduSub logs (issue 14): Table 6 as ``uuvlab score`` gives it,
+and every figure with at least one trace holding points; no page exception."""
+
+from __future__ import annotations
+
+import base64
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from streamlit.testing.v1 import AppTest
+
+from uuvlab.workspace import Workspace
+
+from .conftest import APP, REPO, cli_table6
+
+ARDUSUB = REPO / "tests" / "data" / "ardusub"
+
+
+def _points(trace: dict) -> int:
+    """How many points a plotly JSON trace draws (x as a list or a typed array)."""
+    x = trace.get("x", trace.get("y"))
+    if isinstance(x, dict):
+        return len(base64.b64decode(x["bdata"])) // np.dtype(x["dtype"]).itemsize
+    return len(x) if x is not None else 0
+
+
+@pytest.mark.parametrize("name", ["small.BIN", "small.tlog"])
+def test_mission_page_renders_an_ardusub_log(workspace_env: Path, tmp_path: Path, name: str) -> None:
+    path = ARDUSUB / name
+    entry = Workspace(workspace_env).register(path)
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    assert not at.exception
+    at.sidebar.selectbox(key="log_sha").set_value(entry.sha256).run()
+    at.switch_page("views/mission.py").run()
+    assert not at.exception, at.exception
+    assert not at.error, [e.value for e in at.error]
+    got = {m.label: m.value for m in at.metric}
+    want = cli_table6(path, tmp_path)
+    assert (got["max |e| (deg)"], got["mean e (deg)"], got["std e (deg)"]) == (want["max"], want["mean"], want["std"])
+    charts = at.get("plotly_chart")
+    assert charts, "no figure on the Mission page"
+    for chart in charts:
+        fig = json.loads(chart.proto.spec)
+        title = fig["layout"].get("title", {}).get("text", "?")
+        assert any(_points(tr) > 0 for tr in fig["data"]), f"{name}: empty figure {title!r}"
