@@ -160,3 +160,46 @@ def test_runs_picked_from_a_scored_campaign(workspace_env):
     t6 = _table(at, "cmp_table6")
     assert len(t6) == 3 and t6["result"].tolist() == ["PASS", "PASS", "PASS"]  # campaign.toml expects all three to pass
     assert len(_drawn(_figure(at))) == 3
+
+
+def _event_shapes(fig: dict, kind: str | None = None) -> list[dict]:
+    group = f"event-{kind}" if kind else "event-"
+    return [s for s in fig["layout"].get("shapes", []) if str(s.get("legendgroup", "")).startswith(group)]
+
+
+def _time_axes(fig: dict) -> bool:
+    titles = [v.get("title", {}).get("text", "") for k, v in fig["layout"].items() if k.startswith("xaxis")]
+    return any(str(t).startswith("time") for t in titles)
+
+
+def _page_figures(path, page: str) -> list[dict]:
+    import json
+
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.sidebar.selectbox(key="log_sha").set_value(sha256_of(path)).run()
+    at.switch_page(page).run()
+    assert not at.exception, at.exception
+    assert not at.error, [e.value for e in at.error]
+    return [json.loads(c.proto.spec) for c in at.get("plotly_chart")]
+
+
+def test_mission_page_plots_carry_the_runs_events(workspace_env):
+    figs = _page_figures(BEND, "views/mission.py")
+    with_targets = [f for f in figs if _event_shapes(f, "target")]
+    assert with_targets
+    # the bend's target steps from 0 to 5 deg at 31.05 s first (its /heading/target topic)
+    assert min(s["x0"] for s in _event_shapes(with_targets[0], "target")) == pytest.approx(31.05)
+    # events only where x is time (not on the path along the tunnel)
+    assert all(_time_axes(f) for f in figs if _event_shapes(f))
+    assert any(not _time_axes(f) for f in figs)
+
+
+def test_replay_page_overlays_carry_the_runs_events(workspace_env):
+    figs = _page_figures(DEAD, "views/replay.py")
+    overlays = [f for f in figs if _time_axes(f)]
+    assert overlays
+    # the dead probe's planner runs on one side from its first plan: one ONE_SIDE span on every overlay
+    for f in overlays:
+        spans = _event_shapes(f, "status")
+        assert len(spans) == 1 and spans[0]["type"] == "rect"

@@ -88,3 +88,5 @@ def test_with_events_puts_the_events_on_every_time_figure_of_a_module() -> None:
     assert not [s for s in path.layout.shapes if (s.legendgroup or "").startswith("event-")]
     assert figs.BAND_DEG == mission.BAND_DEG  # other names are the module's own
     assert pev.is_time_figure(alpha3) and not pev.is_time_figure(path)
+    by_name = pev.with_events("uuvlab.plots.mission", es).alpha3_figure(plan)
+    assert len(by_name.layout.shapes) == 2

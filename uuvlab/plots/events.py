@@ -12,6 +12,7 @@ the Compare view); by default x is the log time.
 from __future__ import annotations
 
 import functools
+import importlib
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -178,8 +179,13 @@ def with_events(
     kinds: Sequence[str] | None = None,
     hidden: Sequence[str] | None = None,
 ) -> Any:
-    """``module`` (e.g. ``uuvlab.plots.mission``) whose figure builders draw ``events`` on every time figure.
+    """``module`` (e.g. ``uuvlab.plots.mission``, or its dotted name) whose figure builders draw ``events``
+    on every time figure.
 
-    The one call a page makes to put the events on all its plots: ``figs = with_events(figs, events)``.
+    The one call a page makes to put the events on all its plots, e.g. inside the function that draws
+    them: ``figs = with_events("uuvlab.plots.mission", events)`` (by name: a local ``figs`` cannot be
+    built from the global ``figs`` it shadows).
     """
+    if isinstance(module, str):
+        module = importlib.import_module(module)
     return FiguresWithEvents(module, events, kinds, hidden)
