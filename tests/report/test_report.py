@@ -81,9 +81,9 @@ def test_anonymise_drops_paths_and_absolute_times(plain: Made, anonymous: Made) 
     assert anonymous.manifest["command"] == "uuvlab report case-1.bag --html anonymous.html --anonymise"
 
 
-def test_same_inputs_same_bytes(work) -> None:
-    log = work / "logs" / CASE1.name
-    assert build_report(log, anonymise=True).html == build_report(log, anonymise=True).html
+def test_same_inputs_same_bytes(anonymous: Made) -> None:
+    again = build_report(anonymous.log, anonymise=True, command=anonymous.manifest["command"])
+    assert again.html == anonymous.text
 
 
 def test_pdf_is_printed(plain: Made) -> None:
@@ -111,3 +111,27 @@ def test_refusals_are_one_line_exit_2(work, capsys, args, message) -> None:
     assert err.count("\n") == 1 and message in err and err.startswith("uuvlab report: error: ")
     assert not out.exists()
     assert (work / "logs" / "case-1.bag").read_bytes() == before
+
+
+def test_anonymised_page_with_a_stamp_left_is_refused(work) -> None:
+    from uuvlab.report.build import check_anonymous
+    from uuvlab.report.content import gather
+    from uuvlab.report.errors import ReportError
+
+    run = gather(work / "logs" / CASE1.name)
+    later = run.log.meta.start_ns + 5 * 10**9  # an input stamp 5 s into the log: not the start itself
+    check_anonymous(f"<p>at t = 5.000 s</p><p>{later - 10**15}</p>", [run], "x")  # far from the log: kept
+    with pytest.raises(ReportError, match=f"would still hold the stamp {later}"):
+        check_anonymous(f"<p>input stamped {later} ns</p>", [run], "x")
+
+
+@pytest.mark.parametrize(
+    "log",
+    ["pool-campaign/07-dropout-burst", "pool-campaign/02-case2-right"],  # rosbag2 sqlite3, rosbag2 mcap
+)
+def test_anonymise_other_formats(log) -> None:
+    from .conftest import DATASETS
+
+    report = build_report(DATASETS / log, anonymise=True)
+    assert str(DATASETS) not in report.html
+    assert report.manifest["runs"][0]["name"] == log.split("/")[-1]

@@ -10,6 +10,7 @@ wall-clock start, and the page is checked for them before it is returned.
 from __future__ import annotations
 
 import itertools
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +30,10 @@ if TYPE_CHECKING:
 
     from uuvlab.logs.topicmap import TopicMap
     from uuvlab.metrics.score import ScoreSettings
+
+
+_DAY_NS = 86_400 * 10**9
+_LONG_NUMBER = re.compile(r"(?<![\w.])\d{16,20}(?![\w.])")
 
 
 @dataclass(frozen=True)
@@ -122,6 +127,11 @@ def check_anonymous(html: str, runs: Sequence[RunContent], log: str | Path) -> N
     for private in _private(runs):
         if private in text:
             raise ReportError(log, f"the anonymised report would still hold {private!r}; not written")
+    # any other absolute stamp: a number of nanoseconds within a day of a log's span
+    spans = [(r.log.meta.start_ns - _DAY_NS, r.log.meta.end_ns + _DAY_NS) for r in runs]
+    for m in _LONG_NUMBER.finditer(text):
+        if any(lo <= int(m.group()) <= hi for lo, hi in spans):
+            raise ReportError(log, f"the anonymised report would still hold the stamp {m.group()}; not written")
 
 
 def write_report(report: Report, html_out: str | Path, pdf_out: str | Path | None = None) -> Path:
