@@ -15,7 +15,7 @@ import pytest
 from pymavlink import DFReader, mavutil
 
 from uuvlab.logs import open_log
-from uuvlab.logs.ardusub import mode_name, pwm_to_command
+from uuvlab.logs.ardusub import flight_events, mode_name, pwm_to_command
 from uuvlab.logs.detect import DATAFLASH, TLOG, detect
 from uuvlab.logs.topicmap import parse_map
 
@@ -110,3 +110,18 @@ def test_topic_map_names_dataflash_fields(tmp_path: Path) -> None:
     log = open_log(heading_hold_bin(tmp_path / "hold.BIN", n=20), tm, cache=False)
     assert set(log.heading.heading_deg) == {359.0} and list(log.target.heading_deg.iloc[:2]) == [0.0, 358.0]
     assert log.heading.stamp_ns.iloc[0] == 5_000_000_000
+
+
+def test_flight_events_table(tmp_path: Path) -> None:
+    made = flight_events(heading_hold_bin(tmp_path / "hold.BIN", n=5))
+    assert list(made.kind) == ["mode"] and made.text.iloc[0] == "ALT_HOLD (reason 1)" and made.code.iloc[0] == 2.0
+    tl = flight_events(heading_hold_tlog(tmp_path / "hold.tlog", n=5))
+    assert [(k, c, t) for k, c, t in zip(tl.kind, tl.code, tl.text)] == [("mode", 2.0, "ALT_HOLD")]
+    real = flight_events(BIN)
+    log = open_log(BIN, cache=False)
+    first_mode = real[real.kind == "mode"].iloc[0]
+    assert first_mode.text == "MANUAL (reason 1)" and first_mode.stamp_ns == 265_653_262_000
+    assert ("event", 11.0, "DISARMED") in set(zip(real.kind, real.code, real.text))
+    on_log_axis = flight_events(BIN, start_ns=log.meta.start_ns)
+    assert on_log_axis.t_s.iloc[0] == pytest.approx((265_653_186_000 - log.meta.start_ns) / 1e9)
+    assert flight_events(TLOG_FILE).query("kind == 'arm'").text.tolist() == ["armed", "disarmed"]

@@ -23,13 +23,17 @@ A user's topic map can name the raw topics like any ROS topic
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from uuvlab.onboard import wrap360
 
 from . import contract
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: ArduSub's flight modes by number (``MODE.ModeNum``, ``HEARTBEAT.custom_mode``; ArduSub/mode.h).
 MODES: dict[int, str] = {
@@ -121,31 +125,112 @@ PARAMETER_SOURCES: dict[str, tuple[str, str]] = {
     "/PARM": ("Name", "Value"),
     "/PARAM_VALUE": ("param_id", "param_value"),
 }
+#: the message types the flight-event table is made of
+EVENT_SOURCES = ("/MODE", "/EV", "/ARM", "/MSG", "/HEARTBEAT", "/STATUSTEXT")
+#: ArduPilot's logged event ids (AP_Logger LogEvent) a sub reports
+EVENTS: dict[int, str] = {
+    10: "ARMED",
+    11: "DISARMED",
+    15: "AUTO_ARMED",
+    18: "LAND_COMPLETE",
+    25: "SET_HOME",
+    163: "SURFACED",
+    164: "NOT_SURFACED",
+    165: "BOTTOMED",
+    166: "NOT_BOTTOMED",
+}
+_MAV_AUTOPILOT_INVALID = 8  # a ground station's own heartbeat
+_ARMED_BIT = 128  # MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def _messages(path: str | Path, topics: tuple[str, ...]) -> Iterator[tuple[str, int, Any]]:
+    """(topic, stamp_ns, decoded message) of an ArduPilot log's ``topics``, in file order; nothing for other logs.
+
+    Read through the log layer's raw reader and decoders, so a damaged file
+    fails (or is salvaged) as it is for ``open_log``.
+    """
+    from .decode import Decoders
+    from .open import open_raw
+
+    decoders = Decoders()
+    with open_raw(path) as raw:
+        if raw.format not in DERIVED:
+            return
+        want = {cid: c.topic for cid, c in raw.connections.items() if c.topic in topics}
+        decode = {cid: decoders.make(raw.connections[cid])[0] for cid in want}
+        for cid, _, data in raw.iterate():
+            des = decode.get(cid)
+            if des is not None:
+                msg: Any = des(data)
+                st = msg.header.stamp
+                yield want[cid], st.sec * 1_000_000_000 + st.nanosec, msg
 
 
 def read_parameters(path: str | Path) -> dict[str, float]:
     """An ArduPilot log's parameters (``PARM`` / ``PARAM_VALUE``), the last value of each, sorted by name.
 
-    Any other log gives ``{}``. Read through the log layer's raw reader and
-    decoders, so a damaged file fails as it does for ``open_log``.
+    Any other log gives ``{}``.
     """
-    from .decode import Decoders
-    from .open import open_raw
-
     out: dict[str, float] = {}
-    decoders = Decoders()
-    with open_raw(path) as raw:
-        if raw.format not in DERIVED:
-            return {}
-        fields = {cid: PARAMETER_SOURCES[c.topic] for cid, c in raw.connections.items() if c.topic in PARAMETER_SOURCES}
-        decode = {cid: decoders.make(raw.connections[cid])[0] for cid in fields}
-        for cid, _, data in raw.iterate():
-            des = decode.get(cid)
-            if des is not None:
-                msg = des(data)
-                name, value = fields[cid]
-                out[str(getattr(msg, name))] = float(getattr(msg, value))
+    for topic, _, msg in _messages(path, tuple(PARAMETER_SOURCES)):
+        name, value = PARAMETER_SOURCES[topic]
+        out[str(getattr(msg, name))] = float(getattr(msg, value))
     return dict(sorted(out.items()))
 
 
-__all__ = ["MODES", "DERIVED", "Derivation", "mode_name", "pwm_to_command", "read_parameters", "thruster_command"]
+def _event(topic: str, msg: Any, last: dict[str, float]) -> tuple[str, float, str] | None:
+    """(kind, code, text) of one message, or None (a heartbeat that changes nothing, a GCS's heartbeat)."""
+    if topic == "/MODE":
+        return "mode", msg.ModeNum, f"{mode_name(int(msg.ModeNum))} (reason {int(msg.Rsn)})"
+    if topic == "/EV":
+        return "event", msg.Id, EVENTS.get(int(msg.Id), f"event {int(msg.Id)}")
+    if topic == "/ARM":
+        return "arm", msg.ArmState, "armed" if msg.ArmState else "disarmed"
+    if topic in ("/MSG", "/STATUSTEXT"):
+        return "message", math.nan, str(msg.Message if topic == "/MSG" else msg.text)
+    if msg.autopilot == _MAV_AUTOPILOT_INVALID:
+        return None
+    armed = float(int(msg.base_mode) & _ARMED_BIT)
+    if last.get("mode") != msg.custom_mode:
+        last["mode"], last["armed"] = msg.custom_mode, armed
+        return "mode", msg.custom_mode, mode_name(int(msg.custom_mode))
+    if last.get("armed") != armed:
+        last["armed"] = armed
+        return "arm", float(armed > 0), "armed" if armed else "disarmed"
+    return None
+
+
+def flight_events(path: str | Path, start_ns: int | None = None) -> pd.DataFrame:
+    """The flight modes, arming, events and text messages of an ArduPilot log, one row each.
+
+    Columns ``t_s`` (from ``start_ns``, default the first event; pass the
+    MissionLog's ``meta.start_ns`` to share its axis), ``stamp_ns``, ``kind``
+    (mode / arm / event / message), ``code`` (mode number, event id, arm
+    state; NaN for messages) and ``text``. Other logs give an empty table.
+    """
+    import pandas as pd
+
+    rows: list[tuple[int, str, float, str]] = []
+    last: dict[str, float] = {}
+    for topic, st, msg in _messages(path, EVENT_SOURCES):
+        ev = _event(topic, msg, last)
+        if ev is not None:
+            rows.append((st, ev[0], float(ev[1]), ev[2]))
+    df = pd.DataFrame(rows, columns=["stamp_ns", "kind", "code", "text"]).astype(
+        {"stamp_ns": "int64", "kind": "str", "code": "float64", "text": "str"}
+    )
+    t0 = start_ns if start_ns is not None else (int(df.stamp_ns.min()) if len(df) else 0)
+    df.insert(0, "t_s", (df.stamp_ns - t0) / 1e9)
+    return df
+
+
+__all__ = [
+    "MODES",
+    "DERIVED",
+    "Derivation",
+    "flight_events",
+    "mode_name",
+    "pwm_to_command",
+    "read_parameters",
+    "thruster_command",
+]
