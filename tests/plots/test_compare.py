@@ -101,3 +101,9 @@ def test_settings_diff_keeps_only_what_differs() -> None:
     ]
     assert pc.settings_diff({"a": a, "b": dict(a)}).empty
     assert list(pc.settings_diff({"a": a, "b": b}).columns) == ["setting", "a", "b"]
+
+
+def test_ten_runs_are_told_apart_by_colour_then_dash() -> None:
+    styles = [pc.run_style(i) for i in range(10)]
+    assert len({s["color"] for s in styles[:8]}) == 8 and all(s["dash"] == "solid" for s in styles[:8])
+    assert [(s["color"], s["dash"]) for s in styles[8:]] == [(pc.RUN_COLOURS[0], "dash"), (pc.RUN_COLOURS[1], "dash")]

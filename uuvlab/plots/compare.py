@@ -30,19 +30,9 @@ from .downsample import DEFAULT_POINTS, visible
 from .events import add_events
 from .layout import apply_layout
 
-#: Okabe-Ito, then darker companions: one colour per run, told apart with any colour vision.
-RUN_COLOURS = (
-    "#0072B2",
-    "#E69F00",
-    "#009E73",
-    "#CC79A7",
-    "#D55E00",
-    "#56B4E9",
-    "#F0E442",
-    "#000000",
-    "#8c564b",
-    "#7f7f7f",
-)
+#: One colour per run, Okabe-Ito (told apart with any colour vision); past eight runs the colours repeat
+#: with a dashed line (``run_style``).
+RUN_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#000000", "#F0E442")
 #: Points for the whole figure: ten runs x four panels stay well under 2 MB of JSON.
 FIGURE_POINTS = 48_000
 #: The least a trace is given, however many runs are overlaid.
@@ -113,8 +103,13 @@ def aligned_trace(
     return go.Scatter(x=x[idx].astype(np.float32), y=y[idx].astype(np.float32), mode="lines", **kw)
 
 
+def run_style(i: int) -> dict[str, Any]:
+    """The line of the ``i``-th run: its colour, solid for the first eight runs, then dashed."""
+    return dict(color=RUN_COLOURS[i % len(RUN_COLOURS)], width=1.4, dash="solid" if i < len(RUN_COLOURS) else "dash")
+
+
 def _run_traces(
-    run: CompareRun, colour: str, x_range: tuple[float, float] | None, n: int, thrust: str
+    run: CompareRun, line: dict[str, Any], x_range: tuple[float, float] | None, n: int, thrust: str
 ) -> list[go.Scatter]:
     """The four traces of one run (panel order), one legend entry for all of them."""
     lateral, source = _lateral(run)
@@ -136,7 +131,7 @@ def _run_traces(
                 name=run.name,
                 legendgroup=f"run-{run.name}",
                 showlegend=row == 0,
-                line=dict(color=colour, width=1.4),
+                line=line,
                 hovertemplate=f"{run.name}{note}<br>x %{{x:.2f}}<br>%{{y:.3f}}<extra></extra>",
             )
         )
@@ -161,8 +156,7 @@ def compare_figure(
     n = points_per_trace(4 * len(shown), max_points)
     fig = make_subplots(rows=4, cols=1, shared_xaxes=True, vertical_spacing=0.05, subplot_titles=PANELS)
     for i, run in enumerate(shown):
-        colour = RUN_COLOURS[i % len(RUN_COLOURS)]
-        for row, tr in enumerate(_run_traces(run, colour, x_range, n, thrust), start=1):
+        for row, tr in enumerate(_run_traces(run, run_style(i), x_range, n, thrust), start=1):
             fig.add_trace(tr, row=row, col=1)
     fig.add_hrect(y0=-band_deg, y1=band_deg, fillcolor="#009E73", opacity=0.10, line_width=0, row=1, col=1)
     if event_kinds:

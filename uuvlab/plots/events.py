@@ -38,7 +38,7 @@ STYLES: dict[str, EventStyle] = {
     "target": EventStyle("target change", "#009E73", "dash"),
     "status": EventStyle("planner ONE_SIDE / NO_WALLS", "#E69F00", opacity=0.18),
     "saturation": EventStyle("saturated command", "#D55E00", opacity=0.18),
-    "gap": EventStyle("gap (no data)", "#7f7f7f", opacity=0.25),
+    "gap": EventStyle("gap (no data)", "#7F7F7F", opacity=0.25),
     "mode": EventStyle("mode change", "#CC79A7", "dot"),
     "window": EventStyle("evaluation window", "#56B4E9", opacity=0.08),
     "divergence": EventStyle("first divergence", "#000000", "solid"),
