@@ -275,7 +275,13 @@ def identify_yaw(log: MissionLog, *, compass_delay_s: float | None = None) -> Ya
         fits = [_fit_at(log, float(dl), length) for dl in grid]
         best = int(np.argmin([f[1].sse for f in fits]))
         delay = _delay_estimate(grid, np.array([f[1].sse for f in fits]), best, fits[best][1])
-        series, fit = fits[best] if delay.value == grid[best] else _fit_at(log, delay.value, length)
+        series, fit = fits[best]
+        if delay.value != grid[best]:
+            # The parabola's vertex is kept only when its fit is better than the best grid point's.
+            cand = _fit_at(log, delay.value, length)
+            series, fit = cand if cand[1].sse < fit.sse else (series, fit)
+            if fit is not cand[1]:
+                delay = Estimate(float(grid[best]), delay.ci95_lo, delay.ci95_hi)
     else:
         series, fit = _fit_at(log, compass_delay_s, length)
         delay = Estimate(compass_delay_s, compass_delay_s, compass_delay_s)

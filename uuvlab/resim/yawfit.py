@@ -232,25 +232,30 @@ def _covariance(seg: Segments, st: _State, e: Array, sens: Array, sse: float, lo
 def interval_rows(s: YawSeries) -> tuple[Array, Array, Array]:
     """Per pair of usable intervals (k-1, k): the rate change, the regressors and h_k.
 
-    With the acceleration piecewise constant per interval, ``w_k - w_{k-1} = (h_{k-1} a_{k-1} + h_k a_k) / 2``
-    exactly (w = the mean rate over an interval, from the compass); ``a_j = (N_j + N_0 - D(w_j)) / M`` with
-    ``N_j`` the time average of the moment held over interval j.
+    With w the mean rate over an interval (from the compass) and a(t) the acceleration,
+    ``w_k - w_{k-1} = (1/h_{k-1}) int t a_{k-1}(t) dt + (1/h_k) int (h_k - t) a_k(t) dt`` exactly
+    (t from each interval's start). The moment is held in two pieces (switching at s when the
+    command was published), so it enters with those two weights; the constant moment with h/2 per
+    interval, the damping likewise at the rate where those weights centre.
     """
-    h = np.diff(s.t_s)
+    h, sw = np.diff(s.t_s), s.switch_s
     w = np.diff(s.psi_rad) / h
-    nbar = (s.switch_s * s.n_before_nm + (h - s.switch_s) * s.n_after_nm) / h
+    late = (s.n_before_nm * sw**2 + s.n_after_nm * (h**2 - sw**2)) / (2.0 * h)
+    early = (s.n_before_nm * (h * sw - sw**2 / 2.0) + s.n_after_nm * (h - sw) ** 2 / 2.0) / h
     pair = s.usable[:-1] & s.usable[1:]
     a, b = np.flatnonzero(pair), np.flatnonzero(pair) + 1
-    dw = w[b] - w[a]
-    x = 0.5 * np.column_stack(
+    # The weights put the damping's rate two thirds into interval k-1 and one third into k: a rate
+    # linear between the intervals' middles is a sixth of the way from one mean rate to the other.
+    ra, rb = w[a] + (w[b] - w[a]) / 6.0, w[b] - (w[b] - w[a]) / 6.0
+    x = np.column_stack(
         [
-            h[a] * nbar[a] + h[b] * nbar[b],
-            h[a] + h[b],
-            -(h[a] * w[a] + h[b] * w[b]),
-            -(h[a] * np.abs(w[a]) * w[a] + h[b] * np.abs(w[b]) * w[b]),
+            late[a] + early[b],
+            0.5 * (h[a] + h[b]),
+            -0.5 * (h[a] * ra + h[b] * rb),
+            -0.5 * (h[a] * np.abs(ra) * ra + h[b] * np.abs(rb) * rb),
         ]
     )
-    return dw, x, h[b]
+    return w[b] - w[a], x, h[b]
 
 
 def interval_fit(s: YawSeries) -> Array:
