@@ -9,9 +9,11 @@ and a ``LogCorruptError`` when nothing was.
 
 from __future__ import annotations
 
+import mmap
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import BinaryIO
 
 from ..errors import LogCorruptError
 from ..issues import LogIssue
@@ -84,3 +86,36 @@ def salvage(path: Path, issues: list[LogIssue], read: int, err: BaseException, w
     if read == 0:
         raise LogCorruptError(path, f"damaged {where}, no message could be read ({what})") from err
     issues.append(LogIssue("salvaged", f"file damaged {where}: kept the {read} messages before the damage ({what})"))
+
+
+def map_file(f: BinaryIO) -> memoryview:
+    """The whole file as a read-only memory map (no copy: pages are read as the walk reaches them).
+
+    An empty file maps to an empty view (mmap refuses length 0). The map
+    lives as long as a view of it does; the file object may be closed.
+    """
+    size = f.seek(0, 2)
+    f.seek(0)
+    if size == 0:
+        return memoryview(b"")
+    return memoryview(mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ))
+
+
+def drop_pages(view: memoryview, start: int, end: int) -> None:
+    """Tell the kernel the mapped bytes ``view[start:end]`` are done with (they leave this process's RSS).
+
+    The walk reads a file front to back once: what it has passed is not
+    needed again, and dropping it keeps the peak memory at the decoded
+    tables plus what is being read, not the file's size. A no-op for a view
+    that is no memory map.
+    """
+    obj = view.obj
+    if not isinstance(obj, mmap.mmap):
+        return
+    lo = start - start % mmap.PAGESIZE
+    hi = end - end % mmap.PAGESIZE
+    if hi > lo:
+        try:
+            obj.madvise(mmap.MADV_DONTNEED, lo, hi - lo)
+        except (OSError, ValueError):
+            pass  # advice only

@@ -29,7 +29,7 @@ from rosbags.typesys.msg import normalize_msgtype
 
 from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
-from .base import Connection, RawLog, RawMessageTuple, salvage
+from .base import Connection, RawLog, RawMessageTuple, drop_pages, map_file, salvage
 from .inflate import InflateError, inflate
 
 _MAX_NS = 2**63 - 1
@@ -69,9 +69,7 @@ def open_mcap(path: Path, fmt: str | None = None, *, source: Path | None = None)
     stop = _prescan(f, raw)
 
     def iterate() -> Iterator[RawMessageTuple]:
-        f.seek(0)
-        data = f.read()
-        yield from _walk(memoryview(data), raw, stop=stop)
+        yield from _walk(map_file(f), raw, stop=stop)
 
     raw.iterate = iterate
     return raw
@@ -146,6 +144,7 @@ def _walk(
                 pass  # inside a chunk only schemas, channels and messages count
             elif op == _OP_CHUNK:
                 buf, pos, resume = _chunk_records(buf, body, nxt), 0, nxt
+                drop_pages(top, body, nxt)  # inflated (or copied): the chunk's mapped bytes are done
                 end = len(buf)
                 continue
             elif op == _OP_STATISTICS:
@@ -238,7 +237,7 @@ def _prescan(f: BinaryIO, raw: RawLog) -> int:
     if not trusted or not raw.connections:
         f.seek(0)
         try:
-            for _ in _walk(memoryview(f.read()), raw, issues=[], emit=False, stop=stop):
+            for _ in _walk(map_file(f), raw, issues=[], emit=False, stop=stop):
                 pass
         except LogCorruptError:
             pass  # the message pass reports the damage

@@ -16,7 +16,7 @@ from rosbags.typesys.msg import normalize_msgtype
 
 from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
-from .base import Connection, RawLog, RawMessageTuple, salvage
+from .base import Connection, RawLog, RawMessageTuple, drop_pages, map_file, salvage
 from .inflate import InflateError, inflate
 
 MAGIC = b"#ROSBAG V2.0\n"
@@ -144,12 +144,12 @@ def _read_index(buf: memoryview, path: Path) -> tuple[dict[int, int] | None, lis
 def open_ros1(path: Path) -> RawLog:
     """Open a ROS 1 bag; messages are yielded in file order."""
     try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise LogFormatError(path, f"cannot be read: {err.strerror or err}") from err
-    if not data.startswith(MAGIC):
+        with path.open("rb") as f:
+            buf = map_file(f)
+    except (OSError, ValueError) as err:
+        raise LogFormatError(path, f"cannot be read: {getattr(err, 'strerror', None) or err}") from err
+    if bytes(buf[: len(MAGIC)]) != MAGIC:
         raise LogFormatError(path, "is not a ROS 1 bag v2.0 (bad magic line)")
-    buf = memoryview(data)
     try:
         promised, issues, index_conns = _read_index(buf, path)
     except _Damage as err:
@@ -188,6 +188,7 @@ class _Walk:
                 op = _op(header)
                 if op == OP_CHUNK:
                     yield from self._chunk(header, d0, d1, cut=d1 == len(buf) and pos == len(buf))
+                    drop_pages(buf, d0, d1)
                 elif op == OP_CONNECTION:
                     conn = _connection(header, bytes(buf[d0:d1]))
                     self.conns.setdefault(conn.cid, conn)
