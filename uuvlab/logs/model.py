@@ -191,6 +191,16 @@ class MissionLog:
         """Every signal table by name."""
         return {name: getattr(self, name) for name in columns.TABLES}
 
+    @property
+    def modes(self) -> pd.DataFrame:
+        """Flight-mode changes (ArduPilot logs: ``t_s`` on this log's axis, ``stamp_ns``, ``mode``, ``code``;
+        empty for other logs), read from the file when first asked (``uuvlab.logs.ardusub.modes_table``)."""
+        if "_modes" not in self.__dict__:
+            from .ardusub import modes_table
+
+            self._modes = modes_table(self)
+        return self._modes
+
     def controller_config(self) -> ControllerConfig | None:
         """The recorded ``ControllerConfig``, or None (absent or unusable: an issue says why)."""
         return self._config
