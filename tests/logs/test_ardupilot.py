@@ -125,3 +125,12 @@ def test_flight_events_table(tmp_path: Path) -> None:
     on_log_axis = flight_events(BIN, start_ns=log.meta.start_ns)
     assert on_log_axis.t_s.iloc[0] == pytest.approx((265_653_186_000 - log.meta.start_ns) / 1e9)
     assert flight_events(TLOG_FILE).query("kind == 'arm'").text.tolist() == ["armed", "disarmed"]
+
+
+def test_missionlog_modes_on_the_log_axis(tmp_path: Path) -> None:
+    log = open_log(heading_hold_bin(tmp_path / "hold.BIN", n=5), cache=False)
+    # MODE at 4.9995 s since boot, the log starting with the PARM at 4.999 s
+    assert list(log.modes["mode"]) == ["ALT_HOLD"] and log.modes.t_s.iloc[0] == pytest.approx(0.0005)
+    assert open_log(DATA / "public" / "test.bag", cache=False).modes.empty
+    real = open_log(TLOG_FILE)  # through the cache: the modes are read from the file, not stored
+    assert list(real.modes["mode"]) == ["MANUAL"] and 0 < real.modes.t_s.iloc[0] < real.meta.duration_s

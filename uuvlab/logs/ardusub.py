@@ -35,6 +35,8 @@ from . import contract
 if TYPE_CHECKING:
     import pandas as pd
 
+    from .model import MissionLog
+
 #: ArduSub's flight modes by number (``MODE.ModeNum``, ``HEARTBEAT.custom_mode``; ArduSub/mode.h).
 MODES: dict[int, str] = {
     0: "STABILIZE",
@@ -224,7 +226,35 @@ def flight_events(path: str | Path, start_ns: int | None = None) -> pd.DataFrame
     return df
 
 
+def modes_table(log: MissionLog) -> pd.DataFrame:
+    """The flight-mode changes of an ArduPilot MissionLog on its time axis; an empty table for other logs.
+
+    Columns ``t_s``, ``stamp_ns``, ``mode`` (ArduSub's name), ``code`` (the
+    mode number). A log file no longer readable where ``meta.path`` says
+    gives the empty table: the modes are an addition, never a reason to fail.
+    """
+    import pandas as pd
+
+    from uuvlab.errors import UuvlabError
+
+    empty = pd.DataFrame({"t_s": [], "stamp_ns": [], "mode": [], "code": []}).astype(
+        {"t_s": "float64", "stamp_ns": "int64", "mode": "str", "code": "float64"}
+    )
+    if log.meta.format not in DERIVED:
+        return empty
+    try:
+        ev = flight_events(log.meta.path, start_ns=log.meta.start_ns)
+    except (UuvlabError, OSError):
+        return empty
+    ev = ev[ev.kind == "mode"].reset_index(drop=True)
+    modes = [mode_name(int(c)) for c in ev.code]
+    return pd.DataFrame(
+        {"t_s": ev.t_s, "stamp_ns": ev.stamp_ns, "mode": pd.Series(modes, dtype="str"), "code": ev.code}
+    )
+
+
 __all__ = [
+    "modes_table",
     "MODES",
     "DERIVED",
     "Derivation",
