@@ -17,9 +17,13 @@ Targets (issue 15): open_log <= 1.0x raw on ROS 1, ROS 2 mcap and ROS 2
 sqlite3, <= 0.5x on plain MCAP; peak RSS <= 1.5x the decoded tables + 64 MB.
 
 Then what a cached open costs, part by part (issue 12, D10): hashing the log
-itself (its sha256, always computed from the file), loading the cache entry
-with its BLAKE2b digests checked, and the same load without the check; the
-difference is the verification's cost.
+itself (its sha256, computed from the file once per process), loading the
+cache entry with its CRC-32 digests checked, and the same load without the
+check; the difference is the verification's cost. The reopen (``open_log``
+of a log this process has hashed: the digest known by inode, size, mtime
+and ctime) is timed as the median of 10 (target < 50 ms), and the entry
+formats compared: the tables read back from Parquet (lz4) and from Arrow
+IPC memory-mapped, median of 10 each.
 
     .venv/bin/python bench/ingest.py [--hours 1] [--workdir DIR] [--repeat 3] [--cache-only]
 """
@@ -208,6 +212,63 @@ def cache_costs(path: Path, repeat: int) -> tuple[dict[str, tuple[float, float, 
     return got, size
 
 
+def median_of(n: int, fn: Callable[[], Any]) -> tuple[float, float]:
+    """Median wall and CPU seconds of ``n`` runs of ``fn``."""
+    import statistics
+
+    walls, cpus = [], []
+    for _ in range(n):
+        w0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        walls.append(time.perf_counter() - w0)
+        cpus.append(time.process_time() - c0)
+    return statistics.median(walls), statistics.median(cpus)
+
+
+def entry_formats(path: Path) -> dict[str, tuple[float, float, int]]:
+    """Median (wall, CPU) of reading the log's tables back as Parquet-lz4 and as mapped Arrow IPC; bytes each."""
+    import pyarrow as pa
+    import pyarrow.feather as feather
+    import pyarrow.parquet as pq
+
+    from uuvlab.logs import open_log
+
+    tables = {n: pa.Table.from_pandas(df, preserve_index=False) for n, df in open_log(path).tables.items()}
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        for name, t in tables.items():
+            pq.write_table(t, f"{d}/{name}.parquet", compression="lz4")
+            feather.write_feather(t, f"{d}/{name}.arrow", compression="uncompressed")
+
+        def parquet() -> None:
+            for name in tables:
+                pq.read_table(f"{d}/{name}.parquet").to_pandas()
+
+        def arrow_ipc() -> None:
+            for name in tables:
+                with pa.memory_map(f"{d}/{name}.arrow") as src:
+                    pa.ipc.open_file(src).read_all().to_pandas(split_blocks=True)
+
+        for fmt, fn in (("parquet-lz4", parquet), ("arrow-ipc-mmap", arrow_ipc)):
+            size = sum(os.path.getsize(f"{d}/{n}.{fmt.split('-')[0]}") for n in tables)
+            out[fmt] = (*median_of(10, fn), size)
+    return out
+
+
+def print_reopen(paths: dict[str, Path]) -> None:
+    """Median of 10 cached reopens per format (digest known in this process), and the entry formats."""
+    from uuvlab.logs import open_log
+
+    print(f"\n{'format':<13} {'reopen ms':>9} {'(cpu)':>6}   entry formats: median ms (cpu) and MB of the tables")
+    for fmt, path in paths.items():
+        open_log(path)  # the entry exists, and this process knows the log's digest
+        w, c = median_of(10, partial(open_log, path))
+        formats = entry_formats(path)
+        shown = "  ".join(f"{k} {fw * 1e3:.1f} ({fc * 1e3:.1f}) {b / 1e6:.1f} MB" for k, (fw, fc, b) in formats.items())
+        print(f"{fmt:<13} {w * 1e3:>9.1f} {c * 1e3:>6.1f}   {shown}  {'OK' if w < 0.05 else 'MISSED'}", flush=True)
+    print("(reopen: open_log of a cached log whose digest this process knows, median of 10; target < 50 ms)")
+
+
 def print_cache_costs(paths: dict[str, Path], repeat: int) -> None:
     """The cached-open table: hashing the log, the entry load with and without digest checks."""
     print(
@@ -223,7 +284,7 @@ def print_cache_costs(paths: dict[str, Path], repeat: int) -> None:
             f"{lc - uc:>12.3f} {ow:>13.3f} {oc:>6.3f}"
         )
     print(
-        "(cached open = sha256 of the log, from the file, + the verified load; verify = the BLAKE2b check of "
+        "(cached open = open_log again in this process: the verified load, the sha256 known from its first open; verify = the CRC-32 check of "
         "the entry's files: load - unverified, CPU seconds; best of --repeat, alternating)"
     )
 
@@ -250,6 +311,7 @@ def main() -> None:
     if not args.cache_only:
         compare_floor(chosen, args.repeat)
     print_cache_costs(chosen, args.repeat)
+    print_reopen(chosen)
 
 
 if __name__ == "__main__":

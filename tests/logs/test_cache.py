@@ -1,7 +1,11 @@
-"""The Parquet cache: a second open gives the same MissionLog without reading the log; damage is rebuilt."""
+"""The log cache: a second open gives the same MissionLog without reading the log; damage is rebuilt."""
 
 from __future__ import annotations
 
+import hashlib
+import os
+
+import numpy as np
 import pytest
 
 import uuvlab.logs.open as opener
@@ -51,27 +55,27 @@ def test_cache_false_neither_reads_nor_writes_it(log_path):
     assert not cache_dir().exists() or not list(cache_dir().iterdir())  # not even a digest
 
 
-@pytest.mark.parametrize("damage", ["truncate_parquet", "bad_json", "drop_file", "wrong_columns"])
+@pytest.mark.parametrize("damage", ["truncate_table", "bad_json", "drop_file", "wrong_columns"])
 def test_damaged_entry_is_discarded_and_rebuilt(log_path, damage):
     fresh = open_log(log_path, cache=False)
     open_log(log_path)
     entry = _entries()[0]
-    if damage == "truncate_parquet":
-        f = entry / "heading.parquet"
+    if damage == "truncate_table":
+        f = entry / "heading.arrow"
         f.write_bytes(f.read_bytes()[:50])
     elif damage == "bad_json":
         (entry / "meta.json").write_text("{not json")
     elif damage == "drop_file":
-        (entry / "plan.parquet").unlink()
+        (entry / "plan.arrow").unlink()
     else:
         import pyarrow as pa
-        import pyarrow.parquet as pq
+        import pyarrow.feather as feather
 
-        pq.write_table(pa.table({"x": [1, 2]}), entry / "ranges.parquet")
+        feather.write_feather(pa.table({"x": [1, 2]}), entry / "ranges.arrow", compression="uncompressed")
     again = open_log(log_path)
     _same(fresh, again)
     # rebuilt: a third open is served from a valid entry again
-    assert (entry / "heading.parquet").stat().st_size > 50
+    assert (entry / "heading.arrow").stat().st_size > 50
     _same(fresh, open_log(log_path))
 
 
@@ -95,3 +99,45 @@ def test_a_rewritten_log_is_hashed_and_read_again(log_path, tmp_path):
     assert second.meta.sha256 != first.meta.sha256
     assert not second.heading.equals(first.heading)
     assert second.meta.sha256 == open_log(log_path, cache=False).meta.sha256
+
+
+def _counting_sha256(monkeypatch):
+    calls = []
+    real = opener.sha256_of
+
+    def counting(p):
+        calls.append(p)
+        return real(p)
+
+    monkeypatch.setattr(opener, "sha256_of", counting)
+    return calls
+
+
+def test_reopen_in_one_process_hashes_the_log_once(log_path, monkeypatch):
+    calls = _counting_sha256(monkeypatch)
+    first = open_log(log_path)
+    again = open_log(log_path)
+    assert len(calls) == 1
+    assert again.meta.sha256 == first.meta.sha256 == hashlib.sha256(log_path.read_bytes()).hexdigest()
+
+
+def test_a_changed_log_is_hashed_again(log_path, monkeypatch):
+    calls = _counting_sha256(monkeypatch)
+    open_log(log_path)
+    st = log_path.stat()
+    data = bytearray(log_path.read_bytes())
+    data[-20] ^= 0xFF  # same size, and the mtime put back: only the ctime tells
+    log_path.write_bytes(bytes(data))
+    os.utime(log_path, ns=(st.st_atime_ns, st.st_mtime_ns))
+    got = open_log(log_path)
+    assert len(calls) == 2
+    assert got.meta.sha256 == hashlib.sha256(bytes(data)).hexdigest()
+
+
+def test_cached_tables_are_views_of_the_entry(log_path):
+    """The reopened numeric columns are not copied out of the mapped entry files (read-only views of them)."""
+    open_log(log_path)
+    again = open_log(log_path)
+    col = again.heading["heading_deg"].to_numpy()
+    assert not col.flags.writeable and not col.flags.owndata
+    assert np.array_equal(col, open_log(log_path, cache=False).heading["heading_deg"].to_numpy())

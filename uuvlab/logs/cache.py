@@ -1,23 +1,34 @@
-"""Parquet cache of decoded MissionLogs, keyed by the log's sha256 and the topic map.
+"""Cache of decoded MissionLogs (Arrow IPC files, memory-mapped), keyed by the log's sha256 and the topic map.
 
 Location: ``$UUVLAB_CACHE_DIR``, else ``$XDG_CACHE_HOME/uuvlab``, else
-``~/.cache/uuvlab``. An entry is a folder ``<key>/`` holding one Parquet
-file per table, ``meta.json`` and ``digests.json`` (the BLAKE2b-128 digest of
-each of the others). It is written under a temporary name and renamed into
-place, so a reader never sees half an entry.
+``~/.cache/uuvlab``. An entry is a folder ``<key>/`` holding one Arrow IPC
+file (uncompressed) per table, ``meta.json`` and ``digests.json`` (the
+CRC-32 of each of the others). It is written under a temporary name and
+renamed into place, so a reader never sees half an entry.
 
-``load`` reads every file of an entry once, checks its digest and parses the
-checked bytes, so a flipped byte in a Parquet page or an edited ``meta.json``
+Arrow IPC rather than Parquet (issue 15, measured by ``bench/ingest.py``):
+an uncompressed IPC file is the table's memory layout, so ``load`` maps it
+and the DataFrame's numeric columns are views of the mapped file (no decode,
+no copy); Parquet must decompress and decode every page (5x the CPU on a
+one-hour log's entry). The price is disk: the entry is the tables' size
+(~39 MB for a one-hour log) rather than ~18 MB.
+
+``load`` maps every file of an entry once, checks its digest and parses the
+checked bytes, so a flipped byte in a table file or an edited ``meta.json``
 is never served: anything wrong with an entry (a digest that differs, a
 missing file, bad JSON, wrong columns or dtypes, another key) makes ``load``
 discard it (one INFO line on the ``uuvlab.logs.cache`` logger) and return
 None, and the log is read again. The log's own identity (its sha256) is
 never taken from the cache: the caller hashes the log file and passes the
-digest in; the entry only has to agree with it.
+digest in; the entry only has to agree with it. Within one process the
+digest of a file already hashed is known by its inode, size, mtime and
+ctime (``known_sha256``), never from disk.
 
-BLAKE2b (hashlib) rather than xxhash: it is in the standard library (xxhash
-is no dependency of uuvlab) and hashes ~1 GB/s, a few milliseconds for the
-entry of a one-hour log (``bench/ingest.py`` prints the cost).
+CRC-32 (zlib) rather than BLAKE2b: the digests guard against damage (a
+flipped byte, a truncated file), not against someone who can rewrite
+``digests.json`` itself, which no digest kept beside the files can; CRC-32
+catches every burst of up to 32 flipped bits and runs at 2.5x BLAKE2b's speed
+(18 ms rather than 46 ms of CPU over a one-hour log's 39 MB).
 """
 
 from __future__ import annotations
@@ -29,12 +40,13 @@ import logging
 import os
 import shutil
 import tempfile
-from collections.abc import Sequence
+import zlib
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pyarrow as pa
-import pyarrow.parquet as pq
+import pyarrow.ipc as ipc
 
 from . import columns
 from .errors import PathLike
@@ -46,10 +58,12 @@ if TYPE_CHECKING:
     import pandas as pd
 
 #: bump when the decoded content of a log (or the entry layout) would change
-CACHE_VERSION = 3
+CACHE_VERSION = 4
 #: the entry's list of file digests
 DIGESTS = "digests.json"
-DIGEST_ALGORITHM = "blake2b-128"
+DIGEST_ALGORITHM = "crc32"
+#: a table's file in an entry
+TABLE_SUFFIX = ".arrow"
 
 _log = logging.getLogger(__name__)
 
@@ -75,19 +89,27 @@ def cache_key(sha256: str, topic_map: TopicMap | None, msg_dirs: Sequence[PathLi
     return h.hexdigest()[:40]
 
 
-def file_digest(data: bytes) -> str:
-    """The digest an entry records for one of its files (BLAKE2b, 128 bits, hex)."""
-    return hashlib.blake2b(data, digest_size=16).hexdigest()
+def file_digest(data: bytes | memoryview | pa.Buffer) -> str:
+    """The digest an entry records for one of its files (CRC-32, 8 hex digits)."""
+    return f"{zlib.crc32(data):08x}"
 
 
 def entry_files() -> tuple[str, ...]:
     """The files of an entry that ``digests.json`` covers."""
-    return ("meta.json", *(f"{name}.parquet" for name in columns.TABLES))
+    return ("meta.json", *(f"{name}{TABLE_SUFFIX}" for name in columns.TABLES))
 
 
-def _read_entry(entry: Path, verify: bool) -> dict[str, bytes]:
-    """Every file of an entry, read once; with ``verify`` each checked against ``digests.json``."""
-    blobs = {name: (entry / name).read_bytes() for name in entry_files()}
+def _mapped(path: Path) -> pa.Buffer:
+    """The file's bytes as a buffer over its memory map (nothing copied; empty files read plainly)."""
+    if path.stat().st_size == 0:
+        return pa.py_buffer(b"")
+    with pa.memory_map(str(path), "r") as f:
+        return f.read_buffer()
+
+
+def _read_entry(entry: Path, verify: bool) -> dict[str, pa.Buffer]:
+    """Every file of an entry, mapped once; with ``verify`` each checked against ``digests.json``."""
+    blobs = {name: _mapped(entry / name) for name in entry_files()}
     if not verify:
         return blobs
     doc = json.loads((entry / DIGESTS).read_text(encoding="utf-8"))
@@ -100,9 +122,12 @@ def _read_entry(entry: Path, verify: bool) -> dict[str, bytes]:
     return blobs
 
 
-def _table(name: str, data: bytes) -> pd.DataFrame:
-    """A table from its checked Parquet bytes, with the schema's columns and dtypes (else ValueError)."""
-    df: pd.DataFrame = pq.read_table(pa.BufferReader(data)).to_pandas()
+def _table(name: str, data: pa.Buffer) -> pd.DataFrame:
+    """A table from its checked Arrow IPC bytes, with the schema's columns and dtypes (else ValueError).
+
+    ``split_blocks``: one block per column, so the numeric columns stay views of the mapped file.
+    """
+    df: pd.DataFrame = ipc.open_file(data).read_all().to_pandas(split_blocks=True)
     cols = columns.TABLES[name]
     if tuple(df.columns) != cols:
         raise ValueError(f"{name}: columns differ")
@@ -124,13 +149,13 @@ def load(key: str, path: Path, *, sha256: str, verify: bool = True) -> MissionLo
         return None
     try:
         blobs = _read_entry(entry, verify)
-        doc = json.loads(blobs["meta.json"].decode("utf-8"))
+        doc = json.loads(blobs["meta.json"].to_pybytes().decode("utf-8"))
         if doc.get("key") != key or doc.get("version") != CACHE_VERSION:
             raise ValueError("key or version differs")
         m = doc["meta"]
         topics = tuple(TopicInfo(**t) for t in m["topics"])
         meta = LogMeta(**{**m, "path": str(path), "sha256": sha256, "topics": topics})
-        tables = {name: _table(name, blobs[f"{name}.parquet"]) for name in columns.TABLES}
+        tables = {name: _table(name, blobs[f"{name}{TABLE_SUFFIX}"]) for name in columns.TABLES}
         smap = parse_map(doc["signal_map"], entry / "meta.json")
         smap = TopicMap(smap.sources, tuple(doc["guessed"]), tuple(doc["missing"]))
         issues = [LogIssue(**i) for i in doc["issues"]]
@@ -141,16 +166,17 @@ def load(key: str, path: Path, *, sha256: str, verify: bool = True) -> MissionLo
         return None
 
 
-def _parquet_bytes(table: pa.Table) -> bytes:
+def _ipc_bytes(table: pa.Table) -> bytes:
     sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, compression="lz4")  # fastest to read back
+    with ipc.new_file(sink, table.schema) as writer:  # uncompressed: read back by mapping it
+        writer.write_table(table)
     return bytes(sink.getvalue().to_pybytes())
 
 
 def _entry_blobs(key: str, log: MissionLog) -> dict[str, bytes]:
-    """The files of the entry for ``log`` (meta.json and one Parquet file per table)."""
+    """The files of the entry for ``log`` (meta.json and one Arrow IPC file per table)."""
     blobs = {
-        f"{name}.parquet": _parquet_bytes(pa.Table.from_pandas(df, preserve_index=False))
+        f"{name}{TABLE_SUFFIX}": _ipc_bytes(pa.Table.from_pandas(df, preserve_index=False))
         for name, df in log.tables.items()
     }
     doc = {
@@ -184,3 +210,41 @@ def store(key: str, log: MissionLog) -> None:
         os.replace(tmp, root / key)
     except OSError:  # a full disk, or another process stored it first
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+#: (device, inode, size, mtime_ns, ctime_ns) of a log this process hashed (a folder: of each file too) -> its sha256
+_KNOWN: dict[tuple[object, ...], str] = {}
+_KNOWN_MAX = 4096
+
+
+def _stat_key(path: Path) -> tuple[object, ...] | None:
+    """A file's (device, inode, size, mtime_ns, ctime_ns); a folder's, with every file's under it."""
+    try:
+        st = path.stat()
+        key: tuple[object, ...] = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+        if path.is_dir():  # its digest covers its files' names and bytes (``open.sha256_of``)
+            for f in sorted(x for x in path.rglob("*") if x.is_file()):
+                fs = f.stat()
+                key += (str(f.relative_to(path)), fs.st_dev, fs.st_ino, fs.st_size, fs.st_mtime_ns, fs.st_ctime_ns)
+    except OSError:
+        return None
+    return key
+
+
+def file_sha256(path: Path, compute: Callable[[Path], str]) -> str:
+    """The sha256 of the log ``path`` (a file or folder): ``compute(path)``, or what it gave earlier in this process.
+
+    Known by the file's inode, size, mtime and ctime, and kept in memory only
+    (D10: a log's digest is never taken from disk). ctime changes with any
+    write or metadata change and a user cannot set it back, so a changed file
+    is hashed again; a file that changed while it was hashed is not remembered.
+    """
+    before = _stat_key(path)
+    if before is not None and before in _KNOWN:
+        return _KNOWN[before]
+    sha = compute(path)
+    if before is not None and _stat_key(path) == before:
+        if len(_KNOWN) >= _KNOWN_MAX:
+            _KNOWN.clear()
+        _KNOWN[before] = sha
+    return sha

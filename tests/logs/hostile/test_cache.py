@@ -2,7 +2,7 @@
 
 Each case opens a dataset log with the cache on (a private ``UUVLAB_CACHE_DIR``),
 damages the entry the way the hostile-input issue did (bytes flipped inside a
-Parquet data page found through the file's own metadata, another valid
+column's data buffer found through the Arrow IPC file's own metadata, another valid
 ``message_count`` in meta.json, one hex digit of a recorded digest), and opens
 the log again: the damage must be detected (the log is read again), the tables
 must equal a fresh uncached read, and the sha256 must be hashlib's of the file.
@@ -16,7 +16,8 @@ import logging
 import shutil
 from pathlib import Path
 
-import pyarrow.parquet as pq
+import pyarrow as pa
+import pyarrow.ipc as ipc
 import pytest
 
 import uuvlab.logs.open as opener
@@ -69,13 +70,14 @@ def _same_as_fresh(log_path: Path, got: MissionLog) -> None:
     assert got.meta.sha256 == _file_sha256(log_path)
 
 
-def _page_offsets(parquet: Path, column: str) -> tuple[int, int]:
-    """Start and end of the data page(s) of ``column`` in the first row group (from the footer)."""
-    meta = pq.ParquetFile(parquet).metadata
-    names = [meta.schema.column(i).name for i in range(meta.num_columns)]
-    chunk = meta.row_group(0).column(names.index(column))
-    start = chunk.dictionary_page_offset if chunk.has_dictionary_page else chunk.data_page_offset
-    return chunk.data_page_offset, start + chunk.total_compressed_size
+def _data_offsets(arrow: Path, column: str) -> tuple[int, int]:
+    """Start and end in the file of ``column``'s values buffer in the first record batch (from the file itself)."""
+    data = arrow.read_bytes()
+    batch = ipc.open_file(pa.py_buffer(data)).get_batch(0)
+    values = batch.column(batch.schema.get_field_index(column)).buffers()[-1]
+    start = bytes(data).find(values.to_pybytes())
+    assert start > 0 and values.size > 16
+    return start, start + values.size
 
 
 def _reopen_detects(log_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
@@ -93,12 +95,12 @@ def _reopen_detects(log_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pyt
 
 
 @pytest.mark.parametrize("where", [0.25, 0.5, 0.9])
-def test_flipped_bytes_in_a_parquet_data_page(log_path, monkeypatch, caplog, where: float) -> None:
+def test_flipped_bytes_in_a_table_data_buffer(log_path, monkeypatch, caplog, where: float) -> None:
     open_log(log_path)
-    f = _entry() / "heading.parquet"
-    page, end = _page_offsets(f, "t_s")
+    f = _entry() / "heading.arrow"
+    page, end = _data_offsets(f, "t_s")
     data = bytearray(f.read_bytes())
-    at = page + 8 + int((end - page - 8) * where)  # past the page header, inside the page
+    at = page + 8 + int((end - page - 8) * where)  # inside the values: the file still parses
     assert page < at < end
     data[at] ^= 0x01
     f.write_bytes(bytes(data))
@@ -118,8 +120,8 @@ def test_one_hex_digit_of_a_recorded_file_digest(log_path, monkeypatch, caplog) 
     open_log(log_path)
     f = _entry() / DIGESTS
     doc = json.loads(f.read_text())
-    d = doc["files"]["control.parquet"]
-    doc["files"]["control.parquet"] = ("1" if d[0] != "1" else "2") + d[1:]
+    d = doc["files"]["control.arrow"]
+    doc["files"]["control.arrow"] = ("1" if d[0] != "1" else "2") + d[1:]
     f.write_text(json.dumps(doc))
     _reopen_detects(log_path, monkeypatch, caplog)
 
