@@ -83,11 +83,12 @@ def open_log(
 
     ``topic_map``: a TopicMap, a TOML file, or None (the vehicle contract,
     with guesses for what the log lacks). ``cache=False`` bypasses the
-    Parquet cache. ``msg_dirs``: extra ``.msg`` folders for ROS 2 bags that
+    log cache. ``msg_dirs``: extra ``.msg`` folders for ROS 2 bags that
     carry no definitions. ``sha256``: the log's digest when the caller has
     just computed it with ``sha256_of`` in this process (the campaign worker
     does, for its skip check), so the file is not hashed twice; never a
-    remembered value. Without it the file is hashed here.
+    remembered value. Without it the file is hashed here (once per process while
+    its inode, size, mtime and ctime stay the same: ``cache.file_sha256``).
     """
     p = Path(path)
     kind = detect(p)  # a path that is no log fails here, before any cache lookup
@@ -100,7 +101,7 @@ def open_log(
             log = _read(p, kind, tm, msg_dirs)
             log.meta = replace(log.meta, sha256=digest.result() if digest is not None else str(sha256))
         return log
-    sha = sha256_of(p) if sha256 is None else sha256
+    sha = _cache.file_sha256(p, sha256_of) if sha256 is None else sha256
     key = _cache.cache_key(sha, tm, msg_dirs)
     hit = _cache.load(key, p, sha256=sha)
     if hit is not None:
