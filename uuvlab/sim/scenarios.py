@@ -17,6 +17,7 @@ from typing import Any
 from uuvlab.onboard import ControllerConfig
 
 from .errors import ScenarioError
+from .scenario_dict import field_value
 from .sensors import CompassModel, SonarModel
 from .tunnel import Tunnel
 from .vehicle import VehicleParams
@@ -174,36 +175,10 @@ class Scenario:
         kw: dict[str, Any] = {}
         try:
             for key, value in data.items():
-                kw[key] = _field_value(key, value)
+                kw[key] = field_value(key, value)
             return cls(**kw)
         except (TypeError, ValueError, KeyError) as err:
             raise ScenarioError(f"the recorded scenario is unusable: {err}") from err
-
-
-_NESTED: dict[str, type] = {"sonar": SonarModel, "compass": CompassModel, "vehicle": VehicleParams}
-_PAIRS = ("legs", "target_changes", "controller_overrides")
-
-
-def _restore(value: Any) -> Any:
-    """The inverse of ``_jsonable`` for one scalar: "inf" / "-inf" / "nan" strings back to floats."""
-    if isinstance(value, str) and value in ("inf", "-inf", "nan"):
-        return float(value)
-    return value
-
-
-def _field_value(key: str, value: Any) -> Any:
-    """One recorded scenario field as the dataclass holds it (nested models, tuples of pairs)."""
-    if key in _NESTED:
-        model = _NESTED[key]
-        if not isinstance(value, Mapping):
-            raise ValueError(f"{key} is not an object")
-        inner = {k: tuple(v) if isinstance(v, list) else _restore(v) for k, v in value.items()}
-        return model(**inner)
-    if key in _PAIRS:
-        if key == "controller_overrides":
-            return tuple((str(k), v) for k, v in value)
-        return tuple((float(_restore(a)), float(_restore(b))) for a, b in value)
-    return _restore(value)
 
 
 def _jsonable(value: Any) -> Any:
