@@ -17,7 +17,6 @@ if TYPE_CHECKING:
     from streamlit.runtime.uploaded_file_manager import UploadedFile
 
     from uuvlab.logs.model import MissionLog
-    from uuvlab.logs.topicmap import TopicMap
 
 
 def upload_ui() -> list[UploadedFile]:
@@ -105,7 +104,7 @@ def details(entry: LogEntry) -> None:
         appkit.note_ui(entry.name, log)
         summary_ui(entry, log)
         with st.expander("Signal map (topic map TOML): where each signal was read from", expanded=False):
-            signal_map_ui(entry, log.signal_map)
+            signal_map_ui(entry, log)
     remove_ui(entry)
 
 
@@ -150,32 +149,99 @@ def summary_ui(entry: LogEntry, log: MissionLog) -> None:
         st.caption("No issues found.")
 
 
-def signal_map_ui(entry: LogEntry, sm: TopicMap) -> None:
-    """The signal map the log was read with, editable: saved per log and the log read again."""
+#: the signals the form offers (the value signals: what a foreign log most often needs mapped)
+FORM_SIGNALS = ("heading", "target")
+_NONE = "(not mapped)"
+
+
+def map_form_ui(entry: LogEntry, log: MissionLog) -> str | None:
+    """Per signal, topic / field / converter / stamp dropdowns of what the log holds; the map's TOML when saved."""
+    from uuvlab.logs.suggest import convert_for, field_paths
+    from uuvlab.logs.topicmap import CONVERTERS, STAMPS, SignalSource, TopicMap
+
+    sha, sm = entry.sha256, log.signal_map
+    types = {t.name: t.msgtype for t in log.meta.topics}
+    chosen: list[SignalSource] = []
+    for signal in FORM_SIGNALS:
+        cur = next(iter(sm.for_signal(signal)), None)
+        st.markdown(f"**{signal}**")
+        topics: list[str] = [_NONE, *types]
+        topic: str = st.selectbox(
+            "topic",
+            topics,
+            index=topics.index(cur.topic) if cur and cur.topic in types else 0,
+            key=f"form_{signal}_topic_{sha}",
+        )
+        if topic == _NONE:
+            continue
+        fields = field_paths(types[topic])
+        if cur and cur.topic == topic and cur.field and cur.field not in fields:
+            fields.insert(0, cur.field)
+        same = cur if cur is not None and cur.topic == topic else None
+        field: str = st.selectbox(
+            "field",
+            fields,
+            index=fields.index(same.field) if same and same.field in fields else 0,
+            key=f"form_{signal}_field_{sha}_{topic}",
+        )
+        conv = same.convert if same and same.field == field else convert_for(types[topic], field)
+        c1, c2 = st.columns(2)
+        convert: str = c1.selectbox(
+            "convert", CONVERTERS, index=CONVERTERS.index(conv), key=f"form_{signal}_conv_{sha}_{topic}"
+        )
+        stamp0 = same.stamp if same else ("header" if "/Float" not in types[topic] else "log_time")
+        stamp: str = c2.selectbox("stamp", STAMPS, index=STAMPS.index(stamp0), key=f"form_{signal}_stamp_{sha}_{topic}")
+        chosen.append(SignalSource(signal, topic, field=field, convert=convert, stamp=stamp))
+    if not st.button("Save the form's map and re-read", key=f"form_save_{sha}"):
+        return None
+    rest = tuple(s for s in sm.sources if s.signal not in FORM_SIGNALS)
+    return TopicMap(tuple(chosen) + rest).to_toml()
+
+
+def _save_map(entry: LogEntry, text: str, editor_key: str = "") -> None:
+    """Save ``text`` as the log's map and read the log with it; refused (the map in use kept) with one message.
+
+    ``editor_key``: the TOML editor (not drawn yet in this run) to show the saved map in.
+    """
     ws = appkit.workspace()
+    saved = ws.map_path(entry.sha256)
+    before = saved.read_text(encoding="utf-8") if saved is not None else None
+    try:
+        ws.save_map(entry.sha256, text)  # checked by the log layer's parser first
+        appkit.load_log(entry)
+    except UuvlabError as err:  # load_log's Unusable included (an internal error keeps its details)
+        # back to the map that was in use: a map that parses but reads nothing is refused too
+        if before is not None:
+            ws.save_map(entry.sha256, before)
+        else:
+            ws.clear_map(entry.sha256)
+        appkit.show_error(err, "Topic map not saved")
+    else:
+        if editor_key:
+            st.session_state[editor_key] = appkit.load_log(entry).signal_map.to_toml()
+        st.rerun()
+
+
+def signal_map_ui(entry: LogEntry, log: MissionLog) -> None:
+    """The signal map the log was read with: a form of dropdowns beside the TOML editor, either saved per log."""
+    ws, sm = appkit.workspace(), log.signal_map
     if sm.guessed:
         st.caption("Guessed: " + "; ".join(sm.guessed))
     if sm.missing:
         st.warning("Missing: " + "; ".join(sm.missing))
     saved = ws.map_path(entry.sha256)
-    text = st.text_area(
+    form, editor = st.columns(2)
+    with form:
+        st.caption("Choose where each signal is, from what the log holds")
+        from_form = map_form_ui(entry, log)
+    if from_form is not None:
+        _save_map(entry, from_form, editor_key=f"map_{entry.sha256}")
+    text = editor.text_area(
         "Edit and save to read this log with another map", sm.to_toml(), height=260, key=f"map_{entry.sha256}"
     )
     b1, b2 = st.columns(2)
     if b1.button("Save topic map and re-read", key=f"save_{entry.sha256}"):
-        before = saved.read_text(encoding="utf-8") if saved is not None else None
-        try:
-            ws.save_map(entry.sha256, text)  # checked by the log layer's parser first
-            appkit.load_log(entry)
-        except UuvlabError as err:  # load_log's Unusable included (an internal error keeps its details)
-            # back to the map that was in use: a map that parses but reads nothing is refused too
-            if before is not None:
-                ws.save_map(entry.sha256, before)
-            else:
-                ws.clear_map(entry.sha256)
-            appkit.show_error(err, "Topic map not saved")
-        else:
-            st.rerun()
+        _save_map(entry, text)
     if saved is not None and b2.button("Forget the saved map (use the guess)", key=f"clear_{entry.sha256}"):
         ws.clear_map(entry.sha256)
         st.rerun()

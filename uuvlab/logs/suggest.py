@@ -10,6 +10,7 @@ as the guessed map (the comments are only comments).
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
 from .guess import Candidate, candidates, guess_map
 from .topicmap import SIGNALS, SignalSource, TopicMap
@@ -58,3 +59,51 @@ def _alternatives(sets: list[list[Candidate]], taken: set[str]) -> list[str]:
         out.append(f"# alternative: {', '.join(c.source.topic for c in cs)} ({cs[0].why})")
         out += ["# " + line for line in _toml(tuple(c.source for c in cs))]
     return out
+
+
+_NUMERIC = {"float32", "float64", "int8", "int16", "int32", "int64", "uint8", "uint16", "uint32", "uint64"}
+_QUAT = "geometry_msgs/msg/Quaternion"
+#: the field for a type unknown to the typestore (a custom type): its usual value field
+_FALLBACK = ("data", "heading_deg", "yaw", "heading")
+
+
+def field_paths(msgtype: str, limit: int = 60) -> list[str]:
+    """The field paths of ``msgtype`` that can hold a heading: numbers, quaternions, first array elements.
+
+    From uuvlab's ROS 2 typestore (the common ROS types and uuv_msgs); a type it
+    does not know gives the usual value fields (``data`` first), to be checked on reading.
+    """
+    from .types import typestore
+
+    store = typestore("ros2")
+    name = msgtype if "/msg/" in msgtype else msgtype.replace("/", "/msg/", 1)
+    if name not in store.fielddefs:
+        return list(_FALLBACK)
+    out: list[str] = []
+    _walk(store.fielddefs, name, "", out, 0, limit)
+    return sorted(out, key=lambda f: not f.endswith("orientation"))  # a heading is most often a quaternion
+
+
+def _walk(defs: Any, name: str, prefix: str, out: list[str], depth: int, limit: int) -> None:
+    if depth > 4 or len(out) >= limit:
+        return
+    for field, (node, desc) in defs[name][1]:
+        path = prefix + field
+        kind = getattr(node, "name", str(node))
+        if kind == "BASE" and desc[0] in _NUMERIC:
+            out.append(path)
+        elif kind == "NAME" and desc == _QUAT:
+            out.append(path)
+        elif kind == "NAME" and desc in defs and not desc.endswith(("/Header", "/Time")):
+            _walk(defs, desc, path + ".", out, depth + 1, limit)
+        elif kind in ("ARRAY", "SEQUENCE") and getattr(desc[0][0], "name", "") == "BASE" and desc[0][1][0] in _NUMERIC:
+            out.append(path + "[0]")
+
+
+def convert_for(msgtype: str, field: str) -> str:
+    """The converter a field of a type most likely needs: quaternions to compass, radians named so, else none."""
+    if field.endswith("orientation"):
+        return "enu_quat_to_heading"
+    if msgtype.endswith("MagneticField"):
+        return "magnetic_field_to_heading"
+    return "none"
