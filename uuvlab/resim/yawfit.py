@@ -98,6 +98,15 @@ def _rk4(psi: Array, r: Array, dt: Array, n: Array, th: tuple[Array, ...], steps
     return psi, r
 
 
+def _midpoint(psi: Array, r: Array, dt: float, n: float, th: tuple[Array, ...]) -> tuple[Array, Array]:
+    """One midpoint (RK2) step: the few milliseconds before a command takes over."""
+    m, nr, nrr, d = th
+    a1 = (n + d - nr * r - nrr * np.abs(r) * r) / m
+    rm = r + 0.5 * dt * a1
+    a2 = (n + d - nr * rm - nrr * np.abs(rm) * rm) / m
+    return psi + dt * rm, r + dt * a2
+
+
 def simulate_heading(seg: Segments, theta: Array, dist: Array, psi0: Array, r0: Array) -> Array:
     """Headings (P, nseg, S+1) for P parameter sets: ``theta`` (P, 3) = (M, N_r, N_rr); the disturbance
     moment ``dist`` and the starts ``psi0``, ``r0`` are (P, nseg)."""
@@ -277,7 +286,7 @@ def interval_fit(s: YawSeries) -> Array:
 BURN_IN = 20
 #: The prediction-error fit uses at most this many compass intervals (the first ones): its cost
 #: grows with the log, and a few minutes of closed-loop data already pin the yaw row down.
-PEM_MAX_INTERVALS = 3000
+PEM_MAX_INTERVALS = 6000
 
 
 @dataclass(frozen=True)
@@ -316,8 +325,9 @@ def predict_innovations(s: YawSeries, th: Array, decay: float = 1.0, offset_nm: 
             continue
         par = (m, nr, nrr, d + offset_nm)
         if s.switch_s[k] > 0:
-            psi, r = _rk4(psi, r, s.switch_s[k], s.n_before_nm[k], par, 1)
-        psi, r = _rk4(psi, r, h[k] - s.switch_s[k], s.n_after_nm[k], par, 2)
+            psi, r = _midpoint(psi, r, s.switch_s[k], s.n_before_nm[k], par)
+        # One RK4 step: the rate's time constant (M / (2 N_rr |r|), >= 0.2 s at 1 rad/s) is many steps long.
+        psi, r = _rk4(psi, r, h[k] - s.switch_s[k], s.n_after_nm[k], par, 1)
         d, since = d * decay, since + 1
     return out
 
