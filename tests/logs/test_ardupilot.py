@@ -134,3 +134,28 @@ def test_missionlog_modes_on_the_log_axis(tmp_path: Path) -> None:
     assert open_log(DATA / "public" / "test.bag", cache=False).modes.empty
     real = open_log(TLOG_FILE)  # through the cache: the modes are read from the file, not stored
     assert list(real.modes["mode"]) == ["MANUAL"] and 0 < real.modes.t_s.iloc[0] < real.meta.duration_s
+
+
+def test_every_dataflash_field_equals_pymavlinks_attribute() -> None:
+    """The raw topics carry each record's fields as pymavlink's DFMessage attributes give them."""
+    from uuvlab.logs import open_raw
+    from uuvlab.logs.decode import Decoders
+
+    r = DFReader.DFReader_binary(str(BIN))
+    want = []
+    while (m := r.recv_msg()) is not None:
+        if m.fmt.name not in ("FMT", "FMTU", "UNIT", "MULT"):
+            want.append(m)
+    decoders = Decoders()
+    got = []
+    with open_raw(BIN) as raw:
+        des = {cid: decoders.make(c)[0] for cid, c in raw.connections.items() if c.msgtype.startswith("ardupilot/")}
+        got = [(raw.connections[cid].topic, des[cid](data)) for cid, _, data in raw.iterate() if cid in des]
+    assert len(got) == len(want) == 7158
+    for (topic, msg), m in zip(got, want):
+        assert topic == "/" + m.fmt.name
+        for col, ch in zip(m.fmt.columns, m.fmt.format):
+            if ch == "a":
+                continue
+            v = getattr(m, col)
+            assert getattr(msg, col) == (v if isinstance(v, str) else float(v)), (topic, col)

@@ -9,7 +9,8 @@ records without ``TimeUS`` take the previous record's time.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import math
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -144,6 +145,7 @@ def _records(r: Any, schemas: dict[str, Schema], offset_ns: int, issues: list[Lo
     skipped = jumps = 0
     last = -1
     pending: list[tuple[str, tuple[float, ...], tuple[str, ...]]] = []
+    convs: dict[str, tuple[Any, _Convert, int]] = {}
     while True:
         before = r.offset
         m = r.recv_msg()
@@ -156,10 +158,16 @@ def _records(r: Any, schemas: dict[str, Schema], offset_ns: int, issues: list[Lo
             if name not in _SCHEMA_TYPES and not name.startswith(DAMAGED):
                 yield name, max(last, 0), max(last, 0), (), (), 0  # the RawLog side drops and counts it
             continue
-        nums = tuple(_number(getattr(m, c)) for c in s.numbers)
-        texts = tuple(str(getattr(m, c)) for c in s.texts)
-        if "TimeUS" in s.numbers:
-            t = int(nums[0] if s.numbers[0] == "TimeUS" else nums[s.numbers.index("TimeUS")]) * 1000 + offset_ns
+        conv = convs.get(name)
+        if conv is None or conv[0] is not m.fmt:
+            conv = convs[name] = (
+                m.fmt,
+                _converter(m.fmt, s),
+                s.numbers.index("TimeUS") if "TimeUS" in s.numbers else -1,
+            )
+        nums, texts = conv[1](m._elements)
+        if conv[2] >= 0:
+            t = int(nums[conv[2]]) * 1000 + offset_ns
             if last >= 0 and abs(t - last) > MAX_JUMP_NS:
                 jumps, t = jumps + 1, last
             if last < 0:
@@ -175,11 +183,50 @@ def _records(r: Any, schemas: dict[str, Schema], offset_ns: int, issues: list[Lo
     _finish(r, skipped, jumps, issues)
 
 
-def _number(v: object) -> float:
-    try:
-        return float(v)  # type: ignore[arg-type]  # arg-type: pymavlink's values are ints, floats or bools
-    except (TypeError, ValueError):
-        return float("nan")
+_Convert = Callable[[list[Any]], tuple[tuple[float, ...], tuple[str, ...]]]
+
+
+def _converter(fmt: Any, s: Schema) -> _Convert:
+    """A record's raw elements -> (numbers, texts) of ``s``, as pymavlink's ``DFMessage`` attributes give them.
+
+    Done once per format instead of per field and message through
+    ``DFMessage.__getattr__`` (half of the reading time): the same scaling
+    (a multiplier below 1 applied as a division by its inverse, as pymavlink
+    does for accuracy), texts cut at their first NUL; a column the format
+    lacks is NaN / "".
+    """
+    nums: list[tuple[int, float, float]] = []  # (index, divisor, factor): one of them 1.0
+    for c in s.numbers:
+        i = fmt.colhash.get(c, -1)
+        mult = fmt.msg_mults[i] if i >= 0 else None
+        if mult is None:
+            nums.append((i, 1.0, 1.0))
+        elif 0.0 < mult < 1.0:
+            nums.append((i, 1.0 / mult, 1.0))
+        else:
+            nums.append((i, 1.0, float(mult)))
+    texts = [fmt.colhash.get(c, -1) for c in s.texts]
+    plain = [i for i, d, f in nums] if all(i >= 0 and d == f == 1.0 for i, d, f in nums) else None
+
+    def convert(el: list[Any]) -> tuple[tuple[float, ...], tuple[str, ...]]:
+        if plain is not None:
+            values = tuple(float(el[i]) for i in plain)
+        else:
+            values = tuple(float(el[i]) / d * f if i >= 0 else math.nan for i, d, f in nums)
+        return values, tuple(_text(el[i]) if i >= 0 else "" for i in texts)
+
+    return convert
+
+
+def _text(v: object) -> str:
+    if isinstance(v, bytes):
+        try:
+            text = v.decode("utf-8")
+        except UnicodeDecodeError:
+            text = v.decode("ISO-8859-1")
+    else:
+        text = str(v)
+    return text.split("\0", 1)[0]
 
 
 def _finish(r: Any, skipped: int, jumps: int, issues: list[LogIssue]) -> None:
