@@ -56,15 +56,23 @@ def test_sweep_lands_in_the_store_and_compares_with_the_recorded_campaign(
 
 
 def test_workers_give_the_same_rows_and_the_best_setting_is_the_lowest_mean(tmp_path: Path) -> None:
-    grid = {"pid.kp": [0.4, 0.8]}
+    # one log, three settings, two workers: the settings are shared out, each share with its own baseline
+    grid = {"pid.kp": [0.4, 0.6, 0.8]}
     with ResultStore(tmp_path / "a.duckdb") as a, ResultStore(tmp_path / "b.duckdb") as b:
-        here = resim_sweep(PATHS[:2], grid, store=a)
-        there = resim_sweep(PATHS[:2], grid, store=b, workers=2)
+        here = resim_sweep(PATHS[:1], grid, store=a)
+        there = resim_sweep(PATHS[:1], grid, store=b, workers=2)
     cols = ["campaign", "run_key", "std_deviation_deg", "max_abs_deviation_deg", "credibility"]
-    assert here.runs[cols].equals(there.runs[cols])
+    ordered = [df[cols].sort_values("campaign").reset_index(drop=True) for df in (here.runs, there.runs)]
+    assert ordered[0].equals(ordered[1]) and len(ordered[0]) == 3
     means = here.settings.set_index("setting")["mean_std_deviation_deg"]
     assert here.best is not None and here.best["mean_std_deviation_deg"] == means.min()
     assert set(here.runs["credibility"]) == {"EXACT"}
+    # the baseline simulated once and reused gives what a fresh resim gives
+    fresh = resim(
+        open_log(PATHS[0], cache=False), {"pid.kp": 0.6}, settings=ScoreSettings(window=Window.from_time(20.0))
+    )
+    row = here.runs[here.runs["setting"] == "pid.kp=0.6"].iloc[0]
+    assert row["std_deviation_deg"] == fresh.whatif.score.figures["std_deviation_deg"]
 
 
 def test_sweep_specs() -> None:

@@ -101,11 +101,12 @@ def resim_task(
 
     from uuvlab.logs import open_log
     from uuvlab.metrics.catalog import FIGURE_NAMES
-    from uuvlab.resim import resim
+    from uuvlab.resim.api import Baseline, resim
 
     from .runner import error_message
 
     out = []
+    shared: Baseline | None = None
     try:
         log = open_log(task.path, cache=task.cache)
     except Exception as err:  # noqa: BLE001 - an unreadable log is stored as a failed run, the sweep goes on
@@ -117,7 +118,10 @@ def resim_task(
             if log is None:
                 raise failure
             row["sha256"] = log.meta.sha256
-            result = resim(log, setting, world=world, ensemble=ensemble, seed=seed, settings=task.settings)
+            result = resim(
+                log, setting, world=world, ensemble=ensemble, seed=seed, settings=task.settings, reuse=shared
+            )
+            shared = Baseline.of(result)  # the world and the baseline are the same for every setting
         except Exception as err:  # noqa: BLE001 - one bad run must not stop the sweep; stored with its error
             row.setdefault("sha256", "unreadable:" + task.path)
             row.update(status="error", error=error_message(err), error_class=type(err).__name__)
@@ -217,9 +221,14 @@ def resim_sweep(
     if not settings:
         raise UsageError("the sweep grid is empty")
     tasks = plan_campaign(list(logs), campaign)
+    # With more workers than logs, each log's settings are split between workers (each simulates
+    # that log's baseline once for its share): a one-log sweep uses every worker too.
+    per_log = max(1, min(len(settings), -(-workers // len(tasks)))) if workers > 0 else 1
+    shares = [settings[i::per_log] for i in range(per_log)]
+    jobs = [(task, share) for task in tasks for share in shares]
     records = []
-    for results, _task in _each(tasks, settings, world, ensemble, seed, workers):
-        for setting, res in zip(settings, results):
+    for results, share in _each(jobs, world, ensemble, seed, workers):
+        for setting, res in zip(share, results):
             res["row"]["scored_at"] = datetime.now(UTC).replace(tzinfo=None)
             store.write_run(res["row"], res["issues"])
             records.append({**res["row"], "setting": setting_name(setting), "credibility": res.get("credibility")})
@@ -229,25 +238,24 @@ def resim_sweep(
 
 
 def _each(
-    tasks: Sequence[RunTask],
-    settings: Sequence[Mapping[str, Any]],
+    jobs: Sequence[tuple[RunTask, list[dict[str, Any]]]],
     world: str,
     ensemble: int,
     seed: int | None,
     workers: int,
-) -> Iterable[tuple[list[dict[str, Any]], RunTask]]:
-    """(results, task) per log, in this process or in ``workers`` spawned processes."""
+) -> Iterable[tuple[list[dict[str, Any]], list[dict[str, Any]]]]:
+    """(results, settings) per (log, share of the settings), here or in ``workers`` spawned processes."""
     if workers <= 0:
-        for task in tasks:
-            yield resim_task(task, settings, world, ensemble, seed), task
+        for task, share in jobs:
+            yield resim_task(task, share, world, ensemble, seed), share
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [(pool.submit(resim_task, t, settings, world, ensemble, seed), t) for t in tasks]
-        for future, task in futures:
-            yield future.result(), task
+        futures = [(pool.submit(resim_task, t, share, world, ensemble, seed), share) for t, share in jobs]
+        for future, share in futures:
+            yield future.result(), share
 
 
 def print_sweep(result: SweepResult, out: TextIO) -> None:

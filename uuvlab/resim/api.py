@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -16,7 +16,7 @@ from uuvlab.replay.engine import log_name
 from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import Scenario
 
-from .credibility import judge
+from .credibility import Credibility, judge
 from .ensemble import draw_vehicle
 from .errors import ResimError, UnusableLogError
 from .memlog import log_of_records
@@ -96,6 +96,37 @@ def run_ensemble(
     return band, bases
 
 
+@dataclass(frozen=True, eq=False)
+class Baseline:
+    """What every what-if of one log shares: the world, the recording's run, the baseline, the credibility."""
+
+    world: World
+    scenario: Scenario
+    config: ControllerConfig
+    recorded: ResimRun
+    baseline: ResimRun
+    credibility: Credibility
+
+    @classmethod
+    def of(cls, result: ResimResult) -> Baseline:
+        """The shared part of a result, to re-simulate further settings without repeating it."""
+        scenario = replace(result.world.scenario, seed=result.seed)
+        config = result.baseline.config or scenario.controller_config()
+        return cls(result.world, scenario, config, result.recorded, result.baseline, result.credibility)
+
+
+def baseline_of(log: MissionLog, world: str, seed: int | None, settings: ScoreSettings | None, name: str) -> Baseline:
+    """The world of ``log``, its recording scored, the baseline simulated and judged against it."""
+    recorded_score = _score(log, settings, name, "recording")
+    used_world = world_of(log, world, name)
+    scenario = used_world.scenario if seed is None else replace(used_world.scenario, seed=int(seed))
+    base_cfg = log.controller_config() or scenario.controller_config()
+    baseline = simulated_run("baseline", scenario, base_cfg, settings, name)
+    recorded = ResimRun("recorded", log, recorded_score, log.controller_config())
+    cred = judge(log, baseline.log, recorded.table6, baseline.table6)
+    return Baseline(used_world, scenario, base_cfg, recorded, baseline, cred)
+
+
 def resim(
     log: MissionLog,
     overrides: Mapping[str, Any] | None = None,
@@ -105,6 +136,7 @@ def resim(
     ensemble: int = 0,
     seed: int | None = None,
     settings: ScoreSettings | None = None,
+    reuse: Baseline | None = None,
 ) -> ResimResult:
     """Re-simulate ``log`` in closed loop: the recorded config (baseline), then the what-if.
 
@@ -116,34 +148,30 @@ def resim(
     ``ensemble=N`` adds N pairs of runs (baseline and what-if) with fresh noise seeds (and,
     for a reconstructed world, yaw parameters drawn from their confidence region): the band
     of the what-if and of its estimate (recorded + what-if - baseline). ``settings``: how every run
-    is scored (``score_run``'s). Raises ``UnusableLogError`` naming what the log lacks.
+    is scored (``score_run``'s). ``reuse``: the ``Baseline.of`` an earlier result for the same
+    log, world, seed and settings (a sweep simulates the baseline once). Raises
+    ``UnusableLogError`` naming what the log lacks.
     """
     name = log_name(log)
     if ensemble < 0:
         raise ResimError(f"{name}: ensemble must be >= 0, got {ensemble}")
-    recorded_score = _score(log, settings, name, "recording")
-    used_world = world_of(log, world, name)
-    scenario = used_world.scenario if seed is None else replace(used_world.scenario, seed=int(seed))
-    base_cfg = log.controller_config() or scenario.controller_config()
-    what_cfg = whatif_config(base_cfg, config, overrides, name)
-    baseline = simulated_run("baseline", scenario, base_cfg, settings, name)
-    if what_cfg == base_cfg:
-        whatif = replace(baseline, label="whatif")  # the same config in the same world: the same run
+    b = reuse if reuse is not None else baseline_of(log, world, seed, settings, name)
+    what_cfg = whatif_config(b.config, config, overrides, name)
+    if what_cfg == b.config:
+        whatif = replace(b.baseline, label="whatif")  # the same config in the same world: the same run
     else:
-        whatif = simulated_run("whatif", scenario, what_cfg, settings, name)
-    recorded = ResimRun("recorded", log, recorded_score, log.controller_config())
-    cred = judge(log, baseline.log, recorded.table6, baseline.table6)
-    seeds = ensemble_seeds(scenario.seed, ensemble)
-    band, bases = run_ensemble(used_world, scenario, seeds, (base_cfg, what_cfg), settings, name)
+        whatif = simulated_run("whatif", b.scenario, what_cfg, settings, name)
+    seeds = ensemble_seeds(b.scenario.seed, ensemble)
+    band, bases = run_ensemble(b.world, b.scenario, seeds, (b.config, what_cfg), settings, name)
     return ResimResult(
         name,
         dict(overrides or {}),
-        scenario.seed,
-        used_world,
-        recorded,
-        baseline,
+        b.scenario.seed,
+        b.world,
+        b.recorded,
+        b.baseline,
         whatif,
-        cred,
+        b.credibility,
         tuple(band),
         seeds,
         tuple(bases),
