@@ -12,6 +12,7 @@ import pytest
 
 from uuvlab.logs import empty_table, open_log
 from uuvlab.logs.model import MissionLog
+from uuvlab.logs.writers import write_log
 from uuvlab.resim.identify import (
     Estimate,
     IdentificationError,
@@ -22,6 +23,7 @@ from uuvlab.resim.identify import (
     unwrap_heading_rad,
 )
 from uuvlab.resim.yawfit import cut_segments, fit_output_error, interval_fit
+from uuvlab.sim import get_scenario, simulate
 
 ROOT = Path(__file__).resolve().parents[2] / "datasets"
 Models = dict[str, tuple[MissionLog, YawModel]]
@@ -199,3 +201,17 @@ def test_the_control_moment_is_used_when_no_thrusts_were_recorded() -> None:
     model = identify_yaw(log.with_tables(thrusters=empty_table("thrusters")), compass_delay_s=0.0)
     assert model.moment_source == "/heading/control yaw_moment_nm"
     assert model.yaw_inertia_kgm2.value == pytest.approx(truth(log)[0], rel=0.05)
+
+
+def test_three_minutes_of_pool_running_give_the_damping_curve_within_15_percent(tmp_path: Path) -> None:
+    # The excitation the curve needs (docs/identification.md): the 60 s pool runs pin M_psi down but
+    # leave the curve 1-45 % off; three minutes of the same closed-loop running bring it within 15 %.
+    path = write_log(
+        simulate(get_scenario("pool-case-2"), seed=42, duration_s=180.0).records, tmp_path / "p.mcap", "mcap"
+    )
+    log = open_log(path)
+    model = identify_yaw(log)
+    m, nr, nrr = truth(log)
+    assert model.yaw_inertia_kgm2.value == pytest.approx(m, rel=0.05)
+    assert curve_error(model, nr, nrr) < 0.15
+    assert model.fit.yaw_rate_p99_dps > 30.0  # the rates the curve is compared over
