@@ -159,3 +159,18 @@ def test_every_dataflash_field_equals_pymavlinks_attribute() -> None:
                 continue
             v = getattr(m, col)
             assert getattr(msg, col) == (v if isinstance(v, str) else float(v)), (topic, col)
+
+
+def test_dataflash_on_the_wall_clock_when_gps_has_a_fix(tmp_path: Path) -> None:
+    """GPS week 2280, 100 000 ms into it, at TimeUS 6 s: the log's times move onto UNIX time (GPS - UTC = 18 s)."""
+    from .test_ardupilot_files import att, dataflash_bytes, record
+
+    recs = [record("GPS", 5_500_000, 1, 99_500, 2280), record("GPS", 6_000_000, 3, 100_000, 2280)]
+    recs += [att(5_000_000 + k * 100_000, 10.0, 10.0) for k in range(20)]
+    p = tmp_path / "gps.BIN"
+    p.write_bytes(dataflash_bytes(recs))
+    log = open_log(p, cache=False)
+    unix_at_6s_ns = (315_964_800 + 2280 * 604_800 + 100 - 18) * 1_000_000_000
+    assert log.heading.stamp_ns.iloc[0] == unix_at_6s_ns - 1_000_000_000  # ATT at TimeUS 5 s
+    assert log.meta.start_ns == unix_at_6s_ns - 1_000_000_000
+    assert log.heading.t_s.iloc[0] == 0.0 and log.meta.duration_s == pytest.approx(1.9)

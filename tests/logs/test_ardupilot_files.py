@@ -17,13 +17,27 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 HEAD = b"\xa3\x95"
 #: DataFlash format characters -> struct codes (pymavlink DFReader.FORMAT_TO_STRUCT, the ones used here)
-_STRUCT = {"Q": "Q", "c": "h", "C": "H", "H": "H", "B": "B", "M": "B", "n": "4s", "N": "16s", "Z": "64s", "f": "f"}
+_STRUCT = {
+    "Q": "Q",
+    "c": "h",
+    "C": "H",
+    "H": "H",
+    "B": "B",
+    "M": "B",
+    "n": "4s",
+    "N": "16s",
+    "Z": "64s",
+    "f": "f",
+    "I": "I",
+}
 #: name -> (type id, format, columns)
 FORMATS: dict[str, tuple[int, str, str]] = {
     "ATT": (10, "QccccCCCCB", "TimeUS,DesRoll,Roll,DesPitch,Pitch,DesYaw,Yaw,ErrRP,ErrYaw,AEKF"),
     "RCOU": (11, "QHHHHHHHHHHHHHH", "TimeUS," + ",".join(f"C{k}" for k in range(1, 15))),
     "PARM": (12, "QNf", "TimeUS,Name,Value"),
     "MODE": (13, "QMBB", "TimeUS,Mode,ModeNum,Rsn"),
+    # the GPS fields the wall clock comes from (ArduPilot's GPS record has more)
+    "GPS": (14, "QBIH", "TimeUS,Status,GMS,GWk"),
 }
 
 
