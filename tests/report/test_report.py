@@ -13,7 +13,7 @@ from uuvlab.cli import main
 from uuvlab.logs.open import open_log
 from uuvlab.report.build import build_report
 
-from .conftest import CASE1, Made
+from .conftest import CASE1, REPO, Made
 
 # datasets/README.md, row `paper/case-1.bag` (written by `make datasets`): max |e|, mean e, std e (deg)
 CASE1_TABLE6 = ("10.04", "1.03", "1.83")
@@ -135,3 +135,17 @@ def test_anonymise_other_formats(log) -> None:
     report = build_report(DATASETS / log, anonymise=True)
     assert str(DATASETS) not in report.html
     assert report.manifest["runs"][0]["name"] == log.split("/")[-1]
+
+
+def test_a_log_that_cannot_be_replayed_is_still_reported(work, capsys) -> None:
+    # an ArduSub dive (provenance: tests/data/ardusub/README.md): compass and target, no sonar to replay
+    log = REPO / "tests" / "data" / "ardusub" / "small.BIN"
+    out = work / "ardusub.html"
+    assert main(["report", str(log), "--html", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    assert "Not replayed: " in text and "no sonar ranges in the log" in text
+    assert "Table 6: heading deviation" in text and "Result: PASS" in text
+    run = Made(out, log, text).manifest["runs"][0]
+    assert run["replay_verdict"] == "NOT REPLAYED" and run["sha256"] == hashlib.sha256(log.read_bytes()).hexdigest()
+    # no empty plots: the probe ranges, alpha3 and lateral offset need sonar plans it does not have
+    assert text.count('class="uuvlab-figure"') == 3

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from .errors import ReportError
 
@@ -22,7 +22,22 @@ class RunContent:
     name: str
     log: MissionLog
     score: RunScore
-    replay: ReplayResult
+    replay: ReplayResult | None
+    #: why the log could not be replayed (None when it was): e.g. an ArduSub log has no sonar
+    replay_problem: str | None = None
+
+    @property
+    def verdict(self) -> str:
+        """The replay's verdict, or ``NOT REPLAYED`` for a log that could not be replayed."""
+        return "NOT REPLAYED" if self.replay is None else self.replay.verdict
+
+    @property
+    def config(self) -> dict[str, Any] | None:
+        """The controller config the replay used, else the log's recorded one (None: neither)."""
+        if self.replay is not None:
+            return self.replay.config.to_dict()
+        recorded = self.log.controller_config()
+        return None if recorded is None else recorded.to_dict()
 
     @property
     def settings(self) -> ScoreSettings:
@@ -44,19 +59,27 @@ def gather(
 
     ``settings`` default to what ``uuvlab score PATH`` would use (a ``campaign.toml``
     beside the log included). The replay's re-run plans feed the score, so the log is
-    replayed once. A folder of several logs is a ``ReportError``; raises the log layer's ``LogError``, ``MetricsError`` (no heading or
-    target to score) or ``ReplayError`` (no inputs to replay), each naming the file.
+    replayed once; a log that cannot be replayed (no sonar, say) is still reported, with
+    the reason. A folder of several logs is a ``ReportError``; raises the log layer's
+    ``LogError`` or ``MetricsError`` (no heading or target to score), each naming the file.
     """
     from uuvlab.campaign.plan import plan_campaign
     from uuvlab.logs.open import open_log
     from uuvlab.metrics.score import score_run
     from uuvlab.replay.api import replay
+    from uuvlab.replay.errors import ReplayError
 
     tasks = plan_campaign([str(path)])
     if len(tasks) != 1:
         raise ReportError(path, f"holds {len(tasks)} logs; a report is about one log (name it, or use --compare)")
     p = Path(tasks[0].path)  # a ROS 2 bag's storage file names its folder, the run
     log = open_log(p, topic_map)
-    result = replay(log)
-    score = score_run(log, settings=settings or tasks[0].settings, rerun_plan=result.plan)
-    return RunContent(name=name or p.name, log=log, score=score, replay=result)
+    result: ReplayResult | None = None
+    problem: str | None = None
+    try:
+        result = replay(log)
+    except ReplayError as err:
+        problem = " ".join(str(err).split())
+    rerun_plan = None if result is None else result.plan
+    score = score_run(log, settings=settings or tasks[0].settings, rerun_plan=rerun_plan)
+    return RunContent(name=name or p.name, log=log, score=score, replay=result, replay_problem=problem)

@@ -36,14 +36,14 @@ def as_svg(fig: go.Figure) -> go.Figure:
 
 def mission_figures(run: RunContent) -> list[go.Figure]:
     """The Mission page's figures of ``run`` over the whole log (heading, deviation, alpha3,
-    probe ranges, lateral offset, path when simulated, thrusts)."""
+    probe ranges, lateral offset, path when simulated, thrusts); those without data are left out."""
     log, dev = run.log, run.score.deviation
     ws0 = run.score.figures["window_start_s"]
     cfg = log.controller_config()
     figs = [
         mfigs.heading_figure(dev, window_start_s=ws0),
         mfigs.deviation_figure(dev, window_start_s=ws0),
-        mfigs.alpha3_figure(log.plan, rerun_plan=run.replay.plan),
+        mfigs.alpha3_figure(log.plan, rerun_plan=None if run.replay is None else run.replay.plan),
         mfigs.ranges_figure(log.ranges),
         mfigs.lateral_figure(log.plan, log.ground_truth),
     ]
@@ -54,13 +54,19 @@ def mission_figures(run: RunContent) -> list[go.Figure]:
             log.control, log.thrusters, max_thrust_n=None if cfg is None else cfg.allocator.max_thrust_n
         )
     )
-    return [as_svg(f) for f in figs]
+    return [as_svg(f) for f in figs if has_data(f)]
+
+
+def has_data(fig: go.Figure) -> bool:
+    """True when a trace of ``fig`` holds a point (a log without sonar, an ArduSub dive, gets no
+    empty probe-range plot)."""
+    return any(t.x is not None and len(t.x) > 0 for t in fig.data if hasattr(t, "x"))
 
 
 def divergence_figure(run: RunContent) -> go.Figure | None:
     """Recorded vs re-run of the signal that diverged first (None when nothing diverged)."""
-    d = run.replay.first_divergence
-    if d is None:
+    d = None if run.replay is None else run.replay.first_divergence
+    if run.replay is None or d is None:
         return None
     aligned = run.replay.aligned.get(d.table)
     if aligned is None or aligned.empty:

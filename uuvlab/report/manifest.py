@@ -38,9 +38,10 @@ def run_manifest(run: RunContent, role: str, anonymise: bool) -> dict[str, Any]:
         },
         "thresholds": s.thresholds.to_dict(),
         "settings": s.to_dict(),
-        "config_source": run.replay.config_source,
-        "config": run.replay.config.to_dict(),
-        "replay_verdict": run.replay.verdict,
+        "config_source": "recorded (not replayed)" if run.replay is None else run.replay.config_source,
+        "config": run.config,
+        "replay_verdict": run.verdict,
+        "replay_problem": run.replay_problem,
         "passed": bool(f["passed"]),
     }
     if not anonymise:

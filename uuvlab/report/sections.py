@@ -21,6 +21,8 @@ from .page import esc, table
 if TYPE_CHECKING:
     import plotly.graph_objects as go
 
+    from uuvlab.replay.result import ReplayResult
+
     from .content import RunContent
 
 #: Draws one figure into the page and returns its HTML block.
@@ -74,10 +76,10 @@ def table6_section(run: RunContent) -> str:
     )
 
 
-def _signal_rows(run: RunContent) -> list[list[object]]:
+def _signal_rows(replayed: ReplayResult) -> list[list[object]]:
     """Per signal, diverged first by first divergence time, then the others in table order."""
     sigs = sorted(
-        run.replay.signals,
+        replayed.signals,
         key=lambda s: (s.first_divergence is None, s.first_divergence.t_s if s.first_divergence else 0.0),
     )
     return [
@@ -95,6 +97,11 @@ def _signal_rows(run: RunContent) -> list[list[object]]:
 def replay_section(run: RunContent, add_figure: AddFigure, overlay: go.Figure | None, anonymise: bool) -> str:
     """The replay verdict, where the re-run first left the recorded commands, and per-signal figures."""
     r = run.replay
+    if r is None:
+        return (
+            "<section id='replay'><h2>Replay verdict</h2><p class='verdict warn'>"
+            f"Not replayed: {esc(run.replay_problem)}</p></section>"
+        )
     cls = {"IDENTICAL": "ok", "WITHIN_TOLERANCE": "ok", "NOTHING_TO_COMPARE": "warn"}.get(r.verdict, "bad")
     text = (
         f"{r.verdict}: re-run with the {r.config_source} config vs the recorded commands "
@@ -112,7 +119,7 @@ def replay_section(run: RunContent, add_figure: AddFigure, overlay: go.Figure | 
         if not anonymise:
             out.append(f"<p class='caption'>Raw stamps: output {d.stamp_ns} ns; input: {esc(d.input)}.</p>")
     header = ["signal", "identical / matched", "max |diff|", "rms diff", "first divergence (s)"]
-    out.append(table(header, _signal_rows(run), numeric=(2, 3, 4)))
+    out.append(table(header, _signal_rows(r), numeric=(2, 3, 4)))
     if overlay is not None:
         out.append(add_figure(overlay))
     out.append("</section>")
@@ -145,11 +152,11 @@ def compare_section(runs: Sequence[RunContent], add_figure: AddFigure, overlay: 
                 fmt_value(f["std_deviation_deg"]),
                 fmt_value(f["settling_time_s"]),
                 verdict("ok", r.score.passed),
-                r.replay.verdict,
+                r.verdict,
                 fmt_value(r.log.meta.duration_s, 1),
             ]
         )
-    diff_frame = settings_diff({r.name: r.replay.config.to_dict() for r in runs})
+    diff_frame = settings_diff({r.name: r.config for r in runs})
     diff = (
         table(list(diff_frame.columns), diff_frame.astype(str).values.tolist())
         if not diff_frame.empty
