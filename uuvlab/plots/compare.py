@@ -27,7 +27,7 @@ from uuvlab.metrics.align import Alignment, RunAxis
 from uuvlab.metrics.events import EventSet
 
 from .downsample import DEFAULT_POINTS, visible
-from .events import add_events
+from .events import event_shapes, put_shapes
 from .layout import apply_layout
 
 #: One colour per run, Okabe-Ito (told apart with any colour vision); past eight runs the colours repeat
@@ -155,15 +155,18 @@ def compare_figure(
     shown = [r for r in runs if r.axis.ok]
     n = points_per_trace(4 * len(shown), max_points)
     fig = make_subplots(rows=4, cols=1, shared_xaxes=True, vertical_spacing=0.05, subplot_titles=PANELS)
-    for i, run in enumerate(shown):
-        for row, tr in enumerate(_run_traces(run, run_style(i), x_range, n, thrust), start=1):
-            fig.add_trace(tr, row=row, col=1)
+    traces = [tr for i, run in enumerate(shown) for tr in _run_traces(run, run_style(i), x_range, n, thrust)]
+    if traces:  # in one call: add_trace one by one re-validates the figure each time
+        fig.add_traces(traces, rows=[1 + k % 4 for k in range(len(traces))], cols=[1] * len(traces))
     fig.add_hrect(y0=-band_deg, y1=band_deg, fillcolor="#009E73", opacity=0.10, line_width=0, row=1, col=1)
     if event_kinds:
-        for run in shown:
-            if run.events is not None:
-                add_events(fig, run.events, kinds=event_kinds, x_of=run.axis.x)
-        _one_legend_entry_per_kind(fig)
+        shapes = [
+            shape
+            for run in shown
+            if run.events is not None
+            for shape in event_shapes(run.events, kinds=event_kinds, x_of=run.axis.x)
+        ]
+        put_shapes(fig, one_legend_entry_per_kind(shapes))
     apply_layout(fig, f"{len(shown)} runs, {alignment.describe()}", height=1000)
     # room for a legend of up to ten runs and the event kinds on two or three rows under the title
     fig.update_layout(margin=dict(t=150), title=dict(y=0.99), legend=dict(y=1.03))
@@ -175,17 +178,17 @@ def compare_figure(
     return fig
 
 
-def _one_legend_entry_per_kind(fig: go.Figure) -> None:
-    """Several runs' events of one kind share a group: only the first shape of a group keeps a legend entry."""
+def one_legend_entry_per_kind(shapes: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Several runs' events of one kind share a group: only the first shape of a group keeps a legend entry,
+    named without the count (which was one run's)."""
     seen: set[str] = set()
-    for shape in fig.layout.shapes:
-        group = shape.legendgroup
-        if group is None or not group.startswith("event-"):
-            continue
-        shape.showlegend = group not in seen
+    for shape in shapes:
+        group = shape["legendgroup"]
+        shape["showlegend"] = group not in seen
         if group not in seen:
-            shape.name = shape.name.rsplit(" (", 1)[0]  # the count was one run's
+            shape["name"] = shape["name"].rsplit(" (", 1)[0]
         seen.add(group)
+    return shapes
 
 
 def _flatten(doc: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

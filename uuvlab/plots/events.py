@@ -103,6 +103,41 @@ def _shapes(kind: str, found: Sequence[Event], x_of: Callable[[np.ndarray], np.n
     return out
 
 
+def event_shapes(
+    events: EventSet | Iterable[Event],
+    *,
+    kinds: Sequence[str] | None = None,
+    hidden: Sequence[str] | None = None,
+    x_of: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> list[dict[str, Any]]:
+    """The shapes (plain dicts) that draw ``events``, legend fields set (see ``add_events``)."""
+    found = _events(events)
+    hidden_kinds = set(KINDS) - set(SHOWN_KINDS) if hidden is None else set(hidden)
+    out: list[dict[str, Any]] = []
+    for kind in KINDS:
+        if kinds is not None and kind not in kinds:
+            continue
+        of_kind = [e for e in found if e.kind == kind]
+        shapes = _shapes(kind, of_kind, x_of) if of_kind else []
+        for i, shape in enumerate(shapes):
+            shape.update(
+                name=f"{STYLES[kind].legend} ({len(of_kind)})",
+                legendgroup=f"event-{kind}",
+                showlegend=i == 0,
+                visible="legendonly" if kind in hidden_kinds else True,
+            )
+            out.append(shape)
+    return out
+
+
+def put_shapes(fig: go.Figure, shapes: Sequence[dict[str, Any]]) -> go.Figure:
+    """Append ``shapes`` to the figure's in one assignment (``add_shape`` one by one re-validates every shape
+    already there: 50 events took a second)."""
+    if shapes:
+        fig.layout.shapes = (*fig.layout.shapes, *shapes)
+    return fig
+
+
 def add_events(
     fig: go.Figure,
     events: EventSet | Iterable[Event],
@@ -116,22 +151,7 @@ def add_events(
     ``kinds``: which kinds to draw (default: every kind present); ``hidden``:
     the kinds that start legend-only (default: those not in ``SHOWN_KINDS``).
     """
-    found = _events(events)
-    hidden_kinds = set(KINDS) - set(SHOWN_KINDS) if hidden is None else set(hidden)
-    for kind in KINDS:
-        if kinds is not None and kind not in kinds:
-            continue
-        of_kind = [e for e in found if e.kind == kind]
-        shapes = _shapes(kind, of_kind, x_of) if of_kind else []
-        for i, shape in enumerate(shapes):
-            fig.add_shape(
-                **shape,
-                name=f"{STYLES[kind].legend} ({len(of_kind)})",
-                legendgroup=f"event-{kind}",
-                showlegend=i == 0,
-                visible="legendonly" if kind in hidden_kinds else True,
-            )
-    return fig
+    return put_shapes(fig, event_shapes(events, kinds=kinds, hidden=hidden, x_of=x_of))
 
 
 def is_time_figure(fig: go.Figure) -> bool:
