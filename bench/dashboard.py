@@ -110,7 +110,73 @@ def main() -> int:
     )
     ok = max(times) < 2.0 and size < 2e6
     print("PASS" if ok else "MISSED")
+    ok = compare_bench(folder, args.hours, args.repeat) and ok
     return 0 if ok else 1
+
+
+#: Runs overlaid on the Compare page by ``compare_bench`` (issue 16: ten one-hour runs, < 2 s, < 2 MB).
+COMPARE_RUNS = 10
+
+
+def make_compare_logs(folder: Path, hours: float, n: int = COMPARE_RUNS) -> list[Path]:
+    """``n`` long pool-case-1 runs, each with its own seed and start offset (made once, kept with --keep)."""
+    import dataclasses
+
+    from uuvlab.logs.writers import write_log
+    from uuvlab.sim.runner import simulate
+    from uuvlab.sim.scenarios import get_scenario
+
+    paths = [folder / f"compare-{k:02d}-{hours:g}h.mcap" for k in range(n)]
+    for k, path in enumerate(paths):
+        if path.exists():
+            continue
+        t0 = time.perf_counter()
+        scenario = dataclasses.replace(get_scenario("pool-case-1"), seed=1000 + k, start_offset_m=-1.0 + 0.2 * k)
+        write_log(simulate(scenario, duration_s=hours * 3600.0).records, path, "mcap")
+        print(f"made {path.name} ({path.stat().st_size / 1e6:.0f} MB) in {time.perf_counter() - t0:.0f} s")
+    return paths
+
+
+def compare_bench(folder: Path, hours: float, repeat: int) -> bool:
+    """Ten overlaid long runs on the Compare page: cached runs -> full render (each alignment switch), JSON size.
+
+    The ten logs are read and scored once (the first selection); then each mode is drawn once (its axes are
+    cached), and the switches between two modes are timed, up to the page's complete render.
+    """
+    from streamlit.testing.v1 import AppTest
+
+    from uuvlab.workspace import Workspace
+
+    paths = make_compare_logs(folder, hours)
+    ws = Workspace(os.environ["UUVLAB_WORKSPACE"])
+    shas = [ws.register(p).sha256 for p in paths]
+    at = AppTest.from_file(str(REPO / "app" / "streamlit_app.py"), default_timeout=1800)
+    at.run()
+    at.switch_page("views/compare.py").run()
+    t0 = time.perf_counter()
+    at.multiselect(key="cmp_runs").set_value(shas).run()
+    first_s = time.perf_counter() - t0
+    for mode in ("arrival", "station", "event", "time"):
+        at.radio(key="cmp_align").set_value(mode).run()
+    times = []
+    for _ in range(repeat):
+        for mode in ("arrival", "time"):
+            t = time.perf_counter()
+            at.radio(key="cmp_align").set_value(mode).run()
+            times.append(time.perf_counter() - t)
+            assert not at.exception, at.exception
+            assert len(at.get("plotly_chart")) == 1 and len(at.dataframe) >= 1
+    size = page_json_bytes(at)
+    print(f"compare: {len(paths)} runs of {hours:g} h ({sum(p.stat().st_size for p in paths) / 1e6:.0f} MB)")
+    print(f"first selection of the {len(paths)} runs (reads and scores each): {first_s:.2f} s")
+    print(
+        f"switch the alignment of {len(paths)} cached runs -> full Compare render: median "
+        f"{statistics.median(times):.2f} s, max {max(times):.2f} s over {len(times)}  (target < 2 s)"
+    )
+    print(f"figure JSON of the Compare page, {len(paths)} runs overlaid: {size / 1e6:.2f} MB  (target < 2 MB)")
+    ok = max(times) < 2.0 and size < 2e6
+    print("compare: PASS" if ok else "compare: MISSED")
+    return ok
 
 
 if __name__ == "__main__":
