@@ -38,32 +38,30 @@ _MESSAGE_TABLE = {
 
 
 def _fill(records: Sequence[Record], tables: dict[str, Table]) -> str | None:
-    """Every record into its table's rows (grouped by topic first: one attrgetter per table); the last config."""
-    by_topic: dict[str, list[tuple[int, Record]]] = {}
-    for item in enumerate(records):
-        by_topic.setdefault(item[1].topic, []).append(item)
+    """Every record into its table, one column chunk per topic (``Table.chunks``); the last config."""
+    by_topic: dict[str, list[int]] = {}
+    for i, rec in enumerate(records):
+        by_topic.setdefault(rec.topic, []).append(i)
     config: str | None = None
-    for topic, items in by_topic.items():
-        first = items[0][1].message
+    for topic, idx in by_topic.items():
+        msgs = [records[i].message for i in idx]
+        first = msgs[0]
+        if isinstance(first, ConfigText):
+            config = msgs[-1].json  # type: ignore[union-attr]  # every message of the topic is a ConfigText
+            continue
         if isinstance(first, RangeReading):
-            get = attrgetter("stamp_ns", "probe", "range_m", "min_range_m", "max_range_m")
-            rows = tables["ranges"].rows
+            name: str | None = "ranges"
         elif isinstance(first, HeadingReading):
             name = "target" if topic == TARGET_TOPIC else "heading" if topic == COMPASS_TOPIC else None
-            if name is None:
-                continue
-            get, rows = attrgetter("stamp_ns", "heading_deg"), tables[name].rows
-        elif isinstance(first, ConfigText):
-            config = items[-1][1].message.json  # type: ignore[union-attr]  # every message of the topic is one
-            continue
-        elif topic in _MESSAGE_TABLE:
-            name = _MESSAGE_TABLE[topic]
-            get, rows = attrgetter("stamp_ns", *LAYOUT[name]), tables[name].rows
         else:
+            name = _MESSAGE_TABLE.get(topic)
+        if name is None:
             continue
-        for i, rec in items:
-            values = get(rec.message)
-            rows.append((values[0], rec.log_time_ns, i, *values[1:]))
+        fields = ("stamp_ns", *LAYOUT[name])
+        chunk = dict(zip(fields, zip(*map(attrgetter(*fields), msgs))))
+        chunk["log_time_ns"] = tuple(records[i].log_time_ns for i in idx)
+        chunk["_idx"] = idx
+        tables[name].chunks.append(chunk)
     return config
 
 
