@@ -90,7 +90,22 @@ def render(entry: LogEntry) -> None:
     st.caption(f"{entry.name} · {log.meta.format} · {log.meta.duration_s:.1f} s")
     appkit.note_ui(entry.name, log)
     window = window_ui(appkit.default_settings(entry.path).window)
-    score = appkit.load_score(entry, window)
+    if log.target.empty and log.plan.empty and log.controller_config() is None and not log.heading.empty:
+        # a heading-only log (issue 14, engineer E): one input for a fixed target; without one, the heading alone
+        deg = st.number_input("Target heading, deg (the log records none)", 0.0, 360.0, None, key=f"target_{entry.sha256}")
+        if deg is None:
+            st.info(f"{entry.name}: no target heading in the log: its heading is shown; enter a target to score it.")
+            st.line_chart(log.heading, x="t_s", y="heading_deg")
+            return
+        from dataclasses import replace
+
+        from uuvlab.metrics.score import score_run
+
+        log, settings = log.with_target(((0.0, float(deg)),)), appkit.default_settings(entry.path)
+        score = score_run(log, settings=replace(settings, window=window or settings.window))
+        st.caption(f"Target heading: {log.target_origin.removeprefix('given: ')} (entered above)")
+    else:
+        score = appkit.load_score(entry, window)
     table6_card(score)
     report_download(entry, key="mission_report")
     t0, t1 = appkit.time_range_ui(log.meta.duration_s, key=f"mission_range_{entry.sha256}")

@@ -30,11 +30,11 @@ def gz_library(workspace_env, tmp_path, monkeypatch):
     return bag
 
 
-def _points(values) -> int:
-    """How many values a Plotly trace's array holds (a list, or plotly's base64 typed array)."""
+def _values(values) -> np.ndarray:
+    """A Plotly trace's array (a list, or plotly's base64 typed array) as numpy."""
     if isinstance(values, dict) and "bdata" in values:
-        return len(base64.b64decode(values["bdata"])) // np.dtype(values["dtype"]).itemsize
-    return len(values or [])
+        return np.frombuffer(base64.b64decode(values["bdata"]), dtype=values["dtype"])
+    return np.asarray(values if values is not None else [])
 
 
 def _app(bag) -> AppTest:
@@ -76,7 +76,30 @@ def test_mission_page_scores_the_gazebo_bag_with_plots_of_data(gz_library):
     assert any("max" in k for k in metrics), metrics
     charts = at.get("plotly_chart")
     assert charts
-    for chart in charts:  # every figure drawn has a trace with points (the sim clock put onto the log's axis)
-        fig = json.loads(chart.proto.spec)
-        sizes = [_points(tr.get("y")) for tr in fig.get("data", [])]
-        assert any(n > 0 for n in sizes), fig.get("layout", {}).get("title")
+    drawn = 0
+    for chart in [c for c in charts if str(c.key) in ("fig_heading", "fig_timeline")]:
+        # the figures over time: the sim clock put onto the log's axis, so points at 0..12 s (not at -1.7e9 s)
+        for tr in json.loads(chart.proto.spec).get("data", []):
+            xs = _values(tr.get("x"))
+            if len(xs) and np.issubdtype(xs.dtype, np.number):
+                drawn += 1
+                assert xs.min() >= 0.0 and xs.max() <= 12.0
+    assert drawn > 0
+
+
+def test_mission_page_heading_only_log_a_note_then_a_target_input(workspace_env, tmp_path, monkeypatch):
+    ds = tmp_path / "ds"
+    ds.mkdir()
+    bag = gz.write_imu_only(ds / "imu-only", 50.0, 4.0)
+    monkeypatch.setenv("UUVLAB_DATASETS", str(ds))
+    at = _app(bag)
+    at.switch_page("views/mission.py").run()
+    assert not at.exception and not at.error, [e.value for e in at.error]  # a note, not a red error
+    assert any("no target heading in the log" in i.value for i in at.info)
+    assert at.get("arrow_vega_lite_chart") or at.get("vega_lite_chart")  # the heading is still shown
+    at.number_input(key=f"target_{sha256_of(bag)}").set_value(49.0).run()
+    assert not at.exception and not at.error
+    metrics = {m.label: m.value for m in at.metric}
+    # heading 50 deg against 49 deg everywhere: e = +1 deg at each of the 40 readings (inside the 2 deg band)
+    assert [v for k, v in metrics.items() if k.startswith("max")] == ["1.000"], metrics
+    assert any("fixed 49 deg" in c.value for c in at.caption)

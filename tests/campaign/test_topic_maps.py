@@ -8,17 +8,13 @@ scored against a target schedule from campaign.toml. To add a kind of log
 
 from __future__ import annotations
 
-import math
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import duckdb
-import numpy as np
 import pytest
-from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore
 
 from tests.logs import gazebo as gz
 
@@ -29,34 +25,6 @@ S = 1_000_000_000
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(UUVLAB + list(args), cwd=cwd, capture_output=True, text=True, timeout=300)
-
-
-def _imu_only(path: Path, compass_deg: float, seconds: float) -> Path:
-    """A ROS 2 bag holding nothing but an IMU at 10 Hz, stamps on the log clock."""
-    store = get_typestore(Stores.ROS2_HUMBLE)
-    T = store.types
-    yaw = math.radians(90.0 - compass_deg)
-    with Writer(path, version=8, storage_plugin=StoragePlugin.SQLITE3) as w:
-        c = w.add_connection("/imu/data", "sensor_msgs/msg/Imu", typestore=store)
-        for k in range(int(seconds * 10)):
-            ns = gz.WALL0 + k * S // 10
-            hdr = T["std_msgs/msg/Header"](
-                stamp=T["builtin_interfaces/msg/Time"](sec=ns // S, nanosec=ns % S), frame_id=""
-            )
-            v3 = T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)
-            q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
-            cov = np.zeros(9)
-            msg = T["sensor_msgs/msg/Imu"](
-                header=hdr,
-                orientation=q,
-                orientation_covariance=cov,
-                angular_velocity=v3,
-                angular_velocity_covariance=cov,
-                linear_acceleration=v3,
-                linear_acceleration_covariance=cov,
-            )
-            w.write(c, ns, store.serialize_cdr(msg, "sensor_msgs/msg/Imu"))
-    return path
 
 
 _RENAMES = {
@@ -129,7 +97,7 @@ def mixed(tmp_path_factory) -> Path:
     r = _cli("inspect", str(bag), "--suggest-map", "--no-cache", cwd=root)
     assert r.returncode == 0, r.stderr
     (root / "gz.toml").write_text(r.stdout)  # exactly the map inspect suggests, nothing added
-    _imu_only(root / "imu-only", 50.0, 4.0)
+    gz.write_imu_only(root / "imu-only", 50.0, 4.0)
     (root / "campaign.toml").write_text(CAMPAIGN_TOML)
     return root
 

@@ -120,3 +120,31 @@ def _imu(store, ns: int, compass_deg: float) -> bytes:
         linear_acceleration_covariance=cov,
     )
     return store.serialize_cdr(msg, "sensor_msgs/msg/Imu")
+
+
+def write_imu_only(path: Path, compass_deg: float, seconds: float) -> Path:
+    """A ROS 2 bag holding nothing but an IMU at 10 Hz, stamps on the log clock."""
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    T = store.types
+    yaw = math.radians(90.0 - compass_deg)
+    with Writer(path, version=8, storage_plugin=StoragePlugin.SQLITE3) as w:
+        c = w.add_connection("/imu/data", "sensor_msgs/msg/Imu", typestore=store)
+        for k in range(int(seconds * 10)):
+            ns = WALL0 + k * S // 10
+            hdr = T["std_msgs/msg/Header"](
+                stamp=T["builtin_interfaces/msg/Time"](sec=ns // S, nanosec=ns % S), frame_id=""
+            )
+            v3 = T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)
+            q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+            cov = np.zeros(9)
+            msg = T["sensor_msgs/msg/Imu"](
+                header=hdr,
+                orientation=q,
+                orientation_covariance=cov,
+                angular_velocity=v3,
+                angular_velocity_covariance=cov,
+                linear_acceleration=v3,
+                linear_acceleration_covariance=cov,
+            )
+            w.write(c, ns, store.serialize_cdr(msg, "sensor_msgs/msg/Imu"))
+    return path
