@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from operator import attrgetter
+from typing import Any
 
 import numpy as np
 
@@ -58,7 +59,7 @@ def _fill(records: Sequence[Record], tables: dict[str, Table]) -> str | None:
         if name is None:
             continue
         fields = ("stamp_ns", *LAYOUT[name])
-        chunk = dict(zip(fields, zip(*map(attrgetter(*fields), msgs))))
+        chunk: dict[str, Any] = dict(zip(fields, zip(*map(attrgetter(*fields), msgs))))
         chunk["log_time_ns"] = tuple(records[i].log_time_ns for i in idx)
         chunk["_idx"] = idx
         tables[name].chunks.append(chunk)
