@@ -1,8 +1,9 @@
-"""Mission page: the deviation dashboard of one run (Table 6 card, Figs. 4, 12, 15, 16, 17)."""
+"""Mission page: the deviation dashboard of one run (Table 6 card, Figs. 4, 12, 15, 16, 17 of the paper)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import appkit
 import streamlit as st
@@ -39,7 +40,13 @@ def window_ui(default: Window) -> Window | None:
     return Window.arrival()
 
 
-def table6_card(score: RunScore) -> None:
+#: the paper's own Table 6, shown only beside uuvlab's own (paper / pool) runs
+PAPER_TABLE6 = (
+    " Paper (pool, Cases I-III): max 5.925 / 4.428 / 4.583, mean 1.049 / 1.688 / -1.081, std 1.829 / 1.512 / 1.249 deg."
+)
+
+
+def table6_card(score: RunScore, paper: bool = True) -> None:
     """max / mean / std of the deviation over the window, the window and pass/fail."""
     f = score.figures
     with st.container(border=True, key="table6"):
@@ -56,8 +63,7 @@ def table6_card(score: RunScore) -> None:
         st.caption(
             f"Window: {score.settings.window.describe()}: {win}. "
             f"Settling time {_settling(f['settling_time_s'])}; "
-            f"pass rule: {_thresholds(score.settings.thresholds)}. Paper (pool, Cases I-III): "
-            "max 5.925 / 4.428 / 4.583, mean 1.049 / 1.688 / -1.081, std 1.829 / 1.512 / 1.249 deg."
+            f"pass rule: {_thresholds(score.settings.thresholds)}." + (PAPER_TABLE6 if paper else "")
         )
         if score.failures:
             st.error("Failed: " + "; ".join(score.failures))
@@ -92,7 +98,9 @@ def render(entry: LogEntry) -> None:
     window = window_ui(appkit.default_settings(entry.path).window)
     if log.target.empty and log.plan.empty and log.controller_config() is None and not log.heading.empty:
         # a heading-only log (issue 14, engineer E): one input for a fixed target; without one, the heading alone
-        deg = st.number_input("Target heading, deg (the log records none)", 0.0, 360.0, None, key=f"target_{entry.sha256}")
+        deg = st.number_input(
+            "Target heading, deg (the log records none)", 0.0, 360.0, None, key=f"target_{entry.sha256}"
+        )
         if deg is None:
             st.info(f"{entry.name}: no target heading in the log: its heading is shown; enter a target to score it.")
             st.line_chart(log.heading, x="t_s", y="heading_deg")
@@ -106,29 +114,80 @@ def render(entry: LogEntry) -> None:
         st.caption(f"Target heading: {log.target_origin.removeprefix('given: ')} (entered above)")
     else:
         score = appkit.load_score(entry, window)
-    table6_card(score)
+    table6_card(score, paper=appkit.own_run(log))
     report_download(entry, key="mission_report")
+    plots_ui(entry, log, score)
+
+
+#: the plots below the main figure, one tab each, drawn only when their tab is open
+MORE = ("Deviation histogram", "Probe ranges", "Thrusts", "Path in the tunnel")
+
+
+@st.fragment
+def plots_ui(entry: LogEntry, log: MissionLog, score: RunScore) -> None:
+    """Every plot of the page under its time-range slider: moving the slider reruns this fragment only.
+
+    The main figure shares one time axis (heading, deviation, alpha3, offset); the others are
+    in tabs, drawn only when opened. Rows and tabs the log has no data for are left out, and
+    one line says which and why. The paper's figure numbers only beside uuvlab's own runs.
+    """
+    from uuvlab.plots import timeline
+
     t0, t1 = appkit.time_range_ui(log.meta.duration_s, key=f"mission_range_{entry.sha256}")
     ws0 = score.figures["window_start_s"]
     dev = score.deviation
+    paper = appkit.own_run(log)
     from uuvlab.metrics.events import mission_events  # events on every time plot (issue 16), one call
     from uuvlab.plots.events import with_events
 
-    figs = with_events(  # uuvlab.plots.mission, its builders drawing the events
-        "uuvlab.plots.mission", mission_events(log, window=(ws0, score.figures["window_end_s"]))
+    events = mission_events(log, window=(ws0, score.figures["window_end_s"]))
+    figs = with_events("uuvlab.plots.mission", events)  # uuvlab.plots.mission, its builders drawing the events
+    main = with_events("uuvlab.plots.timeline", events).timeline_figure(
+        dev, log.plan, log.ground_truth, t0, t1, window_start_s=ws0, paper=paper
     )
-    st.plotly_chart(figs.heading_figure(dev, t0, t1, window_start_s=ws0), key="fig_heading")
-    st.plotly_chart(figs.deviation_figure(dev, t0, t1, window_start_s=ws0), key="fig_deviation")
-    st.plotly_chart(figs.alpha3_figure(log.plan, t0, t1), key="fig_alpha3")
-    st.plotly_chart(figs.ranges_figure(log.ranges, t0, t1), key="fig_ranges")
-    st.plotly_chart(figs.lateral_figure(log.plan, log.ground_truth, t0, t1), key="fig_lateral")
-    if not log.ground_truth.empty:
-        st.plotly_chart(figs.path_figure(log.ground_truth, _half_width(log), t0, t1), key="fig_path")
-    else:
-        st.caption("No ground truth in this log (not a simulated run): no path in the tunnel.")
-    st.plotly_chart(
-        figs.thrust_figure(log.control, log.thrusters, t0, t1, max_thrust_n=_max_thrust(log)), key="fig_thrust"
-    )
+    if main is not None:
+        st.plotly_chart(main, key="fig_timeline")
+    rows = timeline.timeline_rows(dev, log.plan, log.ground_truth)
+    draw: dict[str, tuple[bool, Callable[[], Any]]] = {
+        MORE[0]: (bool(rows), lambda: figs.histogram_figure(dev, t0, t1)),
+        MORE[1]: (figs.has_points(log.ranges, "range_m"), lambda: figs.ranges_figure(log.ranges, t0, t1, paper=paper)),
+        MORE[2]: (
+            figs.has_points(log.thrusters, "t1_n"),
+            lambda: figs.thrust_figure(log.control, log.thrusters, t0, t1, max_thrust_n=_max_thrust(log), paper=paper),
+        ),
+        MORE[3]: (
+            figs.has_points(log.ground_truth, "lateral_offset_m"),
+            lambda: figs.path_figure(log.ground_truth, _half_width(log), t0, t1, paper=paper),
+        ),
+    }
+    shown = [name for name in MORE if draw[name][0]]
+    missing = missing_plots(rows, {name: ok for name, (ok, _) in draw.items()})
+    if missing:
+        st.caption("Not drawn, the log lacks their data: " + "; ".join(missing) + ".")
+    if not shown:
+        return
+    for tab, name in zip(st.tabs(shown, key=f"mission_tabs_{entry.sha256}", on_change="rerun"), shown):
+        if tab.open:
+            with tab:
+                st.plotly_chart(draw[name][1](), key=f"fig_{name.split()[-1].lower()}")
+
+
+#: what a missing plot needs, said to the user
+_NEEDS = {
+    "heading": "heading and deviation (no compass heading with a target)",
+    "alpha3": "alpha3 (no planner output: no sonar plans)",
+    "offset": "lateral offset (no sonar plans, no ground truth)",
+    MORE[0]: "",
+    MORE[1]: "probe ranges (no sonar)",
+    MORE[2]: "thrusts (no recorded thruster commands)",
+    MORE[3]: "path in the tunnel (no ground truth: not a simulated run)",
+}
+
+
+def missing_plots(rows: list[str], more: dict[str, bool]) -> list[str]:
+    """The plots this log cannot have, each with what it lacks (for one line on the page)."""
+    out = [_NEEDS[r] for r in ("heading", "alpha3", "offset") if r not in rows]
+    return out + [_NEEDS[name] for name, ok in more.items() if not ok and _NEEDS[name]]
 
 
 st.title("Mission")

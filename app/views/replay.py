@@ -199,8 +199,12 @@ def open_loop_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None
     st.dataframe(_fmt_columns(t6, numeric), hide_index=True, width="stretch")
 
 
+@st.fragment
 def overlays_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None:
-    """Recorded vs re-run plots of the chosen signals over a time range."""
+    """Recorded vs re-run of the chosen signals over a time range, in one figure on one time axis.
+
+    A fragment: moving the slider or choosing signals reruns these plots only, not the replay.
+    """
     t0, t1 = appkit.time_range_ui(log.meta.duration_s, key=f"replay_range_{entry.sha256}")
     chosen = st.multiselect(
         "Signals", rfigs.PLOTTABLE, default=list(rfigs.DEFAULT_SIGNALS), key=f"replay_signals_{entry.sha256}"
@@ -210,11 +214,13 @@ def overlays_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None:
     from uuvlab.plots.events import with_events
 
     efigs = with_events(rfigs, mission_events(log, divergence=result.first_divergence))
-    for name in chosen:
-        table = name.split(".", 1)[0]
-        st.plotly_chart(
-            efigs.overlay_figure(result.aligned.get(table, pd.DataFrame()), name, first, t0, t1), key=f"overlay_{name}"
-        )
+    aligned = {name: result.aligned.get(name.split(".", 1)[0], pd.DataFrame()) for name in chosen}
+    empty = [name for name, frame in aligned.items() if frame.empty]
+    if empty:
+        st.caption("Not drawn, neither recorded nor re-run in this log: " + ", ".join(empty) + ".")
+    drawn = {name: frame for name, frame in aligned.items() if not frame.empty}
+    if drawn:
+        st.plotly_chart(efigs.overlays_figure(drawn, first, t0, t1), key="overlays")
 
 
 st.title("Replay")

@@ -70,7 +70,8 @@ def test_upload_table6_and_screenshots(server, browser, tmp_path):
     values = [e.text.strip() for e in drv.find_elements(By.CSS_SELECTOR, TABLE6_VALUES)]
     want = cli_table6(UPLOAD, tmp_path)
     assert values == [want["max"], want["mean"], want["std"], want["result"]]
-    assert len(drv.find_elements(By.CSS_SELECTOR, '[data-testid="stPlotlyChart"]')) >= 7
+    # the main figure (heading, deviation, alpha3, offset on one time axis) and the open tab's
+    assert len(drv.find_elements(By.CSS_SELECTOR, '[data-testid="stPlotlyChart"]')) == 2
     drv.save_screenshot(str(ARTIFACTS / "mission.png"))
 
     web.open_page(drv, "Replay", limit_s=90)
@@ -92,3 +93,9 @@ def test_upload_table6_and_screenshots(server, browser, tmp_path):
     web.settle(drv, limit_s=180)
     assert "15 of 15 runs" in web.main_text(drv)  # the 2 paper runs left in the copy + the 13 pool runs
     drv.save_screenshot(str(ARTIFACTS / "campaign.png"))
+    # every page of this visit drew its plots without running the browser out of WebGL contexts (a
+    # WebGL figure takes one and the browser keeps ~16: back and forth is where they used to run out)
+    for title in ("Mission", "Replay", "Mission", "Replay"):
+        web.open_page(drv, title, limit_s=90)
+    console = web.console_lines(drv)
+    assert not [line for line in console if "Too many active WebGL contexts" in line], console

@@ -137,8 +137,24 @@ def test_mission_table6_equals_uuvlab_score(workspace_env, tmp_path):
             want["std"],
             want["result"],
         )
-        assert len(at.get("plotly_chart")) == 7
+        # one figure on one time axis, and the first tab's (the others are drawn when opened)
+        assert [c.key for c in at.get("plotly_chart")] == ["fig_timeline", "fig_histogram"]
     assert "from t = 20 s" in _texts(at)  # the pool campaign's window, as `uuvlab score` applies it
+
+
+def _tab_charts(at: AppTest, sha: str) -> dict[str, dict]:
+    """Every figure of the Mission page, each tab opened in turn: key -> the figure's JSON."""
+    import json
+
+    from views.mission import MORE
+
+    charts = {}
+    for tab in MORE:
+        at.session_state[f"mission_tabs_{sha}"] = tab
+        at.run()
+        assert not at.exception
+        charts.update({c.key: json.loads(c.proto.spec) for c in at.get("plotly_chart")})
+    return charts
 
 
 def test_mission_time_range_moves_every_plot(workspace_env):
@@ -147,22 +163,22 @@ def test_mission_time_range_moves_every_plot(workspace_env):
     at.switch_page("views/mission.py").run()
     at.slider[0].set_value((10.0, 20.0)).run()
     assert not at.exception
-    import json
-
-    timed = 0
-    for chart in at.get("plotly_chart"):
-        fig = json.loads(chart.proto.spec)
+    charts = _tab_charts(at, sha256_of(CASE1))
+    assert set(charts) == {"fig_timeline", "fig_histogram", "fig_ranges", "fig_thrusts", "fig_tunnel"}
+    timed = set()
+    for key, fig in charts.items():
         layout = fig["layout"]
-        for axis in [k for k in layout if k.startswith("xaxis")]:
-            if layout[axis].get("title", {}).get("text") == "time (s)":
-                timed += 1
-                assert layout[axis]["range"] == [10.0, 20.0]
+        axes = [k for k in layout if k.startswith("xaxis")]
+        if not any(layout[a].get("title", {}).get("text") == "time (s)" for a in axes):
+            continue  # the histogram (deviation) and the path (along the tunnel)
+        timed.add(key)
+        assert all(layout[a]["range"] == [10.0, 20.0] for a in axes), key
         # the drawn samples are those of the window (downsampled lines keep their ends inside it)
         for tr in fig["data"]:
-            if tr.get("type") == "scattergl" and layout.get("xaxis", {}).get("title", {}).get("text") == "time (s)":
+            if tr.get("type") == "scatter" and tr.get("mode") == "lines":
                 xs = _array(tr["x"])
-                assert xs.size and 10.0 - 1e-3 <= xs.min() and xs.max() <= 20.0 + 1e-3
-    assert timed == 6  # every time plot (the path in the tunnel is along the tunnel, not time)
+                assert xs.size and 10.0 - 1e-3 <= xs.min() and xs.max() <= 20.0 + 1e-3, (key, tr.get("name"))
+    assert timed == {"fig_timeline", "fig_ranges", "fig_thrusts"}
 
 
 def test_replay_identical_then_diverged_after_whatif(workspace_env):
@@ -276,8 +292,9 @@ def test_logs_signal_map_edited_saved_and_used(workspace_env):
     assert saved.is_file() and "/sim/ground_truth" not in saved.read_text()
     at.switch_page("views/mission.py").run()
     assert not at.exception
-    assert len(at.get("plotly_chart")) == 6  # no ground truth read: no path in the tunnel
-    assert any("No ground truth" in c.value for c in at.caption)
+    # no ground truth read: no path in the tunnel (no tab for it), and one line says why
+    assert "fig_tunnel" not in _tab_charts(at, sha)
+    assert any("path in the tunnel (no ground truth: not a simulated run)" in c.value for c in at.caption)
     # a broken map is refused with a message and the saved one stays
     at.switch_page("views/logs.py").run()
     at.text_area(key=f"map_{sha}").set_value("[heading]\ntopic = 'no-slash'\n")

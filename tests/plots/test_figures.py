@@ -119,7 +119,9 @@ def test_first_divergence_marked_on_both_rows():
     )
     fig = rplots.overlay_figure(a, "control.yaw_moment_nm", 1.0)
     lines = [s for s in fig.layout.shapes if s.x0 == 1.0 and s.x1 == 1.0]
-    assert {s.yref for s in lines} == {"y domain", "y2 domain"}
+    # one line over the figure's whole height: both rows, whose x axes are one (x matches x2)
+    assert [(s.xref, s.yref, s.y0, s.y1) for s in lines] == [("x", "paper", 0, 1)]
+    assert fig.layout.xaxis.matches == "x2"
     res = next(t for t in fig.data if t.name == "re-run - recorded")
     assert _xy(res)[1].tolist() == [0.0, 1.0]
 

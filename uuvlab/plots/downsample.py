@@ -39,17 +39,17 @@ def minmax(y: np.ndarray, n_out: int) -> np.ndarray:
         return np.arange(n)
     buckets = max((n_out - 2) // 2, 1)
     edges = np.linspace(1, n - 1, buckets + 1).astype(np.int64)
-    out = [0]
-    filled = np.where(np.isnan(y), np.inf, y)
-    filled_hi = np.where(np.isnan(y), -np.inf, y)
-    for a, b in zip(edges[:-1], edges[1:]):
-        if b <= a:
-            continue
-        lo = a + int(np.argmin(filled[a:b]))
-        hi = a + int(np.argmax(filled_hi[a:b]))
-        out.extend(sorted({lo, hi}))
-    out.append(n - 1)
-    return np.unique(np.asarray(out, dtype=np.int64))
+    starts, ends = edges[:-1], edges[1:]
+    keep = ends > starts
+    starts, ends = starts[keep], ends[keep]
+    # every bucket as one row of indices (the shorter ones padded with their own last index, which
+    # changes no argmin / argmax: numpy takes the first occurrence), so one vectorised pass does all
+    width = int((ends - starts).max())
+    rows = np.minimum(starts[:, None] + np.arange(width)[None, :], ends[:, None] - 1)
+    lo = np.take_along_axis(rows, np.argmin(np.where(np.isnan(y), np.inf, y)[rows], axis=1)[:, None], axis=1)
+    hi = np.take_along_axis(rows, np.argmax(np.where(np.isnan(y), -np.inf, y)[rows], axis=1)[:, None], axis=1)
+    out = np.concatenate(([0], lo.ravel(), hi.ravel(), [n - 1]))
+    return np.unique(out.astype(np.int64))
 
 
 def lttb(x: np.ndarray, y: np.ndarray, n_out: int) -> np.ndarray:

@@ -14,7 +14,8 @@ from uuvlab.metrics.deviation import wrap180_array
 from uuvlab.replay.comparison import HEADINGS, SIGNALS
 
 from .downsample import DEFAULT_POINTS, visible
-from .layout import apply_layout
+from .layout import MEASURED, RERUN, RESIDUAL, apply_layout, mark_x
+from .mission import xy_trace
 
 #: ``table.signal`` names that can be drawn (numbers and flags; the plan status is text).
 PLOTTABLE = tuple(f"{t}.{s}" for t, names in SIGNALS.items() for s in names if s != "status")
@@ -35,34 +36,61 @@ def overlay_figure(
     t1: float | None = None,
     max_points: int = DEFAULT_POINTS,
 ) -> go.Figure:
-    """Recorded and re-run values of one signal overlaid (top) and their residual (bottom).
+    """Recorded and re-run values of one signal overlaid (top) and their residual (bottom)."""
+    return overlays_figure({name: aligned}, first_divergence_t_s, t0, t1, max_points)
 
-    ``aligned`` is ``ReplayResult.aligned[table]``; the first divergence of the
-    whole replay is marked on both rows.
-    """
-    table, signal = name.split(".", 1)
-    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.07, row_heights=[0.65, 0.35])
-    if not aligned.empty:
-        _add_overlay(fig, aligned, table, signal, t0, t1, max_points)
+
+def overlays_figure(
+    aligned: Mapping[str, pd.DataFrame],
+    first_divergence_t_s: float | None = None,
+    t0: float | None = None,
+    t1: float | None = None,
+    max_points: int = DEFAULT_POINTS,
+) -> go.Figure:
+    """Per signal (``table.signal`` -> ``ReplayResult.aligned[table]``): recorded and re-run overlaid, then
+    their residual; all on one shared time axis, the replay's first divergence marked across."""
+    names = list(aligned)
+    n = max(len(names), 1)
+    titles = [t for name in names for t in (f"{name}: recorded and re-run", f"{name}: re-run - recorded")]
+    fig = make_subplots(
+        rows=2 * n,
+        cols=1,
+        shared_xaxes=True,
+        vertical_spacing=0.18 / (2 * n),
+        row_heights=[0.65, 0.35] * n,
+        subplot_titles=titles or None,
+    )
+    for k, name in enumerate(names):
+        table, signal = name.split(".", 1)
+        frame = aligned[name]
+        if not frame.empty:
+            _add_overlay(fig, frame, table, signal, t0, t1, max_points, first=k == 0, row=2 * k + 1)
+        fig.update_yaxes(title_text=axis_title(signal), row=2 * k + 1, col=1)
+        fig.update_yaxes(title_text="residual", row=2 * k + 2, col=1)
     if first_divergence_t_s is not None:
         x = float(first_divergence_t_s)
-        fig.add_vline(
-            x=x,
-            line_dash="dash",
-            line_color="#d62728",
-            row=1,
-            col=1,
-            annotation_text=f"first divergence {x:.2f} s",
-            annotation_position="top right",
-        )
-        fig.add_vline(x=x, line_dash="dash", line_color="#d62728", row=2, col=1)
-    apply_layout(fig, name, height=380)
-    fig.update_yaxes(title_text=signal, row=1, col=1)
-    fig.update_yaxes(title_text="residual", row=2, col=1)
-    fig.update_xaxes(title_text="time (s)", row=2, col=1)
+        mark_x(fig, x, RESIDUAL)
+    title = "Recorded vs re-run" + (
+        f", first divergence at {first_divergence_t_s:.2f} s (dashed)" if first_divergence_t_s is not None else ""
+    )
+    apply_layout(fig, title, height=110 + 300 * n)
+    fig.update_annotations(x=0, xanchor="left", font_size=13)
+    fig.update_xaxes(title_text="time (s)", row=2 * n, col=1)
     if t0 is not None and t1 is not None:
         fig.update_xaxes(range=[t0, t1])
     return fig
+
+
+#: units of the signals' name endings
+_UNITS = {"_deg": "deg", "_nm": "N·m", "_n": "N", "_m": "m", "_s": "s"}
+
+
+def axis_title(signal: str) -> str:
+    """A signal's axis title with its unit, from its name (``yaw_moment_nm`` -> ``yaw moment (N·m)``)."""
+    for end, unit in _UNITS.items():
+        if signal.endswith(end):
+            return f"{signal[: -len(end)].replace('_', ' ')} ({unit})"
+    return f"{signal.replace('_', ' ')} (flag)" if signal.startswith(("saturated", "yaw_saturated")) else signal
 
 
 def _add_overlay(
@@ -73,8 +101,11 @@ def _add_overlay(
     t0: float | None,
     t1: float | None,
     max_points: int,
+    *,
+    first: bool = True,
+    row: int = 1,
 ) -> None:
-    """The recorded and re-run lines (row 1) and the residual (row 2) of the samples on both sides."""
+    """The recorded and re-run lines (``row``) and the residual (``row + 1``) of the samples on both sides."""
     both = aligned[aligned["_side"] == "both"]
     t = both["t_s"].to_numpy(dtype=float)
     rec = both[f"{signal}_recorded"].to_numpy(dtype=float)
@@ -88,14 +119,13 @@ def _add_overlay(
     idx = visible(t, res, t0, t1, max_points)
     x = t[idx].astype(np.float32)
     lines = (
-        (rec, "recorded", dict(color="#1f77b4"), 1),
-        (new, "re-run", dict(color="#ff7f0e", dash="dash"), 1),
-        (res, "re-run - recorded", dict(color="#d62728"), 2),
+        (rec, "recorded", dict(color=MEASURED), 0),
+        (new, "re-run", dict(color=RERUN, dash="dash"), 0),
+        (res, "re-run - recorded", dict(color=RESIDUAL), 1),
     )
-    for y, label, line, row in lines:
-        fig.add_trace(
-            go.Scattergl(x=x, y=y[idx].astype(np.float32), name=label, mode="lines", line=line), row=row, col=1
-        )
+    for y, label, line, dr in lines:
+        tr = xy_trace(x, y[idx].astype(np.float32), label, mode="lines", line=line, legendgroup=label, showlegend=first)
+        fig.add_trace(tr, row=row + dr, col=1)
 
 
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
