@@ -8,7 +8,11 @@ and the what-if simulated, each built into a log and scored, the recording score
 the baseline compared with the recording (credibility). The parts of one resim are
 printed too, and the verdict (EXACT) checked.
 
-    .venv/bin/python bench/resim.py [--hours 1] [--scenario pool-case-1] [--rounds 2]
+    .venv/bin/python bench/resim.py [--hours 1] [--scenario pool-case-1] [--rounds 2] [--sweep 10 --workers 2]
+
+``--sweep N`` times instead a campaign sweep (``uuvlab.campaign.sweep.resim_sweep``) of N
+settings of pid.kp over the one log on ``--workers`` processes (issue 13: 10 settings of a
+one-hour log on 2 workers in under 2 minutes), wall clock and this machine's load.
 """
 
 from __future__ import annotations
@@ -48,11 +52,28 @@ def parts(log: Any) -> None:
     )
 
 
+def sweep(path: Path, settings: int, workers: int) -> None:
+    """Wall time of a sweep of ``settings`` values of pid.kp over one log, on ``workers`` processes."""
+    import os
+
+    from uuvlab.campaign.store import ResultStore
+    from uuvlab.campaign.sweep import resim_sweep
+
+    grid = {"pid.kp": [0.4 + 0.4 * i / max(1, settings - 1) for i in range(settings)]}
+    with ResultStore(path.parent / "sweep.duckdb") as store:
+        w, _c, result = timed(lambda: resim_sweep([str(path)], grid, store=store, workers=workers))
+    load = os.getloadavg()[0]
+    print(f"  sweep of {settings} settings on {workers} workers: {w:6.1f} s wall (target < 120 s); load {load:.1f}")
+    print(f"  best by std_deviation_deg: {result.best['setting'] if result.best else None}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hours", type=float, default=1.0)
     ap.add_argument("--scenario", default="pool-case-1")
     ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--sweep", type=int, default=0, metavar="N", help="time a sweep of N settings instead")
+    ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
 
     from uuvlab.logs import open_log
@@ -68,6 +89,9 @@ def main() -> None:
         log = open_log(path, cache=False)
         del run
         print(f"{args.scenario}, {args.hours:g} h, {log.meta.message_count} messages")
+        if args.sweep:
+            sweep(path, args.sweep, args.workers)
+            return
         best: dict[str, list[float]] = {"replay": [1e18, 1e18], "resim": [1e18, 1e18]}
         verdict = ""
         for _ in range(args.rounds):
