@@ -175,3 +175,38 @@ def test_public_ros2_coverage_bag_lies_in_its_span(tmp_path):
     _in_span(log)
     sc = score_run(log).figures
     assert sc["max_abs_deviation_deg"] == 0.0
+
+
+def _shared_logs() -> list:
+    """The shared public logs (files and ROS 2 bag folders), the conformance suite's 416 variants aside."""
+    import os
+
+    from tests.logs.paths import PUBLIC
+
+    if not PUBLIC.is_dir():
+        pytest.skip("the shared public logs are not beside the clone")
+    out = []
+    for dirpath, dirnames, filenames in os.walk(PUBLIC):
+        dirnames[:] = sorted(d for d in dirnames if d != "mcap-conformance")
+        if "metadata.yaml" in filenames:
+            out.append(dirpath)
+            continue
+        out += [os.path.join(dirpath, f) for f in filenames if f.endswith((".bag", ".mcap", ".db3"))]
+    return out
+
+
+def test_every_shared_public_log_lies_in_its_span():
+    from uuvlab.logs.errors import LogError
+
+    opened = 0
+    for path in _shared_logs():
+        try:
+            log = open_log(path, cache=False)
+        except LogError:
+            continue  # the unreadable ones are refused with one line (tests/logs/test_public_logs.py)
+        opened += 1
+        assert log.meta.time_base in ("header", "log_time"), path
+        for name, df in log.tables.items():
+            if len(df):
+                assert df["t_s"].min() >= 0.0 and df["t_s"].max() <= log.meta.duration_s + 1e-9, (path, name)
+    assert opened >= 20
