@@ -122,38 +122,35 @@ def _share_clocks(found: list[tuple[TopicClock, float]]) -> list[TopicClock]:
     return out
 
 
-def _row_topics(name: str, df: pd.DataFrame, topic_map: TopicMap) -> np.ndarray | str | None:
-    """The topic of each row of table ``name`` (one name for a single-topic table)."""
+def _row_groups(name: str, df: pd.DataFrame, topic_map: TopicMap) -> list[tuple[str, np.ndarray | None]]:
+    """The topics of table ``name``'s rows: (topic, row mask; None = every row)."""
     srcs = topic_map.for_signal(name)
-    if not srcs:
-        return None
+    if not srcs or df.empty:
+        return []
     if name != "ranges":
-        return srcs[0].topic
-    by_probe = {s.probe: s.topic for s in srcs if s.probe}
-    by_probe.update({p: s.topic for s in srcs for p in s.probes})
-    return df["probe"].map(by_probe).fillna("?").to_numpy(dtype=object)
+        return [(srcs[0].topic, None)]
+    probes: dict[str, list[str]] = {}
+    for s in srcs:
+        probes.setdefault(s.topic, []).extend((s.probe,) if s.probe else s.probes)
+    if len(probes) == 1:
+        return [(next(iter(probes)), None)]
+    return [(t, df["probe"].isin(ps).to_numpy(dtype=bool)) for t, ps in probes.items()]
 
 
 def _per_topic(frames: dict[str, pd.DataFrame], topic_map: TopicMap) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per topic, the stamps and log times of its messages (once each: by seq) over every table it feeds."""
     parts: dict[str, list[np.ndarray]] = {}
     for name, df in frames.items():
-        if df.empty:
-            continue
-        rows = _row_topics(name, df, topic_map)
-        if rows is None:
-            continue
-        cols = df[["seq", "stamp_ns", "log_time_ns"]].to_numpy(np.int64)
-        if isinstance(rows, str):
-            parts.setdefault(rows, []).append(cols)
-            continue
-        for topic in pd.unique(rows):
-            parts.setdefault(str(topic), []).append(cols[rows == topic])
+        for topic, m in _row_groups(name, df, topic_map):
+            cols = df[["seq", "stamp_ns", "log_time_ns"]].to_numpy(np.int64)
+            parts.setdefault(topic, []).append(cols if m is None else cols[m])
     out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for topic, p in parts.items():
-        both = np.concatenate(p)
-        _, first = np.unique(both[:, 0], return_index=True)  # a message feeding two tables counts once
-        once = both[np.sort(first)]
+        once = p[0]
+        if len(p) > 1 or (len(once) > 1 and np.any(once[1:, 0] == once[:-1, 0])):
+            both = np.concatenate(p)
+            _, first = np.unique(both[:, 0], return_index=True)  # a message feeding two tables (or rows) counts once
+            once = both[np.sort(first)]
         out[topic] = (once[:, 1], once[:, 2])
     return out
 
@@ -171,22 +168,22 @@ def _aligned(st: np.ndarray, lt: np.ndarray, c: TopicClock) -> np.ndarray:
 
 def _apply(name: str, df: pd.DataFrame, topic_map: TopicMap, clocks: dict[str, TopicClock]) -> pd.DataFrame:
     """Table ``name`` with its stamps (and the stamps it links to on the same clock) on the log's axis."""
-    rows = _row_topics(name, df, topic_map)
-    if rows is None or df.empty:
-        return df
-    st, lt = df["stamp_ns"].to_numpy(np.int64), df["log_time_ns"].to_numpy(np.int64)
-    topics = [rows] if isinstance(rows, str) else [str(t) for t in pd.unique(rows)]
-    todo = [clocks[t] for t in topics if t in clocks and (clocks[t].kind != "header" or clocks[t].outliers)]
+    todo = [
+        (clocks[t], m)
+        for t, m in _row_groups(name, df, topic_map)
+        if t in clocks and (clocks[t].kind != "header" or clocks[t].outliers)
+    ]
     if not todo:
         return df
+    st, lt = df["stamp_ns"].to_numpy(np.int64), df["log_time_ns"].to_numpy(np.int64)
     new = st.copy()
     links = {c: df[c].to_numpy(np.int64).copy() for c in df.columns if c.endswith("_stamp_ns")}
-    for c in todo:
-        m = np.ones(len(st), bool) if isinstance(rows, str) else rows == c.topic
-        new[m] = _aligned(st[m], lt[m], c)
+    for c, m in todo:
+        sel = np.ones(len(st), bool) if m is None else m
+        new[sel] = _aligned(st[sel], lt[sel], c)
         if c.kind == "offset":
             for arr in links.values():
-                arr[m] += c.offset_ns  # the stamps a uuv_msgs output links to come from the same node's clock
+                arr[sel] += c.offset_ns  # the stamps a uuv_msgs output links to come from the same node's clock
     return df.assign(stamp_ns=new, **links)
 
 
