@@ -4,17 +4,14 @@
 delivered (Eq. 10 of the recorded thrusts, else ``/heading/control``), ``N_0`` a
 constant disturbance moment, ``r`` the yaw rate; the compass gives the heading.
 
-Two traps shape the method. The thrust command is held between compass readings, so
-every relation is written per interval, with the moment that was in force over it
-(switching when the command was published, not at the reading's stamp). And the data
+Two traps shape the method (docs/identification.md). The thrust command is held between
+compass readings, so every relation is written per interval, with the moment in force over
+it (switching when the command was published, not at the reading's stamp). And the data
 are closed-loop: the controller answers disturbances, so an equation-error fit on
-differentiated compass noise is biased. The estimate is an output-error fit
-(``method = "output-error, multiple shooting"``): the heading is *simulated* from the
-recorded moments over short segments of the log (each with its own starting heading
-and rate) and fitted to the compass by Gauss-Newton (numpy least squares; the
-interval equation-error fit only gives the starting point). The 95 % intervals come
-from the Jacobian with a segment-clustered (sandwich) covariance of the residuals, so
-disturbances correlated within a segment widen them.
+differentiated compass noise is biased (it only starts the fits). An output-error fit over
+short segments (``uuvlab.resim.yawfit``) gives the compass delay, the compass noise and the
+gusts; a prediction-error fit in innovations form, with a disturbance state in the
+predictor, then gives M_psi and the damping with 95 % intervals from its Jacobian.
 """
 
 from __future__ import annotations
