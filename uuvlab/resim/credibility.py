@@ -40,7 +40,7 @@ TABLE6_FIGURES: tuple[str, ...] = ("max_abs_deviation_deg", "mean_deviation_deg"
 #: reference std for the std, a degree for the mean and a degree and a half for the peak
 #: (a world that misses a bias, such as a current the compass and sonar cannot see, shifts the
 #: mean: the ``estimate`` carries only the what-if's change, so such a bias cancels; measured on
-#: pool-case-1 with its scenario removed: baseline mean +0.88 deg, estimate within 0.03 deg of
+#: pool-case-1 with its scenario removed: baseline mean +0.92 deg, estimate within 0.04 deg of
 #: the scenario world's answer), and a heading RMS below the pool runs' own deviation std.
 CLOSE_BOUNDS: dict[str, float] = {
     "max_abs_deviation_deg": 1.5,
