@@ -174,3 +174,48 @@ def test_dataflash_on_the_wall_clock_when_gps_has_a_fix(tmp_path: Path) -> None:
     assert log.heading.stamp_ns.iloc[0] == unix_at_6s_ns - 1_000_000_000  # ATT at TimeUS 5 s
     assert log.meta.start_ns == unix_at_6s_ns - 1_000_000_000
     assert log.heading.t_s.iloc[0] == 0.0 and log.meta.duration_s == pytest.approx(1.9)
+
+
+RANGE_MAP = """
+[[ranges]]
+topic = "/rangefinder/0"
+probe = "bow_right"
+field = "range"
+min_field = "min_range"
+max_field = "max_range"
+
+[[ranges]]
+topic = "/rangefinder/1"
+probe = "stern_right"
+field = "range"
+min_field = "min_range"
+max_field = "max_range"
+"""
+
+
+def test_rangefinders_one_topic_per_instance_mapped_to_probes(tmp_path: Path) -> None:
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+    from .test_ardupilot_files import dataflash_bytes, record, tlog_bytes
+
+    # DataFlash: two sensors interleaved, Dist in centimetres on file (format C), 1.50 m and 2.25 m
+    recs = [
+        r for k in range(10) for r in (record("RFND", 1000 + k, 0, 150, 1, 2), record("RFND", 1001 + k, 1, 225, 1, 2))
+    ]
+    p = tmp_path / "rf.BIN"
+    p.write_bytes(dataflash_bytes(recs))
+    log = open_log(p, parse_map(RANGE_MAP), cache=False)
+    assert {t.name for t in log.meta.topics} >= {"/rangefinder/0", "/rangefinder/1", "/RFND"}
+    got = log.ranges.groupby("probe")["range_m"].agg(["count", "min", "max"])
+    assert got.loc["bow_right"].tolist() == [10, 1.5, 1.5] and got.loc["stern_right"].tolist() == [10, 2.25, 2.25]
+    # tlog: DISTANCE_SENSOR in cm with its limits
+    pk = [
+        (T0_US + k * 100_000, mavlink2.MAVLink_distance_sensor_message(k * 100, 20, 5000, 180, 1, 0, 25, 0))
+        for k in range(5)
+    ]
+    q = tmp_path / "rf.tlog"
+    q.write_bytes(tlog_bytes(pk))
+    r = open_log(q, parse_map(RANGE_MAP), cache=False).ranges  # /rangefinder/1 absent: listed as missing
+    assert len(r) == 5 and set(r.probe) == {"bow_right"}
+    # sensor_msgs/Range holds float32
+    assert np.allclose(r.range_m, 1.8) and np.allclose(r.min_range_m, 0.2) and np.allclose(r.max_range_m, 50.0)

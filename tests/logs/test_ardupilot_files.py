@@ -38,6 +38,7 @@ FORMATS: dict[str, tuple[int, str, str]] = {
     "MODE": (13, "QMBB", "TimeUS,Mode,ModeNum,Rsn"),
     # the GPS fields the wall clock comes from (ArduPilot's GPS record has more)
     "GPS": (14, "QBIH", "TimeUS,Status,GMS,GWk"),
+    "RFND": (15, "QBCBB", "TimeUS,Instance,Dist,Stat,Orient"),
 }
 
 

@@ -14,7 +14,10 @@ readers derive the contract topics (DESIGN 4) the rest of uuvlab reads, as
 - ``/thrusters/command`` from ``RCOU.C1..C4`` / ``SERVO_OUTPUT_RAW.servo1..4_raw``:
   ArduSub's motors 1..4 (the horizontal ones on the BlueROV2 frames) as
   normalised commands in [-1, 1] (``pwm_to_command``), *not* newtons: the log
-  records no thrust. The raw PWM stays on ``/RCOU`` / ``/SERVO_OUTPUT_RAW``.
+  records no thrust. The raw PWM stays on ``/RCOU`` / ``/SERVO_OUTPUT_RAW``;
+- ``/rangefinder/<instance>`` (sensor_msgs/Range, metres) from ``RFND.Dist`` /
+  ``DISTANCE_SENSOR.current_distance``: not taken as tunnel probes by default
+  (an ArduSub rangefinder usually looks down); a map assigns them.
 
 A user's topic map can name the raw topics like any ROS topic
 (``topic = "/ATT"``, ``field = "DesYaw"``).
@@ -55,6 +58,8 @@ MODES: dict[int, str] = {
 #: ArduSub's neutral output and half range (MOT_PWM_MIN/MAX defaults 1100/1900 us).
 PWM_NEUTRAL_US = 1500.0
 PWM_HALF_RANGE_US = 400.0
+#: the rangefinders' topics: ``/rangefinder/<instance>``, sensor_msgs/Range in metres
+RANGEFINDER_TOPIC = "/rangefinder"
 #: motors named T1..T4 in the thrusters table (ArduSub motor numbers 1..4, horizontal on the BlueROV2)
 THRUSTER_COUNT = 4
 
@@ -94,6 +99,10 @@ class Derivation:
     convert: Callable[[float], float] = float
     #: tlog only: the MAVLink component the message must come from (1: the autopilot), 0: any
     component: int = 0
+    #: ``range``: the field telling the sensors apart (one topic ``<topic>/<instance>`` each), and the
+    #: factor to metres of the distance fields (distance, then min and max where the message has them)
+    instance: str = ""
+    scale: float = 1.0
 
 
 DERIVED: dict[str, tuple[Derivation, ...]] = {
@@ -101,6 +110,7 @@ DERIVED: dict[str, tuple[Derivation, ...]] = {
         Derivation("ATT", contract.COMPASS_TOPIC, ("Yaw",), "heading", _degrees),
         Derivation("ATT", contract.TARGET_TOPIC, ("DesYaw",), "heading", _degrees),
         Derivation("RCOU", contract.THRUSTER_TOPIC, tuple(f"C{k + 1}" for k in range(THRUSTER_COUNT)), "thrusters"),
+        Derivation("RFND", RANGEFINDER_TOPIC, ("Dist",), "range", instance="Instance"),
     ),
     "tlog": (
         Derivation("ATTITUDE", contract.COMPASS_TOPIC, ("yaw",), "heading", _radians, component=1),
@@ -111,6 +121,15 @@ DERIVED: dict[str, tuple[Derivation, ...]] = {
             tuple(f"servo{k + 1}_raw" for k in range(THRUSTER_COUNT)),
             "thrusters",
             component=1,
+        ),
+        Derivation(
+            "DISTANCE_SENSOR",
+            RANGEFINDER_TOPIC,
+            ("current_distance", "min_distance", "max_distance"),
+            "range",
+            component=1,
+            instance="id",
+            scale=0.01,  # centimetres
         ),
     ),
 }

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from keyword import iskeyword
 from pathlib import Path
 
@@ -82,26 +82,44 @@ def encode(schema: Schema, t_ns: int, numbers: tuple[float, ...], texts: tuple[s
     return out
 
 
-_Derive = Callable[[int, tuple[float, ...]], bytes | None]
+#: (stamp, numbers) -> (connection id, encoded message) of a derived topic, or None
+_Derive = Callable[[int, tuple[float, ...]], tuple[int, bytes] | None]
+_RANGE = struct.Struct("<Bffff")  # radiation_type, field_of_view, min_range, max_range, range
+_TYPES = {
+    "heading": "uuv_msgs/msg/Heading",
+    "thrusters": "uuv_msgs/msg/ThrusterCommand",
+    "range": "sensor_msgs/msg/Range",
+}
 
 
-def _deriver(d: Derivation, schema: Schema) -> _Derive | None:
-    """The encoder of a derived contract message from one source record (None: fields absent)."""
-    if not all(f in schema.numbers for f in d.fields):
-        return None
+def _deriver(d: Derivation, schema: Schema, cids: dict[int, int]) -> _Derive:
+    """The encoder of a derived message from one source record (``cids``: instance -> connection id)."""
     idx = [schema.numbers.index(f) for f in d.fields]
     if d.kind == "heading":
-        k, conv = idx[0], d.convert
+        k, conv, cid = idx[0], d.convert, cids[0]
 
-        def heading(t: int, nums: tuple[float, ...]) -> bytes | None:
+        def heading(t: int, nums: tuple[float, ...]) -> tuple[int, bytes] | None:
             v = nums[k]
-            return None if math.isnan(v) else _stamp(t) + _HEADING.pack(conv(v))
+            return None if math.isnan(v) else (cid, _stamp(t) + _HEADING.pack(conv(v)))
 
         return heading
+    if d.kind == "range":
+        inst = schema.numbers.index(d.instance) if d.instance in schema.numbers else -1
+        sc, nan = d.scale, math.nan
 
-    def thrusters(t: int, nums: tuple[float, ...]) -> bytes | None:
+        def rng(t: int, nums: tuple[float, ...]) -> tuple[int, bytes] | None:
+            cid = cids.get(int(nums[inst]) if inst >= 0 else 0)
+            if cid is None:
+                return None
+            lo, hi = (nums[idx[1]] * sc, nums[idx[2]] * sc) if len(idx) == 3 else (nan, nan)
+            return cid, _stamp(t) + _RANGE.pack(0, 0.0, lo, hi, nums[idx[0]] * sc)
+
+        return rng
+    cid = cids[0]
+
+    def thrusters(t: int, nums: tuple[float, ...]) -> tuple[int, bytes] | None:
         cmds, saturated = thruster_command(tuple(nums[i] for i in idx))
-        return _stamp(t) + _THRUST.pack(*cmds, 1.0, saturated, False)
+        return cid, _stamp(t) + _THRUST.pack(*cmds, 1.0, saturated, False)
 
     return thrusters
 
@@ -115,6 +133,8 @@ class Source:
     schemas: dict[str, Schema]
     records: Callable[[list[LogIssue]], Iterator[Record]]
     close: Callable[[], None] = lambda: None
+    #: per message type with several sensors (``Derivation.instance``), the instances present
+    instances: dict[str, tuple[int, ...]] = field(default_factory=dict)
 
 
 def as_rawlog(src: Source) -> RawLog:
@@ -125,22 +145,24 @@ def as_rawlog(src: Source) -> RawLog:
         s = src.schemas[name]
         cid_of[name] = len(conns)
         conns[len(conns)] = Connection(len(conns), f"/{name}", s.msgtype, s.msgdef(), "msg", "ros1")
-    derived: dict[str, list[tuple[int, int, _Derive]]] = {}
-    types = {"heading": "uuv_msgs/msg/Heading", "thrusters": "uuv_msgs/msg/ThrusterCommand"}
+    derived: dict[str, list[tuple[int, _Derive]]] = {}
     for d in DERIVED[src.format]:
         schema = src.schemas.get(d.source)
-        fn = _deriver(d, schema) if schema else None
-        if fn is not None:
-            cid = len(conns)
-            conns[cid] = Connection(cid, d.topic, types[d.kind], "", "", "ros1")
-            derived.setdefault(d.source, []).append((cid, d.component, fn))
+        if schema is None or not all(f in schema.numbers for f in d.fields):
+            continue
+        cids: dict[int, int] = {}
+        for inst in src.instances.get(d.source, (0,)) if d.kind == "range" else (0,):
+            cids[inst] = cid = len(conns)
+            topic = f"{d.topic}/{inst}" if d.kind == "range" else d.topic
+            conns[cid] = Connection(cid, topic, _TYPES[d.kind], "", "", "ros1")
+        derived.setdefault(d.source, []).append((d.component, _deriver(d, schema, cids)))
     raw = RawLog(src.path, src.format, conns, lambda: iter(()), closers=[src.close])
     raw.iterate = lambda: _iterate(src, raw.issues, cid_of, derived)
     return raw
 
 
 def _iterate(
-    src: Source, issues: list[LogIssue], cid_of: dict[str, int], derived: dict[str, list[tuple[int, int, _Derive]]]
+    src: Source, issues: list[LogIssue], cid_of: dict[str, int], derived: dict[str, list[tuple[int, _Derive]]]
 ) -> Iterator[RawMessageTuple]:
     """Every record as a message of its type, each followed by the contract messages made from it."""
     read = 0
@@ -154,12 +176,12 @@ def _iterate(
                 continue
             read += 1
             yield cid, t, encode(schemas[name], st, nums, texts)
-            for dcid, want, fn in derived.get(name, ()):
+            for want, fn in derived.get(name, ()):
                 if want and comp != want:
                     continue
-                data = fn(st, nums)
-                if data is not None:
-                    yield dcid, t, data
+                out = fn(st, nums)
+                if out is not None:
+                    yield out[0], t, out[1]
     except Exception as err:  # noqa: BLE001 - pymavlink raises anything on damaged bytes (AttributeError, struct.error...)
         salvage(src.path, issues, read, err, "mid-file")
     if stray:

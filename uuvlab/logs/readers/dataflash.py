@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from ..ardusub import DERIVED
 from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
 from .ardupilot import MAX_JUMP_NS, Record, Schema, Source, as_rawlog
@@ -114,13 +115,35 @@ def open_dataflash(path: Path) -> RawLog:
         raise LogCorruptError(path, "DataFlash log without any message after its format records")
     offset_ns = _wall_offset_ns(r)
     r.rewind()
+    instances = {d.source: _instances(r, d.source, d.instance) for d in DERIVED["dataflash"] if d.instance}
+    r.rewind()
     found = [LogIssue("bad-data", f"damaged format record(s), their records skipped: {', '.join(damaged)}")]
 
     def records(issues: list[LogIssue]) -> Iterator[Record]:
         issues.extend(found if damaged else ())
         return _records(r, schemas, offset_ns, issues)
 
-    return as_rawlog(Source(path, "dataflash", schemas, records, r.close))
+    return as_rawlog(Source(path, "dataflash", schemas, records, r.close, instances))
+
+
+#: records of a multi-sensor type looked at to find its instances (they interleave)
+_INSTANCE_SCAN = 200
+
+
+def _instances(r: Any, name: str, field: str) -> tuple[int, ...]:
+    """The instances of message type ``name`` (its ``field`` values) among its first records."""
+    if name not in r.name_to_id or not r.counts[r.name_to_id[name]]:
+        return ()
+    seen: set[int] = set()
+    for _ in range(_INSTANCE_SCAN):
+        m = r.recv_match(type=name)
+        if m is None:
+            break
+        try:
+            seen.add(int(getattr(m, field)))
+        except (AttributeError, TypeError, ValueError):
+            seen.add(0)  # an older format without the field: one sensor
+    return tuple(sorted(seen))
 
 
 def _wall_offset_ns(r: Any) -> int:

@@ -19,6 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from ..ardusub import DERIVED
 from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
 from .ardupilot import MAX_JUMP_NS, Record, Schema, Source, as_rawlog
@@ -161,4 +162,10 @@ def open_tlog(path: Path) -> RawLog:
         issues.extend(found)
         yield from records
 
-    return as_rawlog(Source(path, "tlog", schemas, replay))
+    instances: dict[str, tuple[int, ...]] = {}
+    for d in DERIVED["tlog"]:
+        s = schemas.get(d.source)
+        if d.instance and s is not None and d.instance in s.numbers:
+            k = s.numbers.index(d.instance)
+            instances[d.source] = tuple(sorted({int(r[3][k]) for r in records if r[0] == d.source}))
+    return as_rawlog(Source(path, "tlog", schemas, replay, instances=instances))
