@@ -181,3 +181,34 @@ def test_command_line_map_and_target_and_replay_through_maps(mixed, tmp_path):
     assert re.returncode == 0 and "IDENTICAL" in re.stdout, re.stdout + re.stderr
     bad = _cli("score", str(imu), "--target-deg", "north", "--db", str(db), cwd=tmp_path)
     assert bad.returncode == 2 and "--target-deg" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_campaign_toml_maps_inline_by_file_and_per_run_and_their_errors(tmp_path):
+    from uuvlab.campaign.plan import MapText, plan_campaign
+    from uuvlab.logs.topicmap import parse_map
+    from uuvlab.metrics.errors import SettingsError
+
+    for name in ("a.bag", "b.bag", "c.bag"):
+        shutil.copy(REPO / "datasets" / "paper" / "case-1.bag", tmp_path / name)
+    (tmp_path / "run.toml").write_text('[heading]\ntopic = "/nav/heading"\nfield = "data"\nstamp = "log_time"\n')
+    (tmp_path / "campaign.toml").write_text(
+        'name = "m"\n'
+        '[topic_map.heading]\ntopic = "/imu"\nfield = "orientation"\nconvert = "enu_quat_to_heading"\n'
+        '[[topic_map.ranges]]\ntopic = "/r"\nprobe = "bow_left"\n'
+        '[runs."b.bag"]\ntopic_map = "run.toml"\n'
+        '[runs."c.bag"]\ntopic_map = { target = { topic = "/t", field = "data" } }\n'
+    )
+    tasks = {Path(t.path).name: t for t in plan_campaign([str(tmp_path)])}
+    top = parse_map(tasks["a.bag"].topic_map.text)
+    assert [(s.signal, s.topic) for s in top.sources] == [("heading", "/imu"), ("ranges", "/r")]
+    assert parse_map(tasks["b.bag"].topic_map.text).for_signal("heading")[0].topic == "/nav/heading"
+    assert parse_map(tasks["c.bag"].topic_map.text).for_signal("target")[0].topic == "/t"
+    # the map is part of the key: three maps, three keys; the same map text, the same key
+    assert len({t.config_hash for t in tasks.values()}) == 3
+    assert MapText("[heading]\ntopic = '/x'\n", "a").digest() == MapText('[heading]\ntopic = "/x"\n', "b").digest()
+    (tmp_path / "campaign.toml").write_text('[runs."a.bag"]\ntopic_map = "nope.toml"\n')
+    with pytest.raises(SettingsError, match=r"runs\.a\.bag\.topic_map.*nope\.toml"):
+        plan_campaign([str(tmp_path)])
+    (tmp_path / "campaign.toml").write_text('[runs."a.bag"]\ntarget_deg = [[5, 1], [2, 3]]\n')
+    with pytest.raises(SettingsError, match=r"runs\.a\.bag\.target_deg.*increase"):
+        plan_campaign([str(tmp_path)])
