@@ -46,3 +46,18 @@ def test_mission_page_renders_an_ardusub_log(workspace_env: Path, tmp_path: Path
         fig = json.loads(chart.proto.spec)
         title = fig["layout"].get("title", {}).get("text", "?")
         assert any(_points(tr) > 0 for tr in fig["data"]), f"{name}: empty figure {title!r}"
+
+
+def test_logs_page_takes_an_uploaded_bin(workspace_env: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A DataFlash log uploaded as ``dive.bin``: its topics listed, format dataflash, no error."""
+    monkeypatch.setenv("UUVLAB_DATASETS", str(tmp_path / "no-datasets"))
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.file_uploader(key="uploads").set_value(
+        ("dive.bin", (ARDUSUB / "small.BIN").read_bytes(), "application/octet-stream")
+    )
+    at.run()
+    assert not at.exception and not at.error, [e.value for e in at.error]
+    topics = at.table[0].value
+    assert int(topics.loc["/ATT", "messages"]) == 237 and "/compass/heading" in topics.index
+    assert "dataflash" in at.metric[0].value
