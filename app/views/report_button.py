@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 
 
 @functools.lru_cache(maxsize=8)
-def _report_html(path: str, sha256: str, name: str, map_text: str, anonymise: bool) -> bytes:
+def _report_html(path: str, sha256: str, name: str, map_text: str, anonymise: bool, target_deg: float | None) -> bytes:
     """The report of one library log as UTF-8 bytes (``sha256`` and ``map_text`` key the cache)."""
     from uuvlab.logs.topicmap import parse_map
     from uuvlab.report.build import build_report
@@ -35,7 +35,11 @@ def _report_html(path: str, sha256: str, name: str, map_text: str, anonymise: bo
     out = report_file_name(name)
     shown = name if anonymise else path
     command = default_command(shown, (), out, anonymise=anonymise)
-    return build_report(path, anonymise=anonymise, command=command, name=name, topic_map=tm).html.encode()
+    target = None if target_deg is None else ((0.0, float(target_deg)),)
+    if target is not None:
+        command += f" --target-deg {target_deg:g}"
+    report = build_report(path, anonymise=anonymise, command=command, name=name, topic_map=tm, target=target)
+    return report.html.encode()
 
 
 def report_file_name(name: str) -> str:
@@ -44,10 +48,12 @@ def report_file_name(name: str) -> str:
     return f"{stem}-report.html"
 
 
-def _built_or_refusal(path: str, sha256: str, name: str, map_text: str, anonymise: bool) -> bytes:
+def _built_or_refusal(
+    path: str, sha256: str, name: str, map_text: str, anonymise: bool, target_deg: float | None
+) -> bytes:
     """The report, or (a log the report cannot be made of) a page saying why in one line."""
     try:
-        return _report_html(path, sha256, name, map_text, anonymise)
+        return _report_html(path, sha256, name, map_text, anonymise, target_deg)
     except UuvlabError as err:  # e.g. a log without compass data: said in the file, never a traceback
         line = html.escape(appkit.one_line(getattr(err, "problem", None) or err))
         return f"<!DOCTYPE html><meta charset='utf-8'><p>No report of {html.escape(name)}: {line}</p>".encode()
@@ -57,7 +63,11 @@ def report_data(entry: LogEntry, anonymise: bool = False) -> Callable[[], bytes]
     """The callable that builds (or returns the kept) report of ``entry``."""
     map_path = appkit.workspace().map_path(entry.sha256)
     map_text = map_path.read_text(encoding="utf-8") if map_path else ""
-    return functools.partial(_built_or_refusal, entry.path, entry.sha256, entry.name, map_text, anonymise)
+    # the Mission page's fixed target for a heading-only log (its number input's key), so the
+    # report scores the run as the page does
+    target = st.session_state.get(f"target_{entry.sha256}")
+    target_deg = float(target) if isinstance(target, int | float) else None
+    return functools.partial(_built_or_refusal, entry.path, entry.sha256, entry.name, map_text, anonymise, target_deg)
 
 
 def report_download(target: LogEntry | str | None, key: str) -> None:

@@ -75,3 +75,22 @@ def test_anonymised_toggle_gives_the_anonymised_report(app_env) -> None:
     assert str(CASE1.parent) not in html.split("uuvlab-plotly-bundle", 1)[0]
     assert "uuvlab report case-1.bag --html case-1-report.html --anonymise" in html
 
+
+def test_heading_only_log_reported_with_the_target_entered_on_the_page(app_env, tmp_path, monkeypatch) -> None:
+    from tests.logs.gazebo import write_imu_only
+
+    ds = tmp_path / "datasets"
+    ds.mkdir()
+    bag = write_imu_only(ds / "imu-only", 59.0, 4.0)
+    monkeypatch.setenv("UUVLAB_DATASETS", str(ds))
+    at = AppTest.from_file(str(APP), default_timeout=120)
+    at.run()
+    sha = sha256_of(bag)
+    at.sidebar.selectbox(key="log_sha").set_value(sha).run()
+    at.switch_page("views/mission.py").run()
+    at.number_input(key=f"target_{sha}").set_value(60.0).run()
+    assert not at.exception
+    html = app_env["imu-only-report.html"][0]().decode()
+    assert '"target": "given: fixed 60 deg"' in html and "--target-deg 60" in html
+    card = html.split("id='table6'", 1)[1].split("</section>", 1)[0]
+    assert re.findall(r"<td class=num>([^<]*)</td>", card)[:3] == ["1.000", "-1.000", "0.000"]  # 59 vs 60 deg

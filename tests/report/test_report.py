@@ -149,3 +149,20 @@ def test_a_log_that_cannot_be_replayed_is_still_reported(work, capsys) -> None:
     assert run["replay_verdict"] == "NOT REPLAYED" and run["sha256"] == hashlib.sha256(log.read_bytes()).hexdigest()
     # no empty plots: the probe ranges, alpha3 and lateral offset need sonar plans it does not have
     assert text.count('class="uuvlab-figure"') == 3
+
+
+def test_a_heading_only_log_is_reported_against_the_target_given(work, capsys) -> None:
+    from tests.logs.gazebo import write_imu_only  # a ROS 2 bag written with rosbags: an IMU, nothing else
+
+    bag = write_imu_only(work / "imu-only", 59.0, 4.0)
+    out = work / "imu.html"
+    assert main(["report", str(bag), "--html", str(out)]) == 2
+    assert "--target-deg" in capsys.readouterr().err  # the one line says how to give one
+    assert main(["report", str(bag), "--html", str(out), "--target-deg", "60"]) == 0
+    made = Made(out, bag, out.read_text(encoding="utf-8"))
+    card = made.text.split("id='table6'", 1)[1].split("</section>", 1)[0]
+    # compass 59 deg against a 60 deg target: e_h = -1 deg at every reading
+    assert re.findall(r"<td class=num>([^<]*)</td>", card)[:3] == ["1.000", "-1.000", "0.000"]
+    run = made.manifest["runs"][0]
+    assert run["target"] == "given: fixed 60 deg" and run["replay_verdict"] == "NOT REPLAYED"
+    assert made.manifest["command"].endswith("--target-deg 60")

@@ -28,6 +28,7 @@ from .page import BUNDLE_ID, figure_block, page
 if TYPE_CHECKING:
     import plotly.graph_objects as go
 
+    from uuvlab.logs.model import TargetSchedule
     from uuvlab.logs.topicmap import TopicMap
     from uuvlab.metrics.score import ScoreSettings
 
@@ -58,18 +59,21 @@ def build_report(
     settings: ScoreSettings | None = None,
     name: str | None = None,
     topic_map: TopicMap | None = None,
+    target: TargetSchedule | None = None,
 ) -> Report:
     """The report of the log at ``log``, with the runs at ``compare`` beside it.
 
     ``command`` is the command line written in the manifest (default: the
     ``uuvlab report`` line that makes this report); ``settings`` the scoring
     settings (default: those ``uuvlab score`` would use for each log); ``name`` and
-    ``topic_map`` the reported log's name and topic map (see ``content.gather``).
+    ``topic_map`` the reported log's name and topic map, ``target`` the target of every
+    log that records none (see ``content.gather``).
     Raises what opening, scoring or replaying a log raises (one line naming the
     file), and ``ReportError`` when an anonymised page would still hold a path or
     an absolute time.
     """
-    runs = [gather(log, settings, name=name, topic_map=topic_map), *(gather(p, settings) for p in compare)]
+    main_run = gather(log, settings, name=name, topic_map=topic_map, target=target)
+    runs = [main_run, *(gather(p, settings, target=target) for p in compare)]
     if command is None:
         names = [r.name if anonymise else str(p) for r, p in zip(runs, (log, *compare), strict=True)]
         command = default_command(names[0], names[1:], "report.html", anonymise=anonymise)

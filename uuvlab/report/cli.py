@@ -32,6 +32,11 @@ def register(sub: _Subparsers) -> None:
     p.add_argument("--html", type=Path, required=True, metavar="OUT.html", help="the report (replaced if it exists)")
     p.add_argument("--pdf", type=Path, metavar="OUT.pdf", help="also print it to PDF with headless Chromium")
     p.add_argument(
+        "--target-deg",
+        metavar="DEG|T:DEG,...",
+        help="target heading for logs without one: fixed (45) or a schedule (0:45,60:90; t in s from the start)",
+    )
+    p.add_argument(
         "--anonymise",
         action="store_true",
         help="leave out file paths, absolute times and the wall-clock start (a report for a client)",
@@ -51,6 +56,8 @@ def _command(args: argparse.Namespace) -> str:
     argv += ["--html", shown(args.html)]
     if args.pdf is not None:
         argv += ["--pdf", shown(args.pdf)]
+    if args.target_deg is not None:
+        argv += ["--target-deg", args.target_deg]
     if args.anonymise:
         argv.append("--anonymise")
     return shlex.join(argv)
@@ -73,7 +80,15 @@ def run(args: argparse.Namespace) -> int:
     from uuvlab.report.build import build_report, write_report
 
     _check_outputs(args)
-    report = build_report(args.log, args.compare, anonymise=args.anonymise, command=_command(args))
+    target = None
+    if args.target_deg is not None:
+        from uuvlab.logs.model import parse_target
+
+        try:
+            target = parse_target(args.target_deg)
+        except ValueError as err:
+            raise UsageError(f"--target-deg: {err}") from None
+    report = build_report(args.log, args.compare, anonymise=args.anonymise, command=_command(args), target=target)
     write_report(report, args.html, args.pdf)
     size_mb = len(report.html.encode()) / 1e6
     print(f"wrote {args.html} ({size_mb:.1f} MB, {report.figures} figures)")

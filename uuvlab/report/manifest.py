@@ -30,6 +30,7 @@ def run_manifest(run: RunContent, role: str, anonymise: bool) -> dict[str, Any]:
         "duration_s": m.duration_s,
         "messages": m.message_count,
         "recorded_software_version": run.log.software_version,
+        "target": run.log.target_origin,  # "log", or "given: ..." for a log that records none
         "window": {
             "rule": s.window.to_dict(),
             "describe": s.window.describe(),
