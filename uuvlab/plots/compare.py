@@ -28,11 +28,14 @@ from uuvlab.metrics.events import EventSet
 
 from .downsample import DEFAULT_POINTS, visible
 from .events import event_shapes, put_shapes
-from .layout import apply_layout
+from .layout import BAND, OKABE_ITO, apply_layout
 
 #: One colour per run, Okabe-Ito (told apart with any colour vision); past eight runs the colours repeat
 #: with a dashed line (``run_style``).
-RUN_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#000000", "#F0E442")
+RUN_COLOURS = tuple(
+    OKABE_ITO[c]
+    for c in ("blue", "orange", "bluish_green", "reddish_purple", "vermillion", "sky_blue", "black", "yellow")
+)
 #: Points for the whole figure: ten runs x four panels stay well under 2 MB of JSON.
 FIGURE_POINTS = 48_000
 #: The least a trace is given, however many runs are overlaid.
@@ -158,7 +161,7 @@ def compare_figure(
     traces = [tr for i, run in enumerate(shown) for tr in _run_traces(run, run_style(i), x_range, n, thrust)]
     if traces:  # in one call: add_trace one by one re-validates the figure each time
         fig.add_traces(traces, rows=[1 + k % 4 for k in range(len(traces))], cols=[1] * len(traces))
-    fig.add_hrect(y0=-band_deg, y1=band_deg, fillcolor="#009E73", opacity=0.10, line_width=0, row=1, col=1)
+    fig.add_hrect(y0=-band_deg, y1=band_deg, fillcolor=BAND, opacity=0.10, line_width=0, row=1, col=1)
     if event_kinds:
         shapes = [
             shape

@@ -22,6 +22,8 @@ import plotly.graph_objects as go
 
 from uuvlab.metrics.events import KINDS, Event, EventSet
 
+from .layout import GREY, OKABE_ITO
+
 
 @dataclass(frozen=True)
 class EventStyle:
@@ -33,15 +35,15 @@ class EventStyle:
     opacity: float = 0.15
 
 
-#: The style of every kind (Okabe-Ito colours: told apart with any colour vision).
+#: The style of every kind (the shared Okabe-Ito palette: told apart with any colour vision).
 STYLES: dict[str, EventStyle] = {
-    "target": EventStyle("target change", "#009E73", "dash"),
-    "status": EventStyle("planner ONE_SIDE / NO_WALLS", "#E69F00", opacity=0.18),
-    "saturation": EventStyle("saturated command", "#D55E00", opacity=0.18),
-    "gap": EventStyle("gap (no data)", "#7F7F7F", opacity=0.25),
-    "mode": EventStyle("mode change", "#CC79A7", "dot"),
-    "window": EventStyle("evaluation window", "#56B4E9", opacity=0.08),
-    "divergence": EventStyle("first divergence", "#000000", "solid"),
+    "target": EventStyle("target change", OKABE_ITO["bluish_green"], "dash"),
+    "status": EventStyle("planner ONE_SIDE / NO_WALLS", OKABE_ITO["orange"], opacity=0.18),
+    "saturation": EventStyle("saturated command", OKABE_ITO["vermillion"], opacity=0.18),
+    "gap": EventStyle("gap (no data)", GREY, opacity=0.25),
+    "mode": EventStyle("mode change", OKABE_ITO["reddish_purple"], "dot"),
+    "window": EventStyle("evaluation window", OKABE_ITO["sky_blue"], opacity=0.08),
+    "divergence": EventStyle("first divergence", OKABE_ITO["black"], "solid"),
 }
 #: Kinds shown from the start; the rest begin hidden (one click on the legend shows them).
 SHOWN_KINDS = ("target", "status", "gap", "mode", "window", "divergence")
