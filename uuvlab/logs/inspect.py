@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
+from .summary import IndexSummary, read_summary
+
 if TYPE_CHECKING:  # pandas is heavy: the CLI imports this module to register the verb
     from .model import MissionLog
 
@@ -96,8 +98,64 @@ def _chunk_crcs(path: Path) -> tuple[int, int]:
     return with_crc, total
 
 
-def run_inspect(path: str, topic_map: str | None, out: TextIO, *, cache: bool = True, suggest: bool = False) -> int:
-    """Open ``path`` and print its description to ``out`` (``suggest``: a complete topic map for it instead)."""
+def describe_index(path: Path, s: IndexSummary) -> str:
+    """The report of a log from its index alone: format, span, topics with counts and mean rates.
+
+    No signal map: guessing one imports the topic maps, and with them numpy
+    (``contract``), which costs more than the whole answer; ``--verify`` shows it.
+    """
+    duration = (s.end_ns - s.start_ns) / 1e9
+    out = [
+        f"log:       {path}",
+        f"format:    {s.format}",
+        f"read:      {s.source} only, no message read (--verify reads every message, checks these counts "
+        "and lists what it finds)",
+        f"duration:  {duration:.3f} s ({s.message_count} messages, start {s.start_ns} ns)",
+        f"checksums: {checksum_note(path, s.format)}",
+        "",
+        f"topics ({len(s.topics)}):",
+    ]
+    width = max((len(t.name) for t in s.topics), default=5)
+    twidth = max((len(t.msgtype) for t in s.topics), default=4)
+    for t in s.topics:
+        rate = (t.count - 1) / duration if t.count >= 2 and duration > 0 else 0.0
+        out.append(f"  {t.name:<{width}}  {t.msgtype:<{twidth}}  {t.count:>8}  {rate:8.2f} Hz")
+    out.append(
+        "  (rates: (count - 1) / the log's duration; --verify gives each topic's own, the signal map and issues)"
+    )
+    return "\n".join(out) + "\n"
+
+
+def _index_only(path: str, out: TextIO) -> bool:
+    """Print the report from the log's index when it has one (True), else nothing (False)."""
+    p = Path(path)
+    from importlib.util import find_spec
+
+    if find_spec("pyarrow") is None:  # inspect is an [analysis] verb whichever way it answers
+        raise ModuleNotFoundError("No module named 'pyarrow'", name="pyarrow")
+    s = read_summary(p)
+    if s is None:
+        return False
+    out.write(describe_index(p, s))
+    return True
+
+
+def run_inspect(
+    path: str,
+    topic_map: str | None,
+    out: TextIO,
+    *,
+    cache: bool = True,
+    suggest: bool = False,
+    index: bool = False,
+) -> int:
+    """Open ``path`` and print its description to ``out`` (``suggest``: a complete topic map for it instead).
+
+    ``index``: answer from the log's index, summary or metadata when it has
+    one, reading no message (a log without one is read as usual).
+    """
+    if index and _index_only(path, out):
+        return 0
     from . import open_log
 
     log = open_log(path, topic_map, cache=cache)
@@ -111,7 +169,11 @@ def run_inspect(path: str, topic_map: str | None, out: TextIO, *, cache: bool = 
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    return run_inspect(args.log, args.topic_map, sys.stdout, cache=not args.no_cache, suggest=args.suggest_map)
+    # reading is asked for by --verify, and implied by what needs the messages (a map, a suggestion, --no-cache)
+    index = not (args.verify or args.no_cache or args.suggest_map or args.topic_map)
+    return run_inspect(
+        args.log, args.topic_map, sys.stdout, cache=not args.no_cache, suggest=args.suggest_map, index=index
+    )
 
 
 def add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -120,6 +182,11 @@ def add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p.add_argument("log", help="a .bag, .mcap, .db3 file, a rosbag2 folder, or a .zip of one")
     p.add_argument("--topic-map", metavar="TOML", default=None, help="a topic map instead of the default/guessed one")
     p.add_argument("--no-cache", action="store_true", help="read the log even if a cached copy exists")
+    p.add_argument(
+        "--verify",
+        action="store_true",
+        help="read every message (checking the index's counts, listing issues) even where an index answers",
+    )
     p.add_argument(
         "--suggest-map", action="store_true", help="print a complete TOML topic map for the log, alternatives commented"
     )

@@ -45,6 +45,8 @@ class TopicEntry:
     name: str | None
     serialization_format: str | None
     message_count: int
+    #: the topic's message type as the metadata states it (None: absent or not a text)
+    type: str | None = None
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,9 @@ class BagMetadata:
     #: None: the field is absent or null
     relative_file_paths: tuple[str, ...] | None
     topics: tuple[TopicEntry, ...]
+    #: starting_time and duration in ns as stated (None: absent or not a whole number >= 0); shown only
+    start_ns: int | None = None
+    duration_ns: int | None = None
 
 
 class _Refused(Exception):
@@ -116,7 +121,17 @@ def load_metadata(mfile: Path) -> BagMetadata:
     info = doc.get(SECTION) if isinstance(doc, dict) else None
     if not isinstance(info, dict):
         raise LogFormatError(mfile, f"metadata.yaml has no {SECTION} section")
-    return BagMetadata(mfile, _paths(mfile, info.get("relative_file_paths")), tuple(_topics(mfile, info)))
+    start = _ns(info.get("starting_time"), "nanoseconds_since_epoch")
+    duration = _ns(info.get("duration"), "nanoseconds")
+    return BagMetadata(
+        mfile, _paths(mfile, info.get("relative_file_paths")), tuple(_topics(mfile, info)), start, duration
+    )
+
+
+def _ns(value: object, key: str) -> int | None:
+    """``value[key]`` when it is a whole number of ns in range (inspect shows it; nothing relies on it)."""
+    ns = value.get(key) if isinstance(value, dict) else None
+    return ns if type(ns) is int and 0 <= ns <= MAX_COUNT else None
 
 
 def _paths(mfile: Path, value: object) -> tuple[str, ...] | None:
@@ -155,7 +170,8 @@ def _topics(mfile: Path, info: dict[Any, Any]) -> Iterator[TopicEntry]:
             if v is not None and not isinstance(v, str):
                 raise _field_error(mfile, f"{where}.topic_metadata.{key}", v, "a text")
             texts.append(v)
-        yield TopicEntry(texts[0], texts[1], count or 0)
+        typ = tm.get("type")
+        yield TopicEntry(texts[0], texts[1], count or 0, typ if isinstance(typ, str) else None)
 
 
 def confine(folder: Path, mfile: Path, names: tuple[str, ...]) -> list[Path]:
