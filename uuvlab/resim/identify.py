@@ -29,11 +29,13 @@ from uuvlab.onboard import AllocatorConfig, wrap180
 from uuvlab.onboard.allocator import b_matrix
 
 from .yawfit import (
+    PEM_MAX_INTERVALS,
     OutputErrorFit,
     YawSeries,
     cut_segments,
     fit_output_error,
     fit_prediction_error,
+    head,
     interval_fit,
     interval_rows,
     kalman_gains,
@@ -340,6 +342,7 @@ def _gust_stats(fit: OutputErrorFit, segment_s: float) -> tuple[float, float]:
 def _fit_at(log: MissionLog, delay_s: float, length: int) -> tuple[YawSeries, OutputErrorFit]:
     """The output-error fit with the compass delay fixed."""
     series, _source = log_series(log, delay_s)
+    series = head(series, PEM_MAX_INTERVALS)
     try:
         seg = cut_segments(series, length)
     except ValueError as err:

@@ -233,7 +233,10 @@ def estimate_sensors(
         f"{noise.sonar_rate_hz:g} Hz frames (bursts are not told apart from single dropouts)",
     ]
     if dead:
-        notes.append(f"probes that recorded (almost) nothing: {', '.join(dead)}; the world has {noise.dead_probe} dead")
+        kept = (
+            f"{noise.dead_probe} dead in the world" if noise.dead_probe else "the simulator knows one dead probe only"
+        )
+        notes.append(f"probes that recorded (almost) nothing: {', '.join(dead)}; {kept}")
     pl = config.planner
     sonar = SonarModel(
         separation_m=pl.probe_separation_m,
@@ -264,22 +267,19 @@ _WATER_NOTE = "no recorder jitter; no water current (not observable from the com
 
 
 def yaw_params(model: YawModel, base: VehicleParams) -> tuple[VehicleParams, list[str]]:
-    """``base`` with the identified yaw row: M_psi all in the inertia, damping kept >= 0.
-
-    A negative coefficient (possible within its interval when the run saw a small span of rates)
-    would let the simulated rate run away; the curve is then refitted with the other term alone
-    over the rates the run saw.
-    """
+    """``base`` with the identified yaw row: M_psi all in the inertia, damping kept >= 0 (a negative
+    term would let the simulated rate run away: the curve is refitted with the other term alone)."""
     nr, nrr, notes = model.yaw_damping_linear.value, model.yaw_damping_quadratic.value, []
-    if nr < 0 or nrr < 0:
-        r = np.linspace(0.0, math.radians(max(model.fit.yaw_rate_p99_dps, 1.0)), 50)
+    top = math.radians(max(model.fit.yaw_rate_p99_dps, 1.0))
+    if 0 < nrr and -0.05 * top * nrr < nr < 0:
+        nr, notes = 0.0, [f"identified N_r {nr:.2e} < 0 but negligible over the rates the run saw: 0"]
+    elif nr < 0 or nrr < 0:
+        r = np.linspace(0.0, top, 50)
         curve = nr * r + nrr * r * r
         lin, quad = (max(float(curve @ b) / float(b @ b), 0.0) for b in (r, r * r))
         nr, nrr = (lin, 0.0) if np.sum((curve - lin * r) ** 2) < np.sum((curve - quad * r * r) ** 2) else (0.0, quad)
-        notes.append(
-            f"identified damping N_r {model.yaw_damping_linear.value:.3f}, N_r|r| {model.yaw_damping_quadratic.value:.3f} "
-            f"has a negative term: refitted as N_r {nr:.3f}, N_r|r| {nrr:.3f} over the rates the run saw"
-        )
+        was = f"N_r {model.yaw_damping_linear.value:.3f}, N_r|r| {model.yaw_damping_quadratic.value:.3f}"
+        notes.append(f"identified {was} has a negative term: refitted over the rates the run saw")
     m = model.yaw_inertia_kgm2.value
     notes.append(f"yaw row identified ({model.method}): M_psi {m:.4f} kg m^2, N_r {nr:.3f}, N_r|r| {nrr:.3f}")
     return replace(

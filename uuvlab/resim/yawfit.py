@@ -282,10 +282,19 @@ def interval_fit(s: YawSeries) -> Array:
 
 # --- prediction error: innovations form with a disturbance state ---------------------------
 
+
+def head(s: YawSeries, intervals: int) -> YawSeries:
+    """The first ``intervals`` intervals of a series (all of it when shorter)."""
+    k = min(intervals, len(s.usable))
+    return YawSeries(
+        s.t_s[: k + 1], s.psi_rad[: k + 1], s.n_before_nm[:k], s.n_after_nm[:k], s.switch_s[:k], s.usable[:k]
+    )
+
+
 #: Readings after a start or a gap that only settle the predictor (not scored).
 BURN_IN = 20
-#: The prediction-error fit uses at most this many compass intervals (the first ones): its cost
-#: grows with the log, and a few minutes of closed-loop data already pin the yaw row down.
+#: The fits use at most this many compass intervals (the first ones): their cost grows with the
+#: log, and a few minutes of closed-loop data already pin the yaw row down.
 PEM_MAX_INTERVALS = 6000
 
 
@@ -362,11 +371,7 @@ def fit_prediction_error(
     s: YawSeries, theta0: Array, *, decay: float = 1.0, offset_nm: float = 0.0, iterations: int = 15
 ) -> PredictionErrorFit:
     """Levenberg-Marquardt on the innovations from ``theta0`` = (M, N_r, N_rr, gains); see ``predict_innovations``."""
-    if len(s.usable) > PEM_MAX_INTERVALS:
-        k = PEM_MAX_INTERVALS
-        s = YawSeries(
-            s.t_s[: k + 1], s.psi_rad[: k + 1], s.n_before_nm[:k], s.n_after_nm[:k], s.switch_s[:k], s.usable[:k]
-        )
+    s = head(s, PEM_MAX_INTERVALS)
     th = theta0.astype(float)
     e, jac = _innovations(s, th, decay, offset_nm)
     sse, lam = float(e @ e), 1e-3
