@@ -103,7 +103,11 @@ def render(entry: LogEntry) -> None:
         )
         if deg is None:
             st.info(f"{entry.name}: no target heading in the log: its heading is shown; enter a target to score it.")
-            st.line_chart(log.heading, x="t_s", y="heading_deg")
+            import plotly.graph_objects as go
+
+            fig = go.Figure(go.Scatter(x=log.heading["t_s"], y=log.heading["heading_deg"], name="heading"))
+            fig.update_layout(xaxis_title="time from the log's start (s)", yaxis_title="heading (deg)", height=320)
+            st.plotly_chart(fig, key="fig_heading_only")
             return
         from dataclasses import replace
 

@@ -96,7 +96,8 @@ def test_mission_page_heading_only_log_a_note_then_a_target_input(workspace_env,
     at.switch_page("views/mission.py").run()
     assert not at.exception and not at.error, [e.value for e in at.error]  # a note, not a red error
     assert any("no target heading in the log" in i.value for i in at.info)
-    assert at.get("arrow_vega_lite_chart") or at.get("vega_lite_chart")  # the heading is still shown
+    (chart,) = at.get("plotly_chart")  # the heading is still shown: 40 readings at 50 deg
+    assert list(_values(json.loads(chart.proto.spec)["data"][0]["y"])) == [50.0] * 40
     at.number_input(key=f"target_{sha256_of(bag)}").set_value(49.0).run()
     assert not at.exception and not at.error
     metrics = {m.label: m.value for m in at.metric}
