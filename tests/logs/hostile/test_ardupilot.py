@@ -90,3 +90,29 @@ def test_cli_inspect_of_a_damaged_dataflash_is_one_line_or_a_report(tmp_path: Pa
     done = cli_bounded(["inspect", str(bad), "--no-cache"])
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+
+
+@pytest.mark.parametrize("ext", ["BIN", "tlog"])
+def test_one_wild_time_does_not_stretch_the_log(tmp_path: Path, ext: str) -> None:
+    """A record whose time field is damaged (decades away) takes the previous record's time: the axis keeps its span."""
+    import struct
+
+    from ..test_ardupilot_files import T0_US, att
+
+    whole = bytearray(_made(tmp_path, ext))
+    if ext == "BIN":
+        rec = att(5_000_000 + 50 * 100_000, 359.0, 0.0)  # the 51st ATT record, as written
+        at = bytes(whole).index(rec)
+        whole[at + 3 : at + 11] = struct.pack("<Q", 10**15)  # TimeUS: 31 years
+    else:
+        stamp = struct.pack(">Q", T0_US + 1_000_000 + 25 * 200_000 + 500)  # the 51st ATTITUDE's receive time
+        at = bytes(whole).index(stamp)
+        whole[at : at + 8] = struct.pack(">Q", T0_US + 10**15)
+    path = _write(tmp_path, ext, bytes(whole))
+    out = open_bounded(path)
+    assert out.outcome == "ok", out
+    assert any(code == "bad-data" and "damaged" in msg for code, msg, *_ in out.issues), out.issues
+    from uuvlab.logs import open_log
+
+    log = open_log(path, cache=False)  # bounded above: safe to open here for its time span
+    assert log.meta.duration_s < 30 and log.heading.t_s.max() <= log.meta.duration_s
