@@ -6,7 +6,7 @@ Layout of a workspace folder (default ``.uuvlab-workspace/`` in the repo, or
     index.json            sha256 -> entry (name shown, stored path, source, size)
     logs/<sha256>/<name>  an uploaded log (a zip is stored extracted: the log inside)
     maps/<sha256>.toml    the topic map saved for that log (optional)
-    uuvlab.duckdb         the dashboard's campaign results database (``campaign.store.DEFAULT_DB``)
+    uuvlab.duckdb         the campaign results database of the dashboard and the CLI (``campaign.store.default_db``)
     tmp/                  uploads being written (renamed into place when complete)
 
 Uploads are keyed by the sha256 of the bytes received, so the same file
@@ -56,9 +56,11 @@ def repo_root() -> Path:
 
 
 def default_root() -> Path:
-    """``$UUVLAB_WORKSPACE``, else ``.uuvlab-workspace/`` in the repository."""
-    env = os.environ.get("UUVLAB_WORKSPACE")
-    return Path(env) if env else repo_root() / ".uuvlab-workspace"
+    """``$UUVLAB_WORKSPACE``, else ``.uuvlab-workspace/`` in the repository (``campaign.store.workspace_root``:
+    the CLI's results database is in the same folder)."""
+    from uuvlab.campaign.store import workspace_root
+
+    return workspace_root()
 
 
 def safe_name(name: str) -> str:
@@ -106,7 +108,7 @@ class Workspace:
 
     @property
     def db_path(self) -> Path:
-        """The campaign results database of the dashboard (``uuvlab.campaign.store.DEFAULT_DB``)."""
+        """The campaign results database of this workspace (for the default one, ``campaign.store.default_db()``)."""
         # imported here: the store brings pandas, which reading the library does not need
         from uuvlab.campaign.store import DEFAULT_DB
 

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 import appkit
 import pandas as pd
 import streamlit as st
+from views.campaign_db import database_ui, db_path
 
 from uuvlab.campaign.cli import window_lines
 from uuvlab.campaign.compare import split_key
@@ -55,7 +56,16 @@ FIGURE_FORMATS: dict[Any, str | Callable[[object], str] | None] = {
 def _store() -> ResultStore:
     from uuvlab.campaign.store import ResultStore
 
-    return ResultStore(appkit.workspace().db_path)
+    return ResultStore(db_path())
+
+
+def latest_campaign() -> list[str]:
+    """The campaign scored last in the database (by ``scored_at``), as a list; [] when it holds none."""
+    with _store() as store:
+        runs = store.runs()
+    if runs.empty:
+        return []
+    return [str(runs.sort_values("scored_at", kind="stable")["campaign"].iloc[-1])]
 
 
 def folder_choices() -> list[str]:
@@ -334,13 +344,16 @@ def export_ui(runs: pd.DataFrame, title: str) -> None:
 
 
 st.title("Campaign")
+with appkit.guard("Results database"):
+    database_ui()
 with appkit.guard("Campaign"):  # any error: one line, never a traceback
     src = source_ui()
     if src and src["mode"] == "score":
         st.session_state["camp_shown"] = score_folders(src["folders"], src["rescore"], src["name"])
     elif src and src["mode"] == "db":
         st.session_state["camp_shown"] = src["campaigns"]
-    shown_names = st.session_state.get("camp_shown") or []
+    # nothing chosen yet: the campaign scored last (on this page or with `uuvlab score`)
+    shown_names = st.session_state.get("camp_shown") or latest_campaign()
     if shown_names:
         runs = board(shown_names)
         st.subheader("Scoreboard: " + ", ".join(shown_names))

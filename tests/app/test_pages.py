@@ -238,7 +238,7 @@ def test_campaign_scores_datasets_and_lists_every_run(workspace_env):
     assert len(board) == len(_dataset_runs()) and "ERROR" not in set(board["result"])
     # expected verdicts of the datasets' campaign.toml hold
     assert set(board.loc[board["expected"] == "fail", "result"]) == {"FAIL"}
-    assert len(at.get("download_button")) == 2
+    assert {"Download CSV", "Download HTML"} <= {b.proto.label for b in at.get("download_button")}
     # the paper folder again under another name: the comparison matches its 3 runs, all the same
     at.multiselect(key="camp_folders").set_value([str(DATASETS / "paper")])
     at.text_input(key="camp_name").set_value("paper-again")

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 from uuvlab.errors import UsageError
 from uuvlab.metrics.format import fmt_value
 
-from .store import DEFAULT_DB
+from .store import default_db
 from .verdict import ERROR, FAIL, PASS, as_expected, verdict
 
 if TYPE_CHECKING:  # the registrar stays light: pandas and the runner only when a verb runs
@@ -330,7 +330,7 @@ def add_score(sub: _Subparsers) -> None:
     p.add_argument("--max-std", type=float, help="pass threshold on the std deviation, deg (default 3)")
     p.add_argument("--workers", type=int, help="local Dask worker processes (default: CPU count; 0: no Dask)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster, e.g. tcp://127.0.0.1:8786")
-    p.add_argument("--db", default=DEFAULT_DB, help=f"results database (default ./{DEFAULT_DB})")
+    p.add_argument("--db", default=default_db(), help=f"results database (default {default_db()}: the dashboard's)")
     p.add_argument("--csv", metavar="OUT", help="write one CSV row per run")
     p.add_argument("--html", metavar="OUT", help="write a self-contained HTML scoreboard")
     p.add_argument("--force", action="store_true", help="replace existing --csv / --html outputs")
@@ -345,7 +345,7 @@ def add_compare(sub: _Subparsers) -> None:
     p = sub.add_parser("compare", help="compare two scored campaigns run by run")
     p.add_argument("campaign_a", metavar="CAMPAIGN_A")
     p.add_argument("campaign_b", metavar="CAMPAIGN_B")
-    p.add_argument("--db", default=DEFAULT_DB, help=f"results database (default ./{DEFAULT_DB})")
+    p.add_argument("--db", default=default_db(), help=f"results database (default {default_db()}: the dashboard's)")
     p.add_argument("--metric", default="std_deviation_deg", help="figure to compare by (default std_deviation_deg)")
     p.add_argument("--csv", metavar="OUT", help="write the per-run comparison as CSV")
     p.add_argument("--force", action="store_true", help="replace an existing --csv output")

@@ -1,4 +1,9 @@
-"""The campaign results store: an embedded DuckDB database (default ``uuvlab.duckdb``).
+"""The campaign results store: an embedded DuckDB database (default ``default_db()``).
+
+One default for the CLI and the dashboard: ``uuvlab.duckdb`` in the workspace
+(``$UUVLAB_WORKSPACE``, else ``.uuvlab-workspace/`` in the repository), so a
+campaign scored with ``uuvlab score`` shows on the dashboard's Campaign page;
+``--db`` (and the page's database field) choose another file.
 
 Tables:
 
@@ -21,6 +26,7 @@ that owns the ``ResultStore`` writes; Dask workers return results to it.
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -33,7 +39,20 @@ if TYPE_CHECKING:  # light to import: the CLI registrar reads DEFAULT_DB before 
     import duckdb
     import pandas as pd
 
+#: The results database's file name in a workspace.
 DEFAULT_DB = "uuvlab.duckdb"
+
+
+def workspace_root() -> Path:
+    """``$UUVLAB_WORKSPACE``, else ``.uuvlab-workspace/`` in the repository (``uuvlab.workspace``'s root)."""
+    env = os.environ.get("UUVLAB_WORKSPACE")
+    return Path(env) if env else Path(__file__).resolve().parents[2] / ".uuvlab-workspace"
+
+
+def default_db() -> Path:
+    """The results database the CLI and the dashboard share: ``DEFAULT_DB`` in ``workspace_root()``."""
+    return workspace_root() / DEFAULT_DB
+
 
 KEY_COLUMNS = ("campaign", "run_key", "config_hash", "code_version")
 
@@ -77,14 +96,16 @@ ALL_RUN_COLUMNS = tuple(name for name, _ in RUN_COLUMNS + FIGURES + TAIL_COLUMNS
 class ResultStore:
     """Read and write campaign results in a DuckDB file (a context manager)."""
 
-    def __init__(self, path: str | Path = DEFAULT_DB, read_only: bool = False) -> None:
+    def __init__(self, path: str | Path | None = None, read_only: bool = False) -> None:
         import duckdb
 
-        self.path = Path(path)
+        self.path = Path(path) if path is not None else default_db()
         self._con: duckdb.DuckDBPyConnection | None = None
         if read_only and not self.path.exists():
             raise StoreError(self.path, "no such results database (score a campaign first)")
         try:
+            if not read_only:  # the workspace's folder may not exist yet on a first `uuvlab score`
+                self.path.parent.mkdir(parents=True, exist_ok=True)
             self._con = duckdb.connect(str(self.path), read_only=read_only)
         except duckdb.Error as err:
             raise StoreError(self.path, f"cannot open the results database: {err}") from err
@@ -258,4 +279,4 @@ def latest_per_run(runs: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-__all__ = ["DEFAULT_DB", "ResultStore", "latest_per_run", "ALL_RUN_COLUMNS"]
+__all__ = ["DEFAULT_DB", "ResultStore", "default_db", "latest_per_run", "workspace_root", "ALL_RUN_COLUMNS"]
