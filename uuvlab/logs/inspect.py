@@ -49,6 +49,9 @@ def describe(log: MissionLog) -> str:
 _NONE = {
     "ros1": "none: ROS 1 bags carry no checksums (damage shows only where it breaks the structure)",
     "ros2-sqlite3": "none: the sqlite3 storage carries no checksums (damage shows only where it breaks the structure)",
+    "dataflash": "none: DataFlash records carry no checksums (a damaged record header is skipped, a damaged value not found)",
+    # not none, but known without looking at the file: every MAVLink packet carries a CRC
+    "tlog": "MAVLink packet CRCs, checked while reading (packets failing them are BAD_DATA, counted as bad-data)",
 }
 _REC = struct.Struct("<BQ")
 
