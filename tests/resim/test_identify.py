@@ -215,3 +215,13 @@ def test_three_minutes_of_pool_running_give_the_damping_curve_within_15_percent(
     assert model.yaw_inertia_kgm2.value == pytest.approx(m, rel=0.05)
     assert curve_error(model, nr, nrr) < 0.15
     assert model.fit.yaw_rate_p99_dps > 30.0  # the rates the curve is compared over
+
+
+def test_a_real_log_that_barely_turned_says_the_model_cannot_be_trusted() -> None:
+    # tests/data/ardusub/small.BIN: a real ArduSub log (provenance in its README); the vehicle turned < 1 deg/s.
+    log = open_log(Path(__file__).resolve().parents[1] / "data" / "ardusub" / "small.BIN")
+    model = identify_yaw(log)
+    text = " ".join(model.warnings)
+    assert "M_psi is poorly determined" in text and "the damping is not identifiable" in text
+    assert model.to_dict()["warnings"] == list(model.warnings)
+    assert identify_yaw(open_log(ROOT / "pool-campaign" / "05-calm.bag")).warnings == ()

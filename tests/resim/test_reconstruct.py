@@ -150,3 +150,12 @@ def test_a_log_without_compass_is_refused_by_name() -> None:
     model = identify_yaw(log, compass_delay_s=0.0)
     with pytest.raises(IdentificationError, match=r"case-3: cannot identify the yaw model: no compass readings"):
         world_from_log(log.with_tables(heading=empty_table("heading")), model)
+
+
+def test_a_real_log_without_walls_gets_a_world_whose_notes_say_so() -> None:
+    log = open_log(Path(__file__).resolve().parents[1] / "data" / "ardusub" / "small.BIN")
+    world = world_from_log(log, identify_yaw(log))
+    assert any(n.startswith("identification warning: M_psi is poorly determined") for n in world.notes)
+    assert any("no plan reads a wall" in n for n in world.notes)
+    assert any("no usable recorded controller config" in n for n in world.notes)
+    assert len(simulate(world.scenario, duration_s=1.0).topic("/compass/heading")) > 0

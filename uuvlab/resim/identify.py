@@ -52,7 +52,7 @@ LOCAL_DIST = True
 GAUSS_MARKOV = True
 METHOD_OE = "output error over 0.5 s segments (multiple shooting, Gauss-Newton); CI: segment-clustered sandwich"
 METHOD_PEM = (
-    "prediction error, innovations form with a random-walk disturbance state (Gauss-Newton, started from the "
+    "prediction error, innovations form with a Gauss-Markov disturbance state (Gauss-Newton, started from the "
     "output-error fit); CI: s^2 (J'J)^-1 of the innovations (N_0: the output-error segments, clustered)"
 )
 
@@ -123,6 +123,7 @@ class YawModel:
     method: str
     moment_source: str
     log_path: str
+    warnings: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: every estimate as ``{"value", "ci95"}``, the fit, the method."""
@@ -139,6 +140,7 @@ class YawModel:
         out["disturbance_std_nm"] = self.disturbance_std_nm
         out["disturbance_time_constant_s"] = self.disturbance_time_constant_s
         out.update(method=self.method, moment_source=self.moment_source, log_path=self.log_path)
+        out["warnings"] = list(self.warnings)
         return out
 
 
@@ -301,7 +303,25 @@ def identify_yaw(log: MissionLog, *, compass_delay_s: float | None = None) -> Ya
         yaw_rate_p99_dps=math.degrees(float(np.percentile(rates, 99))),
         heading_residual_std_deg=resid_deg,
     )
-    return YawModel(est[0], est[1], est[2], est[3], delay, stats, g_std, g_tau, method, source, log.meta.path)
+    warn = _warnings(est[0], stats)
+    return YawModel(est[0], est[1], est[2], est[3], delay, stats, g_std, g_tau, method, source, log.meta.path, warn)
+
+
+def _warnings(m: Estimate, fit: YawFit) -> tuple[str, ...]:
+    """Plain sentences when the log did not excite the yaw enough to trust the model."""
+    out = []
+    spread = (m.ci95_hi - m.ci95_lo) / 2.0 / m.value if m.value > 0 else math.inf
+    if spread > 0.25:
+        out.append(
+            f"M_psi is poorly determined (95 % interval +-{100 * spread:.0f} %): the moments barely moved the yaw"
+        )
+    if fit.yaw_rate_p99_dps < 2.0:
+        out.append(
+            f"the run saw yaw rates up to {fit.yaw_rate_p99_dps:.2f} deg/s only: the damping is not identifiable"
+        )
+    if not fit.r_squared > 0.3:
+        out.append(f"the model explains {100 * max(fit.r_squared, 0.0):.0f} % of the interval rate changes only")
+    return tuple(out)
 
 
 def _refine(

@@ -180,9 +180,6 @@ def estimate_tunnel(log: MissionLog, config: ControllerConfig, station: Any) -> 
     return TunnelEstimate(half, legs, bend, start, int(ok.sum())), notes
 
 
-# --- readings -> sensor levels and timing -----------------------------------------------
-
-
 def _rate_hz(stamps_ns: Array) -> float:
     """1 / the median interval between stamps (NaN with fewer than two)."""
     step = float(np.median(np.diff(np.sort(stamps_ns)))) / 1e9 if len(stamps_ns) > 1 else 0.0
@@ -393,6 +390,7 @@ def world_from_log(log: MissionLog, model: YawModel) -> ReconstructedWorld:
         controller_overrides=_overrides(config),
         **targets,
     )
+    notes += [f"identification warning: {w}" for w in model.warnings]
     notes += yaw_notes + surge_notes + tunnel_notes + sensor_notes + target_notes
     gusts = f"{model.disturbance_std_nm:.3f} N m, {scenario.gust_time_constant_s:.2f} s{'' if math.isfinite(tau) else ' (assumed)'}"
     notes.append(f"yaw disturbance: constant {scenario.yaw_disturbance_nm:+.3f} N m, gusts {gusts}; {_WATER_NOTE}")
