@@ -203,3 +203,25 @@ def test_replay_page_overlays_carry_the_runs_events(workspace_env):
     for f in overlays:
         spans = _event_shapes(f, "status")
         assert len(spans) == 1 and spans[0]["type"] == "rect"
+
+
+def test_replay_overlays_mark_the_first_divergence_of_a_what_if(workspace_env):
+    import json
+
+    from uuvlab.logs import open_log
+    from uuvlab.replay.api import replay
+
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    sha = sha256_of(CASE1)
+    at.sidebar.selectbox(key="log_sha").set_value(sha).run()
+    at.switch_page("views/replay.py").run()
+    at.number_input(key=f"wi_pid.kp_{sha}").set_value(0.6)
+    at.button[0].click().run()  # the what-if form's submit button
+    assert not at.exception, at.exception
+    figs = [json.loads(c.proto.spec) for c in at.get("plotly_chart")]
+    marks = [s for f in figs if _time_axes(f) for s in _event_shapes(f, "divergence")]
+    # the same what-if through the library (an independent replay): where the commands first part
+    want = replay(open_log(CASE1), overrides={"pid.kp": 0.6}).first_divergence
+    assert marks and all(m["x0"] == pytest.approx(want.t_s) for m in marks)
+    assert marks[0]["name"] == "first divergence (1)"
