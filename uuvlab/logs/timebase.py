@@ -134,15 +134,22 @@ def _row_groups(name: str, df: pd.DataFrame, topic_map: TopicMap) -> list[tuple[
         probes.setdefault(s.topic, []).extend((s.probe,) if s.probe else s.probes)
     if len(probes) == 1:
         return [(next(iter(probes)), None)]
-    return [(t, df["probe"].isin(ps).to_numpy(dtype=bool)) for t, ps in probes.items()]
+    col = df["probe"]
+    masks = {p: (col == p).to_numpy(dtype=bool) for p in dict.fromkeys(p for ps in probes.values() for p in ps)}
+    return [(t, np.logical_or.reduce([masks[p] for p in ps])) for t, ps in probes.items()]
 
 
-def _per_topic(frames: dict[str, pd.DataFrame], topic_map: TopicMap) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+Groups = dict[str, list[tuple[str, np.ndarray | None]]]
+
+
+def _per_topic(frames: dict[str, pd.DataFrame], groups: Groups) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per topic, the stamps and log times of its messages (once each: by seq) over every table it feeds."""
     parts: dict[str, list[np.ndarray]] = {}
     for name, df in frames.items():
-        for topic, m in _row_groups(name, df, topic_map):
-            cols = df[["seq", "stamp_ns", "log_time_ns"]].to_numpy(np.int64)
+        if not groups[name]:
+            continue
+        cols = np.column_stack([df[c].to_numpy(np.int64) for c in ("seq", "stamp_ns", "log_time_ns")])
+        for topic, m in groups[name]:
             parts.setdefault(topic, []).append(cols if m is None else cols[m])
     out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for topic, p in parts.items():
@@ -166,13 +173,11 @@ def _aligned(st: np.ndarray, lt: np.ndarray, c: TopicClock) -> np.ndarray:
     return out
 
 
-def _apply(name: str, df: pd.DataFrame, topic_map: TopicMap, clocks: dict[str, TopicClock]) -> pd.DataFrame:
-    """Table ``name`` with its stamps (and the stamps it links to on the same clock) on the log's axis."""
-    todo = [
-        (clocks[t], m)
-        for t, m in _row_groups(name, df, topic_map)
-        if t in clocks and (clocks[t].kind != "header" or clocks[t].outliers)
-    ]
+def _apply(
+    df: pd.DataFrame, groups: list[tuple[str, np.ndarray | None]], clocks: dict[str, TopicClock]
+) -> pd.DataFrame:
+    """A table with its stamps (and the stamps it links to on the same clock) on the log's axis."""
+    todo = [(clocks[t], m) for t, m in groups if t in clocks and (clocks[t].kind != "header" or clocks[t].outliers)]
     if not todo:
         return df
     st, lt = df["stamp_ns"].to_numpy(np.int64), df["log_time_ns"].to_numpy(np.int64)
@@ -195,10 +200,11 @@ def align(
     ``t_s`` is recomputed from the span's start (the earliest of the log
     times and the aligned stamps), so it lies in [0, duration].
     """
-    series = _per_topic(frames, topic_map)
+    groups = {name: _row_groups(name, df, topic_map) for name, df in frames.items()}
+    series = _per_topic(frames, groups)
     found = [classify(t, st, lt) for t, (st, lt) in sorted(series.items())]
     clocks = {c.topic: c for c in _share_clocks(found)}
-    out = {name: _apply(name, df, topic_map, clocks) for name, df in frames.items()}
+    out = {name: _apply(df, groups[name], clocks) for name, df in frames.items()}
     moved = {name for name in out if out[name] is not frames[name]}
     axis = "header" if all(c.kind == "header" and not c.outliers for c in clocks.values()) else "log_time"
     base = TimeBase(axis, tuple(clocks.values()))
