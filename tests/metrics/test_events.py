@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from uuvlab.logs.model import MissionLog
 from uuvlab.logs.open import open_log
 from uuvlab.metrics.events import Event, EventSet, flag_spans, mission_events
 from uuvlab.onboard import ControllerConfig
@@ -75,9 +76,21 @@ def test_gaps_in_compass_and_plans() -> None:
     assert ev[0].detail == "1 s without compass (typical 0.1 s)"
 
 
+class _WithModes(MissionLog):
+    """A hand-built log with a modes table, as an ArduSub log has (``MissionLog.modes``)."""
+
+    def __init__(self, base: MissionLog, modes: pd.DataFrame) -> None:
+        super().__init__(base.meta, base.tables, base.issues, base.config_json, base.signal_map)
+        self._given_modes = modes
+
+    @property
+    def modes(self) -> pd.DataFrame:
+        return self._given_modes
+
+
 def test_modes_window_divergence_and_order() -> None:
-    log = make_log(target=targets([(0.0, 80.0), (2.0, 90.0)]))
-    log.modes = pd.DataFrame({"t_s": [0.0, 3.0, 4.0], "mode": ["MANUAL", "ALT_HOLD", "ALT_HOLD"]})  # ArduSub-like
+    base = make_log(target=targets([(0.0, 80.0), (2.0, 90.0)]))
+    log = _WithModes(base, pd.DataFrame({"t_s": [0.0, 3.0, 4.0], "mode": ["MANUAL", "ALT_HOLD", "ALT_HOLD"]}))
     div = Divergence("control", "yaw_moment_nm", 2.5, 2_500_000_000, 1.0, 1.5, 7, "compass #7")
     es = mission_events(log, window=(1.0, 5.0), divergence=div)
     assert [(e.kind, e.start_s) for e in es.events] == [
@@ -128,3 +141,26 @@ def test_first_divergence_of_a_real_replay_is_the_first_control_with_an_error(tm
     first_error_t = float(control.loc[control["error_deg"] != 0.0, "t_s"].iloc[0])
     assert ev.start_s == pytest.approx(first_error_t)
     assert ev.label.startswith("first divergence: control.")
+
+
+def test_mode_changes_of_a_real_ardusub_log(tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("UUVLAB_CACHE_DIR", str(tmp_path))
+    log = open_log(Path(__file__).resolve().parents[2] / "tests" / "data" / "ardusub" / "small.BIN")
+    modes = log.modes
+    ev = mission_events(log).of_kind("mode")
+    # one event per change of mode name (a repeated MODE message is no change), at its time
+    changed = modes[modes["mode"] != modes["mode"].shift()]
+    assert [(e.label, e.start_s) for e in ev] == list(zip(changed["mode"], changed["t_s"]))
+    assert ev and all(not e.is_span for e in ev)
+
+
+def test_a_wandering_target_is_no_change_until_it_has_moved_a_degree() -> None:
+    # hundredths of a degree (an ArduSub heading-hold target) are no change; 0.4 + 0.4 + 0.3 from 10 deg is
+    # 1.1 deg from the last reported target at 2 s; across north, 359.5 -> 0.6 is a 1.1 deg move
+    pairs = [(0.0, 10.0), (0.5, 10.01), (1.0, 10.4), (1.5, 10.8), (2.0, 11.1), (3.0, 359.5), (4.0, 0.6)]
+    ev = mission_events(make_log(target=targets(pairs))).of_kind("target")
+    assert [(e.start_s, e.detail) for e in ev] == [
+        (2.0, "from 10 deg"),
+        (3.0, "from 11.1 deg"),
+        (4.0, "from 359.5 deg"),
+    ]

@@ -2,10 +2,11 @@
 
 ``mission_events(log, ...) -> EventSet`` finds, from a ``MissionLog`` alone:
 
-* ``target``: each change of the target heading (a new value on /heading/target;
-  the first message is a change only when it differs from the recorded config's
-  initial target: without one it is where the mission starts, not a change).
-  A bend shows as a run of target changes.
+* ``target``: each change of the target heading by ``TARGET_STEP_DEG`` (1 deg) or
+  more from the last one reported (a new value on /heading/target; the first
+  message is a change only when it differs from the recorded config's initial
+  target: without one it is where the mission starts, not a change). A bend
+  shows as a run of target changes.
 * ``status``: spans of planner plans whose status is not ``OK`` (``ONE_SIDE``,
   ``NO_WALLS``, ``NO_HEADING``), from the first plan of the status to the next
   plan of another status (or the last plan).
@@ -33,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from uuvlab.onboard import wrap180
 from uuvlab.onboard.messages import PlanStatus
 
 from .deviation import find_gaps
@@ -43,6 +45,9 @@ if TYPE_CHECKING:
 
 #: Every event kind, in the order a legend lists them.
 KINDS = ("target", "status", "saturation", "gap", "mode", "window", "divergence")
+#: The least move of the target heading that is a target change: a target derived from a continuous
+#: signal (an ArduSub log's heading-hold target) wanders by hundredths of a degree.
+TARGET_STEP_DEG = 1.0
 #: Columns of ``EventSet.to_pandas()``.
 EVENT_COLUMNS = ("kind", "label", "start_s", "end_s", "detail")
 
@@ -94,8 +99,9 @@ class EventSet:
         return pd.DataFrame([asdict(e) for e in self.events], columns=list(EVENT_COLUMNS))
 
 
-def target_changes(log: MissionLog) -> tuple[Event, ...]:
-    """A ``target`` event at each new value of /heading/target (see the module docstring)."""
+def target_changes(log: MissionLog, min_change_deg: float = TARGET_STEP_DEG) -> tuple[Event, ...]:
+    """A ``target`` event where the target heading moves ``min_change_deg`` or more (wrapped) from the
+    last reported target (see the module docstring)."""
     tgt = log.target
     if tgt.empty:
         return ()
@@ -108,9 +114,11 @@ def target_changes(log: MissionLog) -> tuple[Event, ...]:
     for ti, vi in zip(t.tolist(), value.tolist()):
         if not np.isfinite(vi):
             continue
-        if previous is not None and vi != previous:
+        if previous is None:
+            previous = vi
+        elif vi != previous and abs(wrap180(vi - previous)) >= min_change_deg:
             out.append(Event("target", f"target {vi:g} deg", ti, None, f"from {previous:g} deg"))
-        previous = vi
+            previous = vi
     return tuple(out)
 
 
