@@ -18,6 +18,7 @@ from uuvlab.resim.identify import (
     IdentificationError,
     YawModel,
     damping_moment_nm,
+    draw_parameters,
     identify_yaw,
     series_from_moments,
     unwrap_heading_rad,
@@ -225,3 +226,19 @@ def test_a_real_log_that_barely_turned_says_the_model_cannot_be_trusted() -> Non
     assert "M_psi is poorly determined" in text and "the damping is not identifiable" in text
     assert model.to_dict()["warnings"] == list(model.warnings)
     assert identify_yaw(open_log(ROOT / "pool-campaign" / "05-calm.bag")).warnings == ()
+
+
+def test_parameters_are_drawn_jointly_from_the_models_covariance(pool_models: Models) -> None:
+    model = pool_models["01-case1-left.bag"][1]
+    cov = np.array(model.covariance)
+    assert cov.shape == (4, 4) and np.allclose(cov, cov.T)
+    half = model.yaw_inertia_kgm2.ci95_hi - model.yaw_inertia_kgm2.value
+    assert math.sqrt(cov[0, 0]) * 1.959963984540054 == pytest.approx(half)
+    rng = np.random.default_rng(3)
+    draws = np.array([draw_parameters(model, rng) for _ in range(400)])
+    assert np.all(draws[:, 0] > 0)
+    r = np.linspace(0.0, math.radians(model.fit.yaw_rate_p99_dps), 20)
+    assert np.all(draws[:, 1:2] * r + draws[:, 2:3] * r * r >= 0)
+    assert np.mean(draws[:, 0]) == pytest.approx(model.yaw_inertia_kgm2.value, abs=3 * half / 1.96 / 20)
+    # N_r and N_r|r| trade off against each other: drawn independently they would spread the curve.
+    assert cov[1, 2] < 0 and np.corrcoef(draws[:, 1], draws[:, 2])[0, 1] < -0.5

@@ -48,8 +48,6 @@ Array = npt.NDArray[np.float64]
 #: inertia and damping, short enough that unmodelled gusts do not steer the fit.
 SEGMENT_S = 0.5
 _Z95 = 1.959963984540054
-LOCAL_DIST = True
-GAUSS_MARKOV = True
 METHOD_OE = "output error over 0.5 s segments (multiple shooting, Gauss-Newton); CI: segment-clustered sandwich"
 METHOD_PEM = (
     "prediction error, innovations form with a Gauss-Markov disturbance state (Gauss-Newton, started from the "
@@ -102,6 +100,10 @@ class YawFit:
     heading_residual_std_deg: float
 
 
+#: The estimates of the yaw row, in the order of ``YawModel.covariance``.
+ESTIMATES = ("yaw_inertia_kgm2", "yaw_damping_linear", "yaw_damping_quadratic", "disturbance_moment_nm")
+
+
 @dataclass(frozen=True)
 class YawModel:
     """The identified yaw row of Eq. 8 (``yaw_inertia_kgm2`` is M_psi, added inertia included).
@@ -124,23 +126,17 @@ class YawModel:
     moment_source: str
     log_path: str
     warnings: tuple[str, ...] = ()
+    #: Covariance of (M_psi, N_r, N_r|r|, N_0), the intervals' source: N_r and N_r|r| are strongly
+    #: anti-correlated, so joint draws (``draw_parameters``) keep the damping curve's spread honest.
+    covariance: tuple[tuple[float, ...], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: every estimate as ``{"value", "ci95"}``, the fit, the method."""
-        out: dict[str, Any] = {}
-        for name in (
-            "yaw_inertia_kgm2",
-            "yaw_damping_linear",
-            "yaw_damping_quadratic",
-            "disturbance_moment_nm",
-            "compass_delay_s",
-        ):
-            out[name] = getattr(self, name).to_dict()
-        out["fit"] = asdict(self.fit)
-        out["disturbance_std_nm"] = self.disturbance_std_nm
-        out["disturbance_time_constant_s"] = self.disturbance_time_constant_s
-        out.update(method=self.method, moment_source=self.moment_source, log_path=self.log_path)
-        out["warnings"] = list(self.warnings)
+        out: dict[str, Any] = {name: getattr(self, name).to_dict() for name in (*ESTIMATES, "compass_delay_s")}
+        out.update(fit=asdict(self.fit), disturbance_std_nm=self.disturbance_std_nm, method=self.method)
+        out.update(disturbance_time_constant_s=self.disturbance_time_constant_s, moment_source=self.moment_source)
+        out.update(log_path=self.log_path, warnings=list(self.warnings))
+        out["covariance"] = [list(row) for row in self.covariance]
         return out
 
 
@@ -149,6 +145,22 @@ def damping_moment_nm(model: YawModel, r_rad_s: Any) -> Any:
     r = np.asarray(r_rad_s, dtype=float)
     out = model.yaw_damping_linear.value * r + model.yaw_damping_quadratic.value * np.abs(r) * r
     return float(out) if out.ndim == 0 else out
+
+
+def draw_parameters(model: YawModel, rng: np.random.Generator) -> tuple[float, float, float, float]:
+    """(M_psi, N_r, N_r|r|, N_0) drawn jointly from the model's normal law (its covariance).
+
+    Draws with M_psi <= 0 or a damping curve below zero over the rates the run saw are drawn again
+    (at most 100 times, then the identified values).
+    """
+    mean = np.array([getattr(model, name).value for name in ESTIMATES])
+    cov = np.array(model.covariance, dtype=float) if model.covariance else np.zeros((4, 4))
+    r = np.linspace(0.0, math.radians(max(model.fit.yaw_rate_p99_dps, 1.0)), 20)
+    for _ in range(100):
+        m, nr, nrr, d = rng.multivariate_normal(mean, cov, method="svd")
+        if m > 0 and np.all(nr * r + nrr * r * r >= 0):
+            return float(m), float(nr), float(nrr), float(d)
+    return float(mean[0]), float(mean[1]), float(mean[2]), float(mean[3])
 
 
 # --- the series: heading, and the moment in force over each compass interval ----------
@@ -304,7 +316,10 @@ def identify_yaw(log: MissionLog, *, compass_delay_s: float | None = None) -> Ya
         heading_residual_std_deg=resid_deg,
     )
     warn = _warnings(est[0], stats)
-    return YawModel(est[0], est[1], est[2], est[3], delay, stats, g_std, g_tau, method, source, log.meta.path, warn)
+    covariance = tuple(tuple(float(x) for x in row) for row in cov)
+    return YawModel(
+        est[0], est[1], est[2], est[3], delay, stats, g_std, g_tau, method, source, log.meta.path, warn, covariance
+    )
 
 
 def _warnings(m: Estimate, fit: YawFit) -> tuple[str, ...]:
@@ -337,7 +352,7 @@ def _refine(
         return fit.theta, fit.cov, METHOD_OE
     q = 2.0 * g_std**2 / (g_tau if math.isfinite(g_tau) else 1.0)
     gains = kalman_gains(float(fit.theta[0]), h_s, max(q, 1e-6), math.radians(max(resid_deg, 0.01)) ** 2)
-    decay = math.exp(-h_s / g_tau) if GAUSS_MARKOV and math.isfinite(g_tau) else 1.0
+    decay = math.exp(-h_s / g_tau) if math.isfinite(g_tau) else 1.0
     pem = fit_prediction_error(
         series, np.concatenate([fit.theta[:3], gains]), decay=decay, offset_nm=float(fit.theta[3]) * (decay < 1.0)
     )
@@ -367,7 +382,7 @@ def _fit_at(log: MissionLog, delay_s: float, length: int) -> tuple[YawSeries, Ou
         seg = cut_segments(series, length)
     except ValueError as err:
         raise IdentificationError(log.meta.path, f"no {length} consecutive compass intervals with a moment") from err
-    return series, fit_output_error(seg, interval_fit(series), local_dist=LOCAL_DIST)
+    return series, fit_output_error(seg, interval_fit(series), local_dist=True)
 
 
 def _delay_estimate(grid: Array, sse: Array, best: int, fit: OutputErrorFit) -> Estimate:
@@ -375,14 +390,10 @@ def _delay_estimate(grid: Array, sse: Array, best: int, fit: OutputErrorFit) -> 
 
     Its interval comes from the parabola's curvature: var = 2 s^2 / (d^2 SSE / d delay^2).
     """
-    lo, hi = max(best - 1, 0), min(best + 1, len(grid) - 1)
-    if hi - lo < 2:
-        lo, hi = (0, 2) if best == 0 else (len(grid) - 3, len(grid) - 1)
-    a, b, _c = np.polyfit(grid[lo : hi + 1], sse[lo : hi + 1], 2)
-    value = float(grid[best])
-    if a > 0:
-        value = float(np.clip(-b / (2 * a), grid[0], grid[-1]))
-        half = _Z95 * math.sqrt(2.0 * fit.sse / max(fit.dof, 1) / (2 * a))
-    else:
-        half = float(grid[-1] - grid[0])
+    lo = min(max(best - 1, 0), len(grid) - 3)
+    a, b, _c = np.polyfit(grid[lo : lo + 3], sse[lo : lo + 3], 2)
+    if not a > 0:
+        return Estimate(float(grid[best]), float(grid[0]), float(grid[-1]))
+    value = float(np.clip(-b / (2 * a), grid[0], grid[-1]))
+    half = _Z95 * math.sqrt(2.0 * fit.sse / max(fit.dof, 1) / (2 * a))
     return Estimate(value, max(value - half, 0.0), value + half)
