@@ -53,6 +53,14 @@ def load_axis(sha: str, alignment_json: str) -> RunAxis:
     return align_run(appkit.load_log(_entry(sha)), alignment, load_events(sha))
 
 
+@st.cache_data(show_spinner=False, max_entries=64)
+def load_settings(sha: str) -> dict[str, Any]:
+    """A library log's settings (``uuvlab.campaign.diff.log_settings``: recorded config or ArduPilot parameters)."""
+    from uuvlab.campaign.diff import log_settings
+
+    return dict(log_settings(_entry(sha).path)[0])
+
+
 # --- the page's parts ------------------------------------------------------------
 
 
@@ -201,8 +209,7 @@ def render(entries: list[LogEntry]) -> None:
     st.subheader("Table 6 of each run")
     st.dataframe(table6(good, names, axes), hide_index=True, key="cmp_table6")
     st.subheader("Settings that differ")
-    configs = _configs(good, names)
-    diff = cfigs.settings_diff(configs)
+    diff = cfigs.settings_diff({names[e.sha256]: load_settings(e.sha256) for e in good})
     if diff.empty:
         st.caption("Every run records the same controller settings.")
     else:
@@ -215,14 +222,6 @@ def render(entries: list[LogEntry]) -> None:
         st.dataframe(issues, hide_index=True, key="cmp_issues")
     with st.expander("Mission events of each run (times from each log's start)"):
         st.dataframe(events_table(good, names), hide_index=True, key="cmp_events")
-
-
-def _configs(entries: list[LogEntry], names: dict[str, str]) -> dict[str, dict[str, Any] | None]:
-    out: dict[str, dict[str, Any] | None] = {}
-    for e in entries:
-        cfg = appkit.load_log(e).controller_config()
-        out[names[e.sha256]] = None if cfg is None else cfg.to_dict()
-    return out
 
 
 st.title("Compare runs")

@@ -91,15 +91,17 @@ def test_ten_one_hour_runs_stay_under_the_budget() -> None:
 
 
 def test_settings_diff_keeps_only_what_differs() -> None:
-    a = {"pid": {"kp": 0.53, "ki": 0.4}, "cruise_surge_n": 20.0}
-    b = {"pid": {"kp": 0.6, "ki": 0.4}, "cruise_surge_n": 20.0}
-    diff = pc.settings_diff({"a": a, "b": b, "c": None})
+    a = {"pid.kp": 0.53, "pid.ki": 0.4, "cruise_surge_n": 20.0, "planner.rule": "geometric"}
+    b = {"pid.kp": 0.6, "pid.ki": 0.4, "cruise_surge_n": 20, "planner.rule": "geometric"}  # 20 == 20.0
+    c: dict[str, object] = {}  # a log that records no settings
+    diff = pc.settings_diff({"a": a, "b": b, "c": c})
     assert diff.to_dict("records") == [
-        {"setting": "cruise_surge_n", "a": "20.0", "b": "20.0", "c": "(no config)"},
-        {"setting": "pid.ki", "a": "0.4", "b": "0.4", "c": "(no config)"},
-        {"setting": "pid.kp", "a": "0.53", "b": "0.6", "c": "(no config)"},
+        {"setting": "cruise_surge_n", "a": "20.0", "b": "20", "c": "(not set)"},
+        {"setting": "pid.ki", "a": "0.4", "b": "0.4", "c": "(not set)"},
+        {"setting": "pid.kp", "a": "0.53", "b": "0.6", "c": "(not set)"},
+        {"setting": "planner.rule", "a": "geometric", "b": "geometric", "c": "(not set)"},
     ]
-    assert pc.settings_diff({"a": a, "b": dict(a)}).empty
+    assert pc.settings_diff({"a": a, "b": dict(b, **{"pid.kp": 0.53})}).empty
     assert list(pc.settings_diff({"a": a, "b": b}).columns) == ["setting", "a", "b"]
 
 

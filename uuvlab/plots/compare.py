@@ -194,28 +194,22 @@ def one_legend_entry_per_kind(shapes: list[dict[str, Any]]) -> list[dict[str, An
     return shapes
 
 
-def _flatten(doc: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in doc.items():
-        if isinstance(value, Mapping):
-            out.update(_flatten(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
+def settings_diff(settings: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
+    """The settings that differ between runs: one row per setting (e.g. ``pid.kp``), one column per run.
 
-
-def settings_diff(configs: Mapping[str, Mapping[str, Any] | None]) -> pd.DataFrame:
-    """The recorded controller settings that differ between runs: one row per setting (dotted name, e.g.
-    ``pid.kp``), one column per run (``configs``: run name -> ``ControllerConfig.to_dict()``, or None
-    when the log records none: shown as ``(no config)``). Empty when every run has the same settings.
-
-    A stand-in until ``uuvlab.campaign.diff`` (the settings that differ between two logs) lands.
+    ``settings``: run name -> its settings as ``uuvlab.campaign.diff.log_settings`` reads them (a uuvlab
+    log's recorded controller config flattened, an ArduPilot log's parameters; empty when it records
+    none). Each run is compared with the first by ``diff_settings`` (numbers by value); a setting a run
+    lacks shows as ``(not set)``. Empty when every run has the same settings.
     """
-    flat = {name: (None if cfg is None else _flatten(cfg)) for name, cfg in configs.items()}
-    keys = sorted({k for f in flat.values() if f is not None for k in f})
-    rows = []
-    for key in keys:
-        values = {name: ("(no config)" if f is None else f.get(key, "(not set)")) for name, f in flat.items()}
-        if len({repr(v) for v in values.values()}) > 1:
-            rows.append({"setting": key, **{name: str(v) for name, v in values.items()}})
-    return pd.DataFrame(rows, columns=["setting", *configs])
+    from uuvlab.campaign.diff import diff_settings
+
+    runs = list(settings)
+    if not runs:
+        return pd.DataFrame(columns=["setting"])
+    first = settings[runs[0]]
+    names = sorted({d.name for r in runs[1:] for d in diff_settings(first, settings[r]).differences})
+    rows = [
+        {"setting": n, **{r: str(settings[r][n]) if n in settings[r] else "(not set)" for r in runs}} for n in names
+    ]
+    return pd.DataFrame(rows, columns=["setting", *runs])
