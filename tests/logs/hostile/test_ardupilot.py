@@ -116,3 +116,19 @@ def test_one_wild_time_does_not_stretch_the_log(tmp_path: Path, ext: str) -> Non
 
     log = open_log(path, cache=False)  # bounded above: safe to open here for its time span
     assert log.meta.duration_s < 30 and log.heading.t_s.max() <= log.meta.duration_s
+
+
+@pytest.mark.parametrize("ext", ["BIN", "tlog"])
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_cut_or_spliced_anywhere_in_the_real_logs(tmp_path: Path, ext: str, seed: int) -> None:
+    """Cut at a random byte, or random bytes spliced in at one: a log with an issue, or one LogError line."""
+    data = REAL[ext].read_bytes()
+    rng = random.Random(seed)
+    at = rng.randrange(len(data))
+    damaged = data[:at] if seed % 2 else data[:at] + bytes(rng.randrange(256) for _ in range(4000)) + data[at:]
+    out = open_bounded(_write(tmp_path, ext, damaged))
+    assert out.outcome in ("ok", "error"), out
+    if out.outcome == "error":
+        assert out.log_error and "\n" not in out.message, out
+    else:
+        assert {"salvaged", "bad-data"} & set(out.codes()) or at > len(data) - 64, out.codes()
