@@ -5,7 +5,7 @@ a compass series with the moment held over each interval.
 - ``fit_output_error``: output error over short segments, each with its own start and
   disturbance moment (multiple shooting); segment-clustered sandwich covariance. It gives the
   compass noise (its residual) and the gust level (the segments' disturbances).
-- ``fit_prediction_error``: the prediction-error method in innovations form, a random-walk
+- ``fit_prediction_error``: the prediction-error method in innovations form, a Gauss-Markov
   disturbance state in the predictor with its gains fitted too (the direct closed-loop PEM:
   consistent although the controller correlates the moment with the disturbance, because
   the predictor only uses past readings); covariance s^2 (J'J)^-1 of white innovations.
