@@ -51,7 +51,7 @@ def test_report_draws_every_figure_offline(offline_browser, request, which) -> N
     assert drv.execute_script("return document.body.dataset.ready") == "drawn", status
     plots = drv.execute_script(_DRAWN_JS)
     expected = made.text.count('class="uuvlab-figure"')
-    assert len(plots) == expected >= 7
+    assert len(plots) == expected >= 5  # the Mission page's 5 figures (+ the compare overlay in the plain one)
     for p in plots:
         assert p["lines"] + p["bars"] > 0, p
     # the deviation figure holds its histogram: bars drawn there

@@ -51,7 +51,9 @@ def test_table6_card_and_verdict(plain: Made) -> None:
     assert [f"{float(c):.2f}" for c in cells[:3]] == list(CASE1_TABLE6)
     assert "Result: PASS" in card
     assert "IDENTICAL: re-run with the recorded config" in plain.text
-    assert plain.text.count('class="uuvlab-figure"') == 8  # 7 Mission plots + the compare overlay
+    # the Mission page's: its main figure (heading, deviation, alpha3, offset), histogram, ranges, thrusts,
+    # path; and the compare overlay
+    assert plain.text.count('class="uuvlab-figure"') == 6
 
 
 def test_runs_side_by_side(plain: Made) -> None:
@@ -147,7 +149,7 @@ def test_a_log_that_cannot_be_replayed_is_still_reported(work, capsys) -> None:
     assert "Table 6: heading deviation" in text and "Result: PASS" in text
     run = Made(out, log, text).manifest["runs"][0]
     assert run["replay_verdict"] == "NOT REPLAYED" and run["sha256"] == hashlib.sha256(log.read_bytes()).hexdigest()
-    # no empty plots: the probe ranges, alpha3 and lateral offset need sonar plans it does not have
+    # no empty plots: main figure (heading and deviation rows only), histogram, thrusts; no ranges, no path
     assert text.count('class="uuvlab-figure"') == 3
 
 

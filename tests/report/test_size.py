@@ -35,4 +35,4 @@ def test_one_hour_report_under_5_mb(hour_log) -> None:
     # the bound holds because each trace is cut to the point budget (2000), not by luck of the log
     figures_part = report.html.split(f'id="{BUNDLE_ID}"', 1)[0]
     assert len(figures_part.encode()) < 1_000_000
-    assert report.figures == 7
+    assert report.figures == 5

@@ -34,27 +34,38 @@ def as_svg(fig: go.Figure) -> go.Figure:
     return go.Figure(data=traces, layout=fig.layout)
 
 
+def own_run(run: RunContent) -> bool:
+    """True for a run of uuvlab's own vehicle code (its controller config is in the log): only there
+    do the paper's figure numbers and Table 6 mean something (the dashboard's rule, ``appkit.own_run``)."""
+    return run.log.controller_config() is not None
+
+
 def mission_figures(run: RunContent) -> list[go.Figure]:
-    """The Mission page's figures of ``run`` over the whole log (heading, deviation, alpha3,
-    probe ranges, lateral offset, path when simulated, thrusts); those without data are left out."""
-    log, dev = run.log, run.score.deviation
-    ws0 = run.score.figures["window_start_s"]
-    cfg = log.controller_config()
-    figs = [
-        mfigs.heading_figure(dev, window_start_s=ws0),
-        mfigs.deviation_figure(dev, window_start_s=ws0),
-        mfigs.alpha3_figure(log.plan, rerun_plan=None if run.replay is None else run.replay.plan),
-        mfigs.ranges_figure(log.ranges),
-        mfigs.lateral_figure(log.plan, log.ground_truth),
-    ]
-    if not log.ground_truth.empty:
-        figs.append(mfigs.path_figure(log.ground_truth, None if cfg is None else cfg.planner.tunnel_half_width_m))
-    figs.append(
-        mfigs.thrust_figure(
-            log.control, log.thrusters, max_thrust_n=None if cfg is None else cfg.allocator.max_thrust_n
-        )
-    )
-    return [as_svg(f) for f in figs if has_data(f)]
+    """The Mission page's figures of ``run`` over the whole log, with its events marked: the main
+    figure (heading, deviation, alpha3, lateral offset on one time axis), then the deviation
+    histogram, probe ranges, thrusts and the path in the tunnel; those without data are left out."""
+    from uuvlab.metrics.events import mission_events
+    from uuvlab.plots.events import with_events
+
+    log, dev, f = run.log, run.score.deviation, run.score.figures
+    paper, cfg = own_run(run), log.controller_config()
+    first = None if run.replay is None else run.replay.first_divergence
+    events = mission_events(log, window=(f["window_start_s"], f["window_end_s"]), divergence=first)
+    timeline = with_events("uuvlab.plots.timeline", events)
+    figs = with_events("uuvlab.plots.mission", events)
+    main = timeline.timeline_figure(dev, log.plan, log.ground_truth, window_start_s=f["window_start_s"], paper=paper)
+    drawn = [main] if main is not None else []
+    if main is not None:
+        drawn.append(figs.histogram_figure(dev))
+    if mfigs.has_points(log.ranges, "range_m"):
+        drawn.append(figs.ranges_figure(log.ranges, paper=paper))
+    if mfigs.has_points(log.thrusters, "t1_n"):
+        max_n = None if cfg is None else cfg.allocator.max_thrust_n
+        drawn.append(figs.thrust_figure(log.control, log.thrusters, max_thrust_n=max_n, paper=paper))
+    if mfigs.has_points(log.ground_truth, "lateral_offset_m"):
+        half = None if cfg is None else cfg.planner.tunnel_half_width_m
+        drawn.append(figs.path_figure(log.ground_truth, half, paper=paper))
+    return [as_svg(fig) for fig in drawn if has_data(fig)]
 
 
 def has_data(fig: go.Figure) -> bool:

@@ -12,6 +12,7 @@ import re
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
+from uuvlab.campaign.diff import log_settings
 from uuvlab.campaign.verdict import verdict
 from uuvlab.metrics.format import fmt_value
 from uuvlab.plots.compare import settings_diff
@@ -71,8 +72,8 @@ def table6_section(run: RunContent) -> str:
         )
         + f"<p class='verdict {'ok' if run.score.passed else 'bad'}'>Result: {esc(result)}</p>{failed}"
         + f"<p class='caption'>Window: {esc(run.settings.window.describe())}: {esc(win)}. "
-        f"Settling time {esc(_settling(f['settling_time_s']))}; pass rule: {esc(_thresholds(run))}. "
-        f"{esc(PAPER_TABLE6)}</p></section>"
+        f"Settling time {esc(_settling(f['settling_time_s']))}; pass rule: {esc(_thresholds(run))}."
+        f"{' ' + esc(PAPER_TABLE6) if run.log.controller_config() is not None else ''}</p></section>"
     )
 
 
@@ -119,7 +120,11 @@ def replay_section(run: RunContent, add_figure: AddFigure, overlay: go.Figure | 
         if not anonymise:
             out.append(f"<p class='caption'>Raw stamps: output {d.stamp_ns} ns; input: {esc(d.input)}.</p>")
     header = ["signal", "identical / matched", "max |diff|", "rms diff", "first divergence (s)"]
-    out.append(table(header, _signal_rows(r), numeric=(2, 3, 4)))
+    opened = " open" if d is not None else ""  # an IDENTICAL replay's 24 rows of zeros stay folded
+    out.append(
+        f"<details{opened}><summary>Per signal ({len(r.signals)})</summary>"
+        f"{table(header, _signal_rows(r), numeric=(2, 3, 4))}</details>"
+    )
     if overlay is not None:
         out.append(add_figure(overlay))
     out.append("</section>")
@@ -127,7 +132,8 @@ def replay_section(run: RunContent, add_figure: AddFigure, overlay: go.Figure | 
 
 
 def mission_section(figures: Sequence[go.Figure], add_figure: AddFigure, has_ground_truth: bool) -> str:
-    """The Mission page's plots over the whole log."""
+    """The Mission page's plots over the whole log (its events marked: target changes, planner status,
+    saturation, gaps, the evaluation window, the first divergence)."""
     note = (
         ""
         if has_ground_truth
@@ -139,7 +145,8 @@ def mission_section(figures: Sequence[go.Figure], add_figure: AddFigure, has_gro
 
 def compare_section(runs: Sequence[RunContent], add_figure: AddFigure, overlay: go.Figure) -> str:
     """Table 6 of every run in one table, the settings that differ between them (the Compare view's
-    ``settings_diff`` of the configs each replay used), and the Compare view's overlay."""
+    ``settings_diff`` of each log's recorded settings: controller config, or ArduPilot parameters),
+    and the Compare view's overlay."""
     header = ["run", "max |e| (deg)", "mean e (deg)", "std e (deg)", "settling (s)", "result", "replay", "duration (s)"]
     rows = []
     for r in runs:
@@ -156,7 +163,7 @@ def compare_section(runs: Sequence[RunContent], add_figure: AddFigure, overlay: 
                 fmt_value(r.log.meta.duration_s, 1),
             ]
         )
-    diff_frame = settings_diff({r.name: r.config for r in runs})
+    diff_frame = settings_diff({r.name: log_settings(r.log.meta.path)[0] for r in runs})
     diff = (
         table(list(diff_frame.columns), diff_frame.astype(str).values.tolist())
         if not diff_frame.empty
