@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import re
+import zlib
 from datetime import UTC, datetime
 
 import pytest
@@ -88,10 +89,24 @@ def test_same_inputs_same_bytes(anonymous: Made) -> None:
     assert again.html == anonymous.text
 
 
-def test_pdf_is_printed(plain: Made) -> None:
+def _line_segments(pdf: bytes) -> int:
+    """``x y l`` (line-to) operators in the PDF's Flate content streams: the figures' drawn lines."""
+    n = 0
+    for m in re.finditer(rb"stream\r?\n(.*?)\r?\nendstream", pdf, re.S):
+        try:
+            n += len(re.findall(rb"[-\d.]+ [-\d.]+ l\b", zlib.decompress(m.group(1))))
+        except zlib.error:
+            continue  # not a Flate stream (a font, an image)
+    return n
+
+
+def test_pdf_is_printed_with_its_figures_drawn(plain: Made) -> None:
     data = plain.html_path.with_suffix(".pdf").read_bytes()
     assert data.startswith(b"%PDF-") and b"%%EOF" in data[-1024:]
     assert len(re.findall(rb"/Type\s*/Page\b", data)) >= 2
+    # the figures' lines are in the print (thousands of segments; the same page printed with its
+    # Plotly bundle broken, the figures undrawn, has about a dozen: the tables' rules)
+    assert _line_segments(data) > 1000
 
 
 @pytest.mark.parametrize(
