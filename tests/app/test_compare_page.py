@@ -113,7 +113,7 @@ def test_settings_that_differ_issues_and_events(workspace_env):
     # case 1 of the paper cruises at 20 N with probes on the hull's axis; the pool campaign at 40 N, 0.17 m
     assert set(rows) == {"cruise_surge_n", "planner.probe_lateral_offset_m"}
     names = [c for c in diff.columns if c != "setting"]
-    assert [rows["cruise_surge_n"][n] for n in names] == ["20.0", "40.0", "40.0"]
+    assert [rows["cruise_surge_n"][n] for n in names] == ["20", "40", "40"]
     issues = _table(at, "cmp_issues")
     assert issues.to_dict("records") == [
         {"run": names[2], "code": "signal-missing", "topic": "", "message": "ranges stern_left"}
@@ -225,3 +225,24 @@ def test_replay_overlays_mark_the_first_divergence_of_a_what_if(workspace_env):
     want = replay(open_log(CASE1), overrides={"pid.kp": 0.6}).first_divergence
     assert marks and all(m["x0"] == pytest.approx(want.t_s) for m in marks)
     assert marks[0]["name"] == "first divergence (1)"
+
+
+def test_an_ardusub_log_beside_a_dataset_run(workspace_env):
+    from uuvlab.workspace import Workspace
+
+    bin_log = DATASETS.parent / "tests" / "data" / "ardusub" / "small.BIN"
+    Workspace(workspace_env).register(bin_log, source="upload")
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.switch_page("views/compare.py").run()
+    at.multiselect(key="cmp_runs").set_value([sha256_of(CASE1), sha256_of(bin_log)]).run()
+    assert not at.exception, at.exception
+    assert not at.error
+    names = list(_table(at, "cmp_table6")["run"])
+    assert len(names) == 2 and len(_drawn(_figure(at))) == 2
+    # its ArduPilot parameters (PARM) against case 1's controller config: each lacks the other's settings
+    rows = {r["setting"]: r for r in _table(at, "cmp_diff").to_dict("records")}
+    assert rows["ACRO_EXPO"][names[0]] == "(not set)" and rows["ACRO_EXPO"][names[1]] == "0.3"
+    assert rows["pid.kp"][names[0]] == "0.53" and rows["pid.kp"][names[1]] == "(not set)"
+    events = _table(at, "cmp_events")
+    assert "MANUAL" in set(events[(events["run"] == names[1]) & (events["kind"] == "mode")]["label"])

@@ -96,13 +96,14 @@ def test_settings_diff_keeps_only_what_differs() -> None:
     c: dict[str, object] = {}  # a log that records no settings
     diff = pc.settings_diff({"a": a, "b": b, "c": c})
     assert diff.to_dict("records") == [
-        {"setting": "cruise_surge_n", "a": "20.0", "b": "20", "c": "(not set)"},
+        {"setting": "cruise_surge_n", "a": "20", "b": "20", "c": "(not set)"},
         {"setting": "pid.ki", "a": "0.4", "b": "0.4", "c": "(not set)"},
         {"setting": "pid.kp", "a": "0.53", "b": "0.6", "c": "(not set)"},
         {"setting": "planner.rule", "a": "geometric", "b": "geometric", "c": "(not set)"},
     ]
     assert pc.settings_diff({"a": a, "b": dict(b, **{"pid.kp": 0.53})}).empty
     assert list(pc.settings_diff({"a": a, "b": b}).columns) == ["setting", "a", "b"]
+    assert pc.settings_diff({"a": {"X": 0.30000001192092896}, "b": {}})["a"].tolist() == ["0.3"]
 
 
 def test_ten_runs_are_told_apart_by_colour_then_dash() -> None:

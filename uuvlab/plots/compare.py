@@ -194,6 +194,12 @@ def one_legend_entry_per_kind(shapes: list[dict[str, Any]]) -> list[dict[str, An
     return shapes
 
 
+def _shown(value: Any) -> str:
+    """A setting as a person reads it: floats to 6 significant digits (an ArduPilot float32 0.3, not
+    0.30000001192092896)."""
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
 def settings_diff(settings: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
     """The settings that differ between runs: one row per setting (e.g. ``pid.kp``), one column per run.
 
@@ -209,7 +215,5 @@ def settings_diff(settings: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
         return pd.DataFrame(columns=["setting"])
     first = settings[runs[0]]
     names = sorted({d.name for r in runs[1:] for d in diff_settings(first, settings[r]).differences})
-    rows = [
-        {"setting": n, **{r: str(settings[r][n]) if n in settings[r] else "(not set)" for r in runs}} for n in names
-    ]
+    rows = [{"setting": n, **{r: _shown(settings[r].get(n, "(not set)")) for r in runs}} for n in names]
     return pd.DataFrame(rows, columns=["setting", *runs])
