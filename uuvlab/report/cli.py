@@ -27,7 +27,7 @@ def register(sub: _Subparsers) -> None:
         "manifest (log names and sha256, uuvlab version, config, window, thresholds, this command). "
         "Exit 0: written; 2: unusable input or output.",
     )
-    p.add_argument("log", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap or .zip")
+    p.add_argument("log", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap, .zip, or an ArduSub .BIN / .tlog")
     p.add_argument("--compare", action="append", default=[], metavar="LOG", help="a run to show beside; repeatable")
     p.add_argument("--html", type=Path, required=True, metavar="OUT.html", help="the report (replaced if it exists)")
     p.add_argument("--pdf", type=Path, metavar="OUT.pdf", help="also print it to PDF with headless Chromium")
@@ -38,6 +38,8 @@ def register(sub: _Subparsers) -> None:
     )
     p.add_argument(
         "--anonymise",
+        "--anonymize",
+        dest="anonymise",
         action="store_true",
         help="leave out file paths, absolute times and the wall-clock start (a report for a client)",
     )
