@@ -15,7 +15,7 @@ from pymavlink import DFReader, mavutil
 from rosbags.highlevel import AnyReader
 
 from tests.logs.test_ardupilot_files import att, dataflash_bytes, parm, rcou
-from uuvlab.campaign.diff import diff_campaigns, diff_logs
+from uuvlab.campaign.diff import SettingsDiff, diff_campaigns, diff_logs
 
 REPO = Path(__file__).resolve().parents[2]
 BIN = REPO / "tests" / "data" / "ardusub" / "small.BIN"
@@ -41,13 +41,19 @@ def _pymavlink_params() -> tuple[dict[str, float], dict[str, float]]:
     return a, b
 
 
+def by_name_of(d: SettingsDiff) -> dict[str, tuple[object, object]]:
+    return {x.name: (x.a, x.b) for x in d.differences}
+
+
 def test_diff_of_the_ardusub_bin_and_tlog_lists_their_parameter_differences() -> None:
     a, b = _pymavlink_params()
-    want = {k for k in set(a) | set(b) if a.get(k) != b.get(k)}
+    # the parameters that differ, and the firmware banners (each log's first text message)
+    want = {k for k in set(a) | set(b) if a.get(k) != b.get(k)} | {"firmware"}
     d = diff_logs(BIN, TLOG)
     assert (d.a_kind, d.b_kind) == ("ArduPilot parameters", "ArduPilot parameters")
     assert {x.name for x in d.differences} == want and len(want) > 10
     assert d.same == len(set(a) & set(b)) - len(want & set(a) & set(b))
+    assert by_name_of(d)["firmware"] == ("ArduSub V4.1.0 (89639005)", "ArduSub V4.1.1 BETA5 (66c674c1)")
     by_name = {x.name: (x.a, x.b) for x in d.differences}
     assert by_name["ATC_ANG_YAW_P"] == (a["ATC_ANG_YAW_P"], b["ATC_ANG_YAW_P"]) == (6.0, 10.0)
     only_tlog = sorted(set(b) - set(a))

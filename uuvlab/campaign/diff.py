@@ -3,7 +3,8 @@
 A log's settings: on a uuvlab log, the controller config it recorded
 (``/uuvlab/config``, flattened to ``pid.kp``, ``planner.p_m``, ...) and the
 software version; on an ArduPilot log (DataFlash, tlog), its parameters
-(``PARM`` / ``PARAM_VALUE``, the last value of each); a log that records
+(``PARM`` / ``PARAM_VALUE``, the last value of each) and its ``firmware``
+banner (the first ``ArduSub V...`` text message); a log that records
 neither has none. A campaign's settings: its runs' settings (each log read
 again from the path stored with the run), a setting with one value over all
 runs taking that value and one that varies listing its values, plus the
@@ -127,11 +128,14 @@ def _flatten(d: Mapping[str, Any], prefix: str = "") -> Settings:
 def log_settings(path: str | Path) -> tuple[Settings, str]:
     """A log's settings and what they are (``controller config``, ``ArduPilot parameters`` or ``none``)."""
     from uuvlab.logs import open_log
-    from uuvlab.logs.ardusub import read_parameters
+    from uuvlab.logs.ardusub import read_settings
 
-    params = read_parameters(path)
-    if params:
-        return dict(params), "ArduPilot parameters"
+    params, firmware = read_settings(path)
+    if params or firmware:
+        out: Settings = dict(params)
+        if firmware:
+            out["firmware"] = firmware
+        return out, "ArduPilot parameters"
     log = open_log(path)
     cfg = log.controller_config()
     if cfg is None:

@@ -192,11 +192,29 @@ def read_parameters(path: str | Path) -> dict[str, float]:
 
     Any other log gives ``{}``.
     """
+    params, _ = read_settings(path)
+    return params
+
+
+#: the firmware's banner among a log's text messages ("ArduSub V4.1.0 (89639005)")
+_FIRMWARE = ("ArduSub ", "ArduCopter ", "ArduPlane ", "ArduRover ", "APM:")
+
+
+def read_settings(path: str | Path) -> tuple[dict[str, float], str | None]:
+    """An ArduPilot log's parameters (as ``read_parameters``) and its firmware banner (None: not logged).
+
+    One pass over the file; any other log gives ``({}, None)``.
+    """
     out: dict[str, float] = {}
-    for topic, _, msg in _messages(path, tuple(PARAMETER_SOURCES)):
-        name, value = PARAMETER_SOURCES[topic]
-        out[str(getattr(msg, name))] = float(getattr(msg, value))
-    return dict(sorted(out.items()))
+    firmware: str | None = None
+    for topic, _, msg in _messages(path, (*PARAMETER_SOURCES, "/MSG", "/STATUSTEXT")):
+        if topic in PARAMETER_SOURCES:
+            name, value = PARAMETER_SOURCES[topic]
+            out[str(getattr(msg, name))] = float(getattr(msg, value))
+        elif firmware is None:
+            text = str(msg.Message if topic == "/MSG" else msg.text)
+            firmware = text if text.startswith(_FIRMWARE) else None
+    return dict(sorted(out.items())), firmware
 
 
 def _event(topic: str, msg: Any, last: dict[str, float]) -> tuple[str, float, str] | None:
@@ -281,5 +299,6 @@ __all__ = [
     "mode_name",
     "pwm_to_command",
     "read_parameters",
+    "read_settings",
     "thruster_command",
 ]
