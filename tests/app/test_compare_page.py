@@ -246,3 +246,19 @@ def test_an_ardusub_log_beside_a_dataset_run(workspace_env):
     assert rows["pid.kp"][names[0]] == "0.53" and rows["pid.kp"][names[1]] == "(not set)"
     events = _table(at, "cmp_events")
     assert "MANUAL" in set(events[(events["run"] == names[1]) & (events["kind"] == "mode")]["label"])
+
+
+def test_a_log_without_vehicle_signals_is_one_line_and_the_others_are_compared(workspace_env):
+    from uuvlab.workspace import Workspace
+
+    foreign = DATASETS.parent / "tests" / "data" / "public" / "test.bag"  # a third-party bag: no compass, no target
+    Workspace(workspace_env).register(foreign, source="upload")
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.switch_page("views/compare.py").run()
+    at.multiselect(key="cmp_runs").set_value([sha256_of(CASE1), sha256_of(BEND), sha256_of(foreign)]).run()
+    assert not at.exception, at.exception
+    errors = [e.value for e in at.error]
+    assert len(errors) == 1 and errors[0].startswith("upload: test.bag cannot be compared: ")
+    assert "Traceback" not in errors[0] and "internal error" not in errors[0]
+    assert len(_table(at, "cmp_table6")) == 2 and len(_drawn(_figure(at))) == 2
