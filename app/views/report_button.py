@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import html
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -26,19 +26,29 @@ if TYPE_CHECKING:
 
 
 @functools.lru_cache(maxsize=8)
-def _report_html(path: str, sha256: str, name: str, map_text: str, anonymise: bool, target_deg: float | None) -> bytes:
-    """The report of one library log as UTF-8 bytes (``sha256`` and ``map_text`` key the cache)."""
+def _report_html(
+    path: str,
+    sha256: str,
+    name: str,
+    map_text: str,
+    anonymise: bool,
+    target_deg: float | None,
+    compare: tuple[tuple[str, str], ...] = (),
+) -> bytes:
+    """The report of one library log as UTF-8 bytes (``sha256`` and ``map_text`` key the cache);
+    ``compare``: (path, sha256) of the runs shown beside it."""
     from uuvlab.logs.topicmap import parse_map
     from uuvlab.report.build import build_report
 
     tm = parse_map(map_text, f"topic map of {name}") if map_text else None
     out = report_file_name(name)
     shown = name if anonymise else path
-    command = default_command(shown, (), out, anonymise=anonymise)
+    others = [p for p, _ in compare]
+    command = default_command(shown, [Path(p).name if anonymise else p for p in others], out, anonymise=anonymise)
     target = None if target_deg is None else ((0.0, float(target_deg)),)
     if target is not None:
         command += f" --target-deg {target_deg:g}"
-    report = build_report(path, anonymise=anonymise, command=command, name=name, topic_map=tm, target=target)
+    report = build_report(path, others, anonymise=anonymise, command=command, name=name, topic_map=tm, target=target)
     return report.html.encode()
 
 
@@ -49,32 +59,43 @@ def report_file_name(name: str) -> str:
 
 
 def _built_or_refusal(
-    path: str, sha256: str, name: str, map_text: str, anonymise: bool, target_deg: float | None
+    path: str,
+    sha256: str,
+    name: str,
+    map_text: str,
+    anonymise: bool,
+    target_deg: float | None,
+    compare: tuple[tuple[str, str], ...] = (),
 ) -> bytes:
     """The report, or (a log the report cannot be made of) a page saying why in one line."""
     try:
-        return _report_html(path, sha256, name, map_text, anonymise, target_deg)
+        return _report_html(path, sha256, name, map_text, anonymise, target_deg, compare)
     except UuvlabError as err:  # e.g. a log without compass data: said in the file, never a traceback
         line = html.escape(appkit.one_line(getattr(err, "problem", None) or err))
         return f"<!DOCTYPE html><meta charset='utf-8'><p>No report of {html.escape(name)}: {line}</p>".encode()
 
 
-def report_data(entry: LogEntry, anonymise: bool = False) -> Callable[[], bytes]:
-    """The callable that builds (or returns the kept) report of ``entry``."""
+def report_data(entry: LogEntry, anonymise: bool = False, compare: Sequence[LogEntry] = ()) -> Callable[[], bytes]:
+    """The callable that builds (or returns the kept) report of ``entry``, ``compare``'s runs beside it."""
     map_path = appkit.workspace().map_path(entry.sha256)
     map_text = map_path.read_text(encoding="utf-8") if map_path else ""
     # the Mission page's fixed target for a heading-only log (its number input's key), so the
     # report scores the run as the page does
     target = st.session_state.get(f"target_{entry.sha256}")
     target_deg = float(target) if isinstance(target, int | float) else None
-    return functools.partial(_built_or_refusal, entry.path, entry.sha256, entry.name, map_text, anonymise, target_deg)
+    others = tuple((e.path, e.sha256) for e in compare)
+    return functools.partial(
+        _built_or_refusal, entry.path, entry.sha256, entry.name, map_text, anonymise, target_deg, others
+    )
 
 
-def report_download(target: LogEntry | str | None, key: str) -> None:
+def report_download(target: LogEntry | str | None, key: str, compare: Sequence[LogEntry] = ()) -> None:
     """A "Download report (HTML)" button for ``target``, with an "anonymised" toggle beside it.
 
     ``target`` is a library entry, or the path of a log (a campaign's run: found in
     the library, or added to it as the Mission page's "open" does); None draws nothing.
+    ``compare``: library entries shown beside it (the report's "Runs side by side", e.g.
+    the Compare page's other runs).
     ``key`` tells the page's widgets apart (one per page). The file opens in any
     browser without network: Table 6, replay verdict, Mission plots and manifest.
     """
@@ -89,7 +110,7 @@ def report_download(target: LogEntry | str | None, key: str) -> None:
     )
     c1.download_button(
         "Download report (HTML)",
-        data=report_data(entry, anonymise),
+        data=report_data(entry, anonymise, compare),
         file_name=report_file_name(entry.name),
         mime="text/html",
         key=f"{key}_download",

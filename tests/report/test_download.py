@@ -94,3 +94,26 @@ def test_heading_only_log_reported_with_the_target_entered_on_the_page(app_env, 
     assert '"target": "given: fixed 60 deg"' in html and "--target-deg 60" in html
     card = html.split("id='table6'", 1)[1].split("</section>", 1)[0]
     assert re.findall(r"<td class=num>([^<]*)</td>", card)[:3] == ["1.000", "-1.000", "0.000"]  # 59 vs 60 deg
+
+
+# A page of its own that calls the helper with runs to compare (as the Compare page would).
+_COMPARE_SCRIPT = """
+import sys
+sys.path.insert(0, {app!r})
+import appkit
+from views.report_button import report_download
+
+entries = {{e.name: e for e in appkit.workspace().entries()}}
+report_download(entries["case-1.bag"], key="cmp_report", compare=[entries["case-2.mcap"]])
+"""
+
+
+def test_report_with_runs_to_compare(app_env) -> None:
+    at = AppTest.from_string(_COMPARE_SCRIPT.format(app=str(REPO / "app")), default_timeout=120)
+    at.run()
+    assert not at.exception
+    assert [b.proto.label for b in at.get("download_button")] == [LABEL]
+    html = app_env["case-1-report.html"][0]().decode()
+    part = html.split("id='compare'", 1)[1].split("</section>", 1)[0]
+    assert "<td>case-1.bag</td>" in part and "<td>case-2.mcap</td>" in part
+    assert "--compare " in html and "case-2.mcap --html case-1-report.html" in html
