@@ -335,8 +335,9 @@ def predict_innovations(s: YawSeries, th: Array, decay: float = 1.0, offset_nm: 
         par = (m, nr, nrr, d + offset_nm)
         if s.switch_s[k] > 0:
             psi, r = _midpoint(psi, r, s.switch_s[k], s.n_before_nm[k], par)
-        # One RK4 step: the rate's time constant (M / (2 N_rr |r|), >= 0.2 s at 1 rad/s) is many steps long.
-        psi, r = _rk4(psi, r, h[k] - s.switch_s[k], s.n_after_nm[k], par, 1)
+        # RK4 steps of at most 50 ms: the rate's time constant (M / (2 N_rr |r|), 0.2 s at 1 rad/s) is several.
+        rest = h[k] - s.switch_s[k]
+        psi, r = _rk4(psi, r, rest, s.n_after_nm[k], par, max(1, math.ceil(rest / 0.05 - 1e-9)))
         d, since = d * decay, since + 1
     return out
 
