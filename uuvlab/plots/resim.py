@@ -23,7 +23,7 @@ RUN_STYLE: dict[str, tuple[str, str, str]] = {
 
 #: Signals the panel draws: (series name, column, y-axis title, figure title).
 SIGNALS: dict[str, tuple[str, str, str, str]] = {
-    "heading": ("heading", "heading_deg", "deg", "Heading (compass)"),
+    "heading": ("heading", "heading_deg", "deg", "Heading (compass, unwrapped across north)"),
     "deviation": ("heading", "deviation_deg", "deg", "Heading deviation e_h"),
     "alpha3": ("alpha3", "alpha3_deg", "deg", "alpha3 (planned heading change)"),
     "lateral": ("lateral", "lateral_offset_m", "m", "Lateral offset (planner's estimate)"),
@@ -86,6 +86,8 @@ def overlay_figure(
         frame = result.run(label).series()[series]
         t = frame["t_s"].to_numpy(float)
         y = frame[column].to_numpy(float)
+        if signal == "heading":  # across north: drawn continuous (350 -> 375 deg), not as a jump to 0
+            y = np.rad2deg(np.unwrap(np.deg2rad(y)))
         idx = visible(t, y, t0, t1, max_points)
         name, colour, dash = RUN_STYLE[label]
         fig.add_trace(go.Scatter(x=t[idx], y=y[idx], mode="lines", name=name, line=dict(color=colour, dash=dash)))
