@@ -27,7 +27,9 @@ def main() -> None:
     _add_import_paths()
     import appkit  # only importable once its folder is on sys.path (above)
 
-    st.set_page_config(page_title="uuvlab", page_icon=":ocean:", layout="wide")
+    # "auto" at 240 px: folded away on a small screen (the log picker one click away), open and narrow on
+    # others, so an 800 px window keeps ~560 px for the plots
+    st.set_page_config(page_title="uuvlab", page_icon=":ocean:", layout="wide", initial_sidebar_state=240)
     pages = {
         "logs": st.Page(str(_HERE / "views" / "logs.py"), title="Logs", icon=":material/folder_open:", default=True),
         "mission": st.Page(str(_HERE / "views" / "mission.py"), title="Mission", icon=":material/explore:"),

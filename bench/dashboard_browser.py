@@ -33,12 +33,12 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "bench"))
 
 APP = REPO / "app" / "streamlit_app.py"
-#: page title -> (URL path, AppTest page file, target seconds or None)
-PAGES: dict[str, tuple[str, str, float | None]] = {
-    "Mission": ("mission", "views/mission.py", 2.0),
-    "Replay": ("replay", "views/replay.py", 2.0),
-    "Campaign": ("campaign", "views/campaign.py", 2.0),
-    "Logs": ("", "views/logs.py", None),
+#: page title -> (URL path, AppTest page file, target seconds or None, Plotly charts the page draws at least)
+PAGES: dict[str, tuple[str, str, float | None, int]] = {
+    "Mission": ("mission", "views/mission.py", 2.0, 2),
+    "Replay": ("replay", "views/replay.py", 2.0, 1),
+    "Campaign": ("campaign", "views/campaign.py", 2.0, 1),
+    "Logs": ("", "views/logs.py", None, 0),
 }
 CAMPAIGN = "bench-100"
 WEBGL_WARNING = "Too many active WebGL contexts"
@@ -108,7 +108,7 @@ def browser_times(url: str, profile: Path, pages: list[str], repeat: int) -> dic
             for k in range(repeat + 1):  # the first visit warms the server's caches: not counted
                 t0 = time.perf_counter()
                 web.nav_link(drv, title).click()
-                web.wait_drawn(drv, title)
+                web.wait_drawn(drv, title, charts=PAGES[title][3] if k else 0)
                 if title == "Campaign" and not k:
                     show_campaign(drv)
                 if k:
@@ -117,7 +117,7 @@ def browser_times(url: str, profile: Path, pages: list[str], repeat: int) -> dic
                 web.nav_link(drv, away).click()
                 web.wait_drawn(drv, away)
             web.nav_link(drv, title).click()
-            web.wait_drawn(drv, title)
+            web.wait_drawn(drv, title, charts=PAGES[title][3])
             charts = len(drv.find_elements("css selector", ".js-plotly-plot"))
             warnings = sum(WEBGL_WARNING in line for line in web.console_lines(drv))
             out[title] = (times, charts, warnings)

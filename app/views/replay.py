@@ -44,10 +44,11 @@ def whatif_ui(base: ControllerConfig, sha: str) -> dict[str, Any] | None:
     cfg = base.to_dict()
     with st.form(f"whatif_form_{sha}"):
         st.markdown("**What if**: change the controller and re-run it on the recorded inputs")
-        cols = st.columns(4)
         values: dict[str, Any] = {}
         for i, (label, key, kind) in enumerate(WHATIF):
             cur = _get(cfg, key)
+            if i % 4 == 0:  # a row of columns per four inputs: the tab order follows the reading order
+                cols = st.columns(4)
             col = cols[i % 4]
             if kind == "float":
                 values[key] = col.number_input(

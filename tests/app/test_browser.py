@@ -99,3 +99,40 @@ def test_upload_table6_and_screenshots(server, browser, tmp_path):
         web.open_page(drv, title, limit_s=90)
     console = web.console_lines(drv)
     assert not [line for line in console if "Too many active WebGL contexts" in line], console
+
+
+PAGES = {"Logs": 0, "Mission": 2, "Replay": 1, "Campaign": 0}  # page -> its Plotly charts at least (no campaign yet)
+
+
+def test_every_page_at_800_and_1400_px(server, tmp_path):
+    """Screenshots of every page at a narrow and a wide window (tests/artifacts/<page>-<width>.png, looked
+    at by a person); the sidebar leaves the plots at least 540 px at 800 px, and no page shows an error."""
+    from selenium.webdriver.common.by import By
+
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    for width in (800, 1400):
+        with web.chromium(tmp_path / f"profile-{width}", window_size=(width, 1800)) as drv:
+            drv.get(server)
+            web.wait_drawn(drv, "Logs")
+            main = drv.find_element(By.CSS_SELECTOR, '[data-testid="stMain"]')
+            assert main.size["width"] >= min(540, width), main.size
+            for title in PAGES:
+                if title != "Logs":
+                    _open_sidebar(drv)  # the page links are in the sidebar (folded away on a narrow screen)
+                    web.nav_link(drv, title).click()
+                web.wait_drawn(drv, title, charts=PAGES[title])
+                assert not drv.find_elements(By.CSS_SELECTOR, '[data-testid="stException"]')
+                drv.save_screenshot(str(ARTIFACTS / f"{title.lower()}-{width}.png"))
+
+
+def _open_sidebar(drv) -> None:
+    """Unfold the sidebar when it is folded away (a person's click on its expand button)."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    def links_shown(d) -> bool:
+        return any(a.is_displayed() for a in d.find_elements(By.CSS_SELECTOR, '[data-testid="stSidebarNav"] a'))
+
+    if not links_shown(drv):
+        drv.find_element(By.CSS_SELECTOR, '[data-testid="stExpandSidebarButton"]').click()
+        WebDriverWait(drv, 30).until(links_shown)

@@ -216,16 +216,19 @@ def settle(drv: WebDriver, limit_s: float = 60.0) -> None:
     assert not shown, shown[0].text
 
 
-def wait_drawn(drv: WebDriver, title: str, limit_s: float = 180.0, poll_s: float = 0.02) -> None:
-    """Until the page ``title`` is shown, its script run is over and every chart has drawn all its traces.
+def wait_drawn(drv: WebDriver, title: str, limit_s: float = 180.0, poll_s: float = 0.02, *, charts: int = 0) -> None:
+    """Until the page ``title`` is shown, its script run is over, at least ``charts`` Plotly charts are
+    on it and every chart has drawn all its traces.
 
-    The finer wait of a benchmark: ``settle`` only waits for each chart's first SVG.
+    The finer wait of a benchmark: ``settle`` only waits for each chart's first SVG. ``charts``
+    matters: a page's plots may arrive after its run reports done (a fragment, a tab).
     """
     from selenium.webdriver.support.ui import WebDriverWait
 
+    count = "return document.querySelectorAll('.js-plotly-plot').length;"
     wait = WebDriverWait(drv, limit_s, poll_frequency=poll_s)
     wait.until(lambda d: bool(d.execute_script(_TITLED_JS, title)))
-    wait.until(lambda d: bool(d.execute_script(_FINISHED_JS)))
+    wait.until(lambda d: bool(d.execute_script(_FINISHED_JS)) and int(d.execute_script(count)) >= charts)
     wait.until(lambda d: bool(d.execute_script(TRACES_DRAWN_JS)))
 
 

@@ -48,13 +48,14 @@ VERDICT_MARKS: dict[bool, tuple[str, str]] = {
 TEMPLATE = "plotly_white"
 pio.templates.default = TEMPLATE
 
-#: Height, margins, the title top left, the legend under it on the left (the toolbar is on the
-#: right, upright, so a title never runs into it on a narrow screen), the palette
+#: Height, margins, the title top left, the legend at the figure's foot (however many lines it
+#: wraps to on a narrow screen, it pushes the plot up, never into the title), the toolbar upright
+#: on the right (so a title never runs into it), the palette
 #: as colorway, and ``uirevision`` kept so a rerun keeps the user's zoom and hidden traces.
 BASE_LAYOUT: dict[str, Any] = dict(
     height=320,
     margin=dict(l=60, r=40, t=80, b=40),
-    legend=dict(orientation="h", y=1.0, yanchor="bottom", x=0, xanchor="left"),
+    legend=dict(orientation="h", yref="container", y=0, yanchor="bottom", x=0, xanchor="left"),
     title=dict(x=0, xref="paper", xanchor="left", y=0.98, yanchor="top", font=dict(size=15)),
     modebar=dict(orientation="v"),
     colorway=list(OKABE_ITO.values()),

@@ -98,7 +98,7 @@ def mark_time(fig: go.Figure, t_s: float | None, text: str, colour: str = MARK) 
 
 def fig_ref(paper: bool, number: str) -> str:
     """`` (Fig. n)`` of the paper, only for uuvlab's own runs (``paper``)."""
-    return f" (Fig. {number})" if paper else ""
+    return f" (Fig. {number})" if paper and number else ""
 
 
 def heading_traces(

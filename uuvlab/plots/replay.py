@@ -66,7 +66,8 @@ def overlays_figure(
         if not frame.empty:
             _add_overlay(fig, frame, table, signal, t0, t1, max_points, first=k == 0, row=2 * k + 1)
         fig.update_yaxes(title_text=axis_title(signal), row=2 * k + 1, col=1)
-        fig.update_yaxes(title_text="residual", row=2 * k + 2, col=1)
+        unit = axis_title(signal).rpartition("(")[2].rstrip(")") if "(" in axis_title(signal) else "value"
+        fig.update_yaxes(title_text=f"residual ({unit})", row=2 * k + 2, col=1)
     if first_divergence_t_s is not None:
         x = float(first_divergence_t_s)
         mark_x(fig, x, RESIDUAL)

@@ -91,7 +91,7 @@ def timeline_figure(
     _bands(fig, rows, band_deg, band_m)
     if window_start_s is not None and np.isfinite(window_start_s):
         mark_x(fig, float(window_start_s))
-    apply_layout(fig, "Heading and plan over time (the evaluation window starts at the dashed line)")
+    apply_layout(fig, "Heading and plan over time (dashed: window start)")
     fig.update_layout(height=110 + ROW_HEIGHT_PX * len(rows))
     fig.update_annotations(x=0, xanchor="left", font_size=13)  # subplot titles on the left, clear of the toolbar
     fig.update_xaxes(title_text="time (s)", row=len(rows), col=1)
