@@ -311,7 +311,9 @@ def test_campaign_page_scores_every_kind_and_opens_a_failed_run(library, logs_pa
     at.selectbox(key="camp_open_pick").set_value(str(failed))
     at.button(key="camp_open").click().run()
     assert not at.exception, at.exception
-    assert at.error and "cannot be scored: " in at.error[0].value
+    # a run that failed for want of a target (a heading-only log) opens with the target input and a note
+    no_target = any("no target heading in the log" in str(i.value) for i in at.info)
+    assert no_target or (at.error and "cannot be scored: " in at.error[0].value)
 
 
 def test_an_unexpected_error_is_one_line_with_details(library, tmp_path, monkeypatch):
