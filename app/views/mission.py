@@ -95,6 +95,9 @@ def render(entry: LogEntry) -> None:
     log = appkit.load_log(entry)
     st.caption(f"{entry.name} · {log.meta.format} · {log.meta.duration_s:.1f} s")
     appkit.note_ui(entry.name, log)
+    from views.settings import settings_table  # the log's controller config / ArduPilot parameters (issue 14)
+
+    settings_table(entry, key="mission_settings")
     window = window_ui(appkit.default_settings(entry.path).window)
     if log.target.empty and log.plan.empty and log.controller_config() is None and not log.heading.empty:
         # a heading-only log (issue 14, engineer E): one input for a fixed target; without one, the heading alone
