@@ -1,0 +1,81 @@
+"""The settings views (issue 14): the Mission page lists a log's settings, the Campaign page's
+comparison the settings that differ between its two campaigns.
+
+Expectations are read independently of uuvlab's readers: ArduPilot parameters with
+pymavlink, a uuvlab log's /uuvlab/config with rosbags (tests/campaign/test_diff.py's reader).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from pymavlink import DFReader
+from streamlit.testing.v1 import AppTest
+
+from tests.campaign.test_diff import _recorded_controller
+from uuvlab.workspace import Workspace
+
+from .conftest import APP, DATASETS, REPO
+
+BIN = REPO / "tests" / "data" / "ardusub" / "small.BIN"
+CASE1 = DATASETS / "paper" / "case-1.bag"
+TEN_HZ = DATASETS / "pool-campaign" / "04-compass-10hz.mcap"
+
+
+def _shown(v: Any) -> str:
+    """A value as a person reads it: floats to 6 significant digits (written here, not imported)."""
+    return format(v, ".6g") if isinstance(v, float) else str(v)
+
+
+def _mission(ws: Path, path: Path) -> AppTest:
+    entry = Workspace(ws).register(path)
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.sidebar.selectbox(key="log_sha").set_value(entry.sha256).run()
+    at.switch_page("views/mission.py").run()
+    assert not at.exception, at.exception
+    assert not at.error, [e.value for e in at.error]
+    return at
+
+
+def _frame(at: AppTest, columns: list[str]) -> pd.DataFrame:
+    """The one table of the page with these columns (AppTest does not expose an element's key)."""
+    hits = [d.value for d in at.dataframe if list(d.value.columns) == columns]
+    assert len(hits) == 1, f"{len(hits)} tables with columns {columns}"
+    return hits[0]
+
+
+def test_mission_page_lists_the_parameters_of_an_ardusub_log(workspace_env: Path) -> None:
+    at = _mission(workspace_env, BIN)
+    want: dict[str, float] = {}
+    r = DFReader.DFReader_binary(str(BIN))
+    while (m := r.recv_match(type="PARM")) is not None:
+        want[m.Name] = float(m.Value)  # the last value of each, as the log leaves it
+    frame = _frame(at, ["setting", "value"])
+    got = dict(zip(frame["setting"], frame["value"]))
+    assert set(got) == set(want) | {"firmware"} and len(want) > 50
+    assert got["firmware"] == "ArduSub V4.1.0 (89639005)"
+    for name in (
+        "ATC_ANG_YAW_P",
+        "PILOT_SPEED_UP",
+        "JS_GAIN_DEFAULT",
+        "SURFACE_DEPTH",
+        sorted(want)[0],
+        sorted(want)[-1],
+    ):
+        assert got[name] == _shown(want[name]), name
+    assert got["ATC_ANG_YAW_P"] == "6"
+    assert any(f"Settings recorded in the log ({len(want) + 1})" in e.label for e in at.expander)
+
+
+def test_mission_page_lists_the_controller_config_of_a_dataset_log(workspace_env: Path) -> None:
+    at = _mission(workspace_env, CASE1)
+    # a setting recorded as null (no output limit, no initial target) is not listed: nothing is set
+    want = {k: v for k, v in _recorded_controller(CASE1).items() if v is not None}
+    assert "pid.kp" in want and len(want) > 10
+    frame = _frame(at, ["setting", "value"])
+    got = dict(zip(frame["setting"], frame["value"]))
+    assert list(frame["setting"]) == sorted(want)
+    assert got == {k: _shown(v) for k, v in want.items()}
