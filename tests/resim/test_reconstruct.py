@@ -159,3 +159,14 @@ def test_a_real_log_without_walls_gets_a_world_whose_notes_say_so() -> None:
     assert any("no plan reads a wall" in n for n in world.notes)
     assert any("no usable recorded controller config" in n for n in world.notes)
     assert len(simulate(world.scenario, duration_s=1.0).topic("/compass/heading")) > 0
+
+
+def test_a_cross_current_shows_as_the_crab_angle_and_is_rebuilt() -> None:
+    log = open_log(ROOT / "pool-campaign" / "06-cross-current.bag")
+    world = rebuild(log)
+    truth = scenario_of(log)  # 0.06 m/s toward the right wall, varying by 0.01 m/s
+    assert world.scenario.current_cross_mps == pytest.approx(truth["current_cross_mps"], abs=0.01)
+    assert world.scenario.current_along_mps == 0.0
+    assert any(n.startswith("cross current +0.0") for n in world.notes)
+    still = rebuild(open_log(ROOT / "paper" / "case-2.mcap"))  # no current, no sway: the crab angle is 0
+    assert abs(still.scenario.current_cross_mps) < 0.001

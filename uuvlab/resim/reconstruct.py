@@ -27,14 +27,9 @@ from .identify import IdentificationError, YawModel
 
 Array = npt.NDArray[np.float64]
 
-#: The axis direction must drift by more than this (deg, between 2 s medians) to make a bend.
-BEND_MIN_DEG = 3.0
-#: Consecutive 2 s stretches whose axis directions differ by less than this share one leg (deg).
-LEG_MERGE_DEG = 1.0
-_BIN_S = 2.0
-#: Tunnel before the start and after the last frame (m): the re-run may travel further than the recording.
-_MARGIN_M = 40.0
-_START_STATION_M = 5.0
+#: A bend: the axis direction moves by more than BEND_MIN_DEG between 2 s medians (_BIN_S); stretches within
+#: LEG_MERGE_DEG share a leg. _MARGIN_M of tunnel after the last frame: a re-run may travel further.
+BEND_MIN_DEG, LEG_MERGE_DEG, _BIN_S, _MARGIN_M, _START_STATION_M = 3.0, 1.0, 2.0, 40.0, 5.0
 
 
 @dataclass(frozen=True)
@@ -62,6 +57,7 @@ class TunnelEstimate:
     bend: bool
     start_offset_m: float
     frames_used: int
+    cross_current_mps: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -177,7 +173,20 @@ def estimate_tunnel(log: MissionLog, config: ControllerConfig, station: Any) -> 
         else f"straight along {legs[0][1]:.2f} deg (heading + alpha1 stays within {BEND_MIN_DEG:g} deg: no bend shows)"
     )
     notes = [f"tunnel half-width {half:.3f} m: {how}; {shape}; start {start:+.3f} m off the axis (the first frame)"]
-    return TunnelEstimate(half, legs, bend, start, int(ok.sum())), notes
+    current, how_c = _cross_current(fr["t_s"][ok], x, fr["alpha1_rad"][ok], station)
+    return TunnelEstimate(half, legs, bend, start, int(ok.sum()), current), [*notes, how_c]
+
+
+def _cross_current(t: Array, x: Array, alpha1: Array, station: Any) -> tuple[float, str]:
+    """The steady cross current (+ right) over the second half: the vehicle crabs into it, so with no sway
+    relative to the water ``dx/dt = -u sin(alpha1) + c`` (alpha1 > 0: the bow points left)."""
+    late = t >= t[0] + 0.5 * (t[-1] - t[0])
+    if late.sum() < 10 or t[-1] - t[0] < 10.0:
+        return 0.0, "no water current (the run is too short to see one)"
+    t0, t1 = float(t[late][0]), float(t[-1])
+    speed = (float(station(t1)) - float(station(t0))) / (t1 - t0)
+    c = float(np.polyfit(t[late], x[late], 1)[0]) + speed * float(np.mean(np.sin(alpha1[late])))
+    return c, f"cross current {c:+.4f} m/s: the crab angle of the run's second half at {speed:.3f} m/s; none along"
 
 
 def _rate_hz(stamps_ns: Array) -> float:
@@ -223,16 +232,12 @@ def estimate_sensors(
         sonar_rate_hz=float(np.clip(sonar_hz, 1.0, 50.0)),
     )
     notes = [
-        f"compass noise {noise.compass_noise_std_deg:.3f} deg: the yaw fit's heading residual; no compass bias "
-        "(a bias cannot be told from the walls' direction, so the world is drawn in the compass's frame)",
-        f"range noise {noise.range_noise_std_m * 1000:.1f} mm from the second differences of bow + stern ranges; "
-        f"single dropouts {100 * noise.dropout_probability:.1f} % from the readings per probe against "
-        f"{noise.sonar_rate_hz:g} Hz frames (bursts are not told apart from single dropouts)",
+        f"compass noise {noise.compass_noise_std_deg:.3f} deg (the yaw fit's residual); no compass bias (not told "
+        f"from the walls' direction); range noise {noise.range_noise_std_m * 1000:.1f} mm (second differences of bow "
+        f"+ stern); dropouts {100 * noise.dropout_probability:.1f} % against {noise.sonar_rate_hz:g} Hz frames"
     ]
     if dead:
-        kept = (
-            f"{noise.dead_probe} dead in the world" if noise.dead_probe else "the simulator knows one dead probe only"
-        )
+        kept = f"{noise.dead_probe} dead in the world" if noise.dead_probe else "the world has one dead at most"
         notes.append(f"probes that recorded (almost) nothing: {', '.join(dead)}; {kept}")
     pl = config.planner
     sonar = SonarModel(
@@ -257,7 +262,7 @@ def _latencies(log: MissionLog) -> tuple[float, float]:
     return transport, max(least(log.control, transport + 0.001) - transport, 0.0)
 
 
-_WATER_NOTE = "no recorder jitter; no water current (not observable from the compass and sonar alone)"
+_WATER_NOTE = "no recorder jitter; the current steady (its variation and the along part are not observable)"
 
 
 # --- the vehicle, the operator, the controller ----------------------------------------------
@@ -293,27 +298,23 @@ def _station_of(surge: dict[str, Any], force_n: float, t0_s: float, duration_s: 
     for _ in range(int((duration_s + 10.0) / dt)):
         u += dt * (force_n - p.linear_damping_surge * u - p.quadratic_damping_surge * u * abs(u)) / p.m_x
         dist.append(dist[-1] + dt * u)
-    times = t0_s + dt * np.arange(len(dist))
-    return lambda t: _START_STATION_M + float(np.interp(t, times, dist))
+    return lambda t: _START_STATION_M + float(np.interp(t, t0_s + dt * np.arange(len(dist)), dist))
 
 
 def surge_world(log: MissionLog, config: ControllerConfig, params: VehicleParams) -> tuple[dict[str, Any], list[str]]:
     """Mode, surge settings and vehicle params: from ground-truth velocities when the log has them."""
-    force = config.cruise_surge_n
     u, v = (log.ground_truth[c].to_numpy(float) for c in ("surge_mps", "sway_mps"))
-    u, v = u[np.isfinite(u)], v[np.isfinite(v)]
+    u, v, force = u[np.isfinite(u)], v[np.isfinite(v)], config.cruise_surge_n
     if len(u) < 10:
         note = f"no velocities in the log: surge and sway the simulator's defaults (full dynamics, {force:g} N surge)"
         return {"mode": "full", "vehicle": params}, [note]
     if float(np.std(u)) < 1e-9 and float(np.max(np.abs(v), initial=0.0)) < 1e-12:
         note = f"ground truth holds surge at {float(u[0]):g} m/s with no sway: the paper's kinematic mode"
         return {"mode": "paper", "paper_speed_mps": float(u[0]), "vehicle": params}, [note]
-    steady = float(np.median(u[len(u) // 2 :]))
+    steady, how = float(np.median(u[len(u) // 2 :])), "surge damping the simulator's default"
     if steady > 0 and force > params.linear_damping_surge * steady:
         params = replace(params, quadratic_damping_surge=(force - params.linear_damping_surge * steady) / steady**2)
-        how = f"surge quadratic damping {params.quadratic_damping_surge:.1f} from the steady {steady:.3f} m/s at {force:g} N"
-    else:
-        how = "surge damping the simulator's default"
+        how = f"surge quadratic damping {params.quadratic_damping_surge:.1f} from {steady:.3f} m/s at {force:g} N"
     note = f"ground-truth velocities: full dynamics, starting at {float(u[0]):.3f} m/s; {how}; sway the default"
     return {"mode": "full", "vehicle": params, "initial_surge_mps": float(u[0])}, [note]
 
@@ -383,6 +384,7 @@ def world_from_log(log: MissionLog, model: YawModel) -> ReconstructedWorld:
         gust_std_nm=model.disturbance_std_nm,
         gust_time_constant_s=tau if math.isfinite(tau) else 1.0,
         yaw_disturbance_nm=model.disturbance_moment_nm.value,
+        current_cross_mps=tunnel.cross_current_mps,
         transport_latency_s=transport,
         compute_latency_s=compute,
         start_time_ns=t0_ns,
