@@ -328,6 +328,9 @@ def compare_ui() -> None:
     table.insert(1, "digest", [split_key(k)[1] for k in table["run_key"]])
     table["run_key"] = [split_key(k)[0] for k in table["run_key"]]
     st.dataframe(table, hide_index=True, width="stretch", column_config={"run_key": "run"})
+    from views.settings import settings_diff_table  # the settings that differ between A and B (issue 14)
+
+    settings_diff_table(a, b, db=db_path(), key="cmp_settings")
 
 
 def export_ui(runs: pd.DataFrame, title: str) -> None:
