@@ -7,6 +7,7 @@ import json
 from typing import TYPE_CHECKING, Any
 
 import appkit
+import numpy as np
 import pandas as pd
 import streamlit as st
 
@@ -188,8 +189,23 @@ def figure_ui(entries: list[LogEntry], names: dict[str, str], alignment: Alignme
         key="cmp_kinds",
     )
     runs = [_run(e, names[e.sha256], axes[e.sha256]) for e in entries]
-    fig = cfigs.compare_figure(runs, alignment, thrust=thrust, event_kinds=kinds, band_deg=alignment.band_deg)
+    x_range = range_ui(runs, alignment)
+    fig = cfigs.compare_figure(
+        runs, alignment, x_range=x_range, thrust=thrust, event_kinds=kinds, band_deg=alignment.band_deg
+    )
     st.plotly_chart(fig, key="fig_compare")
+
+
+def range_ui(runs: list[cfigs.CompareRun], alignment: Alignment) -> tuple[float, float] | None:
+    """A range slider over the aligned axis (the traces are cut to it and downsampled again, as on Mission)."""
+    extent = cfigs.x_extent(runs)
+    if extent is None or extent[1] - extent[0] <= 0:
+        return None
+    lo, hi = float(np.floor(extent[0])), float(np.ceil(extent[1]))
+    step = 0.1 if hi - lo <= 600 else 1.0
+    unit = alignment.x_title.rsplit("(", 1)[-1].rstrip(")")
+    got = st.slider(f"Range ({unit}): the plot follows", lo, hi, (lo, hi), step=step, key=f"cmp_range_{alignment.mode}")
+    return None if got == (lo, hi) else (float(got[0]), float(got[1]))
 
 
 def render(entries: list[LogEntry]) -> None:

@@ -40,6 +40,18 @@ def _figure(at: AppTest) -> dict:
     return json.loads(chart.proto.spec)
 
 
+def _xs(trace: dict) -> list[float]:
+    """A trace's x values, as plain numbers or plotly's typed array (base64 of float32)."""
+    import base64
+
+    import numpy as np
+
+    x = trace["x"]
+    if isinstance(x, dict):
+        return np.frombuffer(base64.b64decode(x["bdata"]), dtype=np.dtype(x["dtype"])).astype(float).tolist()
+    return [float(v) for v in x]
+
+
 def _drawn(fig: dict) -> set[str]:
     return {t["name"] for t in fig["data"] if t.get("showlegend")}
 
@@ -73,6 +85,12 @@ def test_three_runs_in_every_alignment_mode(workspace_env, expected):
         )
     fig = _figure(at)
     assert len(_drawn(fig)) == 3 and fig["layout"]["xaxis4"]["title"]["text"] == "time from start (s)"
+
+    # the range slider cuts every trace to the chosen stretch of the aligned axis
+    at.slider(key="cmp_range_time").set_value((10.0, 20.0)).run()
+    assert not at.exception, at.exception
+    for trace in _figure(at)["data"]:
+        assert 10.0 - 1e-3 <= min(_xs(trace)) and max(_xs(trace)) <= 20.0 + 1e-3
 
     # time since arrival: every run arrives; each is shifted by its own arrival (Table 6's window start)
     at.radio(key="cmp_align").set_value("arrival").run()

@@ -110,3 +110,10 @@ def test_ten_runs_are_told_apart_by_colour_then_dash() -> None:
     styles = [pc.run_style(i) for i in range(10)]
     assert len({s["color"] for s in styles[:8]}) == 8 and all(s["dash"] == "solid" for s in styles[:8])
     assert [(s["color"], s["dash"]) for s in styles[8:]] == [(pc.RUN_COLOURS[0], "dash"), (pc.RUN_COLOURS[1], "dash")]
+
+
+def test_x_extent_spans_the_aligned_runs() -> None:
+    # a: t 0..1 s shifted by 0.3 -> -0.3..0.7; b: 0..1 shifted by -0.5 -> 0.5..1.5; the unaligned run is left out
+    runs = [_run("a", 0.3), _run("b", -0.5), _run("never", None, reason="never within 2 deg")]
+    assert pc.x_extent(runs) == pytest.approx((-0.3, 1.5))
+    assert pc.x_extent(runs[2:]) is None

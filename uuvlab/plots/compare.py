@@ -141,6 +141,18 @@ def _run_traces(
     return out
 
 
+def x_extent(runs: Sequence[CompareRun]) -> tuple[float, float] | None:
+    """The smallest and largest aligned x of the aligned runs' deviation samples (None: nothing to draw)."""
+    lo, hi = np.inf, -np.inf
+    for run in runs:
+        if run.axis.ok and not run.deviation.empty:
+            x = run.axis.x(run.deviation["t_s"].to_numpy(dtype=float))
+            x = x[np.isfinite(x)]
+            if x.size:
+                lo, hi = min(lo, float(x.min())), max(hi, float(x.max()))
+    return (lo, hi) if lo <= hi else None
+
+
 def compare_figure(
     runs: Sequence[CompareRun],
     alignment: Alignment,
@@ -171,8 +183,6 @@ def compare_figure(
         ]
         put_shapes(fig, one_legend_entry_per_kind(shapes))
     apply_layout(fig, f"{len(shown)} runs, {alignment.describe()}", height=1000)
-    # room for a legend of up to ten runs and the event kinds on two or three rows under the title
-    fig.update_layout(margin=dict(t=150), title=dict(y=0.99), legend=dict(y=1.03))
     for row, title in enumerate(("e_h (deg)", "alpha3 (deg)", "offset (m)", "thrust (N)"), start=1):
         fig.update_yaxes(title_text=title, row=row, col=1)
     fig.update_xaxes(title_text=alignment.x_title, row=4, col=1)
