@@ -82,3 +82,12 @@ def test_sweep_specs() -> None:
     for bad in ("pid.kp", "pid.kp=0.4:0.8", "pid.kp=0.4:0.8:0", "pid.kp=a,b"):
         with pytest.raises(UsageError, match="--sweep"):
             parse_sweep([bad])
+
+
+def test_the_best_setting_comes_with_its_ensemble_band(tmp_path: Path) -> None:
+    with ResultStore(tmp_path / "e.duckdb") as store:
+        result = resim_sweep(PATHS[:1], {"pid.kp": [0.8]}, store=store, ensemble=2)
+    assert result.best is not None
+    lo, hi = result.best["band_std_deviation_deg"]
+    assert lo < hi  # fresh noise seeds move a pool run's figure
+    assert lo <= result.best["mean_std_deviation_deg"] <= hi

@@ -141,7 +141,8 @@ def resim_task(
             failures=list(result.whatif.score.failures),
             score_json=json.dumps(d, sort_keys=True, default=str),
         )
-        out.append({"status": "ok", "row": row, "issues": [], "credibility": result.credibility.verdict})
+        band = result.band if result.credibility.verdict == "EXACT" else result.estimate_band
+        out.append({"status": "ok", "row": row, "issues": [], "credibility": result.credibility.verdict, "band": band})
     return out
 
 
@@ -157,6 +158,13 @@ class SweepResult:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready."""
         return {"by": self.by, "best": self.best, "settings": self.settings.to_dict(orient="records")}
+
+
+def _mean_of(frame: pd.DataFrame, column: str) -> float:
+    """Mean of a column over the runs (NaN when the column is absent or empty)."""
+    if column not in frame or not len(frame):
+        return float("nan")
+    return float(frame[column].astype(float).mean())
 
 
 def _aggregate(runs: pd.DataFrame, by: str) -> tuple[pd.DataFrame, dict[str, Any] | None]:
@@ -177,6 +185,8 @@ def _aggregate(runs: pd.DataFrame, by: str) -> tuple[pd.DataFrame, dict[str, Any
                 "passed": int(ok["passed"].fillna(False).astype(bool).sum()),
                 "exact": int((ok["credibility"] == "EXACT").sum()),
                 f"mean_{by}": float(score) if len(ok) else float("nan"),
+                # the ensemble band of the figure, averaged over the runs (NaN without an ensemble)
+                f"band_{by}": (_mean_of(ok, f"band_lo_{by}"), _mean_of(ok, f"band_hi_{by}")),
             }
         )
     table = pd.DataFrame(rows)
@@ -231,7 +241,16 @@ def resim_sweep(
         for setting, res in zip(share, results):
             res["row"]["scored_at"] = datetime.now(UTC).replace(tzinfo=None)
             store.write_run(res["row"], res["issues"])
-            records.append({**res["row"], "setting": setting_name(setting), "credibility": res.get("credibility")})
+            band = res.get("band") or {}
+            records.append(
+                {
+                    **res["row"],
+                    "setting": setting_name(setting),
+                    "credibility": res.get("credibility"),
+                    **{f"band_lo_{k}": lo for k, (lo, _hi) in band.items()},
+                    **{f"band_hi_{k}": hi for k, (_lo, hi) in band.items()},
+                }
+            )
     runs = pd.DataFrame(records)
     table, best = _aggregate(runs, by)
     return SweepResult(by, runs, table, best)
@@ -268,7 +287,9 @@ def print_sweep(result: SweepResult, out: TextIO) -> None:
         out.write("best: none (no run could be re-simulated)\n")
         return
     base = result.best["campaign"].split(" resim ")[0]
-    out.write(f"best by {result.by}: {result.best['setting']} ({result.best[key]:.4f})\n")
+    lo, hi = result.best[f"band_{result.by}"]
+    band = f", ensemble band [{lo:.4f}, {hi:.4f}]" if lo == lo else ""
+    out.write(f"best by {result.by}: {result.best['setting']} ({result.best[key]:.4f}{band})\n")
     out.write(f'compare: uuvlab compare "{base}" "{result.best["campaign"]}"\n')
 
 
