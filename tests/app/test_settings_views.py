@@ -7,6 +7,7 @@ pymavlink, a uuvlab log's /uuvlab/config with rosbags (tests/campaign/test_diff.
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -15,13 +16,14 @@ from pymavlink import DFReader
 from streamlit.testing.v1 import AppTest
 
 from tests.campaign.test_diff import _recorded_controller
+from uuvlab.cli import main
 from uuvlab.workspace import Workspace
 
 from .conftest import APP, DATASETS, REPO
 
 BIN = REPO / "tests" / "data" / "ardusub" / "small.BIN"
 CASE1 = DATASETS / "paper" / "case-1.bag"
-TEN_HZ = DATASETS / "pool-campaign" / "04-compass-10hz.mcap"
+POOL_CASE1 = DATASETS / "pool-campaign" / "01-case1-left.bag"
 
 
 def _shown(v: Any) -> str:
@@ -79,3 +81,33 @@ def test_mission_page_lists_the_controller_config_of_a_dataset_log(workspace_env
     got = dict(zip(frame["setting"], frame["value"]))
     assert list(frame["setting"]) == sorted(want)
     assert got == {k: _shown(v) for k, v in want.items()}
+
+
+def test_campaign_page_lists_the_settings_that_differ_between_two_campaigns(
+    workspace_env: Path, tmp_path: Path
+) -> None:
+    """Two campaigns of the same run (run.bag) recorded with different controller configs: the paper's
+    case 1 and the pool campaign's case 1 (cruise thrust, probe offset), scored with the real CLI."""
+    workspace_env.mkdir(parents=True)
+    db = workspace_env / "uuvlab.duckdb"
+    sources = {"paper-config": CASE1, "pool-config": POOL_CASE1}
+    for name, src in sources.items():
+        folder = tmp_path / name
+        folder.mkdir()
+        shutil.copy(src, folder / "run.bag")
+        assert main(["score", str(folder), "--db", str(db), "--campaign", name, "--workers", "0", "--quiet"]) == 0
+    a, b = (_recorded_controller(p) for p in sources.values())
+    want = {k: (_shown(a[k]), _shown(b[k])) for k in set(a) | set(b) if a.get(k) != b.get(k)}
+    assert "cruise_surge_n" in want  # the two logs do differ
+
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.switch_page("views/campaign.py").run()
+    at.selectbox(key="cmp_a").set_value("paper-config").run()
+    at.selectbox(key="cmp_b").set_value("pool-config").run()
+    assert not at.exception, at.exception
+    assert not at.error, [e.value for e in at.error]
+    frame = _frame(at, ["setting", "paper-config", "pool-config"])
+    got = {r["setting"]: (r["paper-config"], r["pool-config"]) for r in frame.to_dict("records")}
+    assert got == want, got
+    assert any(f"{len(want)} differ" in m.value for m in at.markdown)
