@@ -1,7 +1,7 @@
 """The message intake of ``build_mission``: every log time kept, the mapped topics decoded in batches.
 
 A connection whose route is one signal handler over a rosbags deserializer
-(the common case) is batched: its payloads are kept, and every ``BATCH``
+(the common case) is batched: its payloads are kept, and every ``WINDOW``
 messages (and at the end) decoded at once by layout (``vector``), the rows
 going to the table as column chunks (``handlers.Table.chunks``). What the
 layout decoder leaves (a message whose layout differs, a damaged one) and
@@ -30,8 +30,9 @@ if TYPE_CHECKING:
     from .readers.base import RawLog
     from .topicmap import SignalSource
 
-#: Messages of one connection decoded per batch (bounds the payloads held at once).
-BATCH = 8192
+#: Messages read between two decodings of what is pending (bounds the payloads held at once).
+WINDOW = 1 << 15
+_MASK = WINDOW - 1
 Route = Any  # build.Route: (deserializer, handler) or None
 Chunk = dict[str, Any]
 
@@ -39,35 +40,45 @@ Chunk = dict[str, Any]
 def intake(
     raw: RawLog, routes: dict[int, Route], setup: Callable[[int], None], failures: Failures
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Read every message of ``raw``: (log times, connection ids) in file order; the tables filled."""
+    """Read every message of ``raw``: (log times, connection ids) in file order; the tables filled.
+
+    The loop does the least per message: a batched connection's payload is
+    one list append (its file index and log time are found again from the
+    connection ids when the window is decoded), every other route is called
+    as the per-message path always was.
+    """
     lt, cids = array("q"), array("q")
     lt_append, cid_append = lt.append, cids.append
-    pending: dict[int, _Pending | None] = {}
-    i = 0
-    for cid, t, data in raw.iterate():
+    pending: dict[int, _Pending] = {}
+    batched: dict[int, Callable[[bytes], None]] = {}
+    other: dict[int, Route] = {}
+    window = _Window(lt, cids, pending, failures)
+    for i, (cid, t, data) in enumerate(raw.iterate()):
         lt_append(t)
         cid_append(cid)
-        try:
-            p = pending[cid]
-        except KeyError:
+        add = batched.get(cid)
+        if add is not None:
+            add(data)
+            if not i & _MASK:
+                window.decode(i + 1)
+            continue
+        if cid not in other:
             if cid not in routes:
                 setup(cid)
-            p = pending[cid] = _Pending.of(routes[cid])
-        if p is not None:
-            p.add(data, t, i)
-            if len(p.data) >= BATCH:
-                p.flush(cid, failures)
-        else:
-            route = routes[cid]
-            if route is not None:
-                try:
-                    route[1](route[0](data), t, i)
-                except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
-                    _fail(failures, cid, err)
-        i += 1
-    for cid, p in pending.items():
-        if p is not None:
-            p.flush(cid, failures)
+            p = _Pending.of(routes[cid])
+            if p is not None:
+                pending[cid] = p
+                add = batched[cid] = p.data.append
+                add(data)
+                continue
+            other[cid] = routes[cid]
+        route = other[cid]
+        if route is not None:
+            try:
+                route[1](route[0](data), t, i)
+            except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
+                _fail(failures, cid, err)
+    window.decode(len(lt))
     return np.frombuffer(lt, dtype=np.int64), np.frombuffer(cids, dtype=np.int64)
 
 
@@ -76,19 +87,38 @@ def _fail(failures: Failures, cid: int, err: BaseException) -> None:
     failures[cid] = (count + 1, first)
 
 
+class _Window:
+    """Decodes the payloads pending since the last window, finding their file index and log time."""
+
+    def __init__(self, lt: array[int], cids: array[int], pending: dict[int, _Pending], failures: Failures) -> None:
+        self.lt, self.cids, self.pending, self.failures = lt, cids, pending, failures
+        self.start = 0
+
+    def decode(self, upto: int) -> None:
+        """Decode every pending payload of the messages ``start..upto`` (the arrays must not be held on to)."""
+        lo, n = self.start, upto - self.start
+        if n <= 0:
+            return
+        # copies: a view would keep the arrays from growing
+        c = np.frombuffer(self.cids, np.int64, count=n, offset=8 * lo).copy()
+        t = np.frombuffer(self.lt, np.int64, count=n, offset=8 * lo).copy()
+        for cid, p in self.pending.items():
+            if p.data:
+                pos = np.flatnonzero(c == cid)
+                if len(pos) != len(p.data):
+                    raise AssertionError(f"connection {cid}: {len(p.data)} payloads for {len(pos)} messages")
+                p.flush(cid, pos + lo, t[pos], self.failures)
+        self.start = upto
+
+
 class _Pending:
-    """The undecoded messages of one batched connection."""
+    """The undecoded payloads of one batched connection."""
 
     def __init__(self, route: Route, vector: tuple[Any, str, str], spec: tuple[SignalSource, Table]) -> None:
         self.route = route
         self.store, self.msgtype, self.flavour = vector
         self.src, self.table = spec
         self.data: list[bytes] = []
-        self.times = array("q")
-        self.index = array("q")
-        self.add_data = self.data.append
-        self.add_time = self.times.append
-        self.add_index = self.index.append
 
     @classmethod
     def of(cls, route: Route) -> _Pending | None:
@@ -101,16 +131,9 @@ class _Pending:
             return None
         return cls(route, vector, spec)
 
-    def add(self, data: bytes, t: int, i: int) -> None:
-        self.add_data(data)
-        self.add_time(t)
-        self.add_index(i)
-
-    def flush(self, cid: int, failures: Failures) -> None:
+    def flush(self, cid: int, index: np.ndarray, times: np.ndarray, failures: Failures) -> None:
         """Decode what is pending: groups as column chunks, the rest message by message."""
-        if not self.data:
-            return
-        data, times, index = self.data, np.frombuffer(self.times, np.int64), np.frombuffer(self.index, np.int64)
+        data = self.data
         got: Grouped = decode_batch(self.store, self.msgtype, data, self.flavour)
         for pos, cols in got.groups:
             chunk = extract(self.src, cols, times[pos], index[pos])
@@ -125,9 +148,7 @@ class _Pending:
                 handler(des(data[k]), int(times[k]), int(index[k]))
             except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
                 _fail(failures, cid, err)
-        self.data.clear()
-        self.times, self.index = array("q"), array("q")
-        self.add_time, self.add_index = self.times.append, self.index.append
+        data.clear()
 
 
 #: Converters with a column form (quaternions and magnetic fields go message by message).

@@ -28,6 +28,14 @@ _MAX_RECORD = 1 << 31
 
 _COMPRESSIONS = ("none", "bz2", "lz4")
 
+# A message data record as rosbag and rosbags write it: header length 38, the fields op, conn,
+# time in one of two orders, then the data length. Read with one unpack; anything else takes
+# the general parse (``_record``), so only the speed depends on the writer.
+_FAST = struct.Struct("<I8s9sI9sIII")
+_FAST_OP_FIRST = (38, b"\x04\x00\x00\x00op=\x02", b"\t\x00\x00\x00conn=", b"\r\x00\x00\x00time=")
+_FAST_CONN_FIRST = struct.Struct("<I9sI8s9sIII")
+_CONN_FIRST = (38, b"\t\x00\x00\x00conn=", b"\x04\x00\x00\x00op=\x02", b"\r\x00\x00\x00time=")
+
 
 class _Damage(Exception):
     """Internal: the record walk hit bytes that are not a valid record."""
@@ -204,28 +212,47 @@ class _Walk:
     def _chunk(self, header: dict[str, bytes], d0: int, d1: int, cut: bool) -> Iterator[RawMessageTuple]:
         """The messages of one chunk record (data ``buf[d0:d1]``; ``cut``: the file ends inside it)."""
         chunk, short = _chunk_data(header, self.buf[d0:d1], cut)
-        cpos = 0
-        while cpos < len(chunk):
-            try:
-                h, c0, c1, cpos = _record(chunk, cpos)
-            except _Damage:
-                if short:  # an uncompressed chunk cut by truncation: keep its whole records
-                    raise _Damage("file ends inside a chunk") from None
-                raise
-            cop = _op(h)
-            if cop == OP_MSGDATA:
-                cid = _u32(h, "conn")
-                t = h.get("time")
-                if t is None or len(t) != 8:
-                    raise _Damage("message without a valid time")
-                sec, nsec = _TIME.unpack(t)
-                self.read += 1
-                yield cid, sec * 1_000_000_000 + nsec, bytes(chunk[c0:c1])
-            elif cop == OP_CONNECTION:
-                conn = _connection(h, bytes(chunk[c0:c1]))
-                self.conns.setdefault(conn.cid, conn)
+        cpos, end = 0, len(chunk)
+        fast, slow = _FAST.unpack_from, _FAST_CONN_FIRST.unpack_from
+        while cpos < end:
+            if cpos + 46 <= end:
+                hl, a, b, cid, c, sec, nsec, dlen = fast(chunk, cpos)
+                if (hl, a, b, c) != _FAST_OP_FIRST:
+                    hl, a, cid, b, c, sec, nsec, dlen = slow(chunk, cpos)
+                    if (hl, a, b, c) != _CONN_FIRST:
+                        hl = 0
+                if hl and cpos + 46 + dlen <= end:
+                    self.read += 1
+                    yield cid, sec * 1_000_000_000 + nsec, bytes(chunk[cpos + 46 : cpos + 46 + dlen])
+                    cpos += 46 + dlen
+                    continue
+            cpos, msg = self._record_in_chunk(chunk, cpos, short)
+            if msg is not None:
+                yield msg
         if short:  # cut on a record boundary: every record read, the chunk still incomplete
             raise _Damage("file ends inside a chunk")
+
+    def _record_in_chunk(self, chunk: memoryview, cpos: int, short: bool) -> tuple[int, RawMessageTuple | None]:
+        """Parse one record of a chunk the general way: the next position, and the message if it is one."""
+        try:
+            h, c0, c1, cpos = _record(chunk, cpos)
+        except _Damage:
+            if short:  # an uncompressed chunk cut by truncation: keep its whole records
+                raise _Damage("file ends inside a chunk") from None
+            raise
+        cop = _op(h)
+        if cop == OP_MSGDATA:
+            cid = _u32(h, "conn")
+            t = h.get("time")
+            if t is None or len(t) != 8:
+                raise _Damage("message without a valid time")
+            sec, nsec = _TIME.unpack(t)
+            self.read += 1
+            return cpos, (cid, sec * 1_000_000_000 + nsec, bytes(chunk[c0:c1]))
+        if cop == OP_CONNECTION:
+            conn = _connection(h, bytes(chunk[c0:c1]))
+            self.conns.setdefault(conn.cid, conn)
+        return cpos, None
 
 
 def _chunk_data(header: dict[str, bytes], data: memoryview, cut: bool) -> tuple[memoryview, bool]:
