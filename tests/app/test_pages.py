@@ -12,6 +12,8 @@ from uuvlab.logs import sha256_of
 
 from .conftest import APP, DATASETS, cli_table6
 
+#: the Mission page's tabs below its main figure (app/views/mission.py MORE)
+MORE = ("Deviation histogram", "Probe ranges", "Thrusts", "Path in the tunnel")
 CASE1 = DATASETS / "paper" / "case-1.bag"
 POOL01 = DATASETS / "pool-campaign" / "01-case1-left.bag"  # its campaign.toml sets a from:20 window
 
@@ -145,8 +147,6 @@ def test_mission_table6_equals_uuvlab_score(workspace_env, tmp_path):
 def _tab_charts(at: AppTest, sha: str) -> dict[str, dict]:
     """Every figure of the Mission page, each tab opened in turn: key -> the figure's JSON."""
     import json
-
-    from views.mission import MORE
 
     charts = {}
     for tab in MORE:

@@ -17,6 +17,10 @@ from .downsample import DEFAULT_POINTS, visible
 from .layout import MEASURED, RERUN, RESIDUAL, apply_layout, mark_x
 from .mission import xy_trace
 
+#: Points per trace of the overlays: three traces per signal, four signals by default, so half the
+#: usual budget keeps the page's SVG near the Mission page's (the residual picks the samples kept:
+#: a divergence survives)
+OVERLAY_POINTS = DEFAULT_POINTS // 2
 #: ``table.signal`` names that can be drawn (numbers and flags; the plan status is text).
 PLOTTABLE = tuple(f"{t}.{s}" for t, names in SIGNALS.items() for s in names if s != "status")
 DEFAULT_SIGNALS = ("plan.alpha3_deg", "plan.desired_heading_deg", "control.yaw_moment_nm", "thrusters.t1_n")
@@ -45,7 +49,7 @@ def overlays_figure(
     first_divergence_t_s: float | None = None,
     t0: float | None = None,
     t1: float | None = None,
-    max_points: int = DEFAULT_POINTS,
+    max_points: int = OVERLAY_POINTS,
 ) -> go.Figure:
     """Per signal (``table.signal`` -> ``ReplayResult.aligned[table]``): recorded and re-run overlaid, then
     their residual; all on one shared time axis, the replay's first divergence marked across."""
