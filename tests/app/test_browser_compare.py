@@ -1,5 +1,6 @@
 """The Compare runs page in a real browser: three dataset runs picked through the page's own multiselect,
-every chart drawn with every trace, the event legend entries shown, a screenshot for the README.
+every chart drawn with every trace, the event legend entries shown, a screenshot in tests/artifacts/ (and,
+with UUVLAB_UPDATE_SCREENSHOTS=1, the README's copy at docs/dashboard-compare.png).
 
 `streamlit run` on 127.0.0.1 with Debian's chromium + chromedriver (uuvlab.devtools.browser); every wait is
 on a condition of the page, never a fixed pause.
@@ -105,4 +106,5 @@ def test_compare_three_runs_every_chart_drawn_and_screenshot(server, browser):
     # Table 6, the settings that differ, the log issues (tables draw on a canvas: counted, their text is in AppTest)
     assert len(drv.find_elements(By.CSS_SELECTOR, '[data-testid="stDataFrame"]')) >= 3
     drv.save_screenshot(str(SCREENSHOT))
-    shutil.copyfile(SCREENSHOT, DOCS_COPY)
+    if os.environ.get("UUVLAB_UPDATE_SCREENSHOTS"):  # the README's copy, only when asked: a test run leaves docs/ alone
+        shutil.copyfile(SCREENSHOT, DOCS_COPY)
