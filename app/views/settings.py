@@ -70,15 +70,23 @@ def settings_frame(settings: dict[str, Any]) -> pd.DataFrame:
 
 
 def settings_table(entry: LogEntry, key: str = "log_settings") -> None:
-    """An expander listing the settings ``entry``'s log records (or one line saying it records none)."""
-    with appkit.guard(f"{entry.name}: its settings cannot be read"):
-        settings, kind = load_log_settings(entry.path, _stamp(entry.path))
-        label = f"Settings recorded in the log ({len(settings)})" if settings else "Settings recorded in the log"
-        with st.expander(label):
+    """An expander listing the settings ``entry``'s log records (or one line saying it records none).
+
+    Read only once the expander is opened: a tlog's parameters take a pass over every message
+    (about 4 s for tests/data/ardusub/small.tlog), which the page's first render need not wait for.
+    """
+    with st.expander("Settings recorded in the log", key=f"{key}_open", on_change="rerun") as box:
+        if not box.open:
+            return
+        with appkit.guard(f"{entry.name}: its settings cannot be read"):
+            settings, kind = load_log_settings(entry.path, _stamp(entry.path))
             if not settings:
                 st.caption(f"{entry.name} records no settings (no controller config, no ArduPilot parameters).")
                 return
-            st.caption(f"{entry.name}: {KIND_TEXT.get(kind, kind)}; `uuvlab diff` compares them with another log's.")
+            st.caption(
+                f"{entry.name}: {len(settings)} settings, {KIND_TEXT.get(kind, kind)}; "
+                "`uuvlab diff` compares them with another log's."
+            )
             st.dataframe(settings_frame(settings), hide_index=True, width="stretch", key=key)
 
 

@@ -38,6 +38,10 @@ def _mission(ws: Path, path: Path) -> AppTest:
     at.sidebar.selectbox(key="log_sha").set_value(entry.sha256).run()
     at.switch_page("views/mission.py").run()
     assert not at.exception, at.exception
+    assert not any(list(d.value.columns) == ["setting", "value"] for d in at.dataframe)  # read once opened
+    at.session_state["mission_settings_open"] = True  # the user opens the expander
+    at.run()
+    assert not at.exception, at.exception
     assert not at.error, [e.value for e in at.error]
     return at
 
@@ -69,7 +73,7 @@ def test_mission_page_lists_the_parameters_of_an_ardusub_log(workspace_env: Path
     ):
         assert got[name] == _shown(want[name]), name
     assert got["ATC_ANG_YAW_P"] == "6"
-    assert any(f"Settings recorded in the log ({len(want) + 1})" in e.label for e in at.expander)
+    assert any(f"{len(want) + 1} settings, the ArduPilot parameters" in c.value for c in at.caption)
 
 
 def test_mission_page_lists_the_controller_config_of_a_dataset_log(workspace_env: Path) -> None:
