@@ -15,7 +15,7 @@ import pandas as pd
 from pymavlink import DFReader
 from streamlit.testing.v1 import AppTest
 
-from tests.campaign.test_diff import _recorded_controller
+from tests.campaign.test_diff import _pymavlink_params, _recorded_controller
 from uuvlab.cli import main
 from uuvlab.workspace import Workspace
 
@@ -115,3 +115,33 @@ def test_campaign_page_lists_the_settings_that_differ_between_two_campaigns(
     got = {r["setting"]: (r["paper-config"], r["pool-config"]) for r in frame.to_dict("records")}
     assert got == want, got
     assert any(f"{len(want)} differ" in m.value for m in at.markdown)
+
+
+def _two_logs(app: str, a: str, b: str) -> None:
+    """A page of one call: the settings that differ between the logs ``a`` and ``b``."""
+    import sys
+
+    sys.path.insert(0, app)  # where the dashboard's pages import appkit and views from
+    from views.settings import settings_diff_table
+
+    settings_diff_table(a, b, key="two_logs")
+
+
+def test_settings_diff_table_of_two_logs_lists_their_parameter_differences(workspace_env: Path) -> None:
+    tlog = REPO / "tests" / "data" / "ardusub" / "small.tlog"
+    at = AppTest.from_function(_two_logs, args=(str(APP.parent), str(BIN), str(tlog)), default_timeout=180)
+    at.run()
+    assert not at.exception, at.exception
+    assert not at.error, [e.value for e in at.error]
+    a, b = _pymavlink_params()
+    unset = "(not set)"
+    want = {
+        k: (_shown(a[k]) if k in a else unset, _shown(b[k]) if k in b else unset)
+        for k in a.keys() | b.keys()
+        if a.get(k) != b.get(k)
+    }
+    want["firmware"] = ("ArduSub V4.1.0 (89639005)", "ArduSub V4.1.1 BETA5 (66c674c1)")
+    frame = _frame(at, ["setting", str(BIN), str(tlog)])
+    got = {r["setting"]: (r[str(BIN)], r[str(tlog)]) for r in frame.to_dict("records")}
+    assert got == want
+    assert got["ATC_ANG_YAW_P"] == ("6", "10")
