@@ -10,6 +10,7 @@ import appkit
 import numpy as np
 import pandas as pd
 import streamlit as st
+from views.report_button import report_download
 
 from uuvlab.campaign.verdict import verdict
 from uuvlab.metrics.align import MODES, Alignment, RunAxis, align_run
@@ -222,6 +223,8 @@ def render(entries: list[LogEntry]) -> None:
     axes = {e.sha256: load_axis(e.sha256, aj) for e in good}
     with appkit.guard("The overlay cannot be drawn"):
         figure_ui(good, names, alignment, axes)
+    if good:  # the first run's shareable report, the others beside it (H2's button; built only when clicked)
+        report_download(good[0], key="compare_report", compare=good[1:])
     st.subheader("Table 6 of each run")
     st.dataframe(table6(good, names, axes), hide_index=True, key="cmp_table6")
     st.subheader("Settings that differ")

@@ -85,6 +85,7 @@ def test_three_runs_in_every_alignment_mode(workspace_env, expected):
         )
     fig = _figure(at)
     assert len(_drawn(fig)) == 3 and fig["layout"]["xaxis4"]["title"]["text"] == "time from start (s)"
+    assert [b.proto.label for b in at.get("download_button")] == ["Download report (HTML)"]
 
     # the range slider cuts every trace to the chosen stretch of the aligned axis
     at.slider(key="cmp_range_time").set_value((10.0, 20.0)).run()
