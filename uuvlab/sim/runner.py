@@ -150,6 +150,7 @@ class ClosedLoop:
         self.out: list[tuple[int, int, Record]] = []
         self.target = sc.target_heading_deg
         self.wrench_of = WrenchOf(self.config.allocator)
+        self.transport_ns, self.compute_ns = to_ns(sc.transport_latency_s), to_ns(sc.compute_latency_s)
         self.range_maker = RangeMaker(sc.sonar.min_range_m, sc.sonar.max_range_m, sc.sonar.field_of_view_rad)
 
     # --- plumbing -------------------------------------------------------------------
@@ -166,8 +167,9 @@ class ClosedLoop:
     def latency(self, rng: np.random.Generator) -> int:
         """Transport latency of one message (ns), plus a jitter draw from ``rng`` when the scenario has one."""
         jitter = self.sc.recorder_jitter_s
-        draw = rng.random() * jitter if jitter > 0 else 0.0
-        return to_ns(self.sc.transport_latency_s + draw)
+        if jitter > 0:
+            return to_ns(self.sc.transport_latency_s + rng.random() * jitter)
+        return self.transport_ns  # to_ns(latency + 0.0), worked out once
 
     def output_delay(self) -> int:
         """Extra recorder delay of one node output (ns): a jitter draw, or 0 without jitter."""
@@ -306,7 +308,7 @@ class ClosedLoop:
             st.sway_mps,
             st.yaw_rate_dps,
         )
-        self.record(GROUND_TRUTH_TOPIC, t_ns + to_ns(self.sc.transport_latency_s), truth)
+        self.record(GROUND_TRUTH_TOPIC, t_ns + self.transport_ns, truth)
         if self.sc.target_follows_axis and abs(wrap180(loc.axis_heading_deg - self.target)) > 0.5:
             self.push(t_ns, TARGET, loc.axis_heading_deg)
 
@@ -330,7 +332,7 @@ class ClosedLoop:
         """The node's callback for one message (and the recorder storing that message)."""
         topic, msg, rec_ns = payload
         self.record(topic, rec_ns, msg)
-        publish_ns = t_ns + to_ns(self.sc.compute_latency_s)
+        publish_ns = t_ns + self.compute_ns
         if topic == TARGET_TOPIC:
             self.ctl.on_target(msg.stamp_ns, msg.heading_deg)
         elif topic == COMPASS_TOPIC:
