@@ -14,6 +14,7 @@ if missing).
 from __future__ import annotations
 
 import argparse
+import resource
 import statistics
 import subprocess
 import sys
@@ -24,11 +25,18 @@ from pathlib import Path
 UUVLAB = Path(sys.executable).with_name("uuvlab")
 
 
-def wall(cmd: list[str]) -> float:
-    """Wall seconds of one run of ``cmd`` (its output discarded; a failure stops the bench)."""
+def wall(cmd: list[str]) -> tuple[float, float]:
+    """Wall and CPU (user + system) seconds of one run of ``cmd`` (output discarded; a failure stops the bench).
+
+    The CPU figure is the child's own (``RUSAGE_CHILDREN``): on a shared machine the wall
+    clock of a process this short measures the scheduler as much as the process.
+    """
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - t0
+    w = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return w, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def main() -> None:
@@ -42,17 +50,28 @@ def main() -> None:
 
     args.workdir.mkdir(parents=True, exist_ok=True)
     paths = make_logs(args.workdir, args.hours)
-    print(f"{'format':<13} {'python -c pass s':>16} {'inspect s':>9} {'inspect --verify s':>18}")
+    print(
+        f"{'format':<13} {'python -c pass s':>16} {'(cpu)':>6} {'inspect s':>9} {'(cpu)':>6} "
+        f"{'inspect --verify s':>18} {'(cpu)':>6}"
+    )
     for fmt in FLOOR_FORMATS:
         path = paths[fmt]
         bare, inspect = [], []
         for _ in range(args.repeat):
             bare.append(wall([sys.executable, "-c", "pass"]))
             inspect.append(wall([str(UUVLAB), "inspect", str(path)]))
-        verify = wall([str(UUVLAB), "inspect", str(path), "--verify", "--no-cache"])
-        b, i = statistics.median(bare), statistics.median(inspect)
-        print(f"{fmt:<13} {b:>16.3f} {i:>9.3f} {verify:>18.3f}  {'OK' if i < 0.3 else 'MISSED'}", flush=True)
-    print("(median of --repeat fresh processes, alternating; target: inspect < 0.3 s where an index exists)")
+        vw, vc = wall([str(UUVLAB), "inspect", str(path), "--verify", "--no-cache"])
+        bw, bc = (statistics.median(x) for x in zip(*bare))
+        iw, ic = (statistics.median(x) for x in zip(*inspect))
+        print(
+            f"{fmt:<13} {bw:>16.3f} {bc:>6.3f} {iw:>9.3f} {ic:>6.3f} {vw:>18.3f} {vc:>6.2f}  "
+            f"{'OK' if iw < 0.3 else 'MISSED'}",
+            flush=True,
+        )
+    print(
+        "(median of --repeat fresh processes, alternating; cpu = the child's user + system seconds; "
+        "target: inspect < 0.3 s wall where an index exists)"
+    )
 
 
 if __name__ == "__main__":
