@@ -214,3 +214,35 @@ def test_damaged_message_left_to_rosbags() -> None:
     got = decode_batch(store, "sensor_msgs/msg/Range", payloads, "cdr")
     assert got.rest.tolist() == [2]
     assert sorted(int(k) for pos, _ in got.groups for k in pos) == [0, 1, 3]
+
+
+def test_open_log_counts_the_fallback_and_the_table_is_what_was_written(tmp_path) -> None:
+    """A real bag (written by rosbags) whose probe topic changes frame_id on every message.
+
+    Every message has its own layout bytes, so past MAX_GROUPS per batch the rest goes to
+    rosbags message by message: counted, and the ranges table still holds every value written.
+    """
+    from rosbags.rosbag1 import Writer
+
+    from uuvlab.logs import open_log
+
+    store = typestore("ros1")
+    cls, hdr, t = (
+        store.types[n] for n in ("sensor_msgs/msg/Range", "std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+    )
+    n = 3 * MAX_GROUPS
+    bag = tmp_path / "frames.bag"
+    t0 = 1_700_000_000
+    with Writer(bag) as w:
+        conn = w.add_connection("/sonar/bow_right", "sensor_msgs/msg/Range", typestore=store)
+        for k in range(n):
+            msg = cls(hdr(k, t(t0 + k, 0), f"probe_{k:04d}"), 0, 0.1, 0.25, 8.0, 1.0 + k / 8)
+            w.write(conn, (t0 + k) * 1_000_000_000, bytes(store.serialize_ros1(msg, "sensor_msgs/msg/Range")))
+    before = COUNTERS.copy()
+    log = open_log(bag, cache=False)
+    assert COUNTERS["fallback_messages"] - before["fallback_messages"] == n - MAX_GROUPS
+    assert COUNTERS["vector_messages"] - before["vector_messages"] == MAX_GROUPS
+    r = log.ranges
+    assert r["range_m"].tolist() == [1.0 + k / 8 for k in range(n)]  # exact in float32 and float64
+    assert r["stamp_ns"].tolist() == [(t0 + k) * 1_000_000_000 for k in range(n)]
+    assert set(r["probe"]) == {"bow_right"} and r["min_range_m"].tolist() == [0.25] * n
