@@ -103,16 +103,21 @@ def diff_frame(d: SettingsDiff) -> pd.DataFrame:
 def settings_diff_table(a: str, b: str, *, db: str | Path | None = None, key: str = "settings_diff") -> None:
     """The settings that differ between campaigns ``a`` and ``b`` of ``db``, or (no ``db``) the logs ``a`` and ``b``.
 
-    A table with a column per side, the count of equal settings, and the notes (a run whose
-    log could not be read again, a log that records no settings). Any error is one line.
+    In an expander, read once it is opened (a campaign's settings read every run's log again:
+    7.3 s for two campaigns holding the ArduSub .BIN and .tlog, 1.9 s for two of the 13-run
+    pool campaign). A table with a column per side, the count of equal settings, and the notes
+    (a run whose log could not be read again, a log that records no settings). Any error is one line.
     """
-    with appkit.guard("The settings cannot be compared"):
-        stamps = (_stamp(db),) if db is not None else (_stamp(a), _stamp(b))
-        d = load_diff(a, b, None if db is None else str(db), stamps)
-        st.markdown(f"**Settings that differ** ({len(d.differences)} differ, {d.same} the same)")
-        for note in d.notes:
-            st.caption(f"Note: {note}")
-        if d.identical:
-            st.caption(f"{d.a} and {d.b} have the same settings.")
-        else:
-            st.dataframe(diff_frame(d), hide_index=True, width="stretch", key=key)
+    with st.expander(f"Settings that differ: {a} / {b}", key=f"{key}_open", on_change="rerun") as box:
+        if not box.open:
+            return
+        with appkit.guard("The settings cannot be compared"):
+            stamps = (_stamp(db),) if db is not None else (_stamp(a), _stamp(b))
+            d = load_diff(a, b, None if db is None else str(db), stamps)
+            st.markdown(f"**{len(d.differences)} settings differ, {d.same} the same**")
+            for note in d.notes:
+                st.caption(f"Note: {note}")
+            if d.identical:
+                st.caption(f"{d.a} and {d.b} have the same settings.")
+            else:
+                st.dataframe(diff_frame(d), hide_index=True, width="stretch", key=key)

@@ -110,11 +110,15 @@ def test_campaign_page_lists_the_settings_that_differ_between_two_campaigns(
     at.selectbox(key="cmp_a").set_value("paper-config").run()
     at.selectbox(key="cmp_b").set_value("pool-config").run()
     assert not at.exception, at.exception
+    assert not any("setting" in d.value.columns for d in at.dataframe)  # read once opened
+    at.session_state["cmp_settings_open"] = True  # the user opens the expander
+    at.run()
+    assert not at.exception, at.exception
     assert not at.error, [e.value for e in at.error]
     frame = _frame(at, ["setting", "paper-config", "pool-config"])
     got = {r["setting"]: (r["paper-config"], r["pool-config"]) for r in frame.to_dict("records")}
     assert got == want, got
-    assert any(f"{len(want)} differ" in m.value for m in at.markdown)
+    assert any(f"{len(want)} settings differ" in m.value for m in at.markdown)
 
 
 def _two_logs(app: str, a: str, b: str) -> None:
@@ -130,6 +134,8 @@ def _two_logs(app: str, a: str, b: str) -> None:
 def test_settings_diff_table_of_two_logs_lists_their_parameter_differences(workspace_env: Path) -> None:
     tlog = REPO / "tests" / "data" / "ardusub" / "small.tlog"
     at = AppTest.from_function(_two_logs, args=(str(APP.parent), str(BIN), str(tlog)), default_timeout=180)
+    at.run()
+    at.session_state["two_logs_open"] = True
     at.run()
     assert not at.exception, at.exception
     assert not at.error, [e.value for e in at.error]
