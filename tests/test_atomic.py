@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 from pathlib import Path
 
 import pytest
@@ -43,3 +44,14 @@ def test_a_missing_folder_is_an_error_not_a_stray_file(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError):
         write_text_atomic(tmp_path / "nope" / "x.txt", "x")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_written_file_gets_a_new_files_mode_not_mkstemps_0600(tmp_path: Path) -> None:
+    # Results are read by others (CI collecting JUnit files, a web server showing a
+    # report): the mode must be what open() would give under this umask.
+    mask = os.umask(0o022)
+    os.umask(mask)
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    written = write_text_atomic(tmp_path / "result.txt", "x")
+    assert stat.S_IMODE(written.stat().st_mode) == stat.S_IMODE(plain.stat().st_mode) == 0o666 & ~mask

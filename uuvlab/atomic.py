@@ -18,11 +18,35 @@ from pathlib import Path
 from typing import Any
 
 
+def _read_umask() -> int:
+    # os.umask can only be read by setting it; done once at import, before any
+    # threads (Streamlit's, Dask's) could create files in between.
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+#: The mode a new file gets here (0666 less the umask): the temporary file is
+#: given it, since mkstemp makes 0600 and the rename would keep that, leaving
+#: results others on the machine (CI, a web server) cannot read.
+NEW_FILE_MODE = 0o666 & ~_read_umask()
+
+
+def partial_beside(path: Path) -> tuple[int, str]:
+    """A new temporary file beside ``path`` (same file system), with a new file's usual mode.
+
+    Returns the open descriptor and its name, as ``tempfile.mkstemp`` does.
+    """
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=folder)
+    os.fchmod(fd, NEW_FILE_MODE)
+    return fd, tmp
+
+
 def write_text_atomic(path: str | Path, text: str) -> Path:
     """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically; return the path."""
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=folder)
+    fd, tmp = partial_beside(path)
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)

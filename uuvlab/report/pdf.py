@@ -16,6 +16,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from uuvlab.atomic import partial_beside
+
 from .errors import ReportError
 
 #: Chromium's flags for a quiet headless print without network or first-run UI.
@@ -48,8 +50,7 @@ def print_pdf(html_path: Path, pdf_path: Path) -> Path:
     exe = chromium_path()
     if exe is None:
         raise ReportError(pdf_path, "cannot be printed: no Chromium found (install the chromium package)")
-    folder = pdf_path.parent if str(pdf_path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{pdf_path.name}.", suffix=".partial", dir=folder)
+    fd, tmp = partial_beside(pdf_path)
     os.close(fd)
     try:
         with tempfile.TemporaryDirectory(prefix="uuvlab-pdf-") as profile:
