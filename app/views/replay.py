@@ -207,10 +207,15 @@ def overlays_ui(log: MissionLog, result: ReplayResult, entry: LogEntry) -> None:
     A fragment: moving the slider or choosing signals reruns these plots only, not the replay.
     """
     t0, t1 = appkit.time_range_ui(log.meta.duration_s, key=f"replay_range_{entry.sha256}")
-    chosen = st.multiselect(
-        "Signals", rfigs.PLOTTABLE, default=list(rfigs.DEFAULT_SIGNALS), key=f"replay_signals_{entry.sha256}"
+    d = result.first_divergence
+    diverged = [f"{d.table}.{d.signal}"] if d is not None and f"{d.table}.{d.signal}" in rfigs.PLOTTABLE else []
+    chosen = st.multiselect(  # the signal that diverged first, then the planner's and the controller's output
+        "Signals",
+        rfigs.PLOTTABLE,
+        default=list(dict.fromkeys(diverged + list(rfigs.DEFAULT_SIGNALS))),
+        key=f"replay_signals_{entry.sha256}",
     )
-    first = result.first_divergence.t_s if result.first_divergence is not None else None
+    first = d.t_s if d is not None else None
     from uuvlab.metrics.events import mission_events  # events on every time plot (issue 16), one call
     from uuvlab.plots.events import with_events
 

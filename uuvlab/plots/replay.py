@@ -23,7 +23,9 @@ from .mission import xy_trace
 OVERLAY_POINTS = DEFAULT_POINTS // 2
 #: ``table.signal`` names that can be drawn (numbers and flags; the plan status is text).
 PLOTTABLE = tuple(f"{t}.{s}" for t, names in SIGNALS.items() for s in names if s != "status")
-DEFAULT_SIGNALS = ("plan.alpha3_deg", "plan.desired_heading_deg", "control.yaw_moment_nm", "thrusters.t1_n")
+#: Drawn by default (with the signal that diverged first): the planner's output and the controller's.
+#: Two, not four: every signal is three traces, and the page's SVG is what the user waits for.
+DEFAULT_SIGNALS = ("plan.alpha3_deg", "control.yaw_moment_nm")
 
 
 def residual(table: str, signal: str, recorded: np.ndarray, rerun: np.ndarray) -> np.ndarray:
