@@ -10,6 +10,7 @@ the Gazebo run's figures are worked out by hand from the heading the bag was wri
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import io
 import math
 import re
@@ -29,6 +30,10 @@ REPO = Path(__file__).resolve().parents[2]
 ARDUSUB = REPO / "tests" / "data" / "ardusub"
 TABLE6 = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
 GZ_RUN = "foreign/gz"
+ARDUSUB_SHA = {
+    "small.BIN": "296b1caf26e034ae9676219f5e02c3051b0a26445216017db4a222e5b10a9ade",
+    "small.tlog": "eff77a4cf881aa46316c15695b9d59d848ebc72d5edef9622230e5378dc0e1a7",
+}
 
 
 def _cli(*argv: str) -> tuple[int, str]:
@@ -73,6 +78,8 @@ def scored(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, str, pd.DataF
     with pytest.MonkeyPatch.context() as mp:  # module-scoped: conftest's per-test private cache is not set yet
         mp.setenv("UUVLAB_CACHE_DIR", str(root.parent / "cache"))
         code, out = _score(root, db)
+    after = {name: hashlib.sha256((root / "ardusub" / name).read_bytes()).hexdigest() for name in ARDUSUB_SHA}
+    assert after == ARDUSUB_SHA  # the input logs are never modified (their digests in tests/data/ardusub/README.md)
     return code, out, _runs(db)
 
 
@@ -101,6 +108,7 @@ def test_one_score_run_scores_uuvlab_foreign_and_ardusub_logs(
         assert _score(ARDUSUB / name, db)[0] == 0
         (alone,) = _runs(db).to_dict("records")
         row = runs.loc[f"ardusub/{name}"].to_dict()
+        assert row["sha256"] == ARDUSUB_SHA[name]
         for k in (*FIGURE_NAMES, "sha256", "status", "passed", "target_source"):
             assert row[k] == alone[k] or (pd.isna(row[k]) and pd.isna(alone[k])), (name, k, row[k], alone[k])
 
