@@ -38,10 +38,11 @@ TABLE6_FIGURES: tuple[str, ...] = ("max_abs_deviation_deg", "mean_deviation_deg"
 
 #: CLOSE when every |baseline - recorded| is within these (deg): a sixth of the paper's 3 deg
 #: reference std for the std, a degree for the mean and a degree and a half for the peak
-#: (a world that misses a bias, such as a current the compass and sonar cannot see, shifts the
-#: mean: the ``estimate`` carries only the what-if's change, so such a bias cancels; measured on
-#: pool-case-1 with its scenario removed: baseline mean +0.92 deg, estimate within 0.04 deg of
-#: the scenario world's answer), and a heading RMS below the pool runs' own deviation std.
+#: (a world that misses a bias, such as a current the compass and sonar hardly show, shifts
+#: the mean: the ``estimate`` carries only the what-if's change, so such a bias cancels; on
+#: pool-case-1 with its scenario removed the baseline's mean is 0.5 deg off and the estimate
+#: within 0.02 deg of the scenario world's answer), and a heading RMS below the pool runs'
+#: own deviation std.
 CLOSE_BOUNDS: dict[str, float] = {
     "max_abs_deviation_deg": 1.5,
     "mean_deviation_deg": 1.0,
