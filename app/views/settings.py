@@ -21,6 +21,8 @@ import appkit
 import pandas as pd
 import streamlit as st
 
+from uuvlab.metrics.format import fmt_setting
+
 if TYPE_CHECKING:
     from uuvlab.campaign.diff import SettingsDiff
     from uuvlab.workspace import LogEntry
@@ -55,17 +57,9 @@ def load_diff(a: str, b: str, db: str | None, stamps: tuple[tuple[int, int], ...
     return diff_logs(a, b) if db is None else diff_campaigns(db, a, b)
 
 
-def shown(value: Any) -> str:
-    """A setting as a person reads it, as the Compare page shows it: floats to 6 significant digits
-    (an ArduPilot float32 0.3, not 0.30000001192092896); a missing one as ``(not set)``."""
-    if value is None:
-        return "(not set)"
-    return f"{value:.6g}" if isinstance(value, float) else str(value)
-
-
 def settings_frame(settings: dict[str, Any]) -> pd.DataFrame:
     """One row per setting, sorted by name: ``setting``, ``value`` (as ``shown``)."""
-    rows = [(k, shown(settings[k])) for k in sorted(settings)]
+    rows = [(k, fmt_setting(settings[k])) for k in sorted(settings)]
     return pd.DataFrame(rows, columns=["setting", "value"])
 
 
@@ -95,8 +89,8 @@ def diff_frame(d: SettingsDiff) -> pd.DataFrame:
     frame = d.to_pandas()
     names = (d.a, d.b) if d.a != d.b else (f"A: {d.a}", f"B: {d.b}")
     out = pd.DataFrame({"setting": frame["setting"]})
-    out[names[0]] = [shown(v) for v in frame["a"]]
-    out[names[1]] = [shown(v) for v in frame["b"]]
+    out[names[0]] = [fmt_setting(v) for v in frame["a"]]
+    out[names[1]] = [fmt_setting(v) for v in frame["b"]]
     return out
 
 

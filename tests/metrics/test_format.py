@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from uuvlab.metrics.format import fmt_value
+from uuvlab.metrics.format import fmt_setting, fmt_value
 
 
 @pytest.mark.parametrize(
@@ -35,3 +35,19 @@ def test_fmt_value(value: object, digits: int, want: str) -> None:
 
 def test_default_is_three_decimals() -> None:
     assert fmt_value(3.14159) == "3.142"
+
+
+@pytest.mark.parametrize(
+    ("value", "want"),
+    [
+        (float(np.float32(0.3)), "0.3"),  # an ArduPilot PARM is a float32: 0.30000001192092896 as a double
+        (0.5, "0.5"),
+        (1234567.0, "1.23457e+06"),
+        (6, "6"),
+        ("V4.1.0", "V4.1.0"),
+        (True, "True"),
+        (None, "(not set)"),
+    ],
+)
+def test_fmt_setting(value: object, want: str) -> None:
+    assert fmt_setting(value) == want

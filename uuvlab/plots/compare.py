@@ -25,6 +25,7 @@ from plotly.subplots import make_subplots
 
 from uuvlab.metrics.align import Alignment, RunAxis
 from uuvlab.metrics.events import EventSet
+from uuvlab.metrics.format import fmt_setting
 
 from .downsample import DEFAULT_POINTS, visible
 from .events import event_shapes, put_shapes
@@ -204,12 +205,6 @@ def one_legend_entry_per_kind(shapes: list[dict[str, Any]]) -> list[dict[str, An
     return shapes
 
 
-def _shown(value: Any) -> str:
-    """A setting as a person reads it: floats to 6 significant digits (an ArduPilot float32 0.3, not
-    0.30000001192092896)."""
-    return f"{value:.6g}" if isinstance(value, float) else str(value)
-
-
 def settings_diff(settings: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
     """The settings that differ between runs: one row per setting (e.g. ``pid.kp``), one column per run.
 
@@ -225,5 +220,5 @@ def settings_diff(settings: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
         return pd.DataFrame(columns=["setting"])
     first = settings[runs[0]]
     names = sorted({d.name for r in runs[1:] for d in diff_settings(first, settings[r]).differences})
-    rows = [{"setting": n, **{r: _shown(settings[r].get(n, "(not set)")) for r in runs}} for n in names]
+    rows = [{"setting": n, **{r: fmt_setting(settings[r].get(n)) for r in runs}} for n in names]
     return pd.DataFrame(rows, columns=["setting", *runs])
