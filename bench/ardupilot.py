@@ -49,7 +49,7 @@ def _pymavlink_pass(path: Path) -> int:
 def _open_log(path: Path) -> int:
     from uuvlab.logs import open_log
 
-    return open_log(path, cache=False).meta.message_count
+    return int(open_log(path, cache=False).meta.message_count)
 
 
 def _cpu(fn: Callable[[Path], int], path: Path) -> tuple[float, int]:
