@@ -144,7 +144,6 @@ def _walk(
                 pass  # inside a chunk only schemas, channels and messages count
             elif op == _OP_CHUNK:
                 buf, pos, resume = _chunk_records(buf, body, nxt), 0, nxt
-                drop_pages(top, body, nxt)  # inflated (or copied): the chunk's mapped bytes are done
                 end = len(buf)
                 continue
             elif op == _OP_STATISTICS:
@@ -181,6 +180,7 @@ def _chunk_records(buf: memoryview, body: int, nxt: int) -> memoryview:
         raise _Cut("chunk size differs from its header")
     if crc and zlib.crc32(inner) != crc:
         raise _Cut("chunk CRC mismatch")
+    drop_pages(buf, body, nxt)  # inflated (or copied): the chunk's mapped bytes are done
     return memoryview(inner)
 
 
