@@ -120,10 +120,11 @@ def render(entry: LogEntry) -> None:
     )
     verdict_banner(result, what, log.meta.start_ns)
     report_download(entry, key="replay_report")
-    c1, c2 = st.columns([3, 2])
-    with c1:
+    # tabs, not two columns: each table gets the page's width (at 800 px two columns cut both)
+    per_signal, configs = st.tabs(["Per signal", "Config: recorded beside used"])
+    with per_signal:
         signals_ui(result)
-    with c2:
+    with configs:
         configs_ui(result)
     if overrides:
         from views.resim_panel import render_resim  # the closed-loop what-if (issue 13) replaces the open-loop rows
