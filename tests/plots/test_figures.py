@@ -140,3 +140,14 @@ def test_open_loop_scores_the_commanded_heading():
     far = log.control.assign(desired_heading_deg=(target + 3.0) % 360.0)
     s = openloop.command_score(log, far)
     assert s.window_samples == 0 and not s.passed  # never within 2 deg: an empty window fails
+
+
+def test_thrusts_without_a_yaw_moment_are_one_row_and_no_empty_trace():
+    # thruster outputs only (as from ArduSub's RCOU): no yaw moment recorded, no saturation flags, T4 silent
+    n = 5
+    thr = pd.DataFrame({"t_s": np.arange(n, dtype=float), "t1_n": 1.0, "t2_n": -1.0, "t3_n": 2.0, "t4_n": np.nan})
+    fig = mission.thrust_figure(pd.DataFrame(columns=["t_s", "yaw_moment_nm"]), thr)
+    assert "yaxis2" not in fig.layout and fig.layout.yaxis.title.text == "thrust (N)"
+    assert [t.name for t in fig.data] == ["T1", "T2", "T3"]
+    assert all(len(t.x) == n for t in fig.data)
+    assert fig.layout.title.text.startswith("Thrusts T1..T4")

@@ -335,43 +335,37 @@ def thrust_figure(
     max_thrust_n: float | None = None,
     paper: bool = False,
 ) -> go.Figure:
-    """Yaw moment (top, when recorded) and the four thrusts (bottom) with saturated commands marked (Fig. 4)."""
-    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.1)
-    fig.add_trace(
-        trace(control, "yaw_moment_nm", "yaw moment", t0, t1, max_points, line=dict(color=YAW_MOMENT)), row=1, col=1
-    )
-    for k in range(4):
+    """Yaw moment (top, when recorded) and the four thrusts (bottom) with saturated commands marked (Fig. 4).
+
+    A log without a recorded yaw moment (thruster outputs only, e.g. ArduSub's RCOU) gets the
+    thrust row alone, never an empty subplot; a thruster without readings gets no trace.
+    """
+    rows = 2 if has_points(control, "yaw_moment_nm") else 1
+    fig = make_subplots(rows=rows, cols=1, shared_xaxes=True, vertical_spacing=0.1)
+    if rows == 2:
         fig.add_trace(
-            trace(thrusters, f"t{k + 1}_n", f"T{k + 1}", t0, t1, max_points, line=dict(color=THRUST_COLOURS[k])),
-            row=2,
-            col=1,
+            trace(control, "yaw_moment_nm", "yaw moment", t0, t1, max_points, line=dict(color=YAW_MOMENT)), 1, 1
         )
-    if not thrusters.empty:
-        sat = thrusters[thrusters["saturated"].astype(bool) | thrusters["yaw_saturated"].astype(bool)]
+        fig.update_yaxes(title_text="yaw moment (N·m)", row=1, col=1)
+    for k in range(4):
+        if has_points(thrusters, f"t{k + 1}_n"):
+            tr = trace(thrusters, f"t{k + 1}_n", f"T{k + 1}", t0, t1, max_points, line=dict(color=THRUST_COLOURS[k]))
+            fig.add_trace(tr, row=rows, col=1)
+    flags = [c for c in ("saturated", "yaw_saturated") if c in thrusters]
+    if flags and not thrusters.empty:
+        sat = thrusters[thrusters[flags].astype(bool).any(axis=1)]
         if not sat.empty:
-            peak = sat[[f"t{k + 1}_n" for k in range(4)]].abs().max(axis=1)
-            sat = sat.assign(peak_n=peak.to_numpy())
-            fig.add_trace(
-                trace(
-                    sat,
-                    "peak_n",
-                    "saturated",
-                    t0,
-                    t1,
-                    max_points // 4,
-                    mode="markers",
-                    marker=dict(symbol="x", color=OKABE_ITO["black"], size=6),
-                ),
-                row=2,
-                col=1,
-            )
+            sat = sat.assign(peak_n=sat[[f"t{k + 1}_n" for k in range(4)]].abs().max(axis=1).to_numpy())
+            marks = dict(symbol="x", color=OKABE_ITO["black"], size=6)
+            tr = trace(sat, "peak_n", "saturated", t0, t1, max_points // 4, mode="markers", marker=marks)
+            fig.add_trace(tr, row=rows, col=1)
     if max_thrust_n:
         for y in (-max_thrust_n, max_thrust_n):
-            fig.add_hline(y=y, line_dash="dot", line_color=GREY, row=2, col=1)
-    apply_layout(fig, "Yaw moment and thrusts T1..T4, x = saturated command" + fig_ref(paper, "4"), height=480)
-    fig.update_yaxes(title_text="yaw moment (N·m)", row=1, col=1)
-    fig.update_yaxes(title_text="thrust (N)", row=2, col=1)
-    fig.update_xaxes(title_text="time (s)", row=2, col=1)
+            fig.add_hline(y=y, line_dash="dot", line_color=GREY, row=rows, col=1)
+    title = ("Yaw moment and thrusts" if rows == 2 else "Thrusts") + " T1..T4, x = saturated command"
+    apply_layout(fig, title + fig_ref(paper, "4"), height=480 if rows == 2 else 340)
+    fig.update_yaxes(title_text="thrust (N)", row=rows, col=1)
+    fig.update_xaxes(title_text="time (s)", row=rows, col=1)
     if t0 is not None and t1 is not None:
         fig.update_xaxes(range=[t0, t1])
     return fig
