@@ -90,7 +90,7 @@ def main() -> int:
         at.sidebar.selectbox(key="log_sha").set_value(big.sha256).run()
         times.append(time.perf_counter() - t)
         assert not at.exception, at.exception
-        assert len(at.get("plotly_chart")) == 7 and any(m.label == "std e (deg)" for m in at.metric)
+        assert len(at.get("plotly_chart")) == 2 and any(m.label == "std e (deg)" for m in at.metric)
     size = page_json_bytes(at)
     at.slider[0].set_value((1000.0, 1100.0)).run()
     zoom = page_json_bytes(at)
