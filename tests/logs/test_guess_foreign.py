@@ -6,6 +6,8 @@ values are the ones written there, worked out independently of uuvlab.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from tests.logs import gazebo as gz
@@ -106,3 +108,25 @@ def test_named_floats_targets_ranges_and_thruster_arrays():
     assert (r.probe, r.field, r.min_field) == ("bow_right", "ranges[0]", "range_min")
     (t,) = m.for_signal("thrusters")
     assert (t.topic, t.field, t.thruster) == ("/thrusters/cmd", "data", 0)
+
+
+def test_a_sweeping_angle_taken_as_heading_is_flagged(tmp_path, bag):
+    # a sonar head's angle under a name that says nothing of sonar: 1.8 deg per ping, across north
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    path = tmp_path / "sweep"
+    with Writer(path, version=8, storage_plugin=StoragePlugin.SQLITE3) as w:
+        c = w.add_connection("/head/yaw_deg", "std_msgs/msg/Float64", typestore=store)
+        for k in range(60):
+            msg = store.types["std_msgs/msg/Float64"](data=(300.0 + 1.8 * k) % 360.0)
+            w.write(c, gz.WALL0 + k * gz.S // 10, store.serialize_cdr(msg, "std_msgs/msg/Float64"))
+    log = open_log(path, cache=False)
+    assert log.signal_map.for_signal("heading")[0].topic == "/head/yaw_deg"
+    (issue,) = [i for i in log.issues if i.code == "heading-suspect"]
+    assert issue.topic == "/head/yaw_deg" and "+1.80 deg per message" in issue.message
+    # a vehicle's heading (the estimator of the Gazebo bag, a simulated compass) is not flagged
+    assert not [i for i in open_log(bag, cache=False).issues if i.code == "heading-suspect"]
+    case1 = open_log(Path(__file__).resolve().parents[2] / "datasets" / "paper" / "case-1.bag", cache=False)
+    assert not [i for i in case1.issues if i.code == "heading-suspect"]

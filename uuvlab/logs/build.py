@@ -15,7 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from . import columns
-from .checks import Failures, check_failures, check_promised, check_series, refuse_if_unreadable, topic_stats
+from .checks import (
+    Failures,
+    check_failures,
+    check_promised,
+    check_series,
+    check_sweep,
+    refuse_if_unreadable,
+    topic_stats,
+)
 from .decode import Decoders, Deserializer
 from .errors import MissingTypeError, PathLike
 from .guess import guess_map
@@ -187,6 +195,7 @@ def _build(
         refuse_if_unreadable(path, raw, decoders, counts, router.lost)
     issues += [LogIssue("signal-missing", m) for m in chosen.missing]
     check_series(frames, issues, chosen)  # on the header stamps as recorded
+    check_sweep(frames, issues, chosen)
     # one time axis for the whole log, on the built columns (DESIGN 2: t_s from the log's start)
     frames, base, start_ns, end_ns, found = align(frames, chosen, start_ns, end_ns)
     issues += found

@@ -187,3 +187,27 @@ def check_series(frames: dict[str, pd.DataFrame], issues: list[LogIssue], chosen
             issues.append(
                 LogIssue("duplicate", f"{dup} message(s) with the same header stamp as the one before", topic)
             )
+
+
+def check_sweep(frames: dict[str, pd.DataFrame], issues: list[LogIssue], chosen: TopicMap) -> None:
+    """A heading that steps by one constant angle per message is a scanning sonar head's angle, not the vehicle's.
+
+    (A Tritech Micron's head steps 1.8 deg per ping; a compass never moves by the
+    same angle to the hundredth of a degree message after message.)
+    """
+    src = next(iter(chosen.for_signal("heading")), None)
+    hdg = frames.get("heading")
+    if src is None or hdg is None or len(hdg) < 20:
+        return
+    d = np.diff(hdg["heading_deg"].to_numpy(dtype=float))
+    d = (d + 180.0) % 360.0 - 180.0  # the step across north is a step like the others
+    step = float(np.median(d))
+    if 0.5 <= abs(step) <= 20.0 and np.mean(np.abs(d - step) < 0.01) > 0.9:
+        issues.append(
+            LogIssue(
+                "heading-suspect",
+                f"the heading steps {step:+.2f} deg per message, as a scanning sonar head's angle does: "
+                "map the vehicle's heading instead (Logs page map editor, or --topic-map)",
+                src.topic,
+            )
+        )
