@@ -106,11 +106,9 @@ def render(entry: LogEntry) -> None:
         )
         if deg is None:
             st.info(f"{entry.name}: no target heading in the log: its heading is shown; enter a target to score it.")
-            import plotly.graph_objects as go
+            from uuvlab.plots.mission import heading_only_figure  # the page's look: title, units, palette
 
-            fig = go.Figure(go.Scatter(x=log.heading["t_s"], y=log.heading["heading_deg"], name="heading"))
-            fig.update_layout(xaxis_title="time from the log's start (s)", yaxis_title="heading (deg)", height=320)
-            st.plotly_chart(fig, key="fig_heading_only")
+            st.plotly_chart(heading_only_figure(log.heading), key="fig_heading_only")
             return
         from dataclasses import replace
 

@@ -50,6 +50,7 @@ def figures() -> dict[str, go.Figure]:
     return {
         "timeline": tl,
         "heading": mission.heading_figure(dev),
+        "heading_only": mission.heading_only_figure(log.heading),
         "deviation": mission.deviation_figure(dev),
         "histogram": mission.histogram_figure(dev),
         "alpha3": mission.alpha3_figure(log.plan),
@@ -104,6 +105,7 @@ def _colours(fig: go.Figure) -> set[str]:
     [
         "timeline",
         "heading",
+        "heading_only",
         "deviation",
         "histogram",
         "alpha3",

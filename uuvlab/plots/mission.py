@@ -112,6 +112,14 @@ def heading_traces(
     ]
 
 
+def heading_only_figure(
+    heading: pd.DataFrame, t0: float | None = None, t1: float | None = None, max_points: int = DEFAULT_POINTS
+) -> go.Figure:
+    """The compass heading alone, for a log that records no target (no deviation to draw)."""
+    fig = go.Figure([trace(heading, "heading_deg", "compass heading", t0, t1, max_points, line=dict(color=MEASURED))])
+    return _finish(fig, "Compass heading (the log records no target)", "heading (deg)", t0, t1)
+
+
 def heading_figure(
     deviation: pd.DataFrame,
     t0: float | None = None,
