@@ -11,6 +11,7 @@ import appkit
 import pandas as pd
 import streamlit as st
 from views.campaign_db import database_ui, db_path
+from views.report_button import report_download
 
 from uuvlab.campaign.cli import window_lines
 from uuvlab.campaign.compare import split_key
@@ -369,6 +370,8 @@ with appkit.guard("Campaign"):  # any error: one line, never a traceback
             st.switch_page(appkit.PAGES["mission"])
         st.plotly_chart(distributions_figure(runs), key="camp_dist")
         export_ui(runs, "uuvlab scoreboard: " + ", ".join(shown_names))
+        # the report of the run picked in "Run to open" (as uuvlab report gives it)
+        report_download(st.session_state.get("camp_open_pick"), key="campaign_report")
 with appkit.guard("Comparison"):
     st.subheader("Compare two campaigns")
     compare_ui()

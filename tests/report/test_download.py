@@ -117,3 +117,21 @@ def test_report_with_runs_to_compare(app_env) -> None:
     part = html.split("id='compare'", 1)[1].split("</section>", 1)[0]
     assert "<td>case-1.bag</td>" in part and "<td>case-2.mcap</td>" in part
     assert "--compare " in html and "case-2.mcap --html case-1-report.html" in html
+
+
+def test_campaign_page_offers_the_report_of_the_run_picked(app_env, tmp_path) -> None:
+    from uuvlab.cli import main
+
+    folder = tmp_path / "camp"
+    folder.mkdir()
+    (folder / CASE1.name).write_bytes(CASE1.read_bytes())
+    # scored on the command line into the default store (the workspace's), as a user would
+    assert main(["score", str(folder), "--campaign", "pool-day"]) == 0
+    at = AppTest.from_file(str(APP), default_timeout=120)
+    at.run()
+    at.switch_page("views/campaign.py").run()
+    assert not at.exception
+    buttons = [b for b in at.get("download_button") if b.proto.label == LABEL]
+    assert len(buttons) == 1 and buttons[0].proto.deferred_file_id
+    html = app_env["case-1-report.html"][0]().decode()
+    assert _manifest_sha(html) == sha256_of(CASE1)
