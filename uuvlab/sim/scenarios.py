@@ -158,6 +158,11 @@ class Scenario:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the "scenario" entry of /uuvlab/config)."""
         data: dict[str, Any] = _jsonable(asdict(self))
+        # Added for re-simulation after the datasets were recorded: written only when set,
+        # so a run without one records the same config, byte for byte, as before
+        # (from_dict gives the default back for a missing key).
+        if not data.get("yaw_disturbance_nm"):
+            data.pop("yaw_disturbance_nm", None)
         return data
 
     @classmethod
