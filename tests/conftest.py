@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 settings.register_profile(
@@ -18,3 +19,14 @@ settings.register_profile(
 )
 settings.register_profile("dev", print_blob=True)
 settings.load_profile("ci" if os.environ.get("CI", "").lower() == "true" else "dev")
+
+
+@pytest.fixture(autouse=True)
+def _own_workspace(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each test gets a workspace of its own (a test may still set ``UUVLAB_WORKSPACE`` itself).
+
+    The CLI and the dashboard share one default results database, in the workspace; a
+    test that scores without ``--db`` must neither see an earlier test's rows nor leave
+    its own in the developer's ``.uuvlab-workspace/``.
+    """
+    monkeypatch.setenv("UUVLAB_WORKSPACE", str(tmp_path_factory.mktemp("workspace")))

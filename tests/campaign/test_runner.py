@@ -27,7 +27,10 @@ UUVLAB = [sys.executable, "-m", "uuvlab.cli"]
 
 
 def run_cli(*args: str, cwd: Path, timeout: float = 240) -> subprocess.CompletedProcess:
-    return subprocess.run(UUVLAB + list(args), cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    # cwd is also the workspace, so the default store (the workspace's uuvlab.duckdb, shared
+    # with the dashboard) is cwd/uuvlab.duckdb
+    env = {**os.environ, "UUVLAB_WORKSPACE": str(cwd)}
+    return subprocess.run(UUVLAB + list(args), cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
 
 
 def db_rows(db: Path, sql: str = "SELECT * FROM runs ORDER BY run_key") -> list:
@@ -114,7 +117,13 @@ DATASETS = Path(__file__).resolve().parents[2] / "datasets"
 def _kill_after(args: list, cwd: Path, lines: int) -> None:
     """Start ``uuvlab`` and SIGKILL it (and its Dask workers) after ``lines`` scored runs."""
     proc = subprocess.Popen(
-        UUVLAB + args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, start_new_session=True
+        UUVLAB + args,
+        cwd=cwd,
+        env={**os.environ, "UUVLAB_WORKSPACE": str(cwd)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        start_new_session=True,
     )
     try:
         seen = 0
