@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from uuvlab.logs import open_log
@@ -28,7 +29,7 @@ from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario
 
 
-def _best(fn, repeat: int) -> float:
+def _best(fn: Callable[[], object], repeat: int) -> float:
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
