@@ -19,7 +19,7 @@ def workspace_env(tmp_path, monkeypatch):
     """A fresh, empty workspace folder for the app (datasets are preloaded from the repo)."""
     ws = tmp_path / "ws"
     monkeypatch.setenv("UUVLAB_WORKSPACE", str(ws))
-    monkeypatch.setenv("UUVLAB_CACHE_DIR", str(tmp_path / "cache"))  # the log layer's Parquet cache, per test
+    monkeypatch.setenv("UUVLAB_CACHE_DIR", str(tmp_path / "cache"))  # the log layer's cache, per test
     monkeypatch.delenv("UUVLAB_DATASETS", raising=False)
     return ws
 

@@ -34,7 +34,7 @@ expected = "pass"
 
 @pytest.fixture(autouse=True)
 def _private_cache(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
-    # The log layer's Parquet cache goes to a private folder (inherited by subprocesses).
+    # The log layer's cache goes to a private folder (inherited by subprocesses).
     monkeypatch.setenv("UUVLAB_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
 
 

@@ -1,4 +1,4 @@
-"""Shared fixtures of the log tests: the Parquet cache goes to a per-session temporary folder."""
+"""Shared fixtures of the log tests: the cache goes to a per-session temporary folder."""
 
 from __future__ import annotations
 
