@@ -215,6 +215,8 @@ def _typed(signal: str, key: str, value: object, where: Path) -> object:
     name = f"[{signal}] {key}"
     if key in _TEXT_KEYS and not isinstance(value, str):
         raise TopicMapError(where, f"{name} must be a string, not {_kind(value)}")
+    if key == "topic":
+        return _topic_name(name, str(value), where)
     if key == "probes":
         if not isinstance(value, list) or not all(isinstance(p, str) for p in value):
             raise TopicMapError(where, f"{name} must be an array of strings, not {_kind(value)}")
@@ -228,6 +230,13 @@ def _typed(signal: str, key: str, value: object, where: Path) -> object:
             raise TopicMapError(where, f"{name} must be a finite number, not {_kind(value)}")
         return float(value)
     return value
+
+
+def _topic_name(name: str, value: str, where: Path) -> str:
+    """A topic as the readers name it: a bare DataFlash/MAVLink message name (``ATT``) gets its leading '/'."""
+    if not value.strip():
+        raise TopicMapError(where, f"{name} must name a topic, not {_kind(value)}")
+    return value if value.startswith("/") else "/" + value
 
 
 def _kind(value: object) -> str:
