@@ -301,6 +301,8 @@ def _cmd_resim(args: argparse.Namespace, out: TextIO | None = None) -> int:
     out = out or sys.stdout
     if args.overrides or args.out or args.config:
         raise UsageError("--sweep takes no --set, --config or --out (each setting is its own campaign)")
+    if args.topic_map or args.target_deg:  # a sweep reads its logs as the recorded campaign did
+        raise UsageError("--sweep takes no --topic-map or --target-deg (give them in the logs' campaign.toml)")
     grid = parse_sweep(args.sweep)
     with ResultStore(args.db) as store:
         result = resim_sweep(

@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING, TextIO
 from uuvlab.errors import UsageError
 
 if TYPE_CHECKING:  # the registrar stays light
+    from uuvlab.logs.model import TargetSchedule
+
     from .result import ResimResult
 
 #: --out suffix -> the writer format used when --format is not given.
@@ -44,6 +46,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ensemble", type=int, default=0, metavar="N", help="N more what-if runs: the band of Table 6")
     p.add_argument("--seed", type=int, help="noise seed of both runs (default: the recorded scenario's)")
     p.add_argument("--topic-map", type=Path, help="TOML topic map for logs with other topic names")
+    p.add_argument(
+        "--target-deg",
+        metavar="DEG|T:DEG,...",
+        help="target heading for a log without one: fixed (45) or a schedule (0:45,60:90; t in s from the start)",
+    )
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON")
     p.add_argument("--out", type=Path, metavar="LOG", help="write the what-if run as a log (must not exist)")
     p.add_argument("--format", choices=OUT_FORMATS, help="format of --out (default by suffix: .bag ros1, .mcap mcap)")
@@ -64,6 +71,11 @@ def _row(label: str, t6: dict[str, object]) -> str:
     )
 
 
+def _signed(value: float | None) -> str:
+    """A difference with its sign; '-' when only one of the runs has the figure."""
+    return "-" if value is None else f"{value:+.3f}"
+
+
 def credibility_line(result: ResimResult) -> str:
     """The verdict and what it rests on, in one line."""
     c = result.credibility
@@ -73,9 +85,9 @@ def credibility_line(result: ResimResult) -> str:
         d = c.table6_diff
         b = c.bounds
         why = (
-            f"baseline - recorded: max|e| {d['max_abs_deviation_deg']:+.3f} (bound {b['max_abs_deviation_deg']:g}), "
-            f"mean {d['mean_deviation_deg']:+.3f} ({b['mean_deviation_deg']:g}), "
-            f"std {d['std_deviation_deg']:+.3f} ({b['std_deviation_deg']:g}) deg; "
+            f"baseline - recorded: max|e| {_signed(d['max_abs_deviation_deg'])} (bound {b['max_abs_deviation_deg']:g}), "
+            f"mean {_signed(d['mean_deviation_deg'])} ({b['mean_deviation_deg']:g}), "
+            f"std {_signed(d['std_deviation_deg'])} ({b['std_deviation_deg']:g}) deg; "
             f"heading RMS {c.heading_rms_deg:.3f} deg ({b['heading_rms_deg']:g}); commands {c.replay_verdict}"
         )
     return f"credibility: {c.verdict} ({why})\n"
@@ -117,6 +129,18 @@ def print_result(result: ResimResult, out: TextIO) -> None:
         )
 
 
+def given_target(text: str | None) -> TargetSchedule | None:
+    """``--target-deg`` parsed (None when not given); a bad value is a usage error."""
+    if text is None:
+        return None
+    from uuvlab.logs.model import parse_target
+
+    try:
+        return parse_target(text)
+    except ValueError as err:
+        raise UsageError(f"--target-deg: {err}") from None
+
+
 def check_out(path: Path) -> None:
     """``--out`` must not exist (checked before simulating, so no run is wasted)."""
     if path.exists() or path.is_symlink():
@@ -140,7 +164,10 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
         check_json_out(args.json)
     if args.out:
         check_out(args.out)
+    target = given_target(args.target_deg)
     log = open_log(args.logs[0], topic_map=args.topic_map)
+    if target is not None and log.target.empty:
+        log = log.with_target(target)  # a heading-only log: scored, and its world steered, by the target given
     result = resim(log, overrides or None, config, world=args.world, ensemble=args.ensemble, seed=args.seed)
     print_result(result, out)
     if args.out:

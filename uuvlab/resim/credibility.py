@@ -64,7 +64,7 @@ class Credibility:
     replay_verdict: str
     signals_identical: int
     signals_compared: int
-    table6_diff: dict[str, float]
+    table6_diff: dict[str, float | None]
     heading_rms_deg: float
     bounds: dict[str, float] = field(default_factory=lambda: dict(CLOSE_BOUNDS))
 
@@ -121,6 +121,25 @@ def heading_rms_deg(recorded: pd.DataFrame, baseline: pd.DataFrame) -> float:
     return float(np.sqrt(np.mean(finite**2))) if len(finite) else math.nan
 
 
+def figure_diff(baseline: Any, recorded: Any) -> float | None:
+    """baseline - recorded for one Table 6 figure; None when only one of them has it.
+
+    A run that never arrives in the band has no Table 6 (the window is empty): when both
+    lack it they agree (0.0); when one lacks it the difference is unknown, and so never
+    within a CLOSE bound.
+    """
+    missing_b, missing_r = _missing(baseline), _missing(recorded)
+    if missing_b and missing_r:
+        return 0.0
+    if missing_b or missing_r:
+        return None
+    return float(baseline) - float(recorded)
+
+
+def _missing(value: Any) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
 def judge(
     recorded: MissionLog,
     baseline: MissionLog,
@@ -129,12 +148,15 @@ def judge(
 ) -> Credibility:
     """The credibility of a re-simulation from its baseline and the recording."""
     replay_verdict, signals = compare_commands(recorded, baseline)
-    diff = {k: float(baseline_table6[k]) - float(recorded_table6[k]) for k in TABLE6_FIGURES}
+    diff = {k: figure_diff(baseline_table6.get(k), recorded_table6.get(k)) for k in TABLE6_FIGURES}
     rms = heading_rms_deg(recorded.heading, baseline.heading)
     identical = sum(1 for s in signals if s.identical == s.matched)
     if replay_verdict == IDENTICAL:
         verdict = EXACT
-    elif all(abs(diff[k]) <= CLOSE_BOUNDS[k] for k in TABLE6_FIGURES) and rms <= CLOSE_BOUNDS["heading_rms_deg"]:
+    elif (
+        all((d := diff[k]) is not None and abs(d) <= CLOSE_BOUNDS[k] for k in TABLE6_FIGURES)
+        and rms <= CLOSE_BOUNDS["heading_rms_deg"]
+    ):
         verdict = CLOSE
     else:
         verdict = POOR
