@@ -149,55 +149,6 @@ def summary_ui(entry: LogEntry, log: MissionLog) -> None:
         st.caption("No issues found.")
 
 
-#: the signals the form offers (the value signals: what a foreign log most often needs mapped)
-FORM_SIGNALS = ("heading", "target")
-_NONE = "(not mapped)"
-
-
-def map_form_ui(entry: LogEntry, log: MissionLog) -> str | None:
-    """Per signal, topic / field / converter / stamp dropdowns of what the log holds; the map's TOML when saved."""
-    from uuvlab.logs.suggest import convert_for, field_paths
-    from uuvlab.logs.topicmap import CONVERTERS, STAMPS, SignalSource, TopicMap
-
-    sha, sm = entry.sha256, log.signal_map
-    types = {t.name: t.msgtype for t in log.meta.topics}
-    chosen: list[SignalSource] = []
-    for signal in FORM_SIGNALS:
-        cur = next(iter(sm.for_signal(signal)), None)
-        st.markdown(f"**{signal}**")
-        topics: list[str] = [_NONE, *types]
-        topic: str = st.selectbox(
-            "topic",
-            topics,
-            index=topics.index(cur.topic) if cur and cur.topic in types else 0,
-            key=f"form_{signal}_topic_{sha}",
-        )
-        if topic == _NONE:
-            continue
-        fields = field_paths(types[topic])
-        if cur and cur.topic == topic and cur.field and cur.field not in fields:
-            fields.insert(0, cur.field)
-        same = cur if cur is not None and cur.topic == topic else None
-        field: str = st.selectbox(
-            "field",
-            fields,
-            index=fields.index(same.field) if same and same.field in fields else 0,
-            key=f"form_{signal}_field_{sha}_{topic}",
-        )
-        conv = same.convert if same and same.field == field else convert_for(types[topic], field)
-        c1, c2 = st.columns(2)
-        convert: str = c1.selectbox(
-            "convert", CONVERTERS, index=CONVERTERS.index(conv), key=f"form_{signal}_conv_{sha}_{topic}"
-        )
-        stamp0 = same.stamp if same else ("header" if "/Float" not in types[topic] else "log_time")
-        stamp: str = c2.selectbox("stamp", STAMPS, index=STAMPS.index(stamp0), key=f"form_{signal}_stamp_{sha}_{topic}")
-        chosen.append(SignalSource(signal, topic, field=field, convert=convert, stamp=stamp))
-    if not st.button("Save the form's map and re-read", key=f"form_save_{sha}"):
-        return None
-    rest = tuple(s for s in sm.sources if s.signal not in FORM_SIGNALS)
-    return TopicMap(tuple(chosen) + rest).to_toml()
-
-
 def _save_map(entry: LogEntry, text: str, editor_key: str = "") -> None:
     """Save ``text`` as the log's map and read the log with it; refused (the map in use kept) with one message.
 
@@ -233,6 +184,8 @@ def signal_map_ui(entry: LogEntry, log: MissionLog) -> None:
     form, editor = st.columns(2)
     with form:
         st.caption("Choose where each signal is, from what the log holds")
+        from views.map_form import map_form_ui  # heading, target, the four probes, the thrusters (issue 14)
+
         from_form = map_form_ui(entry, log)
     if from_form is not None:
         _save_map(entry, from_form, editor_key=f"map_{entry.sha256}")
