@@ -10,11 +10,14 @@ config). Saved through the same path as the TOML editor (logs._save_map).
 
 from __future__ import annotations
 
+import os
+import re
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import streamlit as st
 
+from uuvlab.errors import UuvlabError
 from uuvlab.logs.suggest import convert_for, field_paths
 from uuvlab.logs.topicmap import CONVERTERS, STAMPS, VALUE_SIGNALS, SignalSource, TopicMap
 from uuvlab.onboard import PROBES
@@ -46,20 +49,72 @@ def stamp_for(msgtype: str) -> str:
     return "header" if msgtype.endswith("Stamped") or msgtype.startswith("ardupilot/") else "log_time"
 
 
+#: topic -> its field paths (what the field dropdowns offer)
+Paths = dict[str, list[str]]
+_NUMERIC = frozenset("bool byte char float32 float64 int8 int16 int32 int64 uint8 uint16 uint32 uint64".split())
+
+
+def msgdef_fields(msgdef: str) -> list[str]:
+    """The top-level numeric and quaternion fields of a ``.msg`` definition (first array elements as ``[0]``)."""
+    out: list[str] = []
+    for line in re.split(r"^=+$", msgdef, maxsplit=1, flags=re.M)[0].splitlines():
+        words = line.split("#", 1)[0].split()
+        if len(words) != 2 or "=" in line:  # blank, comment or constant
+            continue
+        typ, name = words
+        base = typ.split("[", 1)[0]
+        if base in _NUMERIC:
+            out.append(name + "[0]" if "[" in typ else name)
+        elif base.endswith("Quaternion"):
+            out.append(name)
+    return out
+
+
+@st.cache_data(show_spinner=False, max_entries=32)
+def _embedded(path: str, size: int, mtime_ns: int) -> dict[str, list[str]]:
+    """Per message type, the fields its definition in the log gives (``size``/``mtime_ns``: the cache key)."""
+    from uuvlab.logs import open_raw
+
+    try:
+        with open_raw(path) as raw:
+            conns = raw.connections.values()
+            return {c.msgtype: msgdef_fields(c.msgdef) for c in conns if c.msgdef_format == "msg"}
+    except (UuvlabError, OSError):  # the log was read a moment ago; without its definitions: the usual names
+        return {}
+
+
+def topic_fields(path: str, types: dict[str, str]) -> Paths:
+    """Per topic, its field paths: from the typestore, else from the definition the log carries.
+
+    A type the typestore does not know (ArduPilot's raw topics, a simulator
+    plugin's message) is looked up in the log's own definitions, read once per file.
+    """
+    from uuvlab.logs.types import typestore
+
+    known = typestore("ros2").fielddefs
+    embedded: dict[str, list[str]] = {}
+    if any(_ros2(m) not in known for m in types.values()):
+        try:
+            info = os.stat(path)
+            embedded = _embedded(path, info.st_size, info.st_mtime_ns)
+        except OSError:
+            embedded = {}
+    return {t: (embedded.get(m) if _ros2(m) not in known else None) or field_paths(m) for t, m in types.items()}
+
+
 def _pick(label: str, options: list[str], current: str | None, key: str, where: object = st) -> str:
     """A selectbox starting at ``current`` (the first option when it is not one)."""
     index = options.index(current) if current in options else 0
     return str(where.selectbox(label, options, index=index, key=key))  # type: ignore[attr-defined]
 
 
-def _fields(msgtype: str, current: str, prefer: tuple[str, ...]) -> list[str]:
-    """The field paths of a type, the current one and the preferred ones first."""
-    fields = field_paths(msgtype)
+def _fields(fields: list[str], current: str, prefer: tuple[str, ...]) -> list[str]:
+    """A topic's field paths, the current one and the preferred ones first."""
     first = [f for f in (current, *prefer) if f and (f in fields or f == current)]
     return list(dict.fromkeys(first + fields))
 
 
-def _value_ui(signal: str, sha: str, sm: TopicMap, types: dict[str, str]) -> list[SignalSource]:
+def _value_ui(signal: str, sha: str, sm: TopicMap, types: dict[str, str], paths: Paths) -> list[SignalSource]:
     """Heading or target: topic, field, converter and stamp."""
     cur = next(iter(sm.for_signal(signal)), None)
     st.markdown(f"**{signal}**")
@@ -67,7 +122,7 @@ def _value_ui(signal: str, sha: str, sm: TopicMap, types: dict[str, str]) -> lis
     if topic == NONE:
         return []
     same = cur if cur is not None and cur.topic == topic else None
-    fields = _fields(types[topic], same.field if same else "", ())
+    fields = _fields(paths[topic], same.field if same else "", ())
     field = _pick("field", fields, same.field if same else None, f"form_{signal}_field_{sha}_{topic}")
     conv = same.convert if same and same.field == field else convert_for(types[topic], field)
     c1, c2 = st.columns(2)
@@ -77,14 +132,20 @@ def _value_ui(signal: str, sha: str, sm: TopicMap, types: dict[str, str]) -> lis
     return [SignalSource(signal, topic, field=field, convert=convert, stamp=stamp)]
 
 
-def _array_fields(msgtype: str, current: str) -> list[str]:
-    """The array fields of a type (``data`` of a MultiArray), the current one first."""
-    arrays = [f.removesuffix("[0]") for f in field_paths(msgtype) if f.endswith("[0]")]
+def _array_fields(fields: list[str], current: str) -> list[str]:
+    """A topic's array fields (``data`` of a MultiArray), the current one first."""
+    arrays = [f.removesuffix("[0]") for f in fields if f.endswith("[0]")]
     return list(dict.fromkeys([f for f in (current,) if f] + (arrays or ["data"])))
 
 
 def _row(
-    label: str, key: str, cur: SignalSource | None, types: dict[str, str], prefer: tuple[str, ...], array: bool = False
+    label: str,
+    key: str,
+    cur: SignalSource | None,
+    types: dict[str, str],
+    paths: Paths,
+    prefer: tuple[str, ...],
+    array: bool = False,
 ) -> tuple[str, str, str, SignalSource | None] | None:
     """One topic / field / stamp row; (topic, field, stamp, the current source if on that topic) or None.
 
@@ -96,13 +157,13 @@ def _row(
         return None
     same = cur if cur is not None and cur.topic == topic else None
     now = same.field if same else ""
-    fields = _array_fields(types[topic], now) if array else _fields(types[topic], now, prefer)
+    fields = _array_fields(paths[topic], now) if array else _fields(paths[topic], now, prefer)
     field = _pick("field", fields, None, f"{key}_field_{topic}", c[1])
     stamp = _pick("stamp", list(STAMPS), same.stamp if same else stamp_for(types[topic]), f"{key}_stamp_{topic}", c[2])
     return topic, field, stamp, same
 
 
-def _ranges_ui(sha: str, sm: TopicMap, types: dict[str, str]) -> list[SignalSource]:
+def _ranges_ui(sha: str, sm: TopicMap, types: dict[str, str], paths: Paths) -> list[SignalSource]:
     """One row per tunnel probe; a map reading all probes from one array topic is kept as it is."""
     st.markdown("**ranges** (one topic per probe)")
     cur = sm.for_signal("ranges")
@@ -112,7 +173,7 @@ def _ranges_ui(sha: str, sm: TopicMap, types: dict[str, str]) -> list[SignalSour
     out: list[SignalSource] = []
     for probe in PROBES:
         now = next((s for s in cur if s.probe == probe), None)
-        row = _row(probe, f"form_range_{probe}_{sha}", now, types, ("range", "ranges[0]", "data"))
+        row = _row(probe, f"form_range_{probe}_{sha}", now, types, paths, ("range", "ranges[0]", "data"))
         if row is None:
             continue
         topic, field, stamp, same = row
@@ -134,7 +195,7 @@ def _thruster_mode(cur: tuple[SignalSource, ...]) -> str:
     return ARRAY if cur[0].field else COMMAND
 
 
-def _thrusters_ui(sha: str, sm: TopicMap, types: dict[str, str]) -> list[SignalSource]:
+def _thrusters_ui(sha: str, sm: TopicMap, types: dict[str, str], paths: Paths) -> list[SignalSource]:
     """Thruster commands: one topic per thruster (t1..t4), one array topic, or a ThrusterCommand topic."""
     st.markdown("**thrusters**")
     cur = sm.for_signal("thrusters")
@@ -143,13 +204,13 @@ def _thrusters_ui(sha: str, sm: TopicMap, types: dict[str, str]) -> list[SignalS
         out = []
         for k in range(1, 5):
             now = next((s for s in cur if s.thruster == k), None)
-            row = _row(f"t{k}", f"form_thruster{k}_{sha}", now, types, ("data",))
+            row = _row(f"t{k}", f"form_thruster{k}_{sha}", now, types, paths, ("data",))
             if row is not None:
                 out.append(SignalSource("thrusters", row[0], field=row[1], stamp=row[2], thruster=k))
         return out
     if mode == ARRAY:
         now = next((s for s in cur if not s.thruster and s.field), None)
-        row = _row("array topic", f"form_thrusters_{sha}", now, types, (), array=True)
+        row = _row("array topic", f"form_thrusters_{sha}", now, types, paths, (), array=True)
         return [] if row is None else [SignalSource("thrusters", row[0], field=row[1], stamp=row[2])]
     if mode == COMMAND:
         now = next((s for s in cur if not s.field), None)
@@ -163,11 +224,12 @@ def map_form_ui(entry: LogEntry, log: MissionLog) -> str | None:
     """The form for one log; the map's TOML when the user saves it (the signals it does not show kept)."""
     sha, sm = entry.sha256, log.signal_map
     types = {t.name: t.msgtype for t in log.meta.topics}
+    paths = topic_fields(log.meta.path, types)
     chosen: list[SignalSource] = []
     for signal in VALUE_SIGNALS:
-        chosen += _value_ui(signal, sha, sm, types)
-    chosen += _ranges_ui(sha, sm, types)
-    chosen += _thrusters_ui(sha, sm, types)
+        chosen += _value_ui(signal, sha, sm, types, paths)
+    chosen += _ranges_ui(sha, sm, types, paths)
+    chosen += _thrusters_ui(sha, sm, types, paths)
     if not st.button("Save the form's map and re-read", key=f"form_save_{sha}"):
         return None
     rest = tuple(s for s in sm.sources if s.signal not in FORM_SIGNALS)

@@ -10,6 +10,7 @@ the values written to the chosen topics.
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,8 @@ from uuvlab.logs.topicmap import load_map
 from uuvlab.onboard import PROBES
 
 from .conftest import APP
+
+BIN = Path(__file__).parents[1] / "data" / "ardusub" / "small.BIN"
 
 S = gz.S
 N = 30  # 3 s at 10 Hz
@@ -166,3 +169,33 @@ def test_form_maps_one_array_topic_to_all_four_thrusters(workspace_env, tmp_path
     assert len(th) == N
     for j in range(4):
         assert np.allclose(th[f"t{j + 1}_n"].to_numpy(), [thrust(j, k) for k in range(N)])
+
+
+def test_form_offers_a_dataflash_messages_own_fields(workspace_env, tmp_path, monkeypatch):
+    """small.BIN's raw topics are unknown to the ROS typestore: the form lists the fields the log defines."""
+    from pymavlink import DFReader
+
+    ds = tmp_path / "ds"
+    ds.mkdir()
+    shutil.copyfile(BIN, ds / BIN.name)
+    monkeypatch.setenv("UUVLAB_DATASETS", str(ds))
+    sha = sha256_of(BIN)
+    at = AppTest.from_file(str(APP), default_timeout=120)
+    at.run()
+    at.sidebar.selectbox(key="log_sha").set_value(sha).run()
+    at.selectbox(key=f"form_target_topic_{sha}").set_value("/AHR2").run()
+    field = at.selectbox(key=f"form_target_field_{sha}_/AHR2")
+    assert {"Roll", "Pitch", "Yaw", "TimeUS"} <= set(field.options) and "data" not in field.options
+    field.set_value("Yaw").run()
+    assert at.selectbox(key=f"form_target_stamp_{sha}_/AHR2").value == "header"  # the raw topics carry one
+    at.button(key=f"form_save_{sha}").click().run()
+    assert not at.exception and not at.error
+
+    (src,) = load_map(workspace_env / "maps" / f"{sha}.toml").for_signal("target")
+    assert (src.topic, src.field, src.stamp) == ("/AHR2", "Yaw", "header")
+    r = DFReader.DFReader_binary(str(BIN))
+    yaw = []
+    while (m := r.recv_match(type="AHR2")) is not None:
+        yaw.append(m.Yaw % 360.0)
+    log = open_log(ds / BIN.name, workspace_env / "maps" / f"{sha}.toml", cache=False)
+    assert np.allclose(log.target.heading_deg.to_numpy(), yaw)
