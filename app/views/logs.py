@@ -189,9 +189,12 @@ def signal_map_ui(entry: LogEntry, log: MissionLog) -> None:
         from_form = map_form_ui(entry, log)
     if from_form is not None:
         _save_map(entry, from_form, editor_key=f"map_{entry.sha256}")
-    text = editor.text_area(
-        "Edit and save to read this log with another map", sm.to_toml(), height=260, key=f"map_{entry.sha256}"
-    )
+    editor_key = f"map_{entry.sha256}"
+    if editor_key not in st.session_state:
+        # the text lives in the session state only: a widget given a value too while the form's
+        # save sets its state makes Streamlit warn on the page
+        st.session_state[editor_key] = sm.to_toml()
+    text = editor.text_area("Edit and save to read this log with another map", height=260, key=editor_key)
     b1, b2 = st.columns(2)
     if b1.button("Save topic map and re-read", key=f"save_{entry.sha256}"):
         _save_map(entry, text)

@@ -297,7 +297,7 @@ def test_logs_signal_map_edited_saved_and_used(workspace_env):
     assert any("path in the tunnel (no ground truth: not a simulated run)" in c.value for c in at.caption)
     # a broken map is refused with a message and the saved one stays
     at.switch_page("views/logs.py").run()
-    at.text_area(key=f"map_{sha}").set_value("[heading]\ntopic = 'no-slash'\n")
+    at.text_area(key=f"map_{sha}").set_value("[heading]\ntopic = ''\n")  # a bare name is fine now; an empty one is not
     at.button(key=f"save_{sha}").click().run()
     assert not at.exception
     assert at.error and "Topic map not saved" in at.error[0].value
