@@ -150,7 +150,7 @@ def _map_and_target(args: argparse.Namespace) -> tuple[MapText | None, TargetSch
     """``--topic-map`` (read and checked now) and ``--target-deg`` (parsed now)."""
     from pathlib import Path
 
-    from uuvlab.logs.model import parse_target
+    from uuvlab.logs.model import target_option
     from uuvlab.logs.topicmap import load_map
 
     from .plan import MapText
@@ -159,13 +159,7 @@ def _map_and_target(args: argparse.Namespace) -> tuple[MapText | None, TargetSch
     if args.topic_map:
         load_map(args.topic_map)  # a bad map is one line before anything is scored
         topic_map = MapText(Path(args.topic_map).read_text(encoding="utf-8"), str(args.topic_map))
-    target = None
-    if args.target_deg is not None:
-        try:
-            target = parse_target(args.target_deg)
-        except ValueError as err:
-            raise UsageError(f"--target-deg: {err}") from None
-    return topic_map, target
+    return topic_map, target_option(args.target_deg)
 
 
 def _this_campaign(runs: pd.DataFrame, tasks: list[RunTask], code_version: str) -> pd.DataFrame:

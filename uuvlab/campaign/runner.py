@@ -45,6 +45,7 @@ __all__ = [
     "CODE_VERSION",
     "CampaignResult",
     "RunTask",
+    "base_row",
     "find_runs",
     "plan_campaign",
     "read_campaign_toml",
@@ -53,10 +54,11 @@ __all__ = [
 ]
 
 
-def _base_row(task: RunTask) -> dict[str, Any]:
-    """The ``runs`` columns known before the log is touched (the task's own)."""
+def base_row(task: RunTask, campaign: str | None = None) -> dict[str, Any]:
+    """The ``runs`` columns known before the log is touched (the task's own); ``campaign``
+    stores it under another campaign name (a sweep's setting)."""
     return {
-        "campaign": task.campaign,
+        "campaign": task.campaign if campaign is None else campaign,
         "config_hash": task.config_hash,
         "code_version": CODE_VERSION,
         "run_key": task.run_key,
@@ -95,7 +97,7 @@ def score_task(task: RunTask) -> dict[str, Any]:
     from uuvlab.logs import open_log, sha256_of  # in the worker: the log layer is the heavy import
     from uuvlab.metrics.score import score_run
 
-    row = _base_row(task)
+    row = base_row(task)
     cpu0 = time.process_time()
     t_hash = time.perf_counter()
     try:
@@ -276,7 +278,7 @@ def _run_dask(
             try:
                 res = fut.result()
             except Exception as err:  # noqa: BLE001 - a worker that died (killed, out of memory): record, go on
-                row = {**_base_row(task), "sha256": "unscored:" + task.path}
+                row = {**base_row(task), "sha256": "unscored:" + task.path}
                 res = _error(row, WorkerError(f"worker failed ({type(err).__name__}): {err}"))
             take(res)
             bar.update(1)

@@ -77,21 +77,6 @@ def sweep_campaign(base: str, setting: Mapping[str, Any]) -> str:
     return f"{base} resim {setting_name(setting)}"
 
 
-def _row(task: RunTask, campaign: str) -> dict[str, Any]:
-    from .runner import CODE_VERSION
-
-    return {
-        "campaign": campaign,
-        "config_hash": task.config_hash,
-        "code_version": CODE_VERSION,
-        "run_key": task.run_key,
-        "path": task.path,
-        "case_name": task.case,
-        "target_deg": task.target_deg,
-        "expected": task.expected,
-    }
-
-
 def resim_task(
     task: RunTask, settings: Sequence[Mapping[str, Any]], world: str, ensemble: int, seed: int | None
 ) -> list[dict[str, Any]]:
@@ -103,7 +88,7 @@ def resim_task(
     from uuvlab.metrics.catalog import FIGURE_NAMES
     from uuvlab.resim.api import Baseline, resim
 
-    from .runner import error_message
+    from .runner import base_row, error_message
 
     out = []
     shared: Baseline | None = None
@@ -112,7 +97,7 @@ def resim_task(
     except Exception as err:  # noqa: BLE001 - an unreadable log is stored as a failed run, the sweep goes on
         log, failure = None, err
     for setting in settings:
-        row = _row(task, sweep_campaign(task.campaign, setting))
+        row = base_row(task, sweep_campaign(task.campaign, setting))
         t0 = time.process_time()
         try:
             if log is None:

@@ -109,6 +109,21 @@ def read_config(config_json: str | None) -> RecordedConfig:
 TargetSchedule = tuple[tuple[float, float], ...]
 
 
+def target_option(text: str | None) -> TargetSchedule | None:
+    """``--target-deg`` as the verbs (score, resim, report) take it; None when it is not given.
+
+    A bad value is a ``UsageError`` naming the option (one line, exit status 2).
+    """
+    if text is None:
+        return None
+    from uuvlab.errors import UsageError
+
+    try:
+        return parse_target(text)
+    except ValueError as err:
+        raise UsageError(f"--target-deg: {err}") from None
+
+
 def parse_target(value: object) -> TargetSchedule:
     """A fixed target or a schedule from a number, a list of ``[t_s, deg]`` pairs, or a text.
 

@@ -82,14 +82,9 @@ def run(args: argparse.Namespace) -> int:
     from uuvlab.report.build import build_report, write_report
 
     _check_outputs(args)
-    target = None
-    if args.target_deg is not None:
-        from uuvlab.logs.model import parse_target
+    from uuvlab.logs.model import target_option
 
-        try:
-            target = parse_target(args.target_deg)
-        except ValueError as err:
-            raise UsageError(f"--target-deg: {err}") from None
+    target = target_option(args.target_deg)
     report = build_report(args.log, args.compare, anonymise=args.anonymise, command=_command(args), target=target)
     write_report(report, args.html, args.pdf)
     size_mb = len(report.html.encode()) / 1e6

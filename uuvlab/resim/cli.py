@@ -16,8 +16,6 @@ from typing import TYPE_CHECKING, TextIO
 from uuvlab.errors import UsageError
 
 if TYPE_CHECKING:  # the registrar stays light
-    from uuvlab.logs.model import TargetSchedule
-
     from .result import ResimResult
 
 #: --out suffix -> the writer format used when --format is not given.
@@ -129,18 +127,6 @@ def print_result(result: ResimResult, out: TextIO) -> None:
         )
 
 
-def given_target(text: str | None) -> TargetSchedule | None:
-    """``--target-deg`` parsed (None when not given); a bad value is a usage error."""
-    if text is None:
-        return None
-    from uuvlab.logs.model import parse_target
-
-    try:
-        return parse_target(text)
-    except ValueError as err:
-        raise UsageError(f"--target-deg: {err}") from None
-
-
 def check_out(path: Path) -> None:
     """``--out`` must not exist (checked before simulating, so no run is wasted)."""
     if path.exists() or path.is_symlink():
@@ -164,7 +150,9 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
         check_json_out(args.json)
     if args.out:
         check_out(args.out)
-    target = given_target(args.target_deg)
+    from uuvlab.logs.model import target_option
+
+    target = target_option(args.target_deg)
     log = open_log(args.logs[0], topic_map=args.topic_map)
     if target is not None and log.target.empty:
         log = log.with_target(target)  # a heading-only log: scored, and its world steered, by the target given
