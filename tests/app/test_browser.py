@@ -101,7 +101,8 @@ def test_upload_table6_and_screenshots(server, browser, tmp_path):
     assert not [line for line in console if "Too many active WebGL contexts" in line], console
 
 
-PAGES = {"Logs": 0, "Mission": 2, "Replay": 1, "Campaign": 0}  # page -> its Plotly charts at least (no campaign yet)
+# page -> its Plotly charts at least (no campaign yet; Compare runs before any run is picked)
+PAGES = {"Logs": 0, "Mission": 2, "Replay": 1, "Campaign": 0, "Compare runs": 0}
 
 
 def test_every_page_at_800_and_1400_px(server, tmp_path):
@@ -122,7 +123,7 @@ def test_every_page_at_800_and_1400_px(server, tmp_path):
                     web.nav_link(drv, title).click()
                 web.wait_drawn(drv, title, charts=PAGES[title])
                 assert not drv.find_elements(By.CSS_SELECTOR, '[data-testid="stException"]')
-                drv.save_screenshot(str(ARTIFACTS / f"{title.lower()}-{width}.png"))
+                drv.save_screenshot(str(ARTIFACTS / f"{title.lower().replace(' ', '-')}-{width}.png"))
 
 
 def _open_sidebar(drv) -> None:
