@@ -116,7 +116,7 @@ def test_topic_maps_are_checked_saved_and_removed(tmp_path):
     saved = ws.save_map(e.sha256, text)
     assert ws.map_path(e.sha256) == saved and saved.read_text() == text
     with pytest.raises(TopicMapError):
-        ws.save_map(e.sha256, "[heading]\ntopic = 'no-slash'\n")
+        ws.save_map(e.sha256, "[heading]\ntopic = ''\n")  # (a bare name is read as /NAME now)
     assert saved.read_text() == text  # a bad map never replaces a good one
     with pytest.raises(WorkspaceError):
         ws.map_path("../../etc")

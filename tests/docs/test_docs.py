@@ -41,7 +41,9 @@ FENCE = re.compile(r"^```.*?^```", re.M | re.S)
 INLINE_CODE = re.compile(r"`([^`\n]+)`")
 REPO_TOP = ("uuvlab/", "app/", "tests/", "bench/", "scripts/", "datasets/", "docs/")
 # Spelt in the docs on purpose although absent from a clone: announced, generated or ignored.
-NOT_IN_A_CLONE = {"uuvlab.resim", "uuvlab/resim/", "uuvlab.duckdb", "tests/artifacts/"}
+NOT_IN_A_CLONE = {"uuvlab.duckdb", "tests/artifacts/"}
+#: what the suite itself makes (screenshots of the browser tests): named in the manual, absent from a clone
+MADE_BY_TESTS = ("tests/artifacts/",)
 
 
 def _design_sections() -> set[str]:
@@ -205,6 +207,8 @@ def _path_exists(word: str) -> bool:
 def test_names_and_paths_in_the_manual_exist(doc: Path) -> None:
     stale = []
     for word in sorted(_inline_words(doc) - NOT_IN_A_CLONE):
+        if word.startswith(MADE_BY_TESTS):
+            continue
         ok = _name_exists(word) if word.startswith("uuvlab.") else _path_exists(word)
         if not ok:
             stale.append(word)
