@@ -21,12 +21,19 @@ settings.register_profile("dev", print_blob=True)
 settings.load_profile("ci" if os.environ.get("CI", "").lower() == "true" else "dev")
 
 
+#: the workspace the test process started with (a developer's own, or none)
+_PROCESS_WORKSPACE = os.environ.get("UUVLAB_WORKSPACE")
+
+
 @pytest.fixture(autouse=True)
 def _own_workspace(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Each test gets a workspace of its own (a test may still set ``UUVLAB_WORKSPACE`` itself).
+    """Each test gets a workspace of its own, unless a wider fixture chose the one its tests share
+    (a module's library, say); a test may still set ``UUVLAB_WORKSPACE`` itself.
 
     The CLI and the dashboard share one default results database, in the workspace; a
     test that scores without ``--db`` must neither see an earlier test's rows nor leave
     its own in the developer's ``.uuvlab-workspace/``.
     """
+    if os.environ.get("UUVLAB_WORKSPACE") != _PROCESS_WORKSPACE:
+        return
     monkeypatch.setenv("UUVLAB_WORKSPACE", str(tmp_path_factory.mktemp("workspace")))
