@@ -37,6 +37,7 @@ def _report_html(
 ) -> bytes:
     """The report of one library log as UTF-8 bytes (``sha256`` and ``map_text`` key the cache);
     ``compare``: (path, sha256) of the runs shown beside it."""
+    from uuvlab.logs.model import parse_target
     from uuvlab.logs.topicmap import parse_map
     from uuvlab.report.build import build_report
 
@@ -45,7 +46,7 @@ def _report_html(
     shown = name if anonymise else path
     others = [p for p, _ in compare]
     command = default_command(shown, [Path(p).name if anonymise else p for p in others], out, anonymise=anonymise)
-    target = None if target_deg is None else ((0.0, float(target_deg)),)
+    target = None if target_deg is None else parse_target(target_deg)
     if target is not None:
         command += f" --target-deg {target_deg:g}"
     report = build_report(path, others, anonymise=anonymise, command=command, name=name, topic_map=tm, target=target)

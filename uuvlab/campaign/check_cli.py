@@ -34,14 +34,9 @@ def register(sub: _Subparsers) -> None:
         "NOTHING_TO_COMPARE); 2: unusable input.",
     )
     p.add_argument("paths", nargs="+", metavar="DIR_OR_LOG", help="logs, folders of logs, or globs")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="change one config key for every replay (what-if), e.g. pid.kp=0.6; repeatable",
-    )
+    from uuvlab.replay.cli import add_set_argument
+
+    add_set_argument(p, "change one config key for every replay (what-if), e.g. pid.kp=0.6; repeatable")
     p.add_argument(
         "--tolerance",
         action="append",

@@ -22,6 +22,11 @@ if TYPE_CHECKING:  # the CLI registrar stays light: the onboard config and the r
     from .result import ReplayResult
 
 
+def add_set_argument(p: argparse.ArgumentParser, help_text: str) -> None:
+    """``--set KEY=VALUE`` (repeatable, into ``args.overrides``), as every what-if verb takes it."""
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=help_text)
+
+
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``replay`` verb."""
     p = sub.add_parser(
@@ -32,14 +37,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "Exit 0: IDENTICAL or WITHIN_TOLERANCE; 1: DIVERGED; 2: unusable log.",
     )
     p.add_argument("log", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap or .zip")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="change one config key (what-if), e.g. pid.kp=0.6 or planner.rule=paper; repeatable",
-    )
+    add_set_argument(p, "change one config key (what-if), e.g. pid.kp=0.6 or planner.rule=paper; repeatable")
     p.add_argument("--config", type=Path, help="controller config (JSON or TOML) replacing the recorded one")
     p.add_argument(
         "--tolerance",

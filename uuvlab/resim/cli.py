@@ -26,13 +26,10 @@ OUT_FORMATS = ("ros1", "ros2-mcap", "ros2-sqlite3", "mcap", "mcap-ros1")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of one re-simulation (``uuvlab resim LOG ...``)."""
     p.add_argument("logs", nargs="+", metavar="LOG", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap or .zip")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="change one config key for the what-if, e.g. pid.kp=0.8 or planner.planning_distance_m=5; repeatable",
+    from uuvlab.replay.cli import add_set_argument
+
+    add_set_argument(
+        p, "change one config key for the what-if, e.g. pid.kp=0.8 or planner.planning_distance_m=5; repeatable"
     )
     p.add_argument("--config", type=Path, help="controller config (JSON or TOML) replacing the recorded one")
     p.add_argument(

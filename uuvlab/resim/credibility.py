@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from uuvlab.logs.model import MissionLog
-from uuvlab.onboard import wrap180
+from uuvlab.metrics.deviation import wrap180_array
 from uuvlab.replay.comparison import (
     IDENTICAL,
     SIGNALS,
@@ -116,7 +116,7 @@ def heading_rms_deg(recorded: pd.DataFrame, baseline: pd.DataFrame) -> float:
     else:
         unwrapped = np.rad2deg(np.unwrap(np.deg2rad(h_base)))
         diff = np.interp(t_rec.astype(np.float64), t_base.astype(np.float64), unwrapped) - h_rec
-    wrapped = np.array([wrap180(float(d)) for d in diff]) if np.any(np.abs(diff) > 180.0) else diff
+    wrapped = wrap180_array(diff) if np.any(np.abs(diff) > 180.0) else diff
     finite = wrapped[np.isfinite(wrapped)]
     return float(np.sqrt(np.mean(finite**2))) if len(finite) else math.nan
 
