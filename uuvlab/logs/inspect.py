@@ -181,7 +181,10 @@ def _cmd(args: argparse.Namespace) -> int:
 
 def add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``uuvlab inspect``."""
-    p = sub.add_parser("inspect", help="show a log's format, topics, the signal map uuvlab would use, and its issues")
+    p = sub.add_parser(
+        "inspect",
+        help="show a log's format, topics and counts (from its index); --verify: also the signal map and issues",
+    )
     p.add_argument("log", help="a .bag, .mcap, .db3 file, a rosbag2 folder, or a .zip of one")
     p.add_argument("--topic-map", metavar="TOML", default=None, help="a topic map instead of the default/guessed one")
     p.add_argument("--no-cache", action="store_true", help="read the log even if a cached copy exists")
