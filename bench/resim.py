@@ -36,18 +36,18 @@ def parts(log: Any) -> None:
     """Where one resim's time goes (CPU s)."""
     from uuvlab.metrics import score_run
     from uuvlab.resim.credibility import judge
-    from uuvlab.resim.memlog import log_of_records
+    from uuvlab.resim.memlog import log_of_run
     from uuvlab.resim.world import world_of
     from uuvlab.sim.runner import simulate
 
     sc = world_of(log, "auto", "bench").scenario
     cfg = log.controller_config()
     _w, sim_c, run = timed(lambda: simulate(sc, config=cfg))
-    _w, mem_c, mem = timed(lambda: log_of_records(run.records, "baseline"))
+    _w, mem_c, mem = timed(lambda: log_of_run(run, "baseline"))
     _w, score_c, s = timed(lambda: score_run(mem))
     _w, judge_c, _ = timed(lambda: judge(log, mem, s.figures, s.figures))
     print(
-        f"  one run's parts (CPU s): simulate {sim_c:.2f}, records -> log {mem_c:.2f}, "
+        f"  one run's parts (CPU s): simulate {sim_c:.2f}, columns -> log {mem_c:.2f}, "
         f"score_run {score_c:.2f}, credibility compare {judge_c:.2f}"
     )
 

@@ -33,3 +33,18 @@ def test_in_memory_log_equals_the_log_read_back(scenario: str, fmt: str, tmp_pat
     )
     assert mem.config_json == disk.config_json
     assert mem.controller_config() == disk.controller_config()
+
+
+@pytest.mark.parametrize("scenario", ["pool-dropout-burst", "paper-case-3"])
+def test_tables_from_columns_equal_tables_from_records(scenario: str) -> None:
+    from uuvlab.resim.memlog import log_of_columns
+
+    run = simulate(get_scenario(scenario), duration_s=30.0)
+    assert run.columns is not None
+    cols, recs = log_of_columns(run.columns, "mem"), log_of_records(run.records, "mem")
+    for name, table in recs.tables.items():
+        assert list(cols.tables[name].columns) == list(table.columns), name
+        assert cols.tables[name].dtypes.equals(table.dtypes), name
+        assert cols.tables[name].equals(table), name
+    assert cols.meta == recs.meta
+    assert cols.config_json == recs.config_json

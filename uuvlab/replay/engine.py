@@ -6,9 +6,7 @@ to the very methods the vehicle's node calls.
 
 from __future__ import annotations
 
-import gc
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Mapping
 from dataclasses import dataclass
 from operator import attrgetter
 from typing import TYPE_CHECKING, Any
@@ -16,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from uuvlab.gcpause import no_gc
 from uuvlab.logs import columns
 from uuvlab.onboard import (
     PROBES,
@@ -43,23 +42,6 @@ class RunOutputs:
     controls: list[YawControl]
     commands: list[ThrusterCommand]
     control_inputs: list[int]
-
-
-@contextmanager
-def no_gc() -> Iterator[None]:
-    """Pause the cyclic garbage collector while bulk-building acyclic objects.
-
-    Replay keeps every output alive; with the collector on, each of its passes
-    rescans that growing heap, which costs more than the controller itself.
-    Nothing built here forms a cycle, so reference counting frees it all.
-    """
-    was = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was:
-            gc.enable()
 
 
 def run_events(config: ControllerConfig, stream: EventStream) -> RunOutputs:

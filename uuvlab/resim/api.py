@@ -19,7 +19,7 @@ from uuvlab.sim.scenarios import Scenario
 from .credibility import Credibility, judge
 from .ensemble import draw_vehicle
 from .errors import ResimError, UnusableLogError
-from .memlog import log_of_records
+from .memlog import log_of_run
 from .result import TABLE6_KEYS, ResimResult, ResimRun
 from .world import World, world_of
 
@@ -40,8 +40,8 @@ def simulated_run(
 ) -> ResimRun:
     """Simulate ``scenario`` with ``config`` and score it as a log read back would be."""
     run = simulate(scenario, config=config)
-    log = log_of_records(run.records, f"{name} [{label}]")
-    return ResimRun(label, log, _score(log, settings, name, label), config, run.records)
+    log = log_of_run(run, f"{name} [{label}]")
+    return ResimRun(label, log, _score(log, settings, name, label), config, run)
 
 
 def whatif_config(

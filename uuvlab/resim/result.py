@@ -12,6 +12,7 @@ from uuvlab.logs.contract import Record
 from uuvlab.logs.model import MissionLog
 from uuvlab.metrics.score import RunScore
 from uuvlab.onboard import ControllerConfig
+from uuvlab.sim.runner import SimRun
 
 from .credibility import TABLE6_FIGURES, Credibility
 from .world import World
@@ -27,14 +28,19 @@ RUNS: tuple[str, ...] = ("recorded", "baseline", "whatif")
 class ResimRun:
     """One run of a re-simulation: the log (recorded or simulated), its score, its config.
 
-    ``records`` holds a simulated run's records (what ``--out`` writes); None for the recording.
+    ``run`` is a simulated run (its ``records`` are what ``--out`` writes); None for the recording.
     """
 
     label: str
     log: MissionLog = field(repr=False)
     score: RunScore = field(repr=False)
     config: ControllerConfig | None = field(repr=False)
-    records: tuple[Record, ...] | None = field(default=None, repr=False)
+    run: SimRun | None = field(default=None, repr=False)
+
+    @property
+    def records(self) -> tuple[Record, ...] | None:
+        """A simulated run's records (built from its columns when first asked for); None for the recording."""
+        return None if self.run is None else self.run.records
 
     @property
     def table6(self) -> dict[str, Any]:

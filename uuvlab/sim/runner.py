@@ -18,15 +18,18 @@ records, and switching one disturbance on does not reshuffle the others.
 
 from __future__ import annotations
 
-import gc
 import heapq
+import importlib.util
 import json
 import math
+import os
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
+from uuvlab.gcpause import no_gc
 from uuvlab.logs.contract import ConfigText, GroundTruth, HeadingReading, Record
 from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrap360
 from uuvlab.onboard.topics import (
@@ -42,6 +45,7 @@ from uuvlab.onboard.topics import (
 
 from .fast import RangeMaker, WrenchOf
 from .scenarios import Scenario
+from .simcolumns import SimColumns, supports
 from .tunnel import heading_unit
 from .vehicle import VehicleState, dynamics
 
@@ -52,13 +56,28 @@ _NS = 1_000_000_000
 APPLY, CONSUME, TARGET, COMPASS, PROBE = range(5)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SimRun:
-    """The outcome of one simulated run."""
+    """The outcome of one simulated run.
+
+    ``made``: the records, or the compiled engine's columns (``SimColumns``), from which
+    ``records`` are built when first asked for (re-simulation builds its tables from the
+    columns and never needs them).
+    """
 
     scenario: Scenario
     config: ControllerConfig
-    records: tuple[Record, ...]
+    made: tuple[Record, ...] | SimColumns
+
+    @cached_property
+    def records(self) -> tuple[Record, ...]:
+        """Every record the vehicle's recorder would store, in log-time order."""
+        return self.made if isinstance(self.made, tuple) else self.made.records()
+
+    @property
+    def columns(self) -> SimColumns | None:
+        """The run as columns when the compiled engine made it, else None."""
+        return None if isinstance(self.made, tuple) else self.made
 
     def topic(self, name: str) -> list[Record]:
         """The records of one topic, in record order."""
@@ -101,7 +120,23 @@ def simulate(
     streams stay those of the scenario and seed.
     """
     sc = scenario.with_options(seed=seed, duration_s=duration_s)
+    if fast_engine() and supports(sc):
+        from .fastloop import FastLoop
+
+        loop = FastLoop(sc, config=config)
+        return SimRun(sc, loop.config, loop.run())
     return ClosedLoop(sc, config=config).run()
+
+
+def fast_engine() -> bool:
+    """Whether the compiled engine (``fastloop``, numba) is there and not switched off.
+
+    ``UUVLAB_SIM_ENGINE=python`` runs every scenario in ``ClosedLoop`` (the reference the
+    tests compare the compiled engine with).
+    """
+    if os.environ.get("UUVLAB_SIM_ENGINE", "") == "python":
+        return False
+    return importlib.util.find_spec("numba") is not None
 
 
 class ClosedLoop:
@@ -257,13 +292,8 @@ class ClosedLoop:
         self.schedule_samples()
         # The loop makes hundreds of thousands of records and no reference cycles, so the cyclic
         # collector would only rescan the growing record list (about a tenth of an hour's run).
-        gc_was_on = gc.isenabled()
-        gc.disable()
-        try:
+        with no_gc():
             self._loop()
-        finally:
-            if gc_was_on:
-                gc.enable()
         self.out.sort()  # (log time, running counter, record): the counter is unique, records never compared
         return SimRun(sc, self.config, tuple(r for _t, _i, r in self.out))
 
