@@ -1,8 +1,9 @@
 """world="log": a dataset copy with the scenario removed from /uuvlab/config (written by the
 real writers, nothing else changed) is re-simulated in a world reconstructed from its own
 data with B's identified yaw model; its credibility is CLOSE, its what-if estimate is near
-(0.05 deg for mean and std, 0.25 for the peak) the answer the recorded scenario gives (an independent route), and on the noisy pool
-run the estimate's ensemble band holds that answer."""
+(0.05 deg for mean and std, 0.25 for the peak) the answer the recorded scenario gives (an
+independent route), and the estimate's ensemble band, widened by the world's error as the
+baseline measures it, holds that answer."""
 
 from __future__ import annotations
 
@@ -44,13 +45,14 @@ def test_reconstructed_world_is_close_and_its_band_holds_the_scenario_answer(
     # the mean and std, 0.25 deg for the peak (one sample of a noisy run: it moves with the noise)
     for key, tol in zip(TABLE6, (0.25, 0.05, 0.05)):
         assert abs(got.estimate[key] - truth[key]) <= tol, (key, got.estimate[key], truth[key])
-    if filename == "01-case1-left.bag":
-        # with sensor noise and gusts the band holds that answer; a noiseless paper-mode run identifies
-        # M_psi to 1e-5 and its band is ~1e-3 deg wide, narrower than the reconstruction's own error
-        # (start offset, axis), which the band does not carry (docs/resim.md gives the figures)
-        for key in TABLE6:
-            lo, hi = got.estimate_band[key]
-            assert lo <= truth[key] <= hi, (key, lo, truth[key], hi)
+    # the estimate's band (ensemble pairs, widened by the baseline's measured error) holds that answer
+    err = got.world_error
+    for key in TABLE6:
+        assert err[key] == pytest.approx(abs(got.table6()["baseline"][key] - got.table6()["recorded"][key]))
+        lo, hi = got.estimate_band[key]
+        assert lo <= truth[key] <= hi, (key, lo, truth[key], hi)
+        lo, hi = got.band[key]  # the what-if's own band (its runs, widened alike) holds it too
+        assert lo <= truth[key] <= hi, (key, lo, truth[key], hi)
     # the model is B's, with its intervals; M_psi near the scenario's 0.59 kg m^2
     m = got.model
     assert m is not None and m.yaw_inertia_kgm2.ci95_lo < m.yaw_inertia_kgm2.value < m.yaw_inertia_kgm2.ci95_hi

@@ -103,12 +103,28 @@ class ResimResult:
         return run
 
     @property
+    def world_error(self) -> dict[str, float]:
+        """Per Table 6 figure, how far the world's baseline lands from the recording: 0 in an EXACT
+        world; in a reconstructed one, the world's own error where it can be measured."""
+        rec, base = self.recorded.table6, self.baseline.table6
+        exact = self.credibility.verdict == "EXACT"
+        return {k: 0.0 if exact else abs(float(base[k]) - float(rec[k])) for k in TABLE6_FIGURES}
+
+    def _widened(self, values: dict[str, list[float]]) -> dict[str, tuple[float, float]]:
+        """(min - world error, max + world error) per figure: the ensemble's spread (drawn
+        parameters, fresh noise) does not hold what the reconstruction gets wrong (start pose,
+        axis, tunnel width), so the band carries that error as the baseline measured it."""
+        err = self.world_error
+        return {k: (min(v) - err[k], max(v) + err[k]) for k, v in values.items()}
+
+    @property
     def band(self) -> dict[str, tuple[float, float]]:
-        """Per Table 6 figure, (min, max) over the what-if and the ensemble runs; empty without one."""
+        """Per Table 6 figure, (min, max) over the what-if and the ensemble runs, widened by
+        ``world_error``; empty without an ensemble."""
         if not self.ensemble:
             return {}
         rows = [self.whatif.table6, *self.ensemble]
-        return {k: (min(float(r[k]) for r in rows), max(float(r[k]) for r in rows)) for k in TABLE6_FIGURES}
+        return self._widened({k: [float(r[k]) for r in rows] for k in TABLE6_FIGURES})
 
     @property
     def estimate(self) -> dict[str, float]:
@@ -126,17 +142,17 @@ class ResimResult:
     @property
     def estimate_band(self) -> dict[str, tuple[float, float]]:
         """Per Table 6 figure, (min, max) of ``estimate`` over the what-if and each ensemble pair
-        (its own what-if minus its own baseline, in its drawn world); empty without an ensemble."""
+        (its own what-if minus its own baseline, in its drawn world), widened by ``world_error``;
+        empty without an ensemble."""
         if not self.ensemble or len(self.ensemble_baselines) != len(self.ensemble):
             return {}
         rec = self.recorded.table6
-        out = {}
-        for k in TABLE6_FIGURES:
-            values = [self.estimate[k]] + [
-                float(rec[k]) + (float(w[k]) - float(b[k])) for w, b in zip(self.ensemble, self.ensemble_baselines)
-            ]
-            out[k] = (min(values), max(values))
-        return out
+        values = {
+            k: [self.estimate[k]]
+            + [float(rec[k]) + (float(w[k]) - float(b[k])) for w, b in zip(self.ensemble, self.ensemble_baselines)]
+            for k in TABLE6_FIGURES
+        }
+        return self._widened(values)
 
     def table6(self) -> dict[str, dict[str, Any]]:
         """The three Table 6 rows."""
@@ -159,6 +175,7 @@ class ResimResult:
                 "seeds": list(self.ensemble_seeds),
                 "table6": [{k: _plain(v) for k, v in r.items()} for r in self.ensemble],
                 "band": {k: list(v) for k, v in self.band.items()},
+                "world_error": self.world_error,
                 "baselines_table6": [{k: _plain(v) for k, v in r.items()} for r in self.ensemble_baselines],
             },
             "estimate": {"table6": self.estimate, "band": {k: list(v) for k, v in self.estimate_band.items()}},
