@@ -1,6 +1,8 @@
-"""Simulator speed: one hour of paper-case-1, the old inner loop against the new, and the ratio to replay.
+"""Simulator speed: one hour of paper-case-1, the old inner loop, the tuned one and the compiled engine, and the ratio to replay.
 
-The old path is the simulator's inner loop as it was before issue 13 (a
+The compiled engine (``uuvlab.sim.fastloop``, what ``simulate`` runs) is timed as
+re-simulation uses it (columns) and with the records built; its records must be
+those of ``ClosedLoop`` (checked, bit for bit). The old path is the simulator's inner loop as it was before issue 13 (a
 generic RK4 over 6-tuples, a derivative function per stage, a VehicleState
 per step, the cyclic collector running), kept here only as the reference:
 ``ClosedLoop`` with its ``advance`` replaced by that code. Both runs must give
@@ -22,6 +24,7 @@ from pathlib import Path
 from _timing import best_of  # bench/ is on sys.path when a benchmark runs as a script
 
 from uuvlab.onboard import wrap360
+from uuvlab.sim.fastloop import FastLoop
 from uuvlab.sim.runner import _NS, ClosedLoop
 from uuvlab.sim.vehicle import VehicleParams, VehicleState, body_accelerations
 
@@ -103,19 +106,28 @@ def main() -> None:
     per_h = 1.0 / args.hours
     old_s, old = best_of(1, lambda: OldLoop(sc).run())
     new_s, new = best_of(1, lambda: ClosedLoop(sc).run())
+    FastLoop(sc.with_options(duration_s=1.0)).run()  # compiled (or loaded from numba's cache) before timing
+    fast_s, cols = best_of(1, lambda: FastLoop(sc).run())
+    rec_s, fast_records = best_of(1, cols.records)
     same = old.records == new.records
+    fast_same = fast_records == new.records
     print(f"{args.scenario}, {args.hours:g} h simulated, {len(new.records)} records")
     print(f"  old inner loop (reference): {old_s * per_h:6.1f} s per simulated hour")
     print(f"  new inner loop (uuvlab):    {new_s * per_h:6.1f} s per simulated hour   ({old_s / new_s:.2f}x faster)")
     print(f"  records identical, bit for bit: {same}")
+    print(
+        f"  compiled engine (fastloop):  {fast_s * per_h:6.1f} s per simulated hour as columns, "
+        f"{(fast_s + rec_s) * per_h:.1f} s with the records ({new_s / fast_s:.1f}x the tuned loop); "
+        f"records identical to ClosedLoop's: {fast_same}"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         path = write_log(new.records, Path(tmp) / "hour.mcap", "mcap")
         log = open_log(path, cache=False)
         rep_s, _result = best_of(1, lambda: replay(log))
     print(f"  replay() of the produced log: {rep_s * per_h:6.1f} s per hour of log")
-    print(f"  simulate / replay: old {old_s / rep_s:.1f}x, new {new_s / rep_s:.1f}x")
-    if not same:
-        raise SystemExit("the new inner loop changed the records")
+    print(f"  simulate / replay: old {old_s / rep_s:.1f}x, new {new_s / rep_s:.1f}x, compiled {fast_s / rep_s:.1f}x")
+    if not (same and fast_same):
+        raise SystemExit("an engine changed the records")
 
 
 if __name__ == "__main__":
