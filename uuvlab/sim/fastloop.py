@@ -16,20 +16,19 @@ on draws or on the state) run in ``ClosedLoop``: ``supports`` says which.
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 
 from uuvlab.gcpause import no_gc
-from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap360
+from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, wrap360
 from uuvlab.onboard.messages import HeadingPlan, ThrusterCommand, YawControl
 
 from . import kernel as K
 from .fast import RangeMaker, WrenchOf
 from .scenarios import Scenario
 from .sensors import PROBE_PLACES
-from .simcolumns import SimColumns, Timeline
+from .simcolumns import SimColumns, Timeline, run_config_json
 from .tunnel import heading_unit
 
 _NS = 1_000_000_000
@@ -192,27 +191,43 @@ class FastLoop:
         with no_gc():  # the node's outputs: a hundred thousand acyclic objects an hour
             return self._run()
 
-    def _run(self) -> SimColumns:
-        sc, line = self.sc, self.line
+    def _world(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+        """The kernel's arguments after ``last_j`` and ``step_ns``: constants, state, counters, arrays.
+
+        The arrays are, in ``run_world``'s order: events, pending thrust changes, gusts,
+        geometry, compass draws and outputs, probe draws, probes and outputs.
+        """
+        line = self.line
         segs, units, walls = self._geometry()
         places = np.array([PROBE_PLACES[p] for p in PROBES], dtype=np.float64)
-        c, fs, ist = _constants(sc), self._start(), np.zeros(4, dtype=np.int64)
-        n_consume = len(line.consume_pos)
-        compass_out = np.full(len(line.compass_ns), np.nan)
-        truth = np.full((len(line.compass_ns), 8), np.nan)
-        probe_out = np.full(len(line.probe_ns), np.nan)
-        pend_t = np.zeros(len(line.compass_ns) + 1, dtype=np.int64)
-        pend_w = np.zeros((len(line.compass_ns) + 1, 3))
-        world = (
-            line.t_ns, line.kind, line.ref, pend_t, pend_w, self.gust, segs, units, walls,
-            self.zc, compass_out, truth, self.zs, line.probe_of, places, probe_out,
+        n_compass = len(line.compass_ns)
+        arrays = (
+            line.t_ns, line.kind, line.ref,
+            np.zeros(n_compass + 1, dtype=np.int64), np.zeros((n_compass + 1, 3)),  # at most one per reading
+            self.gust, segs, units, walls,
+            self.zc, np.full(n_compass, np.nan), np.full((n_compass, 8), np.nan),
+            self.zs, line.probe_of, places, np.full(len(line.probe_ns), np.nan),
         )  # fmt: skip
-        run_world, step_ns = K.run_world, self.step_ns
-        # The world may run ahead to the next compass message: until the node has read it,
-        # no thrust change can be due (the node's other outputs do not act on the world).
+        return _constants(self.sc), self._start(), np.zeros(4, dtype=np.int64), arrays
+
+    def _limits(self) -> list[int]:
+        """Per consumed message, the last event the world may run to before the node reads it.
+
+        The world may run ahead to the next compass message: until the node has read it, no
+        thrust change can be due (the node's other outputs do not act on the world).
+        """
+        line = self.line
         cpos = line.consume_pos[line.consume_kind == _COMPASS]
         nxt = np.searchsorted(cpos, line.consume_pos)
-        limit = np.where(nxt < len(cpos), cpos[np.minimum(nxt, len(cpos) - 1)], len(line.t_ns) - 1).tolist()
+        ahead = cpos[np.minimum(nxt, len(cpos) - 1)] if len(cpos) else np.zeros_like(nxt)
+        out: list[int] = np.where(nxt < len(cpos), ahead, len(line.t_ns) - 1).tolist()
+        return out
+
+    def _run(self) -> SimColumns:
+        sc, line = self.sc, self.line
+        c, fs, ist, world = self._world()
+        pend_t, pend_w, compass_out, truth, probe_out = world[3], world[4], world[10], world[11], world[15]
+        run_world, step_ns, limit = K.run_world, self.step_ns, self._limits()
         ctl = HeadingController(self.config)
         on_range, on_heading, on_target = ctl.on_range, ctl.on_heading, ctl.on_target
         wrench_of = WrenchOf(self.config.allocator)
@@ -220,15 +235,14 @@ class FastLoop:
         lo, hi = maker.lo, maker.hi
         t0, tc, tp = sc.start_time_ns, line.compass_ns.tolist(), line.probe_ns.tolist()
         names = [PROBES[i] for i in line.probe_of.tolist()]
-        pos_t = line.t_ns[line.consume_pos].tolist()
+        pos_t, kinds, refs = line.t_ns[line.consume_pos].tolist(), line.consume_kind.tolist(), line.consume_ref.tolist()
         plans: list[HeadingPlan] = []
-        plan_at: list[int] = []
         controls: list[YawControl] = []
         commands: list[ThrusterCommand] = []
+        plan_at: list[int] = []
         control_at: list[int] = []
         done, tail, compute = -1, 0, self.compute_ns
-        kinds, refs = line.consume_kind.tolist(), line.consume_ref.tolist()
-        for i in range(n_consume):
+        for i in range(len(kinds)):
             if limit[i] > done:
                 done = limit[i]
                 run_world(c, fs, ist, done, step_ns, *world)
@@ -250,12 +264,8 @@ class FastLoop:
                     ist[3] = tail
             else:
                 on_target(t0 + int(line.target_ns[k]), line.targets[k])
-        cfg_json = json.dumps(
-            {"software_version": __version__, "controller": self.config.to_dict(), "scenario": sc.to_dict()},
-            sort_keys=True,
-        )
         return SimColumns(
-            sc, self.config, cfg_json, line, self.transport_ns, self.compute_ns, compass_out, truth, probe_out,
-            (lo, hi), plans, np.array(plan_at, dtype=np.int64), controls, commands,
+            sc, self.config, run_config_json(sc, self.config), line, self.transport_ns, self.compute_ns,
+            compass_out, truth, probe_out, (lo, hi), plans, np.array(plan_at, dtype=np.int64), controls, commands,
             np.array(control_at, dtype=np.int64),
         )  # fmt: skip

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import heapq
 import importlib.util
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -31,7 +30,7 @@ import numpy as np
 
 from uuvlab.gcpause import no_gc
 from uuvlab.logs.contract import ConfigText, GroundTruth, HeadingReading, Record
-from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, __version__, wrap180, wrap360
+from uuvlab.onboard import PROBES, ControllerConfig, HeadingController, wrap180, wrap360
 from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     CONFIG_TOPIC,
@@ -45,7 +44,7 @@ from uuvlab.onboard.topics import (
 
 from .fast import RangeMaker, WrenchOf
 from .scenarios import Scenario
-from .simcolumns import SimColumns, supports
+from .simcolumns import SimColumns, run_config_json, supports
 from .tunnel import heading_unit
 from .vehicle import VehicleState, dynamics
 
@@ -283,11 +282,7 @@ class ClosedLoop:
     def run(self) -> SimRun:
         """Run to the end with the node in-process; the records sorted by log time."""
         sc = self.sc
-        cfg_json = json.dumps(
-            {"software_version": __version__, "controller": self.config.to_dict(), "scenario": sc.to_dict()},
-            sort_keys=True,
-        )
-        self.record(CONFIG_TOPIC, 0, ConfigText(cfg_json))
+        self.record(CONFIG_TOPIC, 0, ConfigText(run_config_json(sc, self.config)))
         self.push(0, TARGET, sc.target_heading_deg)
         self.schedule_samples()
         # The loop makes hundreds of thousands of records and no reference cycles, so the cyclic

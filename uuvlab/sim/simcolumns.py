@@ -8,6 +8,7 @@ sorting two integer arrays gives the order without making a record per message.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
@@ -17,7 +18,7 @@ import numpy as np
 
 from uuvlab.gcpause import no_gc
 from uuvlab.logs.contract import ConfigText, GroundTruth, HeadingReading, Record
-from uuvlab.onboard import PROBES, ControllerConfig
+from uuvlab.onboard import PROBES, ControllerConfig, __version__
 from uuvlab.onboard.messages import HeadingPlan, ThrusterCommand, YawControl
 from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
@@ -35,6 +36,12 @@ from .scenarios import Scenario
 
 #: consume kinds (``fastloop``'s queue kinds of the messages the node reads)
 TARGET_KIND, COMPASS_KIND, PROBE_KIND = 2, 3, 4
+
+
+def run_config_json(sc: Scenario, config: ControllerConfig) -> str:
+    """The run's /uuvlab/config text: software version, controller config and scenario."""
+    doc = {"software_version": __version__, "controller": config.to_dict(), "scenario": sc.to_dict()}
+    return json.dumps(doc, sort_keys=True)
 
 
 def supports(sc: Scenario) -> bool:
