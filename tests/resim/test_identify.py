@@ -204,13 +204,15 @@ def test_the_control_moment_is_used_when_no_thrusts_were_recorded() -> None:
     assert model.yaw_inertia_kgm2.value == pytest.approx(truth(log)[0], rel=0.05)
 
 
-def test_three_minutes_of_pool_running_give_the_damping_curve_within_15_percent(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("scenario", "seed", "duration_s"), [("pool-case-2", 42, 180.0), ("pool-long", None, None)])
+def test_minutes_of_pool_running_give_the_damping_curve_within_15_percent(
+    scenario: str, seed: int | None, duration_s: float | None, tmp_path: Path
+) -> None:
     # The excitation the curve needs (docs/identification.md): the 60 s pool runs pin M_psi down but
-    # leave the curve 1-45 % off; three minutes of the same closed-loop running bring it within 15 %.
-    path = write_log(
-        simulate(get_scenario("pool-case-2"), seed=42, duration_s=180.0).records, tmp_path / "p.mcap", "mcap"
-    )
-    log = open_log(path)
+    # leave the curve 1-45 % off; three minutes of the same closed-loop running bring it within 15 %,
+    # and the scenario made for it (pool-long, five minutes) does as it is.
+    run = simulate(get_scenario(scenario), seed=seed, duration_s=duration_s)
+    log = open_log(write_log(run.records, tmp_path / "p.mcap", "mcap"))
     model = identify_yaw(log)
     m, nr, nrr = truth(log)
     assert model.yaw_inertia_kgm2.value == pytest.approx(m, rel=0.05)

@@ -383,6 +383,15 @@ _ALL = (
         duration_s=120.0,
         seed=14,
     ),
+    # Identification's excitation (docs/identification.md): the default runs pin M_psi down, but
+    # the damping curve within 15 % needs minutes of closed-loop running, not turns.
+    _pool(
+        "pool-long",
+        "pool, Case II start, five minutes: enough running to identify the yaw damping curve",
+        **_CASE_II,
+        duration_s=300.0,
+        seed=15,
+    ),
 )
 
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in _ALL}
