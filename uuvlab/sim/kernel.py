@@ -19,9 +19,13 @@ static events and the outputs.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
+
+from uuvlab.onboard import wrap360
 
 _NS = 1_000_000_000
 
@@ -35,14 +39,20 @@ N_CONSTANTS = 25
 CUT, COMPASS_SAMPLE, PROBE_SAMPLE = 0, 1, 2
 
 
-@njit(cache=True)
-def _wrap360(deg: float) -> float:
-    r: float = np.fmod(deg, 360.0)  # fmod is exact, so any correct one gives the bits math.fmod gives
-    if r < 0.0:
-        r += 360.0
-    if r >= 360.0:
-        r = 0.0
-    return r
+@overload(math.fmod)
+def _fmod(x: float, y: float) -> Any:
+    """``math.fmod`` in compiled code (numba has no lowering of its own): fmod is exact, so any
+    correct one gives the bits CPython's gives."""
+
+    def impl(x: float, y: float) -> float:
+        r: float = np.fmod(x, y)
+        return r
+
+    return impl
+
+
+# Angle wrapping is onboard's own function, compiled as it is.
+_wrap360 = njit(cache=True)(wrap360)
 
 
 @njit(cache=True)
