@@ -79,11 +79,14 @@ def test_bent_tunnel_with_a_current_gives_the_reference_records() -> None:
     assert ref == fast, first_difference(ref, fast)
 
 
-@pytest.mark.parametrize("name", ["pool-recorder-jitter", "tunnel-bend"])
-def test_unsupported_scenarios_run_in_the_event_queue(name: str) -> None:
-    sc = get_scenario(name)
+LATE_TARGET = replace(get_scenario("pool-calm"), duration_s=5.0, target_changes=((60.0, 10.0),))
+
+
+@pytest.mark.parametrize("sc", [get_scenario("pool-recorder-jitter"), get_scenario("tunnel-bend"), LATE_TARGET])
+def test_unsupported_scenarios_run_in_the_event_queue(sc: Scenario) -> None:
     assert not supports(sc)
     run = simulate(sc, duration_s=5.0)
+    assert run.scenario.duration_s == 5.0
     assert run.columns is None
     assert run.records == ClosedLoop(sc.with_options(duration_s=5.0)).run().records
 

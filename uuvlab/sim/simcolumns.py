@@ -47,9 +47,12 @@ def run_config_json(sc: Scenario, config: ControllerConfig) -> str:
 def supports(sc: Scenario) -> bool:
     """Whether ``fastloop`` runs ``sc`` (else ``ClosedLoop`` does): no jitter, no axis-following target.
 
-    With either, when messages arrive depends on draws or on the vehicle's state.
+    With either, when messages arrive depends on draws or on the vehicle's state. A target
+    change long after the end (the world would be integrated, and its gusts tabled, up to it)
+    is left to the event queue too.
     """
-    return sc.recorder_jitter_s == 0.0 and not sc.target_follows_axis
+    late = any(t_s > sc.duration_s + 1.0 for t_s, _h in sc.target_changes)
+    return sc.recorder_jitter_s == 0.0 and not sc.target_follows_axis and not late
 
 
 @dataclass(frozen=True)
