@@ -15,15 +15,15 @@ from __future__ import annotations
 
 import math
 from array import array
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from . import columns
 from .decode import vector_of
 from .handlers import CONVERT, LAYOUT, Table, spec_of
-from .vector import COUNTERS, Grouped, Path, decode_batch
+from .vector import COUNTERS, Grouped, Joined, Listed, Path, decode
 
 if TYPE_CHECKING:
     from .checks import Failures
@@ -35,6 +35,19 @@ WINDOW = 1 << 15
 _MASK = WINDOW - 1
 Route = Any  # build.Route: (deserializer, handler) or None
 Chunk = dict[str, Any]
+#: Bytes of one connection's payloads held (joined) before they are decoded, in the batched intake.
+HELD_BYTES = 8 << 20
+#: A batch of messages as columns: connection ids, log times, payloads (file order, equal lengths).
+Columns = tuple[list[int], list[int], list[bytes]]
+
+
+@runtime_checkable
+class Batched(Protocol):
+    """A ``RawLog.iterate`` that can also hand out its messages as columns (rosbag2's sqlite3)."""
+
+    def batches(self) -> Iterator[Columns]:
+        """The messages of ``iterate()``, the same and in the same order, as batches of columns."""
+        ...
 
 
 def intake(
@@ -45,8 +58,11 @@ def intake(
     The loop does the least per message: a batched connection's payload is
     one list append (its file index and log time are found again from the
     connection ids when the window is decoded), every other route is called
-    as the per-message path always was.
+    as the per-message path always was. A reader that hands out lists of
+    rows (``Batched``) is taken a window at a time (``_intake_batches``).
     """
+    if isinstance(raw.iterate, Batched):
+        return _intake_batches(raw.iterate.batches(), routes, setup, failures)
     lt, cids = array("q"), array("q")
     lt_append, cid_append = lt.append, cids.append
     pending: dict[int, _Pending] = {}
@@ -87,6 +103,81 @@ def _fail(failures: Failures, cid: int, err: BaseException) -> None:
     failures[cid] = (count + 1, first)
 
 
+def _intake_batches(
+    batches: Iterator[Columns], routes: dict[int, Route], setup: Callable[[int], None], failures: Failures
+) -> tuple[np.ndarray, np.ndarray]:
+    """``intake`` over batches of columns: the same calls as the per-message loop makes, grouped.
+
+    Each batched connection's payloads of a batch are joined at once and
+    held until ``WINDOW`` messages or ``HELD_BYTES`` are pending, then
+    decoded (``vector.Joined``); the per-message routes are called in file
+    order, batch by batch.
+    """
+    lts: list[np.ndarray] = []
+    cidss: list[np.ndarray] = []
+    plan = _Plan(routes, setup)
+    base = 0
+    for cid_of, t_of, data in batches:
+        n = len(cid_of)
+        c = np.fromiter(cid_of, dtype=np.int64, count=n)
+        t = np.fromiter(t_of, dtype=np.int64, count=n)
+        lts.append(t)
+        cidss.append(c)
+        per_message = plan.take(c, t, data, base, failures)
+        if per_message:
+            for k in np.flatnonzero(np.isin(c, per_message)).tolist():
+                route = routes[cid_of[k]]
+                try:
+                    route[1](route[0](data[k]), t_of[k], base + k)
+                except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
+                    _fail(failures, cid_of[k], err)
+        base += n
+    plan.flush_all(failures)
+    if not lts:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.concatenate(lts), np.concatenate(cidss)
+
+
+class _Plan:
+    """Per connection, how the batched intake hands its messages out: a ``_Pending``, per message, or not at all."""
+
+    def __init__(self, routes: dict[int, Route], setup: Callable[[int], None]) -> None:
+        self.routes, self.setup = routes, setup
+        self.pending: dict[int, _Pending | None] = {}
+
+    def take(self, c: np.ndarray, t: np.ndarray, data: list[bytes], base: int, failures: Failures) -> list[int]:
+        """Hold the batch's payloads of batched connections (decoding those full); the ids that go per message.
+
+        Connections are set up in the order the file first holds them, as the
+        per-message loop does (the router's findings keep that order).
+        """
+        ids, first = np.unique(c, return_index=True)
+        lengths: np.ndarray | None = None
+        per_message: list[int] = []
+        for cid in ids[np.argsort(first)].tolist():
+            if cid not in self.pending:
+                if cid not in self.routes:
+                    self.setup(cid)
+                self.pending[cid] = _Pending.of(self.routes[cid])
+            p = self.pending[cid]
+            if p is None:
+                if self.routes[cid] is not None:
+                    per_message.append(cid)
+                continue
+            if lengths is None:
+                lengths = np.fromiter(map(len, data), dtype=np.int64, count=len(data))
+            pos = np.flatnonzero(c == cid)
+            if p.hold(b"".join(map(data.__getitem__, pos.tolist())), lengths[pos], pos + base, t[pos]):
+                p.flush_held(cid, failures)
+        return per_message
+
+    def flush_all(self, failures: Failures) -> None:
+        """Decode what every connection still holds."""
+        for cid, p in self.pending.items():
+            if p is not None:
+                p.flush_held(cid, failures)
+
+
 class _Window:
     """Decodes the payloads pending since the last window, finding their file index and log time."""
 
@@ -107,7 +198,8 @@ class _Window:
                 pos = np.flatnonzero(c == cid)
                 if len(pos) != len(p.data):
                     raise AssertionError(f"connection {cid}: {len(p.data)} payloads for {len(pos)} messages")
-                p.flush(cid, pos + lo, t[pos], self.failures)
+                p.flush(cid, Listed(p.data), pos + lo, t[pos], self.failures)
+                p.data.clear()
         self.start = upto
 
 
@@ -119,6 +211,9 @@ class _Pending:
         self.store, self.msgtype, self.flavour = vector
         self.src, self.table = spec
         self.data: list[bytes] = []
+        #: the batched intake's held payloads (joined per batch), lengths, file indices, log times
+        self.held: tuple[list[bytes], list[np.ndarray], list[np.ndarray], list[np.ndarray]] = ([], [], [], [])
+        self.held_bytes = self.held_count = 0
 
     @classmethod
     def of(cls, route: Route) -> _Pending | None:
@@ -131,10 +226,32 @@ class _Pending:
             return None
         return cls(route, vector, spec)
 
-    def flush(self, cid: int, index: np.ndarray, times: np.ndarray, failures: Failures) -> None:
-        """Decode what is pending: groups as column chunks, the rest message by message."""
-        data = self.data
-        got: Grouped = decode_batch(self.store, self.msgtype, data, self.flavour)
+    def hold(self, blob: bytes, lengths: np.ndarray, index: np.ndarray, times: np.ndarray) -> bool:
+        """Keep some payloads (joined) for the next ``flush_held``; whether enough is held to decode now."""
+        blobs, held_lengths, held_index, held_times = self.held
+        blobs.append(blob)
+        held_lengths.append(lengths)
+        held_index.append(index)
+        held_times.append(times)
+        self.held_bytes += len(blob)
+        self.held_count += len(lengths)
+        return self.held_count >= WINDOW or self.held_bytes >= HELD_BYTES
+
+    def flush_held(self, cid: int, failures: Failures) -> None:
+        """Decode what ``hold`` kept."""
+        if self.held_count:
+            blobs, lengths, index, times = self.held
+            payloads = Joined(b"".join(blobs), np.concatenate(lengths))
+            self.flush(cid, payloads, np.concatenate(index), np.concatenate(times), failures)
+            self.held = ([], [], [], [])
+            self.held_bytes = self.held_count = 0
+
+    def flush(
+        self, cid: int, payloads: Listed | Joined, index: np.ndarray, times: np.ndarray, failures: Failures
+    ) -> None:
+        """Decode ``payloads`` (file indices ``index``, log times ``times``): groups as column chunks,
+        the rest message by message."""
+        got: Grouped = decode(self.store, self.msgtype, payloads, self.flavour)
         for pos, cols in got.groups:
             chunk = extract(self.src, cols, times[pos], index[pos])
             if chunk is None:  # a field the map names is not where the column form looks: per message
@@ -145,10 +262,9 @@ class _Pending:
         des, handler = self.route
         for k in np.sort(got.rest).tolist():
             try:
-                handler(des(data[k]), int(times[k]), int(index[k]))
+                handler(des(payloads.one(k)), int(times[k]), int(index[k]))
             except Exception as err:  # noqa: BLE001 - third-party decoders raise anything on bad bytes
                 _fail(failures, cid, err)
-        data.clear()
 
 
 #: Converters with a column form (quaternions and magnetic fields go message by message).

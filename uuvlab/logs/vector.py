@@ -226,28 +226,69 @@ class Grouped:
     rest: np.ndarray
 
 
+class Listed:
+    """Payloads as a list of bytes (the per-message readers' batches)."""
+
+    def __init__(self, payloads: Sequence[bytes]) -> None:
+        self.payloads = payloads
+        self.lengths = np.fromiter(map(len, payloads), dtype=np.int64, count=len(payloads))
+
+    def joined(self, pos: np.ndarray) -> bytes:
+        """The payloads at ``pos`` (ascending), concatenated."""
+        if len(pos) == len(self.payloads):
+            return b"".join(self.payloads)
+        return b"".join(map(self.payloads.__getitem__, pos.tolist()))
+
+    def one(self, k: int) -> bytes:
+        """Payload ``k``."""
+        return self.payloads[k]
+
+
+class Joined:
+    """Payloads already concatenated, with their lengths (what the sqlite3 intake gathers)."""
+
+    def __init__(self, blob: bytes, lengths: np.ndarray) -> None:
+        self.blob, self.lengths = blob, lengths
+        self.ends = np.cumsum(lengths)
+
+    def joined(self, pos: np.ndarray) -> bytes:
+        """The payloads at ``pos`` (ascending), concatenated."""
+        if len(pos) == len(self.lengths):
+            return self.blob
+        view, ends, lengths = memoryview(self.blob), self.ends[pos].tolist(), self.lengths[pos].tolist()
+        return b"".join([view[e - n : e] for e, n in zip(ends, lengths)])
+
+    def one(self, k: int) -> bytes:
+        """Payload ``k``."""
+        end = int(self.ends[k])
+        return self.blob[end - int(self.lengths[k]) : end]
+
+
 def decode_batch(store: Typestore, msgtype: str, payloads: Sequence[bytes], flavour: str) -> Grouped:
     """Decode the messages ``payloads`` of one connection by layout, group by group (see the module docstring)."""
-    n = len(payloads)
-    lengths = np.fromiter(map(len, payloads), dtype=np.int64, count=n)
+    return decode(store, msgtype, Listed(payloads), flavour)
+
+
+def decode(store: Typestore, msgtype: str, payloads: Listed | Joined, flavour: str) -> Grouped:
+    """``decode_batch`` of payloads held as a list or already concatenated (positions count in them)."""
+    lengths = payloads.lengths
+    n = len(lengths)
     groups: list[tuple[np.ndarray, dict[Path, Any]]] = []
     rest: list[np.ndarray] = []
-    for size in np.unique(lengths):
-        pos = np.flatnonzero(lengths == size)
-        blob = b"".join([payloads[i] for i in pos.tolist()]) if len(pos) < n else b"".join(payloads)
-        rows = np.frombuffer(blob, dtype=np.uint8).reshape(len(pos), int(size))
+    sizes = np.unique(lengths)
+    for size in sizes.tolist():
+        pos = np.arange(n) if len(sizes) == 1 else np.flatnonzero(lengths == size)
+        rows = np.frombuffer(payloads.joined(pos), dtype=np.uint8).reshape(len(pos), size)
         left = np.arange(len(pos))
         while len(left) and len(groups) < MAX_GROUPS:
-            first = payloads[int(pos[left[0]])]
+            first = rows[left[0]].tobytes()
             try:
                 layout = layout_of(store, msgtype, first, flavour)
             except Exception:  # noqa: BLE001 - a damaged message may make the walk fail anywhere: rosbags decides
                 rest.append(pos[left[:1]])
                 left = left[1:]
                 continue
-            cols = np.concatenate([np.arange(a, b) for a, b in layout.fixed]) if layout.fixed else np.arange(0)
-            key = rows[np.ix_(left, cols)]
-            same = (key == rows[left[0], cols]).all(axis=1)
+            same = _same_fixed(rows, left, layout.fixed)
             mine = left[same]
             little = flavour == "ros1" or bool(first[1])
             group_rows = rows if len(mine) == len(rows) else rows[mine]
@@ -262,3 +303,12 @@ def decode_batch(store: Typestore, msgtype: str, payloads: Sequence[bytes], flav
         COUNTERS["fallback_batches"] += 1
         COUNTERS["fallback_messages"] += len(left_over)
     return Grouped(groups, left_over)
+
+
+def _same_fixed(rows: np.ndarray, left: np.ndarray, fixed: list[tuple[int, int]]) -> np.ndarray:
+    """Which of the messages ``rows[left]`` hold the same layout bytes (``fixed`` ranges) as ``rows[left[0]]``."""
+    sub = rows if len(left) == len(rows) else rows[left]
+    same = np.ones(len(left), dtype=bool)
+    for a, b in fixed:
+        same &= (sub[:, a:b] == sub[0, a:b]).all(axis=1)
+    return same

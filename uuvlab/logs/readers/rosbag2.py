@@ -17,6 +17,7 @@ from __future__ import annotations
 import shutil
 import tempfile
 from collections.abc import Iterator
+from itertools import islice
 from pathlib import Path
 
 import zstandard
@@ -27,7 +28,7 @@ from ..issues import LogIssue
 from .base import Connection, RawLog, RawMessageTuple, salvage
 from .mcap import open_mcap
 from .metadata import BagMetadata, check_folder
-from .rosbag2_sqlite import SQLITE_DAMAGE, ZSTD_MAGIC, Sqlite
+from .rosbag2_sqlite import FAST_ERRORS, SQLITE_DAMAGE, ZSTD_MAGIC, Columns, Sqlite, columns_of
 
 SERIALIZATIONS = ("cdr", "ros1")
 
@@ -75,7 +76,7 @@ def open_rosbag2(path: Path) -> RawLog:
         raw.promised.update(_promised(meta))
     conns = _Connections(raw, _serializations(meta) if meta is not None else {})
     opened = [_open_storage(shown, real, kind, fmt, raw, conns, tmp_holder) for shown, real, kind in sources]
-    raw.iterate = lambda: _Messages(raw, conns).read_all(opened)
+    raw.iterate = _Iterate(raw, conns, opened)
     return raw
 
 
@@ -228,6 +229,31 @@ def _open_storage(
     return (db, idmap, shown)
 
 
+class _Iterate:
+    """``RawLog.iterate`` of a bag: called, its messages one by one; ``batches()``, the same as columns.
+
+    The batches are what sqlite hands out (``fetchmany``) split into
+    columns, so a consumer that takes them whole (``intake``'s batched
+    path) makes no Python step per message; both walks read, salvage and
+    report exactly alike.
+    """
+
+    def __init__(self, raw: RawLog, conns: _Connections, opened: list[_Storage]) -> None:
+        self._raw, self._conns, self._opened = raw, conns, opened
+
+    def __call__(self) -> Iterator[RawMessageTuple]:
+        for cids, times, data in self.batches():
+            yield from zip(cids, times, data)
+
+    def batches(self) -> Iterator[Columns]:
+        """Every message of every storage file, in file order, in batches of at most ``BATCH``."""
+        return _Messages(self._raw, self._conns).batches(self._opened)
+
+
+#: Rows per batch: what one ``fetchmany`` returns (a sqlite error inside one loses that batch's rows).
+BATCH = 4096
+
+
 class _Messages:
     """One pass over the storage files in split order; ``read`` counts across them for salvage findings."""
 
@@ -237,36 +263,66 @@ class _Messages:
         self._dctx = zstandard.ZstdDecompressor()
         self.read = 0
 
-    def read_all(self, opened: list[_Storage]) -> Iterator[RawMessageTuple]:
-        """Every message of every storage file, in file order."""
+    def batches(self, opened: list[_Storage]) -> Iterator[Columns]:
+        """Every message of every storage file, in file order, as batches of columns."""
         for src, idmap, shown in opened:
             if isinstance(src, Sqlite):
                 yield from self._sqlite(src, idmap, shown)
             else:
-                yield from self._mcap(src, idmap, shown)
+                rows = self._mcap(src, idmap, shown)
+                while batch := list(islice(rows, BATCH)):
+                    yield columns_of(batch)
                 self._raw.issues.extend(src.issues)
 
-    def _sqlite(self, db: Sqlite, idmap: dict[int, int], shown: Path) -> Iterator[RawMessageTuple]:
+    def _sqlite(self, db: Sqlite, idmap: dict[int, int], shown: Path) -> Iterator[Columns]:
         before = self.read
+        rows: list[RawMessageTuple] = []  # the compressed path's batch being filled
         try:
-            cursor = db.messages(idmap)
-            if db.compressed():  # rosbag2 per-message compression
+            if db.compressed():  # rosbag2 per-message compression: row by row, as far as the damage
                 dctx = self._dctx
-                for cid, t, data in cursor:
+                for row in db.messages():
+                    if (msg := db.readable(row, idmap)) is None:
+                        continue
+                    cid, t, data = msg
                     if data[:4] == ZSTD_MAGIC:
                         data = _unzstd(dctx, data)
+                    rows.append((cid, t, data))
                     self.read += 1
-                    yield cid, t, data
+                    if len(rows) == BATCH:
+                        yield columns_of(rows)
+                        rows = []
+                if rows:
+                    yield columns_of(rows)
+                    rows = []
             else:
-                # batches: the rows go out without a Python step each
-                while batch := cursor.fetchmany(4096):
-                    yield from batch
-                    self.read += len(batch)
+                yield from self._plain(db, idmap)
             skipped = db.count() - (self.read - before)
             if skipped > 0:
                 self._skipped(db, idmap, shown, skipped)
         except (*SQLITE_DAMAGE, zstandard.ZstdError) as err:
+            if rows:  # the messages before the damage are kept
+                yield columns_of(rows)
             salvage(shown, self._raw.issues, self.read, err, "in its messages table")
+
+    def _plain(self, db: Sqlite, idmap: dict[int, int]) -> Iterator[Columns]:
+        """The rows of an uncompressed file, ``BATCH`` at a time: through apsw as far as it goes, then sqlite3."""
+        scanned = 0
+        fast = db.fast_batches(BATCH)
+        if fast is not None:
+            try:
+                for batch in fast:
+                    cols = db.columns(batch, idmap)
+                    scanned += len(batch)
+                    self.read += len(cols[0])
+                    yield cols
+                return
+            except FAST_ERRORS:
+                pass  # sqlite3 reads on from the batch the error cut short, and decides what it is
+        cursor = db.messages(scanned)
+        while batch := cursor.fetchmany(BATCH):
+            cols = db.columns(batch, idmap)
+            self.read += len(cols[0])
+            yield cols
 
     def _skipped(self, db: Sqlite, idmap: dict[int, int], shown: Path, skipped: int) -> None:
         """Say why rows the SELECT left out were not read: an unknown topic id, or values of the wrong type."""

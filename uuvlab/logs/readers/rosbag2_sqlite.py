@@ -5,14 +5,23 @@ file ever appears next to an input; a database with a non-empty ``-wal``
 (not checkpointed) is copied with it to a temporary folder and read there.
 
 SQLite's column types are advisory: any cell may hold NULL, an integer,
-text or a blob whatever the schema says. Every value read is checked with
-``typeof()`` in the query itself (no per-row Python step): a topics row
-whose id, name or type has the wrong type is not used, and a messages row
-whose timestamp is not an integer or whose data is not a blob is left out
-and counted (``Sqlite.damaged``). A damaged byte in a text is U+FFFD, and
+text or a blob whatever the schema says. Every value read is checked: the
+topics rows with ``typeof()`` in the query (a row whose id, name or type
+has the wrong type is not used); the messages rows as they come out, a
+batch at a time (``Sqlite.columns``: a C-level type check of each column,
+about a third of what the same ``typeof()`` filter costs sqlite), a row
+whose topic id is unknown, whose timestamp is not an integer or whose data
+is not a blob left out and counted (``Sqlite.damaged``). A damaged byte in a text is U+FFFD, and
 sqlite errors (including a damaged schema, whose text Python may fail to
 decode) are ``SQLITE_DAMAGE``. A file sqlite refuses as a whole (truncated,
 damaged schema) is read as far as its intact pages go (``Sqlite.damage``).
+
+The messages of an intact file opened in place are scanned through apsw
+(``Sqlite.fast_batches``), rosbags' own sqlite binding, which hands out a
+row in about 60 % of the time Python's ``sqlite3`` takes. The first error
+it raises (damage, a text it cannot decode) hands the scan back to
+``sqlite3`` at the start of the batch it was in, so what is read, salvaged
+and reported is what the ``sqlite3`` scan alone gives.
 """
 
 from __future__ import annotations
@@ -21,15 +30,28 @@ import shutil
 import sqlite3
 import tempfile
 import urllib.parse
+from collections.abc import Iterator
+from itertools import islice
+from operator import itemgetter
 from pathlib import Path
+from typing import Any
 
 from ..errors import LogCorruptError, LogFormatError
+
+try:
+    import apsw
+
+    #: what the apsw scan may raise: it then hands over to sqlite3
+    FAST_ERRORS: tuple[type[BaseException], ...] = (apsw.Error, UnicodeDecodeError)
+except ImportError:  # rosbags installs it; without it the sqlite3 scan reads everything
+    apsw = None  # type: ignore[assignment]
+    FAST_ERRORS = ()
 
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 
 
-def _sqlite_connect(db: Path, tmp_holder: list[Path]) -> sqlite3.Connection:
-    """Open a .db3 read-only without touching the folder it is in."""
+def _sqlite_connect(db: Path, tmp_holder: list[Path]) -> tuple[sqlite3.Connection, str | None]:
+    """Open a .db3 read-only without touching the folder it is in; its immutable URI (None: a copy)."""
     wal = db.with_name(db.name + "-wal")
     if wal.is_file() and wal.stat().st_size > 0:
         # immutable=1 would ignore the un-checkpointed pages: read a copy instead
@@ -37,9 +59,9 @@ def _sqlite_connect(db: Path, tmp_holder: list[Path]) -> sqlite3.Connection:
         tmp_holder.append(tmp)
         shutil.copy2(db, tmp / db.name)
         shutil.copy2(wal, tmp / wal.name)
-        return sqlite3.connect(str(tmp / db.name))
+        return sqlite3.connect(str(tmp / db.name)), None
     uri = "file:" + urllib.parse.quote(str(db.resolve())) + "?mode=ro&immutable=1"
-    return sqlite3.connect(uri, uri=True)
+    return sqlite3.connect(uri, uri=True), uri
 
 
 #: The topics table, with whether the row's values have the types rosbag2 writes (sqlite's are advisory).
@@ -49,7 +71,18 @@ _TOPICS = (
 )
 #: A messages row is read only when its timestamp is an integer and its data a blob; others are damage.
 _ROW_OK = "typeof(timestamp) = 'integer' AND typeof(data) = 'blob'"
+_MESSAGES = "SELECT topic_id, timestamp, data FROM messages ORDER BY id"
 SQLITE_DAMAGE = (sqlite3.Error, UnicodeDecodeError)
+#: (topic or connection id, timestamp, data) of one messages row
+Row = tuple[int, int, bytes]
+#: A batch of messages as columns: connection ids, log times, payloads (file order, equal lengths).
+Columns = tuple[list[int], list[int], list[bytes]]
+_FIRST, _SECOND, _THIRD = itemgetter(0), itemgetter(1), itemgetter(2)
+
+
+def columns_of(rows: list[Row]) -> Columns:
+    """Rows as three columns (C-level, no Python step per row)."""
+    return list(map(_FIRST, rows)), list(map(_SECOND, rows)), list(map(_THIRD, rows))
 
 
 def _text(b: bytes) -> str:
@@ -74,7 +107,7 @@ class Sqlite:
         #: why sqlite refused the file before it was read past its damage ("" when it did not)
         self.damage = ""
         try:
-            self.con = _sqlite_connect(db, tmp_holder)
+            self.con, self.uri = _sqlite_connect(db, tmp_holder)
             self.con.text_factory = _text
             tables = self._tables()
             if not {"topics", "messages"} <= tables:
@@ -115,21 +148,45 @@ class Sqlite:
                 defs[typ] = (text, fmt)
         return defs
 
-    def messages(self, idmap: dict[int, int]) -> sqlite3.Cursor:
-        """A cursor over (connection id, timestamp, data), in rowid (= insertion = file) order.
-
-        The topic id -> connection id mapping is done by sqlite, so rows come
-        out ready to use (no per-row Python work in the common case). Rows
-        whose timestamp or data has the wrong type are left out (``damaged``).
+    def messages(self, skip: int = 0) -> sqlite3.Cursor:
+        """A cursor over every row (topic id, timestamp, data) but the first ``skip``, in rowid
+        (= insertion = file) order. What can be read of them is sorted out by ``columns`` / ``readable``.
         """
-        known = ",".join(str(int(t)) for t in idmap) or "NULL"
-        if all(t == c for t, c in idmap.items()):
-            col = "topic_id"
-        else:
-            col = "CASE topic_id " + " ".join(f"WHEN {int(t)} THEN {int(c)}" for t, c in idmap.items()) + " END"
-        return self.con.execute(
-            f"SELECT {col}, timestamp, data FROM messages WHERE topic_id IN ({known}) AND {_ROW_OK} ORDER BY id"
-        )
+        return self.con.execute(_MESSAGES + " LIMIT -1 OFFSET ?", (skip,))
+
+    def fast_batches(self, size: int) -> Iterator[list[Any]] | None:
+        """The rows of ``messages`` through apsw, ``size`` at a time (a batch an error cut short is not
+        handed out); None when apsw is missing, or the file is a copy or was refused as damaged."""
+        if apsw is None or self.uri is None or self.damage:
+            return None
+        try:
+            con = apsw.Connection(self.uri, flags=apsw.SQLITE_OPEN_READONLY | apsw.SQLITE_OPEN_URI)
+            cursor = con.execute(_MESSAGES)
+        except FAST_ERRORS:
+            return None
+        return _apsw_batches(con, cursor, size)
+
+    @staticmethod
+    def readable(row: tuple[object, object, object], idmap: dict[int, int]) -> Row | None:
+        """One row as (connection id, timestamp, data); None when the SQL filter ``_ROW_OK`` and
+        ``topic_id IN (idmap)`` would leave it out (sqlite's types map to Python's one to one)."""
+        tid, t, data = row
+        cid = idmap.get(tid)  # type: ignore[call-overload]  # any sqlite value: int, float, str, bytes, None
+        if cid is None or type(t) is not int or type(data) is not bytes:
+            return None
+        return cid, t, data
+
+    @staticmethod
+    def columns(rows: list[Row], idmap: dict[int, int]) -> Columns:
+        """The readable rows of a batch as columns (connection ids, timestamps, data): ``readable`` of
+        every row, checked a column at a time when the whole batch is sound (the common case)."""
+        tids, times, data = columns_of(rows)
+        if set(map(type, times)) <= {int} and set(map(type, data)) <= {bytes} and set(tids) <= idmap.keys():
+            if set(map(type, tids)) <= {int} and all(idmap[t] == t for t in set(tids)):
+                return tids, times, data
+            return list(map(idmap.__getitem__, tids)), times, data
+        kept = [r for r in (Sqlite.readable(row, idmap) for row in rows) if r is not None]
+        return columns_of(kept)
 
     def count(self) -> int:
         """All rows of the messages table (sqlite counts them on the small timestamp index)."""
@@ -145,3 +202,11 @@ class Sqlite:
         """Whether the messages carry rosbag2 per-message zstd compression (judged on the first one)."""
         row = self.con.execute(f"SELECT data FROM messages WHERE {_ROW_OK} ORDER BY id LIMIT 1").fetchone()
         return bool(row) and bytes(row[0][:4]) == ZSTD_MAGIC
+
+
+def _apsw_batches(con: Any, cursor: Any, size: int) -> Iterator[list[Any]]:
+    try:
+        while batch := list(islice(cursor, size)):
+            yield batch
+    finally:
+        con.close()
