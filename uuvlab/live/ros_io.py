@@ -18,6 +18,7 @@ from typing import Any
 
 from uuvlab.onboard import ThrusterCommand
 from uuvlab.onboard.messages import UUV_MSGS, payload_fields
+from uuvlab.onboard.ros1_node import header_ns
 from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     GROUND_TRUTH_TOPIC,
@@ -34,11 +35,6 @@ _QUEUE = 1000  # nothing may be dropped: the recorder must see every message
 
 #: The uuv_msgs type of each message dataclass the vehicle publishes (HeadingReading -> "Heading").
 _UUV_TYPE: dict[type, str] = {cls: name for name, cls in UUV_MSGS.items()}
-
-
-def header_ns(msg: Any) -> int:
-    """The header stamp of a ROS message in integer nanoseconds."""
-    return int(msg.header.stamp.secs) * _NS + int(msg.header.stamp.nsecs)
 
 
 class RosIO:

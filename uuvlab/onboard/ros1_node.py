@@ -123,8 +123,9 @@ def message_classes(msg_dir: str = MSG_DIR) -> Dict[str, Any]:
     return classes
 
 
-def _stamp_ns(header: Any) -> int:
-    return int(header.stamp.secs) * _NS + int(header.stamp.nsecs)
+def header_ns(msg: Any) -> int:
+    """The header stamp of a ROS message in integer nanoseconds."""
+    return int(msg.header.stamp.secs) * _NS + int(msg.header.stamp.nsecs)
 
 
 class HeadingNode:
@@ -175,12 +176,12 @@ class HeadingNode:
     def _on_target(self, msg: Any) -> None:
         with self._lock:
             self.consumed += 1
-            self._ctl.on_target(_stamp_ns(msg.header), msg.heading_deg)
+            self._ctl.on_target(header_ns(msg), msg.heading_deg)
 
     def _on_range(self, msg: Any, probe: str) -> None:
         with self._lock:
             self.consumed += 1
-            plan = self._ctl.on_range(_stamp_ns(msg.header), probe, msg.range, msg.min_range, msg.max_range)
+            plan = self._ctl.on_range(header_ns(msg), probe, msg.range, msg.min_range, msg.max_range)
             if plan is None:
                 return
             out = self._message("HeadingPlan", plan.stamp_ns, plan)
@@ -190,7 +191,7 @@ class HeadingNode:
     def _on_heading(self, msg: Any) -> None:
         with self._lock:
             self.consumed += 1
-            result = self._ctl.on_heading(_stamp_ns(msg.header), msg.heading_deg)
+            result = self._ctl.on_heading(header_ns(msg), msg.heading_deg)
             if result is None:
                 return  # a non-finite heading: nothing new to command, and nothing stale repeated
             control, cmd = result
