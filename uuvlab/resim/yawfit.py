@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from .lm import levenberg_marquardt
+
 Array = npt.NDArray[np.float64]
 
 #: RK4 steps per compass interval in the simulated heading.
@@ -189,25 +191,23 @@ def fit_output_error(seg: Segments, theta0: Array, *, local_dist: bool, iteratio
         # A start whose damping makes the simulated rate run away: start from inertia alone.
         st.theta = np.array([max(st.theta[0], 0.05), 0.0, 0.0])
         e, sens = _sensitivities(seg, st)
-    sse, lam = float(np.sum(e * e)), 1e-3
-    for _ in range(iterations):
+
+    def propose(st: _State, fit: tuple[Array, Array], lam: float) -> _State:
+        e, sens = fit
         hess, grad, _scores, inv, bta, bte = _reduced(e, sens, local_dist)
         dg = np.linalg.solve(hess + lam * np.diag(np.diag(hess) + 1e-12), grad)
         dl = np.einsum("slm,sm->sl", inv, bte - bta @ dg)
-        cand = _State(
+        return _State(
             st.theta + dg[:3], st.dist + (dl[:, 2] if local_dist else dg[3]), st.psi0 + dl[:, 0], st.r0 + dl[:, 1]
         )
-        e2, sens2 = _sensitivities(seg, cand) if cand.theta[0] > 0 else (e, sens * np.nan)
-        sse2 = float(np.sum(e2 * e2)) if np.all(np.isfinite(sens2)) else math.inf
-        if sse2 < sse:
-            done = sse - sse2 < 1e-10 * sse
-            st, e, sens, sse, lam = cand, e2, sens2, sse2, max(lam / 10.0, 1e-9)
-            if done:
-                break
-        else:
-            lam *= 10.0
-            if lam > 1e8:
-                break
+
+    def evaluate(cand: _State) -> tuple[float, tuple[Array, Array]]:
+        if not cand.theta[0] > 0:
+            return math.inf, (e, sens)
+        e2, sens2 = _sensitivities(seg, cand)
+        return (float(np.sum(e2 * e2)) if np.all(np.isfinite(sens2)) else math.inf), (e2, sens2)
+
+    st, (e, sens), sse = levenberg_marquardt(propose, evaluate, st, (e, sens), float(np.sum(e * e)), 1e-10, iterations)
     return _covariance(seg, st, e, sens, sse, local_dist)
 
 
@@ -375,20 +375,20 @@ def fit_prediction_error(
     s = head(s, PEM_MAX_INTERVALS)
     th = theta0.astype(float)
     e, jac = _innovations(s, th, decay, offset_nm)
-    sse, lam = float(e @ e), 1e-3
-    for _ in range(iterations):
+
+    def propose(th: Array, fit: tuple[Array, Array], lam: float) -> Array:
+        e, jac = fit
         hess = jac.T @ jac
-        cand = th - np.linalg.solve(hess + lam * np.diag(np.diag(hess) + 1e-12), jac.T @ e)
-        e2, jac2 = _innovations(s, cand, decay, offset_nm) if cand[0] > 0 else (e, jac * np.nan)
-        sse2 = float(e2 @ e2) if len(e2) == len(e) and np.all(np.isfinite(jac2)) else math.inf
-        if sse2 < sse:
-            done = sse - sse2 < 1e-7 * sse
-            th, e, jac, sse, lam = cand, e2, jac2, sse2, max(lam / 10.0, 1e-9)
-            if done:
-                break
-        else:
-            lam *= 10.0
-            if lam > 1e8:
-                break
+        out: Array = th - np.linalg.solve(hess + lam * np.diag(np.diag(hess) + 1e-12), jac.T @ e)
+        return out
+
+    def evaluate(cand: Array) -> tuple[float, tuple[Array, Array]]:
+        if not cand[0] > 0:
+            return math.inf, (e, jac)
+        e2, jac2 = _innovations(s, cand, decay, offset_nm)
+        ok = len(e2) == len(e) and np.all(np.isfinite(jac2))
+        return (float(e2 @ e2) if ok else math.inf), (e2, jac2)
+
+    th, (e, jac), sse = levenberg_marquardt(propose, evaluate, th, (e, jac), float(e @ e), 1e-7, iterations)
     s2 = sse / max(len(e) - len(th), 1)
     return PredictionErrorFit(th, np.asarray(s2 * np.linalg.pinv(jac.T @ jac), dtype=float), sse, len(e))
