@@ -155,12 +155,22 @@ def size_of(path: Path) -> int:
     return sum(f.stat().st_size for f in ([path] if path.is_file() else path.rglob("*")) if f.is_file())
 
 
+def verdict(ok: bool) -> str:
+    return "OK" if ok else "MISSED"
+
+
 def compare_floor(paths: dict[str, Path], repeat: int) -> None:
-    """The raw-vs-open_log table (alternating fresh processes, best of ``repeat``)."""
+    """The raw-vs-open_log table (alternating fresh processes, best of ``repeat``).
+
+    Two verdicts per format: speed (open_log / raw against the target) and
+    memory, the issue's own figure (open_log's absolute peak RSS against
+    1.5 x the tables + 64 MB) beside the same peak over what the process
+    held before the log (interpreter, numpy, pandas + pyarrow, rosbags).
+    """
     print(
         f"\n{'format':<13} {'messages':>9} {'file MB':>8} {'raw s':>7} {'(cpu)':>6} {'open_log s':>10} {'(cpu)':>6} "
-        f"{'ratio':>6} {'cpu ratio':>9} {'target':>6} {'tables MB':>9} {'peak RSS MB':>11} {'over warm':>9} "
-        f"{'RSS limit':>9}"
+        f"{'ratio':>6} {'cpu ratio':>9} {'target':>6} {'speed':>6} {'tables MB':>9} {'RSS limit':>9} "
+        f"{'peak RSS MB':>11} {'abs':>6} {'baseline':>8} {'over base':>9} {'over':>6}"
     )
     for fmt, path in paths.items():
         best: dict[str, dict[str, float]] = {}
@@ -173,18 +183,22 @@ def compare_floor(paths: dict[str, Path], repeat: int) -> None:
         ratio = o["wall"] / r["wall"]
         limit = 1.5 * o["tables"] + (64 << 20)
         over = o["rss"] - o["warm_rss"]
-        ok = "OK" if ratio <= TARGET[fmt] and over <= limit else "MISSED"
+
         print(
             f"{fmt:<13} {int(o['n']):>9} {size_of(path) / 1e6:>8.1f} {r['wall']:>7.3f} {r['cpu']:>6.2f} "
             f"{o['wall']:>10.3f} {o['cpu']:>6.2f} {ratio:>6.2f} {o['cpu'] / r['cpu']:>9.2f} {TARGET[fmt]:>6.1f} "
-            f"{o['tables'] / 1e6:>9.1f} {o['rss'] / 1e6:>11.1f} {over / 1e6:>9.1f} {limit / 1e6:>9.1f} {ok}",
+            f"{verdict(ratio <= TARGET[fmt]):>6} {o['tables'] / 1e6:>9.1f} {limit / 1e6:>9.1f} "
+            f"{o['rss'] / 1e6:>11.1f} {verdict(o['rss'] <= limit):>6} {o['warm_rss'] / 1e6:>8.1f} {over / 1e6:>9.1f} "
+            f"{verdict(over <= limit):>6}",
             flush=True,
         )
     print(
         "(raw: AnyReader.messages() without deserializing, mcap's iter_messages for plain MCAP; each run a fresh "
-        "process, raw and open_log alternating, best of --repeat; open_log's CPU includes its sha256 thread; "
-        "over warm = peak RSS - the RSS after opening a small log first in the same process (the interpreter, "
-        "pandas, pyarrow, rosbags); RSS limit = 1.5 x tables + 64 MB, compared with 'over warm')"
+        "process, raw and open_log alternating, best of --repeat; open_log's CPU includes its sha256 thread. "
+        "RSS limit = 1.5 x tables + 64 MB (issue 15); abs = the absolute peak RSS against it (the issue's figure); "
+        "baseline = the RSS after opening a small log first in the same process (the interpreter, numpy, "
+        "pandas with pyarrow, rosbags: ~100 MB of it is importing pandas); over base = peak - baseline, "
+        "against the same limit)"
     )
 
 

@@ -35,7 +35,7 @@ WINDOW = 1 << 15
 _MASK = WINDOW - 1
 Route = Any  # build.Route: (deserializer, handler) or None
 Chunk = dict[str, Any]
-#: Bytes of one connection's payloads held (joined) before they are decoded, in the batched intake.
+#: Payload bytes the batched intake holds (joined) at most before it decodes them (and every ``WINDOW`` messages).
 HELD_BYTES = 8 << 20
 #: A batch of messages as columns: connection ids, log times, payloads (file order, equal lengths).
 Columns = tuple[list[int], list[int], list[bytes]]
@@ -109,8 +109,8 @@ def _intake_batches(
     """``intake`` over batches of columns: the same calls as the per-message loop makes, grouped.
 
     Each batched connection's payloads of a batch are joined at once and
-    held until ``WINDOW`` messages or ``HELD_BYTES`` are pending, then
-    decoded (``vector.Joined``); the per-message routes are called in file
+    held; every ``WINDOW`` messages (or ``HELD_BYTES`` held) what is held is
+    decoded (``vector.Joined``). The per-message routes are called in file
     order, batch by batch.
     """
     lts: list[np.ndarray] = []
@@ -144,6 +144,8 @@ class _Plan:
     def __init__(self, routes: dict[int, Route], setup: Callable[[int], None]) -> None:
         self.routes, self.setup = routes, setup
         self.pending: dict[int, _Pending | None] = {}
+        #: payload bytes held, and the file index of the first message not yet decoded
+        self.held = self.since = 0
 
     def take(self, c: np.ndarray, t: np.ndarray, data: list[bytes], base: int, failures: Failures) -> list[int]:
         """Hold the batch's payloads of batched connections (decoding those full); the ids that go per message.
@@ -151,10 +153,9 @@ class _Plan:
         Connections are set up in the order the file first holds them, as the
         per-message loop does (the router's findings keep that order).
         """
-        ids, first = np.unique(c, return_index=True)
         lengths: np.ndarray | None = None
         per_message: list[int] = []
-        for cid in ids[np.argsort(first)].tolist():
+        for cid in self._ids(c):
             if cid not in self.pending:
                 if cid not in self.routes:
                     self.setup(cid)
@@ -167,15 +168,27 @@ class _Plan:
             if lengths is None:
                 lengths = np.fromiter(map(len, data), dtype=np.int64, count=len(data))
             pos = np.flatnonzero(c == cid)
-            if p.hold(b"".join(map(data.__getitem__, pos.tolist())), lengths[pos], pos + base, t[pos]):
-                p.flush_held(cid, failures)
+            self.held += p.hold(b"".join(map(data.__getitem__, pos.tolist())), lengths[pos], pos + base, t[pos])
+        if self.held >= HELD_BYTES or base + len(c) - self.since >= WINDOW:
+            self.flush_all(failures)
+            self.since = base + len(c)
         return per_message
+
+    def _ids(self, c: np.ndarray) -> list[int]:
+        """The connection ids of a batch; in the order the file first holds them when one is new."""
+        if len(c) and c.min() >= 0 and c.max() < 1 << 16:  # readers number connections 1, 2, ...: a count is cheap
+            ids: list[int] = np.flatnonzero(np.bincount(c)).tolist()
+            if all(cid in self.pending for cid in ids):
+                return ids
+        found, first = np.unique(c, return_index=True)
+        return found[np.argsort(first)].tolist()  # type: ignore[no-any-return]
 
     def flush_all(self, failures: Failures) -> None:
         """Decode what every connection still holds."""
         for cid, p in self.pending.items():
             if p is not None:
                 p.flush_held(cid, failures)
+        self.held = 0
 
 
 class _Window:
@@ -213,7 +226,7 @@ class _Pending:
         self.data: list[bytes] = []
         #: the batched intake's held payloads (joined per batch), lengths, file indices, log times
         self.held: tuple[list[bytes], list[np.ndarray], list[np.ndarray], list[np.ndarray]] = ([], [], [], [])
-        self.held_bytes = self.held_count = 0
+        self.held_count = 0
 
     @classmethod
     def of(cls, route: Route) -> _Pending | None:
@@ -226,16 +239,15 @@ class _Pending:
             return None
         return cls(route, vector, spec)
 
-    def hold(self, blob: bytes, lengths: np.ndarray, index: np.ndarray, times: np.ndarray) -> bool:
-        """Keep some payloads (joined) for the next ``flush_held``; whether enough is held to decode now."""
+    def hold(self, blob: bytes, lengths: np.ndarray, index: np.ndarray, times: np.ndarray) -> int:
+        """Keep some payloads (joined) for the next ``flush_held``; their bytes."""
         blobs, held_lengths, held_index, held_times = self.held
         blobs.append(blob)
         held_lengths.append(lengths)
         held_index.append(index)
         held_times.append(times)
-        self.held_bytes += len(blob)
         self.held_count += len(lengths)
-        return self.held_count >= WINDOW or self.held_bytes >= HELD_BYTES
+        return len(blob)
 
     def flush_held(self, cid: int, failures: Failures) -> None:
         """Decode what ``hold`` kept."""
@@ -244,7 +256,7 @@ class _Pending:
             payloads = Joined(b"".join(blobs), np.concatenate(lengths))
             self.flush(cid, payloads, np.concatenate(index), np.concatenate(times), failures)
             self.held = ([], [], [], [])
-            self.held_bytes = self.held_count = 0
+            self.held_count = 0
 
     def flush(
         self, cid: int, payloads: Listed | Joined, index: np.ndarray, times: np.ndarray, failures: Failures

@@ -211,7 +211,8 @@ def _columns(layout: Layout, rows: np.ndarray, little: bool) -> dict[Path, Any]:
         col = rec[f"f{k}"]
         if typ == "bool":
             col = col != 0 if n < 0 else col.view(np.bool_)
-        out[path] = col.astype(col.dtype.newbyteorder("="), copy=False)
+        # a copy: a view would keep every payload byte of the batch alive until the tables are built
+        out[path] = col.astype(col.dtype.newbyteorder("="))
     for path, value in layout.consts:
         out[path] = value
     return out
@@ -306,9 +307,31 @@ def decode(store: Typestore, msgtype: str, payloads: Listed | Joined, flavour: s
 
 
 def _same_fixed(rows: np.ndarray, left: np.ndarray, fixed: list[tuple[int, int]]) -> np.ndarray:
-    """Which of the messages ``rows[left]`` hold the same layout bytes (``fixed`` ranges) as ``rows[left[0]]``."""
+    """Which of the messages ``rows[left]`` hold the same layout bytes (``fixed`` ranges) as ``rows[left[0]]``.
+
+    Each run of adjacent ranges is one opaque (``V``) field of a structured view
+    of the rows, compared as bytes: one pass per run, whatever its alignment.
+    """
     sub = rows if len(left) == len(rows) else rows[left]
+    runs: list[list[int]] = []
+    for a, b in sorted(fixed):
+        if runs and a <= runs[-1][1]:
+            runs[-1][1] = max(runs[-1][1], b)
+        elif b > a:
+            runs.append([a, b])
     same = np.ones(len(left), dtype=bool)
-    for a, b in fixed:
-        same &= (sub[:, a:b] == sub[0, a:b]).all(axis=1)
+    if not runs or not len(left):
+        return same
+    dt = np.dtype(
+        {
+            "names": [f"r{k}" for k in range(len(runs))],
+            "formats": [f"V{b - a}" for a, b in runs],
+            "offsets": [a for a, _ in runs],
+            "itemsize": sub.shape[1],
+        }
+    )
+    rec = np.ascontiguousarray(sub).reshape(-1).view(dt)
+    for k in range(len(runs)):
+        col = rec[f"r{k}"]
+        same &= col == col[0]
     return same

@@ -14,10 +14,21 @@ The file is an input like any other, so it is read as hostile:
   inside the bag's folder.
 
 Anything else is a one-line ``LogFormatError`` naming the file and the field.
+
+ruamel's pure-Python parser costs ~50 ms for a ten-topic bag, the largest
+part of opening one. The metadata rosbag2 writes is a tiny part of YAML:
+block and flow collections of plain words, whole numbers, ``true`` /
+``false`` / ``null`` and single-quoted text, in ASCII. A file made only of
+that (``_plain_subset``: every character from a short list, then every
+event of libyaml's C parser checked) reads the same under YAML 1.1 and 1.2,
+and is built from libyaml's events by those rules; anything else, and
+anything libyaml refuses, is read by ruamel as before (its errors and
+refusals are the ones reported).
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +40,13 @@ from ruamel.yaml.error import YAMLError
 from ruamel.yaml.events import AliasEvent
 
 from ..errors import LogFormatError
+
+try:  # libyaml's C parser, when PyYAML was built with it (only its events are used)
+    import yaml as _pyyaml
+
+    _CLOADER: Any = _pyyaml.CSafeLoader if getattr(_pyyaml, "__with_libyaml__", False) else None
+except ImportError:
+    _CLOADER = None
 
 MAX_BYTES = 4 << 20
 MAX_DEPTH = 32
@@ -102,7 +120,81 @@ def _read_text(mfile: Path) -> str:
         raise LogFormatError(mfile, f"metadata.yaml is not UTF-8 text (byte {err.start})") from err
 
 
+#: every character a file read by ``_plain_subset`` may hold: no tab, CR, unicode line break, quote
+#: escape, tag, anchor, alias, directive or block scalar can appear
+_SUBSET_TEXT = re.compile(r"[A-Za-z0-9_/.:' \n\[\]{},#-]*")
+_INT = re.compile(r"0|-?[1-9][0-9]*")
+#: text in both versions: a word starting with a letter, "_" or "/", or digits, "-" and a letter (a split
+#: file's name: no number, date or sexagesimal form of either version has a letter right after a "-")
+_WORD = re.compile(r"[A-Za-z_/][A-Za-z0-9_/.-]*|[0-9]+-[A-Za-z][A-Za-z0-9_/.-]*")
+#: plain words YAML 1.1 or 1.2 reads as a boolean or null (only the three spelt alike in both are taken)
+_SPECIAL = {w for b in ("yes", "no", "on", "off", "true", "false", "null", "y", "n") for w in (b, b.title(), b.upper())}
+_SAME_IN_BOTH: dict[str, object] = {"true": True, "false": False, "null": None, "": None}
+
+
+class _Unsure(Exception):
+    """Internal: the document is not in the subset YAML 1.1 and 1.2 read alike: ruamel reads it."""
+
+
+def _plain_subset(text: str) -> object:
+    """The document built from libyaml's events when it is in the subset (see the module docstring)."""
+    if _CLOADER is None or not _SUBSET_TEXT.fullmatch(text):
+        raise _Unsure
+    try:
+        events = iter(_pyyaml.parse(text, Loader=_CLOADER))
+        kinds = [type(next(events)).__name__ for _ in range(2)]
+        if kinds != ["StreamStartEvent", "DocumentStartEvent"]:
+            raise _Unsure
+        doc = _subset_node(events, next(events), 1)
+        if [type(e).__name__ for e in events] != ["DocumentEndEvent", "StreamEndEvent"]:
+            raise _Unsure
+    except _pyyaml.YAMLError as err:
+        raise _Unsure from err
+    return doc
+
+
+def _subset_node(events: Iterator[Any], ev: Any, depth: int) -> object:
+    kind = type(ev).__name__
+    if depth > MAX_DEPTH or getattr(ev, "anchor", None) is not None or getattr(ev, "tag", None) is not None:
+        raise _Unsure
+    if kind == "ScalarEvent":
+        return _subset_scalar(ev)
+    if kind == "SequenceStartEvent":
+        items = []
+        while type(item := next(events)).__name__ != "SequenceEndEvent":
+            items.append(_subset_node(events, item, depth + 1))
+        return items
+    if kind != "MappingStartEvent":
+        raise _Unsure
+    out: dict[object, object] = {}
+    while type(key_ev := next(events)).__name__ != "MappingEndEvent":
+        key = _subset_node(events, key_ev, depth + 1)
+        if type(key_ev).__name__ != "ScalarEvent" or key in out:  # ruamel refuses a repeated key
+            raise _Unsure
+        out[key] = _subset_node(events, next(events), depth + 1)
+    return out
+
+
+def _subset_scalar(ev: Any) -> object:
+    value: str = ev.value
+    if ev.style == "'":
+        return value
+    if ev.style not in (None, ""):
+        raise _Unsure
+    if value in _SAME_IN_BOTH:
+        return _SAME_IN_BOTH[value]
+    if _INT.fullmatch(value):
+        return int(value)
+    if _WORD.fullmatch(value) and value not in _SPECIAL:
+        return value
+    raise _Unsure
+
+
 def _parse(mfile: Path, text: str) -> object:
+    try:
+        return _plain_subset(text)
+    except _Unsure:
+        pass
     yaml = YAML(typ="safe", pure=True)
     yaml.Composer = _LimitedComposer
     try:

@@ -230,13 +230,8 @@ def _open_storage(
 
 
 class _Iterate:
-    """``RawLog.iterate`` of a bag: called, its messages one by one; ``batches()``, the same as columns.
-
-    The batches are what sqlite hands out (``fetchmany``) split into
-    columns, so a consumer that takes them whole (``intake``'s batched
-    path) makes no Python step per message; both walks read, salvage and
-    report exactly alike.
-    """
+    """``RawLog.iterate`` of a bag: called, its messages one by one; ``batches()``, the same as columns
+    (what sqlite hands out at once, so ``intake``'s batched path makes no Python step per message)."""
 
     def __init__(self, raw: RawLog, conns: _Connections, opened: list[_Storage]) -> None:
         self._raw, self._conns, self._opened = raw, conns, opened

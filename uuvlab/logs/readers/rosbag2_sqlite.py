@@ -181,8 +181,9 @@ class Sqlite:
         """The readable rows of a batch as columns (connection ids, timestamps, data): ``readable`` of
         every row, checked a column at a time when the whole batch is sound (the common case)."""
         tids, times, data = columns_of(rows)
-        if set(map(type, times)) <= {int} and set(map(type, data)) <= {bytes} and set(tids) <= idmap.keys():
-            if set(map(type, tids)) <= {int} and all(idmap[t] == t for t in set(tids)):
+        seen = set(tids)
+        if set(map(type, times)) <= {int} and set(map(type, data)) <= {bytes} and seen <= idmap.keys():
+            if all(type(t) is int and idmap[t] == t for t in seen):
                 return tids, times, data
             return list(map(idmap.__getitem__, tids)), times, data
         kept = [r for r in (Sqlite.readable(row, idmap) for row in rows) if r is not None]
