@@ -8,14 +8,13 @@ a condition of the page (uuvlab.devtools.browser), never a fixed pause.
 
 from __future__ import annotations
 
-import os
 import shutil
 
 import pytest
 
 from uuvlab.devtools import browser as web
 
-from .conftest import APP, DATASETS, REPO, cli_table6
+from .conftest import DATASETS, REPO, cli_table6
 
 ARTIFACTS = REPO / "tests" / "artifacts"
 UPLOAD = DATASETS / "paper" / "case-1.bag"
@@ -33,13 +32,7 @@ def server(tmp_path):
     ds = tmp_path / "datasets"
     shutil.copytree(DATASETS, ds)
     (ds / "paper" / UPLOAD.name).unlink()
-    env = dict(
-        os.environ,
-        UUVLAB_WORKSPACE=str(tmp_path / "ws"),
-        UUVLAB_DATASETS=str(ds),
-        UUVLAB_CACHE_DIR=str(tmp_path / "cache"),
-    )
-    with (tmp_path / "streamlit.log").open("wb") as log, web.streamlit_server(APP, env, cwd=REPO, log=log) as url:
+    with web.dashboard(tmp_path, ds) as url:
         yield url
 
 

@@ -15,7 +15,7 @@ import pytest
 
 from uuvlab.devtools import browser as web
 
-from .conftest import APP, DATASETS, REPO
+from .conftest import DATASETS, REPO
 
 ARTIFACTS = REPO / "tests" / "artifacts"
 SCREENSHOT = ARTIFACTS / "compare.png"
@@ -45,13 +45,7 @@ return out;
 
 @pytest.fixture
 def server(tmp_path):
-    env = dict(
-        os.environ,
-        UUVLAB_WORKSPACE=str(tmp_path / "ws"),
-        UUVLAB_DATASETS=str(DATASETS),
-        UUVLAB_CACHE_DIR=str(tmp_path / "cache"),
-    )
-    with (tmp_path / "streamlit.log").open("wb") as log, web.streamlit_server(APP, env, cwd=REPO, log=log) as url:
+    with web.dashboard(tmp_path, DATASETS) as url:
         yield url
 
 

@@ -8,7 +8,6 @@ on the file being there, whole (Chromium writes ``*.crdownload`` first).
 
 from __future__ import annotations
 
-import os
 import shutil
 
 import pytest
@@ -16,26 +15,19 @@ import pytest
 from uuvlab.devtools import browser as web
 from uuvlab.report.build import build_report
 
-from .conftest import CASE1, DATASETS, REPO
+from .conftest import CASE1, DATASETS
 
 pytestmark = pytest.mark.skipif(
     not web.have_browser(),
     reason="Debian chromium / chromium-driver not installed (scripts/system-packages.txt; make setup installs them)",
 )
-APP = REPO / "app" / "streamlit_app.py"
 
 
 @pytest.fixture
 def server(tmp_path):
     ds = tmp_path / "datasets"
     shutil.copytree(DATASETS / "paper", ds / "paper")
-    env = dict(
-        os.environ,
-        UUVLAB_WORKSPACE=str(tmp_path / "ws"),
-        UUVLAB_DATASETS=str(ds),
-        UUVLAB_CACHE_DIR=str(tmp_path / "cache"),
-    )
-    with (tmp_path / "streamlit.log").open("wb") as log, web.streamlit_server(APP, env, cwd=REPO, log=log) as url:
+    with web.dashboard(tmp_path, ds) as url:
         yield url, ds / "paper" / CASE1.name
 
 

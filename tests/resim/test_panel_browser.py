@@ -4,7 +4,6 @@ overlays. Waits are on conditions of the page (uuvlab.devtools.browser), never f
 
 from __future__ import annotations
 
-import os
 import shutil
 from collections.abc import Iterator
 from pathlib import Path
@@ -15,7 +14,6 @@ import pytest
 from uuvlab.devtools import browser as web
 
 REPO = Path(__file__).resolve().parents[2]
-APP = REPO / "app" / "streamlit_app.py"
 UPLOAD = REPO / "datasets" / "paper" / "case-1.bag"
 ARTIFACTS = REPO / "tests" / "artifacts"
 
@@ -28,10 +26,7 @@ def server(tmp_path: Path) -> Iterator[str]:
     ds = tmp_path / "datasets"
     shutil.copytree(REPO / "datasets", ds)
     (ds / "paper" / UPLOAD.name).unlink()
-    env = dict(
-        os.environ, UUVLAB_WORKSPACE=str(tmp_path / "ws"), UUVLAB_DATASETS=str(ds), UUVLAB_CACHE_DIR=str(tmp_path / "c")
-    )
-    with (tmp_path / "streamlit.log").open("wb") as log, web.streamlit_server(APP, env, cwd=REPO, log=log) as url:
+    with web.dashboard(tmp_path, ds) as url:
         yield url
 
 

@@ -165,6 +165,28 @@ def streamlit_server(
             proc.wait(timeout=15)
 
 
+#: the checkout this module lies in (the dashboard's entry script is ``app/streamlit_app.py`` there)
+REPO = Path(__file__).resolve().parents[2]
+
+
+@contextmanager
+def dashboard(tmp_path: Path, datasets: Path, *, limit_s: float = 60.0) -> Iterator[str]:
+    """The checkout's dashboard on a free port, its library ``datasets`` and its workspace and
+    cache in ``tmp_path`` (``ws``, ``cache``); the server's output goes to ``tmp_path/streamlit.log``."""
+    env = dict(
+        os.environ,
+        UUVLAB_WORKSPACE=str(tmp_path / "ws"),
+        UUVLAB_DATASETS=str(datasets),
+        UUVLAB_CACHE_DIR=str(tmp_path / "cache"),
+    )
+    app = REPO / "app" / "streamlit_app.py"
+    with (
+        (tmp_path / "streamlit.log").open("wb") as log,
+        streamlit_server(app, env, cwd=REPO, log=log, limit_s=limit_s) as url,
+    ):
+        yield url
+
+
 @contextmanager
 def chromium(profile_dir: Path, window_size: tuple[int, int] = (1500, 2200)) -> Iterator[WebDriver]:
     """A headless Chromium (``CHROMIUM_FLAGS``) with its profile in ``profile_dir``; quit after."""
