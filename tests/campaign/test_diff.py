@@ -129,3 +129,21 @@ def test_diff_errors_are_one_line(tmp_path: Path) -> None:
         done = uuvlab(*argv)
         lines = done.stderr.strip().splitlines()
         assert done.returncode == 2 and len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+
+
+def test_diff_of_campaigns_scored_with_other_windows_names_the_window(tmp_path: Path) -> None:
+    # The same log scored twice, once with its campaign.toml's window and once over the whole run:
+    # the diff says which scoring setting differs, not only that the scoring hash does.
+    db = tmp_path / "r.duckdb"
+    for name, window in (("from-20", 'kind = "from"\nstart_s = 20.0\n'), ("whole", 'kind = "whole"\n')):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / CASE1.name).write_bytes(CASE1.read_bytes())
+        (folder / "campaign.toml").write_text(f'name = "{name}"\n[window]\n{window}')
+        done = uuvlab("score", str(folder), "--db", str(db), "--workers", "0", "--quiet")
+        assert done.returncode == 0, done.stdout + done.stderr
+    got = by_name_of(diff_campaigns(db, "from-20", "whole"))
+    assert got["scoring.window.kind"] == ("from", "whole")
+    assert got["scoring.window.start_s"][0] == 20.0
+    assert "scoring.config_hash" in got
+    assert not any(k.startswith("pid.") for k in got)  # the same log: its controller settings agree

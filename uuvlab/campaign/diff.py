@@ -17,6 +17,7 @@ scoring keys the store holds (``scoring.config_hash``, ``scoring.code_version``)
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from collections.abc import Mapping
@@ -170,6 +171,9 @@ def campaign_settings(db: str | Path, campaign: str) -> tuple[Settings, list[str
     for row in runs.itertuples():
         for key in ("config_hash", "code_version"):
             values.setdefault(f"scoring.{key}", set()).add(str(getattr(row, key)))
+        # What the hash stands for (window, thresholds, bands), as each run was scored with it.
+        for k, v in _scoring_settings(getattr(row, "score_json", None)).items():
+            values.setdefault(k, set()).add(v)
         try:
             s, _ = log_settings(str(row.path))
         except LogError as err:
@@ -181,6 +185,17 @@ def campaign_settings(db: str | Path, campaign: str) -> tuple[Settings, list[str
         k: next(iter(v)) if len(v) == 1 else "varies: " + " | ".join(sorted(map(str, v))) for k, v in values.items()
     }
     return out, notes
+
+
+def _scoring_settings(score_json: object) -> Settings:
+    """The ``settings`` a stored score was made with, flattened under ``scoring.``; {} if none."""
+    if not isinstance(score_json, str):
+        return {}
+    try:
+        settings = json.loads(score_json).get("settings")
+    except (ValueError, AttributeError):
+        return {}
+    return _flatten(settings, "scoring.") if isinstance(settings, dict) else {}
 
 
 def diff_campaigns(db: str | Path, a: str, b: str) -> SettingsDiff:
