@@ -10,10 +10,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from uuvlab.gcpause import no_gc
 from uuvlab.onboard import ControllerConfig
 
 from .comparison import SIGNALS, SignalComparison, align, compare_signal, tolerance_for, verdict_of
-from .engine import LogTimes, log_name, no_gc, outputs_to_frames, prepare, resolve_config, run_events
+from .engine import LogTimes, log_name, outputs_to_frames, prepare, resolve_config, run_events
 from .events import RANGE, TARGET, EventStream, Order
 from .result import ReplayResult
 
