@@ -17,7 +17,6 @@ from __future__ import annotations
 import shutil
 import tempfile
 from collections.abc import Iterator
-from itertools import islice
 from pathlib import Path
 
 import zstandard
@@ -28,7 +27,7 @@ from ..issues import LogIssue
 from .base import Connection, RawLog, RawMessageTuple, salvage
 from .mcap import open_mcap
 from .metadata import BagMetadata, check_folder
-from .rosbag2_sqlite import FAST_ERRORS, SQLITE_DAMAGE, ZSTD_MAGIC, Columns, Sqlite, columns_of
+from .rosbag2_sqlite import SQLITE_DAMAGE, ZSTD_MAGIC, Columns, Sqlite, columns_of
 
 SERIALIZATIONS = ("cdr", "ros1")
 
@@ -76,7 +75,7 @@ def open_rosbag2(path: Path) -> RawLog:
         raw.promised.update(_promised(meta))
     conns = _Connections(raw, _serializations(meta) if meta is not None else {})
     opened = [_open_storage(shown, real, kind, fmt, raw, conns, tmp_holder) for shown, real, kind in sources]
-    raw.iterate = _Iterate(raw, conns, opened)
+    raw.iterate = (_SqliteIterate if storage == {SQLITE} else _Iterate)(raw, conns, opened)
     return raw
 
 
@@ -230,15 +229,19 @@ def _open_storage(
 
 
 class _Iterate:
-    """``RawLog.iterate`` of a bag: called, its messages one by one; ``batches()``, the same as columns
-    (what sqlite hands out at once, so ``intake``'s batched path makes no Python step per message)."""
+    """``RawLog.iterate`` of a bag: its messages one by one."""
 
     def __init__(self, raw: RawLog, conns: _Connections, opened: list[_Storage]) -> None:
         self._raw, self._conns, self._opened = raw, conns, opened
 
     def __call__(self) -> Iterator[RawMessageTuple]:
-        for cids, times, data in self.batches():
-            yield from zip(cids, times, data)
+        return _Messages(self._raw, self._conns).messages(self._opened)
+
+
+class _SqliteIterate(_Iterate):
+    """``RawLog.iterate`` of a sqlite3 bag, which also hands out its messages as columns: what sqlite
+    gives at once, so ``intake``'s batched path makes no Python step per message (mcap storage stays
+    on the per-message loop, which its own walk feeds as fast, in less memory)."""
 
     def batches(self) -> Iterator[Columns]:
         """Every message of every storage file, in file order, in batches of at most ``BATCH``."""
@@ -258,16 +261,21 @@ class _Messages:
         self._dctx = zstandard.ZstdDecompressor()
         self.read = 0
 
-    def batches(self, opened: list[_Storage]) -> Iterator[Columns]:
-        """Every message of every storage file, in file order, as batches of columns."""
+    def messages(self, opened: list[_Storage]) -> Iterator[RawMessageTuple]:
+        """Every message of every storage file, in file order."""
         for src, idmap, shown in opened:
             if isinstance(src, Sqlite):
-                yield from self._sqlite(src, idmap, shown)
+                for cids, times, data in self._sqlite(src, idmap, shown):
+                    yield from zip(cids, times, data)
             else:
-                rows = self._mcap(src, idmap, shown)
-                while batch := list(islice(rows, BATCH)):
-                    yield columns_of(batch)
+                yield from self._mcap(src, idmap, shown)
                 self._raw.issues.extend(src.issues)
+
+    def batches(self, opened: list[_Storage]) -> Iterator[Columns]:
+        """Every message of sqlite3 storage files, in file order, as batches of columns."""
+        for src, idmap, shown in opened:
+            assert isinstance(src, Sqlite), "batches are for sqlite3 storage only"
+            yield from self._sqlite(src, idmap, shown)
 
     def _sqlite(self, db: Sqlite, idmap: dict[int, int], shown: Path) -> Iterator[Columns]:
         before = self.read
@@ -290,7 +298,9 @@ class _Messages:
                     yield columns_of(rows)
                     rows = []
             else:
-                yield from self._plain(db, idmap)
+                for cols in db.batches(idmap, BATCH):
+                    self.read += len(cols[0])
+                    yield cols
             skipped = db.count() - (self.read - before)
             if skipped > 0:
                 self._skipped(db, idmap, shown, skipped)
@@ -298,26 +308,6 @@ class _Messages:
             if rows:  # the messages before the damage are kept
                 yield columns_of(rows)
             salvage(shown, self._raw.issues, self.read, err, "in its messages table")
-
-    def _plain(self, db: Sqlite, idmap: dict[int, int]) -> Iterator[Columns]:
-        """The rows of an uncompressed file, ``BATCH`` at a time: through apsw as far as it goes, then sqlite3."""
-        scanned = 0
-        fast = db.fast_batches(BATCH)
-        if fast is not None:
-            try:
-                for batch in fast:
-                    cols = db.columns(batch, idmap)
-                    scanned += len(batch)
-                    self.read += len(cols[0])
-                    yield cols
-                return
-            except FAST_ERRORS:
-                pass  # sqlite3 reads on from the batch the error cut short, and decides what it is
-        cursor = db.messages(scanned)
-        while batch := cursor.fetchmany(BATCH):
-            cols = db.columns(batch, idmap)
-            self.read += len(cols[0])
-            yield cols
 
     def _skipped(self, db: Sqlite, idmap: dict[int, int], shown: Path, skipped: int) -> None:
         """Say why rows the SELECT left out were not read: an unknown topic id, or values of the wrong type."""

@@ -72,6 +72,8 @@ _TOPICS = (
 #: A messages row is read only when its timestamp is an integer and its data a blob; others are damage.
 _ROW_OK = "typeof(timestamp) = 'integer' AND typeof(data) = 'blob'"
 _MESSAGES = "SELECT topic_id, timestamp, data FROM messages ORDER BY id"
+#: a scan in file order reads each page once: sqlite's default 2 MB page cache is only peak RSS
+_SMALL_CACHE = "PRAGMA cache_size = -256"
 SQLITE_DAMAGE = (sqlite3.Error, UnicodeDecodeError)
 #: (topic or connection id, timestamp, data) of one messages row
 Row = tuple[int, int, bytes]
@@ -110,6 +112,7 @@ class Sqlite:
             self.con, self.uri = _sqlite_connect(db, tmp_holder)
             self.con.text_factory = _text
             tables = self._tables()
+            self.con.execute(_SMALL_CACHE)  # after _tables: the pragma reads the schema, which may be damaged
             if not {"topics", "messages"} <= tables:
                 raise LogFormatError(shown, "sqlite3 file is not rosbag2 storage (no topics/messages tables)")
             self.topics: list[tuple[int, str, str, str]] = []
@@ -154,6 +157,24 @@ class Sqlite:
         """
         return self.con.execute(_MESSAGES + " LIMIT -1 OFFSET ?", (skip,))
 
+    def batches(self, idmap: dict[int, int], size: int) -> Iterator[Columns]:
+        """The readable rows (``columns``), ``size`` rows a batch: through apsw as far as it goes (the
+        fast scan), then sqlite3 from the start of the batch its error cut short, which decides what it is."""
+        scanned = 0
+        fast = self.fast_batches(size)
+        if fast is not None:
+            try:
+                for batch in fast:
+                    cols = self.columns(batch, idmap)
+                    scanned += len(batch)
+                    yield cols
+                return
+            except FAST_ERRORS:
+                pass
+        cursor = self.messages(scanned)
+        while batch := cursor.fetchmany(size):
+            yield self.columns(batch, idmap)
+
     def fast_batches(self, size: int) -> Iterator[list[Any]] | None:
         """The rows of ``messages`` through apsw, ``size`` at a time (a batch an error cut short is not
         handed out); None when apsw is missing, or the file is a copy or was refused as damaged."""
@@ -161,6 +182,7 @@ class Sqlite:
             return None
         try:
             con = apsw.Connection(self.uri, flags=apsw.SQLITE_OPEN_READONLY | apsw.SQLITE_OPEN_URI)
+            con.execute(_SMALL_CACHE)
             cursor = con.execute(_MESSAGES)
         except FAST_ERRORS:
             return None
