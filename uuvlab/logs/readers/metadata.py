@@ -148,7 +148,7 @@ def _plain_subset(text: str) -> object:
         doc = _subset_node(events, next(events), 1)
         if [type(e).__name__ for e in events] != ["DocumentEndEvent", "StreamEndEvent"]:
             raise _Unsure
-    except _pyyaml.YAMLError as err:
+    except (_pyyaml.YAMLError, StopIteration) as err:  # StopIteration: an event stream cut short
         raise _Unsure from err
     return doc
 
