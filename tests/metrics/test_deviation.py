@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from uuvlab.logs.angles import wrap180_array
 from uuvlab.logs.model import MissionLog
 from uuvlab.metrics import MetricsError, heading_deviation
-from uuvlab.metrics.deviation import find_gaps, target_steps, wrap180_array
+from uuvlab.metrics.deviation import find_gaps, target_steps
 from uuvlab.onboard import ControllerConfig
 
 from .helpers import headings, make_log, table, targets

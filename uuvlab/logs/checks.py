@@ -13,8 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from uuvlab.onboard.angles import wrap180
-
+from .angles import wrap180_array
 from .decode import Decoders
 from .errors import LogFormatError, MissingTypeError
 from .issues import LogIssue
@@ -202,7 +201,7 @@ def check_sweep(frames: dict[str, pd.DataFrame], issues: list[LogIssue], chosen:
     if src is None or hdg is None or len(hdg) < 20:
         return
     # wrapped, so that the step across north is a step like the others
-    d = np.array([wrap180(float(x)) for x in np.diff(hdg["heading_deg"].to_numpy(dtype=float))])
+    d = wrap180_array(np.diff(hdg["heading_deg"].to_numpy(dtype=float)))
     step = float(np.median(d))
     if 0.5 <= abs(step) <= 20.0 and np.mean(np.abs(d - step) < 0.01) > 0.9:
         issues.append(

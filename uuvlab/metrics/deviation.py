@@ -17,12 +17,12 @@ interval; gaps are reported, and the integral figures do not bridge them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
-from uuvlab.onboard import wrap180
+from uuvlab.logs.angles import wrap180_array
 
 from .errors import MetricsError
 
@@ -57,12 +57,6 @@ class DeviationSeries:
     target_source: str
     gaps: tuple[Gap, ...] = field(default_factory=tuple)
     nominal_interval_s: float | None = None
-
-
-def wrap180_array(values: Any) -> np.ndarray:
-    """``uuvlab.onboard.wrap180`` applied element-wise (NaN stays NaN)."""
-    arr = np.asarray(values, dtype=float)
-    return np.fromiter((wrap180(v) for v in arr.tolist()), dtype=float, count=arr.size)
 
 
 def _sorted(frame: pd.DataFrame) -> pd.DataFrame:

@@ -10,7 +10,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from uuvlab.metrics.deviation import wrap180_array
+from uuvlab.logs.angles import wrap180_array
 from uuvlab.replay.comparison import HEADINGS, SIGNALS
 
 from .downsample import DEFAULT_POINTS, visible

@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from uuvlab.logs.angles import wrap180_array
 from uuvlab.logs.model import MissionLog
-from uuvlab.metrics.deviation import wrap180_array
 from uuvlab.replay.comparison import (
     IDENTICAL,
     SIGNALS,
