@@ -210,3 +210,15 @@ def test_every_shared_public_log_lies_in_its_span():
             if len(df):
                 assert df["t_s"].min() >= 0.0 and df["t_s"].max() <= log.meta.duration_s + 1e-9, (path, name)
     assert opened >= 20
+
+
+def test_stamps_split_into_two_far_clusters_fall_back_to_log_time():
+    # Found by the fuzz target (a mutated bag): an even count of stamps whose offsets from log time
+    # form two clusters far apart puts the median between them, near none of the stamps.
+    from uuvlab.logs.timebase import S, classify
+
+    log_time = np.array([100, 101, 102, 103], dtype=np.int64) * S
+    stamp = log_time - np.array([0, 0, 100, 100], dtype=np.int64) * S
+    clock, med = classify("/t", stamp, log_time)
+    assert clock.kind == "log_time" and "no one clock" in clock.reason
+    assert med == 50.0

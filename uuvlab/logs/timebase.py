@@ -88,6 +88,8 @@ def classify(topic: str, stamp: np.ndarray, log_time: np.ndarray) -> tuple[Topic
     near = np.abs(d - med) <= OUTLIER_S
     outliers = int(len(d) - near.sum())
     core = d[near]
+    if not len(core):  # an even count split into two far clusters: the median lies between, near none
+        return TopicClock(topic, "log_time", 0, "header stamps agree with no one clock: log time used"), med
     if abs(med) <= AGREE_S:
         why = f"{outliers} stamp(s) over {OUTLIER_S:g} s from log time replaced by log time"
         return TopicClock(topic, "header", 0, why, outliers), med
