@@ -286,4 +286,11 @@ def finish(table: Table, rank: np.ndarray, start_ns: int) -> pd.DataFrame:
 
 
 def _index(parts: list[dict[str, Any]]) -> np.ndarray:
-    return np.concatenate([np.fromiter(c["_idx"], dtype=np.int64, count=len(c["_idx"])) for c in parts])
+    """Every part's file indices, in order (the batch path's are arrays already: no element-wise copy)."""
+    return np.concatenate([_int64(c["_idx"]) for c in parts])
+
+
+def _int64(values: Any) -> np.ndarray:
+    if isinstance(values, np.ndarray):
+        return values.astype(np.int64, copy=False)
+    return np.fromiter(values, dtype=np.int64, count=len(values))
