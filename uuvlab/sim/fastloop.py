@@ -29,7 +29,7 @@ from .fast import RangeMaker, WrenchOf
 from .scenarios import Scenario
 from .sensors import PROBE_PLACES
 from .simcolumns import SimColumns, Timeline, run_config_json
-from .tunnel import heading_unit
+from .tunnel import direction_deg, heading_unit
 
 _NS = 1_000_000_000
 # Event kinds in queue order on one nanosecond (runner: APPLY, CONSUME, TARGET, COMPASS, PROBE).
@@ -174,9 +174,9 @@ class FastLoop:
     def _geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Segments (start, direction, length, station), their axis unit vectors, and the walls."""
         tunnel = self.sc.tunnel()
-        segs = np.array([(s[0][0], s[0][1], s[1][0], s[1][1], s[2], s[3]) for s in tunnel._segs])
-        units = np.array([heading_unit(wrap360(math.degrees(math.atan2(s[1][0], s[1][1])))) for s in tunnel._segs])
-        walls = np.array([(a[0], a[1], b[0], b[1]) for a, b in tunnel._walls])
+        segs = np.array([(s[0][0], s[0][1], s[1][0], s[1][1], s[2], s[3]) for s in tunnel.segments])
+        units = np.array([heading_unit(direction_deg(s[1])) for s in tunnel.segments])
+        walls = np.array([(a[0], a[1], b[0], b[1]) for a, b in tunnel.walls])
         return segs, units, walls
 
     def _start(self) -> np.ndarray:

@@ -24,6 +24,11 @@ def heading_unit(heading_deg: float) -> Point:
     return (math.sin(a), math.cos(a))
 
 
+def direction_deg(d: Point) -> float:
+    """(east, north) direction -> compass heading in [0, 360)."""
+    return wrap360(math.degrees(math.atan2(d[0], d[1])))
+
+
 @dataclass(frozen=True)
 class Location:
     """Where a point is relative to the centreline."""
@@ -75,6 +80,16 @@ class Tunnel:
     def _segments(self) -> tuple[tuple[Point, Point, float, float], ...]:
         """(start, unit direction, length, station at start) per centreline segment."""
         return self._segs
+
+    @property
+    def segments(self) -> tuple[tuple[Point, Point, float, float], ...]:
+        """(start, unit direction, length, station at start) per centreline segment."""
+        return self._segs
+
+    @property
+    def walls(self) -> tuple[tuple[Point, Point], ...]:
+        """The wall segments, right wall then left, mitred at the bends (what rays are cast against)."""
+        return self._walls
 
     def _build_segments(self) -> tuple[tuple[Point, Point, float, float], ...]:
         out = []
@@ -133,7 +148,7 @@ class Tunnel:
             if station_m <= s0 + length:
                 d = d_seg
                 break
-        return wrap360(math.degrees(math.atan2(d[0], d[1])))
+        return direction_deg(d)
 
     def locate(self, point: Point) -> Location:
         """Station and signed lateral offset (+ right) of a point, on the nearest segment."""
@@ -152,7 +167,7 @@ class Tunnel:
                 best = (dist, s0 + a, lateral, d)
         assert best is not None
         _dist, station, lateral, d = best
-        return Location(station, lateral, wrap360(math.degrees(math.atan2(d[0], d[1]))))
+        return Location(station, lateral, direction_deg(d))
 
     def ray_distance(self, origin: Point, heading_deg: float) -> float:
         """Distance from ``origin`` along compass direction ``heading_deg`` to the first wall (inf if none)."""
