@@ -57,10 +57,10 @@ def _samples(sc: Scenario, end_ns: int) -> tuple[np.ndarray, np.ndarray, np.ndar
     return tc, tp[keep], which[keep]
 
 
-def timeline(sc: Scenario, published: np.ndarray | None, transport_ns: int) -> Timeline:
-    """The run's static events; ``published``: which probe samples are sent (None: all, to count them)."""
-    end_ns = int(round(sc.duration_s * _NS))
-    tc, tp, which = _samples(sc, end_ns)
+def timeline(sc: Scenario, samples: tuple[np.ndarray, np.ndarray, np.ndarray], published: np.ndarray,
+             transport_ns: int) -> Timeline:  # fmt: skip
+    """The run's static events from its ``samples`` (``_samples``); ``published``: which probe samples are sent."""
+    tc, tp, which = samples
     changes = [(0, sc.target_heading_deg)] + [(int(round(t * _NS)), h) for t, h in sc.target_changes]
     tt = np.array([t for t, _h in changes], dtype=np.int64)
     nt, nc, npr = len(tt), len(tc), len(tp)
@@ -71,9 +71,8 @@ def timeline(sc: Scenario, published: np.ndarray | None, transport_ns: int) -> T
     g_order = np.lexsort((np.arange(len(g_t)), g_kind, g_t))  # the queue's (time, kind, seq)
     g_t, g_kind, g_ref = g_t[g_order], g_kind[g_order], g_ref[g_order]
     sends = np.ones(len(g_t), dtype=bool)
-    if published is not None:
-        probe_rows = g_kind == _PROBE
-        sends[probe_rows] = published[g_ref[probe_rows]]
+    probe_rows = g_kind == _PROBE
+    sends[probe_rows] = published[g_ref[probe_rows]]
     # Each sent message is consumed once, at arrival; its queue seq follows its generator's turn.
     c_gen = np.nonzero(sends)[0]
     c_t = g_t[c_gen] + np.where(g_kind[c_gen] == _TARGET, 0, transport_ns)
@@ -89,8 +88,7 @@ def timeline(sc: Scenario, published: np.ndarray | None, transport_ns: int) -> T
     pos[order] = np.arange(len(order))
     kk = np.full(n_g, K.CUT, dtype=np.int64)
     kk[g_kind == _COMPASS] = K.COMPASS_SAMPLE
-    if published is not None:
-        kk[(g_kind == _PROBE) & sends] = K.PROBE_SAMPLE
+    kk[probe_rows & sends] = K.PROBE_SAMPLE
     kind = np.concatenate([kk[:n_g], np.full(len(c_t), K.CUT)])[order]
     ref = np.concatenate([g_ref, np.zeros(len(c_t), dtype=np.int64)])[order]
     compass_pos = np.empty(nc, dtype=np.int64)
@@ -137,12 +135,12 @@ class FastLoop:
         rng_sonar, rng_drop, rng_compass, rng_gust, _node, _rec = (np.random.default_rng(s) for s in streams)
         self.transport_ns = int(round(sc.transport_latency_s * _NS))
         self.compute_ns = int(round(sc.compute_latency_s * _NS))
-        probes = timeline(sc, None, self.transport_ns)
-        npr, nc = len(probes.probe_ns), len(probes.compass_ns)
-        self.zs = rng_sonar.standard_normal(npr)
-        self.published = self._published(probes, rng_drop.random(npr))
-        self.line = timeline(sc, self.published, self.transport_ns)
-        self.zc = rng_compass.standard_normal(nc)
+        samples = _samples(sc, int(round(sc.duration_s * _NS)))
+        _tc, tp, which = samples
+        self.zs = rng_sonar.standard_normal(len(tp))
+        self.published = self._published(tp, which, rng_drop.random(len(tp)))
+        self.line = timeline(sc, samples, self.published, self.transport_ns)
+        self.zc = rng_compass.standard_normal(len(self.line.compass_ns))
         self.step_ns = int(round(sc.internal_step_s * _NS))
         cells = int(self.line.t_ns[-1]) // self.step_ns + 2
         self.gust = self._gusts(sc, rng_gust.standard_normal(cells))
@@ -154,15 +152,15 @@ class FastLoop:
         b = sc.gust_std_nm * math.sqrt(1.0 - a * a)
         return K.gust_table(sc.gust_std_nm, a, b, z)
 
-    def _published(self, line: Timeline, drop: np.ndarray) -> np.ndarray:
+    def _published(self, probe_ns: np.ndarray, probe_of: np.ndarray, drop: np.ndarray) -> np.ndarray:
         """``SonarModel.publishes`` of every probe sample (the dropout draws taken in sample order)."""
         sonar = self.sc.sonar
         pub = ~(drop < sonar.dropout_probability)
-        names = np.array(PROBES)[line.probe_of]
+        names = np.array(PROBES)[probe_of]
         if sonar.dead_probe:
             pub &= names != sonar.dead_probe
         if sonar.burst_start_s is not None:
-            t_s = line.probe_ns / _NS
+            t_s = probe_ns / _NS
             inside = t_s >= sonar.burst_start_s
             if sonar.burst_end_s is not None:
                 inside &= t_s < sonar.burst_end_s

@@ -1,7 +1,8 @@
-"""A recorded scenario's JSON values back to the types ``Scenario`` holds (``Scenario.from_dict``)."""
+"""A scenario's values to strict JSON (``Scenario.to_dict``) and back to the types it holds (``from_dict``)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -12,8 +13,19 @@ _NESTED: dict[str, type] = {"sonar": SonarModel, "compass": CompassModel, "vehic
 _PAIRS = ("legs", "target_changes", "controller_overrides")
 
 
+def jsonable(value: Any) -> Any:
+    """Tuples to lists, non-finite floats to strings, so json.dumps stays strict JSON."""
+    if isinstance(value, dict):
+        return {k: jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value
+
+
 def _restore(value: Any) -> Any:
-    """The inverse of ``scenarios._jsonable`` for one scalar: "inf" / "-inf" / "nan" strings back to floats."""
+    """The inverse of ``jsonable`` for one scalar: "inf" / "-inf" / "nan" strings back to floats."""
     if isinstance(value, str) and value in ("inf", "-inf", "nan"):
         return float(value)
     return value

@@ -17,7 +17,7 @@ from typing import Any
 from uuvlab.onboard import ControllerConfig
 
 from .errors import ScenarioError
-from .scenario_dict import field_value
+from .scenario_dict import field_value, jsonable
 from .sensors import CompassModel, SonarModel
 from .tunnel import Tunnel
 from .vehicle import VehicleParams
@@ -157,7 +157,7 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the "scenario" entry of /uuvlab/config)."""
-        data: dict[str, Any] = _jsonable(asdict(self))
+        data: dict[str, Any] = jsonable(asdict(self))
         # Added for re-simulation after the datasets were recorded: written only when set,
         # so a run without one records the same config, byte for byte, as before
         # (from_dict gives the default back for a missing key).
@@ -184,17 +184,6 @@ class Scenario:
             return cls(**kw)
         except (TypeError, ValueError, KeyError) as err:
             raise ScenarioError(f"the recorded scenario is unusable: {err}") from err
-
-
-def _jsonable(value: Any) -> Any:
-    """Tuples to lists, non-finite floats to strings, so json.dumps stays strict JSON."""
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    return value
 
 
 # --- the named scenarios --------------------------------------------------------------
