@@ -12,6 +12,7 @@ import shutil
 
 import pytest
 
+from tests.browser import needs_browser
 from uuvlab.devtools import browser as web
 
 from .conftest import DATASETS, REPO, cli_table6
@@ -20,10 +21,7 @@ ARTIFACTS = REPO / "tests" / "artifacts"
 UPLOAD = DATASETS / "paper" / "case-1.bag"
 TABLE6_VALUES = ".st-key-table6 [data-testid='stMetricValue']"
 
-pytestmark = pytest.mark.skipif(
-    not web.have_browser(),
-    reason="Debian chromium / chromium-driver not installed (scripts/system-packages.txt; make setup installs them)",
-)
+pytestmark = needs_browser
 
 
 @pytest.fixture

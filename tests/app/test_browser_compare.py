@@ -13,6 +13,7 @@ import shutil
 
 import pytest
 
+from tests.browser import needs_browser
 from uuvlab.devtools import browser as web
 
 from .conftest import DATASETS, REPO
@@ -22,10 +23,7 @@ SCREENSHOT = ARTIFACTS / "compare.png"
 DOCS_COPY = REPO / "docs" / "dashboard-compare.png"
 PICK = ("case-1.bag", "13-bend", "08-dead-probe")
 
-pytestmark = pytest.mark.skipif(
-    not web.have_browser(),
-    reason="Debian chromium / chromium-driver not installed (scripts/system-packages.txt; make setup installs them)",
-)
+pytestmark = needs_browser
 
 # Every Plotly chart on the page has drawn each of its visible traces (one SVG trace group each) and its
 # legend: returns [traces drawn, traces expected, legend entries] per chart, or null while one is not drawn.

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.logs.test_vector import open_frames_counted
 from uuvlab.logs import columns, open_log
 from uuvlab.logs import intake as intake_module
 from uuvlab.logs.build import build_mission
@@ -155,12 +156,5 @@ def test_a_layout_that_varies_goes_per_message_counted_and_every_value_is_kept(t
         for k in range(n):
             msg = cls(hdr(t(t0 + k, 0), f"probe_{k:04d}"), 0, 0.1, 0.25, 8.0, 1.0 + k / 8)
             w.write(conn, (t0 + k) * 1_000_000_000, bytes(store.serialize_cdr(msg, "sensor_msgs/msg/Range")))
-    before = COUNTERS.copy()
-    log = open_log(bag, cache=False)
-    assert COUNTERS["fallback_messages"] - before["fallback_messages"] == n - MAX_GROUPS
-    assert COUNTERS["vector_messages"] - before["vector_messages"] == MAX_GROUPS
-    r = log.ranges
-    assert r["range_m"].tolist() == [1.0 + k / 8 for k in range(n)]  # exact in float32 and float64
-    assert r["stamp_ns"].tolist() == [(t0 + k) * 1_000_000_000 for k in range(n)]
-    assert set(r["probe"]) == {"bow_right"} and r["min_range_m"].tolist() == [0.25] * n
+    log = open_frames_counted(bag, n, t0)
     assert_same(log, per_message(bag))

@@ -10,7 +10,8 @@ come from random bit patterns, so NaN payloads, +-inf and subnormals occur).
 from __future__ import annotations
 
 import struct
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pytest
@@ -20,6 +21,9 @@ from rosbags.interfaces import Nodetype
 
 from uuvlab.logs.types import typestore
 from uuvlab.logs.vector import COUNTERS, MAX_GROUPS, decode_batch
+
+if TYPE_CHECKING:
+    from uuvlab.logs.model import MissionLog
 
 TYPES = (
     "sensor_msgs/msg/Range",
@@ -224,8 +228,6 @@ def test_open_log_counts_the_fallback_and_the_table_is_what_was_written(tmp_path
     """
     from rosbags.rosbag1 import Writer
 
-    from uuvlab.logs import open_log
-
     store = typestore("ros1")
     cls, hdr, t = (
         store.types[n] for n in ("sensor_msgs/msg/Range", "std_msgs/msg/Header", "builtin_interfaces/msg/Time")
@@ -238,6 +240,15 @@ def test_open_log_counts_the_fallback_and_the_table_is_what_was_written(tmp_path
         for k in range(n):
             msg = cls(hdr(k, t(t0 + k, 0), f"probe_{k:04d}"), 0, 0.1, 0.25, 8.0, 1.0 + k / 8)
             w.write(conn, (t0 + k) * 1_000_000_000, bytes(store.serialize_ros1(msg, "sensor_msgs/msg/Range")))
+    open_frames_counted(bag, n, t0)
+
+
+def open_frames_counted(bag: Path, n: int, t0: int) -> MissionLog:
+    """Open a bag of ``n`` bow_right Range messages whose frame_id changes every message
+    (range 1 + k/8 m, stamped t0 + k s): past MAX_GROUPS layouts per batch the rest goes
+    message by message, counted, and every value written is kept. Returns the log."""
+    from uuvlab.logs import open_log
+
     before = COUNTERS.copy()
     log = open_log(bag, cache=False)
     assert COUNTERS["fallback_messages"] - before["fallback_messages"] == n - MAX_GROUPS
@@ -246,3 +257,4 @@ def test_open_log_counts_the_fallback_and_the_table_is_what_was_written(tmp_path
     assert r["range_m"].tolist() == [1.0 + k / 8 for k in range(n)]  # exact in float32 and float64
     assert r["stamp_ns"].tolist() == [(t0 + k) * 1_000_000_000 for k in range(n)]
     assert set(r["probe"]) == {"bow_right"} and r["min_range_m"].tolist() == [0.25] * n
+    return log

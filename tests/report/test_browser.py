@@ -9,14 +9,12 @@ from __future__ import annotations
 
 import pytest
 
+from tests.browser import needs_browser
 from uuvlab.devtools import browser as web
 
 from .conftest import Made
 
-pytestmark = pytest.mark.skipif(
-    not web.have_browser(),
-    reason="Debian chromium / chromium-driver not installed (scripts/system-packages.txt; make setup installs them)",
-)
+pytestmark = needs_browser
 
 # Per plot: its SVG line paths and bars with geometry (what a reader sees drawn).
 _DRAWN_JS = """

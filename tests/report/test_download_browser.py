@@ -12,15 +12,13 @@ import shutil
 
 import pytest
 
+from tests.browser import needs_browser
 from uuvlab.devtools import browser as web
 from uuvlab.report.build import build_report
 
 from .conftest import CASE1, DATASETS
 
-pytestmark = pytest.mark.skipif(
-    not web.have_browser(),
-    reason="Debian chromium / chromium-driver not installed (scripts/system-packages.txt; make setup installs them)",
-)
+pytestmark = needs_browser
 
 
 @pytest.fixture

@@ -11,13 +11,14 @@ from typing import Any
 
 import pytest
 
+from tests.browser import needs_browser
 from uuvlab.devtools import browser as web
 
 REPO = Path(__file__).resolve().parents[2]
 UPLOAD = REPO / "datasets" / "paper" / "case-1.bag"
 ARTIFACTS = REPO / "tests" / "artifacts"
 
-pytestmark = pytest.mark.skipif(not web.have_browser(), reason="Debian chromium / chromium-driver not installed")
+pytestmark = needs_browser
 
 
 @pytest.fixture
