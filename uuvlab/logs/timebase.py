@@ -168,7 +168,7 @@ def _aligned(st: np.ndarray, lt: np.ndarray, c: TopicClock) -> np.ndarray:
     """A topic's stamps on the log's axis."""
     if c.kind == "log_time":
         return lt.copy()
-    out = st + c.offset_ns
+    out: np.ndarray = st + c.offset_ns
     if c.outliers:
         far = np.abs((lt - out).astype(np.float64) - float(np.median(lt - out))) > OUTLIER_S * S
         out = np.where(far, lt, out)

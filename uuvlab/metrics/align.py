@@ -113,7 +113,8 @@ class RunAxis:
             assert self.station_t_s is not None and self.station_m is not None  # set whenever ok
             station: np.ndarray = np.interp(t, self.station_t_s, self.station_m, left=np.nan, right=np.nan)
             return station
-        return t - float(self.origin_s or 0.0)
+        shifted: np.ndarray = t - float(self.origin_s or 0.0)
+        return shifted
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the columns of ``AXIS_COLUMNS``."""
