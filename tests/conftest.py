@@ -1,24 +1,46 @@
-"""Suite-wide settings: Hypothesis is derandomised in CI, exploring locally.
+"""Suite-wide settings: Hypothesis is derandomised in CI, exploring locally; CI skips nothing for a missing part.
 
 CI must be deterministic (a red run for a reason unrelated to the change is a
 defect of the suite), so ``CI=true`` selects a profile whose examples are
 derived from each test's source; a developer's run keeps random exploration
 and the example database, which is how new failures are found and then pinned
 with ``@example``.
+
+A skip whose reason says ``make setup`` (or ``make datasets``) installs what is missing is a
+failure under ``CI=true``: CI runs on a clean machine after ``make setup``, so such a skip
+means an install step is missing, and a green run that tested less is worse than a red one.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Generator
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, settings
+
+CI = os.environ.get("CI", "").lower() == "true"
+#: what a skip says when a part the project installs (system packages, datasets) is missing
+MISSING_PART = ("make setup", "make datasets")
 
 settings.register_profile(
     "ci", derandomize=True, database=None, print_blob=True, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.register_profile("dev", print_blob=True)
-settings.load_profile("ci" if os.environ.get("CI", "").lower() == "true" else "dev")
+settings.load_profile("ci" if CI else "dev")
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Generator[None, Any, Any]:
+    """Under ``CI=true``, a test skipped for a missing part of the set-up fails instead."""
+    report = yield
+    if CI and report.skipped and isinstance(report.longrepr, tuple):
+        reason = str(report.longrepr[2])
+        if any(part in reason for part in MISSING_PART):
+            report.outcome = "failed"
+            report.longrepr = f"skipped for a missing part under CI=true (make setup must install it): {reason}"
+    return report
 
 
 #: the workspace the test process started with (a developer's own, or none)

@@ -1,8 +1,8 @@
 """Every log the library can hold, on every page: the page or one line, never an exception (issue 12, D14).
 
-The logs: every public log of ``../shared/data/public-logs`` (each .bag / .mcap /
+The logs: every public log of ``tests/data/public-logs`` (each .bag / .mcap /
 .db3 / .BIN / .tlog file, and each ROS 2 bag folder), every damaged case of
-``../shared/data/hostile`` (each entry, and the one file of a one-file folder),
+``tests/data/hostile`` (each entry, and the one file of a one-file folder),
 and a valid ROS 1 bag that holds no messages (rosbag.js ``fixtures/no-messages.bag``
 rebuilt: it is not among the shared files). They are registered into a private
 workspace through ``Workspace.register`` (uploading hundreds of files through
@@ -34,18 +34,13 @@ from pathlib import Path
 import pytest
 from streamlit.testing.v1 import AppTest
 
-from tests.logs.paths import PUBLIC
+from tests.logs.paths import HOSTILE, PUBLIC
 from uuvlab.workspace import LogEntry, Workspace
 
 from .conftest import APP
 
-HOSTILE = PUBLIC.parent / "hostile"
 LOG_ENDINGS = (".bag", ".mcap", ".db3", ".bin", ".tlog", ".zip")
 STORAGE_ENDINGS = (".db3", ".mcap", ".db3.zstd", ".mcap.zstd")
-
-pytestmark = pytest.mark.skipif(
-    not PUBLIC.is_dir(), reason=f"shared public logs not found at {PUBLIC} (../shared beside the clone)"
-)
 
 
 def no_messages_bag(path: Path) -> Path:
@@ -89,8 +84,6 @@ def public_logs() -> list[Path]:
 
 def hostile_logs() -> list[Path]:
     """Every damaged case (a file, or a folder: a ROS 2 bag), and the one file of a one-file folder."""
-    if not HOSTILE.is_dir():
-        return []
     out = []
     for p in sorted(HOSTILE.iterdir()):
         if p.name.lower().startswith("readme"):
@@ -226,8 +219,7 @@ def test_library_holds_every_public_and_hostile_log(library):
     assert len(public_logs()) > 100 and any(p.suffix == ".mcap" for p in paths)
     # one entry per content: the same bytes under two paths are one log of the library
     assert len(entries) == len({e.sha256 for e in entries}) >= len(public_logs()) // 2
-    if HOSTILE.is_dir():
-        assert any(str(p).startswith(str(HOSTILE)) for p in paths)
+    assert any(str(p).startswith(str(HOSTILE)) for p in paths)
 
 
 def test_logs_page_every_log_shows_its_details_or_one_line(logs_page):

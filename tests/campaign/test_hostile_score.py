@@ -19,6 +19,7 @@ from pathlib import Path
 import duckdb
 import pytest
 
+from tests.logs.paths import HOSTILE
 from uuvlab.campaign import runner
 from uuvlab.campaign.plan import plan_campaign
 from uuvlab.campaign.store import ResultStore
@@ -205,10 +206,6 @@ def test_a_store_keyed_by_sha256_is_migrated(tmp_path: Path):
         assert len(store.runs("A")) == 3
 
 
-HOSTILE = REPO.parent / "shared" / "data" / "hostile"
-
-
-@pytest.mark.skipif(not HOSTILE.is_dir(), reason="the shared hostile reproducers are not on this machine")
 def test_the_hostile_set_scored_as_a_campaign_gives_messages_not_python_text(tmp_path: Path):
     from tests.logs.hostile.bounded import cli_bounded
 

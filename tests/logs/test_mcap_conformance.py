@@ -30,16 +30,12 @@ def _expected(mcap: Path) -> list:
     return out
 
 
-def test_suite_present_or_skipped_with_reason():
-    if not FILES:
-        pytest.skip(f"MCAP conformance suite not found at {SUITE}")
+def test_suite_is_all_there():
     assert len(FILES) == 416
 
 
 @pytest.mark.timeout(120)
 def test_every_conformance_file_reads_its_expected_messages():
-    if not FILES:
-        pytest.skip(f"MCAP conformance suite not found at {SUITE}")
     checked_with_messages = 0
     for mcap in FILES:
         want = _expected(mcap)
@@ -55,8 +51,6 @@ def test_every_conformance_file_reads_its_expected_messages():
 
 
 def test_ten_messages_keep_file_order_and_duplicates():
-    if not FILES:
-        pytest.skip(f"MCAP conformance suite not found at {SUITE}")
     mcap = SUITE / "TenMessages" / "TenMessages.mcap"
     with open_raw(mcap) as raw:
         times = [m.log_time_ns for m in raw.raw_messages()]

@@ -183,8 +183,6 @@ def _shared_logs() -> list:
 
     from tests.logs.paths import PUBLIC
 
-    if not PUBLIC.is_dir():
-        pytest.skip("the shared public logs are not beside the clone")
     out = []
     for dirpath, dirnames, filenames in os.walk(PUBLIC):
         dirnames[:] = sorted(d for d in dirnames if d != "mcap-conformance")

@@ -154,7 +154,7 @@ def test_rosbag_reads_an_empty_bag(tmp_path, ros_tools):
 def test_system_tools_do_not_see_the_venv():
     # The check is only independent if the system Python cannot import uuvlab or rosbags.
     if not Path(SYSTEM_PYTHON).exists() or shutil.which("rosbag") is None:
-        pytest.skip("no system ROS tools here")
+        pytest.skip("no system ROS tools here: `make setup` installs them")
     proc = subprocess.run(
         [SYSTEM_PYTHON, "-c", "import rosbags"], capture_output=True, timeout=60, env={"PATH": "/usr/bin:/bin"}
     )

@@ -60,9 +60,13 @@ TWO_GIB = 2 << 30
 #: watchdog thread kills the child ``HARD_GRACE_S`` later if the alarm cannot fire).
 EXAMPLE_TIMEOUT_S = 20
 HARD_GRACE_S = 10
-#: Total fuzzing seconds split across the targets (CI default); the environment
-#: variable ``UUVLAB_FUZZ_SECONDS`` sets more for a longer local run.
-DEFAULT_SECONDS = 84.0
+#: Examples per target in the test suite: a count, not a time budget, so that what CI covers does
+#: not depend on how fast or busy its machine is (with ``CI=true`` the examples are derandomised
+#: too: the same inputs on every run). ``UUVLAB_FUZZ_SECONDS`` switches to a time budget for a
+#: longer, random local exploration.
+SUITE_EXAMPLES = 40
+#: The suite's run is bounded by its example count; this only stops a target that hangs outright.
+SUITE_SAFETY_SECONDS = 900.0
 #: Child restarts per target after a crash before the target is given up.
 MAX_RESTARTS = 8
 SIM_SECONDS = 2.0
@@ -1285,9 +1289,13 @@ def run_target(name: str, seeds: Path, out: Path, seconds: float, *, max_example
     return result
 
 
-def budget_seconds() -> float:
-    """Total fuzzing seconds: ``UUVLAB_FUZZ_SECONDS`` or ``DEFAULT_SECONDS`` (split across the targets)."""
-    return float(os.environ.get("UUVLAB_FUZZ_SECONDS", DEFAULT_SECONDS))
+def budget() -> tuple[float, int]:
+    """(seconds, examples) for one target: ``UUVLAB_FUZZ_SECONDS`` split across the targets with no
+    example cap where that variable is set, else ``SUITE_EXAMPLES`` examples (time only as a safety bound)."""
+    total = os.environ.get("UUVLAB_FUZZ_SECONDS")
+    if total:
+        return float(total) / len(TARGETS), 10**6
+    return SUITE_SAFETY_SECONDS, SUITE_EXAMPLES
 
 
 def _targets(names: Sequence[str] | None) -> Iterator[str]:
@@ -1298,7 +1306,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """``python -m tests.logs.hostile.fuzz [--out DIR] [--seconds S] [--target NAME ...]``: fuzz and report."""
     parser = argparse.ArgumentParser(prog="python -m tests.logs.hostile.fuzz", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=None, help="findings folder (default: a new temporary folder)")
-    parser.add_argument("--seconds", type=float, default=None, help="total seconds (default UUVLAB_FUZZ_SECONDS)")
+    parser.add_argument(
+        "--seconds",
+        type=float,
+        default=None,
+        help="total seconds (default UUVLAB_FUZZ_SECONDS, else SUITE_EXAMPLES per target)",
+    )
     parser.add_argument("--target", action="append", choices=sorted(TARGETS), help="fuzz only these (repeatable)")
     parser.add_argument("--seeds", type=Path, default=None, help=argparse.SUPPRESS)
     parser.add_argument("--child", choices=sorted(TARGETS), help=argparse.SUPPRESS)
@@ -1311,10 +1324,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = args.out or Path(tempfile.mkdtemp(prefix="uuvlab-fuzz-"))
     seeds = args.seeds or write_seeds(out / "seeds")
     names = list(_targets(args.target))
-    total = args.seconds if args.seconds is not None else budget_seconds()
+    seconds, examples = budget()
+    if args.seconds is not None:
+        seconds, examples = args.seconds / len(names), 10**6
     failed = 0
     for name in names:
-        res = run_target(name, seeds, out / name, total / len(names))
+        res = run_target(name, seeds, out / name, seconds, max_examples=examples)
         failed += len(res.failures)
         print(res.summary(), flush=True)
     print(f"{failed} distinct failures; reproducers under {out}")
@@ -1332,7 +1347,7 @@ __all__ = [
     "Parsed",
     "Target",
     "TargetResult",
-    "budget_seconds",
+    "budget",
     "fix_mcap_checksums",
     "main",
     "mutate",

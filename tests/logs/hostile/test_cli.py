@@ -15,11 +15,10 @@ import pytest
 from uuvlab import cli
 from uuvlab.replay.comparison import SIGNALS
 
-from ..paths import PUBLIC
+from ..paths import HOSTILE
 from .bounded import REPO, cli_bounded
 
 CASE1 = REPO / "datasets" / "paper" / "case-1.bag"
-HOSTILE = PUBLIC.parent / "hostile"  # the shared hostile set, beside the clone
 DEEP_JSON = "[" * 5000 + "]" * 5000
 DEEP_TOML = "x = " + "[" * 5000 + "]" * 5000 + "\n"
 
@@ -150,10 +149,9 @@ def test_a_uuvlab_error_is_one_line_exit_2(monkeypatch, capsys) -> None:
     assert capsys.readouterr().err.strip().splitlines() == ["uuvlab demo: error: first line second line"]
 
 
-REPRODUCERS = sorted(p for p in HOSTILE.iterdir() if p.name != "README.md") if HOSTILE.is_dir() else []
+REPRODUCERS = sorted(p for p in HOSTILE.iterdir() if p.name != "README.md")
 
 
-@pytest.mark.skipif(not REPRODUCERS, reason="the shared hostile reproducers are not on this machine")
 @pytest.mark.parametrize("entry", REPRODUCERS, ids=lambda p: p.name)
 def test_no_reproducer_reaches_the_internal_error_handler_through_replay(entry: Path) -> None:
     target = entry

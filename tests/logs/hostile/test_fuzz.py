@@ -1,9 +1,9 @@
 """The fuzz target of issue 12: mutated logs of every format give a MissionLog or a LogError, nothing else.
 
 Each target (one seed log per format, see ``fuzz.TARGETS``) is fuzzed in a bounded child
-process (``RLIMIT_AS`` 2 GiB, a per-example alarm and watchdog) for its share of
-``UUVLAB_FUZZ_SECONDS`` (``fuzz.DEFAULT_SECONDS`` in CI: the whole module stays under two
-minutes). A failure names the exception, the uuvlab frame it came from, the mutation
+process (``RLIMIT_AS`` 2 GiB, a per-example alarm and watchdog) for ``fuzz.SUITE_EXAMPLES``
+examples (derandomised with ``CI=true``: the same inputs on every machine, however busy), or
+for its share of ``UUVLAB_FUZZ_SECONDS`` where that is set (a longer local exploration). A failure names the exception, the uuvlab frame it came from, the mutation
 and the folder under pytest's tmp holding the input that reproduces it.
 """
 
@@ -14,6 +14,8 @@ from pathlib import Path
 import pytest
 
 from tests.logs.hostile import fuzz
+
+pytestmark = pytest.mark.fuzz
 
 
 @pytest.fixture(scope="session")
@@ -37,8 +39,8 @@ def test_seeds_are_small_and_parse(fuzz_seeds: Path) -> None:
 @pytest.mark.parametrize("name", list(fuzz.TARGETS))
 def test_fuzz_only_log_errors(name: str, fuzz_seeds: Path, tmp_path: Path) -> None:
     """Every mutated input of target ``name`` opens, or fails with a LogError, in bounded time and memory."""
-    seconds = fuzz.budget_seconds() / len(fuzz.TARGETS)
-    result = fuzz.run_target(name, fuzz_seeds, tmp_path / name, seconds)
-    assert result.examples > 0, result.summary()
+    seconds, examples = fuzz.budget()
+    result = fuzz.run_target(name, fuzz_seeds, tmp_path / name, seconds, max_examples=examples)
+    assert result.examples == examples if examples < 10**6 else result.examples > 0, result.summary()
     if result.failures:
         pytest.fail(result.summary(), pytrace=False)

@@ -18,11 +18,11 @@ import pytest
 import zstandard
 
 from tests.logs.hostile.bounded import open_bounded
+from tests.logs.paths import hostile
 from uuvlab.logs.writers import write_log
 from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario
 
-HOSTILE = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "hostile"
 MAGIC = b"\x89MCAP0\r\n"
 OP_FOOTER, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 0x02, 0x04, 0x05, 0x06
 BOMB = {"zstd": 256 << 20, "lz4": 96 << 20}  # lz4 tops out near 250:1 and must fit in the chunk record
@@ -202,26 +202,19 @@ def test_a_chunk_index_pointing_nowhere_is_inconsistent(tmp_path):
     assert got.rows == open_bounded(src).rows
 
 
-def _shared(rel: str) -> Path:
-    p = HOSTILE.resolve() / rel
-    if not p.exists():
-        pytest.skip(f"{rel} not in ../shared/data/hostile")
-    return p
-
-
 @pytest.mark.parametrize(
     "rel",
     ["R10-mcap-zstd-no-content-size-declared-16GiB/x.mcap", "R10b-mcap-zstd-no-content-size-declared-1TiB/x.mcap"],
 )
 def test_reproducers_r10_zstd_without_content_size(rel):
-    got = open_bounded(_shared(rel), timeout_s=30)
+    got = open_bounded(hostile(rel), timeout_s=30)
     assert got.log_error, got.traceback
     assert got.maxrss_mb < BOMB_RSS_MB
 
 
 def test_reproducer_r03_mcap_part():
     """R03's storage file read as a plain MCAP: a flipped channel id (CRC 0: not detectable) is reported."""
-    got = open_bounded(_shared("R03-ros2-mcap-flip-56159/case-3.mcap"))
+    got = open_bounded(hostile("R03-ros2-mcap-flip-56159/case-3.mcap"))
     assert got.outcome == "ok" or got.log_error, got.traceback
     if got.outcome == "ok":
         assert "unknown-connection" in got.codes()

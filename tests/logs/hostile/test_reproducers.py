@@ -1,6 +1,6 @@
 """Every damaged input of the shared hostile set, through ``open_log`` and ``uuvlab inspect``.
 
-The set (``../shared/data/hostile``, its README maps each entry to a defect) was made
+The set (``tests/data/hostile``, its README maps each entry to a defect) was made
 by hand from uuvlab's datasets; the per-defect tests build the same damage from the
 datasets by structure. Here each reproducer is checked as a user would meet it: the
 open gives a MissionLog or a ``LogError``, in bounded memory and time, and the CLI
@@ -13,16 +13,12 @@ from pathlib import Path
 
 import pytest
 
-from tests.logs.paths import PUBLIC
+from tests.logs.paths import HOSTILE
 
 from .bounded import cli_bounded, open_bounded
 
-HOSTILE = PUBLIC.parent / "hostile"
-
 
 def _entries() -> list[Path]:
-    if not HOSTILE.is_dir():
-        return []
     out = []
     for entry in sorted(HOSTILE.iterdir()):
         if entry.name.startswith("README"):
@@ -37,12 +33,6 @@ def _entries() -> list[Path]:
 
 
 ENTRIES = _entries()
-
-
-@pytest.fixture(autouse=True)
-def _need_the_set() -> None:
-    if not HOSTILE.is_dir():
-        pytest.skip(f"shared hostile inputs not found at {HOSTILE} (../shared beside the clone)")
 
 
 @pytest.mark.parametrize("entry", ENTRIES, ids=[p.relative_to(HOSTILE).as_posix() for p in ENTRIES])

@@ -17,12 +17,12 @@ import lz4.frame
 import pytest
 
 from tests.logs.hostile.bounded import open_bounded
+from tests.logs.paths import hostile
 from uuvlab.logs import open_log
 from uuvlab.logs.writers import write_log
 from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario
 
-HOSTILE = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "hostile"
 MAGIC = b"#ROSBAG V2.0\n"
 OP_MSG, OP_CHUNK, OP_CONN = 2, 5, 7
 BOMB = 256 << 20  # what a bomb chunk inflates to (its header declares the original, < 1 MiB)
@@ -194,27 +194,20 @@ def test_a_chunk_bomb_is_stopped_at_its_declared_size(tmp_path, compression):
     assert got.message_count < clean.message_count
 
 
-def _shared(rel: str) -> Path:
-    p = HOSTILE.resolve() / rel
-    if not p.exists():
-        pytest.skip(f"{rel} not in ../shared/data/hostile")
-    return p
-
-
 def test_reproducer_r01_truncated_uncompressed_keeps_rows():
-    got = open_bounded(_shared("R01-ros1-uncompressed-truncated-500000.bag"))
+    got = open_bounded(hostile("R01-ros1-uncompressed-truncated-500000.bag"))
     assert got.outcome == "ok" and "salvaged" in got.codes()
     assert got.rows["heading"] > 0 and got.rows["ranges"] > 0
 
 
 def test_reproducer_r02_conn_byte_is_reported_not_allocated():
-    got = open_bounded(_shared("R02-ros1-conn-byte-14941-00-to-ff.bag"), limit_bytes=1 << 30)
+    got = open_bounded(hostile("R02-ros1-conn-byte-14941-00-to-ff.bag"), limit_bytes=1 << 30)
     assert got.outcome == "ok" and "unknown-connection" in got.codes()
     assert got.maxrss_mb < BOMB_RSS_MB
 
 
 def test_reproducer_r11_bz2_bomb_is_bounded():
-    got = open_bounded(_shared("R11-ros1-bz2-chunk-bomb-1GiB/bomb.bag"), timeout_s=30)
+    got = open_bounded(hostile("R11-ros1-bz2-chunk-bomb-1GiB/bomb.bag"), timeout_s=30)
     assert got.log_error, got.traceback
     assert got.maxrss_mb < BOMB_RSS_MB
 

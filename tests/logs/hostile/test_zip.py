@@ -28,14 +28,13 @@ import pytest
 from ruamel.yaml import YAML
 
 from tests.logs.hostile.bounded import REPO, open_bounded
-from tests.logs.paths import PUBLIC
+from tests.logs.paths import HOSTILE
 from uuvlab.logs import open_log
 from uuvlab.logs.errors import LogError, UnsafeArchiveError
 from uuvlab.logs.safezip import extract_zip
 from uuvlab.workspace import Workspace
 
 DB3_BAG = REPO / "datasets" / "pool-campaign" / "07-dropout-burst"
-HOSTILE = PUBLIC.parent / "hostile"  # ../shared/data/hostile beside the clone, as the suite finds it
 
 
 def read_meta(bag: Path) -> dict[str, Any]:
@@ -195,8 +194,6 @@ def test_d9_damaged_deflate_data_is_a_log_error(tmp_path):
 
 def test_shared_reproducer_r12_encrypted_flag():
     path = HOSTILE / "R12-zip-encrypted-flag" / "encrypted-flag.zip"
-    if not path.exists():
-        pytest.skip(f"{path} not found (../shared beside the clone)")
     out = open_bounded(path, timeout_s=60)
     assert out.log_error and "UnsafeArchiveError" in out.mro and "encrypted" in out.message
 
@@ -221,8 +218,6 @@ REPRODUCERS = {
 @pytest.mark.parametrize("entry", sorted(REPRODUCERS))
 def test_shared_reproducers_of_the_rosbag2_defects(entry):
     path = HOSTILE / entry
-    if not path.exists():
-        pytest.skip(f"{path} not found (../shared beside the clone)")
     want, needle = REPRODUCERS[entry]
     out = open_bounded(path, timeout_s=60)
     assert out.maxrss_mb < 600
