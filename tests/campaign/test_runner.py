@@ -126,9 +126,10 @@ def _kill_after(args: list, cwd: Path, lines: int) -> None:
         start_new_session=True,
     )
     try:
+        # no clock here: readline waits for the next scored run however busy the machine is, and
+        # the test's own timeout bounds a campaign that never gets going
         seen = 0
-        deadline = time.monotonic() + 180
-        while seen < lines and time.monotonic() < deadline:
+        while seen < lines:
             line = proc.stdout.readline()
             if not line:
                 break
@@ -142,23 +143,46 @@ def _kill_after(args: list, cwd: Path, lines: int) -> None:
     assert proc.returncode == -signal.SIGKILL
 
 
+#: A campaign of two folders with their campaign.toml, 8 runs (the 10 Hz compass run fails by
+#: design): enough to kill the scoring in the middle and finish it; the 16 datasets score the same
+#: way and cost twice the time, four times over (tests/campaign/test_mixed_campaign.py scores them all)
+SUBSET = {
+    "paper": ["campaign.toml", "case-1.bag", "case-2.mcap", "case-3"],
+    "pool-campaign": ["campaign.toml", "01-case1-left.bag", "04-compass-10hz.mcap", "05-calm.bag", "08-dead-probe.mcap"]
+    + ["13-bend.mcap"],
+}
+
+
+def _datasets_subset(root: Path) -> Path:
+    import shutil
+
+    for folder, names in SUBSET.items():
+        (root / folder).mkdir(parents=True)
+        for name in names:
+            src, dst = DATASETS / folder / name, root / folder / name
+            shutil.copytree(src, dst) if src.is_dir() else shutil.copy2(src, dst)
+    return root
+
+
+@pytest.mark.slow
 def test_datasets_campaign_rescored_skipped_killed_and_finished(tmp_path: Path):
-    logs = find_runs([str(DATASETS)])
+    campaign = _datasets_subset(tmp_path / "datasets")
+    logs = find_runs([str(campaign)])
     n = len(logs)
-    assert n >= 10
-    first = run_cli("score", str(DATASETS), cwd=tmp_path)
+    assert n == 8
+    first = run_cli("score", str(campaign), cwd=tmp_path)
     # 04-compass-10hz fails by design (a limit cycle); a failed verdict is still a scored run.
     assert first.returncode == 0, first.stderr
     assert "campaign 'datasets'" in first.stdout and "FAIL" in first.stdout
     assert f"{n} runs: {n - 1} passed, 1 failed, 0 could not be scored ({n} scored now, 0 already" in first.stdout
     assert "paper/case-1.bag" in first.stdout and "max|e| deg" in first.stdout
-    again = run_cli("score", str(DATASETS), "--workers", "1", cwd=tmp_path)
+    again = run_cli("score", str(campaign), "--workers", "1", cwd=tmp_path)
     assert f"(0 scored now, {n} already in the database)" in again.stdout, again.stderr
     assert len(db_rows(tmp_path / "uuvlab.duckdb")) == n
 
     # A fresh scoring into a new database, killed with SIGKILL after three runs.
     db = tmp_path / "fresh.duckdb"
-    _kill_after(["score", str(DATASETS), "--db", str(db), "--workers", "1", "--quiet"], tmp_path, 3)
+    _kill_after(["score", str(campaign), "--db", str(db), "--workers", "1", "--quiet"], tmp_path, 3)
     rows = db_rows(db)
     assert 3 <= len(rows) < n, "killed after the end, not in the middle"
     for row in rows:
@@ -175,23 +199,23 @@ def test_datasets_campaign_rescored_skipped_killed_and_finished(tmp_path: Path):
             )
         )
     done = len(rows)
-    r = run_cli("score", str(DATASETS), "--db", str(db), "--workers", "1", cwd=tmp_path)
+    r = run_cli("score", str(campaign), "--db", str(db), "--workers", "1", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert (
         f"{n} runs: {n - 1} passed, 1 failed, 0 could not be scored ({n - done} scored now, {done} already" in r.stdout
     )
     after = db_rows(db)
-    assert sorted(x["run_key"] for x in after) == sorted(p.relative_to(DATASETS).as_posix() for _, p in logs)
+    assert sorted(x["run_key"] for x in after) == sorted(p.relative_to(campaign).as_posix() for _, p in logs)
     assert len({x["sha256"] for x in after}) == n
     # Same figures as the uninterrupted campaign.
     assert figures_by_key(after) == figures_by_key(db_rows(tmp_path / "uuvlab.duckdb"))
 
 
-def _wait_for(path: Path, timeout: float = 60) -> None:
-    deadline = time.monotonic() + timeout
-    while not path.exists() and time.monotonic() < deadline:
+def _wait_for(path: Path, proc: subprocess.Popen[bytes]) -> None:
+    """Until ``proc`` has written ``path``, or died: a condition, not a guess of how long a start takes."""
+    while not path.exists() and proc.poll() is None:
         time.sleep(0.2)
-    assert path.exists(), f"{path} did not appear"
+    assert path.exists(), f"{path} did not appear (exit {proc.returncode})"
 
 
 def test_scoring_through_an_existing_dask_cluster_matches_the_default_path(tmp_path: Path, campaign_dir: Path):
@@ -218,7 +242,7 @@ def test_scoring_through_an_existing_dask_cluster_matches_the_default_path(tmp_p
                 start_new_session=True,
             )
         )
-        _wait_for(sched_file)
+        _wait_for(sched_file, procs[0])
         address = json.loads(sched_file.read_text())["address"]
         assert address.startswith("tcp://127.0.0.1:")
         procs.append(
