@@ -25,6 +25,8 @@ from uuvlab.logs.writers import COMPRESSIONS, write_log
 ROSBAG = "/usr/bin/rosbag"
 SYSTEM_PYTHON = "/usr/bin/python3"
 
+pytestmark = pytest.mark.ros
+
 
 def _have_tools() -> bool:
     if not Path(ROSBAG).exists() or not Path(SYSTEM_PYTHON).exists():
