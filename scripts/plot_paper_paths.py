@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from uuvlab.logs.contract import GROUND_TRUTH_TOPIC
+from uuvlab.onboard.messages import GroundTruth
 from uuvlab.sim import get_scenario, simulate
 
 CASES = (
@@ -33,7 +34,7 @@ def main(out: Path) -> None:
     fig, axes = plt.subplots(1, 3, figsize=(12, 4.2), sharey=True)
     for ax, (name, title) in zip(axes, CASES):
         run = simulate(get_scenario(name))
-        gt = [r.message for r in run.topic(GROUND_TRUTH_TOPIC)]
+        gt = [r.message for r in run.topic(GROUND_TRUTH_TOPIC) if isinstance(r.message, GroundTruth)]
         station = [g.station_m - gt[0].station_m for g in gt]
         lateral = [g.lateral_offset_m for g in gt]
         half = run.scenario.half_width_m

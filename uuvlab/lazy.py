@@ -11,7 +11,11 @@ from typing import Any
 def lazy_exports(package: str, names: Mapping[str, str], namespace: dict[str, Any]) -> Callable[[str], Any]:
     """A module ``__getattr__`` importing ``name`` from ``package.<names[name]>`` on first use.
 
-    Use as ``__getattr__ = lazy_exports(__name__, {"replay": "api"}, globals())``.
+    Use as ``__getattr__ = lazy_exports(__name__, _EXPORTS, globals())`` with the package's table
+    named ``_EXPORTS`` (name -> submodule), and import every name of that table once more under
+    ``if TYPE_CHECKING:`` as ``from .api import replay as replay``: type checkers see the real
+    types (a module ``__getattr__`` alone gives them ``Any``) and nothing is imported at run time.
+    ``tests/test_typing.py`` checks that the two lists agree.
     """
 
     def __getattr__(name: str) -> Any:

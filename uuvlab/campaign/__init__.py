@@ -13,7 +13,22 @@ command-line registrar) stays cheap to import.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from uuvlab.lazy import lazy_exports
+
+if TYPE_CHECKING:  # every name of _EXPORTS, for type checkers; at run time each is imported on first use
+    from .compare import Comparison as Comparison
+    from .compare import compare_campaigns as compare_campaigns
+    from .errors import StoreError as StoreError
+    from .plan import RunTask as RunTask
+    from .plan import find_runs as find_runs
+    from .plan import plan_campaign as plan_campaign
+    from .runner import CampaignResult as CampaignResult
+    from .runner import run_campaign as run_campaign
+    from .store import DEFAULT_DB as DEFAULT_DB
+    from .store import ResultStore as ResultStore
+    from .store import latest_per_run as latest_per_run
 
 _EXPORTS = {
     "StoreError": "errors",

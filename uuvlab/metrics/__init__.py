@@ -13,7 +13,26 @@ Names are imported on first use, so that light importers stay light.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from uuvlab.lazy import lazy_exports
+
+if TYPE_CHECKING:  # every name of _EXPORTS, for type checkers; at run time each is imported on first use
+    from .deviation import DeviationSeries as DeviationSeries
+    from .deviation import Gap as Gap
+    from .deviation import heading_deviation as heading_deviation
+    from .errors import MetricsError as MetricsError
+    from .errors import SettingsError as SettingsError
+    from .format import fmt_value as fmt_value
+    from .openloop import command_score as command_score
+    from .openloop import open_loop_table6 as open_loop_table6
+    from .score import FIGURE_NAMES as FIGURE_NAMES
+    from .score import FIGURES as FIGURES
+    from .score import RunScore as RunScore
+    from .score import ScoreSettings as ScoreSettings
+    from .score import Thresholds as Thresholds
+    from .score import score_run as score_run
+    from .windows import Window as Window
 
 _EXPORTS = {
     "DeviationSeries": "deviation",

@@ -10,9 +10,22 @@ through the real ``uuvlab.onboard`` controller in the simulator's closed loop.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from uuvlab.lazy import lazy_exports
 
-_NAMES = {
+if TYPE_CHECKING:  # every name of _EXPORTS, for type checkers; at run time each is imported on first use
+    from .api import resim as resim
+    from .credibility import CLOSE_BOUNDS as CLOSE_BOUNDS
+    from .credibility import Credibility as Credibility
+    from .errors import ResimError as ResimError
+    from .errors import UnusableLogError as UnusableLogError
+    from .memlog import log_of_records as log_of_records
+    from .result import ResimResult as ResimResult
+    from .result import ResimRun as ResimRun
+    from .world import World as World
+
+_EXPORTS = {
     "resim": "api",
     "ResimResult": "result",
     "ResimRun": "result",
@@ -23,5 +36,5 @@ _NAMES = {
     "World": "world",
     "log_of_records": "memlog",
 }
-__all__ = sorted(_NAMES)
-__getattr__ = lazy_exports(__name__, _NAMES, globals())
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_exports(__name__, _EXPORTS, globals())

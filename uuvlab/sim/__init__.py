@@ -6,9 +6,27 @@ Names are imported on first use, so the ``simulate`` verb's registrar (and
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from uuvlab.lazy import lazy_exports
 
-_NAMES = {
+if TYPE_CHECKING:  # every name of _EXPORTS, for type checkers; at run time each is imported on first use
+    from .errors import ScenarioError as ScenarioError
+    from .runner import SimRun as SimRun
+    from .runner import simulate as simulate
+    from .scenarios import SCENARIOS as SCENARIOS
+    from .scenarios import Scenario as Scenario
+    from .scenarios import get_scenario as get_scenario
+    from .sensors import CompassModel as CompassModel
+    from .sensors import SonarModel as SonarModel
+    from .sensors import sound_speed_mps as sound_speed_mps
+    from .tunnel import Location as Location
+    from .tunnel import Tunnel as Tunnel
+    from .vehicle import VehicleParams as VehicleParams
+    from .vehicle import VehicleState as VehicleState
+    from .vehicle import rk4_step as rk4_step
+
+_EXPORTS = {
     "ScenarioError": "errors",
     "SimRun": "runner",
     "simulate": "runner",
@@ -24,5 +42,5 @@ _NAMES = {
     "VehicleState": "vehicle",
     "rk4_step": "vehicle",
 }
-__all__ = sorted(_NAMES)
-__getattr__ = lazy_exports(__name__, _NAMES, globals())
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_exports(__name__, _EXPORTS, globals())
