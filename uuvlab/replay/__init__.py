@@ -24,6 +24,7 @@ if TYPE_CHECKING:  # every name of _EXPORTS, for type checkers; at run time each
     from .comparison import NOTHING_TO_COMPARE as NOTHING_TO_COMPARE
     from .comparison import WITHIN_TOLERANCE as WITHIN_TOLERANCE
     from .comparison import Divergence as Divergence
+    from .comparison import ReplayVerdict as ReplayVerdict
     from .comparison import SignalComparison as SignalComparison
     from .errors import ReplayError as ReplayError
     from .events import build_events as build_events
@@ -44,6 +45,7 @@ _EXPORTS = {
     "IDENTICAL": "comparison",
     "NOTHING_TO_COMPARE": "comparison",
     "WITHIN_TOLERANCE": "comparison",
+    "ReplayVerdict": "comparison",
 }
 __all__ = sorted(_EXPORTS)
 __getattr__ = lazy_exports(__name__, _EXPORTS, globals())

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -24,10 +25,21 @@ SIGNALS: dict[str, tuple[str, ...]] = {
 #: Signals that are compass angles (differences wrapped).
 HEADINGS = {"desired_heading_deg", "target_heading_deg"}
 
-IDENTICAL = "IDENTICAL"
-WITHIN_TOLERANCE = "WITHIN_TOLERANCE"
-DIVERGED = "DIVERGED"
-NOTHING_TO_COMPARE = "NOTHING_TO_COMPARE"
+
+class ReplayVerdict(StrEnum):
+    """What a replay found. A StrEnum: it equals, formats and serialises (JSON, DuckDB, CSV) as its
+    plain name, so stored rows and outputs are the strings they always were."""
+
+    IDENTICAL = "IDENTICAL"
+    WITHIN_TOLERANCE = "WITHIN_TOLERANCE"
+    DIVERGED = "DIVERGED"
+    NOTHING_TO_COMPARE = "NOTHING_TO_COMPARE"
+
+
+IDENTICAL = ReplayVerdict.IDENTICAL
+WITHIN_TOLERANCE = ReplayVerdict.WITHIN_TOLERANCE
+DIVERGED = ReplayVerdict.DIVERGED
+NOTHING_TO_COMPARE = ReplayVerdict.NOTHING_TO_COMPARE
 
 _wrap = np.frompyfunc(wrap180, 1, 1)
 
@@ -187,7 +199,9 @@ def tolerance_for(tolerances: Mapping[str, float], table: str, signal: str) -> f
     return 0.0
 
 
-def verdict_of(signals: list[SignalComparison], unmatched: Mapping[str, tuple[int, int]], recorded_any: bool) -> str:
+def verdict_of(
+    signals: list[SignalComparison], unmatched: Mapping[str, tuple[int, int]], recorded_any: bool
+) -> ReplayVerdict:
     """IDENTICAL / WITHIN_TOLERANCE / DIVERGED / NOTHING_TO_COMPARE."""
     if not recorded_any:
         return NOTHING_TO_COMPARE

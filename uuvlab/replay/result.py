@@ -9,7 +9,7 @@ import pandas as pd
 
 from uuvlab.onboard import ControllerConfig
 
-from .comparison import Divergence, SignalComparison
+from .comparison import Divergence, ReplayVerdict, SignalComparison
 
 
 @dataclass(frozen=True, eq=False)
@@ -17,7 +17,7 @@ class ReplayResult:
     """The re-run outputs, the recorded ones, and their comparison per signal."""
 
     log_path: str
-    verdict: str
+    verdict: ReplayVerdict
     order: str
     links_used: int
     order_differences: int
@@ -36,7 +36,7 @@ class ReplayResult:
     @property
     def ok(self) -> bool:
         """True for IDENTICAL and WITHIN_TOLERANCE."""
-        return self.verdict in ("IDENTICAL", "WITHIN_TOLERANCE")
+        return self.verdict in (ReplayVerdict.IDENTICAL, ReplayVerdict.WITHIN_TOLERANCE)
 
     def signal(self, name: str) -> SignalComparison:
         """The comparison of ``table.signal``."""
