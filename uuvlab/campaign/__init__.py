@@ -29,6 +29,7 @@ if TYPE_CHECKING:  # every name of _EXPORTS, for type checkers; at run time each
     from .store import DEFAULT_DB as DEFAULT_DB
     from .store import ResultStore as ResultStore
     from .store import latest_per_run as latest_per_run
+    from .verdict import RunVerdict as RunVerdict
 
 _EXPORTS = {
     "StoreError": "errors",
@@ -42,6 +43,7 @@ _EXPORTS = {
     "RunTask": "plan",
     "run_campaign": "runner",
     "CampaignResult": "runner",
+    "RunVerdict": "verdict",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -24,9 +24,9 @@ from uuvlab.metrics.errors import SettingsError
 from .check_baseline import Baseline, judged
 from .check_resim import RESIM_KEY, parse_bounds, toml_bounds, with_closed_loop
 from .plan import find_runs
+from .verdict import ERROR, FAIL, PASS, RunVerdict
 
 CHECK_TOML = "check.toml"
-PASS, FAIL, ERROR = "PASS", "FAIL", "ERROR"
 _ENTRY_KEYS = {"reason", "tolerance", "ignore", "nothing_to_compare", "resim"}
 _TABLE_ORDER = {"plan": 0, "control": 1, "thrusters": 2}
 
@@ -73,7 +73,7 @@ class LogCheck:
 
     name: str
     path: str
-    status: str
+    status: RunVerdict
     verdict: str
     message: str
     first_divergence: dict[str, Any] | None = None
@@ -253,7 +253,7 @@ def _divergence_text(d: Mapping[str, Any]) -> str:
     )
 
 
-def _judge(result: Any, exc: Declared | None) -> tuple[str, str, str, dict[str, Any] | None]:
+def _judge(result: Any, exc: Declared | None) -> tuple[RunVerdict, str, str, dict[str, Any] | None]:
     """(status, verdict, message, first divergence) of a replay once ``exc``'s ignores apply."""
     from uuvlab.replay.comparison import NOTHING_TO_COMPARE, verdict_of
 

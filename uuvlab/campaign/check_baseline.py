@@ -33,6 +33,8 @@ from typing import TYPE_CHECKING, Any
 
 from uuvlab.metrics.errors import SettingsError
 
+from .verdict import RunVerdict
+
 if TYPE_CHECKING:
     from .check import LogCheck
 
@@ -149,5 +151,5 @@ def judged(check: LogCheck, baseline: Baseline) -> LogCheck:
         info["text"] = text + "; the log's bytes differ from the baseline's (another recording of that name)"
     status = check.status
     if status == "FAIL" and before.status == "FAIL" and how != "worse":
-        status = "PASS"  # the baseline had this divergence already (or a worse one): accepted, and said so
+        status = RunVerdict.PASS  # the baseline had this divergence already (or a worse one): accepted, and said so
     return replace(check, status=status, baseline=info, message=f"{check.message} [{how}: {info['text']}]")

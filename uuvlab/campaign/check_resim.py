@@ -32,6 +32,8 @@ from uuvlab.metrics.errors import SettingsError
 from uuvlab.metrics.format import fmt_value
 from uuvlab.metrics.settings import Thresholds
 
+from .verdict import RunVerdict
+
 if TYPE_CHECKING:
     from uuvlab.logs.model import MissionLog
 
@@ -97,12 +99,14 @@ def with_closed_loop(check: LogCheck, log: MissionLog, overrides: Mapping[str, A
         found = closed_loop(log, overrides, bounds)
     except UuvlabError as err:
         text = " ".join(str(err).split())
-        return replace(check, status="ERROR", message=f"{check.message}; closed loop: cannot re-simulate: {text}")
+        return replace(
+            check, status=RunVerdict.ERROR, message=f"{check.message}; closed loop: cannot re-simulate: {text}"
+        )
     where = f"closed loop ({found['world']} world, {found['credibility']}): {_table6_text(found['table6'])}"
     if bounds is None:
         return replace(check, resim=found, message=f"{check.message}; {where}, no bounds declared")
     if not found["failures"]:
         return replace(check, resim=found, message=f"{check.message}; {where}, within bounds")
-    status = "FAIL" if check.status == "PASS" else check.status
+    status = RunVerdict.FAIL if check.status == RunVerdict.PASS else check.status
     text = f"{check.message}; {where}: out of bounds: {'; '.join(found['failures'])}"
     return replace(check, status=status, resim=found, message=text)

@@ -57,7 +57,7 @@ def print_table6(runs: pd.DataFrame, out: TextIO) -> None:
     print(header, file=out)
     print("-" * len(header), file=out)
     for r in runs.itertuples():
-        result = verdict(r.status, r.passed)
+        result: str = verdict(r.status, r.passed)
         if result == ERROR:
             result += f": {str(r.error)}"
         elif as_expected(r.status, r.passed, r.expected) is False:

@@ -3,10 +3,21 @@ is what the campaign expected. The CLI, the reports and the dashboard all ask he
 
 from __future__ import annotations
 
+from enum import StrEnum
 from typing import Any
 
-PASS, FAIL, ERROR = "PASS", "FAIL", "ERROR"
-RESULTS: tuple[str, ...] = (PASS, FAIL, ERROR)
+
+class RunVerdict(StrEnum):
+    """A scored (or checked) run's result. A StrEnum: it equals, formats and serialises (JSON,
+    DuckDB, CSV, JUnit) as its plain name, so stored rows and reports are unchanged."""
+
+    PASS = "PASS"
+    FAIL = "FAIL"
+    ERROR = "ERROR"
+
+
+PASS, FAIL, ERROR = RunVerdict.PASS, RunVerdict.FAIL, RunVerdict.ERROR
+RESULTS: tuple[RunVerdict, ...] = tuple(RunVerdict)
 
 
 def _missing(value: Any) -> bool:
@@ -19,7 +30,7 @@ def _missing(value: Any) -> bool:
         return True
 
 
-def verdict(status: Any, passed: Any) -> str:
+def verdict(status: Any, passed: Any) -> RunVerdict:
     """PASS / FAIL for a run scored ``ok`` (by its ``passed`` flag), ERROR for anything else."""
     if status != "ok":
         return ERROR
