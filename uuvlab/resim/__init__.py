@@ -18,6 +18,7 @@ if TYPE_CHECKING:  # every name of _EXPORTS, for type checkers; at run time each
     from .api import resim as resim
     from .credibility import CLOSE_BOUNDS as CLOSE_BOUNDS
     from .credibility import Credibility as Credibility
+    from .credibility import CredibilityVerdict as CredibilityVerdict
     from .errors import ResimError as ResimError
     from .errors import UnusableLogError as UnusableLogError
     from .memlog import log_of_records as log_of_records
@@ -31,6 +32,7 @@ _EXPORTS = {
     "ResimRun": "result",
     "Credibility": "credibility",
     "CLOSE_BOUNDS": "credibility",
+    "CredibilityVerdict": "credibility",
     "ResimError": "errors",
     "UnusableLogError": "errors",
     "World": "world",

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,7 @@ from uuvlab.logs.model import MissionLog
 from uuvlab.replay.comparison import (
     IDENTICAL,
     SIGNALS,
+    ReplayVerdict,
     SignalComparison,
     align,
     compare_signal,
@@ -29,9 +31,17 @@ from uuvlab.replay.comparison import (
     verdict_of,
 )
 
-EXACT = "EXACT"
-CLOSE = "CLOSE"
-POOR = "POOR"
+
+class CredibilityVerdict(StrEnum):
+    """How far to trust a what-if (the module's docstring). A StrEnum: it equals, formats and
+    serialises (JSON, the campaign store) as its plain name."""
+
+    EXACT = "EXACT"
+    CLOSE = "CLOSE"
+    POOR = "POOR"
+
+
+EXACT, CLOSE, POOR = CredibilityVerdict.EXACT, CredibilityVerdict.CLOSE, CredibilityVerdict.POOR
 
 #: The three Table 6 figures (DESIGN 7), in the paper's order.
 TABLE6_FIGURES: tuple[str, ...] = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
@@ -60,8 +70,8 @@ class Credibility:
     ``heading_rms_deg`` the RMS heading difference at the recorded compass stamps.
     """
 
-    verdict: str
-    replay_verdict: str
+    verdict: CredibilityVerdict
+    replay_verdict: ReplayVerdict
     signals_identical: int
     signals_compared: int
     table6_diff: dict[str, float | None]
@@ -81,7 +91,7 @@ class Credibility:
         }
 
 
-def compare_commands(recorded: MissionLog, baseline: MissionLog) -> tuple[str, list[SignalComparison]]:
+def compare_commands(recorded: MissionLog, baseline: MissionLog) -> tuple[ReplayVerdict, list[SignalComparison]]:
     """Replay's verdict and per-signal comparison of the baseline's outputs against the recorded ones."""
     signals: list[SignalComparison] = []
     unmatched: dict[str, tuple[int, int]] = {}
