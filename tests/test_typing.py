@@ -5,7 +5,9 @@ that make them so cannot drift from the export tables, and at run time the packa
 from __future__ import annotations
 
 import ast
+import enum
 import importlib
+import json
 import re
 import subprocess
 import sys
@@ -115,12 +117,17 @@ REVEALS = {
     "uuvlab.campaign.run_campaign": r"^def \(.*\) -> uuvlab\.campaign\.runner\.CampaignResult$",
     "uuvlab.resim.resim": r"^def \(log: uuvlab\.logs\.model\.MissionLog.*\) -> uuvlab\.resim\.result\.ResimResult$",
     "uuvlab.sim.simulate": r"^def \(.*\) -> uuvlab\.sim\.runner\.SimRun$",
+    # the closed sets (StrEnum), through the lazy names and through the results that carry them
+    "uuvlab.replay.IDENTICAL": r"^uuvlab\.replay\.comparison\.ReplayVerdict$",
+    "uuvlab.replay.replay(uuvlab.logs.open_log('x.bag')).verdict": r"^uuvlab\.replay\.comparison\.ReplayVerdict$",
+    "uuvlab.campaign.RunVerdict.PASS": r"uuvlab\.campaign\.verdict\.RunVerdict",
+    "uuvlab.resim.resim(uuvlab.logs.open_log('x.bag'), {}).credibility.verdict": r"^uuvlab\.resim\.credibility\.CredibilityVerdict$",
 }
 
 
 def test_mypy_sees_the_real_types(tmp_path: Path) -> None:
     """mypy (the venv's, with the repo's strict config) reveals the lazy names' own signatures."""
-    packages = sorted({expr.rsplit(".", 1)[0] for expr in REVEALS})
+    packages = sorted(set(re.findall(r"\buuvlab\.[a-z]+", " ".join(REVEALS))))
     snippet = tmp_path / "snippet.py"
     snippet.write_text(
         "".join(f"import {p}\n" for p in packages) + "".join(f"reveal_type({expr})\n" for expr in REVEALS),
@@ -146,3 +153,22 @@ def test_mypy_sees_the_real_types(tmp_path: Path) -> None:
         assert got is not None, f"no reveal for {expr}: {out.stdout}{out.stderr}"
         assert got != "Any", f"{expr} is Any to mypy"
         assert re.search(pattern, got), f"{expr}: {got}"
+
+
+def _closed_sets() -> list[type[enum.StrEnum]]:
+    from uuvlab.campaign.verdict import RunVerdict
+    from uuvlab.replay.comparison import ReplayVerdict
+    from uuvlab.resim.credibility import CredibilityVerdict
+
+    return [ReplayVerdict, RunVerdict, CredibilityVerdict]
+
+
+def test_the_enums_serialise_as_their_plain_values() -> None:
+    """Stored rows, JSON, CSV and messages hold the strings they held before the enums."""
+    for cls in _closed_sets():
+        for member in cls:
+            plain = member.value
+            assert member == plain and hash(member) == hash(plain)
+            assert str(member) == f"{member}" == f"{member}" == f"{member:<3}".strip() == "%s" % (member,) == plain  # noqa: UP031 (the old formatting, as messages use it)
+            assert json.dumps({"v": member, member: [member]}) == json.dumps({"v": plain, plain: [plain]})
+            assert json.dumps([member], indent=2) == json.dumps([plain], indent=2)
