@@ -20,10 +20,10 @@ PACKAGE = REPO / "uuvlab"
 
 
 def _lazy_packages() -> list[str]:
-    """Every package whose ``__init__`` builds its ``__getattr__`` with ``lazy_exports``."""
+    """Every package whose ``__init__`` has an export table (``lazy_exports``, or written out in ``uuvlab``)."""
     found = []
     for init in sorted(PACKAGE.rglob("__init__.py")):
-        if "lazy_exports(" in init.read_text(encoding="utf-8"):
+        if any(mark in init.read_text(encoding="utf-8") for mark in ("lazy_exports(", "_EXPORTS = {")):
             found.append(".".join(init.relative_to(REPO).parent.parts))
     return found
 
@@ -64,9 +64,15 @@ def _type_checking_imports(tree: ast.Module) -> dict[str, str]:
 
 
 def test_the_lazy_packages_are_found() -> None:
-    assert {"uuvlab.logs", "uuvlab.replay", "uuvlab.metrics", "uuvlab.campaign", "uuvlab.resim", "uuvlab.sim"} <= set(
-        LAZY
-    )
+    assert {
+        "uuvlab",
+        "uuvlab.logs",
+        "uuvlab.replay",
+        "uuvlab.metrics",
+        "uuvlab.campaign",
+        "uuvlab.resim",
+        "uuvlab.sim",
+    } <= set(LAZY)
 
 
 @pytest.mark.parametrize(
@@ -111,6 +117,9 @@ def test_py_typed_is_shipped() -> None:
 #: expression -> what its revealed type must name (a real signature, not Any).
 REVEALS = {
     "uuvlab.logs.open_log": r"^def \(path: .*\) -> uuvlab\.logs\.model\.MissionLog$",
+    # the top-level names (``from uuvlab import open_log``) are the same, typed
+    "uuvlab.open_log": r"^def \(path: .*\) -> uuvlab\.logs\.model\.MissionLog$",
+    "uuvlab.score_run": r"^def \(log: uuvlab\.logs\.model\.MissionLog.*\) -> uuvlab\.metrics\.score\.RunScore$",
     "uuvlab.logs.MissionLog": r"uuvlab\.logs\.model\.MissionLog",
     "uuvlab.replay.replay": r"^def \(log: uuvlab\.logs\.model\.MissionLog.*\) -> uuvlab\.replay\.result\.ReplayResult$",
     "uuvlab.metrics.score_run": r"^def \(log: uuvlab\.logs\.model\.MissionLog.*\) -> uuvlab\.metrics\.score\.RunScore$",
