@@ -14,12 +14,13 @@ import os
 import sys
 import traceback
 from collections.abc import Callable
-from typing import NoReturn, TypeAlias
+from typing import NoReturn
 
 from uuvlab.campaign.check_cli import register as _add_check
 from uuvlab.campaign.cli import register as _add_campaign
 from uuvlab.campaign.diff import register as _add_diff
 from uuvlab.campaign.sweep import register as _add_resim
+from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UuvlabError
 from uuvlab.live.cli import register as _add_live_test
 from uuvlab.logs.inspect import add_inspect as _add_inspect
@@ -28,8 +29,6 @@ from uuvlab.report.cli import register as _add_report
 from uuvlab.sim.cli import register as _add_simulate
 
 Handler = Callable[[argparse.Namespace], int]
-# A string: argparse's subparsers action is generic only to type checkers.
-Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:

@@ -155,9 +155,10 @@ class CheckResult:
 
 
 def _signal_names() -> set[str]:
-    from uuvlab.replay.cli import tolerance_names
+    from uuvlab.cliargs import tolerance_names
+    from uuvlab.replay.comparison import SIGNALS
 
-    return tolerance_names()
+    return tolerance_names(SIGNALS)
 
 
 def _entry(path: Path, log: str, raw: Any, known: set[str]) -> Declared:

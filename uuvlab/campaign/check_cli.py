@@ -14,15 +14,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from uuvlab.atomic import write_text_atomic
+from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
 
 if TYPE_CHECKING:  # the registrar stays light
     from .check import CheckResult
 
-    _Subparsers = argparse._SubParsersAction[argparse.ArgumentParser]
 
-
-def register(sub: _Subparsers) -> None:
+def register(sub: Subparsers) -> None:
     """Add the ``check`` verb."""
     p = sub.add_parser(
         "check",
@@ -34,7 +33,7 @@ def register(sub: _Subparsers) -> None:
         "NOTHING_TO_COMPARE); 2: unusable input.",
     )
     p.add_argument("paths", nargs="+", metavar="DIR_OR_LOG", help="logs, folders of logs, or globs")
-    from uuvlab.replay.cli import add_set_argument
+    from uuvlab.cliargs import add_set_argument
 
     add_set_argument(p, "change one config key for every replay (what-if), e.g. pid.kp=0.6; repeatable")
     p.add_argument(
@@ -123,14 +122,15 @@ def print_report(result: CheckResult, out: TextIO) -> None:
 
 def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     """Handler of ``uuvlab check``."""
-    from uuvlab.replay.cli import parse_overrides, parse_tolerances
+    from uuvlab.cliargs import parse_overrides, parse_tolerances
+    from uuvlab.replay.comparison import SIGNALS
 
     from .check import check, junit_xml, markdown
     from .check_baseline import read_baseline
 
     out = out or sys.stdout
     overrides = parse_overrides(args.overrides)
-    tolerances = parse_tolerances(args.tolerance)
+    tolerances = parse_tolerances(args.tolerance, SIGNALS)
     for flag, path in (("--junit", args.junit), ("--summary", args.summary), ("--json", args.json)):
         _check_out(flag, path)
     baseline = read_baseline(args.baseline) if args.baseline is not None else None

@@ -15,6 +15,7 @@ import sys
 from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING, Any, TextIO
 
+from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
 from uuvlab.metrics.format import fmt_value
 
@@ -29,7 +30,6 @@ if TYPE_CHECKING:  # the registrar stays light: pandas and the runner only when 
     from .plan import MapText
     from .runner import CampaignResult, RunTask
 
-    _Subparsers = argparse._SubParsersAction[argparse.ArgumentParser]  # subscriptable for typing only
 _SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://")
 
 
@@ -296,7 +296,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_score(sub: _Subparsers) -> None:
+def add_score(sub: Subparsers) -> None:
     """Register ``uuvlab score``."""
     p = sub.add_parser(
         "score",
@@ -334,7 +334,7 @@ def add_score(sub: _Subparsers) -> None:
     p.set_defaults(handler=_cmd_score)
 
 
-def add_compare(sub: _Subparsers) -> None:
+def add_compare(sub: Subparsers) -> None:
     """Register ``uuvlab compare``."""
     p = sub.add_parser("compare", help="compare two scored campaigns run by run")
     p.add_argument("campaign_a", metavar="CAMPAIGN_A")
@@ -346,7 +346,7 @@ def add_compare(sub: _Subparsers) -> None:
     p.set_defaults(handler=_cmd_compare)
 
 
-def register(sub: _Subparsers) -> None:
+def register(sub: Subparsers) -> None:
     """Both verbs (the entry in ``uuvlab.cli.REGISTRARS``)."""
     add_score(sub)
     add_compare(sub)

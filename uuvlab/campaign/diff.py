@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UuvlabError
 
 if TYPE_CHECKING:
@@ -245,7 +246,7 @@ def _cmd(args: argparse.Namespace) -> int:
     return run_diff(args.a, args.b, args.db, sys.stdout)
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: Subparsers) -> None:
     """Register ``uuvlab diff``."""
     from .store import DEFAULT_DB
 

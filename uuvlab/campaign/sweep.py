@@ -19,6 +19,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, TextIO
 
+from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
 from uuvlab.resim.cli import add_arguments
 from uuvlab.resim.cli import run as run_one
@@ -309,7 +310,7 @@ def _cmd_resim(args: argparse.Namespace, out: TextIO | None = None) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: Subparsers) -> None:
     """Add the ``resim`` verb."""
     from .store import DEFAULT_DB
 

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
+from uuvlab.cliargs import Subparsers
+
 from .summary import IndexSummary, read_summary
 
 if TYPE_CHECKING:  # pandas is heavy: the CLI imports this module to register the verb
@@ -179,7 +181,7 @@ def _cmd(args: argparse.Namespace) -> int:
     )
 
 
-def add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def add_inspect(sub: Subparsers) -> None:
     """Register ``uuvlab inspect``."""
     p = sub.add_parser(
         "inspect",

@@ -7,27 +7,26 @@ says loudly), 1 for DIVERGED, 2 for a log that cannot be replayed.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import tomllib
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from uuvlab.atomic import write_json_atomic
+from uuvlab.cliargs import (
+    Subparsers,
+    add_set_argument,
+    check_json_out,
+    load_config_file,
+    parse_overrides,
+    parse_tolerances,
+)
 from uuvlab.errors import UsageError
 
-if TYPE_CHECKING:  # the CLI registrar stays light: the onboard config and the result only for typing
-    from uuvlab.onboard import ControllerConfig
-
+if TYPE_CHECKING:  # the CLI registrar stays light: the result only for typing
     from .result import ReplayResult
 
 
-def add_set_argument(p: argparse.ArgumentParser, help_text: str) -> None:
-    """``--set KEY=VALUE`` (repeatable, into ``args.overrides``), as every what-if verb takes it."""
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=help_text)
-
-
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: Subparsers) -> None:
     """Add the ``replay`` verb."""
     p = sub.add_parser(
         "replay",
@@ -55,102 +54,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--topic-map", type=Path, help="TOML topic map for logs with other topic names")
     p.add_argument("--json", type=Path, metavar="OUT", help="write the full result as JSON")
     p.set_defaults(handler=run)
-
-
-#: a --config file larger than this is no controller config (read whole otherwise)
-CONFIG_MAX_BYTES = 1 << 20
-
-
-def _value(text: str) -> Any:
-    """A --set value: JSON when it parses (numbers, true, lists), else the bare text."""
-    try:
-        return json.loads(text)
-    except ValueError:
-        return text  # a bare word such as paper or exact
-    except RecursionError:
-        raise UsageError(f"--set value {text[:20]!r}...: nested too deeply") from None
-
-
-def parse_overrides(items: list[str]) -> dict[str, Any]:
-    """``["pid.kp=0.6", "planner.rule=paper"]`` -> ``{"pid.kp": 0.6, "planner.rule": "paper"}``."""
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise UsageError(f"--set {item!r}: expected KEY=VALUE, e.g. pid.kp=0.6")
-        out[key.strip()] = _value(value.strip())
-    return out
-
-
-def tolerance_names() -> set[str]:
-    """The names ``--tolerance`` takes: every compared signal, bare and as ``table.signal``."""
-    from .comparison import SIGNALS
-
-    return {n for table, names in SIGNALS.items() for s in names for n in (s, f"{table}.{s}")}
-
-
-def parse_tolerances(items: list[str]) -> dict[str, float]:
-    """``["1e-9", "yaw_moment_nm=1e-6"]`` -> ``{"*": 1e-9, "yaw_moment_nm": 1e-6}``; unknown signals refused."""
-    out: dict[str, float] = {}
-    known: set[str] | None = None
-    for item in items:
-        key, sep, value = item.rpartition("=")
-        name = key.strip() if sep else "*"
-        if name != "*":
-            known = tolerance_names() if known is None else known
-            if name not in known:
-                from .comparison import SIGNALS
-
-                listed = ", ".join(f"{t}.{s}" for t, names in SIGNALS.items() for s in names)
-                raise UsageError(f"--tolerance {item!r}: unknown signal {name!r} (known: {listed})")
-        try:
-            tol = float(value)
-        except ValueError:
-            raise UsageError(f"--tolerance {item!r}: {value!r} is not a number") from None
-        if not tol >= 0:
-            raise UsageError(f"--tolerance {item!r}: must be >= 0")
-        out[name] = tol
-    return out
-
-
-def load_config_file(path: Path) -> ControllerConfig:
-    """A ControllerConfig from a JSON or TOML file (bare, or under a "controller" key)."""
-    from uuvlab.errors import ConfigError
-    from uuvlab.onboard import ControllerConfig
-
-    kind = "TOML" if path.suffix.lower() == ".toml" else "JSON"
-    try:
-        with path.open("rb") as fh:
-            raw = fh.read(CONFIG_MAX_BYTES + 1)
-    except OSError as err:
-        raise UsageError(f"--config {path}: cannot read: {err.strerror or err}") from err
-    if len(raw) > CONFIG_MAX_BYTES:
-        raise UsageError(f"--config {path}: larger than {CONFIG_MAX_BYTES} bytes: no controller config")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise UsageError(f"--config {path}: not UTF-8 text (a binary file?), expected {kind}") from None
-    try:
-        data = tomllib.loads(text) if kind == "TOML" else json.loads(text)
-    except ValueError as err:  # tomllib.TOMLDecodeError and json's errors are ValueErrors
-        raise UsageError(f"--config {path}: not valid {kind}: {err}") from err
-    except RecursionError:
-        raise UsageError(f"--config {path}: nested too deeply to be a controller config") from None
-    if isinstance(data, dict) and "controller" in data:
-        data = data["controller"]
-    try:
-        return ControllerConfig.from_dict(data)
-    except ConfigError as err:
-        raise UsageError(f"--config {path}: {err}") from err
-
-
-def check_json_out(path: Path) -> None:
-    """A ``--json`` target that can be written: not a folder, in a folder that exists (checked before replaying)."""
-    if path.is_dir():
-        raise UsageError(f"--json {path}: is a folder (name a file)")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise UsageError(f"--json {path}: folder {folder} does not exist")
 
 
 def print_result(result: ReplayResult, out: TextIO, order_asked: str = "auto") -> None:
@@ -194,9 +97,11 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     from uuvlab.logs import open_log
     from uuvlab.replay import replay
 
+    from .comparison import SIGNALS
+
     out = out or sys.stdout
     overrides = parse_overrides(args.overrides)
-    tolerances = parse_tolerances(args.tolerance)
+    tolerances = parse_tolerances(args.tolerance, SIGNALS)
     config = load_config_file(args.config) if args.config else None
     if args.json:
         check_json_out(args.json)

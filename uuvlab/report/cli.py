@@ -9,15 +9,12 @@ from __future__ import annotations
 import argparse
 import shlex
 from pathlib import Path
-from typing import TYPE_CHECKING
 
+from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
 
-if TYPE_CHECKING:  # the registrar stays light
-    _Subparsers = argparse._SubParsersAction[argparse.ArgumentParser]
 
-
-def register(sub: _Subparsers) -> None:
+def register(sub: Subparsers) -> None:
     """Add the ``report`` verb."""
     p = sub.add_parser(
         "report",

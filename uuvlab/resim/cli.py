@@ -26,7 +26,7 @@ OUT_FORMATS = ("ros1", "ros2-mcap", "ros2-sqlite3", "mcap", "mcap-ros1")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of one re-simulation (``uuvlab resim LOG ...``)."""
     p.add_argument("logs", nargs="+", metavar="LOG", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap or .zip")
-    from uuvlab.replay.cli import add_set_argument
+    from uuvlab.cliargs import add_set_argument
 
     add_set_argument(
         p, "change one config key for the what-if, e.g. pid.kp=0.8 or planner.planning_distance_m=5; repeatable"
@@ -133,8 +133,8 @@ def check_out(path: Path) -> None:
 def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     """Handler of ``uuvlab resim LOG`` (one log, one setting)."""
     from uuvlab.atomic import write_json_atomic
+    from uuvlab.cliargs import check_json_out, load_config_file, parse_overrides
     from uuvlab.logs import open_log
-    from uuvlab.replay.cli import check_json_out, load_config_file, parse_overrides
 
     from .api import resim
 

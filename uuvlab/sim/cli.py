@@ -12,6 +12,7 @@ import argparse
 import sys
 from typing import TextIO
 
+from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
 
 #: The formats offered on the command line (the writers' names).
@@ -57,7 +58,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: Subparsers) -> None:
     """Add the ``simulate`` verb."""
     p = sub.add_parser("simulate", help="run a simulated tunnel mission through the onboard controller and log it")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")

@@ -69,10 +69,10 @@ def test_an_unknown_tolerance_signal_is_refused_with_the_known_ones() -> None:
 
 
 def test_known_tolerance_names_are_taken() -> None:
-    from uuvlab.replay.cli import parse_tolerances
+    from uuvlab.cliargs import parse_tolerances
 
     table, names = next(iter(SIGNALS.items()))
-    got = parse_tolerances(["1e-9", f"{table}.{names[0]}=1e-6", f"{names[-1]}=0.5"])
+    got = parse_tolerances(["1e-9", f"{table}.{names[0]}=1e-6", f"{names[-1]}=0.5"], SIGNALS)
     assert got == {"*": 1e-9, f"{table}.{names[0]}": 1e-6, names[-1]: 0.5}
 
 
