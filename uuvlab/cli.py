@@ -19,13 +19,14 @@ from typing import NoReturn
 from uuvlab.campaign.check_cli import register as _add_check
 from uuvlab.campaign.cli import register as _add_campaign
 from uuvlab.campaign.diff import register as _add_diff
-from uuvlab.campaign.sweep import register as _add_resim
+from uuvlab.campaign.sweep import add_sweep
 from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UuvlabError
 from uuvlab.live.cli import register as _add_live_test
 from uuvlab.logs.inspect import add_inspect as _add_inspect
 from uuvlab.replay.cli import register as _add_replay
 from uuvlab.report.cli import register as _add_report
+from uuvlab.resim.cli import register as _register_resim
 from uuvlab.sim.cli import register as _add_simulate
 
 Handler = Callable[[argparse.Namespace], int]
@@ -42,6 +43,11 @@ def _add_demo(sub: Subparsers) -> None:
     p = sub.add_parser("demo", help="run the onboard controller over a scripted scenario and print plans and thrusts")
     p.add_argument("--target", type=float, default=0.0, help="target heading in degrees (default 0)")
     p.set_defaults(handler=_cmd_demo)
+
+
+def _add_resim(sub: Subparsers) -> None:
+    """``resim``: the verb of uuvlab.resim, with campaign's --sweep (into the results store) on top."""
+    add_sweep(_register_resim(sub))
 
 
 # Each entry adds one verb; modules are imported only when their verb runs.

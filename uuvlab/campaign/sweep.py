@@ -1,4 +1,4 @@
-"""Closed-loop sweeps: ``resim_sweep(logs, grid)`` and the ``uuvlab resim`` verb.
+"""Closed-loop sweeps: ``resim_sweep(logs, grid)`` and the ``--sweep`` of the ``uuvlab resim`` verb.
 
 A sweep re-simulates every log once per setting of the grid (``uuvlab.resim``: the
 log's world, the what-if through the real controller) and scores each what-if into
@@ -19,9 +19,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, TextIO
 
-from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
-from uuvlab.resim.cli import add_arguments
 from uuvlab.resim.cli import run as run_one
 
 if TYPE_CHECKING:  # the registrar stays light: pandas, the store and the plan only when a sweep runs
@@ -310,20 +308,13 @@ def _cmd_resim(args: argparse.Namespace, out: TextIO | None = None) -> int:
     return 0
 
 
-def register(sub: Subparsers) -> None:
-    """Add the ``resim`` verb."""
+def add_sweep(p: argparse.ArgumentParser) -> None:
+    """Add ``--sweep`` and its options to the ``resim`` verb's parser (``uuvlab.resim.cli.register``).
+
+    The verb then runs a sweep into the store when ``--sweep`` is given, else the one re-simulation.
+    """
     from .store import DEFAULT_DB
 
-    p = sub.add_parser(
-        "resim",
-        help="re-simulate a log in closed loop with other settings (what-if), with a credibility verdict",
-        description="Re-simulate LOG in the world it was recorded in (its scenario, or one reconstructed "
-        "from its data): the recorded config (baseline, which says how far to trust the answer) and the "
-        "what-if, both through the real onboard controller. Prints the recorded, baseline and what-if "
-        "Table 6 rows. With --sweep, every LOG (files or campaign folders) once per setting, each setting "
-        "scored into the campaign database as a campaign of its own. Exit 0: done; 2: unusable log or bad request.",
-    )
-    add_arguments(p)
     p.add_argument(
         "--sweep",
         action="append",

@@ -2,8 +2,10 @@
 
 Exit 0 when the re-simulation ran (whatever its credibility, which it prints first),
 2 for a log that cannot be re-simulated (one line naming what is missing) or a bad
-request. The verb is registered by ``uuvlab.campaign.sweep``, which adds ``--sweep``
-(several logs and settings, scored into the campaign store) on top of these options.
+request. The verb (its parser and the one-log run) is this module's; ``uuvlab.campaign.sweep``
+adds ``--sweep`` (several logs and settings, scored into the campaign store) on top of it,
+because writing the store is campaign machinery, a layer above this one: ``uuvlab.cli``
+registers the verb here and hands its parser to ``campaign.sweep.add_sweep``.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
+from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
 
 if TYPE_CHECKING:  # the registrar stays light
@@ -49,6 +52,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON")
     p.add_argument("--out", type=Path, metavar="LOG", help="write the what-if run as a log (must not exist)")
     p.add_argument("--format", choices=OUT_FORMATS, help="format of --out (default by suffix: .bag ros1, .mcap mcap)")
+
+
+def register(sub: Subparsers) -> argparse.ArgumentParser:
+    """Add the ``resim`` verb (one log, one setting; handler ``run``) and return its parser."""
+    p = sub.add_parser(
+        "resim",
+        help="re-simulate a log in closed loop with other settings (what-if), with a credibility verdict",
+        description="Re-simulate LOG in the world it was recorded in (its scenario, or one reconstructed "
+        "from its data): the recorded config (baseline, which says how far to trust the answer) and the "
+        "what-if, both through the real onboard controller. Prints the recorded, baseline and what-if "
+        "Table 6 rows. With --sweep, every LOG (files or campaign folders) once per setting, each setting "
+        "scored into the campaign database as a campaign of its own. Exit 0: done; 2: unusable log or bad request.",
+    )
+    add_arguments(p)
+    p.set_defaults(handler=run)
+    return p
 
 
 def out_format(path: Path, given: str | None) -> str:
