@@ -57,8 +57,8 @@ def load_axis(sha: str, alignment_json: str) -> RunAxis:
 
 @st.cache_data(show_spinner=False, max_entries=64)
 def load_settings(sha: str) -> dict[str, Any]:
-    """A library log's settings (``uuvlab.campaign.diff.log_settings``: recorded config or ArduPilot parameters)."""
-    from uuvlab.campaign.diff import log_settings
+    """A library log's settings (``uuvlab.logs.settings.log_settings``: recorded config or ArduPilot parameters)."""
+    from uuvlab.logs.settings import log_settings
 
     return dict(log_settings(_entry(sha).path)[0])
 

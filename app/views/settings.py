@@ -1,6 +1,6 @@
 """The settings a log records, and those that differ between two logs or two campaigns (issue 14).
 
-A log's settings are what ``uuvlab diff`` compares (``uuvlab.campaign.diff.log_settings``):
+A log's settings are what ``uuvlab diff`` compares (``uuvlab.logs.settings.log_settings``):
 the controller config a uuvlab log recorded (flattened: ``pid.kp``, ``planner.p_m``, ...)
 and its software version; an ArduPilot log's parameters (``PARM`` / ``PARAM_VALUE``) and
 firmware banner. The Mission page lists them (``settings_table``), the Campaign page's
@@ -24,7 +24,7 @@ import streamlit as st
 from uuvlab.metrics.format import fmt_setting
 
 if TYPE_CHECKING:
-    from uuvlab.campaign.diff import SettingsDiff
+    from uuvlab.logs.settings import SettingsDiff
     from uuvlab.workspace import LogEntry
 
 #: what a log's settings are, in the words of the page
@@ -42,8 +42,8 @@ def _stamp(path: str | Path) -> tuple[int, int]:
 
 @st.cache_data(show_spinner="Reading the log's settings...", max_entries=64)
 def load_log_settings(path: str, stamp: tuple[int, int]) -> tuple[dict[str, Any], str]:
-    """A log's settings and their kind (``uuvlab.campaign.diff.log_settings``); ``stamp`` keys the cache."""
-    from uuvlab.campaign.diff import log_settings
+    """A log's settings and their kind (``uuvlab.logs.settings.log_settings``); ``stamp`` keys the cache."""
+    from uuvlab.logs.settings import log_settings
 
     settings, kind = log_settings(path)
     return dict(settings), kind
@@ -52,7 +52,8 @@ def load_log_settings(path: str, stamp: tuple[int, int]) -> tuple[dict[str, Any]
 @st.cache_data(show_spinner="Comparing the settings...", max_entries=32)
 def load_diff(a: str, b: str, db: str | None, stamps: tuple[tuple[int, int], ...]) -> SettingsDiff:
     """The settings that differ: campaigns ``a`` and ``b`` of the store ``db``, else the logs ``a`` and ``b``."""
-    from uuvlab.campaign.diff import diff_campaigns, diff_logs
+    from uuvlab.campaign.diff import diff_campaigns
+    from uuvlab.logs.settings import diff_logs
 
     return diff_logs(a, b) if db is None else diff_campaigns(db, a, b)
 

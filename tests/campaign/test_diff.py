@@ -15,7 +15,8 @@ from pymavlink import DFReader, mavutil
 from rosbags.highlevel import AnyReader
 
 from tests.logs.test_ardupilot_files import att, dataflash_bytes, parm, rcou
-from uuvlab.campaign.diff import SettingsDiff, diff_campaigns, diff_logs
+from uuvlab.campaign.diff import diff_campaigns
+from uuvlab.logs.settings import SettingsDiff, diff_logs
 
 REPO = Path(__file__).resolve().parents[2]
 BIN = REPO / "tests" / "data" / "ardusub" / "small.BIN"

@@ -208,12 +208,12 @@ def one_legend_entry_per_kind(shapes: list[dict[str, Any]]) -> list[dict[str, An
 def settings_diff(settings: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
     """The settings that differ between runs: one row per setting (e.g. ``pid.kp``), one column per run.
 
-    ``settings``: run name -> its settings as ``uuvlab.campaign.diff.log_settings`` reads them (a uuvlab
+    ``settings``: run name -> its settings as ``uuvlab.logs.settings.log_settings`` reads them (a uuvlab
     log's recorded controller config flattened, an ArduPilot log's parameters; empty when it records
     none). Each run is compared with the first by ``diff_settings`` (numbers by value); a setting a run
     lacks shows as ``(not set)``. Empty when every run has the same settings.
     """
-    from uuvlab.campaign.diff import diff_settings
+    from uuvlab.logs.settings import diff_settings
 
     runs = list(settings)
     if not runs:

@@ -12,8 +12,8 @@ import re
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
-from uuvlab.campaign.diff import log_settings
 from uuvlab.campaign.verdict import verdict
+from uuvlab.logs.settings import log_settings
 from uuvlab.metrics.format import fmt_value
 from uuvlab.plots.compare import settings_diff
 
