@@ -13,11 +13,10 @@ import streamlit as st
 from views.campaign_db import database_ui, db_path
 from views.report_button import report_download
 
-from uuvlab.campaign.cli import window_lines
 from uuvlab.campaign.compare import split_key
 from uuvlab.campaign.store import latest_per_run
 from uuvlab.campaign.verdict import ERROR, FAIL, PASS, RESULTS, verdict
-from uuvlab.metrics.windows import Window
+from uuvlab.metrics.windows import Window, window_lines
 from uuvlab.plots.campaign import distributions_figure
 
 if TYPE_CHECKING:

@@ -10,9 +10,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from uuvlab.campaign.cli import _cmd_compare, _parse_overrides, _progress_line, print_table6, window_lines
+from uuvlab.campaign.cli import _cmd_compare, _parse_overrides, _progress_line, print_table6
 from uuvlab.campaign.store import ResultStore
 from uuvlab.errors import UsageError
+from uuvlab.metrics.windows import window_lines
 
 from .rows import run_row
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any, TextIO
 
 from uuvlab.cliargs import Subparsers
@@ -179,25 +179,6 @@ def summary_line(runs: pd.DataFrame, result: CampaignResult) -> str:
     )
 
 
-def window_lines(windows: Mapping[str, str]) -> tuple[str, list[str]]:
-    """The evaluation window in words: one phrase when every run has the same one, else per run.
-
-    ``windows`` maps a run (its key) to its window's description. Returns the
-    header's phrase and, when the runs' windows differ, one line per window
-    naming its runs, the most common first (e.g. a campaign.toml's ``from:20`` beside the default).
-    """
-    groups: dict[str, list[str]] = {}
-    for key, desc in sorted(windows.items()):
-        groups.setdefault(desc, []).append(key)
-    if len(groups) <= 1:
-        return next(iter(groups), "no run"), []
-    groups = dict(sorted(groups.items(), key=lambda dk: -len(dk[1])))  # the most common window first
-    phrase = "windows differ by run: " + ", ".join(
-        f"{d} ({len(k)} run{'' if len(k) == 1 else 's'})" for d, k in groups.items()
-    )
-    return phrase, [f"  window {d}: {', '.join(k)}" for d, k in groups.items()]
-
-
 def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, window: str) -> None:
     """The --csv / --html outputs asked for."""
     from .report import write_csv, write_html
@@ -214,6 +195,8 @@ def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, 
 
 def _cmd_score(args: argparse.Namespace) -> int:
     """Handler of ``uuvlab score``: plan, score into the store, print Table 6, write the reports."""
+    from uuvlab.metrics.windows import window_lines
+
     from .runner import CODE_VERSION, run_campaign
     from .store import ResultStore
 

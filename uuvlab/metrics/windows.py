@@ -17,6 +17,7 @@ The first arrival is taken once per run, not again after a target change.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -137,3 +138,22 @@ class Window:
             return mask, None, None
         sel = t_s[mask]
         return mask, float(sel[0]), float(sel[-1])
+
+
+def window_lines(windows: Mapping[str, str]) -> tuple[str, list[str]]:
+    """The evaluation window in words: one phrase when every run has the same one, else per run.
+
+    ``windows`` maps a run (its key) to its window's description. Returns the
+    header's phrase and, when the runs' windows differ, one line per window
+    naming its runs, the most common first (e.g. a campaign.toml's ``from:20`` beside the default).
+    """
+    groups: dict[str, list[str]] = {}
+    for key, desc in sorted(windows.items()):
+        groups.setdefault(desc, []).append(key)
+    if len(groups) <= 1:
+        return next(iter(groups), "no run"), []
+    groups = dict(sorted(groups.items(), key=lambda dk: -len(dk[1])))  # the most common window first
+    phrase = "windows differ by run: " + ", ".join(
+        f"{d} ({len(k)} run{'' if len(k) == 1 else 's'})" for d, k in groups.items()
+    )
+    return phrase, [f"  window {d}: {', '.join(k)}" for d, k in groups.items()]
