@@ -1,4 +1,4 @@
-"""The cost of the time-base step (``uuvlab.logs.timebase.align``) beside the ``open_log`` it is part of (issue 14).
+"""The cost of the time-base step (``uuvlab.logs.ingest.timebase.align``) beside the ``open_log`` it is part of (issue 14).
 
 The log: the simulator's ``paper-case-1`` scenario for ``--minutes`` (20 Hz
 compass, 10 Hz sonar per probe, plan, control, thrusters, ground truth),
@@ -23,7 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from uuvlab.logs import open_log
-from uuvlab.logs.timebase import align
+from uuvlab.logs.ingest.timebase import align
 from uuvlab.logs.writers import write_log
 from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario

@@ -139,7 +139,7 @@ def test_missionlog_modes_on_the_log_axis(tmp_path: Path) -> None:
 def test_every_dataflash_field_equals_pymavlinks_attribute() -> None:
     """The raw topics carry each record's fields as pymavlink's DFMessage attributes give them."""
     from uuvlab.logs import open_raw
-    from uuvlab.logs.decode import Decoders
+    from uuvlab.logs.ingest.decode import Decoders
 
     r = DFReader.DFReader_binary(str(BIN))
     want = []

@@ -56,7 +56,7 @@ def test_inspect_reads_no_message(records, tmp_path):
     bag.write_bytes(bytes(data))
     code = (
         "import sys, json; from uuvlab.cli import main; rc = main(['inspect', sys.argv[1]]); "
-        "print(json.dumps([rc] + [m in sys.modules for m in ('numpy', 'rosbags', 'uuvlab.logs.build')]))"
+        "print(json.dumps([rc] + [m in sys.modules for m in ('numpy', 'rosbags', 'uuvlab.logs.ingest.build')]))"
     )
     done = subprocess.run([sys.executable, "-c", code, str(bag)], capture_output=True, text=True, cwd=REPO, timeout=120)
     assert done.returncode == 0, done.stderr

@@ -16,15 +16,15 @@ import pytest
 
 from tests.logs.test_vector import open_frames_counted
 from uuvlab.logs import columns, open_log
-from uuvlab.logs import intake as intake_module
-from uuvlab.logs.build import build_mission
 from uuvlab.logs.errors import LogCorruptError
-from uuvlab.logs.intake import Batched
+from uuvlab.logs.ingest import intake as intake_module
+from uuvlab.logs.ingest.build import build_mission
+from uuvlab.logs.ingest.intake import Batched
+from uuvlab.logs.ingest.vector import COUNTERS, MAX_GROUPS
 from uuvlab.logs.model import MissionLog
 from uuvlab.logs.open import open_raw
 from uuvlab.logs.readers import rosbag2, rosbag2_sqlite
 from uuvlab.logs.types import typestore
-from uuvlab.logs.vector import COUNTERS, MAX_GROUPS
 from uuvlab.logs.writers import write_log
 from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario

@@ -1,4 +1,4 @@
-"""One time axis per log: header stamps on other clocks than log time (uuvlab.logs.timebase).
+"""One time axis per log: header stamps on other clocks than log time (uuvlab.logs.ingest.timebase).
 
 The bags are written with rosbags in tmp_path; the expected stamps are worked
 out here from what was written, not from uuvlab.
@@ -215,7 +215,7 @@ def test_every_shared_public_log_lies_in_its_span():
 def test_stamps_split_into_two_far_clusters_fall_back_to_log_time():
     # Found by the fuzz target (a mutated bag): an even count of stamps whose offsets from log time
     # form two clusters far apart puts the median between them, near none of the stamps.
-    from uuvlab.logs.timebase import S, classify
+    from uuvlab.logs.ingest.timebase import S, classify
 
     log_time = np.array([100, 101, 102, 103], dtype=np.int64) * S
     stamp = log_time - np.array([0, 0, 100, 100], dtype=np.int64) * S

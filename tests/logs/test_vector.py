@@ -1,4 +1,4 @@
-"""Batch decoding by layout (uuvlab.logs.vector) against rosbags' own deserializer.
+"""Batch decoding by layout (uuvlab.logs.ingest.vector) against rosbags' own deserializer.
 
 Random messages of every type the platform reads (and a few with strings,
 sequences and arrays of structs) are written with rosbags' serializers (ROS 1,
@@ -19,8 +19,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rosbags.interfaces import Nodetype
 
+from uuvlab.logs.ingest.vector import COUNTERS, MAX_GROUPS, decode_batch
 from uuvlab.logs.types import typestore
-from uuvlab.logs.vector import COUNTERS, MAX_GROUPS, decode_batch
 
 if TYPE_CHECKING:
     from uuvlab.logs.model import MissionLog

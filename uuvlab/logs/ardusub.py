@@ -170,7 +170,7 @@ def _messages(path: str | Path, topics: tuple[str, ...]) -> Iterator[tuple[str, 
     Read through the log layer's raw reader and decoders, so a damaged file
     fails (or is salvaged) as it is for ``open_log``.
     """
-    from .decode import Decoders
+    from .ingest.decode import Decoders
     from .open import open_raw
 
     decoders = Decoders()

@@ -64,7 +64,7 @@ class LogMeta:
     topics: tuple[TopicInfo, ...]
     message_count: int
     #: the axis of every t_s / stamp_ns: "header" (header stamps, on the recorder's clock) or "log_time"
-    #: (some topics' stamps shifted or replaced by log time: ``time_note`` says which; ``uuvlab.logs.timebase``)
+    #: (some topics' stamps shifted or replaced by log time: ``time_note`` says which; ``uuvlab.logs.ingest.timebase``)
     time_base: str = "header"
     time_note: str = ""
 

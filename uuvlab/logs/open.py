@@ -10,9 +10,9 @@ from dataclasses import replace
 from pathlib import Path
 
 from . import cache as _cache
-from .build import build_mission
 from .detect import ZIP, detect
 from .errors import LogFormatError, PathLike
+from .ingest.build import build_mission
 from .model import MissionLog
 from .readers.base import RawLog
 from .readers.registry import open_kind

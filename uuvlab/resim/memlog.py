@@ -1,6 +1,6 @@
 """A simulated run's records as a ``MissionLog``, without a file in between.
 
-The tables are built by the log layer's own table builder (``uuvlab.logs.handlers``),
+The tables are built by the log layer's own table builder (``uuvlab.logs.ingest.handlers``),
 row for row as a reader fills them from a file, so that scoring a re-simulated run
 gives what scoring the same run written and read back gives (every uuv_msgs field
 is float64 on the wire, and the sonar's float32 rounding is done by ``RangeReading``).
@@ -18,7 +18,7 @@ import numpy as np
 from uuvlab.gcpause import no_gc
 from uuvlab.logs import columns
 from uuvlab.logs.contract import TOPIC_TYPES, ConfigText, HeadingReading, RangeReading, Record
-from uuvlab.logs.handlers import LAYOUT, Table, finish
+from uuvlab.logs.ingest.handlers import LAYOUT, Table, finish
 from uuvlab.logs.model import LogMeta, MissionLog, TopicInfo
 from uuvlab.logs.topicmap import TopicMap
 from uuvlab.onboard import PROBES

@@ -14,7 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import columns
+from .. import columns
+from ..errors import MissingTypeError, PathLike
+from ..guess import guess_map
+from ..issues import LogIssue
+from ..model import LogMeta, MissionLog
+from ..readers.base import Connection, RawLog
+from ..topicmap import FIXED, SignalSource, TopicMap
 from .checks import (
     Failures,
     check_failures,
@@ -25,15 +31,9 @@ from .checks import (
     topic_stats,
 )
 from .decode import Decoders, Deserializer
-from .errors import MissingTypeError, PathLike
-from .guess import guess_map
 from .handlers import CONVERT, Handler, Msg, Table, field_getter, finish, make_handler
 from .intake import intake
-from .issues import LogIssue
-from .model import LogMeta, MissionLog
-from .readers.base import Connection, RawLog
 from .timebase import align
-from .topicmap import FIXED, SignalSource, TopicMap
 
 #: What the loop does with one connection's messages: decode, then hand to the handler; None: skip.
 Route = tuple[Deserializer, Handler] | None

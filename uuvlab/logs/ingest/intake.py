@@ -20,15 +20,15 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from . import columns
+from .. import columns
 from .decode import vector_of
 from .handlers import CONVERT, LAYOUT, Table, spec_of
 from .vector import COUNTERS, Grouped, Joined, Listed, Path, decode
 
 if TYPE_CHECKING:
+    from ..readers.base import RawLog
+    from ..topicmap import SignalSource
     from .checks import Failures
-    from .readers.base import RawLog
-    from .topicmap import SignalSource
 
 #: Messages read between two decodings of what is pending (bounds the payloads held at once).
 WINDOW = 1 << 15

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .issues import LogIssue
-from .topicmap import TopicMap
+from ..issues import LogIssue
+from ..topicmap import TopicMap
 
 S = 1_000_000_000
 #: median |log time - stamp| under which a topic's stamps are taken to be on the log's clock

@@ -22,9 +22,9 @@ import pandas as pd
 from uuvlab.onboard import wrap360
 from uuvlab.onboard.messages import payload_fields
 
-from . import columns
-from .model import column_dtype, empty_table
-from .topicmap import SignalSource
+from .. import columns
+from ..model import column_dtype, empty_table
+from ..topicmap import SignalSource
 
 # Decoded messages are rosbags' generated classes, one per message type and
 # made at run time: nothing static to type them with.

@@ -22,9 +22,9 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 from rosbags.typesys.base import TypesysError, normalize_fieldname
 from rosbags.typesys.store import Typestore
 
-from .errors import PathLike
-from .readers.base import Connection
-from .types import typestore, uuv_types
+from ..errors import PathLike
+from ..readers.base import Connection
+from ..types import typestore, uuv_types
 
 Deserializer = Callable[[bytes], object]
 

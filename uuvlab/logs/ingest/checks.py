@@ -13,13 +13,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .angles import wrap180_array
+from ..angles import wrap180_array
+from ..errors import LogFormatError, MissingTypeError
+from ..issues import LogIssue
+from ..model import TopicInfo
+from ..readers.base import Connection, RawLog
+from ..topicmap import TopicMap
 from .decode import Decoders
-from .errors import LogFormatError, MissingTypeError
-from .issues import LogIssue
-from .model import TopicInfo
-from .readers.base import Connection, RawLog
-from .topicmap import TopicMap
 
 #: connection id -> (messages that failed, the first error)
 Failures = dict[int, tuple[int, BaseException]]
