@@ -15,7 +15,8 @@ import pytest
 from pymavlink import DFReader, mavutil
 
 from uuvlab.logs import open_log
-from uuvlab.logs.ardusub import flight_events, mode_name, pwm_to_command
+from uuvlab.logs.ardulog import flight_events
+from uuvlab.logs.ardusub import mode_name, pwm_to_command
 from uuvlab.logs.detect import DATAFLASH, TLOG, detect
 from uuvlab.logs.topicmap import parse_map
 

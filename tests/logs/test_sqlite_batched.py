@@ -22,8 +22,8 @@ from uuvlab.logs.ingest.build import build_mission
 from uuvlab.logs.ingest.intake import Batched
 from uuvlab.logs.ingest.vector import COUNTERS, MAX_GROUPS
 from uuvlab.logs.model import MissionLog
-from uuvlab.logs.open import open_raw
 from uuvlab.logs.readers import rosbag2, rosbag2_sqlite
+from uuvlab.logs.readers.registry import open_raw
 from uuvlab.logs.types import typestore
 from uuvlab.logs.writers import write_log
 from uuvlab.sim.runner import simulate

@@ -17,7 +17,7 @@ _LAZY = {
     "column_dtype": "model",
     "empty_table": "model",
     "open_log": "open",
-    "open_raw": "open",
+    "open_raw": "readers.registry",
     "sha256_of": "open",
     "SignalSource": "topicmap",
     "TopicMap": "topicmap",

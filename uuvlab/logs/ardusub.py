@@ -21,24 +21,21 @@ readers derive the contract topics (DESIGN 4) the rest of uuvlab reads, as
 
 A user's topic map can name the raw topics like any ROS topic
 (``topic = "/ATT"``, ``field = "DesYaw"``).
+
+This module is knowledge only and reads no file, so the readers (``readers/dataflash.py``,
+``readers/tlog.py``) import it from below; what is read from an ArduPilot log beyond its
+tables (parameters, firmware, flight events, modes) is ``uuvlab.logs.ardulog``.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
 
 from uuvlab.onboard import wrap360
 
 from . import contract
-
-if TYPE_CHECKING:
-    import pandas as pd
-
-    from .model import MissionLog
 
 #: ArduSub's flight modes by number (``MODE.ModeNum``, ``HEARTBEAT.custom_mode``; ArduSub/mode.h).
 MODES: dict[int, str] = {
@@ -160,145 +157,14 @@ EVENTS: dict[int, str] = {
     165: "BOTTOMED",
     166: "NOT_BOTTOMED",
 }
-_MAV_AUTOPILOT_INVALID = 8  # a ground station's own heartbeat
-_ARMED_BIT = 128  # MAV_MODE_FLAG_SAFETY_ARMED
-
-
-def _messages(path: str | Path, topics: tuple[str, ...]) -> Iterator[tuple[str, int, Any]]:
-    """(topic, stamp_ns, decoded message) of an ArduPilot log's ``topics``, in file order; nothing for other logs.
-
-    Read through the log layer's raw reader and decoders, so a damaged file
-    fails (or is salvaged) as it is for ``open_log``.
-    """
-    from .ingest.decode import Decoders
-    from .open import open_raw
-
-    decoders = Decoders()
-    with open_raw(path) as raw:
-        if raw.format not in DERIVED:
-            return
-        want = {cid: c.topic for cid, c in raw.connections.items() if c.topic in topics}
-        decode = {cid: decoders.make(raw.connections[cid])[0] for cid in want}
-        for cid, _, data in raw.iterate():
-            des = decode.get(cid)
-            if des is not None:
-                msg: Any = des(data)
-                st = msg.header.stamp
-                yield want[cid], st.sec * 1_000_000_000 + st.nanosec, msg
-
-
-def read_parameters(path: str | Path) -> dict[str, float]:
-    """An ArduPilot log's parameters (``PARM`` / ``PARAM_VALUE``), the last value of each, sorted by name.
-
-    Any other log gives ``{}``.
-    """
-    params, _ = read_settings(path)
-    return params
-
-
-#: the firmware's banner among a log's text messages ("ArduSub V4.1.0 (89639005)")
-_FIRMWARE = ("ArduSub ", "ArduCopter ", "ArduPlane ", "ArduRover ", "APM:")
-
-
-def read_settings(path: str | Path) -> tuple[dict[str, float], str | None]:
-    """An ArduPilot log's parameters (as ``read_parameters``) and its firmware banner (None: not logged).
-
-    One pass over the file; any other log gives ``({}, None)``.
-    """
-    out: dict[str, float] = {}
-    firmware: str | None = None
-    for topic, _, msg in _messages(path, (*PARAMETER_SOURCES, "/MSG", "/STATUSTEXT")):
-        if topic in PARAMETER_SOURCES:
-            name, value = PARAMETER_SOURCES[topic]
-            out[str(getattr(msg, name))] = float(getattr(msg, value))
-        elif firmware is None:
-            text = str(msg.Message if topic == "/MSG" else msg.text)
-            firmware = text if text.startswith(_FIRMWARE) else None
-    return dict(sorted(out.items())), firmware
-
-
-def _event(topic: str, msg: Any, last: dict[str, float]) -> tuple[str, float, str] | None:
-    """(kind, code, text) of one message, or None (a heartbeat that changes nothing, a GCS's heartbeat)."""
-    if topic == "/MODE":
-        return "mode", msg.ModeNum, f"{mode_name(int(msg.ModeNum))} (reason {int(msg.Rsn)})"
-    if topic == "/EV":
-        return "event", msg.Id, EVENTS.get(int(msg.Id), f"event {int(msg.Id)}")
-    if topic == "/ARM":
-        return "arm", msg.ArmState, "armed" if msg.ArmState else "disarmed"
-    if topic in ("/MSG", "/STATUSTEXT"):
-        return "message", math.nan, str(msg.Message if topic == "/MSG" else msg.text)
-    if msg.autopilot == _MAV_AUTOPILOT_INVALID:
-        return None
-    armed = float(int(msg.base_mode) & _ARMED_BIT)
-    if last.get("mode") != msg.custom_mode:
-        last["mode"], last["armed"] = msg.custom_mode, armed
-        return "mode", msg.custom_mode, mode_name(int(msg.custom_mode))
-    if last.get("armed") != armed:
-        last["armed"] = armed
-        return "arm", float(armed > 0), "armed" if armed else "disarmed"
-    return None
-
-
-def flight_events(path: str | Path, start_ns: int | None = None) -> pd.DataFrame:
-    """The flight modes, arming, events and text messages of an ArduPilot log, one row each.
-
-    Columns ``t_s`` (from ``start_ns``, default the first event; pass the
-    MissionLog's ``meta.start_ns`` to share its axis), ``stamp_ns``, ``kind``
-    (mode / arm / event / message), ``code`` (mode number, event id, arm
-    state; NaN for messages) and ``text``. Other logs give an empty table.
-    """
-    import pandas as pd
-
-    rows: list[tuple[int, str, float, str]] = []
-    last: dict[str, float] = {}
-    for topic, st, msg in _messages(path, EVENT_SOURCES):
-        ev = _event(topic, msg, last)
-        if ev is not None:
-            rows.append((st, ev[0], float(ev[1]), ev[2]))
-    df = pd.DataFrame(rows, columns=["stamp_ns", "kind", "code", "text"]).astype(
-        {"stamp_ns": "int64", "kind": "str", "code": "float64", "text": "str"}
-    )
-    t0 = start_ns if start_ns is not None else (int(df.stamp_ns.min()) if len(df) else 0)
-    df.insert(0, "t_s", (df.stamp_ns - t0) / 1e9)
-    return df
-
-
-def modes_table(log: MissionLog) -> pd.DataFrame:
-    """The flight-mode changes of an ArduPilot MissionLog on its time axis; an empty table for other logs.
-
-    Columns ``t_s``, ``stamp_ns``, ``mode`` (ArduSub's name), ``code`` (the
-    mode number). A log file no longer readable where ``meta.path`` says
-    gives the empty table: the modes are an addition, never a reason to fail.
-    """
-    import pandas as pd
-
-    from uuvlab.errors import UuvlabError
-
-    empty = pd.DataFrame({"t_s": [], "stamp_ns": [], "mode": [], "code": []}).astype(
-        {"t_s": "float64", "stamp_ns": "int64", "mode": "str", "code": "float64"}
-    )
-    if log.meta.format not in DERIVED:
-        return empty
-    try:
-        ev = flight_events(log.meta.path, start_ns=log.meta.start_ns)
-    except (UuvlabError, OSError):
-        return empty
-    ev = ev[ev.kind == "mode"].reset_index(drop=True)
-    modes = [mode_name(int(c)) for c in ev.code]
-    return pd.DataFrame(
-        {"t_s": ev.t_s, "stamp_ns": ev.stamp_ns, "mode": pd.Series(modes, dtype="str"), "code": ev.code}
-    )
-
-
 __all__ = [
-    "modes_table",
-    "MODES",
     "DERIVED",
+    "EVENTS",
+    "EVENT_SOURCES",
+    "MODES",
+    "PARAMETER_SOURCES",
     "Derivation",
-    "flight_events",
     "mode_name",
     "pwm_to_command",
-    "read_parameters",
-    "read_settings",
     "thruster_command",
 ]

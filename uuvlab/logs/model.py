@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -39,6 +40,13 @@ def column_dtype(name: str) -> str:
 def empty_table(table: str) -> pd.DataFrame:
     """An empty table with the columns and dtypes of ``columns.TABLES[table]``."""
     return pd.DataFrame({c: pd.Series([], dtype=column_dtype(c)) for c in columns.TABLES[table]})
+
+
+def empty_modes() -> pd.DataFrame:
+    """The flight-mode table of a log that records none: ``t_s``, ``stamp_ns``, ``mode``, ``code``, no rows."""
+    return pd.DataFrame({"t_s": [], "stamp_ns": [], "mode": [], "code": []}).astype(
+        {"t_s": "float64", "stamp_ns": "int64", "mode": "str", "code": "float64"}
+    )
 
 
 @dataclass(frozen=True)
@@ -179,6 +187,10 @@ class MissionLog:
     control: pd.DataFrame
     thrusters: pd.DataFrame
     ground_truth: pd.DataFrame
+    #: reads the log's flight-mode table from its file when ``modes`` is first asked. ``open_log``
+    #: sets it (``uuvlab.logs.ardulog.modes_table``: the ArduPilot formats' modes; other formats'
+    #: none), so this contract imports no reader; None (a log built in memory): no modes.
+    modes_reader: Callable[[MissionLog], pd.DataFrame] | None = None
 
     def __init__(
         self,
@@ -209,11 +221,9 @@ class MissionLog:
     @property
     def modes(self) -> pd.DataFrame:
         """Flight-mode changes (ArduPilot logs: ``t_s`` on this log's axis, ``stamp_ns``, ``mode``, ``code``;
-        empty for other logs), read from the file when first asked (``uuvlab.logs.ardusub.modes_table``)."""
+        empty for other logs), read from the file when first asked (by ``modes_reader``)."""
         if "_modes" not in self.__dict__:
-            from .ardusub import modes_table
-
-            self._modes = modes_table(self)
+            self._modes = empty_modes() if self.modes_reader is None else self.modes_reader(self)
         return self._modes
 
     def controller_config(self) -> ControllerConfig | None:
@@ -225,9 +235,11 @@ class MissionLog:
         unknown = set(tables) - set(columns.TABLES)
         if unknown:
             raise ValueError(f"not MissionLog tables: {sorted(unknown)}")
-        return MissionLog(
+        log = MissionLog(
             self.meta, {**self.tables, **tables}, self.issues, self.config_json, self.signal_map, self.target_origin
         )
+        log.modes_reader = self.modes_reader
+        return log
 
     def with_target(self, schedule: TargetSchedule) -> MissionLog:
         """A new MissionLog whose target table is ``schedule`` (a user's target for a log without one)."""

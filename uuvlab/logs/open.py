@@ -1,22 +1,20 @@
-"""``open_log`` and ``open_raw``: dispatch by content to the readers, then build or load a MissionLog."""
+"""``open_log``: dispatch by content to the readers (``readers.registry.opened``), then build or load a MissionLog."""
 
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
 from . import cache as _cache
-from .detect import ZIP, detect
+from .ardulog import modes_table
+from .detect import detect
 from .errors import LogFormatError, PathLike
 from .ingest.build import build_mission
 from .model import MissionLog
-from .readers.base import RawLog
-from .readers.registry import open_kind
-from .safezip import extracted
+from .readers.registry import opened
 from .topicmap import TopicMap, as_map
 
 
@@ -40,35 +38,6 @@ def sha256_of(path: PathLike) -> str:
     except OSError as err:
         raise LogFormatError(p, f"cannot be read: {err.strerror or err}") from err
     return h.hexdigest()
-
-
-@contextmanager
-def _opened(p: Path, kind: str) -> Iterator[tuple[RawLog, str | None]]:
-    """The RawLog of ``p`` of ``kind`` (a zip unpacked first) and the format to show (``zip:<format>``).
-
-    The RawLog is closed (and a zip's folder removed) when the block ends.
-    """
-    if kind == ZIP:
-        with extracted(p) as inner:
-            raw = open_kind(inner, detect(inner))
-            try:
-                yield raw, f"zip:{raw.format}"
-            finally:
-                raw.close()
-        return
-    raw = open_kind(p, kind)
-    try:
-        yield raw, None
-    finally:
-        raw.close()
-
-
-@contextmanager
-def open_raw(path: PathLike) -> Iterator[RawLog]:
-    """The raw layer of any log (zip included): connections and undecoded messages in file order."""
-    p = Path(path)
-    with _opened(p, detect(p)) as (raw, _):
-        yield raw
 
 
 def open_log(
@@ -105,6 +74,7 @@ def open_log(
     key = _cache.cache_key(sha, tm, msg_dirs)
     hit = _cache.load(key, p, sha256=sha)
     if hit is not None:
+        hit.modes_reader = modes_table
         return hit
     log = _read(p, kind, tm, msg_dirs)
     log.meta = replace(log.meta, sha256=sha)
@@ -115,6 +85,8 @@ def open_log(
 
 def _read(p: Path, kind: str, tm: TopicMap | None, msg_dirs: Sequence[PathLike]) -> MissionLog:
     """The MissionLog of ``p`` read from the file (its sha256 still empty)."""
-    with _opened(p, kind) as (raw, fmt):
+    with opened(p, kind) as (raw, fmt):
         shown = p if fmt is not None else None
-        return build_mission(raw, tm, sha256="", msg_dirs=msg_dirs, shown_path=shown, fmt=fmt)
+        log = build_mission(raw, tm, sha256="", msg_dirs=msg_dirs, shown_path=shown, fmt=fmt)
+    log.modes_reader = modes_table  # an ArduPilot log's modes, read from the file when first asked
+    return log

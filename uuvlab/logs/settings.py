@@ -118,7 +118,7 @@ def flatten_settings(d: Mapping[str, Any], prefix: str = "") -> Settings:
 
 def log_settings(path: str | Path) -> tuple[Settings, str]:
     """A log's settings and what they are (``controller config``, ``ArduPilot parameters`` or ``none``)."""
-    from .ardusub import read_settings
+    from .ardulog import read_settings
     from .open import open_log
 
     params, firmware = read_settings(path)

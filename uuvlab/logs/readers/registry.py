@@ -3,16 +3,21 @@
 One table, filled here and nowhere else (as rosbags keys its readers by
 storage plugin): a new format is a reader function returning a ``RawLog``
 and one line in ``READERS``. A zip is not a kind of log but a container:
-``uuvlab.logs.open`` unpacks it and looks up the kind inside.
+``opened`` unpacks it and looks up the kind inside; ``open_raw`` does it for any path
+(``uuvlab.logs.open`` builds MissionLogs on top, ``uuvlab.logs.ardulog`` reads ArduPilot
+parameters and events through it).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Protocol
 
-from ..detect import DATAFLASH, MCAP, ROS1, ROS2_DIR, SQLITE, TLOG, ZSTD
-from ..errors import LogFormatError
+from ..detect import DATAFLASH, MCAP, ROS1, ROS2_DIR, SQLITE, TLOG, ZIP, ZSTD, detect
+from ..errors import LogFormatError, PathLike
+from ..safezip import extracted
 from .base import RawLog
 from .dataflash import open_dataflash
 from .mcap import open_mcap
@@ -47,3 +52,32 @@ def open_kind(path: Path, kind: str) -> RawLog:
     if reader is None:
         raise LogFormatError(path, f"cannot be opened as {kind}")
     return reader(path)
+
+
+@contextmanager
+def opened(p: Path, kind: str) -> Iterator[tuple[RawLog, str | None]]:
+    """The RawLog of ``p`` of ``kind`` (a zip unpacked first) and the format to show (``zip:<format>``).
+
+    The RawLog is closed (and a zip's folder removed) when the block ends.
+    """
+    if kind == ZIP:
+        with extracted(p) as inner:
+            raw = open_kind(inner, detect(inner))
+            try:
+                yield raw, f"zip:{raw.format}"
+            finally:
+                raw.close()
+        return
+    raw = open_kind(p, kind)
+    try:
+        yield raw, None
+    finally:
+        raw.close()
+
+
+@contextmanager
+def open_raw(path: PathLike) -> Iterator[RawLog]:
+    """The raw layer of any log (zip included): connections and undecoded messages in file order."""
+    p = Path(path)
+    with opened(p, detect(p)) as (raw, _):
+        yield raw
