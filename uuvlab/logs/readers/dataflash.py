@@ -9,7 +9,9 @@ records without ``TimeUS`` take the previous record's time.
 
 from __future__ import annotations
 
+import functools
 import math
+import types
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -36,20 +38,15 @@ def _quiet(*args: object, **kwargs: object) -> None:
 DAMAGED = "DAMAGED_FMT_"
 
 
-def _tolerant_formats(DFReader: Any) -> None:
-    """Make pymavlink's DFFormat accept a damaged FMT record instead of failing the whole log.
+def _tolerant_format(base: Any) -> Any:
+    """A subclass of pymavlink's DFFormat that accepts a damaged FMT record instead of failing the whole log.
 
     Both of pymavlink's indexers raise on a format character they do not know
     (one flipped byte in one of ~150 FMT records); the type is named
     ``DAMAGED_FMT_<id>`` instead, with no fields, so its records are skipped.
     """
-    base = DFReader.DFFormat
-    if getattr(base, "uuvlab_tolerant", False):
-        return
 
-    class TolerantFormat(base):  # type: ignore[misc, valid-type]  # pymavlink is untyped
-        uuvlab_tolerant = True
-
+    class TolerantFormat(base):  # type: ignore[misc]  # pymavlink is untyped
         def __init__(self, ftype: int, name: str, flen: int, fmt: str, columns: str, oldfmt: object = None) -> None:
             try:
                 super().__init__(ftype, name, flen, fmt, columns, oldfmt)
@@ -68,25 +65,48 @@ def _tolerant_formats(DFReader: Any) -> None:
             except (IndexError, KeyError, TypeError, ValueError):
                 pass
 
-    DFReader.DFFormat = TolerantFormat
+    return TolerantFormat
+
+
+@functools.cache
+def _reader_class() -> Any:
+    """pymavlink's binary DataFlash reader, made tolerant and quiet by a subclass: pymavlink itself is left as it is.
+
+    DFReader_binary builds each format with the module's ``DFFormat`` and reports what it skips
+    with the builtin ``print``, both looked up among its module's globals. The subclass runs the
+    same code of the three methods that do (``__init__``, the Python indexer ``init_arrays``,
+    ``_parse_next``) over a private copy of those globals in which ``DFFormat`` is the tolerant
+    subclass and ``print`` says nothing, so every other user of pymavlink in the process (a
+    tlog read, a user's own DFReader) keeps pymavlink's own behaviour.
+    """
+    from pymavlink import DFReader as module
+
+    namespace = {**vars(module), "DFFormat": _tolerant_format(module.DFFormat), "print": _quiet}
+    base = module.DFReader_binary
+
+    def own(f: Any) -> Any:
+        """``f``'s code with ``namespace`` as its globals."""
+        g = types.FunctionType(f.__code__, namespace, f.__name__, f.__defaults__, f.__closure__)
+        g.__kwdefaults__ = f.__kwdefaults__
+        return g
+
+    class QuietTolerantReader(base):  # type: ignore[misc, valid-type]  # pymavlink is untyped
+        __init__ = own(base.__init__)
+        init_arrays = own(base.init_arrays)
+        _parse_next = own(base._parse_next)
+
+        def init_arrays_fast(self, progress_callback: object = None) -> None:
+            """The Python indexer: the C one writes its findings to file descriptor 2 (no faster on small.BIN)."""
+            self.init_arrays(progress_callback)
+
+    return QuietTolerantReader
 
 
 def _reader(path: Path) -> Any:
     """pymavlink's DataFlash reader of ``path`` (it indexes the whole file when opened)."""
-    from pymavlink import DFReader
-
-    # DFReader prints through the builtin; a module global shadows it for that module only.
-    DFReader.print = _quiet
-    _tolerant_formats(DFReader)
-
-    class PythonIndexed(DFReader.DFReader_binary):  # type: ignore[misc]  # pymavlink is untyped
-        """The Python indexer: the C one writes its findings to file descriptor 2 (no faster on small.BIN)."""
-
-        def init_arrays_fast(self, progress_callback: object = None) -> None:
-            self.init_arrays(progress_callback)
-
+    reader = _reader_class()
     try:
-        return PythonIndexed(str(path), zero_time_base=False)
+        return reader(str(path), zero_time_base=False)
     except OSError as err:
         raise LogFormatError(path, f"cannot be read: {err.strerror or err}") from err
     except Exception as err:  # pymavlink raises anything on damaged bytes
