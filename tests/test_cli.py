@@ -52,3 +52,36 @@ def test_with_debug_the_internal_error_brings_its_traceback() -> None:
     done = _run("uuvlab.demo", ["--debug", "demo"])
     assert done.returncode == 3 and done.stderr.startswith("Traceback"), done.stderr
     assert done.stderr.strip().splitlines()[-1].startswith("uuvlab demo: internal error, please report")
+
+
+def test_simulate_without_an_analysis_module_names_the_extra(tmp_path: Path) -> None:
+    # apsw (the rosbag2 sqlite3 scan) is one of the [analysis] modules a bare install lacks
+    out = tmp_path / "run.db3"
+    done = _run("apsw", ["simulate", "--scenario", "pool-case-2", "--format", "ros2-sqlite3", "--out", str(out)])
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip().splitlines() == [
+        "uuvlab simulate: error: needs the [analysis] extra (no module 'apsw'): pip install 'uuvlab[analysis]'"
+    ]
+
+
+def test_every_package_of_an_extra_is_named_by_extra_of() -> None:
+    """Each package pyproject's [analysis], [campaign] and [dashboard] add is in EXTRA_OF (by an import name)."""
+    import re
+    import tomllib
+    from importlib.metadata import packages_distributions
+
+    from uuvlab.cli import EXTRA_OF
+
+    extras = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    modules_of: dict[str, set[str]] = {}
+    for module, dists in packages_distributions().items():
+        for dist in dists:
+            modules_of.setdefault(re.sub(r"[-_.]+", "-", dist).lower(), set()).add(module)
+    for extra in ("analysis", "campaign", "dashboard"):
+        for requirement in extras[extra]:
+            name = re.split(r"[\[<>=~!; ]", requirement, maxsplit=1)[0]
+            if name == "uuvlab":
+                continue
+            modules = modules_of.get(re.sub(r"[-_.]+", "-", name).lower(), set())
+            assert modules, f"{name} of [{extra}] is not installed"
+            assert any(EXTRA_OF.get(m) == extra for m in modules), (name, extra, sorted(modules))

@@ -69,7 +69,7 @@ REGISTRARS: list[Callable[[Subparsers], None]] = [
 #: (the vehicle's package only) gives when a verb needs more.
 EXTRA_OF: dict[str, str] = {
     **dict.fromkeys(("numpy", "pandas", "pyarrow", "rosbags", "mcap", "mcap_ros1", "mcap_ros2"), "analysis"),
-    **dict.fromkeys(("zstandard", "lz4", "ruamel", "pymavlink"), "analysis"),
+    **dict.fromkeys(("zstandard", "lz4", "ruamel", "pymavlink", "numba", "apsw", "yaml"), "analysis"),
     **dict.fromkeys(("duckdb", "dask", "distributed", "tqdm"), "campaign"),
     **dict.fromkeys(("plotly", "streamlit"), "dashboard"),
 }
