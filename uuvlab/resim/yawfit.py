@@ -9,19 +9,49 @@ a compass series with the moment held over each interval.
   disturbance state in the predictor with its gains fitted too (the direct closed-loop PEM:
   consistent although the controller correlates the moment with the disturbance, because
   the predictor only uses past readings); covariance s^2 (J'J)^-1 of white innovations.
+
+Both fits take their steps through one Levenberg-Marquardt damping schedule (``levenberg_marquardt``).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-from .lm import levenberg_marquardt
-
 Array = npt.NDArray[np.float64]
+
+P = TypeVar("P")
+F = TypeVar("F")
+
+
+def levenberg_marquardt(
+    propose: Callable[[P, F, float], P],
+    evaluate: Callable[[P], tuple[float, F]],
+    params: P, fit: F, sse: float, rtol: float, iterations: int,
+) -> tuple[P, F, float]:  # fmt: skip
+    """The damping schedule both fits share: ``propose(params, fit, lam)`` a step, ``evaluate`` its
+    (sse, fit); a step is taken when it lowers the sse (lam / 10), refused otherwise (lam x 10);
+    stops on a relative gain under ``rtol``, lam above 1e8, or after ``iterations``."""
+    lam = 1e-3
+    for _ in range(iterations):
+        cand = propose(params, fit, lam)
+        sse2, fit2 = evaluate(cand)
+        if sse2 < sse:
+            done = sse - sse2 < rtol * sse
+            params, fit, sse, lam = cand, fit2, sse2, max(lam / 10.0, 1e-9)
+            if done:
+                break
+        else:
+            lam *= 10.0
+            if lam > 1e8:
+                break
+    return params, fit, sse
+
 
 #: RK4 steps per compass interval in the simulated heading.
 _SUBSTEPS = 4
