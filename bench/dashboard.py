@@ -50,6 +50,19 @@ def page_json_bytes(at: AppTest) -> int:
     return sum(len(c.proto.spec.encode()) for c in at.get("plotly_chart"))
 
 
+def reselect_times(at: AppTest, other: str, big: str, repeat: int) -> list[float]:
+    """Seconds from selecting the cached log ``big`` (after ``other``) to its full Mission render, ``repeat`` times."""
+    times = []
+    for _ in range(repeat):
+        at.sidebar.selectbox(key="log_sha").set_value(other).run()
+        t = time.perf_counter()
+        at.sidebar.selectbox(key="log_sha").set_value(big).run()
+        times.append(time.perf_counter() - t)
+        assert not at.exception, at.exception
+        assert len(at.get("plotly_chart")) == 2 and any(m.label == "std e (deg)" for m in at.metric)
+    return times
+
+
 def main() -> int:
     """Time the cached selection -> full Mission render; 0 when within the issue's targets."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -83,14 +96,7 @@ def main() -> int:
     assert not at.exception, at.exception
     first_s = time.perf_counter() - t0
 
-    times = []
-    for _ in range(args.repeat):
-        at.sidebar.selectbox(key="log_sha").set_value(other.sha256).run()
-        t = time.perf_counter()
-        at.sidebar.selectbox(key="log_sha").set_value(big.sha256).run()
-        times.append(time.perf_counter() - t)
-        assert not at.exception, at.exception
-        assert len(at.get("plotly_chart")) == 2 and any(m.label == "std e (deg)" for m in at.metric)
+    times = reselect_times(at, other.sha256, big.sha256, args.repeat)
     size = page_json_bytes(at)
     at.slider[0].set_value((1000.0, 1100.0)).run()
     zoom = page_json_bytes(at)
