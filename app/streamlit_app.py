@@ -1,8 +1,9 @@
 """uuvlab dashboard: ``streamlit run app/streamlit_app.py`` (or ``make run``).
 
-Four pages over uuvlab's API: Logs (upload, library, topics, signal map,
+Five pages over uuvlab's API: Logs (upload, library, topics, signal map,
 issues), Mission (one run's deviation dashboard and Table 6), Replay
-(recorded vs re-run, what-if) and Campaign (scoreboards in DuckDB).
+(recorded vs re-run, what-if), Campaign (scoreboards in DuckDB) and Compare runs
+(several runs overlaid on one axis).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ def _add_import_paths() -> None:
 
 
 def main() -> None:
-    """Set up the page, register the four pages, draw the sidebar's log picker and run the page."""
+    """Set up the page, register the five pages, draw the sidebar's log picker and run the page."""
     _add_import_paths()
     import appkit  # only importable once its folder is on sys.path (above)
 
