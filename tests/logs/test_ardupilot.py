@@ -15,7 +15,8 @@ import pytest
 from pymavlink import DFReader, mavutil
 
 from uuvlab.logs import open_log
-from uuvlab.logs.ardusub import flight_events, mode_name, pwm_to_command
+from uuvlab.logs.ardulog import flight_events
+from uuvlab.logs.ardusub import mode_name, pwm_to_command
 from uuvlab.logs.detect import DATAFLASH, TLOG, detect
 from uuvlab.logs.topicmap import parse_map
 
@@ -139,7 +140,7 @@ def test_missionlog_modes_on_the_log_axis(tmp_path: Path) -> None:
 def test_every_dataflash_field_equals_pymavlinks_attribute() -> None:
     """The raw topics carry each record's fields as pymavlink's DFMessage attributes give them."""
     from uuvlab.logs import open_raw
-    from uuvlab.logs.decode import Decoders
+    from uuvlab.logs.ingest.decode import Decoders
 
     r = DFReader.DFReader_binary(str(BIN))
     want = []

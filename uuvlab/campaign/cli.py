@@ -12,9 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any, TextIO
 
+from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
 from uuvlab.metrics.format import fmt_value
 
@@ -29,7 +30,6 @@ if TYPE_CHECKING:  # the registrar stays light: pandas and the runner only when 
     from .plan import MapText
     from .runner import CampaignResult, RunTask
 
-    _Subparsers = argparse._SubParsersAction[argparse.ArgumentParser]  # subscriptable for typing only
 _SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://")
 
 
@@ -179,25 +179,6 @@ def summary_line(runs: pd.DataFrame, result: CampaignResult) -> str:
     )
 
 
-def window_lines(windows: Mapping[str, str]) -> tuple[str, list[str]]:
-    """The evaluation window in words: one phrase when every run has the same one, else per run.
-
-    ``windows`` maps a run (its key) to its window's description. Returns the
-    header's phrase and, when the runs' windows differ, one line per window
-    naming its runs, the most common first (e.g. a campaign.toml's ``from:20`` beside the default).
-    """
-    groups: dict[str, list[str]] = {}
-    for key, desc in sorted(windows.items()):
-        groups.setdefault(desc, []).append(key)
-    if len(groups) <= 1:
-        return next(iter(groups), "no run"), []
-    groups = dict(sorted(groups.items(), key=lambda dk: -len(dk[1])))  # the most common window first
-    phrase = "windows differ by run: " + ", ".join(
-        f"{d} ({len(k)} run{'' if len(k) == 1 else 's'})" for d, k in groups.items()
-    )
-    return phrase, [f"  window {d}: {', '.join(k)}" for d, k in groups.items()]
-
-
 def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, window: str) -> None:
     """The --csv / --html outputs asked for."""
     from .report import write_csv, write_html
@@ -214,6 +195,8 @@ def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, 
 
 def _cmd_score(args: argparse.Namespace) -> int:
     """Handler of ``uuvlab score``: plan, score into the store, print Table 6, write the reports."""
+    from uuvlab.metrics.windows import window_lines
+
     from .runner import CODE_VERSION, run_campaign
     from .store import ResultStore
 
@@ -296,7 +279,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_score(sub: _Subparsers) -> None:
+def add_score(sub: Subparsers) -> None:
     """Register ``uuvlab score``."""
     p = sub.add_parser(
         "score",
@@ -334,7 +317,7 @@ def add_score(sub: _Subparsers) -> None:
     p.set_defaults(handler=_cmd_score)
 
 
-def add_compare(sub: _Subparsers) -> None:
+def add_compare(sub: Subparsers) -> None:
     """Register ``uuvlab compare``."""
     p = sub.add_parser("compare", help="compare two scored campaigns run by run")
     p.add_argument("campaign_a", metavar="CAMPAIGN_A")
@@ -346,7 +329,7 @@ def add_compare(sub: _Subparsers) -> None:
     p.set_defaults(handler=_cmd_compare)
 
 
-def register(sub: _Subparsers) -> None:
+def register(sub: Subparsers) -> None:
     """Both verbs (the entry in ``uuvlab.cli.REGISTRARS``)."""
     add_score(sub)
     add_compare(sub)
