@@ -20,8 +20,8 @@ if TYPE_CHECKING:  # every name of _EXPORTS, for type checkers; at run time each
     from .model import column_dtype as column_dtype
     from .model import empty_table as empty_table
     from .open import open_log as open_log
-    from .open import open_raw as open_raw
     from .open import sha256_of as sha256_of
+    from .readers.registry import open_raw as open_raw
     from .topicmap import SignalSource as SignalSource
     from .topicmap import TopicMap as TopicMap
     from .topicmap import default_map as default_map
