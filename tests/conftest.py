@@ -31,6 +31,15 @@ settings.register_profile("dev", print_blob=True)
 settings.load_profile("ci" if CI else "dev")
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Under pytest-xdist (``--dist loadgroup``), a module's tests stay on one worker unless a
+    test names its own group (``ros``, ``browser``): module-scoped fixtures (the dashboard run over
+    every public log, a simulated campaign) are then built once, not once per worker."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+
+
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Generator[None, Any, Any]:
     """Under ``CI=true``, a test skipped for a missing part of the set-up fails instead."""
