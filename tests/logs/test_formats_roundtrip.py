@@ -118,7 +118,7 @@ def test_dtypes_follow_the_contract(reference):
             kind = str(df[c].dtype)
             if c.endswith("_ns") or c == "seq":
                 assert kind == "int64", (name, c)
-            elif c in ("probe", "status"):
+            elif c in ("probe", "status", "range_order"):
                 assert kind == "str", (name, c)
             elif c in ("saturated", "yaw_saturated"):
                 assert kind == "bool", (name, c)

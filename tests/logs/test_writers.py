@@ -100,6 +100,8 @@ def test_anyreader_types_carry_the_files_definitions(tmp_path, fmt):
             "target_heading_deg",
             "lateral_offset_m",
             "status",
+            "target_stamp_ns",
+            "range_order",
         ]
         header_fields = [name for name, _ in reader.typestore.fielddefs["std_msgs/msg/Header"][1]]
         assert header_fields == (["seq", "stamp", "frame_id"] if fmt == "ros1" else ["stamp", "frame_id"])

@@ -20,7 +20,7 @@ may follow.
 from __future__ import annotations
 
 import dataclasses
-from typing import get_type_hints
+from typing import Any, get_type_hints
 
 from uuvlab.onboard.messages import PROBES, GroundTruth, HeadingPlan, ThrusterCommand, YawControl, payload_fields
 
@@ -39,6 +39,22 @@ SPLIT: dict[str, tuple[str, ...]] = {
     "range_stamps_ns": tuple(f"{p}_stamp_ns" for p in PROBES),
     "ranges_m": tuple(f"{p}_range_m" for p in PROBES),
     "thrust_n": tuple(f"t{k + 1}_n" for k in range(4)),
+}
+
+
+def _added_later(cls: type) -> dict[str, Any]:
+    """The payload fields of a message dataclass that have a default, with it: the fields added to
+    the uuv_msgs after logs had been recorded without them (DESIGN 4), which such a log is read with."""
+    return {
+        f.name: f.default
+        for f in dataclasses.fields(cls)
+        if f.name != "stamp_ns" and f.default is not dataclasses.MISSING
+    }
+
+
+#: Table -> {field: value}: what a log recorded before a field existed reads as (0, "": "not recorded").
+ADDED_LATER: dict[str, dict[str, Any]] = {
+    table: added for table, cls in MESSAGE_TABLES.items() if (added := _added_later(cls))
 }
 
 

@@ -116,7 +116,9 @@ def make_handler(src: SignalSource, table: Table) -> Handler:
     elif src.signal in ("heading", "target"):
         h = _value_handler(src, add)
     elif src.signal in columns.MESSAGE_TABLES:
-        h = _message_handler(payload_fields(columns.MESSAGE_TABLES[src.signal]), add)
+        h = _message_handler(
+            payload_fields(columns.MESSAGE_TABLES[src.signal]), add, columns.ADDED_LATER.get(src.signal, {})
+        )
     else:
         raise AssertionError(src.signal)
     _SPECS[h] = (src, table)
@@ -195,13 +197,26 @@ def _value_handler(src: SignalSource, add: _Append) -> Handler:
     return hv
 
 
-def _message_handler(fields: tuple[str, ...], add: _Append) -> Handler:
-    """A uuv_msgs message: its payload fields as they are (arrays split in ``finish``)."""
+def _message_handler(fields: tuple[str, ...], add: _Append, added_later: dict[str, Any]) -> Handler:
+    """A uuv_msgs message: its payload fields as they are (arrays split in ``finish``).
+
+    A message recorded before a field was added (``columns.ADDED_LATER``) lacks it: the field
+    reads as its default there, any other missing field is an error as before.
+    """
     get = operator.attrgetter(*fields)  # several names: always a tuple
+
+    def old(msg: Msg) -> tuple[Any, ...]:
+        return tuple(getattr(msg, f, added_later[f]) if f in added_later else getattr(msg, f) for f in fields)
 
     def hf(msg: Msg, t: int, i: int) -> None:
         s = msg.header.stamp
-        add((s.sec * 1_000_000_000 + s.nanosec, t, i) + get(msg))
+        try:
+            values = get(msg)
+        except AttributeError:
+            if not added_later:
+                raise
+            values = old(msg)
+        add((s.sec * 1_000_000_000 + s.nanosec, t, i) + values)
 
     return hf
 

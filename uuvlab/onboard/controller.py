@@ -20,6 +20,7 @@ from .pid import HeadingPid
 from .planner import plan_heading
 
 _PROBE_INDEX = {name: i for i, name in enumerate(PROBES)}
+_PROBE_DIGIT = {name: str(i) for i, name in enumerate(PROBES)}
 
 
 class SonarFrameAssembler:
@@ -102,6 +103,8 @@ class HeadingController:
         self._target: Optional[float] = None if t0 is None else wrap360(t0)
         self._heading: Optional[float] = None
         self._heading_ns: Optional[int] = None
+        self._target_ns = 0
+        self._order: List[str] = []  # probes of the readings consumed since the last plan
         self._plan: Optional[HeadingPlan] = None
         self._saturated = False
 
@@ -119,20 +122,37 @@ class HeadingController:
         """A new target heading from the operator; non-finite values are ignored."""
         if math.isfinite(heading_deg):
             self._target = wrap360(heading_deg)
+            self._target_ns = stamp_ns
 
     def on_range(
         self, stamp_ns: int, probe: str, range_m: float, min_range_m: float, max_range_m: float
     ) -> Optional[HeadingPlan]:
-        """One probe reading; returns the new plan when it completes a sonar frame."""
+        """One probe reading; returns the new plan when it completes a sonar frame.
+
+        Which readings a frame holds depends on the order the readings come in (on the
+        vehicle, one callback thread per probe topic): the plan records that order
+        (``range_order``) so that replay can follow it.
+        """
         frame = self._assembler.add(stamp_ns, probe, range_m, min_range_m, max_range_m)
+        order = self._order
+        order.append(_PROBE_DIGIT[probe])  # add() has refused an unknown probe
         if frame is None:
             return None
+        consumed = "".join(order)
+        order.clear()
         heading = self._heading
         heading_ns = self._heading_ns
         if heading_ns is not None and frame.stamp_ns - heading_ns > self._max_heading_age_ns:
             heading = None  # a silent compass must not steer the plan
         plan = plan_heading(
-            frame, heading, self._target, self.config.planner, self._plan, 0 if heading_ns is None else heading_ns
+            frame,
+            heading,
+            self._target,
+            self.config.planner,
+            self._plan,
+            0 if heading_ns is None else heading_ns,
+            self._target_ns,
+            consumed,
         )
         self._plan = plan
         return plan
@@ -166,5 +186,6 @@ class HeadingController:
             terms.p,
             terms.i,
             terms.d,
+            self._target_ns,
         )
         return control, cmd

@@ -79,6 +79,13 @@ class HeadingPlan:
     target_heading_deg: float
     lateral_offset_m: float
     status: str
+    #: Stamp of the target heading the plan used (0 = none received: the configured one or the held heading).
+    target_stamp_ns: int = 0
+    #: The probes (digits, index in PROBES) of the range readings consumed since the previous plan, in the
+    #: order they were consumed; the last one completed this frame. Which readings a frame holds, and when
+    #: it completes, depends on that order (the node's callbacks run in one thread per topic): replay
+    #: follows it. Empty in logs recorded before it was (DESIGN 6).
+    range_order: str = ""
 
 
 @dataclass(frozen=True)
@@ -105,6 +112,8 @@ class YawControl:
     p_term: float
     i_term: float
     d_term: float
+    #: Stamp of the target heading consumed before this compass reading (0 = none received).
+    target_stamp_ns: int = 0
 
 
 @dataclass(frozen=True)

@@ -94,13 +94,17 @@ def plan_heading(
     config: PlannerConfig,
     previous: Optional[HeadingPlan] = None,
     heading_stamp_ns: int = 0,
+    target_stamp_ns: int = 0,
+    range_order: str = "",
 ) -> HeadingPlan:
     """Plan the desired heading for one sonar frame.
 
     ``heading_deg`` of None or NaN gives status ``NO_HEADING``; no usable side
     gives ``NO_WALLS``. In both the desired heading of ``previous`` is held
     (the target heading when there is none). Never returns NaN: where a value
-    cannot be computed it is 0.0 and ``status`` says why.
+    cannot be computed it is 0.0 and ``status`` says why. ``heading_stamp_ns``,
+    ``target_stamp_ns`` and ``range_order`` are the links the plan carries (which
+    inputs it was made from, DESIGN 6); they do not change the plan's values.
     """
     ranges = frame.ranges_m()
     stamps = frame.stamps_ns()
@@ -118,7 +122,19 @@ def plan_heading(
 
     if not (right or left):
         return HeadingPlan(
-            frame.stamp_ns, heading_stamp_ns, stamps, ranges, 0.0, 0.0, 0.0, held, target, 0.0, PlanStatus.NO_WALLS
+            frame.stamp_ns,
+            heading_stamp_ns,
+            stamps,
+            ranges,
+            0.0,
+            0.0,
+            0.0,
+            held,
+            target,
+            0.0,
+            PlanStatus.NO_WALLS,
+            target_stamp_ns,
+            range_order,
         )
 
     l1, l2, l3, l4 = ranges
@@ -135,5 +151,17 @@ def plan_heading(
     else:
         desired, status = held, PlanStatus.NO_HEADING
     return HeadingPlan(
-        frame.stamp_ns, heading_stamp_ns, stamps, ranges, a1 * _DEG, a2 * _DEG, alpha3_deg, desired, target, x, status
+        frame.stamp_ns,
+        heading_stamp_ns,
+        stamps,
+        ranges,
+        a1 * _DEG,
+        a2 * _DEG,
+        alpha3_deg,
+        desired,
+        target,
+        x,
+        status,
+        target_stamp_ns,
+        range_order,
     )

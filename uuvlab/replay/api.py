@@ -13,7 +13,15 @@ import pandas as pd
 from uuvlab.gcpause import no_gc
 from uuvlab.onboard import ControllerConfig
 
-from .comparison import SIGNALS, SignalComparison, align, compare_signal, tolerance_for, verdict_of
+from .comparison import (
+    SIGNALS,
+    SignalComparison,
+    align,
+    compare_signal,
+    recorded_signal,
+    tolerance_for,
+    verdict_of,
+)
 from .engine import LogTimes, log_name, outputs_to_frames, prepare, resolve_config, run_events
 from .events import RANGE, TARGET, EventStream, Order
 from .result import ReplayResult
@@ -151,6 +159,8 @@ def _compare(
         unmatched[table] = (int((side == "recorded").sum()), int((side == "rerun").sum()))
         both = a[side == "both"]
         for name in names:
+            if not recorded_signal(recorded[table], table, name):
+                continue  # a link added to the messages after this log was recorded: nothing to compare
             signals.append(compare_signal(both, table, name, tolerance_for(tolerances, table, name), describe))
     firsts = [s.first_divergence for s in signals if s.first_divergence is not None]
     first = min(firsts, key=lambda d: (d.t_s, _TABLE_ORDER[d.table])) if firsts else None

@@ -21,6 +21,18 @@ SIGNALS: dict[str, tuple[str, ...]] = {
     table: tuple(c for c in columns.TABLES[table] if c not in columns.COMMON and c not in _ECHOED)
     for table in ("plan", "control", "thrusters")
 }
+
+
+def recorded_signal(recorded: pd.DataFrame, table: str, signal: str) -> bool:
+    """Whether the log recorded ``signal``: a field added to the messages later
+    (``columns.ADDED_LATER``: target_stamp_ns, range_order) reads as its default in
+    a log recorded before it, and is left out of the comparison there."""
+    added = columns.ADDED_LATER.get(table, {})
+    if signal not in added or signal not in recorded:
+        return True
+    return bool((recorded[signal] != added[signal]).any())
+
+
 #: Signals that are compass angles (differences wrapped).
 HEADINGS = {"desired_heading_deg", "target_heading_deg"}
 

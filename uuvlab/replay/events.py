@@ -9,17 +9,28 @@ Two orders (DESIGN 6):
   frame had completed before that compass reading, a plan's
   ``heading_stamp_ns`` says which compass reading had arrived before the
   reading that completed it.
+  Which range readings the node had consumed when a frame completed is the
+  plan's ``range_order`` (the probes of the readings consumed since the
+  previous plan, in the order consumed; the last completed the frame): the
+  probe topics have a thread each too, so stamp order is not the node's
+  order at the edge of a silence (or anywhere under load). Targets go just
+  before the first output whose ``target_stamp_ns`` says it had them. Logs
+  recorded before those links existed order the readings by stamp and the
+  targets by stamp.
 - ``"log"``: log-time order over all topics, ties in file order (``seq``):
   what is left for a foreign log with no links.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import pandas as pd
+
+from uuvlab.onboard import PROBES
 
 if TYPE_CHECKING:
     from uuvlab.logs.model import MissionLog
@@ -134,13 +145,88 @@ def _compass_slots(
     return slots, int(resolved.sum())
 
 
+def _consumed(r: pd.DataFrame, plan: pd.DataFrame) -> tuple[np.ndarray, np.ndarray] | None:
+    """The range rows (positions in ``r``, stamp order) in the order the node consumed them, and
+    the position in that order of the reading that completed each plan (plans in stamp order).
+
+    Read off the plans' ``range_order``: each probe topic is consumed in stamp order (one FIFO
+    subscriber per topic), so the digits say which reading came next. None when the log does
+    not carry it (recorded before it existed), or when it does not add up (a reading the node
+    consumed is missing from the log, or a frame's readings are not the ones its plan lists).
+    """
+    if len(plan) == 0:
+        return None
+    probe = r["probe"].to_numpy()
+    r_stamps = r["stamp_ns"].to_numpy(np.int64)
+    cut = plan[[f"{p}_stamp_ns" for p in PROBES]].to_numpy(np.int64)
+    orders = plan["range_order"].tolist() if "range_order" in plan else []
+    if not orders or not all(orders):
+        return _cut_order(r, r_stamps, probe, cut)
+    queues = [deque(np.flatnonzero(probe == p).tolist()) for p in PROBES]
+    order: list[int] = []
+    complete: list[int] = []
+    for k, digits in enumerate(orders):
+        for d in digits:
+            i = ord(d) - 48
+            if not 0 <= i < len(PROBES) or not queues[i]:
+                return None
+            row = queues[i].popleft()
+            order.append(row)
+            if r_stamps[row] > cut[k, i]:
+                return None  # the frame would hold a reading its plan does not list
+        complete.append(len(order) - 1)
+    taken = np.zeros(len(r), bool)
+    taken[order] = True
+    rest = np.flatnonzero(~taken)  # consumed after the last plan: stamp order
+    return np.concatenate([np.asarray(order, np.int64), rest]), np.asarray(complete, np.int64)
+
+
+def _cut_order(
+    r: pd.DataFrame, r_stamps: np.ndarray, probe: np.ndarray, cut: np.ndarray
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """For a log without ``range_order``: each frame's readings are the ones its plan lists (the
+    range stamps), consumed in stamp order, the last of them completing it. Exact when stamp order
+    within a frame does not complete it early (what a log of this kind cannot tell)."""
+    batch = np.full(len(r), len(cut), np.int64)  # the plan whose frame took each reading
+    for i, p in enumerate(PROBES):
+        rows = np.flatnonzero(probe == p)
+        # a reading belongs to the first plan whose listed reading of this probe is at or after it
+        k = np.searchsorted(np.maximum.accumulate(cut[:, i]), r_stamps[rows], side="left")
+        batch[rows] = k
+    rows = np.lexsort((np.arange(len(r)), batch))  # by plan, then stamp order (r is in stamp order)
+    counts = np.bincount(batch, minlength=len(cut) + 1)[: len(cut)]
+    if np.any(counts == 0):
+        return None  # a plan with no reading of its own: not a cut this log can be replayed by
+    return rows, np.cumsum(counts) - 1
+
+
+def _target_links(log: MissionLog, plan: pd.DataFrame, heading: pd.DataFrame) -> tuple[np.ndarray, np.ndarray] | None:
+    """``target_stamp_ns`` of each plan (stamp order) and of each compass reading's control
+    (-1 where a reading has no control); None when the log records no target links."""
+    control = log.control.sort_values(["stamp_ns", "seq"], kind="stable").drop_duplicates("stamp_ns")
+    if "target_stamp_ns" not in plan or "target_stamp_ns" not in control:
+        return None
+    p_links = plan["target_stamp_ns"].to_numpy(np.int64)
+    c_links = control["target_stamp_ns"].to_numpy(np.int64)
+    if not (p_links.any() or c_links.any()):
+        return None
+    used, has = _lookup(control["stamp_ns"].to_numpy(np.int64), c_links, heading["stamp_ns"].to_numpy(np.int64))
+    return p_links, np.where(has, used, -1)
+
+
 def link_order(log: MissionLog) -> EventStream:
     """Inputs in the order the node consumed them, rebuilt from the recorded links."""
     r, r_stamps = _ranges(log)
     heading = log.heading.sort_values(["stamp_ns", "seq"], kind="stable")
     plan = log.plan.sort_values(["stamp_ns", "seq"], kind="stable")
-    # The sonar reading that completed each plan: the last one carrying its stamp.
-    p_complete = np.searchsorted(r_stamps, plan["stamp_ns"].to_numpy(np.int64), side="right") - 1
+    consumed = _consumed(r, plan)
+    if consumed is not None:
+        rows, p_complete = consumed
+        r = r.iloc[rows]
+        r_stamps = r_stamps[rows]
+    else:
+        # The sonar reading that completed each plan: the last one carrying its stamp.
+        p_complete = np.searchsorted(r_stamps, plan["stamp_ns"].to_numpy(np.int64), side="right") - 1
     slots, links = _compass_slots(log, heading, r_stamps, plan, p_complete)
     # Merge keys: sonar event i -> 2i+1; a compass reading before sonar event s -> 2s.
     keys = np.concatenate([np.arange(len(r), dtype=np.int64) * 2 + 1, slots * 2])
@@ -149,10 +235,24 @@ def link_order(log: MissionLog) -> EventStream:
     events = [merged[i] for i in order.tolist()]
     targets = log.target.sort_values(["stamp_ns", "seq"], kind="stable")
     if len(targets):
-        # Targets (latched, rare) go before the first input stamped at or after them.
-        stamps = np.maximum.accumulate(np.concatenate([r_stamps, heading["stamp_ns"].to_numpy(np.int64)])[order])
-        where = np.searchsorted(stamps, targets["stamp_ns"].to_numpy(np.int64), side="left")
-        for pos, ev in sorted(zip(where.tolist(), _value_events(targets, TARGET)), key=lambda x: -x[0]):
+        t_stamps = targets["stamp_ns"].to_numpy(np.int64)
+        t_links = _target_links(log, plan, heading)
+        if t_links is not None:
+            # Each target goes just before the first output that had it (or a later one): an
+            # output's target_stamp_ns is the stamp of the last target consumed before it.
+            p_links, c_links = t_links
+            used = np.full(len(r), -1, np.int64)
+            ok = p_complete >= 0
+            used[p_complete[ok]] = p_links[ok]
+            seen = np.maximum.accumulate(np.concatenate([used, c_links])[order])
+            where = np.searchsorted(seen, t_stamps, side="left")
+        else:
+            # Targets (latched, rare) go before the first input stamped at or after them.
+            stamps = np.maximum.accumulate(np.concatenate([r_stamps, heading["stamp_ns"].to_numpy(np.int64)])[order])
+            where = np.searchsorted(stamps, t_stamps, side="left")
+        # From the back, so that positions stay valid; targets at one position keep their order.
+        placed = sorted(enumerate(zip(where.tolist(), _value_events(targets, TARGET))), key=lambda x: (-x[1][0], -x[0]))
+        for _i, (pos, ev) in placed:
             events.insert(pos, ev)
     r_seq = r["seq"].to_numpy(np.int64)
     differences = _order_differences(heading["seq"].to_numpy(np.int64), slots, p_complete, r_seq)

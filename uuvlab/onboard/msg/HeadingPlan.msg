@@ -16,3 +16,8 @@ float64 target_heading_deg
 float64 lateral_offset_m
 # OK, ONE_SIDE, NO_WALLS or NO_HEADING
 string status
+# Stamp of the target heading the plan used, in ns (0 = none received).
+int64 target_stamp_ns
+# The probes (digits 0-3, probe order above) of the range readings consumed since the
+# previous plan, in consumption order; the last one completed this frame.
+string range_order

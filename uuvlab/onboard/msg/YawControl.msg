@@ -10,3 +10,5 @@ float64 sway_force_n
 float64 p_term
 float64 i_term
 float64 d_term
+# Stamp of the target heading consumed before this compass reading, in ns (0 = none received).
+int64 target_stamp_ns
