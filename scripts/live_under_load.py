@@ -47,6 +47,7 @@ FAULTS = (
     "--check",
 )
 _VERDICT = re.compile(r"replay \(causal links\): (\w+)")
+_COMMANDS = re.compile(r"\d+ commands \(\d+ missed, \d+ late\)")
 
 
 def _uuvlab() -> str:
@@ -68,11 +69,12 @@ def one_run(index: int, folder: Path, keep: bool) -> tuple[str, str]:
         tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
         return f"NO VERDICT (exit {done.returncode})", tail
     verdict = found.group(1)
-    detail = ""
+    commands = _COMMANDS.search(done.stdout)
+    detail = commands.group(0) if commands else ""
     if verdict != "IDENTICAL":
         replayed = subprocess.run([_uuvlab(), "replay", str(bag)], capture_output=True, text=True, check=False)
         lines = [ln for ln in replayed.stdout.splitlines() if "->" in ln]
-        detail = lines[0].strip() if lines else ""
+        detail += ("; " + " ".join(lines[0].split())) if lines else ""
     if not keep:
         bag.unlink(missing_ok=True)
     return verdict, detail

@@ -25,6 +25,8 @@ from uuvlab.onboard import ControllerConfig
 from uuvlab.replay import replay
 from uuvlab.sim.scenarios import get_scenario
 
+pytestmark = [pytest.mark.ros, pytest.mark.xdist_group("ros")]
+
 COMMAND_TIMEOUT_S = 0.3
 START_NS = get_scenario("paper-case-1").start_time_ns
 
@@ -73,8 +75,29 @@ def test_the_node_kept_running_and_replays_bit_for_bit(faulty: dict[str, Any]) -
     run, log = faulty["run"], faulty["log"]
     assert run["exit_codes"]["heading node"] == 0  # alive to the end, stopped by our SIGINT
     assert set(_plans(log, 16.0, 18.0)["status"]) == {"OK"}
-    assert replay(log).verdict == "IDENTICAL"
+    result = replay(log)
+    assert result.verdict == "IDENTICAL", result.first_divergence
     assert run["replay"]["links"] == "IDENTICAL"  # what --check found
+    # The links it followed were recorded by the node (issue 22): which range readings every frame
+    # was completed with, in the order the node took them, and the target every output had.
+    names = {s.name: s for s in result.signals}
+    for name in ("plan.range_order", "plan.target_stamp_ns", "control.target_stamp_ns"):
+        assert names[name].identical == names[name].matched > 0, name
+    assert log.plan["range_order"].str.fullmatch("[0-3]+").all()
+    assert (log.plan["target_stamp_ns"] == START_NS).all()  # the latched target, taken before any frame
+
+
+def test_every_range_reading_is_in_one_plans_order(faulty: dict[str, Any]) -> None:
+    # Nothing is left to a clock or to arrival order: the plans' digits account for every range
+    # reading up to the last plan, probe by probe (each probe topic is consumed in stamp order).
+    log = faulty["log"]
+    digits = "".join(log.plan.sort_values("stamp_ns")["range_order"])
+    last = log.plan["stamp_ns"].max()
+    r = log.ranges
+    for i, probe in enumerate(("bow_right", "stern_right", "bow_left", "stern_left")):
+        listed = log.plan[f"{probe}_stamp_ns"].max()
+        assert digits.count(str(i)) == int(((r["probe"] == probe) & (r["stamp_ns"] <= listed)).sum()), probe
+        assert listed <= last
 
 
 def test_left_pair_silent_plans_from_one_side(faulty: dict[str, Any]) -> None:

@@ -25,6 +25,8 @@ from uuvlab.replay import replay
 from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario
 
+pytestmark = [pytest.mark.ros, pytest.mark.xdist_group("ros")]
+
 SCENARIO = "paper-case-1"
 DURATION_S = 60.0
 TABLE6 = ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")

@@ -22,6 +22,8 @@ from uuvlab.live.session import REPO_ROOT, free_port, ros_env
 from uuvlab.logs.types import typestore
 from uuvlab.onboard import ControllerConfig
 
+pytestmark = [pytest.mark.ros, pytest.mark.xdist_group("ros")]
+
 NODE = Path(REPO_ROOT) / "uuvlab" / "onboard" / "ros1_node.py"
 
 
