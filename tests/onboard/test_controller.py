@@ -139,3 +139,45 @@ def test_bad_inputs() -> None:
         ctl.on_range(0, "bow_centre", 1.0, 0.2, 10.0)
     ctl.on_target(0, math.inf)  # ignored
     assert ctl.target_heading_deg is None
+
+
+def _silence_edge(stern_left_first: bool) -> HeadingController:
+    """Three probes silent for 2 s, then back: the node takes the edge's readings in either order."""
+    ctl = HeadingController(ControllerConfig())
+    ctl.on_target(5, 10.0)
+    ctl.on_heading(10, 10.0)
+    for probe, t in zip(PROBES, (12, 37, 62, 87)):
+        ctl.on_range(t * 1_000_000, probe, 2.0, 0.2, 10.0)
+    for k in range(1, 21):  # only stern_left through the silence
+        ctl.on_range((87 + 100 * k) * 1_000_000, "stern_left", 2.0, 0.2, 10.0)
+    ctl.on_heading(2_100_000_000, 10.0)
+    edge = [("bow_right", 2112), ("stern_right", 2137), ("bow_left", 2162), ("stern_left", 2187)]
+    if stern_left_first:
+        edge[2], edge[3] = edge[3], edge[2]
+    for probe, t in edge:
+        ctl.on_range(t * 1_000_000, probe, 2.0, 0.2, 10.0)
+    return ctl
+
+
+def test_plans_record_the_order_the_readings_came_in() -> None:
+    in_order = _silence_edge(stern_left_first=False).plan
+    swapped = _silence_edge(stern_left_first=True).plan
+    assert in_order is not None and swapped is not None
+    # bow_left's last reading is older than max_age_s: it does not hold the frame back.
+    assert (in_order.status, in_order.range_order) == (PlanStatus.OK, "0123")
+    assert (swapped.status, swapped.range_order) == (PlanStatus.ONE_SIDE, "013")
+    assert swapped.range_stamps_ns[2] == 62_000_000  # the frame was completed without it
+    assert in_order.target_stamp_ns == swapped.target_stamp_ns == 5
+
+
+def test_control_records_the_target_it_had() -> None:
+    ctl = HeadingController(ControllerConfig())
+    out = ctl.on_heading(10, 350.0)
+    assert out is not None and out[0].target_stamp_ns == 0  # none yet: it holds the heading
+    ctl.on_target(20, 5.0)
+    ctl.on_target(30, math.nan)  # ignored, and so is its stamp
+    out = ctl.on_heading(40, 350.0)
+    assert out is not None and out[0].target_stamp_ns == 20 and out[0].desired_heading_deg == 5.0
+    ctl.reset()
+    out = ctl.on_heading(50, 350.0)
+    assert out is not None and out[0].target_stamp_ns == 0

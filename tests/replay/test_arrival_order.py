@@ -17,6 +17,7 @@ import dataclasses
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -102,7 +103,7 @@ def _write(tmp_path: Path, late_target: bool, links: bool) -> Path:
     return write_log(records, tmp_path / f"order-{late_target}-{links}.bag", "ros1")
 
 
-def _plan_at(log, t_ms: float):  # noqa: ANN001, ANN202
+def _plan_at(log: Any, t_ms: float) -> Any:
     t = (log.plan["stamp_ns"] - T0) / 1e6
     return log.plan[(t - t_ms).abs() < 1e-6].iloc[0]
 

@@ -344,7 +344,9 @@ def extract(src: SignalSource, cols: dict[Path, Any], times: np.ndarray, index: 
         col = cols.get((name,))
         if col is None and name in added_later:
             col = added_later[name]  # a message recorded before the field existed
-            col = col if isinstance(col, str) else np.full(n, col, dtype=np.int64 if isinstance(col, int) else np.float64)
+            col = (
+                col if isinstance(col, str) else np.full(n, col, dtype=np.int64 if isinstance(col, int) else np.float64)
+            )
         if isinstance(col, np.ndarray):
             out[name] = col
         elif isinstance(col, str) and name in columns.STR_COLUMNS:
