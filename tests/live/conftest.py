@@ -61,11 +61,34 @@ def _read(path: str) -> bytes:
         return b""
 
 
-def live_processes() -> dict[int, dict[str, str]]:
-    """pid -> {"cmdline", ROS_* variables} of every running process a live run started."""
-    found: dict[int, dict[str, str]] = {}
+def _descendants(root: int) -> set[int]:
+    """The pids of every process below ``root`` (from /proc/*/stat's parent pids)."""
+    children: dict[int, list[int]] = {}
     for name in os.listdir("/proc"):
-        if not name.isdigit():
+        if name.isdigit():
+            stat = _read(f"/proc/{name}/stat")
+            # "pid (comm) state ppid ...": comm may hold spaces and parentheses, so split after the last ')'
+            rest = stat[stat.rfind(b")") + 2 :].split()
+            if len(rest) > 1:
+                children.setdefault(int(rest[1]), []).append(int(name))
+    found: set[int] = set()
+    todo = [root]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            if child not in found:
+                found.add(child)
+                todo.append(child)
+    return found
+
+
+def live_processes() -> dict[int, dict[str, str]]:
+    """pid -> {"cmdline", ROS_* variables} of every running process a live run of this test
+    process started: the machine is shared, and other live runs (other engineers', a load
+    script's) carry the same marker."""
+    found: dict[int, dict[str, str]] = {}
+    mine = _descendants(os.getpid())
+    for name in os.listdir("/proc"):
+        if not name.isdigit() or int(name) not in mine:
             continue
         env = _read(f"/proc/{name}/environ")
         if MARKER.encode() not in env:

@@ -138,7 +138,10 @@ def test_log_time_order_is_reported(live: dict[str, Any]) -> None:
     assert linked.order_differences == misplaced
     assert by_log.order == "log"
     # Log order places a compass reading before or after the wrong frame exactly when it differs.
-    assert (by_log.verdict == "IDENTICAL") == (misplaced == 0)
+    # (The order of range readings across probe topics may differ too: with all four fresh the
+    # frames hold the same readings, but plan.range_order, what the node recorded, then differs.)
+    values = [s for s in by_log.signals if s.name != "plan.range_order"]
+    assert all(s.identical == s.matched for s in values) == (misplaced == 0)
     (live["root"] / "order.json").write_text(json.dumps({"misplaced": misplaced, "compass": len(log.heading)}))
     print(
         f"\nlive run: log-time order differs from the node's for {misplaced} of {len(log.heading)} compass "

@@ -92,7 +92,9 @@ def test_live_run_with_a_malformed_config_stops_everything(ros: None, tmp_path: 
 
 def test_a_run_past_its_wall_time_bound_is_stopped(ros: None, tmp_path: Path) -> None:
     bag = tmp_path / "long.bag"
-    with pytest.raises(LiveError, match="running the scenario: .*(wall-time bound|gave up)"):
+    # The bound is over the whole run: on a loaded machine it may already end the start-up
+    # steps, so any step may be the one it stops (the 3600 s scenario cannot finish in it).
+    with pytest.raises(LiveError, match=r"(wall-time bound|gave up after)"):
         live_test("paper-case-1", 3600.0, bag, timeout_s=12.0)
     assert not bag.exists() and not Path(str(bag) + ".active").exists()
     # (the autouse fixture checks that the master, recorder and both nodes were stopped)

@@ -14,6 +14,7 @@ one with ``python3-rospy``.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from typing import Any
 
 from uuvlab.onboard import ThrusterCommand
@@ -86,17 +87,27 @@ class RosIO:
             self._plans.add(stamp)
             self._cond.notify_all()
 
+    def _wait(self, ready: Callable[[], bool], timeout_s: float) -> bool:
+        """Wait (holding ``_cond``) until ``ready()``: ``timeout_s`` of wall time at a time, and on
+        for as long as the heading node is still connected. A loaded machine makes the node slow,
+        not gone; only a node whose connection dropped (or our shutdown) ends the wait unanswered.
+        The run as a whole is bounded by its orchestrator (``live-test --timeout``)."""
+        while not self._cond.wait_for(ready, timeout_s):
+            if timeout_s <= 0 or self.rospy.is_shutdown() or self.sub.get_num_connections() == 0:
+                return False
+        return True
+
     def wait_plan(self, stamp_ns: int, timeout_s: float) -> bool:
-        """Whether the plan of the sonar frame stamped ``stamp_ns`` came within the wall timeout."""
+        """Whether the plan of the sonar frame stamped ``stamp_ns`` came (see ``_wait``)."""
         with self._cond:
-            got = self._cond.wait_for(lambda: stamp_ns in self._plans, timeout_s)
+            got = self._wait(lambda: stamp_ns in self._plans, timeout_s)
             self._plans.clear()
-            return bool(got)
+            return got
 
     def wait_command(self, stamp_ns: int, timeout_s: float) -> ThrusterCommand | None:
-        """The command answering the compass reading ``stamp_ns``, if it comes within the wall timeout."""
+        """The command answering the compass reading ``stamp_ns``, if it comes (see ``_wait``)."""
         with self._cond:
-            self._cond.wait_for(lambda: stamp_ns in self._cmds, timeout_s)
+            self._wait(lambda: stamp_ns in self._cmds, timeout_s)
             return self._cmds.pop(stamp_ns, None)
 
     def take_late(self) -> list[ThrusterCommand]:

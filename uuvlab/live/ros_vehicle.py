@@ -6,13 +6,15 @@ the operator's latched target, ``/sim/ground_truth``), subscribes to
 publishes ``/clock`` (latched), so the recorder stamps messages with
 simulated time and the loop runs as fast as the node answers.
 
-Lockstep: after each compass reading it waits (up to ``reply_timeout_s`` of
-wall time) for the command stamped with that reading, and applies it
-``transport_latency_s + compute_latency_s`` of simulated time later, the
-latency the pure-Python runner models. So the physics match
+Lockstep: after each compass reading it waits for the command stamped with
+that reading (``reply_timeout_s`` of wall time at a time, and on while the
+heading node is still connected: a loaded machine is slow, not a lost node),
+and applies it ``transport_latency_s + compute_latency_s`` of simulated time
+later, the latency the pure-Python runner models. So the physics match
 ``uuvlab.sim.runner.simulate``; what the transport changes is the order in
 which the heading node consumes messages of different topics (its callbacks
-run in their own threads) and the commands that miss the wall timeout.
+run in their own threads), which the node records (DESIGN 6), and the
+commands of a node that disconnected.
 
 Like the paper's STM32 drive board, it zeroes thrust when no command has
 arrived for ``command_timeout_s`` of simulated time; each change of the

@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 from uuvlab.onboard import topics
 
-from .session import LiveError, Session, free_port, recorder_missing
+from .session import LiveError, Session, free_port, recorder_counts, recorder_missing
 
 if TYPE_CHECKING:
     from uuvlab.sim.scenarios import Scenario
@@ -168,9 +168,34 @@ def _record(session: Session, summary_path: str) -> dict[str, Any]:
     session.wait_for("running the scenario", lambda: os.path.exists(summary_path), session.remaining_s())
     with open(summary_path, encoding="utf-8") as fh:
         vehicle: dict[str, Any] = json.load(fh)
-    time.sleep(1.0)  # the last messages are still on their way to the recorder
+    # The last messages may still be on their way to the recorder: stop it only once it has
+    # received every one of them (by its own count), however long a loaded machine takes.
+    sent = expected_counts(vehicle)
+    short: dict[str, tuple[int, int]] = {}
+
+    def recorded_all() -> bool:
+        have = recorder_counts(session.port, "/uuvlab_recorder")
+        short.clear()
+        short.update({t: (have.get(t, 0), n) for t, n in sent.items() if have.get(t, 0) < n})
+        return not short
+
+    try:
+        session.wait_for("the recorder receiving every message", recorded_all, session.remaining_s())
+    except LiveError as err:
+        raise LiveError(f"{err} (received / sent: {short})") from err
     session.check_alive("after the run")
     return vehicle
+
+
+def expected_counts(vehicle: dict[str, Any]) -> dict[str, int]:
+    """What the recorder must have received once the scenario has run: every message the
+    vehicle published, and the heading node's outputs that the vehicle received (its plans,
+    one control and one command per command received) and its config."""
+    sent = {t: int(n) for t, n in vehicle["published"].items() if t in RECORDED_TOPICS}
+    sent[topics.PLAN_TOPIC] = int(vehicle["plans_received"])
+    sent[topics.CONTROL_TOPIC] = sent[topics.THRUSTER_TOPIC] = int(vehicle["commands_received"])
+    sent[topics.CONFIG_TOPIC] = 1
+    return sent
 
 
 def _collect(codes: dict[str, int | None], tails: dict[str, str], out: Path, keep_logs: Path | None) -> None:

@@ -137,6 +137,30 @@ def recorder_missing(port: int, node: str, topics: Sequence[str]) -> list[str]:
     return [t for t in topics if t not in have]
 
 
+def recorder_counts(port: int, node: str) -> dict[str, int]:
+    """Messages the recorder has received so far, per topic (its ``getBusStats``; {} when it cannot say).
+
+    roscpp answers ``[publish, subscribe, service]`` statistics, a subscription's as
+    ``[topic, [[connection, bytes, messages, drops, connected], ...]]``.
+    """
+    uri = ros_call(master_proxy(port), "lookupNode", node)
+    if not uri:
+        return {}
+    try:
+        stats = xmlrpc.client.ServerProxy(uri).getBusStats(CALLER)
+    except (OSError, xmlrpc.client.Error):
+        return {}
+    if len(stats) == 3 and isinstance(stats[0], int):  # the usual [code, message, value] form
+        stats = stats[2] if stats[0] == 1 else []
+    if len(stats) < 2:
+        return {}
+    counts: dict[str, int] = {}
+    for entry in stats[1]:
+        if len(entry) == 2:
+            counts[entry[0]] = sum(int(conn[2]) for conn in entry[1] if len(conn) > 2)
+    return counts
+
+
 #: Who is stopped in which order, with which signal, and how long each may take before
 #: escalation: the recorder first (SIGINT closes the bag) so it gets every message the
 #: nodes sent, the master last so the others can still unregister.

@@ -80,7 +80,8 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
         "--reply-timeout",
         type=float,
         default=2.0,
-        help="wall seconds to wait for the command answering each compass reading (default 2)",
+        help="wall seconds at a time to wait for the node's answer to a compass reading or frame; the wait "
+        "goes on while the heading node stays connected (default 2)",
     )
     p.add_argument(
         "--subscribers", type=int, default=1, help="wait until every sensor topic has this many subscribers (default 1)"
