@@ -147,8 +147,10 @@ def recorder_counts(port: int, node: str) -> dict[str, int]:
     if not uri:
         return {}
     try:
-        stats = xmlrpc.client.ServerProxy(uri).getBusStats(CALLER)
+        stats: Any = xmlrpc.client.ServerProxy(uri).getBusStats(CALLER)
     except (OSError, xmlrpc.client.Error):
+        return {}
+    if not isinstance(stats, list):
         return {}
     if len(stats) == 3 and isinstance(stats[0], int):  # the usual [code, message, value] form
         stats = stats[2] if stats[0] == 1 else []
