@@ -30,10 +30,6 @@ def _lazy_packages() -> list[str]:
 
 LAZY = _lazy_packages()
 
-#: Lazy packages owned by another branch at the time of writing: their blocks come with the merge
-#: (strict: once the block is there the xfail fails, and the name is to be removed from here).
-PENDING = {"uuvlab.live": "uuvlab/live/ is edited on another branch; its TYPE_CHECKING block comes with the merge"}
-
 
 def _init(package: str) -> ast.Module:
     return ast.parse((REPO.joinpath(*package.split(".")) / "__init__.py").read_text(encoding="utf-8"))
@@ -75,10 +71,7 @@ def test_the_lazy_packages_are_found() -> None:
     } <= set(LAZY)
 
 
-@pytest.mark.parametrize(
-    "package",
-    [pytest.param(p, marks=pytest.mark.xfail(reason=PENDING[p], strict=True)) if p in PENDING else p for p in LAZY],
-)
+@pytest.mark.parametrize("package", LAZY)
 def test_every_lazy_name_is_imported_for_type_checkers(package: str) -> None:
     tree = _init(package)
     table = _table(tree)
@@ -86,7 +79,7 @@ def test_every_lazy_name_is_imported_for_type_checkers(package: str) -> None:
     assert _type_checking_imports(tree) == table, f"{package}: the TYPE_CHECKING imports and _EXPORTS differ"
 
 
-@pytest.mark.parametrize("package", [p for p in LAZY if p not in PENDING])
+@pytest.mark.parametrize("package", LAZY)
 def test_every_lazy_name_resolves_to_its_submodule(package: str) -> None:
     table = _table(_init(package))
     assert table is not None

@@ -2,8 +2,16 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from uuvlab.lazy import lazy_exports
 
-_NAMES = {"live_test": "run", "LiveRun": "run", "LiveError": "session", "RECORDED_TOPICS": "run"}
-__all__ = sorted(_NAMES)
-__getattr__ = lazy_exports(__name__, _NAMES, globals())
+if TYPE_CHECKING:  # every name of _EXPORTS, for type checkers; at run time each is imported on first use
+    from .run import RECORDED_TOPICS as RECORDED_TOPICS
+    from .run import LiveRun as LiveRun
+    from .run import live_test as live_test
+    from .session import LiveError as LiveError
+
+_EXPORTS = {"live_test": "run", "LiveRun": "run", "LiveError": "session", "RECORDED_TOPICS": "run"}
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_exports(__name__, _EXPORTS, globals())

@@ -120,22 +120,11 @@ def plan_heading(
         target = wrap360(heading) if heading is not None else 0.0
     held = previous.desired_heading_deg if previous is not None else target
 
+    # what the plan was made from (DESIGN 6): the same on every return below
+    inputs = (frame.stamp_ns, heading_stamp_ns, stamps, ranges)
+    links = (target_stamp_ns, range_order)
     if not (right or left):
-        return HeadingPlan(
-            frame.stamp_ns,
-            heading_stamp_ns,
-            stamps,
-            ranges,
-            0.0,
-            0.0,
-            0.0,
-            held,
-            target,
-            0.0,
-            PlanStatus.NO_WALLS,
-            target_stamp_ns,
-            range_order,
-        )
+        return HeadingPlan(*inputs, 0.0, 0.0, 0.0, held, target, 0.0, PlanStatus.NO_WALLS, *links)
 
     l1, l2, l3, l4 = ranges
     a1, x, y = _pose(l1, l2, l3, l4, right, left, config)
@@ -150,18 +139,4 @@ def plan_heading(
         status = PlanStatus.OK if (right and left) else PlanStatus.ONE_SIDE
     else:
         desired, status = held, PlanStatus.NO_HEADING
-    return HeadingPlan(
-        frame.stamp_ns,
-        heading_stamp_ns,
-        stamps,
-        ranges,
-        a1 * _DEG,
-        a2 * _DEG,
-        alpha3_deg,
-        desired,
-        target,
-        x,
-        status,
-        target_stamp_ns,
-        range_order,
-    )
+    return HeadingPlan(*inputs, a1 * _DEG, a2 * _DEG, alpha3_deg, desired, target, x, status, *links)
