@@ -17,13 +17,6 @@ from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario
 
 
-def _recorded(table, log, name):
-    """``table`` with the fields added to the messages after ``log`` was recorded (it reads them as
-    their defaults: columns.ADDED_LATER) set to those defaults, so an older dataset log still compares."""
-    added = {c: v for c, v in columns.ADDED_LATER.get(name, {}).items() if (getattr(log, name)[c] == v).all()}
-    return table.assign(**{c: [v] * len(table) for c, v in added.items()}) if added else table
-
-
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("ds", DATASETS, ids=[f"{d.folder}/{d.filename}" for d in DATASETS])
 def test_dataset_log_equals_its_run_in_every_format(ds, tmp_path):
@@ -40,6 +33,6 @@ def test_dataset_log_equals_its_run_in_every_format(ds, tmp_path):
         other = open_log(write_log(run.records, tmp_path / f"copy-{fmt}", fmt), cache=False)
         assert other.meta.message_count == log.meta.message_count
         for t in columns.TABLES:
-            assert _recorded(getattr(other, t), log, t).equals(getattr(log, t)), (fmt, t)
+            assert getattr(other, t).equals(getattr(log, t)), (fmt, t)
         assert other.config_json == log.config_json
         assert other.issues == log.issues, fmt

@@ -27,6 +27,7 @@ from uuvlab.replay.comparison import (
     SignalComparison,
     align,
     compare_signal,
+    recorded_signal,
     tolerance_for,
     verdict_of,
 )
@@ -107,6 +108,8 @@ def compare_commands(recorded: MissionLog, baseline: MissionLog) -> tuple[Replay
         unmatched[table] = (int((side == "recorded").sum()), int((side == "rerun").sum()))
         both = a[side == "both"]
         for name in names:
+            if not recorded_signal(rec, table, name):
+                continue  # a link the messages gained after this log was recorded (replay's rule too)
             signals.append(
                 compare_signal(both, table, name, tolerance_for({}, table, name), lambda s: f"baseline output seq {s}")
             )

@@ -133,7 +133,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: uuv_msgs/msg/YawControl
       type_description_hash: 
-        RIHS01_4922982a8a9847a8717427eaf662bf0471c273d1d3dd14e494bb7ca14040bb6b
+        RIHS01_83e99fc9b08ceed310bb5d6b8e5fe87ef25ac83f47515a04b32e1ce8416638b0
   - message_count: 1201
     topic_metadata:
       name: /thrusters/command
@@ -271,5 +271,5 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: uuv_msgs/msg/HeadingPlan
       type_description_hash: 
-        RIHS01_fa3d2960218175e0da5cd1cd5266896a3dc6b7fd2d18ebf8fb3b96d3bb73d72a
+        RIHS01_8de5e07897d4d36e26ebf0211370b2555a51c20a661925b9cd26e3eb5b83f2fd
   version: 9
