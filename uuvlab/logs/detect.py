@@ -7,6 +7,7 @@ when it holds ``metadata.yaml`` or storage files.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Final, Literal
 
 from .errors import LogFormatError, PathLike
 
@@ -22,15 +23,16 @@ MAVLINK_STX = (0xFD, 0xFE)
 #: a tlog record's time (UNIX microseconds) lies between 2000 and 2100
 _TLOG_US = (946_684_800_000_000, 4_102_444_800_000_000)
 
-#: Kinds ``detect`` returns.
-ROS1 = "ros1"
-MCAP = "mcap"
-SQLITE = "sqlite3"
-ZSTD = "zstd"
-ZIP = "zip"
-ROS2_DIR = "ros2-dir"
-DATAFLASH = "dataflash"
-TLOG = "tlog"
+#: The kinds ``detect`` returns: a closed set, typed (each constant is its own Literal).
+LogKind = Literal["ros1", "mcap", "sqlite3", "zstd", "zip", "ros2-dir", "dataflash", "tlog"]
+ROS1: Final = "ros1"
+MCAP: Final = "mcap"
+SQLITE: Final = "sqlite3"
+ZSTD: Final = "zstd"
+ZIP: Final = "zip"
+ROS2_DIR: Final = "ros2-dir"
+DATAFLASH: Final = "dataflash"
+TLOG: Final = "tlog"
 
 STORAGE_SUFFIXES = (".db3", ".mcap", ".db3.zstd", ".mcap.zstd")
 #: File endings searched for in folders and accepted as uploads: logs and zipped ROS 2 bag folders.
@@ -46,7 +48,7 @@ def read_magic(path: Path, size: int = 16) -> bytes:
         raise LogFormatError(path, f"cannot be read: {err.strerror or err}") from err
 
 
-def kind_of_bytes(head: bytes) -> str | None:
+def kind_of_bytes(head: bytes) -> LogKind | None:
     """The kind of a file whose first bytes are ``head``, or None if unknown."""
     if head.startswith(ROS1_MAGIC):
         return ROS1
@@ -85,7 +87,7 @@ def storage_files(folder: Path) -> list[Path]:
     return sorted(found, key=split_key)
 
 
-def detect(path: PathLike) -> str:
+def detect(path: PathLike) -> LogKind:
     """The kind of log at ``path``: one of ros1, mcap, sqlite3, zstd, zip, ros2-dir, dataflash, tlog.
 
     Raises ``LogFormatError`` naming the path when it is missing, empty, or of

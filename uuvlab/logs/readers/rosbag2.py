@@ -139,8 +139,8 @@ def _sources(files: list[Path], tmp_holder: list[Path]) -> list[tuple[Path, Path
             sources.append((f, plain, kind_of_bytes(read_magic(plain))))
         else:
             sources.append((f, f, kind))
-    for shown, _, kind in sources:
-        if kind not in (SQLITE, MCAP):
+    for shown, _, storage in sources:
+        if storage not in (SQLITE, MCAP):
             raise LogFormatError(shown, "is neither sqlite3 nor MCAP rosbag2 storage")
     return sources
 
