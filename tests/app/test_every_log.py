@@ -39,6 +39,9 @@ from uuvlab.workspace import LogEntry, Workspace
 
 from .conftest import APP
 
+#: the dashboard over every public and hostile log: minutes, whatever the machine
+pytestmark = pytest.mark.slow
+
 LOG_ENDINGS = (".bag", ".mcap", ".db3", ".bin", ".tlog", ".zip")
 STORAGE_ENDINGS = (".db3", ".mcap", ".db3.zstd", ".mcap.zstd")
 

@@ -6,6 +6,7 @@ import io
 import zipfile
 from pathlib import Path
 
+import pytest
 from streamlit.testing.v1 import AppTest
 
 from uuvlab.logs import sha256_of
@@ -226,6 +227,7 @@ def _dataset_runs() -> set:
     return out
 
 
+@pytest.mark.slow
 def test_campaign_scores_datasets_and_lists_every_run(workspace_env):
     at = _app()
     at.switch_page("views/campaign.py").run()

@@ -54,6 +54,7 @@ def test_bad_campaign_toml_is_a_clear_error(tmp_path: Path, campaign_dir: Path):
     assert not (tmp_path / "x.duckdb").exists()
 
 
+@pytest.mark.slow
 def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Path):
     db = tmp_path / "uuvlab.duckdb"
     r = run_cli("score", str(campaign_dir), "--workers", "2", "--csv", "out.csv", "--html", "out.html", cwd=tmp_path)
@@ -218,6 +219,7 @@ def _wait_for(path: Path, proc: subprocess.Popen[bytes]) -> None:
     assert path.exists(), f"{path} did not appear (exit {proc.returncode})"
 
 
+@pytest.mark.slow
 def test_scoring_through_an_existing_dask_cluster_matches_the_default_path(tmp_path: Path, campaign_dir: Path):
     sched_file = tmp_path / "scheduler.json"
     dask = str(Path(sys.executable).with_name("dask"))

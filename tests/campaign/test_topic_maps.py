@@ -151,6 +151,7 @@ def test_a_changed_map_scores_that_run_again(mixed, tmp_path):
     assert "(1 scored now, 2 already in the database)" in third.stdout, third.stdout
 
 
+@pytest.mark.slow
 def test_command_line_map_and_target_and_replay_through_maps(mixed, tmp_path):
     db = tmp_path / "r.duckdb"
     imu = shutil.copytree(mixed / "imu-only", tmp_path / "alone" / "imu-only")  # no campaign.toml above it

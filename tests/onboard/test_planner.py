@@ -60,6 +60,7 @@ def test_geometric_rule_is_exact_line_of_sight(pose: g.Pose, p: float, source: s
     assert math.cos(math.radians(plan.desired_heading_deg - expected_desired)) == pytest.approx(1.0, abs=1e-15)
 
 
+@pytest.mark.slow
 @PROPERTY
 @given(pose=poses, p=st.floats(3.0, 20.0))
 def test_paper_rule_matches_literal_equations(pose: g.Pose, p: float) -> None:
@@ -85,6 +86,7 @@ def test_paper_rule_matches_literal_equations(pose: g.Pose, p: float) -> None:
     assert plan.alpha3_deg == pytest.approx(expected, abs=tol_deg)
 
 
+@pytest.mark.slow
 @PROPERTY
 @given(pose=poses, p=st.floats(3.0, 20.0))
 def test_paper_rule_wrong_only_where_heading_leans_in_by_less_than_half(pose: g.Pose, p: float) -> None:

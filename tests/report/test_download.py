@@ -119,6 +119,7 @@ def test_report_with_runs_to_compare(app_env) -> None:
     assert "--compare " in html and "case-2.mcap --html case-1-report.html" in html
 
 
+@pytest.mark.slow
 def test_campaign_page_offers_the_report_of_the_run_picked(app_env, tmp_path) -> None:
     from uuvlab.cli import main
 

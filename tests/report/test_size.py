@@ -27,6 +27,7 @@ def hour_log(tmp_path_factory):
         yield path
 
 
+@pytest.mark.slow
 def test_one_hour_report_under_5_mb(hour_log) -> None:
     report = build_report(hour_log)
     size = len(report.html.encode())

@@ -204,6 +204,7 @@ def test_the_control_moment_is_used_when_no_thrusts_were_recorded() -> None:
     assert model.yaw_inertia_kgm2.value == pytest.approx(truth(log)[0], rel=0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("scenario", "seed", "duration_s"), [("pool-case-2", 42, 180.0), ("pool-long", None, None)])
 def test_minutes_of_pool_running_give_the_damping_curve_within_15_percent(
     scenario: str, seed: int | None, duration_s: float | None, tmp_path: Path

@@ -120,6 +120,7 @@ def bombed(tmp: Path, kind: str, which: int, declared: int | None = None, bomb: 
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["zstd", "lz4"])
 def test_a_chunk_bomb_is_stopped_at_its_declared_size(tmp_path, kind):
     clean = open_bounded(write(tmp_path, f"{kind}.mcap", compression=kind))

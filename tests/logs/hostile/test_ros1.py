@@ -102,6 +102,7 @@ def cut_points(buf: bytes) -> list[tuple[int, int]]:
     return out
 
 
+@pytest.mark.slow
 def test_truncated_uncompressed_bag_keeps_the_rows_before_the_cut(plain_bag, tmp_path):
     path, recs = plain_bag
     buf = path.read_bytes()
@@ -118,6 +119,7 @@ def test_truncated_uncompressed_bag_keeps_the_rows_before_the_cut(plain_bag, tmp
         assert sum(got.rows.values()) > 0 and got.rows == want, (cut, got.rows, want)
 
 
+@pytest.mark.slow
 def test_a_damaged_connection_id_is_not_an_allocation(plain_bag, tmp_path):
     path, _ = plain_bag
     buf = bytearray(path.read_bytes())
@@ -177,6 +179,7 @@ def _bomb_bag(tmp_path: Path, compression: str, which: int) -> Path:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("compression", ["bz2", "lz4"])
 def test_a_chunk_bomb_is_stopped_at_its_declared_size(tmp_path, compression):
     clean = open_bounded(_bomb_bag(tmp_path, compression, 0).with_name(f"{compression}.bag"))
