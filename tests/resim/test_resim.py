@@ -35,7 +35,9 @@ def test_every_dataset_re_simulates_exactly(filename: str) -> None:
     result = resim(log)
     cred = result.credibility
     assert cred.verdict == "EXACT", (filename, cred)
-    assert cred.replay_verdict == "IDENTICAL" and cred.signals_identical == cred.signals_compared == 24
+    # 24 values (plan, control, thrusters) and the 3 links a recording holds since issue 22
+    # (plan.target_stamp_ns, plan.range_order, control.target_stamp_ns)
+    assert cred.replay_verdict == "IDENTICAL" and cred.signals_identical == cred.signals_compared == 27
     assert cred.heading_rms_deg == 0.0 and set(cred.table6_diff.values()) == {0.0}
     assert result.world.kind == "scenario"
     # no setting changed: the what-if is the baseline, which is the recording
