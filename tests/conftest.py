@@ -40,6 +40,19 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
 
 
+@pytest.fixture(autouse=True)
+def _keep_main_module() -> Generator[None, None, None]:
+    """Give back ``sys.modules["__main__"]`` after each test: Streamlit's AppTest leaves its generated
+    script there, and a later test of the same worker that spawns processes (a resim sweep with
+    workers) would have each child run that script as its main module and die."""
+    import sys
+
+    main = sys.modules.get("__main__")
+    yield
+    if main is not None:
+        sys.modules["__main__"] = main
+
+
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Generator[None, Any, Any]:
     """Under ``CI=true``, a test skipped for a missing part of the set-up fails instead."""

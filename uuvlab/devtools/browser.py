@@ -303,12 +303,12 @@ def click_button(drv: WebDriver, label: str, *, exact: bool = True) -> None:
     raise AssertionError(f"no button {label!r} on the page")
 
 
-def set_number(drv: WebDriver, aria_label: str, value: str) -> None:
-    """Type ``value`` into the number input labelled ``aria_label`` (as a person would: select all, type, Tab)."""
-    from selenium.webdriver.common.by import By
+def set_number(drv: WebDriver, aria_label: str, value: str, limit_s: float = 120.0) -> None:
+    """Type ``value`` into the number input labelled ``aria_label`` (as a person would: select all, type, Tab),
+    once it is drawn: on a busy machine a page's later widgets come a while after its first text."""
     from selenium.webdriver.common.keys import Keys
 
-    box = drv.find_element(By.CSS_SELECTOR, f'input[aria-label="{aria_label}"]')
+    box = wait_for(drv, f'input[aria-label="{aria_label}"]', limit_s=limit_s)
     box.send_keys(Keys.CONTROL, "a")
     box.send_keys(value, Keys.TAB)
 
