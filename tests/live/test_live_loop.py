@@ -21,6 +21,7 @@ from uuvlab.live.run import RECORDED_TOPICS, live_test
 from uuvlab.logs import open_log
 from uuvlab.logs.writers import write_log
 from uuvlab.metrics.score import score_run
+from uuvlab.onboard import PROBES
 from uuvlab.replay import replay
 from uuvlab.sim.runner import simulate
 from uuvlab.sim.scenarios import get_scenario
@@ -112,12 +113,16 @@ def test_replay_follows_the_links_bit_for_bit(live: dict[str, Any], capsys: pyte
 
 
 def _misplaced_by_log_order(log: Any) -> int:
-    """Compass readings whose log-order predecessor frame is not the plan they used (counted by hand)."""
+    """Compass readings whose log-order predecessor frame is not the plan they used (counted by hand).
+
+    In log order a frame is complete at the file position of the last of the four readings
+    its plan lists (the recorder's receive order, not the node's).
+    """
     ranges, plans, control, heading = log.ranges, log.plan, log.control, log.heading
-    completing_seq = {}  # plan stamp -> file position of the reading that completed its frame
-    by_stamp = dict(zip(ranges["stamp_ns"].tolist(), ranges["seq"].tolist()))
-    for stamp in plans["stamp_ns"].tolist():
-        completing_seq[stamp] = by_stamp[stamp]
+    seq_of = {(p, st): sq for p, st, sq in zip(ranges["probe"], ranges["stamp_ns"].tolist(), ranges["seq"].tolist())}
+    completing_seq = {}  # plan stamp -> file position of the reading that completes its frame in log order
+    for row in plans.itertuples():
+        completing_seq[row.stamp_ns] = max(seq_of[(p, getattr(row, f"{p}_stamp_ns"))] for p in PROBES)
     order = sorted((seq, stamp) for stamp, seq in completing_seq.items())
     seqs = np.array([s for s, _ in order])
     stamps = [st for _, st in order]

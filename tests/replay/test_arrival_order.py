@@ -133,3 +133,45 @@ def test_without_the_order_links_the_frames_cut_still_places_the_edge(tmp_path: 
 def test_target_links_place_a_late_target(tmp_path: Path, late_target: bool) -> None:
     log = open_log(_write(tmp_path, late_target=late_target, links=True), cache=False)
     assert replay(log).verdict == IDENTICAL
+
+
+def test_log_order_differences_count_a_frame_at_its_last_reading_in_the_file(tmp_path: Path) -> None:
+    # The node took stern_left (87.5 ms) before bow_left (62.5 ms), so bow_left completed the
+    # frame, and then the 75 ms compass reading. The file is in stamp order: bow_left, the
+    # 75 ms reading, stern_left. Log order completes the frame only at stern_left, after that
+    # reading, so log order would place it differently: 1 of 3 (worked out by hand).
+    ms = {p: (25 * i + 12) * MS + MS // 2 for i, p in enumerate(PROBES)}
+    reading = {p: RangeReading(T0 + t, p, 1.5, 0.2, 10.0, 0.1) for p, t in ms.items()}
+    node: list[tuple[str, object]] = [
+        (TARGET_TOPIC, HeadingReading(T0, 12.0)),
+        (COMPASS_TOPIC, HeadingReading(T0, 10.0)),
+    ]
+    node += [(SONAR_TOPICS[p], reading[p]) for p in ("bow_right", "stern_right", "stern_left", "bow_left")]
+    node += [(COMPASS_TOPIC, HeadingReading(T0 + 75 * MS, 10.5)), (COMPASS_TOPIC, HeadingReading(T0 + 125 * MS, 11.0))]
+    cfg = ControllerConfig()
+    ctl = HeadingController(cfg)
+    doc = {"software_version": __version__, "controller": cfg.to_dict()}
+    records = [Record(CONFIG_TOPIC, T0, ConfigText(json.dumps(doc, sort_keys=True)))]
+    for topic, msg in node:
+        records.append(Record(topic, msg.stamp_ns + 2 * MS, msg))  # type: ignore[attr-defined]
+        if topic == TARGET_TOPIC:
+            ctl.on_target(msg.stamp_ns, msg.heading_deg)  # type: ignore[attr-defined]
+        elif topic == COMPASS_TOPIC:
+            out = ctl.on_heading(msg.stamp_ns, msg.heading_deg)  # type: ignore[attr-defined]
+            assert out is not None
+            records += [
+                Record(CONTROL_TOPIC, out[0].stamp_ns + 3 * MS, out[0]),
+                Record(THRUSTER_TOPIC, out[0].stamp_ns + 3 * MS, out[1]),
+            ]
+        else:
+            plan = ctl.on_range(msg.stamp_ns, msg.probe, msg.range_m, msg.min_range_m, msg.max_range_m)  # type: ignore[attr-defined]
+            if plan is not None:
+                records.append(Record(PLAN_TOPIC, plan.stamp_ns + 3 * MS, plan))
+    records.sort(key=lambda r: r.log_time_ns)
+    log = open_log(write_log(records, tmp_path / "edge.bag", "ros1"), cache=False)
+    assert log.plan["range_order"].tolist() == ["0132"]
+    assert log.control["plan_stamp_ns"].tolist() == [0, T0 + ms["stern_left"], T0 + ms["stern_left"]]
+    linked = replay(log)
+    assert linked.verdict == IDENTICAL, linked.first_divergence
+    assert linked.order_differences == 1
+    assert replay(log, order="log").verdict == DIVERGED

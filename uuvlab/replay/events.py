@@ -260,11 +260,24 @@ def link_order(log: MissionLog) -> EventStream:
 
 
 def _order_differences(h_seq: np.ndarray, slots: np.ndarray, p_complete: np.ndarray, r_seq: np.ndarray) -> int:
-    """Compass readings that see a different number of completed frames in log order."""
+    """Compass readings that see a different number of completed frames in log order.
+
+    In log order a frame is complete once the last of its readings *in the file* has come,
+    which is not always the reading that completed it on the node (the recorder and the node
+    receive the probe topics in their own orders): the file position of each frame is the
+    largest ``seq`` among the readings it consumed.
+    """
     if len(p_complete) == 0:
         return 0
     by_links = np.searchsorted(np.sort(p_complete), slots, side="left")
-    by_log = np.searchsorted(np.sort(r_seq[p_complete]), h_seq, side="left")
+    ends = np.unique(p_complete[p_complete >= 0])  # each frame's last reading, consumption order
+    frame_seq = np.full(len(p_complete), -1, np.int64)  # a frame before any reading: before all
+    if len(ends):
+        starts = np.concatenate([[0], ends[:-1] + 1])
+        seg_max = np.maximum.reduceat(r_seq[: ends[-1] + 1], starts)
+        ok = p_complete >= 0
+        frame_seq[ok] = seg_max[np.searchsorted(ends, p_complete[ok])]
+    by_log = np.searchsorted(np.sort(frame_seq), h_seq, side="left")
     return int(np.count_nonzero(by_links != by_log))
 
 
