@@ -41,8 +41,9 @@ lock: setup
 run: setup
 	$(VENV)/bin/streamlit run app/streamlit_app.py --server.address 127.0.0.1 --server.port 8501 --server.headless true
 
+# --durations: every run, CI's included, ends with the 30 slowest steps (where the suite's time goes).
 test: setup
-	$(PY) -m pytest $(XDIST)
+	$(PY) -m pytest $(XDIST) --durations=30
 
 # The inner loop: everything but the slow, ROS, browser and fuzz tests.
 test-fast: setup
