@@ -65,6 +65,24 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
     return report
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _own_log_cache(tmp_path_factory: pytest.TempPathFactory) -> Generator[None, None, None]:
+    """The suite's log cache is its own (per worker), never ``~/.cache/uuvlab``.
+
+    That folder is shared by every checkout on the machine: another branch's entries (same
+    CACHE_VERSION, other decoding) would be served to this one, and this run's to the
+    developer. Set in ``os.environ`` so the processes the tests start inherit it too; a
+    test or module may still point it elsewhere with ``monkeypatch``.
+    """
+    before = os.environ.get("UUVLAB_CACHE_DIR")
+    os.environ["UUVLAB_CACHE_DIR"] = str(tmp_path_factory.mktemp("log-cache"))
+    yield
+    if before is None:
+        os.environ.pop("UUVLAB_CACHE_DIR", None)
+    else:
+        os.environ["UUVLAB_CACHE_DIR"] = before
+
+
 #: the workspace the test process started with (a developer's own, or none)
 _PROCESS_WORKSPACE = os.environ.get("UUVLAB_WORKSPACE")
 

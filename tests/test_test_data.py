@@ -13,6 +13,8 @@ import hashlib
 import re
 from pathlib import Path
 
+import pytest
+
 from tests.logs.paths import DATA, HOSTILE, PUBLIC, REPO
 
 
@@ -84,3 +86,13 @@ def test_under_ci_a_skip_for_a_missing_part_fails(tmp_path: Path) -> None:
 
     assert "1 failed, 1 skipped" in run("true")
     assert "2 skipped" in run("false")
+
+
+def test_the_suite_reads_and_writes_a_log_cache_of_its_own(tmp_path_factory: pytest.TempPathFactory) -> None:
+    # ~/.cache/uuvlab is shared by every checkout on the machine (another branch's entries).
+    from uuvlab.logs.cache import cache_dir
+
+    home = Path.home() / ".cache" / "uuvlab"
+    here = cache_dir().resolve()
+    assert here != home.resolve()
+    assert here.is_relative_to(tmp_path_factory.getbasetemp().resolve())
