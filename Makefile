@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 # that, nothing resolved at install time. uv itself comes in first through pip, pinned and
 # hash-checked by scripts/uv-bootstrap.txt (written from the lock). `make lock` refreshes the lock
 # on purpose (docs/development.md says when and how).
-EXTRAS := --extra all --extra test --extra dev
+EXTRAS := --extra all --extra ros2 --extra test --extra dev
 UV := UV_PROJECT_ENVIRONMENT=$(VENV) UV_PYTHON_DOWNLOADS=never $(VENV)/bin/uv
 # pytest-xdist: one worker per core; tests that share a ROS master or a browser are grouped
 # (xdist_group marks) and each group stays on one worker
