@@ -33,11 +33,19 @@ import argparse
 import json
 import os
 import sys
-import threading
 from typing import Any, Dict, List, Optional, Sequence
 
-from uuvlab.onboard import PROBES, ConfigError, ControllerConfig, HeadingController, UuvlabError, __version__
-from uuvlab.onboard.messages import payload_fields
+from uuvlab.onboard import PROBES, ControllerConfig, UuvlabError, __version__
+from uuvlab.onboard.messages import HeadingPlan, ThrusterCommand, YawControl, payload_fields
+from uuvlab.onboard.node_core import (
+    NODE_NAME,
+    LockedController,
+    NodeConfigError,
+    config_from_data,
+    config_payload,
+    fail,
+    load_config,
+)
 from uuvlab.onboard.topics import (
     COMPASS_TOPIC,
     CONFIG_TOPIC,
@@ -48,56 +56,13 @@ from uuvlab.onboard.topics import (
     THRUSTER_TOPIC,
 )
 
-NODE_NAME = "uuvlab_heading"
-
 # The default topic contract (DESIGN 4) comes from .topics; rename with ROS remapping (``old:=new``).
+# The config helpers live in .node_core, shared with the ROS 2 node; these names stay importable here.
+__all__ = ["NODE_NAME", "HeadingNode", "NodeConfigError", "config_from_data", "load_config", "main", "message_classes"]
 
 MSG_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "msg")
 _NS = 1_000_000_000
 _SEPARATOR = "\n" + "=" * 80 + "\n"
-
-
-class NodeConfigError(UuvlabError):
-    """The node's configuration cannot be used (file unreadable, not JSON/TOML, bad keys)."""
-
-    def __init__(self, source: str, problem: str) -> None:
-        self.source = source
-        self.problem = problem
-        super().__init__(f"config {source}: {problem}")
-
-
-def config_from_data(data: Any, source: str) -> ControllerConfig:
-    """A ControllerConfig from parsed settings, bare or under a ``"controller"`` key."""
-    if isinstance(data, dict) and "controller" in data:
-        data = data["controller"]
-    try:
-        return ControllerConfig.from_dict(data)
-    except ConfigError as err:
-        raise NodeConfigError(source, str(err)) from err
-
-
-def load_config(path: str) -> ControllerConfig:
-    """Read a controller config file (``.toml`` as TOML, anything else as JSON)."""
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read()
-    except OSError as err:
-        raise NodeConfigError(path, f"cannot read it ({err.strerror or err})") from err
-    if path.endswith(".toml"):
-        try:
-            import tomllib  # novermin (guarded: JSON works on the vehicle's Python 3.8)
-        except ImportError as err:  # Python < 3.11 on an old vehicle computer
-            raise NodeConfigError(path, "TOML needs Python >= 3.11; use a JSON file") from err
-        try:
-            data = tomllib.loads(raw.decode("utf-8"))
-        except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
-            raise NodeConfigError(path, f"not valid TOML ({err})") from err
-    else:
-        try:
-            data = json.loads(raw.decode("utf-8"))
-        except (UnicodeDecodeError, ValueError) as err:
-            raise NodeConfigError(path, f"not valid JSON ({err})") from err
-    return config_from_data(data, path)
 
 
 def message_classes(msg_dir: str = MSG_DIR) -> Dict[str, Any]:
@@ -129,7 +94,7 @@ def header_ns(msg: Any) -> int:
 
 
 class HeadingNode:
-    """The subscriptions, the one controller behind one lock, and the publishers."""
+    """The subscriptions, the one controller behind one lock (``LockedController``), and the publishers."""
 
     def __init__(self, config: ControllerConfig, msgs: Dict[str, Any], queue_size: int = 1000) -> None:
         import rospy
@@ -139,27 +104,24 @@ class HeadingNode:
         self._rospy = rospy
         self._msgs = msgs
         self.config = config
-        self._ctl = HeadingController(config)
-        self._lock = threading.Lock()
-        self.consumed = 0
+        self._core = LockedController(config, self._publish_plan, self._publish_command)
         # Large queues: a dropped output would be missing from the log and break replay.
         self._pub_plan = rospy.Publisher(PLAN_TOPIC, msgs["HeadingPlan"], queue_size=queue_size)
         self._pub_control = rospy.Publisher(CONTROL_TOPIC, msgs["YawControl"], queue_size=queue_size)
         self._pub_thrust = rospy.Publisher(THRUSTER_TOPIC, msgs["ThrusterCommand"], queue_size=queue_size)
         self._pub_config = rospy.Publisher(CONFIG_TOPIC, String, queue_size=1, latch=True)
-        self._pub_config.publish(
-            String(
-                data=json.dumps(
-                    {"software_version": __version__, "controller": config.to_dict(), "node": NODE_NAME}, sort_keys=True
-                )
-            )
-        )
+        self._pub_config.publish(String(data=config_payload(config)))
         self._subs: List[Any] = [
             rospy.Subscriber(SONAR_TOPICS[p], Range, self._on_range, callback_args=p, queue_size=queue_size)
             for p in PROBES
         ]
         self._subs.append(rospy.Subscriber(COMPASS_TOPIC, msgs["Heading"], self._on_heading, queue_size=queue_size))
         self._subs.append(rospy.Subscriber(TARGET_TOPIC, msgs["Heading"], self._on_target, queue_size=queue_size))
+
+    @property
+    def consumed(self) -> int:
+        """How many messages the controller has taken."""
+        return self._core.consumed
 
     def _time(self, ns: int) -> Any:
         return self._rospy.Time(ns // _NS, ns % _NS)
@@ -173,31 +135,22 @@ class HeadingNode:
             setattr(out, field, list(v) if isinstance(v, tuple) else v)  # genpy keeps arrays as lists
         return out
 
+    def _publish_plan(self, plan: HeadingPlan) -> None:
+        self._pub_plan.publish(self._message("HeadingPlan", plan.stamp_ns, plan))
+
+    def _publish_command(self, control: YawControl, cmd: ThrusterCommand) -> None:
+        # the command is stamped with its control's stamp: the causal link replay follows
+        self._pub_control.publish(self._message("YawControl", control.stamp_ns, control))
+        self._pub_thrust.publish(self._message("ThrusterCommand", control.stamp_ns, cmd))
+
     def _on_target(self, msg: Any) -> None:
-        with self._lock:
-            self.consumed += 1
-            self._ctl.on_target(header_ns(msg), msg.heading_deg)
+        self._core.on_target(header_ns(msg), msg.heading_deg)
 
     def _on_range(self, msg: Any, probe: str) -> None:
-        with self._lock:
-            self.consumed += 1
-            plan = self._ctl.on_range(header_ns(msg), probe, msg.range, msg.min_range, msg.max_range)
-            if plan is None:
-                return
-            out = self._message("HeadingPlan", plan.stamp_ns, plan)
-            # Published under the lock, so outputs leave in the order they were made.
-            self._pub_plan.publish(out)
+        self._core.on_range(header_ns(msg), probe, msg.range, msg.min_range, msg.max_range)
 
     def _on_heading(self, msg: Any) -> None:
-        with self._lock:
-            self.consumed += 1
-            result = self._ctl.on_heading(header_ns(msg), msg.heading_deg)
-            if result is None:
-                return  # a non-finite heading: nothing new to command, and nothing stale repeated
-            control, cmd = result
-            # the command is stamped with its control's stamp: the causal link replay follows
-            self._pub_control.publish(self._message("YawControl", control.stamp_ns, control))
-            self._pub_thrust.publish(self._message("ThrusterCommand", control.stamp_ns, cmd))
+        self._core.on_heading(header_ns(msg), msg.heading_deg)
 
 
 def _parse(argv: Sequence[str]) -> argparse.Namespace:
@@ -220,8 +173,7 @@ def _parse(argv: Sequence[str]) -> argparse.Namespace:
 
 
 def _fail(problem: str) -> int:
-    print(f"uuvlab-heading-node: error: {problem}", file=sys.stderr)
-    return 2
+    return fail("uuvlab-heading-node", problem)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

@@ -213,9 +213,7 @@ def _compile_all(gen: str, lib: str) -> None:
     pkgs += ["rosidl_runtime_cpp", "fastcdr", "rmw", "rosidl_dynamic_typesupport", *_DEPENDS]
     inc = [f"-I{prefix}/include/{p}" for p in pkgs] + [f"-I{prefix}/include"]
     inc += [f"-I{os.path.join(gen, k)}" for k in ("c", "introspection_c", "fastrtps_c", "typesupport_c", "py")]
-    import numpy  # the generated Python conversions use numpy's C API for arrays
-
-    inc += [f"-I{numpy.get_include()}", f"-I{sysconfig.get_paths()['include']}"]
+    inc += [f"-I{_numpy_include()}", f"-I{sysconfig.get_paths()['include']}"]
     # $ORIGIN-relative rpaths: the build folder is renamed into the cache once built
     rpath = ["-Wl,-rpath,$ORIGIN", "-Wl,-rpath,$ORIGIN/../lib", f"-Wl,-rpath,{prefix}/lib"]
     link = [f"-L{lib}", f"-L{prefix}/lib", *rpath, "-shared", "-fPIC"]
@@ -284,6 +282,21 @@ def _compile_all(gen: str, lib: str) -> None:
         soname = [f"-Wl,-soname,{target}"]  # dlopen by bare name matches a library already loaded by its soname
         cmd = ["g++" if lang == "c++" else "gcc", *objects, "-o", os.path.join(lib, target), *link, *soname, *libs]
         _run(cmd, target)
+
+
+def _numpy_include() -> str:
+    """numpy's C headers (the generated Python conversions use its array API), found without importing it."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("numpy")
+    if spec is None or not spec.submodule_search_locations:
+        raise MessageBuildError("numpy is not installed (rclpy needs it)")
+    root = list(spec.submodule_search_locations)[0]
+    for sub in ("_core", "core"):  # numpy 2, numpy 1
+        include = os.path.join(root, sub, "include")
+        if os.path.isdir(include):
+            return include
+    raise MessageBuildError(f"numpy's C headers are not under {root}")
 
 
 def _compile_objects(lang: str, sources: Sequence[str], inc: Sequence[str]) -> List[str]:
