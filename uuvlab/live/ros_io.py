@@ -68,6 +68,10 @@ class RosIO:
         self.plans_received = 0
         self.plan_sub = rospy.Subscriber(PLAN_TOPIC, msgs["HeadingPlan"], self._on_plan, queue_size=q, tcp_nodelay=True)
 
+    def is_shutdown(self) -> bool:
+        """Whether the node is shutting down (SIGINT/SIGTERM): the loop stops at once."""
+        return bool(self.rospy.is_shutdown())
+
     def stamp(self, ns: int) -> Any:
         """A ``rospy.Time`` of integer nanoseconds."""
         return self.rospy.Time(ns // _NS, ns % _NS)

@@ -172,7 +172,7 @@ class RosVehicle(ClosedLoop):
     def run_live(self) -> dict[str, Any]:
         """Run the scenario to its end on simulated time; returns a summary."""
         self.schedule_samples()
-        is_shutdown = self.io.rospy.is_shutdown
+        is_shutdown = self.io.is_shutdown
         interrupted = False
         while self.queue:
             if is_shutdown():
