@@ -1,4 +1,4 @@
-"""``uuvlab live-test``: a closed-loop run on a real ROS 1 master, recorded to a bag.
+"""``uuvlab live-test``: a closed-loop run on a real ROS 1 master (a bag) or ROS 2 graph (a rosbag2).
 
 Exit 0 when the bag was recorded (and, with ``--check``, replays IDENTICAL);
 1 when ``--check`` finds a divergence; 2 for a run that could not be made.
@@ -21,10 +21,11 @@ def _cmd_live_test(args: argparse.Namespace) -> int:
     import signal
 
     from uuvlab.live.run import live_test
+    from uuvlab.live.run2 import live_test_ros2
 
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        run = live_test(
+        run = (live_test_ros2 if args.ros == 2 else live_test)(
             args.scenario,
             args.duration,
             Path(args.out),
@@ -76,15 +77,23 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``live-test`` verb."""
     p = sub.add_parser(
         "live-test",
-        help="run a scenario live: ROS master, recorder, heading node and simulated vehicle",
+        help="run a scenario live: ROS 1 master (or ROS 2 graph), recorder, heading node and simulated vehicle",
         description="Start a ROS 1 master on 127.0.0.1 (free port), the recorder "
         "(/usr/lib/rosbag/record), the heading node (uuvlab.onboard.ros1_node) and the "
         "simulated vehicle node (uuvlab.live.ros_vehicle, owning /clock); run SCENARIO for "
-        "S simulated seconds; stop them all; leave the bag at OUT.",
+        "S simulated seconds; stop them all; leave the bag at OUT. With --ros 2: the same on an "
+        "isolated ROS 2 graph (rclpy, uuvlab.onboard.ros2_node, uuvlab.live.ros2_vehicle and "
+        "uuvlab.live.ros2_recorder), OUT a rosbag2 folder with MCAP storage.",
     )
+    p.add_argument("--ros", type=int, choices=(1, 2), default=1, help="ROS version (default 1)")
     p.add_argument("--scenario", required=True, metavar="NAME", help="scenario name (uuvlab simulate --list)")
     p.add_argument("--duration", required=True, type=float, metavar="S", help="simulated seconds")
-    p.add_argument("--out", required=True, metavar="BAG", help="the ROS 1 bag to write (name.bag; must not exist)")
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="BAG",
+        help="the ROS 1 bag (name.bag) or, with --ros 2, the rosbag2 folder to write; must not exist",
+    )
     p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     add_fault_options(p)
     p.add_argument("--timeout", type=float, default=300.0, metavar="S", help="wall-time bound of the whole run")

@@ -88,7 +88,8 @@ class Ros2IO:
 
     def _on_command(self, msg: Any) -> None:
         stamp = stamp_ns(msg)
-        cmd = ThrusterCommand(tuple(float(x) for x in msg.thrust_n), msg.scale, msg.saturated, msg.yaw_saturated, stamp)
+        t1, t2, t3, t4 = (float(x) for x in msg.thrust_n)
+        cmd = ThrusterCommand((t1, t2, t3, t4), msg.scale, msg.saturated, msg.yaw_saturated, stamp)
         with self._cond:
             self.received += 1
             self._cmds[stamp] = cmd

@@ -38,7 +38,7 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import replace
-from typing import Any
+from typing import Any, Protocol
 
 from uuvlab.atomic import write_json_atomic
 from uuvlab.errors import UuvlabError
@@ -62,13 +62,39 @@ NODE_NAME = "uuvlab_vehicle"
 _NS = 1_000_000_000
 
 
+class VehicleIO(Protocol):
+    """What the loop needs of its transport: ``ros_io.RosIO`` (ROS 1) or ``ros2_io.Ros2IO`` (ROS 2)."""
+
+    published: dict[str, int]
+    received: int
+    plans_received: int
+
+    def publish(self, topic: str, msg: Any) -> None:
+        """Publish a contract message on ``topic``."""
+
+    def clock(self, ns: int) -> None:
+        """Publish simulated time."""
+
+    def wait_plan(self, stamp_ns: int, timeout_s: float) -> bool:
+        """Whether the plan of the frame stamped ``stamp_ns`` came."""
+
+    def wait_command(self, stamp_ns: int, timeout_s: float) -> ThrusterCommand | None:
+        """The command answering the compass reading ``stamp_ns``, if it comes."""
+
+    def take_late(self) -> list[ThrusterCommand]:
+        """Commands that arrived after their wait gave up."""
+
+    def is_shutdown(self) -> bool:
+        """Whether the node is being stopped."""
+
+
 class RosVehicle(ClosedLoop):
     """The runner's closed loop with the node replaced by ROS topics (see the module docstring)."""
 
     def __init__(
         self,
         sc: Scenario,
-        io: RosIO,
+        io: VehicleIO,
         *,
         command_timeout_s: float = 0.5,
         reply_timeout_s: float = 2.0,
