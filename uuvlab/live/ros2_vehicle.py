@@ -63,27 +63,19 @@ def _split(argv: Sequence[str]) -> tuple[str | None, list[str]]:
     return None, rest
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point: ``python -m uuvlab.live.ros2_vehicle --scenario NAME [--go-file PATH] ...``."""
-    raw = list(sys.argv[1:] if argv is None else argv)
-    cut = raw.index("--ros-args") if "--ros-args" in raw else len(raw)
-    go_file, own = _split(raw[:cut])
-    args = parse_args(own)
+def _start_node(
+    ros_args: list[str], msgs: dict[str, Any]
+) -> tuple[Any, Ros2IO, Any, threading.Thread, threading.Event]:
+    """The rclpy node, its IO, its executor spinning on a thread, and the stop event the signals set.
+
+    Our own SIGINT/SIGTERM handling (not rclpy's): the loop must stop between two
+    events, and the node stay up after the run until the recorder has every message.
+    """
     import rclpy
     import rclpy.signals
     from rclpy.executors import SingleThreadedExecutor
 
-    from uuvlab.onboard.ros2_msgs import message_classes
-
-    try:
-        sc, faults = build_scenario(args)
-        msgs = message_classes()
-    except UuvlabError as err:
-        print(f"uuvlab-vehicle-node-ros2: error: {err}", file=sys.stderr)
-        return 2
-    # Our own SIGINT/SIGTERM handling: the loop must stop between two events, and the node stay
-    # up after the run until the recorder has every message.
-    rclpy.init(args=[sys.argv[0], *raw[cut:]], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    rclpy.init(args=[sys.argv[0], *ros_args], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = rclpy.create_node(NODE_NAME)
     io = Ros2IO(node, msgs)
     stop = threading.Event()
@@ -98,6 +90,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, name="rclpy-executor", daemon=True)
     spinner.start()
+    return node, io, executor, spinner, stop
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point: ``python -m uuvlab.live.ros2_vehicle --scenario NAME [--go-file PATH] ...``."""
+    raw = list(sys.argv[1:] if argv is None else argv)
+    cut = raw.index("--ros-args") if "--ros-args" in raw else len(raw)
+    go_file, own = _split(raw[:cut])
+    args = parse_args(own)
+    import rclpy
+
+    from uuvlab.onboard.ros2_msgs import message_classes
+
+    try:
+        sc, faults = build_scenario(args)
+        msgs = message_classes()
+    except UuvlabError as err:
+        print(f"uuvlab-vehicle-node-ros2: error: {err}", file=sys.stderr)
+        return 2
+    node, io, executor, spinner, stop = _start_node(raw[cut:], msgs)
     code = 0
     try:
         vehicle = RosVehicle(

@@ -115,6 +115,15 @@ def _record(session: Session, status_path: str, summary_path: str, go_path: str)
     return vehicle
 
 
+def _session(domain: int, work: str, timeout_s: float) -> Session:
+    """A live session whose children run on the isolated graph ``domain`` with this checkout importable."""
+    session = Session(0, work, timeout_s)
+    session.env = ros2_env(domain, work)
+    path = session.env.get("PYTHONPATH")
+    session.env["PYTHONPATH"] = REPO_ROOT + (os.pathsep + path if path else "")
+    return session
+
+
 def live_test_ros2(
     scenario: str,
     duration_s: float,
@@ -149,11 +158,7 @@ def live_test_ros2(
     status_path = os.path.join(work, "recorder-status.json")
     go_path = os.path.join(work, "go")
     domain = free_domain_id()
-    session = Session(0, work, timeout_s)
-    session.env = ros2_env(domain, work)
-    session.env["PYTHONPATH"] = REPO_ROOT + (
-        os.pathsep + session.env["PYTHONPATH"] if session.env.get("PYTHONPATH") else ""
-    )
+    session = _session(domain, work, timeout_s)
     ok = False
     try:
         argv = _vehicle_argv(sc, summary_path, go_path, command_timeout_s, timeout_s, compass_silence, probe_silence)
@@ -175,13 +180,18 @@ def live_test_ros2(
         shutil.rmtree(work, ignore_errors=True)
         if not ok:
             _discard(out, keep_logs)
+    _collect(codes, tails, out, keep_logs)
+    wall_s = time.monotonic() - session.started
+    return LiveRun(out, sc.name, sc.seed, sc.duration_s, wall_s, domain, vehicle, codes)
+
+
+def _collect(codes: dict[str, int | None], tails: dict[str, str], out: Path, keep_logs: Path | None) -> None:
+    """A bag counts only if the recorder closed it cleanly (its metadata.yaml written); else the run fails."""
     if codes.get("recorder") not in (0, -signal.SIGINT):
         _discard(out, keep_logs)
         raise LiveError(f"the recorder exited with status {codes.get('recorder')}: {tails.get('recorder')}")
     if not (out / "metadata.yaml").exists():
         raise LiveError(f"{out}: the recorder left no bag ({tails.get('recorder')})")
-    wall_s = time.monotonic() - session.started
-    return LiveRun(out, sc.name, sc.seed, sc.duration_s, wall_s, domain, vehicle, codes)
 
 
 def _discard(out: Path, keep_logs: Path | None) -> None:
