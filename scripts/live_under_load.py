@@ -1,6 +1,6 @@
 """Issue 22's gate under load: the fault live-test, K times, beside N CPU hogs.
 
-Usage: .venv/bin/python scripts/live_under_load.py [--hogs N] [--runs K] [--keep DIR]
+Usage: .venv/bin/python scripts/live_under_load.py [--hogs N] [--runs K] [--keep DIR] [--ros 1|2]
 
 Starts N CPU hogs (``python3 -c 'while True: pass'``, default 2), then runs the
 fault live-test of ``tests/live/test_live_faults.py`` K times (default 20)::
@@ -11,7 +11,7 @@ fault live-test of ``tests/live/test_live_faults.py`` K times (default 20)::
         --compass-silence 13:15 --command-timeout 0.5 --check
 
 and prints, per run, the verdict of the replay by causal links (``--check``'s
-"replay (causal links)" line), then ``IDENTICAL n/K under H hogs``. The hogs are
+"replay (causal links)" line), then ``ROS v: IDENTICAL n/K under H hogs``. The hogs are
 killed at the end whatever happens (by their own PIDs). Exit status 0 only when
 every run replayed IDENTICAL. With ``--keep DIR`` the bags (and the processes'
 logs of a failed run) are kept there; otherwise they go with a temporary folder.
@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -56,10 +57,10 @@ def _uuvlab() -> str:
     return str(here) if here.exists() else "uuvlab"
 
 
-def one_run(index: int, folder: Path, keep: bool) -> tuple[str, str]:
+def one_run(index: int, folder: Path, keep: bool, ros: int = 1) -> tuple[str, str]:
     """One fault live-test with --check: (the causal-links verdict or what went wrong, the first divergence line)."""
-    bag = folder / f"faults-{index:02d}.bag"
-    argv = [_uuvlab(), "live-test", "--out", str(bag), *FAULTS]
+    bag = folder / (f"faults-{index:02d}.bag" if ros == 1 else f"faults-{index:02d}")  # ROS 2: a rosbag2 folder
+    argv = [_uuvlab(), "live-test", "--ros", str(ros), "--out", str(bag), *FAULTS]
     if keep:
         argv += ["--keep-logs", str(folder / f"logs-{index:02d}")]
         (folder / f"logs-{index:02d}").mkdir(exist_ok=True)
@@ -76,7 +77,10 @@ def one_run(index: int, folder: Path, keep: bool) -> tuple[str, str]:
         lines = [ln for ln in replayed.stdout.splitlines() if "->" in ln]
         detail += ("; " + " ".join(lines[0].split())) if lines else ""
     if not keep:
-        bag.unlink(missing_ok=True)
+        if bag.is_dir():
+            shutil.rmtree(bag)
+        else:
+            bag.unlink(missing_ok=True)
     return verdict, detail
 
 
@@ -91,6 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--hogs", type=int, default=2, help="CPU hogs beside the runs (default 2)")
     p.add_argument("--runs", type=int, default=20, help="live-test runs (default 20)")
     p.add_argument("--keep", metavar="DIR", help="keep the bags (and logs) in DIR")
+    p.add_argument("--ros", type=int, choices=(1, 2), default=1, help="ROS version of the live-test (default 1)")
     args = p.parse_args(argv)
     hogs: list[subprocess.Popen[bytes]] = []
     identical = 0
@@ -105,7 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             folder.mkdir(parents=True, exist_ok=True)
             for k in range(1, args.runs + 1):
                 t = time.monotonic()
-                verdict, detail = one_run(k, folder, bool(args.keep))
+                verdict, detail = one_run(k, folder, bool(args.keep), args.ros)
                 identical += verdict == "IDENTICAL"
                 extra = f"  {detail}" if detail else ""
                 print(f"run {k:2d}/{args.runs}: {verdict} ({time.monotonic() - t:.1f} s){extra}", flush=True)
@@ -114,7 +119,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             hog.kill()
         for hog in hogs:
             hog.wait()
-    print(f"IDENTICAL {identical}/{args.runs} under {args.hogs} hogs ({time.monotonic() - started:.0f} s)")
+    print(
+        f"ROS {args.ros}: IDENTICAL {identical}/{args.runs} under {args.hogs} hogs ({time.monotonic() - started:.0f} s)"
+    )
     return 0 if identical == args.runs else 1
 
 

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import heapq
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -118,6 +119,7 @@ class RosVehicle(ClosedLoop):
         # which reading completes a frame, so we wait for that plan before sending the next frame.
         self.frames = SonarFrameAssembler(self.config.planner.max_age_s)
         self.late = 0
+        self.latencies_s: list[float] = []
 
     # --- the runner's hooks, rerouted to ROS ----------------------------------------
 
@@ -135,6 +137,7 @@ class RosVehicle(ClosedLoop):
         """Publish a sensor message, then wait (lockstep) for the node's answer to it, if it asks one."""
         if self._silent(t_ns, topic, msg):
             return  # the reading was drawn (noise streams stay aligned) but never sent
+        sent_s = time.perf_counter()
         self.io.publish(topic, msg)
         # The runner cuts its RK4 steps where the node consumes a message; cut at the same
         # instants (a no-op event), so the same commands give the same path to the last bit.
@@ -153,6 +156,9 @@ class RosVehicle(ClosedLoop):
                 self.missed += 1
                 self.unanswered += 1
             else:
+                # wall time from publishing the reading to holding its command: the node's latency
+                # with the transport both ways (a measurement only: nothing is decided by it)
+                self.latencies_s.append(time.perf_counter() - sent_s)
                 self.unanswered = 0
                 self.push(t_ns + self.apply_delay_ns, APPLY, cmd)
 
@@ -240,7 +246,20 @@ class RosVehicle(ClosedLoop):
             "command_timeout_s": self.command_timeout_ns / _NS,
             "compass_silence_s": None if self.compass_silence is None else list(self.compass_silence),
             "probe_silences": [[list(p), list(w)] for p, w in self.probe_silences],
+            "command_latency_s": latency_summary(self.latencies_s),
         }
+
+
+def latency_summary(latencies_s: Sequence[float]) -> dict[str, float | int]:
+    """p50, p99 and max of the compass-in -> command-out latencies (nearest-rank percentiles), and their count."""
+    ordered = sorted(latencies_s)
+    if not ordered:
+        return {"n": 0}
+
+    def rank(q: float) -> float:
+        return ordered[min(len(ordered) - 1, max(0, math.ceil(q * len(ordered)) - 1))]
+
+    return {"n": len(ordered), "p50": rank(0.50), "p99": rank(0.99), "max": ordered[-1]}
 
 
 def _wait_ready(io: RosIO, args: argparse.Namespace) -> None:
