@@ -23,6 +23,7 @@ from uuvlab.campaign.sweep import add_sweep
 from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UuvlabError
 from uuvlab.live.cli import register as _add_live_test
+from uuvlab.live.play_cli import register as _add_play
 from uuvlab.logs.inspect import add_inspect as _add_inspect
 from uuvlab.replay.cli import register as _add_replay
 from uuvlab.report.cli import register as _add_report
@@ -61,6 +62,7 @@ REGISTRARS: list[Callable[[Subparsers], None]] = [
     _add_resim,
     _add_report,
     _add_live_test,
+    _add_play,
     _add_diff,
 ]
 
@@ -72,6 +74,7 @@ EXTRA_OF: dict[str, str] = {
     **dict.fromkeys(("zstandard", "lz4", "ruamel", "pymavlink", "numba", "apsw", "yaml"), "analysis"),
     **dict.fromkeys(("duckdb", "dask", "distributed", "tqdm"), "campaign"),
     **dict.fromkeys(("plotly", "streamlit"), "dashboard"),
+    **dict.fromkeys(("rclpy", "rosidl_adapter", "rosgraph_msgs", "sensor_msgs", "std_msgs"), "ros2"),
 }
 
 

@@ -151,6 +151,12 @@ class Ros2IO:
         self.pubs[topic].publish(out)
         self.published[topic] += 1
 
+    def wait_acked(self, topic: str, timeout_s: float) -> bool:
+        """Whether every reliable subscriber of ``topic`` acknowledged what was published (within ``timeout_s``)."""
+        from rclpy.duration import Duration
+
+        return bool(self.pubs[topic].wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9))))
+
     def connections(self) -> dict[str, int]:
         """Subscribers per published topic, and publishers of the thruster subscription."""
         out = {t: int(p.get_subscription_count()) for t, p in self.pubs.items()}

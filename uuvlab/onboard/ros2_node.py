@@ -116,11 +116,17 @@ class HeadingNode2:
         self._pub_thrust = node.create_publisher(msgs["ThrusterCommand"], THRUSTER_TOPIC, qos["command"])
         self._pub_config = node.create_publisher(String, CONFIG_TOPIC, qos["latched"])
         self._pub_config.publish(String(data=config_payload(config)))
+        # rclpy's executor takes the ready subscriptions in the order they were made: the target
+        # first (an operator's order waiting beside a compass reading is taken before it), then the
+        # probes in probe order, then the compass (readings waiting together are taken in the order
+        # a sensor cycle sends them). The outputs record what was taken anyway (range_order, links).
         self._subs: List[Any] = [
+            node.create_subscription(msgs["Heading"], TARGET_TOPIC, self._on_target, qos["latched"])
+        ]
+        self._subs += [
             node.create_subscription(Range, SONAR_TOPICS[p], self._range_callback(p), qos["sensor"]) for p in PROBES
         ]
         self._subs.append(node.create_subscription(msgs["Heading"], COMPASS_TOPIC, self._on_heading, qos["sensor"]))
-        self._subs.append(node.create_subscription(msgs["Heading"], TARGET_TOPIC, self._on_target, qos["latched"]))
 
     @property
     def consumed(self) -> int:
