@@ -174,14 +174,14 @@ def play(
             # waiting, and the node takes a waiting target first (ros2_node's subscription order).
             io.wait_acked(TARGET_TOPIC, reply_timeout_s)
         elif ev.topic == COMPASS_TOPIC:
-            cmd = io.wait_command(msg.stamp_ns, reply_timeout_s)
+            cmd = io.wait_command(msg.stamp_ns, reply_timeout_s, patient=False)
             if cmd is not None:
                 received[cmd.stamp_ns] = cmd
         else:
             frame = frames.add(msg.stamp_ns, msg.probe, msg.range_m, msg.min_range_m, msg.max_range_m)
             if frame is not None and io.plan_sub.get_publisher_count() > 0:
                 # only a node that publishes plans is waited for (a user's node may publish none)
-                io.wait_plan(frame.stamp_ns, reply_timeout_s)
+                io.wait_plan(frame.stamp_ns, reply_timeout_s, patient=False)
     return received
 
 

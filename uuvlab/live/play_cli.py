@@ -71,7 +71,7 @@ def _cmd_play(args: argparse.Namespace) -> int:
 
     from .ros2_env import free_domain_id
 
-    log = open_log(args.log)
+    log = open_log(args.log, args.topic_map)
     topics = tuple(args.topics.split(",")) if args.topics else INPUT_TOPICS
     unknown = [t for t in topics if t not in INPUT_TOPICS]
     if unknown:
@@ -170,6 +170,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "commands the node under test answers with the log's own.",
     )
     p.add_argument("log", metavar="LOG")
+    p.add_argument(
+        "--topic-map", type=Path, help="TOML topic map for logs with other topic names (uuvlab inspect --suggest-map)"
+    )
     p.add_argument("--rate", type=float, default=1.0, help="times real time (default 1; ignored with --lockstep)")
     p.add_argument("--start", type=float, metavar="S", help="from this many seconds after the log's start")
     p.add_argument("--end", type=float, metavar="S", help="up to this many seconds after the log's start")

@@ -101,25 +101,26 @@ class Ros2IO:
             self._plans.add(stamp_ns(msg))
             self._cond.notify_all()
 
-    def _wait(self, ready: Callable[[], bool], timeout_s: float) -> bool:
-        """Wait (holding ``_cond``) until ``ready()``, on while the heading node is still on the graph
-        (``ros_io.RosIO._wait``: a loaded machine makes it slow, not gone)."""
+    def _wait(self, ready: Callable[[], bool], timeout_s: float, patient: bool = True) -> bool:
+        """Wait (holding ``_cond``) until ``ready()``: ``timeout_s`` at a time and, if ``patient``, on
+        while the heading node is still on the graph (``ros_io.RosIO._wait``: a loaded machine makes
+        it slow, not gone). The player is not patient: a best_effort reading can be lost."""
         while not self._cond.wait_for(lambda: ready() or self.is_shutdown(), timeout_s):
-            if timeout_s <= 0 or self.sub.get_publisher_count() == 0:
+            if not patient or timeout_s <= 0 or self.sub.get_publisher_count() == 0:
                 return False
         return ready()
 
-    def wait_plan(self, stamp_ns: int, timeout_s: float) -> bool:
+    def wait_plan(self, stamp_ns: int, timeout_s: float, patient: bool = True) -> bool:
         """Whether the plan of the sonar frame stamped ``stamp_ns`` came."""
         with self._cond:
-            got = self._wait(lambda: stamp_ns in self._plans, timeout_s)
+            got = self._wait(lambda: stamp_ns in self._plans, timeout_s, patient)
             self._plans.clear()
             return got
 
-    def wait_command(self, stamp_ns: int, timeout_s: float) -> ThrusterCommand | None:
+    def wait_command(self, stamp_ns: int, timeout_s: float, patient: bool = True) -> ThrusterCommand | None:
         """The command answering the compass reading ``stamp_ns``, if it comes."""
         with self._cond:
-            self._wait(lambda: stamp_ns in self._cmds, timeout_s)
+            self._wait(lambda: stamp_ns in self._cmds, timeout_s, patient)
             return self._cmds.pop(stamp_ns, None)
 
     def take_late(self) -> list[ThrusterCommand]:

@@ -53,3 +53,19 @@ def open_config() -> dict[str, Any]:
     assert config is not None
     out: dict[str, Any] = config.to_dict()
     return out
+
+
+def test_play_at_a_rate_with_a_topic_subset(
+    uuv_msgs: dict[str, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # No lockstep: paced on the wall clock, commands collected as they come; compass and
+    # target only, so the node plans nothing. The node's compass subscription is best_effort:
+    # a reading sent while its reader is still matching our writer may be lost, so only most
+    # of the 40 commands are required here (lockstep is the deterministic mode).
+    topics = "/compass/heading,/heading/target"
+    args = ["play", str(CASE_2), "--rate", "4", "--end", "2", "--topics", topics, "--with-node"]
+    assert cli_main(args) == 0
+    line = capsys.readouterr().out
+    assert "played 41 inputs (rate 4)" in line, line
+    received = int(line.split("commands: ")[1].split(" received")[0])
+    assert 30 <= received <= 40, line
