@@ -71,6 +71,8 @@ def _cmd_play(args: argparse.Namespace) -> int:
 
     from .ros2_env import free_domain_id
 
+    if args.ros != 2:
+        raise LiveError("uuvlab play --ros 1 is not implemented yet: play into a ROS 2 graph (--ros 2)")
     log = open_log(args.log, args.topic_map)
     topics = tuple(args.topics.split(",")) if args.topics else INPUT_TOPICS
     unknown = [t for t in topics if t not in INPUT_TOPICS]
@@ -170,6 +172,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "commands the node under test answers with the log's own.",
     )
     p.add_argument("log", metavar="LOG")
+    p.add_argument(
+        "--ros", type=int, choices=(1, 2), default=2, help="ROS version of the graph (default 2; 1: not yet)"
+    )
     p.add_argument(
         "--topic-map", type=Path, help="TOML topic map for logs with other topic names (uuvlab inspect --suggest-map)"
     )

@@ -150,7 +150,7 @@ def live_test_ros2(
     _check_request(out, duration_s)
     sc = get_scenario(scenario).with_options(seed=seed, duration_s=duration_s)
     ensure_built()  # once, here, rather than three nodes waiting on the build lock
-    work = tempfile.mkdtemp(prefix="uuvlab-live-")
+    work = tempfile.mkdtemp(prefix="uuvlab-live2-")  # not the ROS 1 runs' marker (tests/live/conftest.py)
     cfg_path = os.path.join(work, "controller.json")
     with open(cfg_path, "w", encoding="utf-8") as fh:
         json.dump({"controller": sc.controller_config().to_dict() if config is None else config}, fh)

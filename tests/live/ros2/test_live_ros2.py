@@ -26,7 +26,7 @@ def _left_running(out: Path) -> list[str]:
             cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode("utf-8", "replace")
         except OSError:
             continue
-        if any(m in cmd for m in _OURS) and (str(out) in cmd or "uuvlab-live-" in cmd):
+        if any(m in cmd for m in _OURS) and (str(out) in cmd or "uuvlab-live2-" in cmd):
             left.append(f"{pid}: {cmd}")
     return left
 
