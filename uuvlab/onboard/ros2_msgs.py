@@ -36,11 +36,13 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Dict, List, Sequence, Tuple
 
+from .errors import UuvlabError
+
 PACKAGE = "uuv_msgs"
 MSG_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "msg")
 MESSAGES: Tuple[str, ...] = ("GroundTruth", "Heading", "HeadingPlan", "ThrusterCommand", "YawControl")
 # Bumped when the build itself changes, so an old cache is not reused.
-_BUILD_VERSION = "4"
+_BUILD_VERSION = "5"
 # The typesupports the dispatch library offers: Fast DDS's (what rmw_fastrtps_cpp takes) and
 # introspection (what tools that read any type use).
 _IMPLEMENTATIONS = ["rosidl_typesupport_fastrtps_c", "rosidl_typesupport_introspection_c"]
@@ -57,7 +59,7 @@ RIHS01: Dict[str, str] = {
 }
 
 
-class MessageBuildError(RuntimeError):
+class MessageBuildError(UuvlabError):
     """The uuv_msgs typesupport could not be generated or compiled (the message says which step)."""
 
 
@@ -313,7 +315,10 @@ def _compile_objects(lang: str, sources: Sequence[str], inc: Sequence[str]) -> L
 
 
 def _run(cmd: Sequence[str], what: str) -> None:
-    done = subprocess.run(list(cmd), capture_output=True, text=True, check=False)
+    try:
+        done = subprocess.run(list(cmd), capture_output=True, text=True, check=False)
+    except OSError as err:  # no compiler on this machine
+        raise MessageBuildError(f"compiling {what} failed: cannot run {cmd[0]} ({err.strerror or err})") from err
     if done.returncode != 0:
         tail = (done.stderr or done.stdout).strip().splitlines()[-5:]
         raise MessageBuildError(f"compiling {what} failed: " + " | ".join(tail))

@@ -212,7 +212,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         from uuvlab.onboard.ros2_msgs import message_classes
     except ImportError as err:
         return fail(PROG, f"rclpy is not importable ({err}); install uuvlab[ros2]")
-    msgs = message_classes()
+    try:
+        msgs = message_classes()
+    except UuvlabError as err:  # the typesupport could not be built (no compiler, say): one line
+        return fail(PROG, str(err))
     rclpy.init(args=[sys.argv[0], *raw])
     node = rclpy.create_node(NODE_NAME)
     try:

@@ -192,3 +192,23 @@ def test_malformed_config_stops_with_one_line_and_exit_2(graph: Graph, tmp_path:
     lines = [line for line in out.splitlines() if line.strip() and "duplicate entry point" not in line]
     assert code == 2, out
     assert lines == [f"uuvlab-heading-node-ros2: error: config {bad}: config key 'pid.kp': must be >= 0, got -1.0"]
+
+
+def test_a_typesupport_that_cannot_be_built_stops_with_one_line(uuv_msgs: dict[str, Any], tmp_path: Path) -> None:
+    import sys
+
+    # no compiler on PATH and an empty cache: the build fails at its first compile
+    env = {**os.environ, "PATH": str(tmp_path / "no-bin"), "UUVLAB_ROS2_MSGS_DIR": str(tmp_path / "cache")}
+    done = subprocess.run(
+        [sys.executable, "-m", "uuvlab.onboard.ros2_node"],
+        env=env,
+        cwd=REPO_ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    lines = [line for line in done.stderr.splitlines() if line.strip() and "duplicate entry point" not in line]
+    assert done.returncode == 2, done.stderr
+    assert len(lines) == 1 and lines[0].startswith("uuvlab-heading-node-ros2: error: compiling "), lines
+    assert "cannot run gcc" in lines[0]
+    assert [p.name for p in (tmp_path / "cache").iterdir()] == [".lock"]  # no half-built package left
