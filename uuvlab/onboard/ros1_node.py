@@ -58,7 +58,16 @@ from uuvlab.onboard.topics import (
 
 # The default topic contract (DESIGN 4) comes from .topics; rename with ROS remapping (``old:=new``).
 # The config helpers live in .node_core, shared with the ROS 2 node; these names stay importable here.
-__all__ = ["NODE_NAME", "HeadingNode", "NodeConfigError", "config_from_data", "load_config", "main", "message_classes"]
+__all__ = [
+    "NODE_NAME",
+    "HeadingNode",
+    "NodeConfigError",
+    "config_from_data",
+    "header_ns",
+    "load_config",
+    "main",
+    "message_classes",
+]
 
 MSG_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "msg")
 _NS = 1_000_000_000
