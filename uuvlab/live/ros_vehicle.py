@@ -34,11 +34,12 @@ from __future__ import annotations
 
 import argparse
 import heapq
+import math
 import sys
 import time
 from collections.abc import Sequence
 from dataclasses import replace
-from typing import Any
+from typing import Any, Protocol
 
 from uuvlab.atomic import write_json_atomic
 from uuvlab.errors import UuvlabError
@@ -62,13 +63,39 @@ NODE_NAME = "uuvlab_vehicle"
 _NS = 1_000_000_000
 
 
+class VehicleIO(Protocol):
+    """What the loop needs of its transport: ``ros_io.RosIO`` (ROS 1) or ``ros2_io.Ros2IO`` (ROS 2)."""
+
+    published: dict[str, int]
+    received: int
+    plans_received: int
+
+    def publish(self, topic: str, msg: Any) -> None:
+        """Publish a contract message on ``topic``."""
+
+    def clock(self, ns: int) -> None:
+        """Publish simulated time."""
+
+    def wait_plan(self, stamp_ns: int, timeout_s: float) -> bool:
+        """Whether the plan of the frame stamped ``stamp_ns`` came."""
+
+    def wait_command(self, stamp_ns: int, timeout_s: float) -> ThrusterCommand | None:
+        """The command answering the compass reading ``stamp_ns``, if it comes."""
+
+    def take_late(self) -> list[ThrusterCommand]:
+        """Commands that arrived after their wait gave up."""
+
+    def is_shutdown(self) -> bool:
+        """Whether the node is being stopped."""
+
+
 class RosVehicle(ClosedLoop):
     """The runner's closed loop with the node replaced by ROS topics (see the module docstring)."""
 
     def __init__(
         self,
         sc: Scenario,
-        io: RosIO,
+        io: VehicleIO,
         *,
         command_timeout_s: float = 0.5,
         reply_timeout_s: float = 2.0,
@@ -92,6 +119,7 @@ class RosVehicle(ClosedLoop):
         # which reading completes a frame, so we wait for that plan before sending the next frame.
         self.frames = SonarFrameAssembler(self.config.planner.max_age_s)
         self.late = 0
+        self.latencies_s: list[float] = []
 
     # --- the runner's hooks, rerouted to ROS ----------------------------------------
 
@@ -109,6 +137,7 @@ class RosVehicle(ClosedLoop):
         """Publish a sensor message, then wait (lockstep) for the node's answer to it, if it asks one."""
         if self._silent(t_ns, topic, msg):
             return  # the reading was drawn (noise streams stay aligned) but never sent
+        sent_s = time.perf_counter()
         self.io.publish(topic, msg)
         # The runner cuts its RK4 steps where the node consumes a message; cut at the same
         # instants (a no-op event), so the same commands give the same path to the last bit.
@@ -127,6 +156,9 @@ class RosVehicle(ClosedLoop):
                 self.missed += 1
                 self.unanswered += 1
             else:
+                # wall time from publishing the reading to holding its command: the node's latency
+                # with the transport both ways (a measurement only: nothing is decided by it)
+                self.latencies_s.append(time.perf_counter() - sent_s)
                 self.unanswered = 0
                 self.push(t_ns + self.apply_delay_ns, APPLY, cmd)
 
@@ -172,7 +204,7 @@ class RosVehicle(ClosedLoop):
     def run_live(self) -> dict[str, Any]:
         """Run the scenario to its end on simulated time; returns a summary."""
         self.schedule_samples()
-        is_shutdown = self.io.rospy.is_shutdown
+        is_shutdown = self.io.is_shutdown
         interrupted = False
         while self.queue:
             if is_shutdown():
@@ -214,7 +246,20 @@ class RosVehicle(ClosedLoop):
             "command_timeout_s": self.command_timeout_ns / _NS,
             "compass_silence_s": None if self.compass_silence is None else list(self.compass_silence),
             "probe_silences": [[list(p), list(w)] for p, w in self.probe_silences],
+            "command_latency_s": latency_summary(self.latencies_s),
         }
+
+
+def latency_summary(latencies_s: Sequence[float]) -> dict[str, float | int]:
+    """p50, p99 and max of the compass-in -> command-out latencies (nearest-rank percentiles), and their count."""
+    ordered = sorted(latencies_s)
+    if not ordered:
+        return {"n": 0}
+
+    def rank(q: float) -> float:
+        return ordered[min(len(ordered) - 1, max(0, math.ceil(q * len(ordered)) - 1))]
+
+    return {"n": len(ordered), "p50": rank(0.50), "p99": rank(0.99), "max": ordered[-1]}
 
 
 def _wait_ready(io: RosIO, args: argparse.Namespace) -> None:
