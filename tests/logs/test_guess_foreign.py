@@ -12,7 +12,7 @@ import pytest
 
 from tests.logs import gazebo as gz
 from uuvlab.logs import open_log
-from uuvlab.logs.guess import HOW, guess_map
+from uuvlab.logs.guess import HOW, TRUTH_NOTE, guess_map
 
 ODOM = "nav_msgs/msg/Odometry"
 
@@ -63,10 +63,12 @@ def test_a_sonar_head_angle_is_not_the_heading():
     assert HOW in missing and "/tritech_micron/heading" in missing  # names the editor and what could be mapped
 
 
-def test_ground_truth_is_never_the_heading():
+def test_ground_truth_is_the_heading_of_last_resort_and_says_so():
     topics = {"/rov/pose_gt": ODOM, "/rov/ground_truth/odom": ODOM, "/rov/groundtruth": ODOM}
     m = guess_map(topics)
-    assert not m.for_signal("heading")
+    (h,) = m.for_signal("heading")
+    assert h.topic in topics and h.convert == "enu_quat_to_heading"
+    assert TRUTH_NOTE in next(g for g in m.guessed if g.startswith("heading:"))
     assert m.for_signal("ground_truth")[0].topic in topics
 
 

@@ -24,6 +24,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -71,21 +72,34 @@ def base_row(task: RunTask, campaign: str | None = None) -> dict[str, Any]:
 
 def _error(row: dict[str, Any], err: BaseException, issues: list[dict[str, Any]] | None = None) -> dict[str, Any]:
     """The result of a run that could not be scored: stored with its error, the campaign goes on."""
-    row.update(status="error", error=error_message(err), error_class=type(err).__name__)
+    row.update(status="error", error=error_message(err, row.get("path")), error_class=type(err).__name__)
     return {"status": "error", "row": row, "issues": issues or []}
 
 
-def error_message(err: BaseException) -> str:
+def error_message(err: BaseException, run_path: str | None = None) -> str:
     """The one-line message stored for a run that failed: a uuvlab error's own message, else
-    "internal error" (a bug: the class is stored beside it, the Python text is not shown)."""
+    "internal error" (a bug: the class is stored beside it, the Python text is not shown).
+
+    An error about the run's own file (``run_path``) is stored without the path: every line that
+    shows it names the run already, and ``X.bag: X.bag: ...`` names it twice.
+    """
     from uuvlab.errors import UuvlabError
 
     if isinstance(err, UuvlabError):
-        lines = str(err).strip().splitlines()
+        text = _without_path(err, run_path)
+        lines = text.strip().splitlines()
         return " ".join(line.strip() for line in lines) or type(err).__name__
     if isinstance(err, OSError):
         return f"cannot be read: {err.strerror or type(err).__name__}"
     return f"internal error ({type(err).__name__}), please report: uuvlab --debug inspect PATH shows where"
+
+
+def _without_path(err: BaseException, run_path: str | None) -> str:
+    """``err``'s text, its problem only when it is about ``run_path`` (another file, a map say, stays named)."""
+    problem, where = getattr(err, "problem", None), getattr(err, "path", None)
+    if run_path is not None and isinstance(problem, str) and where is not None and Path(where) == Path(run_path):
+        return problem
+    return str(err)
 
 
 def score_task(task: RunTask) -> dict[str, Any]:

@@ -108,7 +108,7 @@ def resim_task(
             shared = Baseline.of(result)  # the world and the baseline are the same for every setting
         except Exception as err:  # noqa: BLE001 - one bad run must not stop the sweep; stored with its error
             row.setdefault("sha256", "unreadable:" + task.path)
-            row.update(status="error", error=error_message(err), error_class=type(err).__name__)
+            row.update(status="error", error=error_message(err, task.path), error_class=type(err).__name__)
             out.append({"status": "error", "row": row, "issues": []})
             continue
         d = result.whatif.score.to_dict()

@@ -5,8 +5,11 @@ does not fit) is looked for among the log's other topics by type and name
 (``candidates``): the heading in an estimator's orientation (nav_msgs/Odometry,
 geometry_msgs/PoseStamped / PoseWithCovarianceStamped, sensor_msgs/Imu: ENU
 quaternions turned into compass headings) or a Float64 named heading / yaw /
-compass; ground truth (``*_gt``, ``ground_truth``) is never the heading but
-the ground-truth table; targets are named reference / setpoint / target /
+compass; a topic named error / err / residual / diff (an MPC's or a filter's
+error, often an Odometry) is never a heading nor a target; ground truth
+(``*_gt``, ``ground_truth``) is the ground-truth table, and the heading only
+when nothing else carries one (a simulator's pose is not what the vehicle
+measured: the guess says so); targets are named reference / setpoint / target /
 desired / cmd; ranges are sensor_msgs/Range or single-beam LaserScans named
 like the probes; thruster commands are per-thruster float topics or one array.
 A scanning sonar's head angle (``/tritech_micron/heading``) is not a heading.
@@ -34,6 +37,8 @@ _TARGET = ("reference", "ref", "setpoint", "target", "desired", "cmd", "goal", "
 _SONAR = ("sonar", "micron", "tritech", "ping", "scan", "sss", "mbes", "echosounder", "pan", "tilt")
 _ESTIMATE = ("filtered", "ekf", "ukf", "estimate", "estimated", "est", "nav", "odom", "odometry", "state", "fused")
 _HEADING = ("heading", "compass", "yaw")
+#: names of errors and residuals: an orientation under such a name is a difference, never a heading
+_ERROR = ("error", "errors", "err", "residual", "residuals", "diff", "innovation")
 _THRUST = ("thruster", "thrusters", "thrust", "motor", "motors", "prop")
 #: orientation-carrying types: the field of the quaternion, and of the whole Pose (for ground truth)
 _ORIENTED = {
@@ -70,6 +75,11 @@ def is_ground_truth(topic: str) -> bool:
     return _has(topic, _GT) or "ground_truth" in topic.lower()
 
 
+def is_error(topic: str) -> bool:
+    """Whether a topic's name says it is an error or a residual (``/bluerov2/mpc/error``), not a value."""
+    return _has(topic, _ERROR)
+
+
 def _probe_of(topic: str) -> str | None:
     words = _words(topic)
     joined = "_".join(words)
@@ -95,7 +105,7 @@ def _value_candidates(signal: str, types: Mapping[str, str]) -> list[Candidate]:
     want_target = signal == "target"
     out: list[tuple[tuple[int, int, str], Candidate]] = []
     for t, m in types.items():
-        if is_ground_truth(t) or _has(t, _THRUST) or (_has(t, _TARGET) != want_target):
+        if is_ground_truth(t) or is_error(t) or _has(t, _THRUST) or (_has(t, _TARGET) != want_target):
             continue
         named = _has(t, _HEADING)
         if m == "uuv_msgs/Heading":
@@ -114,7 +124,25 @@ def _value_candidates(signal: str, types: Mapping[str, str]) -> list[Candidate]:
             src = SignalSource(signal, t, field="magnetic_field", convert="magnetic_field_to_heading")
             why = "sensor_msgs/MagneticField in a level body frame (x forward, y left), no declination"
             out.append(((9, 0, t), Candidate(src, why)))
+    if not want_target:
+        out += [((10, 0, c.source.topic), c) for c in _truth_as_heading(types)]
     return [c for _, c in sorted(out, key=lambda kc: kc[0])]
+
+
+#: said of a heading read from ground truth, wherever the guess is shown
+TRUTH_NOTE = "ground truth as the heading: the log holds no measured heading, and the simulator's pose is not a sensor"
+
+
+def _truth_as_heading(types: Mapping[str, str]) -> list[Candidate]:
+    """Ground-truth topics as the heading of last resort (ranked after every measured heading)."""
+    out = []
+    for t, m in sorted(types.items()):
+        if m == _strip(FIXED["ground_truth"]):
+            out.append(Candidate(SignalSource("heading", t, field="heading_deg"), f"uuv_msgs/GroundTruth; {TRUTH_NOTE}"))
+        elif m in _ORIENTED and is_ground_truth(t) and not is_error(t):
+            src = SignalSource("heading", t, field=_ORIENTED[m][0], convert="enu_quat_to_heading")
+            out.append(Candidate(src, f"{m} orientation, ENU quaternion -> compass heading; {TRUTH_NOTE}"))
+    return out
 
 
 def _ground_truth_candidates(types: Mapping[str, str]) -> list[Candidate]:
@@ -234,7 +262,8 @@ def guess_map(topics: Mapping[str, str], base: TopicMap | None = None) -> TopicM
     used = {s.topic for s in kept}
     cands = candidates(topics)
     for key in need:
-        sets = [cs for cs in cands.get(key, []) if not any(c.source.topic in used for c in cs)]
+        # ground truth may share its topic with the heading it stands in for (nothing else reads it)
+        sets = [cs for cs in cands.get(key, []) if key == "ground_truth" or not any(c.source.topic in used for c in cs)]
         name = key.replace(":", " ")
         if not sets:
             missing.append(_missing(key, types) if key in _TOLD else name)
@@ -245,7 +274,7 @@ def guess_map(topics: Mapping[str, str], base: TopicMap | None = None) -> TopicM
         shown = best[0].source.topic if len(best) == 1 else ", ".join(c.source.topic for c in best)
         others = [cs[0].source.topic for cs in sets[1:]]
         more = f"; other candidates: {', '.join(others)}" if others else ""
-        guessed.append(f"{name}: {shown} ({best[0].why}){more}")
+        guessed.append(f"{name}: {shown} ({best[0].why}){more}{_passed_over(key, types)}")
     order = {s: i for i, s in enumerate(SIGNALS)}
     kept.sort(key=lambda s: order[s.signal])
     return TopicMap(tuple(kept), tuple(guessed), tuple(missing))
@@ -257,9 +286,23 @@ _TOLD = ("heading", "target")
 
 def _missing(signal: str, types: Mapping[str, str]) -> str:
     """A missing heading or target: how to map it, and the topics a map could name (of a type that can carry it)."""
-    near = sorted(t for t, m in types.items() if m in _ORIENTED or m in _FLOATS or m == "uuv_msgs/Heading")
+    near = sorted(t for t, m in types.items() if _could_carry(m))
     shown = ", ".join(near[:8]) + (", ..." if len(near) > 8 else "")
-    return f"{signal}: no topic fits" + (f" (topics that could carry it: {shown})" if near else "") + f"; {HOW}"
+    told = f" (topics that could carry it: {shown})" if near else ""
+    return f"{signal}: no topic fits{told}{_passed_over(signal, types)}; {HOW}"
+
+
+def _could_carry(msgtype: str) -> bool:
+    """A type a heading or a target can be read from (an orientation, a float, a uuv_msgs/Heading)."""
+    return msgtype in _ORIENTED or msgtype in _FLOATS or msgtype == "uuv_msgs/Heading"
+
+
+def _passed_over(key: str, types: Mapping[str, str]) -> str:
+    """For a heading or target: the topics of a fitting type left out because their names say error."""
+    if key not in _TOLD:
+        return ""
+    errors = sorted(t for t, m in types.items() if _could_carry(m) and is_error(t))
+    return f"; not taken: {', '.join(errors)} (named as an error or residual, not a {key})" if errors else ""
 
 
 def _type_fits(s: SignalSource, msgtype: str) -> bool:

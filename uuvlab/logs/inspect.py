@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, TextIO
 
 from uuvlab.cliargs import Subparsers
 
+from .issues import NO_MESSAGES
 from .summary import IndexSummary, read_summary
 
 if TYPE_CHECKING:  # pandas is heavy: the CLI imports this module to register the verb
@@ -24,6 +25,7 @@ def describe(log: MissionLog) -> str:
         f"format:    {m.format}",
         f"sha256:    {m.sha256}",
         f"duration:  {m.duration_s:.3f} s ({m.message_count} messages, start {m.start_ns} ns)",
+        *([f"empty:     {NO_MESSAGES}: nothing to score, replay or report"] if m.message_count == 0 else []),
         f"checksums: {checksum_note(Path(m.path), m.format)}",
         f"time base: {m.time_note or m.time_base}",
     ]
@@ -116,6 +118,7 @@ def describe_index(path: Path, s: IndexSummary) -> str:
         f"read:      {s.source} only, no message read (--verify reads every message, checks these counts "
         "and lists what it finds)",
         f"duration:  {duration:.3f} s ({s.message_count} messages, start {s.start_ns} ns)",
+        *([f"empty:     {NO_MESSAGES}: nothing to score, replay or report"] if s.message_count == 0 else []),
         f"checksums: {checksum_note(path, s.format)}",
         "",
         f"topics ({len(s.topics)}):",

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+#: what every verb says of a log with no message at all (``inspect``, ``score``, ``replay``, the dashboard)
+NO_MESSAGES = "the log holds no messages"
+
 
 @dataclass(frozen=True)
 class LogIssue:

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from uuvlab.logs.angles import wrap180_array
+from uuvlab.logs.explain import why_empty
 
 from .errors import MetricsError
 
@@ -102,10 +103,11 @@ def target_steps(log: MissionLog) -> tuple[np.ndarray, np.ndarray, float | None,
             first_plan,
             "plans",
         )
+    topics = ", ".join(dict.fromkeys(s.topic for s in log.signal_map.for_signal("target")))
+    where = f"no {topics} message" if topics else "no topic mapped as [target]"
     raise MetricsError(
         log.meta.path,
-        "no target heading: no /heading/target message, no "
-        "initial_target_heading_deg in the recorded config and no recorded plan "
+        f"no target heading: {where}, no initial_target_heading_deg in the recorded config and no recorded plan "
         "(give one: --target-deg, or target_deg in campaign.toml)",
     )
 
@@ -128,7 +130,7 @@ def heading_deviation(log: MissionLog, gap_factor: float = 3.0) -> DeviationSeri
     """The heading deviation series of a MissionLog (see the module docstring)."""
     heading = _sorted(log.heading)
     if heading.empty:
-        raise MetricsError(log.meta.path, "no compass heading (/compass/heading is empty or absent)")
+        raise MetricsError(log.meta.path, why_empty(log, "heading"))
     stamps, targets, before, source = target_steps(log)
     phi = heading["heading_deg"].to_numpy(dtype=float)
     finite = np.isfinite(phi)

@@ -171,13 +171,17 @@ def resolve_config(
 
 def check_inputs(log: MissionLog) -> None:
     """Raise ReplayError naming what is missing when the log cannot drive the controller."""
-    missing = []
-    if len(log.ranges) == 0:
-        missing.append("sonar ranges")
-    if len(log.heading) == 0:
-        missing.append("compass heading")
-    if missing:
-        raise ReplayError(log_name(log), missing, "map them with a topic map if they are under other names")
+    from uuvlab.logs.explain import NO_MESSAGES, SIGNAL_WORDS, empty_reason, is_empty_log, next_step
+
+    lacking = [s for s in ("ranges", "heading") if len(log.tables[s]) == 0]
+    if not lacking:
+        return
+    missing = [SIGNAL_WORDS[s] for s in lacking]
+    if is_empty_log(log):
+        raise ReplayError(log_name(log), missing, NO_MESSAGES)
+    # each reason names the topic read; the next step is said once for all
+    reasons = "; ".join(empty_reason(log, s).split(": ", 1)[1] for s in lacking)
+    raise ReplayError(log_name(log), missing, f"{reasons}; {next_step(*lacking)}")
 
 
 def prepare(log: MissionLog, order: Order) -> EventStream:

@@ -32,7 +32,7 @@ def _score(log: MissionLog, settings: ScoreSettings | None, name: str, what: str
     try:
         return score_run(log, settings=settings)
     except MetricsError as err:
-        raise UnusableLogError(name, f"the {what} cannot be scored: {err}") from err
+        raise UnusableLogError(name, f"the {what} cannot be scored: {err.problem}") from err  # the name, once
 
 
 def simulated_run(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import gc
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ import numpy as np
 from .. import columns
 from ..errors import MissingTypeError, PathLike
 from ..guess import guess_map
-from ..issues import LogIssue
+from ..issues import NO_MESSAGES, LogIssue
 from ..model import LogMeta, MissionLog
 from ..readers.base import Connection, RawLog
 from ..topicmap import FIXED, SignalSource, TopicMap
@@ -30,7 +31,7 @@ from .checks import (
     refuse_if_unreadable,
     topic_stats,
 )
-from .decode import Decoders, Deserializer
+from .decode import Decoders, Deserializer, vector_of
 from .handlers import CONVERT, Handler, Msg, Table, field_getter, finish, make_handler
 from .intake import intake
 from .timebase import align
@@ -106,6 +107,9 @@ class Router:
         #: topic -> why its type cannot be decoded
         self.lost: dict[str, str] = {}
         self.config_texts: list[str] = []
+        #: sources whose type has no header, and the log-time source each became; topic -> the time-base note
+        self.restamped: dict[SignalSource, SignalSource] = {}
+        self.headerless: dict[str, str] = {}
         #: foreign thruster commands, one (stamp, log time, file index, thruster 0-3 or -1: all, values) each
         self.thrust_parts: list[tuple[int, int, int, int, tuple[float, ...]]] = []
 
@@ -121,8 +125,22 @@ class Router:
             self._lose(conn, srcs, why)
             self.routes[cid] = None
             return
-        handlers = [self._handler(conn, s) for s in srcs if self._type_fits(conn, s)]
+        handlers = [self._handler(conn, self._stamped(conn, des, s)) for s in srcs if self._type_fits(conn, s)]
         self.routes[cid] = (des, _fan_out(handlers)) if handlers else None
+
+    def _stamped(self, conn: Connection, des: Deserializer, s: SignalSource) -> SignalSource:
+        """``s``, stamped with log time when its type has no header to take a stamp from.
+
+        A map saying ``stamp = "header"`` (the default) for a headerless type
+        (turtlesim/Pose, a bare Float64) would fail on every message; log time
+        is the only clock such a message has, and the time base says so.
+        """
+        if s.stamp != "header" or s.signal == "config" or _has_header(des, conn.msgtype):
+            return s
+        moved = replace(s, stamp="log_time")
+        self.restamped[s] = moved
+        self.headerless[conn.topic] = f"{conn.msgtype} has no header stamp: log time used"
+        return moved
 
     def _lose(self, conn: Connection, srcs: list[SignalSource], why: str) -> None:
         err = MissingTypeError(self._path, conn.topic, conn.msgtype or "?", why)
@@ -148,6 +166,25 @@ class Router:
         if s.signal == "ground_truth" and s.foreign:
             return pose_handler(s, self._tables["ground_truth"].rows.append)
         return make_handler(s, self._tables[s.signal])
+
+
+def _has_header(des: Deserializer, msgtype: str) -> bool:
+    """Whether a decodable type has a top-level ``header`` (a type the layout view does not know: assume so)."""
+    vector = vector_of(des)
+    if vector is None:
+        return True
+    try:
+        fields = vector[0].get_msgdef(msgtype).fields
+    except KeyError:
+        return True
+    return any(name == "header" for name, _ in fields)
+
+
+def restamped_map(chosen: TopicMap, restamped: dict[SignalSource, SignalSource]) -> TopicMap:
+    """The map as read: the sources of headerless types with ``stamp = "log_time"`` (what a user's map should say)."""
+    if not restamped:
+        return chosen
+    return replace(chosen, sources=tuple(restamped.get(s, s) for s in chosen.sources))
 
 
 def _fan_out(handlers: list[Handler]) -> Handler:
@@ -178,6 +215,7 @@ def _build(
     router = Router(raw, chosen, decoders, tables, path)
     failures: Failures = {}
     lt, cid_of = intake(raw, router.routes, router.setup, failures)
+    chosen = restamped_map(chosen, router.restamped)
     tables["thrusters"].rows += merge_thrusts(router.thrust_parts)
     n = len(lt)
     start_ns = int(lt.min()) if n else 0
@@ -190,14 +228,14 @@ def _build(
     check_promised(raw, counts, issues)
     check_failures(raw, failures, issues)
     if n == 0:
-        issues.append(LogIssue("no-messages", "the log holds no messages"))
+        issues.append(LogIssue("no-messages", NO_MESSAGES))
     elif not any(len(f) for f in frames.values()) and not router.config_texts:
         refuse_if_unreadable(path, raw, decoders, counts, router.lost)
     issues += [LogIssue("signal-missing", m) for m in chosen.missing]
     check_series(frames, issues, chosen)  # on the header stamps as recorded
     check_sweep(frames, issues, chosen)
     # one time axis for the whole log, on the built columns (DESIGN 2: t_s from the log's start)
-    frames, base, start_ns, end_ns, found = align(frames, chosen, start_ns, end_ns)
+    frames, base, start_ns, end_ns, found = align(frames, chosen, start_ns, end_ns, router.headerless)
     issues += found
 
     meta = LogMeta(

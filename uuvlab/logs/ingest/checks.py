@@ -16,6 +16,7 @@ import pandas as pd
 from ..angles import wrap180_array
 from ..errors import LogFormatError, MissingTypeError
 from ..issues import LogIssue
+from ..guess import is_ground_truth
 from ..model import TopicInfo
 from ..readers.base import Connection, RawLog
 from ..topicmap import TopicMap
@@ -198,7 +199,8 @@ def check_sweep(frames: dict[str, pd.DataFrame], issues: list[LogIssue], chosen:
     """
     src = next(iter(chosen.for_signal("heading")), None)
     hdg = frames.get("heading")
-    if src is None or hdg is None or len(hdg) < 20:
+    # a simulator's truth turning at a steady rate (a helix) steps alike too, and is no sonar head
+    if src is None or hdg is None or len(hdg) < 20 or is_ground_truth(src.topic):
         return
     # wrapped, so that the step across north is a step like the others
     d = wrap180_array(np.diff(hdg["heading_deg"].to_numpy(dtype=float)))

@@ -24,6 +24,7 @@ from the earliest stamp or log time of the log, so it lies in [0, duration].
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -195,16 +196,26 @@ def _apply(
 
 
 def align(
-    frames: dict[str, pd.DataFrame], topic_map: TopicMap, log_start_ns: int, log_end_ns: int
+    frames: dict[str, pd.DataFrame],
+    topic_map: TopicMap,
+    log_start_ns: int,
+    log_end_ns: int,
+    headerless: Mapping[str, str] | None = None,
 ) -> tuple[dict[str, pd.DataFrame], TimeBase, int, int, list[LogIssue]]:
     """Put every table on one time axis; returns the tables, the TimeBase, the log's span and the findings.
 
     ``t_s`` is recomputed from the span's start (the earliest of the log
     times and the aligned stamps), so it lies in [0, duration].
+    ``headerless``: topics whose type has no header (topic -> why), stamped
+    with log time already; they are on the log-time axis and the note says so.
     """
     groups = {name: _row_groups(name, df, topic_map) for name, df in frames.items()}
     series = _per_topic(frames, groups)
-    found = [classify(t, st, lt) for t, (st, lt) in sorted(series.items())]
+    forced = headerless or {}
+    found = [
+        (TopicClock(t, "log_time", 0, forced[t]), 0.0) if t in forced else classify(t, st, lt)
+        for t, (st, lt) in sorted(series.items())
+    ]
     clocks = {c.topic: c for c in _share_clocks(found)}
     out = {name: _apply(df, groups[name], clocks) for name, df in frames.items()}
     moved = {name for name in out if out[name] is not frames[name]}
@@ -227,5 +238,6 @@ def align(
     for reason, topics in base.changed().items():
         offsets = ", ".join(dict.fromkeys(f"{med[t]:+.3f} s" for t in topics))
         named = f"; topics: {', '.join(topics)}" if len(topics) > 1 else ""
-        issues.append(LogIssue("stamp-timebase", f"{reason} (median log time - stamp {offsets}){named}", topics[0]))
+        said = reason if topics[0] in forced else f"{reason} (median log time - stamp {offsets})"  # no stamps to compare
+        issues.append(LogIssue("stamp-timebase", f"{said}{named}", topics[0]))
     return out, base, start, end, issues
