@@ -171,7 +171,8 @@ def events_table(entries: list[LogEntry], names: dict[str, str]) -> pd.DataFrame
 def _run(e: LogEntry, name: str, axis: RunAxis) -> cfigs.CompareRun:
     log = appkit.load_log(e)
     dev = appkit.load_score(e).deviation
-    return cfigs.CompareRun(name, axis, dev, log.plan, log.ground_truth, log.thrusters, load_events(e.sha256))
+    events = load_events(e.sha256)
+    return cfigs.CompareRun(name, axis, dev, log.plan, log.ground_truth, log.thrusters, events, log.thrust_unit)
 
 
 def figure_ui(entries: list[LogEntry], names: dict[str, str], alignment: Alignment, axes: dict[str, RunAxis]) -> None:

@@ -158,7 +158,15 @@ def plots_ui(entry: LogEntry, log: MissionLog, score: RunScore) -> None:
         MORE[1]: (figs.has_points(log.ranges, "range_m"), lambda: figs.ranges_figure(log.ranges, t0, t1, paper=paper)),
         MORE[2]: (
             figs.has_points(log.thrusters, "t1_n"),
-            lambda: figs.thrust_figure(log.control, log.thrusters, t0, t1, max_thrust_n=_max_thrust(log), paper=paper),
+            lambda: figs.thrust_figure(
+                log.control,
+                log.thrusters,
+                t0,
+                t1,
+                max_thrust_n=_max_thrust(log),
+                paper=paper,
+                thrust_unit=log.thrust_unit,
+            ),
         ),
         MORE[3]: (
             figs.has_points(log.ground_truth, "lateral_offset_m"),

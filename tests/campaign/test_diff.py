@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 from pymavlink import DFReader, mavutil
 from rosbags.highlevel import AnyReader
 
@@ -68,8 +69,17 @@ def test_diff_of_the_ardusub_bin_and_tlog_lists_their_parameter_differences() ->
     assert any(line.split() == ["ATC_ANG_YAW_P", "6", "10"] for line in done.stdout.splitlines())
     assert f"{len(want)} setting(s) differ" in done.stdout
     assert any(
-        line.split() == [only_tlog[0], "(missing)", f"{b[only_tlog[0]]:.9g}"] for line in done.stdout.splitlines()
+        line.split() == [only_tlog[0], "(missing)", _float32_text(b[only_tlog[0]])] for line in done.stdout.splitlines()
     )
+    # float32 parameters at their shortest round-trip form (numpy's float32 repr), not the widened double's
+    assert any(line.split() == ["ATC_RAT_PIT_D", "0.0036", "0.01"] for line in done.stdout.splitlines())
+    assert "0.00359999994" not in done.stdout
+
+
+def _float32_text(value: float) -> str:
+    """A float32 parameter as numpy writes it at its shortest (``0.0036``; ``6`` for ``6.0``)."""
+    text = np.format_float_positional(np.float32(value), trim="-")
+    return text if len(text) < 16 else str(np.float32(value))
 
 
 def _recorded_controller(path: Path) -> dict[str, object]:

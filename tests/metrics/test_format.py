@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from uuvlab.metrics.format import fmt_setting, fmt_value
+from uuvlab.metrics.format import fmt_exact, fmt_setting, fmt_value
 
 
 @pytest.mark.parametrize(
@@ -51,3 +51,23 @@ def test_default_is_three_decimals() -> None:
 )
 def test_fmt_setting(value: object, want: str) -> None:
     assert fmt_setting(value) == want
+
+
+@pytest.mark.parametrize(
+    ("value", "want"),
+    [
+        (float(np.float32(0.0036)), "0.0036"),  # issue 23: diff printed 0.00359999994
+        (float(np.float32(0.3)), "0.3"),
+        (float(np.float32(99804.85)), "99804.85"),
+        (0.53, "0.53"),  # a double that no float32 holds: its own shortest form
+        (0.1 + 0.2, "0.30000000000000004"),
+        (6.0, "6"),
+        (float("nan"), "nan"),
+        ("V4.1.0", "V4.1.0"),
+        (None, "(missing)"),
+    ],
+)
+def test_fmt_exact_is_the_shortest_round_trip(value: object, want: str) -> None:
+    assert fmt_exact(value) == want
+    if isinstance(value, float) and value == value:
+        assert float(want) == value or float(np.float32(float(want))) == value  # it reads back

@@ -19,6 +19,7 @@ from typing import TextIO
 from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UuvlabError
 from uuvlab.logs.settings import Settings, SettingsDiff, Value, diff_logs, diff_settings, flatten_settings, log_settings
+from uuvlab.metrics.format import fmt_exact
 
 
 class DiffError(UuvlabError):
@@ -76,11 +77,7 @@ def diff_campaigns(db: str | Path, a: str, b: str) -> SettingsDiff:
 
 
 def _shown(v: Value | None) -> str:
-    if v is None:
-        return "(missing)"
-    if isinstance(v, float):
-        return f"{v:.9g}"
-    return str(v)
+    return fmt_exact(v)  # a float32 parameter at its shortest form: 0.0036, not 0.00359999994
 
 
 def format_diff(d: SettingsDiff) -> str:

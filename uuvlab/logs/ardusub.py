@@ -132,6 +132,14 @@ DERIVED: dict[str, tuple[Derivation, ...]] = {
 }
 
 
+#: the units of the thruster values an ArduPilot log holds, by topic (RawLog.units)
+THRUST_UNITS_BY_TOPIC: dict[str, str] = {
+    "/RCOU": "pwm_us",
+    "/SERVO_OUTPUT_RAW": "pwm_us",
+    contract.THRUSTER_TOPIC: "normalised",  # derived by pwm_to_command: no thrust curve, no newtons
+}
+
+
 def thruster_command(pwm_us: tuple[float, ...]) -> tuple[tuple[float, ...], bool]:
     """The normalised commands of the motors' PWM and whether any is at its end stop."""
     cmds = tuple(pwm_to_command(p) for p in pwm_us)
@@ -167,4 +175,5 @@ __all__ = [
     "mode_name",
     "pwm_to_command",
     "thruster_command",
+    "THRUST_UNITS_BY_TOPIC",
 ]

@@ -138,7 +138,9 @@ def _truth_as_heading(types: Mapping[str, str]) -> list[Candidate]:
     out = []
     for t, m in sorted(types.items()):
         if m == _strip(FIXED["ground_truth"]):
-            out.append(Candidate(SignalSource("heading", t, field="heading_deg"), f"uuv_msgs/GroundTruth; {TRUTH_NOTE}"))
+            out.append(
+                Candidate(SignalSource("heading", t, field="heading_deg"), f"uuv_msgs/GroundTruth; {TRUTH_NOTE}")
+            )
         elif m in _ORIENTED and is_ground_truth(t) and not is_error(t):
             src = SignalSource("heading", t, field=_ORIENTED[m][0], convert="enu_quat_to_heading")
             out.append(Candidate(src, f"{m} orientation, ENU quaternion -> compass heading; {TRUTH_NOTE}"))
@@ -184,8 +186,16 @@ def _thruster_candidates(types: Mapping[str, str]) -> list[list[Candidate]]:
         sets.append(
             [
                 Candidate(
-                    SignalSource("thrusters", t, field="data", thruster=k + 1, stamp=_float_stamp(types[t])),
-                    f"{types[t]}, one topic per thruster",
+                    SignalSource(
+                        "thrusters",
+                        t,
+                        field="data",
+                        thruster=k + 1,
+                        stamp=_float_stamp(types[t]),
+                        unit=unit_of_type(types[t]),
+                    ),
+                    f"{types[t]}, one topic per thruster"
+                    + (f", {unit_of_type(types[t])} inputs" if unit_of_type(types[t]) else ""),
                 )
                 for k, (_, t) in enumerate(chosen)
             ]
@@ -194,6 +204,12 @@ def _thruster_candidates(types: Mapping[str, str]) -> list[list[Candidate]]:
         if m in ("std_msgs/Float32MultiArray", "std_msgs/Float64MultiArray") and _has(t, _THRUST):
             sets.append([Candidate(SignalSource("thrusters", t, field="data", stamp="log_time"), f"{m}, data[0..3]")])
     return sets
+
+
+def unit_of_type(msgtype: str) -> str:
+    """The unit a thruster topic's type says its values are in ("": the type does not say)."""
+    # the uuv_simulator / Gazebo thruster plugin takes normalised inputs (issue 23), never newtons
+    return "normalised" if _strip(msgtype).startswith("uuv_gazebo_ros_plugins_msgs/") else ""
 
 
 def _float_stamp(msgtype: str) -> str:

@@ -12,6 +12,7 @@ from uuvlab.cliargs import Subparsers
 
 from .issues import NO_MESSAGES
 from .summary import IndexSummary, read_summary
+from .units import thrust_label
 
 if TYPE_CHECKING:  # pandas is heavy: the CLI imports this module to register the verb
     from .model import MissionLog
@@ -29,6 +30,8 @@ def describe(log: MissionLog) -> str:
         f"checksums: {checksum_note(Path(m.path), m.format)}",
         f"time base: {m.time_note or m.time_base}",
     ]
+    if len(log.thrusters):
+        out.append(f"thrusters: {thrust_label(m.thrust_unit)}")
     if log.software_version:
         out.append(f"software:  {log.software_version}")
     out.append("")

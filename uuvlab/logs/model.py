@@ -75,6 +75,10 @@ class LogMeta:
     #: (some topics' stamps shifted or replaced by log time: ``time_note`` says which; ``uuvlab.logs.ingest.timebase``)
     time_base: str = "header"
     time_note: str = ""
+    #: what the thrusters table's values are (``uuvlab.logs.units.THRUST_UNITS``): "N" (uuvlab's own thrusts),
+    #: "normalised" (commands in [-1, 1]), "pwm_us" (PWM pulse widths), "unknown"; from the map's
+    #: ``unit``, else the reader, else the type
+    thrust_unit: str = "N"
 
 
 @dataclass(frozen=True)
@@ -225,6 +229,16 @@ class MissionLog:
         if "_modes" not in self.__dict__:
             self._modes = empty_modes() if self.modes_reader is None else self.modes_reader(self)
         return self._modes
+
+    @property
+    def thrust_unit(self) -> str:
+        """The unit of the thrusters table's values (``LogMeta.thrust_unit``: N, normalised, pwm_us, unknown)."""
+        return self.meta.thrust_unit
+
+    @property
+    def thrust_in_newtons(self) -> bool:
+        """Whether the thrusters table holds thrusts in newtons: what a what-if in newtons (resim) needs."""
+        return self.meta.thrust_unit == "N"
 
     def controller_config(self) -> ControllerConfig | None:
         """The recorded ``ControllerConfig``, or None (absent or unusable: an issue says why)."""

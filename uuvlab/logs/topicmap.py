@@ -5,7 +5,8 @@ A map has one table per signal (``heading``, ``target``, ``plan``,
 tables ``[[ranges]]`` (one per probe topic, or one topic carrying all
 probes). Each names a ``topic`` and, for the value signals, a ``field``
 path (``heading_deg``, ``orientation``, ``data[2]``), a ``convert``er and
-where the ``stamp`` comes from (``header`` or ``log_time``). The default is
+where the ``stamp`` comes from (``header`` or ``log_time``); ``[[thrusters]]``
+may say the ``unit`` of its values (``N``, ``normalised``, ``pwm_us``). The default is
 the vehicle contract (DESIGN 4); ``uuvlab.logs.guess.guess_map`` fills what
 a foreign log lacks from types and names and says what it guessed.
 """
@@ -25,6 +26,7 @@ from uuvlab.onboard.messages import UUV_MSGS
 
 from . import columns, contract
 from .errors import PathLike, TopicMapError
+from .units import THRUST_UNITS
 
 #: value converters for heading-like signals
 CONVERTERS = (
@@ -72,6 +74,9 @@ class SignalSource:
     max_range_m: float | None = None
     #: thrusters from per-thruster topics: which one (1-4); 0 with a ``field``: an array of all four
     thruster: int = 0
+    #: thrusters: the unit of the values (``units.THRUST_UNITS``: N, normalised, pwm_us, unknown);
+    #: "" lets the reader and the type decide (``LogMeta.thrust_unit`` says what was decided)
+    unit: str = ""
 
     def check(self, where: Path) -> None:
         """Raise TopicMapError when this entry is impossible."""
@@ -94,6 +99,11 @@ class SignalSource:
             raise TopicMapError(where, f"{name}: probe/probes only apply to [[ranges]]")
         if self.thruster and (self.signal != "thrusters" or not 1 <= self.thruster <= 4 or not self.field):
             raise TopicMapError(where, f"{name}: thruster = 1..4 applies to [[thrusters]] with a field")
+        if self.unit and (self.signal != "thrusters" or self.unit not in THRUST_UNITS):
+            units = ", ".join(THRUST_UNITS)
+            raise TopicMapError(
+                where, f"{name}: unit applies to [[thrusters]] and is one of {units}, not {self.unit!r}"
+            )
 
     @property
     def foreign(self) -> bool:
@@ -149,6 +159,7 @@ def _entry(s: SignalSource) -> dict[str, object]:
         ("min_range_m", None),
         ("max_range_m", None),
         ("thruster", 0),
+        ("unit", ""),
     ):
         v = getattr(s, name)
         if v != default:
@@ -172,7 +183,7 @@ def _toml_value(v: object) -> str:
 
 
 #: keys whose value is a TOML string, and those whose value is a number
-_TEXT_KEYS = ("topic", "field", "convert", "stamp", "probe", "min_field", "max_field")
+_TEXT_KEYS = ("topic", "field", "convert", "stamp", "probe", "min_field", "max_field", "unit")
 _NUMBER_KEYS = ("min_range_m", "max_range_m")
 
 
@@ -207,6 +218,9 @@ def parse_map(text: str, where: PathLike = "<topic map>") -> TopicMap:
                 raise TopicMapError(wpath, f"[{signal}] {err}") from err
             src.check(wpath)
             sources.append(src)
+    units = {s.unit for s in sources if s.signal == "thrusters" and s.unit}
+    if len(units) > 1:  # one thrusters table, one unit
+        raise TopicMapError(wpath, f"[[thrusters]] name different units ({', '.join(sorted(units))}): give one")
     return TopicMap(tuple(sources))
 
 

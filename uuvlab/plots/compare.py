@@ -23,6 +23,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from uuvlab.logs.units import NEWTONS, thrust_label, thrust_short
 from uuvlab.metrics.align import Alignment, RunAxis
 from uuvlab.metrics.events import EventSet
 from uuvlab.metrics.format import fmt_setting
@@ -56,6 +57,16 @@ class CompareRun:
     ground_truth: pd.DataFrame
     thrusters: pd.DataFrame
     events: EventSet | None = None
+    #: the unit of ``thrusters`` (``MissionLog.thrust_unit``): the thrust panel says it
+    thrust_unit: str = NEWTONS
+
+
+def thrust_axis(runs: Sequence[CompareRun]) -> str:
+    """The thrust panel's axis title: the runs' one unit, or the units named when runs differ (nothing is converted)."""
+    units = list(dict.fromkeys(r.thrust_unit for r in runs)) or [NEWTONS]
+    if len(units) == 1:
+        return thrust_label(units[0])
+    return f"thrust, mixed units ({', '.join(thrust_short(u) for u in units)})"
 
 
 def points_per_trace(n_traces: int, max_points: int = DEFAULT_POINTS) -> int:
@@ -170,7 +181,9 @@ def compare_figure(
     """
     shown = [r for r in runs if r.axis.ok]
     n = points_per_trace(4 * len(shown), max_points)
-    fig = make_subplots(rows=4, cols=1, shared_xaxes=True, vertical_spacing=0.05, subplot_titles=PANELS)
+    thrust_title = thrust_axis(shown)
+    titles = (*PANELS[:3], thrust_title)
+    fig = make_subplots(rows=4, cols=1, shared_xaxes=True, vertical_spacing=0.05, subplot_titles=titles)
     traces = [tr for i, run in enumerate(shown) for tr in _run_traces(run, run_style(i), x_range, n, thrust)]
     if traces:  # in one call: add_trace one by one re-validates the figure each time
         fig.add_traces(traces, rows=[1 + k % 4 for k in range(len(traces))], cols=[1] * len(traces))
@@ -184,7 +197,7 @@ def compare_figure(
         ]
         put_shapes(fig, one_legend_entry_per_kind(shapes))
     apply_layout(fig, f"{len(shown)} runs, {alignment.describe()}", height=1000)
-    for row, title in enumerate(("e_h (deg)", "alpha3 (deg)", "offset (m)", "thrust (N)"), start=1):
+    for row, title in enumerate(("e_h (deg)", "alpha3 (deg)", "offset (m)", thrust_title), start=1):
         fig.update_yaxes(title_text=title, row=row, col=1)
     fig.update_xaxes(title_text=alignment.x_title, row=4, col=1)
     if x_range is not None:

@@ -24,6 +24,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from uuvlab.logs.units import NEWTONS, thrust_label
 from uuvlab.onboard import PROBES
 
 from .downsample import DEFAULT_POINTS, visible
@@ -342,12 +343,16 @@ def thrust_figure(
     max_points: int = DEFAULT_POINTS,
     max_thrust_n: float | None = None,
     paper: bool = False,
+    thrust_unit: str = NEWTONS,
 ) -> go.Figure:
     """Yaw moment (top, when recorded) and the four thrusts (bottom) with saturated commands marked (Fig. 4).
 
     A log without a recorded yaw moment (thruster outputs only, e.g. ArduSub's RCOU) gets the
     thrust row alone, never an empty subplot; a thruster without readings gets no trace.
+    ``thrust_unit`` (``MissionLog.thrust_unit``) names the axis; the allocator's limit
+    ``max_thrust_n`` is drawn on thrusts in newtons only.
     """
+    commands = thrust_unit != NEWTONS
     rows = 2 if has_points(control, "yaw_moment_nm") else 1
     fig = make_subplots(rows=rows, cols=1, shared_xaxes=True, vertical_spacing=0.1)
     if rows == 2:
@@ -367,12 +372,13 @@ def thrust_figure(
             marks = dict(symbol="x", color=OKABE_ITO["black"], size=6)
             tr = trace(sat, "peak_n", "saturated", t0, t1, max_points // 4, mode="markers", marker=marks)
             fig.add_trace(tr, row=rows, col=1)
-    if max_thrust_n:
+    if max_thrust_n and not commands:
         for y in (-max_thrust_n, max_thrust_n):
             fig.add_hline(y=y, line_dash="dot", line_color=GREY, row=rows, col=1)
-    title = ("Yaw moment and thrusts" if rows == 2 else "Thrusts") + " T1..T4, x = saturated command"
+    what = "thrust commands" if commands else "thrusts"
+    title = (f"Yaw moment and {what}" if rows == 2 else what.capitalize()) + " T1..T4, x = saturated command"
     apply_layout(fig, title + fig_ref(paper, "4"), height=480 if rows == 2 else 340)
-    fig.update_yaxes(title_text="thrust (N)", row=rows, col=1)
+    fig.update_yaxes(title_text=thrust_label(thrust_unit), row=rows, col=1)
     fig.update_xaxes(title_text="time (s)", row=rows, col=1)
     if t0 is not None and t1 is not None:
         fig.update_xaxes(range=[t0, t1])

@@ -60,6 +60,7 @@ def build_report(
     name: str | None = None,
     topic_map: TopicMap | None = None,
     target: TargetSchedule | None = None,
+    compare_map: TopicMap | None = None,
 ) -> Report:
     """The report of the log at ``log``, with the runs at ``compare`` beside it.
 
@@ -67,13 +68,14 @@ def build_report(
     ``uuvlab report`` line that makes this report); ``settings`` the scoring
     settings (default: those ``uuvlab score`` would use for each log); ``name`` and
     ``topic_map`` the reported log's name and topic map, ``target`` the target of every
-    log that records none (see ``content.gather``).
+    log that records none (see ``content.gather``); ``compare_map`` the topic map of the
+    ``compare`` runs (None: the contract, with guesses).
     Raises what opening, scoring or replaying a log raises (one line naming the
     file), and ``ReportError`` when an anonymised page would still hold a path or
     an absolute time.
     """
     main_run = gather(log, settings, name=name, topic_map=topic_map, target=target)
-    runs = [main_run, *(gather(p, settings, target=target) for p in compare)]
+    runs = [main_run, *(gather(p, settings, topic_map=compare_map, target=target) for p in compare)]
     if command is None:
         names = [r.name if anonymise else str(p) for r, p in zip(runs, (log, *compare), strict=True)]
         command = default_command(names[0], names[1:], "report.html", anonymise=anonymise)

@@ -29,6 +29,11 @@ def register(sub: Subparsers) -> None:
     p.add_argument("--html", type=Path, required=True, metavar="OUT.html", help="the report (replaced if it exists)")
     p.add_argument("--pdf", type=Path, metavar="OUT.pdf", help="also print it to PDF with headless Chromium")
     p.add_argument(
+        "--topic-map",
+        metavar="TOML",
+        help="the topic map of LOG and every --compare run (as score takes it; see uuvlab inspect --suggest-map)",
+    )
+    p.add_argument(
         "--target-deg",
         metavar="DEG|T:DEG,...",
         help="target heading for logs without one: fixed (45) or a schedule (0:45,60:90; t in s from the start)",
@@ -55,6 +60,8 @@ def _command(args: argparse.Namespace) -> str:
     argv += ["--html", shown(args.html)]
     if args.pdf is not None:
         argv += ["--pdf", shown(args.pdf)]
+    if args.topic_map is not None:
+        argv += ["--topic-map", shown(args.topic_map)]
     if args.target_deg is not None:
         argv += ["--target-deg", args.target_deg]
     if args.anonymise:
@@ -80,9 +87,19 @@ def run(args: argparse.Namespace) -> int:
 
     _check_outputs(args)
     from uuvlab.logs.model import target_option
+    from uuvlab.logs.topicmap import load_map
 
     target = target_option(args.target_deg)
-    report = build_report(args.log, args.compare, anonymise=args.anonymise, command=_command(args), target=target)
+    topic_map = None if args.topic_map is None else load_map(args.topic_map)  # a bad map: one line, before reading
+    report = build_report(
+        args.log,
+        args.compare,
+        anonymise=args.anonymise,
+        command=_command(args),
+        target=target,
+        topic_map=topic_map,
+        compare_map=topic_map,
+    )
     write_report(report, args.html, args.pdf)
     size_mb = len(report.html.encode()) / 1e6
     print(f"wrote {args.html} ({size_mb:.1f} MB, {report.figures} figures)")

@@ -61,7 +61,9 @@ def mission_figures(run: RunContent) -> list[go.Figure]:
         drawn.append(figs.ranges_figure(log.ranges, paper=paper))
     if mfigs.has_points(log.thrusters, "t1_n"):
         max_n = None if cfg is None else cfg.allocator.max_thrust_n
-        drawn.append(figs.thrust_figure(log.control, log.thrusters, max_thrust_n=max_n, paper=paper))
+        drawn.append(
+            figs.thrust_figure(log.control, log.thrusters, max_thrust_n=max_n, paper=paper, thrust_unit=log.thrust_unit)
+        )
     if mfigs.has_points(log.ground_truth, "lateral_offset_m"):
         half = None if cfg is None else cfg.planner.tunnel_half_width_m
         drawn.append(figs.path_figure(log.ground_truth, half, paper=paper))
@@ -94,7 +96,13 @@ def compare_figure(runs: Sequence[RunContent]) -> go.Figure:
     alignment = Alignment("time")
     shown = [
         CompareRun(
-            r.name, align_run(r.log, alignment), r.score.deviation, r.log.plan, r.log.ground_truth, r.log.thrusters
+            r.name,
+            align_run(r.log, alignment),
+            r.score.deviation,
+            r.log.plan,
+            r.log.ground_truth,
+            r.log.thrusters,
+            thrust_unit=r.log.thrust_unit,
         )
         for r in runs
     ]

@@ -29,6 +29,7 @@ def run_manifest(run: RunContent, role: str, anonymise: bool) -> dict[str, Any]:
         "format": m.format,
         "duration_s": m.duration_s,
         "messages": m.message_count,
+        "thrust_unit": m.thrust_unit,  # what the thrusters' numbers are: N, normalised, pwm_us, unknown
         "recorded_software_version": run.log.software_version,
         "target": run.log.target_origin,  # "log", or "given: ..." for a log that records none
         "window": {

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from uuvlab.campaign.verdict import verdict
 from uuvlab.logs.settings import log_settings
+from uuvlab.logs.units import thrust_label
 from uuvlab.metrics.format import fmt_value
 from uuvlab.plots.compare import settings_diff
 
@@ -185,10 +186,13 @@ def issues_section(runs: Sequence[RunContent]) -> str:
 
 def manifest_section(manifest: dict[str, Any]) -> str:
     """The manifest: each run's name, sha256, format and duration, the version and the command."""
-    rows = [[r["role"], r["name"], r["sha256"], r["format"], fmt_value(r["duration_s"], 1)] for r in manifest["runs"]]
+    rows = [
+        [r["role"], r["name"], r["sha256"], r["format"], fmt_value(r["duration_s"], 1), thrust_label(r["thrust_unit"])]
+        for r in manifest["runs"]
+    ]
     return (
         "<section id='manifest'><h2>Manifest</h2>"
         f"<p>uuvlab {esc(manifest['uuvlab_version'])}. Made again with: <code>{esc(manifest['command'])}</code></p>"
-        + table(["role", "log", "sha256", "format", "duration (s)"], rows)
+        + table(["role", "log", "sha256", "format", "duration (s)", "thrusters"], rows)
         + f"<pre>{esc(json.dumps(manifest, indent=1, sort_keys=True, default=str))}</pre></section>"
     )

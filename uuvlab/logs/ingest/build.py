@@ -17,11 +17,12 @@ import numpy as np
 
 from .. import columns
 from ..errors import MissingTypeError, PathLike
-from ..guess import guess_map
+from ..guess import guess_map, unit_of_type
 from ..issues import NO_MESSAGES, LogIssue
 from ..model import LogMeta, MissionLog
 from ..readers.base import Connection, RawLog
 from ..topicmap import FIXED, SignalSource, TopicMap
+from ..units import NEWTONS
 from .checks import (
     Failures,
     check_failures,
@@ -168,6 +169,27 @@ class Router:
         return make_handler(s, self._tables[s.signal])
 
 
+def thrust_unit_of(chosen: TopicMap, raw: RawLog) -> str:
+    """The unit of the thrusters table: the map's ``unit``, else the reader's word on the topic, else the type.
+
+    A uuv_msgs/ThrusterCommand is the contract's newtons (DESIGN 3.3) unless
+    the reader derived it from something else (ArduPilot's PWM: normalised
+    commands); a foreign type's floats are of a unit nobody said.
+    """
+    srcs = chosen.for_signal("thrusters")
+    given = next((s.unit for s in srcs if s.unit), "")
+    if given:
+        return given
+    known = {raw.units[s.topic] for s in srcs if s.topic in raw.units}
+    if len(known) == 1:
+        return known.pop()
+    if not srcs or all(not s.foreign for s in srcs):
+        return NEWTONS
+    types = {c.topic: c.msgtype for c in raw.connections.values()}
+    by_type = {unit_of_type(types.get(s.topic, "")) for s in srcs}
+    return by_type.pop() if len(by_type) == 1 and "" not in by_type else "unknown"
+
+
 def _has_header(des: Deserializer, msgtype: str) -> bool:
     """Whether a decodable type has a top-level ``header`` (a type the layout view does not know: assume so)."""
     vector = vector_of(des)
@@ -249,6 +271,7 @@ def _build(
         message_count=n,
         time_base=base.axis,
         time_note=base.note(),
+        thrust_unit=thrust_unit_of(chosen, raw),
     )
     config = router.config_texts[-1] if router.config_texts else None
     return MissionLog(meta, frames, issues, config, chosen)

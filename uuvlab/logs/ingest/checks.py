@@ -15,8 +15,8 @@ import pandas as pd
 
 from ..angles import wrap180_array
 from ..errors import LogFormatError, MissingTypeError
-from ..issues import LogIssue
 from ..guess import is_ground_truth
+from ..issues import LogIssue
 from ..model import TopicInfo
 from ..readers.base import Connection, RawLog
 from ..topicmap import TopicMap

@@ -238,6 +238,8 @@ def align(
     for reason, topics in base.changed().items():
         offsets = ", ".join(dict.fromkeys(f"{med[t]:+.3f} s" for t in topics))
         named = f"; topics: {', '.join(topics)}" if len(topics) > 1 else ""
-        said = reason if topics[0] in forced else f"{reason} (median log time - stamp {offsets})"  # no stamps to compare
+        said = (
+            reason if topics[0] in forced else f"{reason} (median log time - stamp {offsets})"
+        )  # no stamps to compare
         issues.append(LogIssue("stamp-timebase", f"{said}{named}", topics[0]))
     return out, base, start, end, issues

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from keyword import iskeyword
 from pathlib import Path
 
-from ..ardusub import DERIVED, Derivation, thruster_command
+from ..ardusub import DERIVED, THRUST_UNITS_BY_TOPIC, Derivation, thruster_command
 from ..issues import LogIssue
 from .base import Connection, RawLog, RawMessageTuple, salvage
 
@@ -156,7 +156,7 @@ def as_rawlog(src: Source) -> RawLog:
             topic = f"{d.topic}/{inst}" if d.kind == "range" else d.topic
             conns[cid] = Connection(cid, topic, _TYPES[d.kind], "", "", "ros1")
         derived.setdefault(d.source, []).append((d.component, _deriver(d, schema, cids)))
-    raw = RawLog(src.path, src.format, conns, lambda: iter(()), closers=[src.close])
+    raw = RawLog(src.path, src.format, conns, lambda: iter(()), closers=[src.close], units=dict(THRUST_UNITS_BY_TOPIC))
     raw.iterate = lambda: _iterate(src, raw.issues, cid_of, derived)
     return raw
 

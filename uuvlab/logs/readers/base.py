@@ -64,6 +64,9 @@ class RawLog:
     #: messages per topic the file's index or metadata promises (filled by
     #: readers, possibly only once iteration has finished: MCAP statistics)
     promised: dict[str, int] = field(default_factory=dict)
+    #: the unit of a topic's thruster values where the reader knows it (``units.THRUST_UNITS``):
+    #: an ArduPilot log's PWM outputs and the normalised commands derived from them
+    units: dict[str, str] = field(default_factory=dict)
 
     def close(self) -> None:
         """Release files and temporary folders the reader holds."""
