@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import streamlit as st
 
 from uuvlab.errors import UuvlabError
+from uuvlab.logs.issues import NO_MESSAGES
 from uuvlab.metrics.format import fmt_value
 from uuvlab.workspace import LogEntry, Workspace, repo_root
 
@@ -175,11 +176,15 @@ def log_note(log: MissionLog) -> tuple[str, str] | None:
     damage issues, or without a compass heading (not a vehicle log); None otherwise.
     """
     if log.meta.message_count == 0:
-        return "info", "the log holds no messages: nothing to show, score or replay"
-    damage = [i for i in log.issues if i.code not in _NOT_DAMAGE]
+        return "info", f"{NO_MESSAGES}: nothing to show, score or replay"
+    damage, total = issue_counts(log)
     if damage:
-        n = len(damage)
-        return "warning", f"read with {n} issue{'s' if n != 1 else ''} (see the Issues on the Logs page)"
+        # the Logs page's "issues" metric counts every issue: the note names both counts, so the two agree
+        plural = "s" if damage != 1 else ""
+        return (
+            "warning",
+            f"read with {damage} damage issue{plural} ({total} issues in all: see the Issues on the Logs page)",
+        )
     missing = [i.message for i in log.issues if i.code == "signal-missing"]
     if any(m == "heading" or m.startswith("heading:") for m in missing):  # the guesser adds how to map it
         return (
@@ -191,6 +196,11 @@ def log_note(log: MissionLog) -> tuple[str, str] | None:
 
 # issue codes that say what a log lacks or how its clocks were read, not that it is damaged
 _NOT_DAMAGE = ("signal-missing", "no-messages", "stamp-timebase")
+
+
+def issue_counts(log: MissionLog) -> tuple[int, int]:
+    """(issues that say the log is damaged, every issue): the note counts the first, the Logs page shows both."""
+    return sum(1 for i in log.issues if i.code not in _NOT_DAMAGE), len(log.issues)
 
 
 def note_ui(name: str, log: MissionLog) -> None:

@@ -10,7 +10,7 @@ import pandas as pd
 import streamlit as st
 
 from uuvlab.errors import UuvlabError
-from uuvlab.logs.detect import LOG_SUFFIXES
+from uuvlab.logs.detect import LOG_SUFFIXES, accepted_logs
 from uuvlab.workspace import LogEntry
 
 if TYPE_CHECKING:
@@ -23,7 +23,7 @@ def upload_ui() -> list[UploadedFile]:
     """The uploader: returns the files the user dropped (Streamlit UploadedFile objects)."""
     limit = st.get_option("server.maxUploadSize")
     files = st.file_uploader(
-        f"Upload logs: ROS 1 .bag, .mcap, ROS 2 .db3, or a .zip of a ROS 2 bag folder (up to {limit} MB each)",
+        f"Upload logs: {accepted_logs()} (up to {limit} MB each)",
         type=[s.lstrip(".") for s in LOG_SUFFIXES],
         accept_multiple_files=True,
         key="uploads",
@@ -133,7 +133,8 @@ def summary_ui(entry: LogEntry, log: MissionLog) -> None:
     c[0].metric("format", m.format)
     c[1].metric("duration", f"{m.duration_s:.1f} s")
     c[2].metric("messages", f"{m.message_count}")
-    c[3].metric("issues", f"{len(log.issues)}")
+    damage, total = appkit.issue_counts(log)
+    c[3].metric("issues", f"{total}", help=f"{damage} of them say the log is damaged; the others what it lacks")
     st.caption(f"`{m.path}` · sha256 `{m.sha256}` · software {log.software_version or 'not recorded'}")
     st.markdown("**Topics**")
     topics = topics_frame(log)

@@ -3,9 +3,10 @@
 Heading and target take a topic, a field, a converter and a stamp; each tunnel
 probe a topic and field (the limits from the type's own fields); the
 thrusters one topic per thruster, one array topic, or a uuv_msgs
-ThrusterCommand topic. The form starts from the map the log was read with, and
-saving it keeps the signals it does not show (plan, control, ground truth,
-config). Saved through the same path as the TOML editor (logs._save_map).
+ThrusterCommand topic, and their unit (N, normalised, pwm_us, unknown). The
+form starts from the map the log was read with, and saving it keeps the
+signals it does not show (plan, control, ground truth, config). Saved through
+the same path as the TOML editor (logs._save_map).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import streamlit as st
 from uuvlab.errors import UuvlabError
 from uuvlab.logs.suggest import convert_for, field_paths
 from uuvlab.logs.topicmap import CONVERTERS, STAMPS, VALUE_SIGNALS, SignalSource, TopicMap
+from uuvlab.logs.units import THRUST_UNITS
 from uuvlab.onboard import PROBES
 
 if TYPE_CHECKING:
@@ -220,6 +222,14 @@ def _thrusters_ui(sha: str, sm: TopicMap, types: dict[str, str], paths: Paths) -
     return []
 
 
+def _with_unit(thrusters: list[SignalSource], sha: str, read_as: str) -> list[SignalSource]:
+    """The thruster sources with the unit picked (issue 23): what their numbers are, as read by default."""
+    if not thrusters:
+        return thrusters
+    unit = _pick("thruster unit", list(THRUST_UNITS), read_as, f"form_thrusters_unit_{sha}")
+    return [replace(s, unit=unit) for s in thrusters]
+
+
 def map_form_ui(entry: LogEntry, log: MissionLog) -> str | None:
     """The form for one log; the map's TOML when the user saves it (the signals it does not show kept)."""
     sha, sm = entry.sha256, log.signal_map
@@ -229,7 +239,7 @@ def map_form_ui(entry: LogEntry, log: MissionLog) -> str | None:
     for signal in VALUE_SIGNALS:
         chosen += _value_ui(signal, sha, sm, types, paths)
     chosen += _ranges_ui(sha, sm, types, paths)
-    chosen += _thrusters_ui(sha, sm, types, paths)
+    chosen += _with_unit(_thrusters_ui(sha, sm, types, paths), sha, log.thrust_unit)
     if not st.button("Save the form's map and re-read", key=f"form_save_{sha}"):
         return None
     rest = tuple(s for s in sm.sources if s.signal not in FORM_SIGNALS)

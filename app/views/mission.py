@@ -95,6 +95,11 @@ def render(entry: LogEntry) -> None:
     log = appkit.load_log(entry)
     st.caption(f"{entry.name} · {log.meta.format} · {log.meta.duration_s:.1f} s")
     appkit.note_ui(entry.name, log)
+    from uuvlab.logs.explain import coverage_note  # data in a corner of the time axis says why (issue 23)
+
+    partial = coverage_note(log)
+    if partial is not None:
+        st.caption(f"Time axis: {partial}.")
     from views.settings import settings_table  # the log's controller config / ArduPilot parameters (issue 14)
 
     settings_table(entry, key="mission_settings")
@@ -174,7 +179,7 @@ def plots_ui(entry: LogEntry, log: MissionLog, score: RunScore) -> None:
         ),
     }
     shown = [name for name in MORE if draw[name][0]]
-    missing = missing_plots(rows, {name: ok for name, (ok, _) in draw.items()})
+    missing = missing_plots(rows, {name: ok for name, (ok, _) in draw.items()}, not log.ground_truth.empty)
     if missing:
         st.caption("Not drawn, the log lacks their data: " + "; ".join(missing) + ".")
     if not shown:
@@ -197,10 +202,20 @@ _NEEDS = {
 }
 
 
-def missing_plots(rows: list[str], more: dict[str, bool]) -> list[str]:
-    """The plots this log cannot have, each with what it lacks (for one line on the page)."""
-    out = [_NEEDS[r] for r in ("heading", "alpha3", "offset") if r not in rows]
-    return out + [_NEEDS[name] for name, ok in more.items() if not ok and _NEEDS[name]]
+#: the path plot of a log whose ground truth is mapped but has no tunnel to measure the offset from
+_NO_OFFSET = "lateral offset (no sonar plans; the mapped ground truth gives none without the tunnel)"
+_NO_TUNNEL = "path in the tunnel (ground truth is mapped, but a pose gives no lateral offset without the tunnel)"
+
+
+def missing_plots(rows: list[str], more: dict[str, bool], has_ground_truth: bool = False) -> list[str]:
+    """The plots this log cannot have, each with what it lacks (for one line on the page).
+
+    ``has_ground_truth``: the log's ground truth has rows (a mapped pose), so a missing
+    path is for want of a tunnel, not of a simulated run.
+    """
+    lacks = {**_NEEDS, "offset": _NO_OFFSET, MORE[3]: _NO_TUNNEL} if has_ground_truth else _NEEDS
+    out = [lacks[r] for r in ("heading", "alpha3", "offset") if r not in rows]
+    return out + [lacks[name] for name, ok in more.items() if not ok and lacks[name]]
 
 
 st.title("Mission")

@@ -37,6 +37,24 @@ TLOG: Final = "tlog"
 STORAGE_SUFFIXES = (".db3", ".mcap", ".db3.zstd", ".mcap.zstd")
 #: File endings searched for in folders and accepted as uploads: logs and zipped ROS 2 bag folders.
 LOG_SUFFIXES = (".bag", ".mcap", ".db3", ".zip", ".BIN", ".bin", ".tlog")
+#: what each accepted ending is, in words (every one of LOG_SUFFIXES, by its lower case)
+SUFFIX_NAMES = {
+    ".bag": "ROS 1",
+    ".mcap": "MCAP",
+    ".db3": "ROS 2 sqlite3",
+    ".bin": "ArduPilot DataFlash",
+    ".tlog": "MAVLink telemetry",
+    ".zip": "a zip of a ROS 2 bag folder",
+}
+
+
+def accepted_logs() -> str:
+    """Every accepted log ending in words, from LOG_SUFFIXES (the uploader's label, the CLI's help)."""
+    seen: dict[str, list[str]] = {}
+    for suffix in LOG_SUFFIXES:
+        seen.setdefault(suffix.lower(), []).append(suffix)
+    parts = [f"{SUFFIX_NAMES[k]} {' / '.join(v)}" for k, v in seen.items() if k != ".zip"]
+    return ", ".join(parts) + (f", or {SUFFIX_NAMES['.zip']} (.zip)" if ".zip" in seen else "")
 
 
 def read_magic(path: Path, size: int = 16) -> bytes:

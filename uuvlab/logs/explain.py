@@ -6,10 +6,12 @@ messages at all; no topic of the log could carry it; the topic the map names
 (the user's map, or the guess) is not in the log, or holds no messages, or its
 messages gave nothing. Each answer names the topic read, once, and the next
 step. The log's file is not named here: the error that carries the answer
-names it.
+names it. ``coverage_note`` says when signals fill only part of the log's time.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 from .guess import HOW
 from .issues import NO_MESSAGES
@@ -23,10 +25,22 @@ SIGNAL_WORDS = {
     "ranges": "sonar ranges",
     "thrusters": "thruster commands",
     "ground_truth": "ground truth",
+    "plan": "plans",
+    "control": "yaw controls",
 }
 
 
-__all__ = ["NO_MESSAGES", "SIGNAL_WORDS", "empty_reason", "is_empty_log", "next_step", "why_empty"]
+__all__ = [
+    "NO_MESSAGES",
+    "SIGNAL_WORDS",
+    "Coverage",
+    "coverage",
+    "coverage_note",
+    "empty_reason",
+    "is_empty_log",
+    "next_step",
+    "why_empty",
+]
 
 
 def is_empty_log(log: MissionLog) -> bool:
@@ -85,3 +99,53 @@ def _origin(log: MissionLog, signal: str) -> str:
     if log.signal_map.for_signal(signal) == default_map().for_signal(signal):
         return "the vehicle contract's"
     return f"the topic map's [{signal}]"
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """The span of the log's time one signal's rows fill: from ``start_s`` to ``end_s``, ``share`` of the log."""
+
+    signal: str
+    start_s: float
+    end_s: float
+    share: float
+
+
+#: a signal filling less of the log's time than this is said to cover part of it
+PARTIAL_SHARE = 0.9
+#: the signals sampled over time (not the target: one latched message holds until the next)
+TIMED_SIGNALS = ("heading", "ranges", "thrusters", "plan", "control", "ground_truth")
+
+
+def coverage(log: MissionLog) -> tuple[Coverage, ...]:
+    """Per signal with rows, the span of the log's time it fills (the log's duration from 0 to ``duration_s``)."""
+    total = log.meta.duration_s
+    out = []
+    for name in TIMED_SIGNALS:
+        t = log.tables[name]["t_s"]
+        if len(t) and total > 0:
+            lo, hi = float(t.min()), float(t.max())
+            out.append(Coverage(name, lo, hi, (hi - lo) / total))
+    return tuple(out)
+
+
+def coverage_note(log: MissionLog, least_share: float = PARTIAL_SHARE) -> str | None:
+    """One line naming the signals that fill only part of the log's time, and where; None when all fill it.
+
+    ``heading, target, thrusters cover 0.1-23.7 s of the log's 135.6 s (17 %): the rest of
+    the log holds other messages only``, so a plot whose data sits in a corner of its
+    time axis says why.
+    """
+    part = [c for c in coverage(log) if c.share < least_share]
+    if not part:
+        return None
+    spans: dict[tuple[float, float], list[str]] = {}
+    for c in part:
+        spans.setdefault((round(c.start_s, 1), round(c.end_s, 1)), []).append(SIGNAL_WORDS.get(c.signal, c.signal))
+    total = log.meta.duration_s
+    said = [
+        f"{', '.join(names)} {'cover' if len(names) > 1 else 'covers'} {lo:.1f}-{hi:.1f} s of the log's "
+        f"{total:.1f} s ({100 * (hi - lo) / total:.0f} %)"
+        for (lo, hi), names in spans.items()
+    ]
+    return "; ".join(said) + ": the rest of the log's time holds other messages only"
