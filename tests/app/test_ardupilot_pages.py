@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from streamlit.testing.v1 import AppTest
 
+from uuvlab.logs.detect import LOG_SUFFIXES
 from uuvlab.workspace import Workspace
 
 from .conftest import APP, REPO, cli_table6
@@ -40,6 +41,10 @@ def test_mission_page_renders_an_ardusub_log(workspace_env: Path, tmp_path: Path
     got = {m.label: m.value for m in at.metric}
     want = cli_table6(path, tmp_path)
     assert (got["max |e| (deg)"], got["mean e (deg)"], got["std e (deg)"]) == (want["max"], want["mean"], want["std"])
+    captions = [str(c.value) for c in at.caption]
+    if name == "small.BIN":  # its data fill the first 17 % of the log's time: the page says so (issue 23)
+        want_note = "compass heading, thruster commands cover 0.1-23.7 s of the log's 135.6 s (17 %)"
+        assert any(c.startswith(f"Time axis: {want_note}") for c in captions), captions
     charts = at.get("plotly_chart")
     assert charts, "no figure on the Mission page"
     for chart in charts:
@@ -61,3 +66,7 @@ def test_logs_page_takes_an_uploaded_bin(workspace_env: Path, tmp_path: Path, mo
     topics = at.table[0].value
     assert int(topics.loc["/ATT", "messages"]) == 237 and "/compass/heading" in topics.index
     assert "dataflash" in at.metric[0].value
+    # the label names every ending the uploader takes (issue 23: it left out .BIN and .tlog)
+    label = at.file_uploader(key="uploads").label
+    assert all(suffix in label for suffix in LOG_SUFFIXES), label
+    assert "ArduPilot DataFlash .BIN / .bin" in label and "MAVLink telemetry .tlog" in label

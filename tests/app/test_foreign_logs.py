@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 from streamlit.testing.v1 import AppTest
 
+from tests.logs import foreign as fx
 from tests.logs import gazebo as gz
-from uuvlab.logs import sha256_of
+from uuvlab.logs import open_log, sha256_of
 from uuvlab.logs.topicmap import load_map
 
 from .conftest import APP
@@ -104,3 +105,61 @@ def test_mission_page_heading_only_log_a_note_then_a_target_input(workspace_env,
     # heading 50 deg against 49 deg everywhere: e = +1 deg at each of the 40 readings (inside the 2 deg band)
     assert [v for k, v in metrics.items() if k.startswith("max")] == ["1.000"], metrics
     assert any("fixed 49 deg" in c.value for c in at.caption)
+
+
+@pytest.fixture
+def helix_library(workspace_env, tmp_path, monkeypatch):
+    """The helical tracking bag (tests/logs/foreign.py): ground truth the only heading, normalised thrusters."""
+    ds = tmp_path / "ds"
+    ds.mkdir()
+    bag = fx.write_tracking_bag(ds / "helix", duration_s=12.0)
+    monkeypatch.setenv("UUVLAB_DATASETS", str(ds))
+    return bag
+
+
+def _texts(at: AppTest) -> str:
+    kinds = ("markdown", "caption", "info", "warning", "error", "subheader")
+    return "\n".join(str(e.value) for k in kinds for e in getattr(at, k))
+
+
+def test_mission_page_names_mapped_ground_truth_and_normalised_thrust(helix_library):
+    at = _app(helix_library)
+    at.switch_page("views/mission.py").run()
+    assert not at.exception and not at.error, [e.value for e in at.error]
+    text = _texts(at)
+    assert "not a simulated run" not in text  # its ground truth is mapped (issue 23)
+    assert "path in the tunnel (ground truth is mapped, but a pose gives no lateral offset without the tunnel)" in text
+    tabs = next(k for k in at.session_state if str(k).startswith("mission_tabs_"))
+    at.session_state[tabs] = "Thrusts"
+    at.run()
+    assert not at.exception
+    (fig,) = [json.loads(c.proto.spec) for c in at.get("plotly_chart") if c.key == "fig_thrusts"]
+    assert fig["layout"]["yaxis"]["title"]["text"] == "thrust command (normalised, -1..1)"
+    limits = [sh for sh in fig["layout"].get("shapes", []) if abs(float(sh.get("y0") or 0.0)) == 45.0]
+    assert not limits  # no 45 N allocator limit beside normalised commands
+
+
+def test_logs_page_issue_counts_agree(workspace_env, tmp_path, monkeypatch):
+    """A heading that sweeps like a sonar head: one damage issue among several; the note and the metric agree."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    ds = tmp_path / "ds"
+    ds.mkdir()
+    path = ds / "sweep"
+    with Writer(path, version=8, storage_plugin=StoragePlugin.SQLITE3) as w:
+        c = w.add_connection("/head/yaw_deg", "std_msgs/msg/Float64", typestore=store)
+        for k in range(60):
+            msg = store.types["std_msgs/msg/Float64"](data=(300.0 + 1.8 * k) % 360.0)
+            w.write(c, gz.WALL0 + k * gz.S // 10, store.serialize_cdr(msg, "std_msgs/msg/Float64"))
+    monkeypatch.setenv("UUVLAB_DATASETS", str(ds))
+    log = open_log(path, cache=False)
+    total = len(log.issues)
+    assert [i.code for i in log.issues].count("heading-suspect") == 1 and total > 1
+    at = _app(path)
+    assert not at.exception
+    metrics = {m.label: m.value for m in at.metric}
+    assert metrics["issues"] == str(total)
+    (note,) = [str(w.value) for w in at.warning if "damage issue" in str(w.value)]
+    assert f"read with 1 damage issue ({total} issues in all: see the Issues on the Logs page)" in note
