@@ -65,6 +65,7 @@ def test_the_map_form_offers_the_logs_topics_and_fields_and_saves_a_map(gz_libra
     assert (h.topic, h.field, h.convert) == (gz.IMU, "orientation", "enu_quat_to_heading")
     assert saved.for_signal("target")[0].topic == gz.REFERENCE  # the signals not in the form are kept
     assert [s.topic for s in saved.for_signal("thrusters")] == list(gz.THRUSTERS)
+    assert {s.unit for s in saved.for_signal("thrusters")} == {"normalised"}  # the form's unit, as read
     # the page shows the log as read with the new map: the TOML editor beside the form holds it
     assert f'topic = "{gz.IMU}"' in at.text_area(key=f"map_{sha}").value
 

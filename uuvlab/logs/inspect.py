@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, TextIO
 
 from uuvlab.cliargs import Subparsers
 
+from .detect import accepted_logs
 from .issues import NO_MESSAGES
 from .summary import IndexSummary, read_summary
 from .units import thrust_label
@@ -193,7 +194,7 @@ def add_inspect(sub: Subparsers) -> None:
         "inspect",
         help="show a log's format, topics and counts (from its index); --verify: also the signal map and issues",
     )
-    p.add_argument("log", help="a .bag, .mcap, .db3 file, a rosbag2 folder, or a .zip of one")
+    p.add_argument("log", help=f"a log: {accepted_logs()}, or a rosbag2 folder")
     p.add_argument("--topic-map", metavar="TOML", default=None, help="a topic map instead of the default/guessed one")
     p.add_argument("--no-cache", action="store_true", help="read the log even if a cached copy exists")
     p.add_argument(

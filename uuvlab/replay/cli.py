@@ -21,6 +21,7 @@ from uuvlab.cliargs import (
     parse_tolerances,
 )
 from uuvlab.errors import UsageError
+from uuvlab.logs.detect import accepted_logs
 
 if TYPE_CHECKING:  # the CLI registrar stays light: the result only for typing
     from .result import ReplayResult
@@ -35,7 +36,7 @@ def register(sub: Subparsers) -> None:
         "compare the re-run plans, controls and thrusts with the recorded ones. "
         "Exit 0: IDENTICAL or WITHIN_TOLERANCE; 1: DIVERGED; 2: unusable log.",
     )
-    p.add_argument("log", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap or .zip")
+    p.add_argument("log", help=f"a log: {accepted_logs()}, or a rosbag2 folder")
     add_set_argument(p, "change one config key (what-if), e.g. pid.kp=0.6 or planner.rule=paper; repeatable")
     p.add_argument("--config", type=Path, help="controller config (JSON or TOML) replacing the recorded one")
     p.add_argument(

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
+from uuvlab.logs.detect import accepted_logs
 
 
 def register(sub: Subparsers) -> None:
@@ -24,7 +25,7 @@ def register(sub: Subparsers) -> None:
         "manifest (log names and sha256, uuvlab version, config, window, thresholds, this command). "
         "Exit 0: written; 2: unusable input or output.",
     )
-    p.add_argument("log", help="ROS 1 bag, ROS 2 bag folder, .db3, .mcap, .zip, or an ArduSub .BIN / .tlog")
+    p.add_argument("log", help=f"a log: {accepted_logs()}, or a rosbag2 folder")
     p.add_argument("--compare", action="append", default=[], metavar="LOG", help="a run to show beside; repeatable")
     p.add_argument("--html", type=Path, required=True, metavar="OUT.html", help="the report (replaced if it exists)")
     p.add_argument("--pdf", type=Path, metavar="OUT.pdf", help="also print it to PDF with headless Chromium")
