@@ -11,6 +11,7 @@ import streamlit as st
 
 from uuvlab.errors import UuvlabError
 from uuvlab.logs.detect import LOG_SUFFIXES, accepted_logs
+from uuvlab.logs.units import thrust_label
 from uuvlab.workspace import LogEntry
 
 if TYPE_CHECKING:
@@ -135,7 +136,8 @@ def summary_ui(entry: LogEntry, log: MissionLog) -> None:
     c[2].metric("messages", f"{m.message_count}")
     damage, total = appkit.issue_counts(log)
     c[3].metric("issues", f"{total}", help=f"{damage} of them say the log is damaged; the others what it lacks")
-    st.caption(f"`{m.path}` · sha256 `{m.sha256}` · software {log.software_version or 'not recorded'}")
+    thrust = f" · thrusters: {thrust_label(m.thrust_unit)}" if len(log.thrusters) else ""  # units follow the data
+    st.caption(f"`{m.path}` · sha256 `{m.sha256}` · software {log.software_version or 'not recorded'}{thrust}")
     st.markdown("**Topics**")
     topics = topics_frame(log)
     if topics.empty:
