@@ -102,3 +102,9 @@ def test_a_tracking_bag_takes_its_ground_truth_not_the_mpc_error(tmp_path, capsy
     assert "thrusters: thrust command (normalised, -1..1)" in out
     code, out, err = _score(capsys, tmp_path, bag)
     assert code in (0, 1) and err == ""
+    html = tmp_path / "helix.html"
+    code, out, err = _run(capsys, "report", bag, "--html", str(html))
+    assert (code, err) == (0, "")
+    page = html.read_text(encoding="utf-8")
+    assert "Ground truth is mapped, but a pose gives no lateral offset without the tunnel" in page
+    assert "not a simulated run" not in page and "thrust command (normalised, -1..1)" in page

@@ -88,7 +88,9 @@ def build_report(
     main = runs[0]
     body = [sections.table6_section(main)]
     body.append(sections.replay_section(main, add, rfig.divergence_figure(main), anonymise))
-    body.append(sections.mission_section(rfig.mission_figures(main), add, not main.log.ground_truth.empty))
+    truth = main.log.ground_truth
+    has_offset = bool(truth["lateral_offset_m"].notna().any()) if len(truth) else False
+    body.append(sections.mission_section(rfig.mission_figures(main), add, not truth.empty, has_offset))
     if len(runs) > 1:
         body.append(sections.compare_section(runs, add, rfig.compare_figure(runs)))
     body.append(sections.issues_section(runs))

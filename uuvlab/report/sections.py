@@ -132,14 +132,24 @@ def replay_section(run: RunContent, add_figure: AddFigure, overlay: go.Figure | 
     return "".join(out)
 
 
-def mission_section(figures: Sequence[go.Figure], add_figure: AddFigure, has_ground_truth: bool) -> str:
+def mission_section(
+    figures: Sequence[go.Figure], add_figure: AddFigure, has_ground_truth: bool, has_offset: bool = True
+) -> str:
     """The Mission page's plots over the whole log (its events marked: target changes, planner status,
-    saturation, gaps, the evaluation window, the first divergence)."""
-    note = (
-        ""
-        if has_ground_truth
-        else "<p class='caption'>No ground truth in this log (not a simulated run): no path in the tunnel.</p>"
-    )
+    saturation, gaps, the evaluation window, the first divergence).
+
+    ``has_offset``: the ground truth gives a lateral offset (a simulated tunnel run's does; a
+    mapped pose of another simulator does not), without which there is no path to draw.
+    """
+    if not has_ground_truth:
+        note = "<p class='caption'>No ground truth in this log (not a simulated run): no path in the tunnel.</p>"
+    elif not has_offset:
+        note = (
+            "<p class='caption'>Ground truth is mapped, but a pose gives no lateral offset without the tunnel: "
+            "no path in the tunnel.</p>"
+        )
+    else:
+        note = ""
     blocks = "".join(add_figure(f) for f in figures)
     return f"<section id='mission'><h2>Mission plots</h2>{note}{blocks}</section>"
 
