@@ -15,6 +15,7 @@ import pytest
 
 from tests.logs import foreign as fx
 from uuvlab.cli import main
+from uuvlab.logs import parse_map
 from uuvlab.logs.guess import HOW, TRUTH_NOTE
 
 pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")  # no numpy warning reaches the terminal
@@ -100,6 +101,13 @@ def test_a_tracking_bag_takes_its_ground_truth_not_the_mpc_error(tmp_path, capsy
     assert "not taken: /bluerov2/mpc/error (named as an error or residual, not a heading)" in out
     assert 'topic = "/bluerov2/mpc/error"' not in out
     assert "thrusters: thrust command (normalised, -1..1)" in out
+    # the suggested map says why, above the table it suggests, and reads back as that map
+    code, out, err = _run(capsys, "inspect", "--suggest-map", bag)
+    assert (code, err) == (0, "")
+    said = f"# guessed: heading: {fx.GROUND_TRUTH} ("
+    assert f"{said}" in out and out.index(said) < out.index(f'[heading]\ntopic = "{fx.GROUND_TRUTH}"')
+    (h,) = parse_map(out).for_signal("heading")
+    assert h.topic == fx.GROUND_TRUTH
     code, out, err = _score(capsys, tmp_path, bag)
     assert code in (0, 1) and err == ""
     html = tmp_path / "helix.html"

@@ -42,6 +42,9 @@ def suggest_map(topics: Mapping[str, str], where: str = "") -> str:
         used = tuple(s for s in chosen.sources if _key(s) == key)
         lines.append("")
         if used:
+            name = key.replace(":", " ")
+            # why this one: the guess's own line (ground truth standing in, errors passed over, the unit)
+            lines += [f"# guessed: {g}" for g in chosen.guessed if g.startswith(name + ":")]
             lines += _toml(used)
         else:
             name = key.replace(":", " ")
