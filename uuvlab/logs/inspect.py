@@ -10,7 +10,10 @@ from typing import TYPE_CHECKING, TextIO
 
 from uuvlab.cliargs import Subparsers
 
+from .detect import accepted_logs
+from .issues import NO_MESSAGES
 from .summary import IndexSummary, read_summary
+from .units import thrust_label
 
 if TYPE_CHECKING:  # pandas is heavy: the CLI imports this module to register the verb
     from .model import MissionLog
@@ -24,9 +27,12 @@ def describe(log: MissionLog) -> str:
         f"format:    {m.format}",
         f"sha256:    {m.sha256}",
         f"duration:  {m.duration_s:.3f} s ({m.message_count} messages, start {m.start_ns} ns)",
+        *([f"empty:     {NO_MESSAGES}: nothing to score, replay or report"] if m.message_count == 0 else []),
         f"checksums: {checksum_note(Path(m.path), m.format)}",
         f"time base: {m.time_note or m.time_base}",
     ]
+    if len(log.thrusters):
+        out.append(f"thrusters: {thrust_label(m.thrust_unit)}")
     if log.software_version:
         out.append(f"software:  {log.software_version}")
     out.append("")
@@ -116,6 +122,7 @@ def describe_index(path: Path, s: IndexSummary) -> str:
         f"read:      {s.source} only, no message read (--verify reads every message, checks these counts "
         "and lists what it finds)",
         f"duration:  {duration:.3f} s ({s.message_count} messages, start {s.start_ns} ns)",
+        *([f"empty:     {NO_MESSAGES}: nothing to score, replay or report"] if s.message_count == 0 else []),
         f"checksums: {checksum_note(path, s.format)}",
         "",
         f"topics ({len(s.topics)}):",
@@ -187,7 +194,7 @@ def add_inspect(sub: Subparsers) -> None:
         "inspect",
         help="show a log's format, topics and counts (from its index); --verify: also the signal map and issues",
     )
-    p.add_argument("log", help="a .bag, .mcap, .db3 file, a rosbag2 folder, or a .zip of one")
+    p.add_argument("log", help=f"a log: {accepted_logs()}, or a rosbag2 folder")
     p.add_argument("--topic-map", metavar="TOML", default=None, help="a topic map instead of the default/guessed one")
     p.add_argument("--no-cache", action="store_true", help="read the log even if a cached copy exists")
     p.add_argument(

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from uuvlab.campaign.verdict import verdict
 from uuvlab.logs.settings import log_settings
+from uuvlab.logs.units import thrust_label
 from uuvlab.metrics.format import fmt_value
 from uuvlab.plots.compare import settings_diff
 
@@ -131,14 +132,24 @@ def replay_section(run: RunContent, add_figure: AddFigure, overlay: go.Figure | 
     return "".join(out)
 
 
-def mission_section(figures: Sequence[go.Figure], add_figure: AddFigure, has_ground_truth: bool) -> str:
+def mission_section(
+    figures: Sequence[go.Figure], add_figure: AddFigure, has_ground_truth: bool, has_offset: bool = True
+) -> str:
     """The Mission page's plots over the whole log (its events marked: target changes, planner status,
-    saturation, gaps, the evaluation window, the first divergence)."""
-    note = (
-        ""
-        if has_ground_truth
-        else "<p class='caption'>No ground truth in this log (not a simulated run): no path in the tunnel.</p>"
-    )
+    saturation, gaps, the evaluation window, the first divergence).
+
+    ``has_offset``: the ground truth gives a lateral offset (a simulated tunnel run's does; a
+    mapped pose of another simulator does not), without which there is no path to draw.
+    """
+    if not has_ground_truth:
+        note = "<p class='caption'>No ground truth in this log (not a simulated run): no path in the tunnel.</p>"
+    elif not has_offset:
+        note = (
+            "<p class='caption'>Ground truth is mapped, but a pose gives no lateral offset without the tunnel: "
+            "no path in the tunnel.</p>"
+        )
+    else:
+        note = ""
     blocks = "".join(add_figure(f) for f in figures)
     return f"<section id='mission'><h2>Mission plots</h2>{note}{blocks}</section>"
 
@@ -185,10 +196,13 @@ def issues_section(runs: Sequence[RunContent]) -> str:
 
 def manifest_section(manifest: dict[str, Any]) -> str:
     """The manifest: each run's name, sha256, format and duration, the version and the command."""
-    rows = [[r["role"], r["name"], r["sha256"], r["format"], fmt_value(r["duration_s"], 1)] for r in manifest["runs"]]
+    rows = [
+        [r["role"], r["name"], r["sha256"], r["format"], fmt_value(r["duration_s"], 1), thrust_label(r["thrust_unit"])]
+        for r in manifest["runs"]
+    ]
     return (
         "<section id='manifest'><h2>Manifest</h2>"
         f"<p>uuvlab {esc(manifest['uuvlab_version'])}. Made again with: <code>{esc(manifest['command'])}</code></p>"
-        + table(["role", "log", "sha256", "format", "duration (s)"], rows)
+        + table(["role", "log", "sha256", "format", "duration (s)", "thrusters"], rows)
         + f"<pre>{esc(json.dumps(manifest, indent=1, sort_keys=True, default=str))}</pre></section>"
     )
