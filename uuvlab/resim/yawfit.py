@@ -23,6 +23,8 @@ from typing import TypeVar
 import numpy as np
 import numpy.typing as npt
 
+from .yawkernel import innovations, simulate_segments
+
 Array = npt.NDArray[np.float64]
 
 P = TypeVar("P")
@@ -111,46 +113,19 @@ def cut_segments(s: YawSeries, length: int) -> Segments:
     return Segments(h, s.switch_s[idx], s.n_before_nm[idx], s.n_after_nm[idx], psi, rate0)
 
 
-def _rk4(psi: Array, r: Array, dt: Array, n: Array, th: tuple[Array, ...], steps: int) -> tuple[Array, Array]:
-    """``steps`` RK4 steps of the yaw row over ``dt`` with the moment ``n`` held; ``th`` = (M, N_r, N_rr, N_0)."""
-    m, nr, nrr, d = th
-    h = dt / steps
-
-    def f(x: Array) -> Array:
-        out: Array = (n + d - nr * x - nrr * np.abs(x) * x) / m
-        return out
-
-    for _ in range(steps):
-        k1 = f(r)
-        k2 = f(r + 0.5 * h * k1)
-        k3 = f(r + 0.5 * h * k2)
-        k4 = f(r + h * k3)
-        psi = psi + h / 6.0 * (r + 2.0 * (r + 0.5 * h * k1) + 2.0 * (r + 0.5 * h * k2) + (r + h * k3))
-        r = r + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return psi, r
-
-
-def _midpoint(psi: Array, r: Array, dt: float, n: float, th: tuple[Array, ...]) -> tuple[Array, Array]:
-    """One midpoint (RK2) step: the few milliseconds before a command takes over."""
-    m, nr, nrr, d = th
-    a1 = (n + d - nr * r - nrr * np.abs(r) * r) / m
-    rm = r + 0.5 * dt * a1
-    a2 = (n + d - nr * rm - nrr * np.abs(rm) * rm) / m
-    return psi + dt * rm, r + dt * a2
-
-
 def simulate_heading(seg: Segments, theta: Array, dist: Array, psi0: Array, r0: Array) -> Array:
     """Headings (P, nseg, S+1) for P parameter sets: ``theta`` (P, 3) = (M, N_r, N_rr); the disturbance
-    moment ``dist`` and the starts ``psi0``, ``r0`` are (P, nseg)."""
-    th = (theta[:, 0:1], theta[:, 1:2], theta[:, 2:3], dist)
-    psi, r = psi0, r0
-    out = [psi]
-    for j in range(seg.h.shape[1]):
-        sw, h = seg.switch[:, j], seg.h[:, j]
-        psi, r = _rk4(psi, r, sw, seg.n0[:, j], th, 1)
-        psi, r = _rk4(psi, r, h - sw, seg.n1[:, j], th, _SUBSTEPS)
-        out.append(psi)
-    return np.stack(out, axis=-1)
+    moment ``dist`` and the starts ``psi0``, ``r0`` are (P, nseg). Compiled (``yawkernel``): the loop
+    over RK4 steps was nine tenths of an identification in numpy."""
+    p_count, nseg = theta.shape[0], seg.h.shape[0]
+
+    def full(a: Array) -> Array:
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (p_count, nseg)))
+
+    return simulate_segments(
+        *(np.ascontiguousarray(a, dtype=float) for a in (seg.h, seg.switch, seg.n0, seg.n1)),
+        np.ascontiguousarray(theta, dtype=float), full(dist), full(psi0), full(r0), _SUBSTEPS,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -347,29 +322,11 @@ def predict_innovations(s: YawSeries, th: Array, decay: float = 1.0, offset_nm: 
     a Gauss-Markov part that shrinks by ``decay`` per interval (1: a random walk). A gap
     restarts it at the reading.
     """
-    m, nr, nrr, k_psi, k_r, k_d = (th[:, i] for i in range(6))
-    y, h, n = s.psi_rad, np.diff(s.t_s), len(s.usable)
-    psi, r, d = np.full(len(th), y[0]), np.full(len(th), (y[1] - y[0]) / h[0]), np.zeros(len(th))
-    out = np.full((len(th), n + 1), np.nan)
-    since = 0
-    for k in range(n + 1):
-        e = y[k] - psi
-        if since >= BURN_IN:
-            out[:, k] = e
-        if k == n:
-            break
-        psi, r, d = psi + k_psi * e, r + k_r * e, d + k_d * e
-        if not s.usable[k]:
-            psi, r, since = np.full(len(th), y[k + 1]), (y[k + 1] - y[k]) / h[k] + 0.0 * r, 0
-            continue
-        par = (m, nr, nrr, d + offset_nm)
-        if s.switch_s[k] > 0:
-            psi, r = _midpoint(psi, r, s.switch_s[k], s.n_before_nm[k], par)
-        # RK4 steps of at most 50 ms: the rate's time constant (M / (2 N_rr |r|), 0.2 s at 1 rad/s) is several.
-        rest = h[k] - s.switch_s[k]
-        psi, r = _rk4(psi, r, rest, s.n_after_nm[k], par, max(1, math.ceil(rest / 0.05 - 1e-9)))
-        d, since = d * decay, since + 1
-    return out
+    return innovations(
+        s.t_s.astype(float), s.psi_rad.astype(float), s.usable, s.n_before_nm.astype(float),
+        s.n_after_nm.astype(float), s.switch_s.astype(float), np.ascontiguousarray(th, dtype=float),
+        float(decay), float(offset_nm), BURN_IN,
+    )  # fmt: skip
 
 
 def kalman_gains(m: float, h: float, q: float, r_var: float) -> Array:
