@@ -49,6 +49,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="DEG|T:DEG,...",
         help="target heading for a log without one: fixed (45) or a schedule (0:45,60:90; t in s from the start)",
     )
+    p.add_argument(
+        "--use-ground-truth",
+        action="store_true",
+        help="world=log: read the simulator's ground truth (/sim/*) for the surge speed (never read otherwise)",
+    )
+    p.add_argument(
+        "--surge-mps",
+        metavar="V|LO:HI",
+        help="world=log: the surge speed the log cannot tell (default: from the walls, else the cruise thrust)",
+    )
+    p.add_argument(
+        "--thrust-n-per-unit",
+        type=float,
+        metavar="K",
+        help="a linear thrust curve (newtons per unit command) for a log whose thruster commands are normalised",
+    )
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON")
     p.add_argument("--out", type=Path, metavar="LOG", help="write the what-if run as a log (must not exist)")
     p.add_argument("--format", choices=OUT_FORMATS, help="format of --out (default by suffix: .bag ros1, .mcap mcap)")
@@ -104,7 +120,27 @@ def credibility_line(result: ResimResult) -> str:
             f"std {_signed(d['std_deviation_deg'])} ({b['std_deviation_deg']:g}) deg; "
             f"heading RMS {c.heading_rms_deg:.3f} deg ({b['heading_rms_deg']:g}); commands {c.replay_verdict}"
         )
-    return f"credibility: {c.verdict} ({why})\n"
+    line = f"credibility: {c.verdict} ({why})\n"
+    for reason in c.reasons:
+        line += f"  not CLOSE: {reason}\n"
+    return line
+
+
+def model_line(model: object) -> str:
+    """The identified model in one line: the one summary the CLI, JSON and report share (``YawModel.summary``)."""
+    summary = getattr(model, "summary", None)
+    return f"model: {summary()}\n" if callable(summary) else ""
+
+
+def effect_lines(result: ResimResult) -> str:
+    """The what-if's effect (what-if - baseline) per figure, with its band and whether it is told from zero."""
+    band, dist = result.effect_band, result.distinguishable
+    parts = []
+    for key, label in (("max_abs_deviation_deg", "max|e|"), ("mean_deviation_deg", "mean e"), ("std_deviation_deg", "std e")):
+        lo, hi = band[key]
+        told = "distinguishable from zero" if dist[key] else "not distinguishable from zero"
+        parts.append(f"  {label:<7} {result.effect[key]:+.3f} deg [{lo:+.3f}, {hi:+.3f}] {told}")
+    return "effect (what-if - baseline, band):\n" + "\n".join(parts) + "\n"
 
 
 def print_result(result: ResimResult, out: TextIO) -> None:
@@ -114,30 +150,29 @@ def print_result(result: ResimResult, out: TextIO) -> None:
     out.write(credibility_line(result))
     setting = ", ".join(f"{k}={v!r}" for k, v in result.overrides.items()) or "none (the recorded config)"
     out.write(f"what-if: {setting}; seed {result.seed}\n")
-    model = result.model
-    if model is not None:
-        parts = []
-        for key, label in (
-            ("yaw_inertia_kgm2", "M_psi"),
-            ("yaw_damping_linear", "N_r"),
-            ("yaw_damping_quadratic", "N_r|r|"),
-        ):
-            e = getattr(model, key)
-            parts.append(f"{label} {e.value:.4g} [{e.ci95_lo:.4g}, {e.ci95_hi:.4g}]")
-        out.write("model: " + ", ".join(parts) + "\n")
+    if result.world.controller == "foreign":
+        from .world import FOREIGN_MODE
+
+        out.write(f"mode: {FOREIGN_MODE} (not a re-run of the recorded controller)\n")
+    if result.world.validation is not None:
+        out.write(f"model validation: {result.world.validation.describe()}\n")
+    if result.world.surge is not None:
+        out.write(f"surge prior: {result.world.surge.describe()}\n")
+    out.write(model_line(result.model))
     out.write(f"\n{'run':<10} {'max|e| deg':>11} {'mean e deg':>11} {'std e deg':>10}  verdict\n")
     for label, t6 in result.table6().items():
         out.write(_row("what-if" if label == "whatif" else label, t6))
     exact = result.credibility.verdict == "EXACT"
-    if not exact:
-        est = {**result.estimate, "passed": result.whatif.table6["passed"]}
+    if not exact and result.world.controller != "foreign":  # another controller's run: nothing to carry onto
+        est = {**result.estimate, "passed": result.estimate_passed}
         out.write(_row("estimate", est))
         out.write("(estimate = recorded + what-if - baseline: the setting's change carried onto the recording)\n")
+    out.write(effect_lines(result))
     band = result.band if exact else result.estimate_band
     if band:
         what = "what-if" if exact else "estimate"
         out.write(
-            f"\nensemble of {len(result.ensemble)} (+ the what-if), {what} band: "
+            f"\nensemble of {len(result.ensemble)} (+ the what-if{' and the surge prior ends' if result.ends else ''}), {what} band: "
             + ", ".join(f"{k} [{lo:.3f}, {hi:.3f}]" for k, (lo, hi) in band.items())
             + "\n"
         )
@@ -172,7 +207,23 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     log = open_log(args.logs[0], topic_map=args.topic_map)
     if target is not None and log.target.empty:
         log = log.with_target(target)  # a heading-only log: scored, and its world steered, by the target given
-    result = resim(log, overrides or None, config, world=args.world, ensemble=args.ensemble, seed=args.seed)
+    from .priors import parse_surge
+
+    try:
+        surge = parse_surge(args.surge_mps)
+    except ValueError as err:
+        raise UsageError(str(err)) from err
+    result = resim(
+        log,
+        overrides or None,
+        config,
+        world=args.world,
+        ensemble=args.ensemble,
+        seed=args.seed,
+        use_ground_truth=args.use_ground_truth,
+        surge_mps=surge,
+        thrust_n_per_unit=args.thrust_n_per_unit,
+    )
     print_result(result, out)
     if args.out:
         from uuvlab.logs.writers import write_log

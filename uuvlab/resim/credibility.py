@@ -6,12 +6,19 @@ the log was made in, so the what-if is what that world would have done.
 ``CLOSE``: not identical, but the baseline's Table 6 is within ``CLOSE_BOUNDS`` of the
 recorded Table 6 and the heading RMS between baseline and recording within its bound.
 ``POOR``: anything else; the what-if says nothing reliable about this log.
+
+In a reconstructed world (issue 23) CLOSE needs more than the baseline's match, which proves
+little when the heading barely moved: the model's own validation (``uuvlab.resim.validation``:
+plausible, excited, a held-out fit) must support it, and the answer must not swing beyond the
+CLOSE bounds over the surge prior (``uuvlab.resim.priors``). A log another controller flew is
+judged on the model's validation and the swing alone (its baseline is uuvlab's controller, not
+the recorded one). ``reasons`` says, in words, what kept a verdict from CLOSE.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import Any
 
@@ -78,10 +85,19 @@ class Credibility:
     table6_diff: dict[str, float | None]
     heading_rms_deg: float
     bounds: dict[str, float] = field(default_factory=lambda: dict(CLOSE_BOUNDS))
+    #: why the verdict is not CLOSE (or EXACT), in plain sentences
+    reasons: tuple[str, ...] = ()
+    #: per Table 6 figure, how far the what-if's effect moves over the surge prior (max - min), deg
+    surge_swing: dict[str, float] = field(default_factory=dict)
+    #: "uuvlab" or "foreign" (``uuvlab.resim.world.flown_by``)
+    controller: str = "uuvlab"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready."""
         return {
+            "reasons": list(self.reasons),
+            "surge_swing": dict(self.surge_swing),
+            "controller": self.controller,
             "verdict": self.verdict,
             "replay_verdict": self.replay_verdict,
             "signals_identical": self.signals_identical,
@@ -174,3 +190,34 @@ def judge(
     else:
         verdict = POOR
     return Credibility(verdict, replay_verdict, identical, len(signals), diff, rms)
+
+
+def calibrated(cred: Credibility, validation: Any, controller: str) -> Credibility:
+    """The baseline's credibility with the model's validation (a reconstructed world): CLOSE only when
+    the validation supports it; a foreign controller's log judged on the validation alone."""
+    if cred.verdict == EXACT or validation is None:
+        return cred
+    reasons: list[str] = []
+    if controller == "foreign":
+        reasons.append("another controller flew this log: its baseline is uuvlab's controller, not the recording")
+    elif cred.verdict != CLOSE:
+        reasons.append("the baseline lands outside the CLOSE bounds of the recording")
+    if not validation.fits_close:
+        reasons.append(f"the model's validation does not support CLOSE ({validation.describe()})")
+    if controller == "foreign":
+        verdict = CLOSE if validation.fits_close else POOR
+        reasons = reasons[1:] if verdict == CLOSE else reasons
+    else:
+        verdict = CLOSE if cred.verdict == CLOSE and validation.fits_close else POOR
+    return replace(cred, verdict=verdict, reasons=tuple(reasons), controller=controller)
+
+
+def with_swing(cred: Credibility, swing: dict[str, float], prior: str) -> Credibility:
+    """The credibility once the what-if's swing over the surge prior is known: not CLOSE where it
+    exceeds a CLOSE bound (the log cannot tell which end of the prior is the vehicle's)."""
+    over = [k for k in TABLE6_FIGURES if swing.get(k, 0.0) > CLOSE_BOUNDS[k]]
+    if not over or cred.verdict == EXACT:
+        return replace(cred, surge_swing=dict(swing))
+    why = ", ".join(f"{k} by {swing[k]:.3f} deg (bound {CLOSE_BOUNDS[k]:g})" for k in over)
+    reason = f"the answer swings over the {prior}: {why}"
+    return replace(cred, verdict=POOR, surge_swing=dict(swing), reasons=(*cred.reasons, reason))

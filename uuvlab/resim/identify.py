@@ -130,6 +130,20 @@ class YawModel:
     #: anti-correlated, so joint draws (``draw_parameters``) keep the damping curve's spread honest.
     covariance: tuple[tuple[float, ...], ...] = ()
 
+    def summary(self) -> str:
+        """The identified values with their 95 % intervals in one line: the one summary shown everywhere
+        (CLI, report, dashboard); the world's notes say what the simulation uses where it differs."""
+        parts = []
+        for name, label, unit in (
+            ("yaw_inertia_kgm2", "M_psi", " kg m^2"),
+            ("yaw_damping_linear", "N_r", ""),
+            ("yaw_damping_quadratic", "N_r|r|", ""),
+            ("disturbance_moment_nm", "N_0", " N m"),
+        ):
+            e = getattr(self, name)
+            parts.append(f"{label} {e.value:.4g} [{e.ci95_lo:.4g}, {e.ci95_hi:.4g}]{unit}")
+        return ", ".join(parts) + " (identified, 95 %)"
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: every estimate as ``{"value", "ci95"}``, the fit, the method."""
         out: dict[str, Any] = {name: getattr(self, name).to_dict() for name in (*ESTIMATES, "compass_delay_s")}
@@ -137,6 +151,7 @@ class YawModel:
         out.update(disturbance_time_constant_s=self.disturbance_time_constant_s, moment_source=self.moment_source)
         out.update(log_path=self.log_path, warnings=list(self.warnings))
         out["covariance"] = [list(row) for row in self.covariance]
+        out["summary"] = self.summary()
         return out
 
 

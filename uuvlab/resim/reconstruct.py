@@ -24,6 +24,7 @@ from uuvlab.sim.sensors import CompassModel, SonarModel
 from uuvlab.sim.vehicle import VehicleParams
 
 from .identify import IdentificationError, YawModel
+from .priors import SurgePrior, surge_params, surge_prior
 
 Array = npt.NDArray[np.float64]
 
@@ -69,6 +70,7 @@ class ReconstructedWorld:
     sensor_noise: SensorNoise
     model: YawModel
     notes: tuple[str, ...]
+    surge: SurgePrior | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: the scenario, the tunnel and noise estimates, the model, the notes."""
@@ -80,6 +82,7 @@ class ReconstructedWorld:
             "sensor_noise": asdict(self.sensor_noise),
             "model": self.model.to_dict(),
             "notes": list(self.notes),
+            "surge_prior": None if self.surge is None else self.surge.to_dict(),
         }
 
 
@@ -283,7 +286,7 @@ def yaw_params(model: YawModel, base: VehicleParams) -> tuple[VehicleParams, lis
         was = f"N_r {model.yaw_damping_linear.value:.3f}, N_r|r| {model.yaw_damping_quadratic.value:.3f}"
         notes.append(f"identified {was} has a negative term: refitted over the rates the run saw")
     m = model.yaw_inertia_kgm2.value
-    notes.append(f"yaw row identified ({model.method}): M_psi {m:.4f} kg m^2, N_r {nr:.3f}, N_r|r| {nrr:.3f}")
+    notes.append(f"yaw row simulated with M_psi {m:.4g} kg m^2, N_r {nr:.4g}, N_r|r| {nrr:.4g} (identified by {model.method})")
     return replace(
         base, yaw_inertia_kgm2=m, added_inertia_yaw_kgm2=0.0, linear_damping_yaw=nr, quadratic_damping_yaw=nrr
     ), notes
@@ -301,22 +304,52 @@ def _station_of(surge: dict[str, Any], force_n: float, t0_s: float, duration_s: 
     return lambda t: _START_STATION_M + float(np.interp(t, t0_s + dt * np.arange(len(dist)), dist))
 
 
-def surge_world(log: MissionLog, config: ControllerConfig, params: VehicleParams) -> tuple[dict[str, Any], list[str]]:
-    """Mode, surge settings and vehicle params: from ground-truth velocities when the log has them."""
-    u, v = (log.ground_truth[c].to_numpy(float) for c in ("surge_mps", "sway_mps"))
-    u, v, force = u[np.isfinite(u)], v[np.isfinite(v)], config.cruise_surge_n
-    if len(u) < 10:
-        note = f"no velocities in the log: surge and sway the simulator's defaults (full dynamics, {force:g} N surge)"
-        return {"mode": "full", "vehicle": params}, [note]
+def surge_world(
+    log: MissionLog,
+    config: ControllerConfig,
+    params: VehicleParams,
+    given: tuple[float, float] | None = None,
+    use_ground_truth: bool = False,
+) -> tuple[dict[str, Any], list[str]]:
+    """Mode, surge settings, vehicle params and the surge prior (``uuvlab.resim.priors``).
+
+    Ground-truth velocities (``/sim/*``: a simulator's, never a real vehicle's) are read only when
+    ``use_ground_truth``; otherwise the speed is the prior's (given, the walls, or the cruise thrust).
+    """
+    force = config.cruise_surge_n
+    if use_ground_truth and given is None:
+        u, v = (log.ground_truth[c].to_numpy(float) for c in ("surge_mps", "sway_mps"))
+        u, v = u[np.isfinite(u)], v[np.isfinite(v)]
+        if len(u) >= 10:
+            return _ground_truth_surge(u, v, force, params)
+    prior = surge_prior(log, force, params, given)
+    vehicle = surge_params(params, force, prior.value_mps)
+    note = (
+        f"{prior.describe()}: full dynamics, surge damping refitted to it at {force:g} N, starting at "
+        f"{prior.initial_mps:.3f} m/s; sway the simulator's default; no current along (the walls show the speed "
+        "over ground); ground truth not read (--use-ground-truth to read /sim/*)"
+    )
+    return {"mode": "full", "vehicle": vehicle, "initial_surge_mps": prior.initial_mps, "prior": prior}, [note]
+
+
+def _ground_truth_surge(
+    u: Array, v: Array, force: float, params: VehicleParams
+) -> tuple[dict[str, Any], list[str]]:
+    """The surge world from ground-truth velocities (asked for with --use-ground-truth)."""
     if float(np.std(u)) < 1e-9 and float(np.max(np.abs(v), initial=0.0)) < 1e-12:
-        note = f"ground truth holds surge at {float(u[0]):g} m/s with no sway: the paper's kinematic mode"
-        return {"mode": "paper", "paper_speed_mps": float(u[0]), "vehicle": params}, [note]
+        note = f"ground truth (read: --use-ground-truth) holds surge at {float(u[0]):g} m/s with no sway: the paper's kinematic mode"
+        prior = SurgePrior(float(u[0]), float(u[0]), float(u[0]), "ground truth (--use-ground-truth)", float(u[0]), True)
+        return {"mode": "paper", "paper_speed_mps": float(u[0]), "vehicle": params, "prior": prior}, [note]
     steady, how = float(np.median(u[len(u) // 2 :])), "surge damping the simulator's default"
     if steady > 0 and force > params.linear_damping_surge * steady:
         params = replace(params, quadratic_damping_surge=(force - params.linear_damping_surge * steady) / steady**2)
         how = f"surge quadratic damping {params.quadratic_damping_surge:.1f} from {steady:.3f} m/s at {force:g} N"
-    note = f"ground-truth velocities: full dynamics, starting at {float(u[0]):.3f} m/s; {how}; sway the default"
-    return {"mode": "full", "vehicle": params, "initial_surge_mps": float(u[0])}, [note]
+    note = (
+        f"ground-truth velocities (read: --use-ground-truth): full dynamics, starting at {float(u[0]):.3f} m/s; "
+        f"{how}; sway the default"
+    )
+    prior = SurgePrior(steady, steady, steady, "ground truth (--use-ground-truth)", float(u[0]), True)
+    return {"mode": "full", "vehicle": params, "initial_surge_mps": float(u[0]), "prior": prior}, [note]
 
 
 def _overrides(config: ControllerConfig) -> tuple[tuple[str, Any], ...]:
@@ -346,15 +379,20 @@ def _targets(log: MissionLog, t0_ns: int, bend: bool) -> tuple[dict[str, Any], l
     return {"target_heading_deg": float(heads[0]), "target_changes": later}, []
 
 
-def world_from_log(log: MissionLog, model: YawModel) -> ReconstructedWorld:
-    """The world a log was recorded in, as far as its own data tell (module docstring), with notes."""
+def world_from_log(
+    log: MissionLog, model: YawModel, *, surge_mps: tuple[float, float] | None = None, use_ground_truth: bool = False
+) -> ReconstructedWorld:
+    """The world a log was recorded in, as far as its own data tell (module docstring), with notes.
+
+    ``surge_mps``: the user's surge speed (lo, hi) (``--surge-mps``); ``use_ground_truth``: read
+    ``/sim/*`` velocities (a simulator's ground truth; never by default)."""
     if not len(log.heading):
         raise IdentificationError(log.meta.path, "no compass readings (/compass/heading)")
     config, notes = log.controller_config(), []
     if config is None:
         config, notes = ControllerConfig(), ["no usable recorded controller config: the paper's defaults"]
     vehicle, yaw_notes = yaw_params(model, VehicleParams())
-    surge, surge_notes = surge_world(log, config, vehicle)
+    surge, surge_notes = surge_world(log, config, vehicle, surge_mps, use_ground_truth)
     t_first = float(log.heading["t_s"].min())
     station = _station_of(surge, config.cruise_surge_n, t_first, float(log.heading["t_s"].max()) - t_first)
     tunnel, tunnel_notes = estimate_tunnel(log, config, station)
@@ -397,4 +435,4 @@ def world_from_log(log: MissionLog, model: YawModel) -> ReconstructedWorld:
     gusts = f"{model.disturbance_std_nm:.3f} N m, {scenario.gust_time_constant_s:.2f} s{'' if math.isfinite(tau) else ' (assumed)'}"
     notes.append(f"yaw disturbance: constant {scenario.yaw_disturbance_nm:+.3f} N m, gusts {gusts}; {_WATER_NOTE}")
     notes.append(f"latencies (least recorder delays): transport {transport:.4f} s, compute {compute:.4f} s")
-    return ReconstructedWorld(scenario, tunnel, sensors, model, tuple(notes))
+    return ReconstructedWorld(scenario, tunnel, sensors, model, tuple(notes), surge.get("prior"))

@@ -60,6 +60,15 @@ class ResimRun:
         }
 
 
+def _num(value: Any) -> float:
+    """A figure as a float: NaN for a figure a run does not have (None: its window is empty)."""
+    return math.nan if value is None else float(value)
+
+
+def _plain_row(row: dict[str, Any]) -> dict[str, Any]:
+    return {k: _plain(v) for k, v in row.items()}
+
+
 def _plain(value: Any) -> Any:
     """A figure for JSON: NaN as None, numpy scalars as Python values."""
     if hasattr(value, "item"):
@@ -89,6 +98,15 @@ class ResimResult:
     ensemble: tuple[dict[str, Any], ...] = ()
     ensemble_seeds: tuple[int, ...] = ()
     ensemble_baselines: tuple[dict[str, Any], ...] = ()
+    #: the what-if at each end of the surge prior (``api.surge_ends``): surge_mps, baseline, whatif Table 6
+    ends: tuple[dict[str, Any], ...] = ()
+    #: the credibility of the baseline alone (before the what-if's swing over the prior); None: ``credibility``
+    baseline_credibility: Credibility | None = None
+
+    @property
+    def base_credibility(self) -> Credibility:
+        """The baseline's credibility, shared by every what-if of the log (a sweep reuses it)."""
+        return self.baseline_credibility or self.credibility
 
     @property
     def model(self) -> Any:
@@ -108,23 +126,34 @@ class ResimResult:
         world; in a reconstructed one, the world's own error where it can be measured."""
         rec, base = self.recorded.table6, self.baseline.table6
         exact = self.credibility.verdict == "EXACT"
-        return {k: 0.0 if exact else abs(float(base[k]) - float(rec[k])) for k in TABLE6_FIGURES}
+        return {k: 0.0 if exact else abs(_num(base[k]) - _num(rec[k])) for k in TABLE6_FIGURES}
+
+    @property
+    def band_floor(self) -> dict[str, float]:
+        """Per figure, the least half-width added to every band: the world error, and never less than a
+        tenth of the baseline's heading RMS against the recording (a noise-free run's ensemble spans
+        1e-3 deg, far less than the reconstruction's own error) in a reconstructed world; 0 when EXACT."""
+        if self.credibility.verdict == "EXACT":
+            return dict.fromkeys(TABLE6_FIGURES, 0.0)
+        rms = self.credibility.heading_rms_deg
+        least = 0.1 * rms if math.isfinite(rms) else 0.0
+        return {k: max(v, least, 1e-3) if math.isfinite(v) else math.inf for k, v in self.world_error.items()}
 
     def _widened(self, values: dict[str, list[float]]) -> dict[str, tuple[float, float]]:
         """(min - world error, max + world error) per figure: the ensemble's spread (drawn
         parameters, fresh noise) does not hold what the reconstruction gets wrong (start pose,
         axis, tunnel width), so the band carries that error as the baseline measured it."""
-        err = self.world_error
+        err = self.band_floor
         return {k: (min(v) - err[k], max(v) + err[k]) for k, v in values.items()}
 
     @property
     def band(self) -> dict[str, tuple[float, float]]:
         """Per Table 6 figure, (min, max) over the what-if and the ensemble runs, widened by
         ``world_error``; empty without an ensemble."""
-        if not self.ensemble:
+        if not self.ensemble and not self.ends:
             return {}
-        rows = [self.whatif.table6, *self.ensemble]
-        return self._widened({k: [float(r[k]) for r in rows] for k in TABLE6_FIGURES})
+        rows = [self.whatif.table6, *self.ensemble, *(e["whatif"] for e in self.ends)]
+        return self._widened({k: [_num(r[k]) for r in rows] for k in TABLE6_FIGURES})
 
     @property
     def estimate(self) -> dict[str, float]:
@@ -136,22 +165,51 @@ class ResimResult:
         """
         rec, base, what = self.recorded.table6, self.baseline.table6, self.whatif.table6
         if self.credibility.verdict == "EXACT":
-            return {k: float(what[k]) for k in TABLE6_FIGURES}
-        return {k: float(rec[k]) + (float(what[k]) - float(base[k])) for k in TABLE6_FIGURES}
+            return {k: _num(what[k]) for k in TABLE6_FIGURES}
+        return {k: _num(rec[k]) + (_num(what[k]) - _num(base[k])) for k in TABLE6_FIGURES}
+
+    @property
+    def estimate_passed(self) -> bool:
+        """The estimate row's own verdict: its figures against the recording's thresholds (not the
+        what-if's verdict, which judges another run's figures)."""
+        rec = self.recorded.score
+        figures = {**rec.figures, **self.estimate}
+        return not rec.settings.thresholds.failures(figures)
+
+    @property
+    def effect(self) -> dict[str, float]:
+        """Per Table 6 figure, what the setting changes: what-if - baseline (same world, same noise)."""
+        base, what = self.baseline.table6, self.whatif.table6
+        return {k: _num(what[k]) - _num(base[k]) for k in TABLE6_FIGURES}
+
+    def _pairs(self) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+        """(what-if, baseline) Table 6 of every pair: the main one, the ensemble's, the prior's ends."""
+        pairs = [(self.whatif.table6, self.baseline.table6)]
+        if len(self.ensemble_baselines) == len(self.ensemble):
+            pairs += list(zip(self.ensemble, self.ensemble_baselines, strict=True))
+        return pairs + [(e["whatif"], e["baseline"]) for e in self.ends]
+
+    @property
+    def effect_band(self) -> dict[str, tuple[float, float]]:
+        """Per figure, (min, max) of the effect over every pair (``_pairs``), widened by ``band_floor``;
+        the main effect alone, widened, without an ensemble or a prior's ends."""
+        values = {k: [_num(w[k]) - _num(b[k]) for w, b in self._pairs()] for k in TABLE6_FIGURES}
+        return self._widened(values)
+
+    @property
+    def distinguishable(self) -> dict[str, bool]:
+        """Per figure, True when the effect's band excludes zero: the setting changes that figure for sure."""
+        return {k: bool(lo > 0 or hi < 0) for k, (lo, hi) in self.effect_band.items()}
 
     @property
     def estimate_band(self) -> dict[str, tuple[float, float]]:
         """Per Table 6 figure, (min, max) of ``estimate`` over the what-if and each ensemble pair
         (its own what-if minus its own baseline, in its drawn world), widened by ``world_error``;
         empty without an ensemble."""
-        if not self.ensemble or len(self.ensemble_baselines) != len(self.ensemble):
+        if (not self.ensemble and not self.ends) or len(self.ensemble_baselines) != len(self.ensemble):
             return {}
         rec = self.recorded.table6
-        values = {
-            k: [self.estimate[k]]
-            + [float(rec[k]) + (float(w[k]) - float(b[k])) for w, b in zip(self.ensemble, self.ensemble_baselines)]
-            for k in TABLE6_FIGURES
-        }
+        values = {k: [_num(rec[k]) + (_num(w[k]) - _num(b[k])) for w, b in self._pairs()] for k in TABLE6_FIGURES}
         return self._widened(values)
 
     def table6(self) -> dict[str, dict[str, Any]]:
@@ -178,7 +236,16 @@ class ResimResult:
                 "world_error": self.world_error,
                 "baselines_table6": [{k: _plain(v) for k, v in r.items()} for r in self.ensemble_baselines],
             },
-            "estimate": {"table6": self.estimate, "band": {k: list(v) for k, v in self.estimate_band.items()}},
+            "estimate": {"table6": self.estimate, "passed": self.estimate_passed, "band": {k: list(v) for k, v in self.estimate_band.items()}},
+            "effect": {
+                "whatif_minus_baseline": self.effect,
+                "band": {k: list(v) for k, v in self.effect_band.items()},
+                "distinguishable": self.distinguishable,
+            },
+            "surge_ends": [
+                {"surge_mps": e["surge_mps"], "baseline": _plain_row(e["baseline"]), "whatif": _plain_row(e["whatif"])}
+                for e in self.ends
+            ],
         }
 
     def to_pandas(self) -> pd.DataFrame:

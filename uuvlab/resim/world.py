@@ -10,6 +10,8 @@ built from the log's own data, with the yaw model ``uuvlab.resim.identify`` fits
 from __future__ import annotations
 
 import json
+
+import numpy as np
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -23,6 +25,37 @@ if TYPE_CHECKING:
 
 WorldKind = Literal["auto", "scenario", "log"]
 WORLDS: tuple[str, ...] = ("auto", "scenario", "log")
+
+#: The answer on a log another controller flew (issue 23): not a re-run of that run.
+FOREIGN_MODE = "what uuvlab's controller would do on this identified vehicle"
+#: Formats whose vehicles are flown by their own autopilot (ArduSub): their thruster commands are normalised.
+AUTOPILOT_FORMATS = ("dataflash", "tlog")
+
+
+def flown_by(log: MissionLog) -> str:
+    """"uuvlab" when uuvlab's onboard controller flew the log (its /uuvlab/config is recorded), else "foreign"."""
+    if log.meta.format in AUTOPILOT_FORMATS or log.controller_config() is None:
+        return "foreign"
+    return "uuvlab"
+
+
+def thrust_unit(log: MissionLog) -> str:
+    """"N" for a uuvlab log's thrusts; "normalised" for an autopilot's commands (ArduSub RCOU /
+    SERVO_OUTPUT_RAW are read as [-1, 1]) or a foreign log whose commands all lie in [-1, 1]; "PWM"
+    for values in [1000, 2000] us. MissionLog carries no unit for thrusters, so it is told from the
+    reader and the values."""
+    thr = log.thrusters
+    if not len(thr) or flown_by(log) == "uuvlab":
+        return "N"
+    if log.meta.format in AUTOPILOT_FORMATS:
+        return "normalised"
+    vals = thr[["t1_n", "t2_n", "t3_n", "t4_n"]].to_numpy(float)
+    vals = vals[np.isfinite(vals)]
+    if len(vals) and float(np.max(np.abs(vals))) <= 1.0:
+        return "normalised"
+    if len(vals) and float(np.min(vals)) >= 900.0 and float(np.max(vals)) <= 2200.0:
+        return "PWM"
+    return "N"
 
 
 @dataclass(frozen=True)
@@ -38,6 +71,14 @@ class World:
     notes: tuple[str, ...] = ()
     model: Any = None
     details: dict[str, Any] = field(default_factory=dict)
+    #: the surge prior (``uuvlab.resim.priors.SurgePrior``) of a reconstructed world; None for a scenario
+    surge: Any = None
+    #: the model's validation (``uuvlab.resim.validation.ModelValidation``); None for a scenario
+    validation: Any = None
+    #: "uuvlab" (the log was flown by uuvlab's onboard controller) or "foreign" (another controller:
+    #: the answer is what uuvlab's controller would do on the identified vehicle)
+    controller: str = "uuvlab"
+    ground_truth_read: bool = False
 
     def describe(self) -> str:
         """One line for people: which world, and what was assumed."""
@@ -45,6 +86,7 @@ class World:
             head = f"recorded scenario {self.scenario.name!r} (seed {self.scenario.seed})"
         else:
             head = "reconstructed from the log's data"
+            head += " (ground truth read: --use-ground-truth)" if self.ground_truth_read else " (ground truth not read)"
         return head + ("; " + "; ".join(self.notes) if self.notes else "")
 
     def to_dict(self) -> dict[str, Any]:
@@ -54,6 +96,11 @@ class World:
             "description": self.describe(),
             "notes": list(self.notes),
             "scenario": self.scenario.to_dict(),
+            "controller": self.controller,
+            "mode": FOREIGN_MODE if self.controller == "foreign" else "re-simulation of the recorded run",
+            "ground_truth_read": self.ground_truth_read,
+            "surge_prior": None if self.surge is None else self.surge.to_dict(),
+            "validation": None if self.validation is None else self.validation.to_dict(),
             **self.details,
         }
 
@@ -81,23 +128,63 @@ def scenario_world(log: MissionLog, name: str) -> World:
         raise UnusableLogError(name, f"recorded scenario unusable: {err}") from err
 
 
-def log_world(log: MissionLog, name: str) -> World:
-    """A world reconstructed from the log's data, with the yaw model identified from it."""
+def log_world(
+    log: MissionLog,
+    name: str,
+    *,
+    use_ground_truth: bool = False,
+    surge_mps: tuple[float, float] | None = None,
+    thrust_n_per_unit: float | None = None,
+) -> World:
+    """A world reconstructed from the log's data, with the yaw model identified from it and validated.
+
+    Refused (``UnusableLogError``, exit 2) when the thrusters are not in newtons and no thrust curve
+    (``thrust_n_per_unit``) is given, or when the model cannot be identified (validation's reasons).
+    """
     try:
-        from uuvlab.resim.identify import identify_yaw
+        from uuvlab.resim.identify import IdentificationError, identify_yaw
         from uuvlab.resim.reconstruct import world_from_log
+        from uuvlab.resim.validation import validate
     except ImportError as err:
         raise ResimError(f"{name}: a world from the log's data needs uuvlab.resim.identify/reconstruct: {err}") from err
-    model = identify_yaw(log)
-    rebuilt = world_from_log(log, model)
+    unit = thrust_unit(log)
+    if unit != "N":
+        if thrust_n_per_unit is None:
+            raise UnusableLogError(
+                name,
+                f"the thruster commands are {unit} (not newtons), so a what-if in newtons has no meaning on them: "
+                "give a thrust curve (--thrust-n-per-unit K, newtons per unit command)",
+            )
+        log = scaled_thrusts(log, thrust_n_per_unit)
+    try:
+        model = identify_yaw(log)
+    except IdentificationError as err:
+        raise UnusableLogError(name, f"the vehicle cannot be identified: {err.missing}") from err
+    validation = validate(log, model)
+    if not validation.identifiable:
+        raise UnusableLogError(name, "the vehicle cannot be identified: " + "; ".join(validation.problems))
+    rebuilt = world_from_log(log, model, surge_mps=surge_mps, use_ground_truth=use_ground_truth)
     details = {k: v for k, v in rebuilt.to_dict().items() if k in ("tunnel", "sensor_noise")}
-    return World("log", rebuilt.scenario, tuple(str(n) for n in rebuilt.notes), model, details)
+    notes = tuple(str(n) for n in rebuilt.notes)
+    controller = flown_by(log)
+    if controller == "foreign":
+        notes = (f"not flown by uuvlab's controller: the answer is {FOREIGN_MODE}", *notes)
+    gt = use_ground_truth and rebuilt.surge is not None and rebuilt.surge.source.startswith("ground truth")
+    return World("log", rebuilt.scenario, notes, model, details, rebuilt.surge, validation, controller, gt)
 
 
-def world_of(log: MissionLog, kind: str, name: str) -> World:
-    """The world of ``kind`` ("auto", "scenario" or "log") for ``log``."""
+def scaled_thrusts(log: MissionLog, n_per_unit: float) -> MissionLog:
+    """The log with its thruster commands times ``n_per_unit`` (a linear thrust curve: newtons per unit)."""
+    thr = log.thrusters.copy()
+    for c in ("t1_n", "t2_n", "t3_n", "t4_n"):
+        thr[c] = thr[c].astype(float) * float(n_per_unit)
+    return log.with_tables(thrusters=thr)
+
+
+def world_of(log: MissionLog, kind: str, name: str, **options: Any) -> World:
+    """The world of ``kind`` ("auto", "scenario" or "log") for ``log``; ``options`` go to ``log_world``."""
     if kind not in WORLDS:
         raise ResimError(f"unknown world {kind!r}; expected one of {', '.join(WORLDS)}")
     if kind == "scenario" or (kind == "auto" and recorded_scenario(log) is not None):
         return scenario_world(log, name)
-    return log_world(log, name)
+    return log_world(log, name, **options)
