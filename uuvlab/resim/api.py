@@ -122,7 +122,13 @@ class Baseline:
         scenario = replace(result.world.scenario, seed=result.seed)
         config = result.baseline.config or scenario.controller_config()
         return cls(
-            result.world, scenario, config, result.recorded, result.baseline, result.base_credibility, result.ends
+            result.world,
+            scenario,
+            config,
+            result.recorded,
+            result.baseline,
+            result.base_credibility,
+            result.baseline_ends,
         )
 
 
@@ -165,7 +171,9 @@ def surge_ends(
     """The what-if at each end of the surge prior: speed, its baseline's and its what-if's Table 6."""
     out = []
     for speed, sc, base in b.ends:
-        what = base if what_cfg == b.config else simulated_run(f"whatif at {speed:.3f} m/s", sc, what_cfg, settings, name)
+        what = (
+            base if what_cfg == b.config else simulated_run(f"whatif at {speed:.3f} m/s", sc, what_cfg, settings, name)
+        )
         out.append({"surge_mps": speed, "baseline": dict(base.table6), "whatif": dict(what.table6)})
     return tuple(out)
 
@@ -243,4 +251,5 @@ def resim(
         tuple(bases),
         ends,
         b.credibility,
+        b.ends,
     )

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
@@ -91,7 +92,7 @@ def out_format(path: Path, given: str | None) -> str:
     return given or _SUFFIX_FORMAT.get(path.suffix.lower(), "ros2-mcap")
 
 
-def _row(label: str, t6: dict[str, object]) -> str:
+def _row(label: str, t6: Mapping[str, object]) -> str:
     from uuvlab.metrics.format import fmt_value
 
     passed = "PASS" if t6["passed"] else "FAIL"
@@ -136,7 +137,11 @@ def effect_lines(result: ResimResult) -> str:
     """The what-if's effect (what-if - baseline) per figure, with its band and whether it is told from zero."""
     band, dist = result.effect_band, result.distinguishable
     parts = []
-    for key, label in (("max_abs_deviation_deg", "max|e|"), ("mean_deviation_deg", "mean e"), ("std_deviation_deg", "std e")):
+    for key, label in (
+        ("max_abs_deviation_deg", "max|e|"),
+        ("mean_deviation_deg", "mean e"),
+        ("std_deviation_deg", "std e"),
+    ):
         lo, hi = band[key]
         told = "distinguishable from zero" if dist[key] else "not distinguishable from zero"
         parts.append(f"  {label:<7} {result.effect[key]:+.3f} deg [{lo:+.3f}, {hi:+.3f}] {told}")

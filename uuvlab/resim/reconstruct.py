@@ -286,7 +286,9 @@ def yaw_params(model: YawModel, base: VehicleParams) -> tuple[VehicleParams, lis
         was = f"N_r {model.yaw_damping_linear.value:.3f}, N_r|r| {model.yaw_damping_quadratic.value:.3f}"
         notes.append(f"identified {was} has a negative term: refitted over the rates the run saw")
     m = model.yaw_inertia_kgm2.value
-    notes.append(f"yaw row simulated with M_psi {m:.4g} kg m^2, N_r {nr:.4g}, N_r|r| {nrr:.4g} (identified by {model.method})")
+    notes.append(
+        f"yaw row simulated with M_psi {m:.4g} kg m^2, N_r {nr:.4g}, N_r|r| {nrr:.4g} (identified by {model.method})"
+    )
     return replace(
         base, yaw_inertia_kgm2=m, added_inertia_yaw_kgm2=0.0, linear_damping_yaw=nr, quadratic_damping_yaw=nrr
     ), notes
@@ -332,13 +334,13 @@ def surge_world(
     return {"mode": "full", "vehicle": vehicle, "initial_surge_mps": prior.initial_mps, "prior": prior}, [note]
 
 
-def _ground_truth_surge(
-    u: Array, v: Array, force: float, params: VehicleParams
-) -> tuple[dict[str, Any], list[str]]:
+def _ground_truth_surge(u: Array, v: Array, force: float, params: VehicleParams) -> tuple[dict[str, Any], list[str]]:
     """The surge world from ground-truth velocities (asked for with --use-ground-truth)."""
     if float(np.std(u)) < 1e-9 and float(np.max(np.abs(v), initial=0.0)) < 1e-12:
         note = f"ground truth (read: --use-ground-truth) holds surge at {float(u[0]):g} m/s with no sway: the paper's kinematic mode"
-        prior = SurgePrior(float(u[0]), float(u[0]), float(u[0]), "ground truth (--use-ground-truth)", float(u[0]), True)
+        prior = SurgePrior(
+            float(u[0]), float(u[0]), float(u[0]), "ground truth (--use-ground-truth)", float(u[0]), True
+        )
         return {"mode": "paper", "paper_speed_mps": float(u[0]), "vehicle": params, "prior": prior}, [note]
     steady, how = float(np.median(u[len(u) // 2 :])), "surge damping the simulator's default"
     if steady > 0 and force > params.linear_damping_surge * steady:

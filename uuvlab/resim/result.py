@@ -20,6 +20,11 @@ from .world import World
 #: The Table 6 row of a run: the three figures and the verdict.
 TABLE6_KEYS: tuple[str, ...] = (*TABLE6_FIGURES, "passed")
 
+#: The share of a what-if's effect a reconstructed world may get wrong (its sensitivity to the setting,
+#: not its level): calibrated by bench/resim_calibration.py (paper-case-2 rebuilt without ground truth
+#: in full dynamics under-states kp=0.35's effect on the std by a sixth), docs/resim.md.
+REL_MODEL_ERROR = 0.25
+
 #: The runs of a result, in the order they are shown.
 RUNS: tuple[str, ...] = ("recorded", "baseline", "whatif")
 
@@ -102,6 +107,8 @@ class ResimResult:
     ends: tuple[dict[str, Any], ...] = ()
     #: the credibility of the baseline alone (before the what-if's swing over the prior); None: ``credibility``
     baseline_credibility: Credibility | None = None
+    #: the baseline runs at the prior's ends (``api.Baseline.ends``), for a sweep to reuse
+    baseline_ends: tuple[Any, ...] = ()
 
     @property
     def base_credibility(self) -> Credibility:
@@ -130,14 +137,19 @@ class ResimResult:
 
     @property
     def band_floor(self) -> dict[str, float]:
-        """Per figure, the least half-width added to every band: the world error, and never less than a
-        tenth of the baseline's heading RMS against the recording (a noise-free run's ensemble spans
-        1e-3 deg, far less than the reconstruction's own error) in a reconstructed world; 0 when EXACT."""
+        """Per figure, the half-width added to every band in a reconstructed world (0 when EXACT): the world
+        error, never less than a tenth of the baseline's heading RMS against the recording (a noise-free
+        run's ensemble spans 1e-3 deg, far less than the reconstruction's own error), plus
+        ``REL_MODEL_ERROR`` of the effect (a world that is off moves the effect in proportion)."""
         if self.credibility.verdict == "EXACT":
             return dict.fromkeys(TABLE6_FIGURES, 0.0)
         rms = self.credibility.heading_rms_deg
         least = 0.1 * rms if math.isfinite(rms) else 0.0
-        return {k: max(v, least, 1e-3) if math.isfinite(v) else math.inf for k, v in self.world_error.items()}
+        effect = self.effect
+        return {
+            k: max(v, least, 1e-3) + REL_MODEL_ERROR * abs(effect[k]) if math.isfinite(v + effect[k]) else math.inf
+            for k, v in self.world_error.items()
+        }
 
     def _widened(self, values: dict[str, list[float]]) -> dict[str, tuple[float, float]]:
         """(min - world error, max + world error) per figure: the ensemble's spread (drawn
@@ -236,7 +248,11 @@ class ResimResult:
                 "world_error": self.world_error,
                 "baselines_table6": [{k: _plain(v) for k, v in r.items()} for r in self.ensemble_baselines],
             },
-            "estimate": {"table6": self.estimate, "passed": self.estimate_passed, "band": {k: list(v) for k, v in self.estimate_band.items()}},
+            "estimate": {
+                "table6": self.estimate,
+                "passed": self.estimate_passed,
+                "band": {k: list(v) for k, v in self.estimate_band.items()},
+            },
             "effect": {
                 "whatif_minus_baseline": self.effect,
                 "band": {k: list(v) for k, v in self.effect_band.items()},

@@ -153,7 +153,9 @@ def validate(log: MissionLog, model: YawModel) -> ModelValidation:
     if not m.value > 0:
         problems.append(f"M_psi {m.value:.3g} kg m^2 is not a positive inertia")
     elif not m.ci95_lo > 0:
-        problems.append(f"M_psi's 95 % interval [{m.ci95_lo:.4g}, {m.ci95_hi:.4g}] kg m^2 includes zero or negative inertia")
+        problems.append(
+            f"M_psi's 95 % interval [{m.ci95_lo:.4g}, {m.ci95_hi:.4g}] kg m^2 includes zero or negative inertia"
+        )
     elif rel > MAX_REL_HALF_WIDTH:
         problems.append(f"M_psi {m.value:.4g} kg m^2 is not determined (95 % interval +-{100 * rel:.0f} %)")
     noise_deg = model.fit.heading_residual_std_deg

@@ -10,10 +10,10 @@ built from the log's own data, with the yaw model ``uuvlab.resim.identify`` fits
 from __future__ import annotations
 
 import json
-
-import numpy as np
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
 
 from uuvlab.sim.errors import ScenarioError
 from uuvlab.sim.scenarios import Scenario
@@ -33,14 +33,14 @@ AUTOPILOT_FORMATS = ("dataflash", "tlog")
 
 
 def flown_by(log: MissionLog) -> str:
-    """"uuvlab" when uuvlab's onboard controller flew the log (its /uuvlab/config is recorded), else "foreign"."""
+    """ "uuvlab" when uuvlab's onboard controller flew the log (its /uuvlab/config is recorded), else "foreign"."""
     if log.meta.format in AUTOPILOT_FORMATS or log.controller_config() is None:
         return "foreign"
     return "uuvlab"
 
 
 def thrust_unit(log: MissionLog) -> str:
-    """"N" for a uuvlab log's thrusts; "normalised" for an autopilot's commands (ArduSub RCOU /
+    """ "N" for a uuvlab log's thrusts; "normalised" for an autopilot's commands (ArduSub RCOU /
     SERVO_OUTPUT_RAW are read as [-1, 1]) or a foreign log whose commands all lie in [-1, 1]; "PWM"
     for values in [1000, 2000] us. MissionLog carries no unit for thrusters, so it is told from the
     reader and the values."""

@@ -23,7 +23,7 @@ from typing import TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from .yawkernel import innovations, simulate_segments
+from . import yawkernel as K
 
 Array = npt.NDArray[np.float64]
 
@@ -122,10 +122,11 @@ def simulate_heading(seg: Segments, theta: Array, dist: Array, psi0: Array, r0: 
     def full(a: Array) -> Array:
         return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (p_count, nseg)))
 
-    return simulate_segments(
-        *(np.ascontiguousarray(a, dtype=float) for a in (seg.h, seg.switch, seg.n0, seg.n1)),
-        np.ascontiguousarray(theta, dtype=float), full(dist), full(psi0), full(r0), _SUBSTEPS,
-    )  # fmt: skip
+    h, sw, n0, n1 = (np.ascontiguousarray(a, dtype=float) for a in (seg.h, seg.switch, seg.n0, seg.n1))
+    out: Array = K.simulate_segments(
+        h, sw, n0, n1, np.ascontiguousarray(theta, dtype=float), full(dist), full(psi0), full(r0), _SUBSTEPS
+    )
+    return out
 
 
 @dataclass(frozen=True)
@@ -322,11 +323,12 @@ def predict_innovations(s: YawSeries, th: Array, decay: float = 1.0, offset_nm: 
     a Gauss-Markov part that shrinks by ``decay`` per interval (1: a random walk). A gap
     restarts it at the reading.
     """
-    return innovations(
+    out: Array = K.innovations(
         s.t_s.astype(float), s.psi_rad.astype(float), s.usable, s.n_before_nm.astype(float),
         s.n_after_nm.astype(float), s.switch_s.astype(float), np.ascontiguousarray(th, dtype=float),
         float(decay), float(offset_nm), BURN_IN,
     )  # fmt: skip
+    return out
 
 
 def kalman_gains(m: float, h: float, q: float, r_var: float) -> Array:
@@ -340,8 +342,13 @@ def kalman_gains(m: float, h: float, q: float, r_var: float) -> Array:
     qm = np.diag([0.0, 0.0, q * h])
     k = np.zeros((3, 1))
     for _ in range(3000):
-        k = p @ c.T / (float((c @ p @ c.T)[0, 0]) + r_var)
-        p = a @ ((np.eye(3) - k @ c) @ p) @ a.T + qm
+        k_new = p @ c.T / (float((c @ p @ c.T)[0, 0]) + r_var)
+        p = a @ ((np.eye(3) - k_new @ c) @ p) @ a.T + qm
+        # Stop once the gains have settled (a few hundred steps, not 3000: a quarter of a validation's time).
+        if np.allclose(k_new, k, rtol=1e-10, atol=0.0):
+            k = k_new
+            break
+        k = k_new
     return k.ravel()
 
 

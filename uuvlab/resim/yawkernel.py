@@ -20,8 +20,10 @@ Array = npt.NDArray[np.float64]
 
 
 @njit(cache=True)
-def _rk4(psi: float, r: float, dt: float, n: float, m: float, nr: float, nrr: float, d: float, steps: int) -> tuple[float, float]:  # noqa: E501 (one signature, read whole)
-    """``steps`` RK4 steps of the yaw row over ``dt`` with the moment ``n`` held (the numpy version this replaced, scalar)."""
+def _rk4(
+    psi: float, r: float, dt: float, n: float, m: float, nr: float, nrr: float, d: float, steps: int
+) -> tuple[float, float]:
+    """``steps`` RK4 steps of the yaw row over ``dt`` with the moment ``n`` held (scalar)."""
     h = dt / steps
     for _ in range(steps):
         r1 = r
