@@ -137,6 +137,8 @@ def calibrate(args: argparse.Namespace) -> list[dict[str, Any]]:
                     f"worst error {worst:.2f} of its bound; std est {r.estimate['std_deviation_deg']:.3f} "
                     f"truth {true['std_deviation_deg']:.3f}"
                 )
+                for reason in r.credibility.reasons:
+                    print(f"      not CLOSE: {reason[:150]}")
     return rows
 
 

@@ -137,3 +137,21 @@ def test_a_recording_that_scores_nothing_gets_an_answer_not_a_crash(logs: dict[s
         capture_output=True, text=True, check=False,
     )  # fmt: skip
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1  # a bad request: one line, not exit 3
+
+
+def test_a_sweep_ranks_settings_and_marks_ties_where_bands_overlap() -> None:
+    import pandas as pd
+
+    from uuvlab.campaign.sweep import rank_settings
+
+    by = "std_deviation_deg"
+    table = pd.DataFrame(
+        {
+            "setting": ["kp=0.4", "kp=0.6", "kp=0.8"],
+            f"mean_{by}": [2.0, 1.0, 1.1],
+            f"band_{by}": [(1.9, 2.1), (0.9, 1.2), (1.15, 1.3)],  # 0.6 and 0.8 overlap; 0.4 stands apart
+        }
+    )
+    got = rank_settings(table, by)
+    assert list(got["rank"]) == [3, 1, 2]
+    assert list(got["tied"]) == ["", "2", "1"]

@@ -173,13 +173,35 @@ def _aggregate(runs: pd.DataFrame, by: str) -> tuple[pd.DataFrame, dict[str, Any
                 f"band_{by}": (_mean_of(ok, f"band_lo_{by}"), _mean_of(ok, f"band_hi_{by}")),
             }
         )
-    table = pd.DataFrame(rows)
+    table = rank_settings(pd.DataFrame(rows), by)
     scored = table[table["scored"] > 0]
     if scored.empty:
         return table, None
     at = int(scored[f"mean_{by}"].to_numpy(dtype=float).argmin())
     best: dict[str, Any] = {str(k): v for k, v in scored.iloc[at].to_dict().items()}
     return table, best
+
+
+def rank_settings(table: pd.DataFrame, by: str) -> pd.DataFrame:
+    """``table`` with ``rank`` (1: the lowest mean of ``by``) and ``tied`` (the ranks whose bands overlap
+    this setting's: the sweep cannot tell them apart, so a better rank among them is no evidence)."""
+    if table.empty:
+        return table.assign(rank=[], tied=[])
+    means = table[f"mean_{by}"].to_numpy(dtype=float)
+    order = sorted(range(len(table)), key=lambda i: (not means[i] == means[i], means[i]))
+    rank = [0] * len(table)
+    for r, i in enumerate(order):
+        rank[i] = r + 1
+    bands = list(table[f"band_{by}"])
+    tied = []
+    for i, (lo, hi) in enumerate(bands):
+        others = [
+            rank[j]
+            for j, (lo2, hi2) in enumerate(bands)
+            if j != i and lo == lo and lo2 == lo2 and lo <= hi2 and lo2 <= hi
+        ]
+        tied.append(",".join(str(r) for r in sorted(others)))
+    return table.assign(rank=rank, tied=tied)
 
 
 def resim_sweep(
@@ -264,16 +286,21 @@ def _each(
 def print_sweep(result: SweepResult, out: TextIO) -> None:
     """One line per setting, then the best and how to compare it."""
     key = f"mean_{result.by}"
-    out.write(f"{'setting':<40} {'runs':>5} {'passed':>6} {'EXACT':>6} {key:>26}\n")
+    out.write(f"{'setting':<40} {'runs':>5} {'passed':>6} {'EXACT':>6} {key:>26} {'rank':>4}  tied (bands overlap)\n")
     for row in result.settings.to_dict(orient="records"):
-        out.write(f"{row['setting']:<40} {row['runs']:>5} {row['passed']:>6} {row['exact']:>6} {row[key]:>26.4f}\n")
+        tie = f"  = rank {row['tied']}" if row.get("tied") else ""
+        out.write(
+            f"{row['setting']:<40} {row['runs']:>5} {row['passed']:>6} {row['exact']:>6} {row[key]:>26.4f} "
+            f"{row.get('rank', 0):>4}{tie}\n"
+        )
     if result.best is None:
         out.write("best: none (no run could be re-simulated)\n")
         return
     base = result.best["campaign"].split(" resim ")[0]
     lo, hi = result.best[f"band_{result.by}"]
     band = f", ensemble band [{lo:.4f}, {hi:.4f}]" if lo == lo else ""
-    out.write(f"best by {result.by}: {result.best['setting']} ({result.best[key]:.4f}{band})\n")
+    tie = f"; tied with rank {result.best['tied']} (bands overlap)" if result.best.get("tied") else ""
+    out.write(f"best by {result.by}: {result.best['setting']} ({result.best[key]:.4f}{band}{tie})\n")
     out.write(f'compare: uuvlab compare "{base}" "{result.best["campaign"]}"\n')
 
 
