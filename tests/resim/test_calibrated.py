@@ -155,3 +155,23 @@ def test_a_sweep_ranks_settings_and_marks_ties_where_bands_overlap() -> None:
     got = rank_settings(table, by)
     assert list(got["rank"]) == [3, 1, 2]
     assert list(got["tied"]) == ["", "2", "1"]
+
+
+ARDUSUB = Path(__file__).resolve().parents[1] / "data" / "ardusub"
+
+
+@pytest.mark.parametrize(
+    ("extra", "reason"),
+    [
+        ([], "thruster commands are normalised (not newtons)"),
+        (["--thrust-n-per-unit", "40"], "includes zero or negative inertia"),  # M_psi 36.9 [-731, 805] before
+    ],
+)
+def test_ardusub_small_bin_is_refused_with_the_reason(extra: list[str], reason: str) -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "uuvlab.cli", "resim", str(ARDUSUB / "small.BIN"), "--set", "pid.kp=0.35", *extra],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert out.returncode == 2 and out.stdout == ""
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and reason in lines[0], out.stderr
