@@ -178,6 +178,14 @@ def surge_ends(
     return tuple(out)
 
 
+def swing_credibility(b: Baseline, whatif: ResimRun, ends: tuple[dict[str, Any], ...]) -> Credibility:
+    """The baseline's credibility with this what-if's swing over the surge prior (unchanged without one)."""
+    if not ends:
+        return b.credibility
+    effect = {k: float(whatif.table6[k]) - float(b.baseline.table6[k]) for k in TABLE6_FIGURES}
+    return with_swing(b.credibility, effect_swing(effect, ends), "surge prior " + b.world.surge.describe())
+
+
 def effect_swing(effect: dict[str, float], ends: tuple[dict[str, Any], ...]) -> dict[str, float]:
     """Per Table 6 figure, max - min of the what-if's effect (what-if - baseline) over the prior's
     centre and its ends."""
@@ -233,10 +241,6 @@ def resim(
     seeds = ensemble_seeds(b.scenario.seed, ensemble)
     band, bases = run_ensemble(b.world, b.scenario, seeds, (b.config, what_cfg), settings, name)
     ends = surge_ends(b, what_cfg, settings, name)
-    cred = b.credibility
-    if ends:
-        effect = {k: float(whatif.table6[k]) - float(b.baseline.table6[k]) for k in TABLE6_FIGURES}
-        cred = with_swing(cred, effect_swing(effect, ends), "surge prior " + b.world.surge.describe())
     return ResimResult(
         name,
         dict(overrides or {}),
@@ -245,7 +249,7 @@ def resim(
         b.recorded,
         b.baseline,
         whatif,
-        cred,
+        swing_credibility(b, whatif, ends),
         tuple(band),
         seeds,
         tuple(bases),
