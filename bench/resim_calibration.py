@@ -89,6 +89,15 @@ def recorded_log(case: Case, root: Path) -> Any:
     return sc, open_log(path, cache=False)
 
 
+def scenario_log(sc: Any, path: Path) -> Any:
+    """``sc`` simulated and written with everything (its scenario: the recorded-scenario world)."""
+    from uuvlab.logs import open_log
+    from uuvlab.logs.writers import write_log
+    from uuvlab.sim import simulate
+
+    return open_log(write_log(list(simulate(sc).records), path, "mcap"), cache=False)
+
+
 def truth(sc: Any, overrides: dict[str, Any], seeds: int) -> dict[str, float]:
     """The what-if's Table 6, mean over ``seeds`` noise seeds of the simulator's own world."""
     from uuvlab.resim.api import simulated_run
@@ -199,14 +208,19 @@ def speed(args: argparse.Namespace) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for duration in durations:
             case = Case(f"pool-{duration:.0f}s", "pool-long", {"duration_s": duration})
-            _sc, log = recorded_log(case, Path(tmp))
+            sc, log = recorded_log(case, Path(tmp))
+            sc_log = scenario_log(sc, Path(tmp) / f"{case.label}-scenario.mcap")
             resim(log, {"pid.kp": 0.8}, world="log")  # warm: compiled kernels, imports
             rep = best_cpu(partial(replay, log), args.rounds)
             ident = best_cpu(partial(identify_yaw, log), args.rounds)
             full = best_cpu(partial(resim, log, {"pid.kp": 0.8}, world="log"), args.rounds)
+            point = best_cpu(partial(resim, log, {"pid.kp": 0.8}, world="log", surge_mps=(0.48, 0.48)), args.rounds)
+            scen = best_cpu(partial(resim, sc_log, {"pid.kp": 0.8}), args.rounds)
             print(
                 f"{duration:4.0f} s log: replay() {rep:.3f} s CPU (the baseline); world=log resim {full:.3f} s "
-                f"= {full / rep:.1f}x replay (target <= 6x), of which identification {ident:.3f} s"
+                f"= {full / rep:.1f}x replay (target <= 6x); with a point surge prior (no ends to re-simulate) "
+                f"{point:.3f} s = {point / rep:.1f}x; identification {ident:.3f} s = {ident / rep:.1f}x; "
+                f"the scenario world {scen:.3f} s = {scen / rep:.1f}x"
             )
 
 

@@ -47,7 +47,11 @@ def table6_frame(result: ResimResult) -> pd.DataFrame:
     if not exact:
         est = result.estimate
         rows.append(
-            {"run": "estimate (recorded + what-if - baseline)", **{v: est[k] for k, v in TABLE6_COLUMNS.items()}}
+            {
+                "run": "estimate (recorded + what-if - baseline)",
+                **{v: est[k] for k, v in TABLE6_COLUMNS.items()},
+                "passed": result.estimate_passed,  # its own verdict, not the what-if's
+            }
         )
     band = result.band if exact else result.estimate_band
     if band:
