@@ -31,8 +31,9 @@ from .yawfit import kalman_gains, predict_innovations
 
 #: M_psi's 95 % half-width above this share of its value: not determined.
 MAX_REL_HALF_WIDTH = 0.5
-#: The heading rate's spread must be this many times what the compass noise alone gives.
-MIN_EXCITATION = 3.0
+#: The heading rate's spread must be this many times what the compass noise alone gives: a pool run with
+#: a 1 deg compass gives 2.1x (and identifies), the ArduSub small.BIN 1.1x (M_psi interval [-731, 805]).
+MIN_EXCITATION = 1.5
 #: A held-out fit below this (%) cannot be CLOSE, unless what the model misses is the compass noise
 #: (its one-step error within NOISE_LIMITED times the noise: a settled run's heading varies little
 #: more than its noise, so its fit % is low however good the model).
