@@ -30,8 +30,10 @@ from uuvlab.onboard import PROBES
 from uuvlab.sim.scenarios import Scenario
 from uuvlab.sim.vehicle import VehicleParams
 
-#: A wall-fitted speed is used when its 95 % half-width is within this share of the value.
-WALL_REL_CI = 0.3
+#: A wall-fitted speed is used when its 95 % half-width is within this share of the value. The fit
+#: ignores sway, which biases it low in full dynamics: pool-case-1 gave 0.327 +-0.081 m/s (25 %) for a
+#: true 0.48, a prior that left the truth out; paper-case-2 (no sway) gives 1.029 +-0.025 (2.4 %).
+WALL_REL_CI = 0.15
 #: The prior's least half-width around a wall-fitted speed (the fit ignores sway): a tenth.
 WALL_MIN_SPREAD = 0.1
 #: The half-width around a speed from the cruise thrust alone (nothing measured it).
