@@ -16,8 +16,10 @@ from uuvlab.logs.model import MissionLog
 from uuvlab.logs.writers import write_log
 from uuvlab.onboard import wrap180
 from uuvlab.resim.identify import IdentificationError, identify_yaw
+from uuvlab.resim.priors import thrust_speed_mps
 from uuvlab.resim.reconstruct import ReconstructedWorld, world_from_log
 from uuvlab.sim import get_scenario, simulate
+from uuvlab.sim.vehicle import VehicleParams
 
 ROOT = Path(__file__).resolve().parents[2] / "datasets"
 Pool = tuple[MissionLog, ReconstructedWorld]
@@ -33,8 +35,8 @@ def truth_start_station(log: MissionLog) -> float:
     return float(scenario_of(log)["start_station_m"])
 
 
-def rebuild(log: MissionLog) -> ReconstructedWorld:
-    return world_from_log(log, identify_yaw(log, compass_delay_s=0.0))
+def rebuild(log: MissionLog, *, use_ground_truth: bool = False) -> ReconstructedWorld:
+    return world_from_log(log, identify_yaw(log, compass_delay_s=0.0), use_ground_truth=use_ground_truth)
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +80,7 @@ def test_the_world_runs_in_the_simulator_and_says_what_it_assumed(pool: Pool) ->
     assert data["tunnel"]["bend"] is False
     assert data["scenario"]["half_width_m"] == world.scenario.half_width_m
     assert any("straight" in n for n in world.notes)
-    assert any("ground-truth velocities" in n for n in world.notes)
+    assert any("ground truth not read" in n for n in world.notes)  # issue 23: /sim/* only when asked
     assert all(isinstance(n, str) and n for n in data["notes"])
     assert "scenario" in json.loads(log.config_json or "{}")  # read by the test only, never by the rebuild
 
@@ -109,9 +111,9 @@ def test_a_dead_probe_leaves_one_side_and_the_planner_half_width() -> None:
     assert any("only the right side" in n for n in world.notes)
 
 
-def test_a_paper_run_is_rebuilt_in_the_kinematic_mode() -> None:
+def test_a_paper_run_is_rebuilt_in_the_kinematic_mode_when_ground_truth_is_asked_for() -> None:
     log = open_log(ROOT / "paper" / "case-2.mcap")
-    world = rebuild(log)
+    world = rebuild(log, use_ground_truth=True)
     truth = scenario_of(log)
     assert world.scenario.mode == "paper" and world.scenario.paper_speed_mps == truth["paper_speed_mps"]
     assert world.scenario.start_offset_m == pytest.approx(truth["start_offset_m"], abs=0.05)
@@ -119,12 +121,16 @@ def test_a_paper_run_is_rebuilt_in_the_kinematic_mode() -> None:
     assert world.scenario.compass.noise_std_deg < 0.01 and world.scenario.sonar.noise_std_m < 1e-4
 
 
-def test_without_velocities_surge_and_sway_are_the_simulators_defaults() -> None:
+def test_without_velocities_the_surge_speed_is_the_priors_and_sway_the_simulators_default() -> None:
     log = open_log(ROOT / "paper" / "case-1.bag").with_tables(ground_truth=empty_table("ground_truth"))
     world = rebuild(log)
     assert world.scenario.mode == "full"
-    assert world.scenario.vehicle.quadratic_damping_surge == 141.0  # VehicleParams' default
-    assert any("no velocities" in n for n in world.notes)
+    prior = world.surge
+    assert prior is not None and "walls" in prior.source and abs(prior.value_mps - 1.0) < 0.1  # the paper's 1 m/s
+    # the surge damping refitted so that the cruise thrust (20 N) gives the prior's speed
+    assert thrust_speed_mps(20.0, world.scenario.vehicle) == pytest.approx(prior.value_mps)
+    assert world.scenario.vehicle.quadratic_damping_sway == VehicleParams().quadratic_damping_sway
+    assert any("ground truth not read" in n for n in world.notes)
 
 
 def test_a_narrow_turned_tunnel_built_here_is_found(tmp_path: Path) -> None:
