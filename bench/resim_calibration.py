@@ -185,7 +185,9 @@ def summary(rows: list[dict[str, Any]]) -> bool:
     )
     for key in cautious:
         print(f"  {key[0]} {key[1]}")
-    return ok
+    if cautious:
+        print("  target missed: POOR only where coverage < 80 % or an error exceeds its bound")
+    return ok and not cautious
 
 
 def best_cpu(fn: Callable[[], Any], rounds: int) -> float:
@@ -198,13 +200,15 @@ def best_cpu(fn: Callable[[], Any], rounds: int) -> float:
     return best
 
 
-def speed(args: argparse.Namespace) -> None:
-    """world="log" (identification + validation + baseline + what-if) against replay() of the same log."""
+def speed(args: argparse.Namespace) -> bool:
+    """world="log" (identification + validation + baseline + what-if) against replay() of the same log;
+    True when within 6x."""
     from uuvlab.replay import replay
     from uuvlab.resim import resim
     from uuvlab.resim.identify import identify_yaw
 
     durations = (60.0,) if args.quick else (60.0, 300.0)
+    ok = True
     with tempfile.TemporaryDirectory() as tmp:
         for duration in durations:
             case = Case(f"pool-{duration:.0f}s", "pool-long", {"duration_s": duration})
@@ -222,6 +226,8 @@ def speed(args: argparse.Namespace) -> None:
                 f"{point:.3f} s = {point / rep:.1f}x; identification {ident:.3f} s = {ident / rep:.1f}x; "
                 f"the scenario world {scen:.3f} s = {scen / rep:.1f}x"
             )
+            ok = ok and full <= 6.0 * rep
+    return ok
 
 
 def main() -> None:
@@ -238,7 +244,7 @@ def main() -> None:
     print(f"calibration: {args.seeds} truth seeds, ensemble {args.ensemble}, world=log without ground truth")
     rows = calibrate(args)
     held = summary(rows)
-    speed(args)
+    held = speed(args) and held
     print(f"targets {'met' if held else 'MISSED'}; {time.perf_counter() - t0:.0f} s wall")
 
 
