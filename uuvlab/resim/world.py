@@ -39,22 +39,28 @@ def flown_by(log: MissionLog) -> str:
     return "uuvlab"
 
 
+#: ArduSub's neutral PWM and half-range (us): normalised command = (pwm - 1500) / 400
+PWM_NEUTRAL_US = 1500.0
+PWM_HALF_RANGE_US = 400.0
+
+
 def thrust_unit(log: MissionLog) -> str:
-    """ "N" for a uuvlab log's thrusts; "normalised" for an autopilot's commands (ArduSub RCOU /
-    SERVO_OUTPUT_RAW are read as [-1, 1]) or a foreign log whose commands all lie in [-1, 1]; "PWM"
-    for values in [1000, 2000] us. MissionLog carries no unit for thrusters, so it is told from the
-    reader and the values."""
+    """The unit of the log's thruster values: the log's own (``MissionLog.thrust_unit``, from the
+    topic map and the reader: "N", "normalised", "pwm_us") and, where it is "unknown" (a foreign
+    float), told from the values: all in [-1, 1] is "normalised", all in [900, 2200] is "pwm_us",
+    anything else is taken as "N"."""
     thr = log.thrusters
-    if not len(thr) or flown_by(log) == "uuvlab":
+    if not len(thr):
         return "N"
-    if log.meta.format in AUTOPILOT_FORMATS:
-        return "normalised"
+    unit = log.thrust_unit
+    if unit != "unknown":
+        return unit
     vals = thr[["t1_n", "t2_n", "t3_n", "t4_n"]].to_numpy(float)
     vals = vals[np.isfinite(vals)]
     if len(vals) and float(np.max(np.abs(vals))) <= 1.0:
         return "normalised"
     if len(vals) and float(np.min(vals)) >= 900.0 and float(np.max(vals)) <= 2200.0:
-        return "PWM"
+        return "pwm_us"
     return "N"
 
 
@@ -155,7 +161,7 @@ def log_world(
                 f"the thruster commands are {unit} (not newtons), so a what-if in newtons has no meaning on them: "
                 "give a thrust curve (--thrust-n-per-unit K, newtons per unit command)",
             )
-        log = scaled_thrusts(log, thrust_n_per_unit)
+        log = scaled_thrusts(log, thrust_n_per_unit, unit)
     try:
         model = identify_yaw(log)
     except IdentificationError as err:
@@ -173,11 +179,15 @@ def log_world(
     return World("log", rebuilt.scenario, notes, model, details, rebuilt.surge, validation, controller, gt)
 
 
-def scaled_thrusts(log: MissionLog, n_per_unit: float) -> MissionLog:
-    """The log with its thruster commands times ``n_per_unit`` (a linear thrust curve: newtons per unit)."""
+def scaled_thrusts(log: MissionLog, n_per_unit: float, unit: str = "normalised") -> MissionLog:
+    """The log with its thruster commands times ``n_per_unit`` (a linear thrust curve: newtons per
+    unit of normalised command); PWM values are normalised first (ArduSub's 1500 +- 400 us)."""
     thr = log.thrusters.copy()
     for c in ("t1_n", "t2_n", "t3_n", "t4_n"):
-        thr[c] = thr[c].astype(float) * float(n_per_unit)
+        v = thr[c].astype(float)
+        if unit == "pwm_us":
+            v = (v - PWM_NEUTRAL_US) / PWM_HALF_RANGE_US
+        thr[c] = v * float(n_per_unit)
     return log.with_tables(thrusters=thr)
 
 
