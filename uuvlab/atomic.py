@@ -32,14 +32,23 @@ def _read_umask() -> int:
 NEW_FILE_MODE = 0o666 & ~_read_umask()
 
 
+def mode_for(path: Path) -> int:
+    """The mode a file written at ``path`` gets: that of the file it replaces, else a new file's."""
+    try:
+        return os.stat(path).st_mode & 0o7777  # a replaced report stays as readable (or private) as it was
+    except OSError:
+        return NEW_FILE_MODE
+
+
 def partial_beside(path: Path) -> tuple[int, str]:
-    """A new temporary file beside ``path`` (same file system), with a new file's usual mode.
+    """A new temporary file beside ``path`` (same file system), with the mode ``mode_for`` gives.
 
     Returns the open descriptor and its name, as ``tempfile.mkstemp`` does.
     """
     folder = path.parent if str(path.parent) else Path(".")
+    mode = mode_for(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=folder)
-    os.fchmod(fd, NEW_FILE_MODE)
+    os.fchmod(fd, mode)
     return fd, tmp
 
 

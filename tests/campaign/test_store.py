@@ -67,7 +67,7 @@ def test_open_errors_name_the_file(tmp_path: Path) -> None:
     with pytest.raises(StoreError, match="no such results database"):
         ResultStore(tmp_path / "missing.duckdb", read_only=True)
     (tmp_path / "junk.duckdb").write_text("not a database")
-    with pytest.raises(StoreError, match="junk.duckdb: cannot open"):
+    with pytest.raises(StoreError, match="junk.duckdb: not a DuckDB database"):
         ResultStore(tmp_path / "junk.duckdb")
     store = ResultStore(tmp_path / "r.duckdb")
     store.close()

@@ -113,7 +113,7 @@ def test_pdf_is_printed_with_its_figures_drawn(plain: Made) -> None:
     ("args", "message"),
     [
         (["{logs}", "--html", "{out}"], "holds 2 logs; a report is about one log"),
-        (["{logs}/case-1.bag", "--html", "{logs}/case-1.bag"], "is an input log"),
+        (["{logs}/case-1.bag", "--html", "{logs}/case-1.bag"], "is the input"),
         (["{logs}/case-1.bag", "--html", "{logs}/no/such/r.html"], "does not exist"),
         (["{work}/notalog.txt", "--html", "{out}"], "notalog.txt"),
     ],

@@ -197,14 +197,22 @@ def _entry(path: Path, log: str, raw: Any, known: set[str]) -> Declared:
     return Declared(str(path), log, reason.strip(), tolerances, tuple(ignore), ntc, bounds)
 
 
-def read_check_toml(path: Path) -> list[Declared]:
-    """The exceptions a ``check.toml`` declares; any malformed entry is a SettingsError naming it."""
+def load_check_toml(path: Path) -> dict[str, Any]:
+    """A check.toml's TOML document: a regular file inside its folder, capped in size and nesting."""
+    from uuvlab.cliargs import read_text_input, require_inside
+
+    require_inside(path, path.parent, "check file")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as err:
-        raise SettingsError(str(path), f"cannot read: {err}") from err
+        return tomllib.loads(read_text_input(path, "check file"))
     except tomllib.TOMLDecodeError as err:
         raise SettingsError(str(path), f"not valid TOML: {err}") from err
+    except RecursionError:  # tomllib recurses per nested array: a few thousand [ exhaust the stack
+        raise SettingsError(str(path), "not valid TOML: nested too deeply") from None
+
+
+def read_check_toml(path: Path) -> list[Declared]:
+    """The exceptions a ``check.toml`` declares; any malformed entry is a SettingsError naming it."""
+    data = load_check_toml(path)
     extra = sorted(set(data) - {"logs", RESIM_KEY})
     if extra:
         raise SettingsError(str(path), f'unknown key(s) {", ".join(extra)} (exceptions go under [logs."NAME"])')

@@ -80,10 +80,10 @@ def _entry(path: Path, i: int, raw: Any) -> BaselineEntry:
 
 def read_baseline(path: Path) -> Baseline:
     """A baseline file, checked: the JSON of ``uuvlab check --json`` (SettingsError naming it otherwise)."""
+    from uuvlab.cliargs import read_text_input
+
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as err:
-        raise SettingsError(str(path), f"cannot read: {getattr(err, 'strerror', None) or err}") from err
+        doc = json.loads(read_text_input(path, "--baseline"))
     except (ValueError, RecursionError) as err:
         raise SettingsError(str(path), f"not valid JSON: {err}") from err
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:

@@ -10,11 +10,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from uuvlab.atomic import write_text_atomic
-from uuvlab.cliargs import Subparsers
+from uuvlab.cliargs import OutputGuard, Subparsers
 from uuvlab.errors import UsageError
 
 if TYPE_CHECKING:  # the registrar stays light
@@ -84,6 +85,17 @@ def _check_out(flag: str, path: Path | None) -> None:
         raise UsageError(f"{flag} {path}: folder {folder} does not exist")
 
 
+def input_guard(paths: Sequence[str], *extra: Path | str | None) -> OutputGuard:
+    """The guard of a check or score: every log PATHS name, the settings files beside them, and ``extra``."""
+    from .plan import TOML_NAME, find_runs
+
+    found = find_runs(paths)
+    settings = {
+        folder / name for root, log in found for folder in (log.parent, root) for name in (TOML_NAME, "check.toml")
+    }
+    return OutputGuard.of([*(log for _, log in found), *sorted(settings), *extra])
+
+
 def _write(flag: str, path: Path | None, text: str) -> None:
     if path is None:
         return
@@ -131,7 +143,9 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     out = out or sys.stdout
     overrides = parse_overrides(args.overrides)
     tolerances = parse_tolerances(args.tolerance, SIGNALS)
+    guard = input_guard(args.paths, args.baseline)
     for flag, path in (("--junit", args.junit), ("--summary", args.summary), ("--json", args.json)):
+        guard.check(flag, path)
         _check_out(flag, path)
     baseline = read_baseline(args.baseline) if args.baseline is not None else None
     result = check(args.paths, overrides, tolerances, baseline, resim=args.resim)

@@ -21,7 +21,6 @@ bounds were declared; a log that cannot be re-simulated is an ERROR.
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from dataclasses import fields, replace
 from pathlib import Path
@@ -56,7 +55,9 @@ def parse_bounds(where: str, raw: Any) -> dict[str, float]:
 
 def toml_bounds(path: Path) -> dict[str, float] | None:
     """The ``[resim]`` table of a check.toml (None when it has none); read_check_toml checked the file."""
-    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    from .check import load_check_toml
+
+    data = load_check_toml(path)
     raw = data.get(RESIM_KEY)
     return None if raw is None else parse_bounds(f"{path}: [resim]", raw)
 

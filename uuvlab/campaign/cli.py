@@ -13,9 +13,10 @@ import argparse
 import json
 import sys
 from collections.abc import Iterable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from uuvlab.cliargs import Subparsers
+from uuvlab.cliargs import OutputGuard, Subparsers
 from uuvlab.errors import UsageError
 from uuvlab.metrics.format import fmt_value
 
@@ -115,6 +116,17 @@ def _check_outputs(args: argparse.Namespace) -> None:
             raise UsageError(f"{option} {out}: is a folder")
 
 
+def _guard_outputs(args: argparse.Namespace) -> None:
+    """--csv, --html and --db never replace a log, a bag's file, a settings file or the database (--force or not)."""
+    from .check_cli import input_guard
+
+    guard = input_guard(args.paths, args.topic_map)
+    guard.check("--db", args.db)
+    guard = OutputGuard(guard.files, guard.folders, Path(args.db).resolve())
+    guard.check("--csv", args.csv)
+    guard.check("--html", args.html)
+
+
 def _plan(args: argparse.Namespace) -> list[RunTask]:
     """The campaign's tasks from the command line (usage errors before anything is scored)."""
     from uuvlab.metrics.settings import ScoreSettings, Thresholds
@@ -134,6 +146,7 @@ def _plan(args: argparse.Namespace) -> list[RunTask]:
     window = Window.parse(args.window) if args.window else None
     thresholds = Thresholds(max_std_deviation_deg=args.max_std) if args.max_std is not None else None
     topic_map, target = _map_and_target(args)
+    _guard_outputs(args)
     return plan_campaign(
         args.paths,
         args.campaign,
@@ -151,14 +164,15 @@ def _map_and_target(args: argparse.Namespace) -> tuple[MapText | None, TargetSch
     from pathlib import Path
 
     from uuvlab.logs.model import target_option
-    from uuvlab.logs.topicmap import load_map
+    from uuvlab.logs.topicmap import parse_map, read_map_text
 
     from .plan import MapText
 
     topic_map = None
     if args.topic_map:
-        load_map(args.topic_map)  # a bad map is one line before anything is scored
-        topic_map = MapText(Path(args.topic_map).read_text(encoding="utf-8"), str(args.topic_map))
+        text = read_map_text(args.topic_map)
+        parse_map(text, Path(args.topic_map))  # a bad map is one line before anything is scored
+        topic_map = MapText(text, str(args.topic_map))
     return topic_map, target_option(args.target_deg)
 
 
@@ -252,6 +266,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from .report import write_atomic
     from .store import ResultStore
 
+    OutputGuard.of((), args.db).check("--csv", args.csv)
     with ResultStore(args.db, read_only=True) as store:
         cmp = compare_campaigns(store, args.campaign_a, args.campaign_b, metric=args.metric)
     out = sys.stdout

@@ -109,9 +109,12 @@ class CampaignToml:
 
 def read_campaign_toml(path: Path) -> CampaignToml:
     """Parse and check a campaign.toml; errors name the file and the key."""
+    from uuvlab.cliargs import read_text_input, require_inside
+
+    require_inside(path, path.parent, "campaign file")  # a campaign.toml symlinked from elsewhere is not read
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        data = tomllib.loads(read_text_input(path, "campaign file"))
+    except tomllib.TOMLDecodeError as err:
         raise SettingsError(str(path), f"cannot read campaign file: {err}") from err
     except RecursionError:
         raise SettingsError(str(path), "cannot read campaign file: nested too deeply") from None
@@ -160,14 +163,17 @@ def _run_meta(path: Path, name: str, meta: dict[str, Any]) -> dict[str, Any]:
 
 def _map_of(path: Path, key: str, value: object) -> MapText:
     """A ``topic_map`` value of campaign.toml: a file relative to its folder, or an inline table."""
+    from uuvlab.cliargs import require_inside
     from uuvlab.errors import UuvlabError
-    from uuvlab.logs.topicmap import load_map, parse_map
+    from uuvlab.logs.topicmap import parse_map, read_map_text
 
     try:
         if isinstance(value, str):
             f = path.parent / value
-            load_map(f)  # checked now, before anything is scored
-            return MapText(f.read_text(encoding="utf-8"), str(f))
+            require_inside(f, path.parent, "topic map")  # no absolute path, ../ or symlink out of the campaign
+            text = read_map_text(f)
+            parse_map(text, f)  # checked now, before anything is scored
+            return MapText(text, str(f))
         if isinstance(value, dict):
             text = _inline_map_text(value)
             parse_map(text, f"{path}: {key}")

@@ -93,6 +93,45 @@ ISSUE_COLUMNS = (
 ALL_RUN_COLUMNS = tuple(name for name, _ in RUN_COLUMNS + FIGURES + TAIL_COLUMNS)
 
 
+#: Every connection: no extension is loaded or fetched behind the user's back. Without this,
+#: a SQLite file given as --db made DuckDB download its sqlite extension over the network.
+CONNECTION_CONFIG = (("autoload_known_extensions", False), ("autoinstall_known_extensions", False))
+#: A DuckDB file's magic: bytes 8-11 of its first block.
+DUCKDB_MAGIC = b"DUCK"
+
+
+def one_line(err: object) -> str:
+    """An error's text on one line (DuckDB's messages span several)."""
+    return " ".join(str(err).split())
+
+
+def check_database_file(path: Path) -> None:
+    """Refuse (StoreError) a --db that exists and is not a DuckDB database, by its content.
+
+    An empty file is accepted (DuckDB starts a database in it); a folder, FIFO or device is not.
+    """
+    import os
+    import stat
+
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return
+    except OSError as err:  # e.g. a path through a file (FILE/x.duckdb): ENOTDIR
+        raise StoreError(path, f"cannot be a results database: {err.strerror or err}") from err
+    if not stat.S_ISREG(st.st_mode):
+        raise StoreError(path, "not a regular file: cannot be a results database")
+    if st.st_size == 0:
+        return
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(12)
+    except OSError as err:
+        raise StoreError(path, f"cannot read: {err.strerror or err}") from err
+    if head[8:12] != DUCKDB_MAGIC:
+        raise StoreError(path, "not a DuckDB database (its first bytes say otherwise): refused as --db")
+
+
 class ResultStore:
     """Read and write campaign results in a DuckDB file (a context manager)."""
 
@@ -103,12 +142,16 @@ class ResultStore:
         self._con: duckdb.DuckDBPyConnection | None = None
         if read_only and not self.path.exists():
             raise StoreError(self.path, "no such results database (score a campaign first)")
+        check_database_file(self.path)
         try:
             if not read_only:  # the workspace's folder may not exist yet on a first `uuvlab score`
                 self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._con = duckdb.connect(str(self.path), read_only=read_only)
+        except OSError as err:  # a folder that cannot be made: /sys/..., or a file where a folder must be
+            raise StoreError(self.path, f"cannot make its folder: {err.strerror or err}") from err
+        try:
+            self._con = duckdb.connect(str(self.path), read_only=read_only, config=dict(CONNECTION_CONFIG))
         except duckdb.Error as err:
-            raise StoreError(self.path, f"cannot open the results database: {err}") from err
+            raise StoreError(self.path, f"cannot open the results database: {one_line(err)}") from err
         if not read_only:
             self._create()
 

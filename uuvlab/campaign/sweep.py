@@ -17,6 +17,7 @@ import itertools
 import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from uuvlab.errors import UsageError
@@ -287,6 +288,13 @@ def _cmd_resim(args: argparse.Namespace, out: TextIO | None = None) -> int:
         raise UsageError("--sweep takes no --set, --config or --out (each setting is its own campaign)")
     if args.topic_map or args.target_deg:  # a sweep reads its logs as the recorded campaign did
         raise UsageError("--sweep takes no --topic-map or --target-deg (give them in the logs' campaign.toml)")
+    from uuvlab.cliargs import OutputGuard
+
+    from .check_cli import input_guard
+
+    guard = input_guard(args.logs)
+    guard.check("--db", args.db)
+    OutputGuard(guard.files, guard.folders, Path(args.db).resolve()).check("--json", args.json)
     grid = parse_sweep(args.sweep)
     with ResultStore(args.db) as store:
         result = resim_sweep(

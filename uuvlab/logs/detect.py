@@ -6,6 +6,7 @@ when it holds ``metadata.yaml`` or storage files.
 
 from __future__ import annotations
 
+import stat
 from pathlib import Path
 from typing import Final, Literal
 
@@ -87,13 +88,31 @@ def storage_files(folder: Path) -> list[Path]:
     return sorted(found, key=split_key)
 
 
+def check_log_path(path: PathLike) -> Path:
+    """``path`` when it is a folder or a regular file; a LogFormatError otherwise (before any open).
+
+    Opening a FIFO blocks until a writer comes and a device has no end: neither is ever opened.
+    Symlinks are followed (a linked log is read as the file it names).
+    """
+    p = Path(path)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise LogFormatError(p, "does not exist") from None
+    except OSError as err:
+        raise LogFormatError(p, f"cannot be read: {err.strerror or err}") from err
+    if not (stat.S_ISDIR(st.st_mode) or stat.S_ISREG(st.st_mode)):
+        raise LogFormatError(p, "is not a regular file (a FIFO, device or socket is never opened)")
+    return p
+
+
 def detect(path: PathLike) -> LogKind:
     """The kind of log at ``path``: one of ros1, mcap, sqlite3, zstd, zip, ros2-dir, dataflash, tlog.
 
     Raises ``LogFormatError`` naming the path when it is missing, empty, or of
     no kind uuvlab reads.
     """
-    p = Path(path)
+    p = check_log_path(path)
     if p.is_dir():
         if (p / "metadata.yaml").is_file() or storage_files(p):
             return ROS2_DIR

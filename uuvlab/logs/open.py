@@ -10,7 +10,7 @@ from pathlib import Path
 
 from . import cache as _cache
 from .ardulog import modes_table
-from .detect import detect
+from .detect import check_log_path, detect
 from .errors import LogFormatError, PathLike
 from .ingest.build import build_mission
 from .model import MissionLog
@@ -24,7 +24,7 @@ def sha256_of(path: PathLike) -> str:
     Always computed from the bytes on disk: the log's identity is never
     remembered between processes (a cache can be damaged; the file is the truth).
     """
-    p = Path(path)
+    p = check_log_path(path)
     if p.is_dir():
         h = hashlib.sha256()
         for f in sorted(x for x in p.rglob("*") if x.is_file()):

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
+from .detect import check_log_path
+
 
 @dataclass(frozen=True)
 class IndexTopic:
@@ -58,6 +60,7 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 def read_summary(path: Path) -> IndexSummary | None:
     """The index of ``path`` (a .bag, an .mcap, a rosbag2 folder with metadata.yaml), or None."""
+    check_log_path(path)  # a FIFO or device is refused before the open would block on it
     try:
         if path.is_dir():
             return _rosbag2(path)

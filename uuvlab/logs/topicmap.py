@@ -37,6 +37,8 @@ CONVERTERS = (
     "magnetic_field_to_heading",
 )
 STAMPS = ("header", "log_time")
+#: a topic map is a few hundred bytes; anything larger than this is not one (read no further)
+MAP_MAX_BYTES = 1 << 20
 _MSG_NAME = {cls: name for name, cls in UUV_MSGS.items()}
 #: signals whose messages are uuv_msgs (fixed fields), and their types
 FIXED: dict[str, str] = {
@@ -282,12 +284,19 @@ def _deepest_key(text: str) -> tuple[str, int]:
 
 def load_map(path: PathLike) -> TopicMap:
     """Read a TOML topic map file."""
+    return parse_map(read_map_text(path), Path(path))
+
+
+def read_map_text(path: PathLike) -> str:
+    """A topic map file's text: a regular file of at most ``MAP_MAX_BYTES`` (a device or FIFO is never opened)."""
+    from uuvlab.cliargs import read_text_input
+    from uuvlab.errors import InputFileError
+
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise TopicMapError(p, f"cannot be read: {err}") from err
-    return parse_map(text, p)
+        return read_text_input(p, "topic map", MAP_MAX_BYTES)
+    except InputFileError as err:
+        raise TopicMapError(p, f"cannot be read: {err.problem}") from None
 
 
 def default_map() -> TopicMap:

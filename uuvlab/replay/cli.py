@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, TextIO
 
 from uuvlab.atomic import write_json_atomic
 from uuvlab.cliargs import (
+    OutputGuard,
     Subparsers,
     add_set_argument,
     check_json_out,
@@ -104,6 +105,7 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     tolerances = parse_tolerances(args.tolerance, SIGNALS)
     config = load_config_file(args.config) if args.config else None
     if args.json:
+        OutputGuard.of((args.log, args.config, args.topic_map)).check("--json", args.json)
         check_json_out(args.json)
     log = open_log(args.log, topic_map=args.topic_map)
     result = replay(log, config=config, overrides=overrides or None, order=args.order, tolerances=tolerances)

@@ -10,7 +10,7 @@ import argparse
 import shlex
 from pathlib import Path
 
-from uuvlab.cliargs import Subparsers
+from uuvlab.cliargs import OutputGuard, Subparsers
 from uuvlab.errors import UsageError
 
 
@@ -64,12 +64,11 @@ def _command(args: argparse.Namespace) -> str:
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse an output that is one of the input logs or lies in a folder that does not exist."""
-    inputs = {Path(p).resolve() for p in (args.log, *args.compare)}
-    for out in (args.html, args.pdf):
+    guard = OutputGuard.of((args.log, *args.compare))
+    for flag, out in (("--html", args.html), ("--pdf", args.pdf)):
         if out is None:
             continue
-        if out.resolve() in inputs:
-            raise UsageError(f"{out}: is an input log; input logs are never overwritten")
+        guard.check(flag, out)
         if not out.resolve().parent.is_dir():
             raise UsageError(f"{out}: its folder {out.parent} does not exist")
 

@@ -152,7 +152,7 @@ def check_out(path: Path) -> None:
 def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     """Handler of ``uuvlab resim LOG`` (one log, one setting)."""
     from uuvlab.atomic import write_json_atomic
-    from uuvlab.cliargs import check_json_out, load_config_file, parse_overrides
+    from uuvlab.cliargs import OutputGuard, check_json_out, load_config_file, parse_overrides
     from uuvlab.logs import open_log
 
     from .api import resim
@@ -162,6 +162,9 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
         raise UsageError("give one LOG, or several with --sweep KEY=LO:HI:N")
     overrides = parse_overrides(args.overrides)
     config = load_config_file(args.config) if args.config else None
+    guard = OutputGuard.of((*args.logs, args.config, args.topic_map))
+    guard.check("--json", args.json)
+    guard.check("--out", args.out)
     if args.json:
         check_json_out(args.json)
     if args.out:
