@@ -50,6 +50,15 @@ def test_every_hostile_reproducer_of_its_readme_is_here() -> None:
         assert (HOSTILE / entry).exists(), entry
 
 
+def test_the_third_round_reproducers_are_here_unchanged() -> None:
+    """Issue 26's reproducers (tests/data/hostile/turn3): every file of its SHA256SUMS, with that digest."""
+    turn3 = HOSTILE / "turn3"
+    sums = [line.split(maxsplit=1) for line in (turn3 / "SHA256SUMS").read_text(encoding="utf-8").splitlines()]
+    assert len(sums) == 25
+    for digest, name in sums:
+        assert _sha256(turn3 / name.strip()) == digest, name
+
+
 def test_no_test_reads_data_from_beside_the_clone() -> None:
     beside = re.compile(r"""["']shared["']|\.\./shared""")
     offenders = [

@@ -56,3 +56,34 @@ def test_report_draws_every_figure_offline(offline_browser, request, which) -> N
     assert any(p["bars"] > 5 for p in plots)
     assert not [u for u in drv.execute_script(_FETCHED_JS) if u.startswith(("http:", "https:"))]
     assert "Table 6" in drv.find_element("css selector", "#table6").text
+
+
+@pytest.mark.timeout(600)
+@pytest.mark.parametrize(
+    "reproducer",
+    ["report-name-breaks-page/<!--<script>.bag", "report-config-breaks-page/software-version-comment.bag"],
+)
+def test_h2_a_name_or_recorded_text_with_comment_and_script_still_draws(offline_browser, tmp_path, reproducer) -> None:
+    """Issue 26 H2: ``<!--<script>`` in the log's name or its recorded software_version; every figure drawn."""
+    import shutil
+
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    from tests.logs.paths import HOSTILE
+    from uuvlab.cli import main
+
+    log = tmp_path / "in" / (HOSTILE / "turn3" / reproducer).name
+    log.parent.mkdir()
+    shutil.copy(HOSTILE / "turn3" / reproducer, log)
+    out = tmp_path / "r.html"
+    assert main(["report", str(log), "--html", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    drv = offline_browser
+    drv.get(out.as_uri())
+    WebDriverWait(drv, 120).until(lambda d: d.execute_script("return document.body.dataset.ready") != "no")
+    assert drv.execute_script("return document.body.dataset.ready") == "drawn"
+    plots = drv.execute_script(_DRAWN_JS)
+    assert len(plots) == text.count('class="uuvlab-figure"') >= 5
+    assert all(p["lines"] + p["bars"] > 0 for p in plots), plots
+    manifest = drv.execute_script("return JSON.parse(document.getElementById('uuvlab-manifest').textContent)")
+    assert "<!--" in str(manifest)  # the payload is in the data, whole, and did nothing

@@ -74,29 +74,49 @@ def read_settings(path: str | Path) -> tuple[dict[str, float], str | None]:
     for topic, _, msg in _messages(path, (*PARAMETER_SOURCES, "/MSG", "/STATUSTEXT")):
         if topic in PARAMETER_SOURCES:
             name, value = PARAMETER_SOURCES[topic]
-            out[str(getattr(msg, name))] = float(getattr(msg, value))
+            # a damaged format (two FMTs named PARM, its fields swapped) leaves a record without a
+            # text name or a number value: that record names no parameter, the rest still do
+            key, number = getattr(msg, name, None), getattr(msg, value, None)
+            if isinstance(key, str) and isinstance(number, int | float) and key:
+                out[key] = float(number)
         elif firmware is None:
-            text = str(msg.Message if topic == "/MSG" else msg.text)
+            text = str(getattr(msg, "Message" if topic == "/MSG" else "text", ""))
             firmware = text if text.startswith(_FIRMWARE) else None
     return dict(sorted(out.items())), firmware
+
+
+def _whole(value: object) -> int | None:
+    """A logged code (mode number, event id) as an int; None when it is no number (NaN, inf: damage)."""
+    try:
+        v = float(value)  # type: ignore[arg-type]  # arg-type: decoded fields are numbers or damage
+    except (TypeError, ValueError):
+        return None
+    return int(v) if math.isfinite(v) else None
+
+
+def _mode_text(code: object) -> str:
+    """ArduSub's name of a mode number; "mode ?" for a code that is no number."""
+    n = _whole(code)
+    return "mode ?" if n is None else mode_name(n)
 
 
 def _event(topic: str, msg: Any, last: dict[str, float]) -> tuple[str, float, str] | None:
     """(kind, code, text) of one message, or None (a heartbeat that changes nothing, a GCS's heartbeat)."""
     if topic == "/MODE":
-        return "mode", msg.ModeNum, f"{mode_name(int(msg.ModeNum))} (reason {int(msg.Rsn)})"
+        return "mode", msg.ModeNum, f"{_mode_text(msg.ModeNum)} (reason {_whole(msg.Rsn)})"
     if topic == "/EV":
-        return "event", msg.Id, EVENTS.get(int(msg.Id), f"event {int(msg.Id)}")
+        ev = _whole(msg.Id)
+        return "event", msg.Id, EVENTS.get(ev, f"event {ev}") if ev is not None else "event ?"
     if topic == "/ARM":
         return "arm", msg.ArmState, "armed" if msg.ArmState else "disarmed"
     if topic in ("/MSG", "/STATUSTEXT"):
         return "message", math.nan, str(msg.Message if topic == "/MSG" else msg.text)
     if msg.autopilot == _MAV_AUTOPILOT_INVALID:
         return None
-    armed = float(int(msg.base_mode) & _ARMED_BIT)
+    armed = float((_whole(msg.base_mode) or 0) & _ARMED_BIT)
     if last.get("mode") != msg.custom_mode:
         last["mode"], last["armed"] = msg.custom_mode, armed
-        return "mode", msg.custom_mode, mode_name(int(msg.custom_mode))
+        return "mode", msg.custom_mode, _mode_text(msg.custom_mode)
     if last.get("armed") != armed:
         last["armed"] = armed
         return "arm", float(armed > 0), "armed" if armed else "disarmed"
@@ -140,7 +160,7 @@ def modes_table(log: MissionLog) -> pd.DataFrame:
     except (UuvlabError, OSError):
         return empty
     ev = ev[ev.kind == "mode"].reset_index(drop=True)
-    modes = [mode_name(int(c)) for c in ev.code]
+    modes = [_mode_text(c) for c in ev.code]
     return pd.DataFrame(
         {"t_s": ev.t_s, "stamp_ns": ev.stamp_ns, "mode": pd.Series(modes, dtype="str"), "code": ev.code}
     )

@@ -79,10 +79,21 @@ def plotly_bundle_b64() -> str:
     return base64.b64encode(gzip.compress(get_plotlyjs().encode(), compresslevel=9, mtime=0)).decode("ascii")
 
 
+#: the characters an HTML parser acts on inside a <script> (``</script>``, ``<!--`` which puts
+#: the parser in its double-escaped state until a ``-->``, entities): JSON writes them as escapes,
+#: which every JSON parser reads back as the same string
+_HTML_SENSITIVE = str.maketrans({"<": "\\u003c", ">": "\\u003e", "&": "\\u0026"})
+
+
 def script_json(data: Any) -> str:
-    """JSON safe inside ``<script>``: ``</`` written ``<\\/`` (the same string to a JSON parser)."""
+    """JSON safe inside ``<script type="application/json">``: ``<``, ``>`` and ``&`` written ``\\u003c`` ...
+
+    Escaping only ``</`` was not enough: a name holding ``<!--<script>`` left the page's
+    parser inside the script element, and no figure was drawn. JSON has these characters
+    only inside strings, where the escape is the same character to ``JSON.parse``.
+    """
     text = data if isinstance(data, str) else json.dumps(data, sort_keys=True, default=str)
-    return text.replace("</", "<\\/")
+    return text.translate(_HTML_SENSITIVE)
 
 
 def figure_block(fig: go.Figure, index: int) -> str:

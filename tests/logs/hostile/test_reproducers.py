@@ -21,7 +21,7 @@ from .bounded import cli_bounded, open_bounded
 def _entries() -> list[Path]:
     out = []
     for entry in sorted(HOSTILE.iterdir()):
-        if entry.name.startswith("README"):
+        if entry.name.startswith("README") or entry.name == "turn3":  # turn3: issue 26's, tested per H-number
             continue
         inner = list(entry.iterdir()) if entry.is_dir() else []
         # A folder with a metadata.yaml is a rosbag2 bag; a folder of one file stands for that file;

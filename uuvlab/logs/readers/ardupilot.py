@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from keyword import iskeyword
 from pathlib import Path
@@ -34,6 +34,24 @@ _HEADING = struct.Struct("<d")
 _THRUST = struct.Struct("<4dd??")
 #: a record whose time jumps further than this from the previous one has a damaged time field
 MAX_JUMP_NS = 3600 * 1_000_000_000
+#: a time (ns) at or past this is damaged: it does not fit the int64 every time column is
+MAX_TIME_NS = 1 << 63
+
+
+def finite_ints(values: Iterable[float]) -> tuple[int, ...]:
+    """The distinct whole values among ``values``, sorted; NaN and infinities (damage) left out."""
+    return tuple(sorted({int(v) for v in values if math.isfinite(v)}))
+
+
+def without_infinities(nums: tuple[float, ...]) -> tuple[tuple[float, ...], int]:
+    """``nums`` with every infinity made NaN, and how many there were.
+
+    An infinity in a record whose CRC holds is what the vehicle logged: data, kept as a
+    missing value (NaN, which every table already holds for a missing reading), never a
+    reason to stop reading the rest of the file.
+    """
+    kept = tuple(v if v - v == 0.0 or v != v else math.nan for v in nums)
+    return kept, sum(1 for v in nums if v in (math.inf, -math.inf))
 
 
 @dataclass(frozen=True)
@@ -108,7 +126,8 @@ def _deriver(d: Derivation, schema: Schema, cids: dict[int, int]) -> _Derive:
         sc, nan = d.scale, math.nan
 
         def rng(t: int, nums: tuple[float, ...]) -> tuple[int, bytes] | None:
-            cid = cids.get(int(nums[inst]) if inst >= 0 else 0)
+            which = nums[inst] if inst >= 0 else 0.0
+            cid = cids.get(int(which)) if math.isfinite(which) else None
             if cid is None:
                 return None
             lo, hi = (nums[idx[1]] * sc, nums[idx[2]] * sc) if len(idx) == 3 else (nan, nan)
@@ -165,9 +184,10 @@ def _iterate(
     src: Source, issues: list[LogIssue], cid_of: dict[str, int], derived: dict[str, list[tuple[int, _Derive]]]
 ) -> Iterator[RawMessageTuple]:
     """Every record as a message of its type, each followed by the contract messages made from it."""
-    read = 0
+    read = infinite = 0
     schemas = src.schemas
     stray: dict[str, int] = {}
+    inf = math.inf
     try:
         for name, st, t, nums, texts, comp in src.records(issues):
             cid = cid_of.get(name)
@@ -175,6 +195,9 @@ def _iterate(
                 stray[name] = stray.get(name, 0) + 1
                 continue
             read += 1
+            if inf in nums or -inf in nums:
+                nums, k = without_infinities(nums)
+                infinite += k
             yield cid, t, encode(schemas[name], st, nums, texts)
             for want, fn in derived.get(name, ()):
                 if want and comp != want:
@@ -184,9 +207,22 @@ def _iterate(
                     yield out[0], t, out[1]
     except Exception as err:  # noqa: BLE001 - pymavlink raises anything on damaged bytes (AttributeError, struct.error...)
         salvage(src.path, issues, read, err, "mid-file")
+    if infinite:
+        issues.append(LogIssue("bad-data", f"{infinite} infinite values in {src.format} records: kept as NaN"))
     if stray:
         shown = ", ".join(f"{k} ({v})" for k, v in sorted(stray.items()))
         issues.append(LogIssue("salvaged", f"messages of types the file's index did not list were dropped: {shown}"))
 
 
-__all__ = ["Schema", "Source", "Record", "as_rawlog", "encode", "field_name", "MAX_JUMP_NS"]
+__all__ = [
+    "Schema",
+    "Source",
+    "Record",
+    "as_rawlog",
+    "encode",
+    "field_name",
+    "finite_ints",
+    "without_infinities",
+    "MAX_JUMP_NS",
+    "MAX_TIME_NS",
+]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
+import struct
 import types
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -19,7 +20,7 @@ from typing import Any
 from ..ardusub import DERIVED
 from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
-from .ardupilot import MAX_JUMP_NS, Record, Schema, Source, as_rawlog
+from .ardupilot import MAX_JUMP_NS, MAX_TIME_NS, Record, Schema, Source, as_rawlog
 from .base import RawLog
 
 #: the records that define the others; not messages of their own
@@ -28,6 +29,8 @@ _TEXT_CHARS = frozenset("nNZ")
 #: GPS week 0 began 1980-01-06 (UNIX 315964800 s); GPS time runs 18 s ahead of UTC (since 2017)
 _GPS_EPOCH_S = 315_964_800
 _GPS_LEAP_S = 18
+#: a GPS time past 2100-01-01 is not a wall clock a log is shifted onto
+_WALL_MAX_MS = 4_102_444_800_000
 
 
 def _quiet(*args: object, **kwargs: object) -> None:
@@ -36,6 +39,8 @@ def _quiet(*args: object, **kwargs: object) -> None:
 
 #: the name given to a message type whose FMT record is damaged (its records are skipped)
 DAMAGED = "DAMAGED_FMT_"
+#: every DataFlash record opens with 0xA3 0x95 and its type byte; an FMT's Length counts them
+RECORD_HEADER_BYTES = 3
 
 
 def _tolerant_format(base: Any) -> Any:
@@ -44,6 +49,9 @@ def _tolerant_format(base: Any) -> Any:
     Both of pymavlink's indexers raise on a format character they do not know
     (one flipped byte in one of ~150 FMT records); the type is named
     ``DAMAGED_FMT_<id>`` instead, with no fields, so its records are skipped.
+    A Length that disagrees with the format's own size is damage too: the indexer
+    steps through the file by it, and a Length of 0 never steps (it looped until the
+    memory was gone). Such a type is damaged, stepped over by its format's size.
     """
 
     class TolerantFormat(base):  # type: ignore[misc]  # pymavlink is untyped
@@ -52,6 +60,9 @@ def _tolerant_format(base: Any) -> Any:
                 super().__init__(ftype, name, flen, fmt, columns, oldfmt)
             except Exception:  # noqa: BLE001 - pymavlink raises a bare Exception for an unknown format character
                 super().__init__(ftype, f"{DAMAGED}{ftype}", flen, "B" * max(int(flen) - 3, 0), "", oldfmt)
+            size = RECORD_HEADER_BYTES + struct.calcsize(self.msg_struct)
+            if int(flen) != size:
+                super().__init__(ftype, f"{DAMAGED}{ftype}", size, "B" * (size - RECORD_HEADER_BYTES), "", oldfmt)
 
         def set_unit_ids(self, unit_ids: str, unit_lookup: object) -> None:
             try:  # a damaged FMTU (or one naming a damaged type) leaves the units unset, not the log unread
@@ -161,7 +172,7 @@ def _instances(r: Any, name: str, field: str) -> tuple[int, ...]:
             break
         try:
             seen.add(int(getattr(m, field)))
-        except (AttributeError, TypeError, ValueError):
+        except (AttributeError, TypeError, ValueError, OverflowError):  # NaN / inf: damage, one sensor assumed
             seen.add(0)  # an older format without the field: one sensor
     return tuple(sorted(seen))
 
@@ -177,8 +188,9 @@ def _wall_offset_ns(r: Any) -> int:
         try:
             if int(m.Status) >= 3 and int(m.GWk) > 0:
                 unix_ms = (_GPS_EPOCH_S - _GPS_LEAP_S) * 1000 + int(m.GWk) * 604_800_000 + int(m.GMS)
-                return unix_ms * 1_000_000 - int(m.TimeUS) * 1000
-        except (AttributeError, TypeError, ValueError):
+                if unix_ms < _WALL_MAX_MS:  # week 65535 is legal, but 1,256 years on: no clock to shift onto
+                    return unix_ms * 1_000_000 - int(m.TimeUS) * 1000
+        except (AttributeError, TypeError, ValueError, OverflowError):
             continue
     return 0
 
@@ -186,7 +198,7 @@ def _wall_offset_ns(r: Any) -> int:
 def _records(r: Any, schemas: dict[str, Schema], offset_ns: int, issues: list[LogIssue]) -> Iterator[Record]:
     """The log's records in file order, with the bytes pymavlink skipped and the damaged times counted."""
     skipped = jumps = 0
-    last = -1
+    last = base_us = -1
     pending: list[tuple[str, tuple[float, ...], tuple[str, ...]]] = []
     convs: dict[str, tuple[Any, _Convert, int]] = {}
     while True:
@@ -210,8 +222,14 @@ def _records(r: Any, schemas: dict[str, Schema], offset_ns: int, issues: list[Lo
             )
         nums, texts = conv[1](m._elements)
         if conv[2] >= 0:
-            t = int(nums[conv[2]]) * 1000 + offset_ns
-            if last >= 0 and abs(t - last) > MAX_JUMP_NS:
+            if base_us < 0 and math.isfinite(nums[conv[2]]):
+                base_us = _base_us(int(nums[conv[2]]), offset_ns, issues)
+            t = _time_ns(nums[conv[2]], base_us, offset_ns)
+            if t < 0 and last < 0:  # a damaged first time: the record waits for the first good one
+                jumps += 1
+                pending.append((name, nums, texts))
+                continue
+            if t < 0 or (last >= 0 and abs(t - last) > MAX_JUMP_NS):
                 jumps, t = jumps + 1, last
             if last < 0:
                 yield from ((n, t, t, a, b, 0) for n, a, b in pending)
@@ -227,6 +245,26 @@ def _records(r: Any, schemas: dict[str, Schema], offset_ns: int, issues: list[Lo
 
 
 _Convert = Callable[[list[Any]], tuple[tuple[float, ...], tuple[str, ...]]]
+
+
+def _base_us(first_us: int, offset_ns: int, issues: list[LogIssue]) -> int:
+    """The TimeUS counted as 0: none (0), unless the first time in ns would not fit an int64.
+
+    TimeUS is a uint64 and any value is legal; the time columns are int64 ns, so a log whose
+    clock starts past 2^63 ns is counted from its first record instead (and said so).
+    """
+    if first_us * 1000 + offset_ns < MAX_TIME_NS:
+        return 0
+    issues.append(LogIssue("bad-data", f"TimeUS starts at {first_us} us (past int64 ns): times counted from there"))
+    return first_us
+
+
+def _time_ns(time_us: float, base_us: int, offset_ns: int) -> int:
+    """A record's time in ns from its TimeUS; -1 when it is no time (NaN, before the base, past int64)."""
+    if not math.isfinite(time_us):
+        return -1
+    t = (int(time_us) - max(base_us, 0)) * 1000 + offset_ns
+    return t if 0 <= t < MAX_TIME_NS else -1
 
 
 def _converter(fmt: Any, s: Schema) -> _Convert:

@@ -22,7 +22,7 @@ from typing import Any
 from ..ardusub import DERIVED
 from ..errors import LogCorruptError, LogFormatError
 from ..issues import LogIssue
-from .ardupilot import MAX_JUMP_NS, Record, Schema, Source, as_rawlog
+from .ardupilot import MAX_JUMP_NS, MAX_TIME_NS, Record, Schema, Source, as_rawlog, finite_ints
 from .base import RawLog, salvage
 
 
@@ -60,20 +60,21 @@ def _read_all(path: Path) -> tuple[dict[str, Schema], list[Record], list[LogIssu
     schemas: dict[str, Schema] = {}
     records: list[Record] = []
     bad = unknown = jumps = 0
-    last = -1
+    last = end = -1
     try:
         while True:
             m = f.recv_msg()
             if m is None:
                 break
+            end = f.f.tell()  # pymavlink reads a record's bytes exactly: here the packet ends
             name = m.get_type()
             if name == "BAD_DATA" or name.startswith("UNKNOWN_"):
                 # UNKNOWN_<id>: an id the dialect lacks, so no CRC could be checked (often damage)
                 bad, unknown = bad + (name == "BAD_DATA"), unknown + (name != "BAD_DATA")
                 continue
             t = round(float(m._timestamp) * 1e6) * 1000
-            if last >= 0 and abs(t - last) > MAX_JUMP_NS:
-                jumps, t = jumps + 1, last
+            if not 0 <= t < MAX_TIME_NS or (last >= 0 and abs(t - last) > MAX_JUMP_NS):
+                jumps, t = jumps + 1, max(last, 0)
             last = t
             rec = _record(schemas, m, name, t)
             if rec is None:
@@ -84,6 +85,8 @@ def _read_all(path: Path) -> tuple[dict[str, Schema], list[Record], list[LogIssu
         salvage(path, issues, len(records), err, f"at byte {f.f.tell()}")
     finally:
         leftover = f.mav.buf_len() if hasattr(f.mav, "buf_len") else 0
+        # a cut inside a record's 8-byte time: pymavlink reads the stub and stops without a word
+        leftover = leftover or max(f.f.seek(0, 2) - max(end, 0), 0)
         f.close()
     if unknown:
         issues.append(
@@ -167,5 +170,5 @@ def open_tlog(path: Path) -> RawLog:
         s = schemas.get(d.source)
         if d.instance and s is not None and d.instance in s.numbers:
             k = s.numbers.index(d.instance)
-            instances[d.source] = tuple(sorted({int(r[3][k]) for r in records if r[0] == d.source}))
+            instances[d.source] = finite_ints(r[3][k] for r in records if r[0] == d.source)
     return as_rawlog(Source(path, "tlog", schemas, replay, instances=instances))
