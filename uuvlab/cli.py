@@ -78,9 +78,16 @@ EXTRA_OF: dict[str, str] = {
 USAGE_EXIT, INTERNAL_EXIT = 2, 3
 
 
+#: the longest message printed: a message quoting a 160 KB argument is no message
+MESSAGE_MAX_CHARS = 2000
+
+
 def one_line(text: object) -> str:
-    """``text`` on one line (a message may quote a multi-line value from a file)."""
-    return " ".join(str(text).split())
+    """``text`` on one line (a message may quote a multi-line value from a file), cut to MESSAGE_MAX_CHARS."""
+    line = " ".join(str(text).split())
+    if len(line) <= MESSAGE_MAX_CHARS:
+        return line
+    return f"{line[:MESSAGE_MAX_CHARS]}... ({len(line)} characters in all)"
 
 
 class OneLineParser(argparse.ArgumentParser):

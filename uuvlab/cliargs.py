@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import stat
 import tomllib
@@ -139,9 +140,9 @@ def parse_tolerances(items: list[str], signals: Mapping[str, Sequence[str]]) -> 
         try:
             tol = float(value)
         except ValueError:
-            raise UsageError(f"--tolerance {item!r}: {value!r} is not a number") from None
-        if not tol >= 0:
-            raise UsageError(f"--tolerance {item!r}: must be >= 0")
+            raise UsageError(f"--tolerance {quoted(item)}: {quoted(value)} is not a number") from None
+        if not 0 <= tol < math.inf:  # an infinite tolerance would pass every replay
+            raise UsageError(f"--tolerance {quoted(item)}: must be a finite number >= 0")
         out[name] = tol
     return out
 

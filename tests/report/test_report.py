@@ -80,7 +80,8 @@ def test_anonymise_drops_paths_and_absolute_times(plain: Made, anonymous: Made) 
         assert text not in anonymous.outside_bundle, text
     run = anonymous.manifest["runs"][0]
     assert not {"path", "start_ns", "end_ns", "start_utc"} & set(run)
-    assert run["name"] == "case-1.bag" and run["sha256"] == plain.manifest["runs"][0]["sha256"]
+    assert run["name"] == "run" and run["sha256"] == plain.manifest["runs"][0]["sha256"]
+    assert "case-1.bag" not in anonymous.outside_bundle  # the run is named by its alias, everywhere
     assert anonymous.manifest["command"] == "uuvlab report case-1.bag --html anonymous.html --anonymise"
 
 
@@ -151,7 +152,8 @@ def test_anonymise_other_formats(log) -> None:
 
     report = build_report(DATASETS / log, anonymise=True)
     assert str(DATASETS) not in report.html
-    assert report.manifest["runs"][0]["name"] == log.split("/")[-1]
+    assert report.manifest["runs"][0]["name"] == "run"  # an alias: a file name can be a date and time
+    assert log.split("/")[-1] not in report.html.split('id="uuvlab-plotly-bundle"')[0]
 
 
 def test_a_log_that_cannot_be_replayed_is_still_reported(work, capsys) -> None:

@@ -142,11 +142,11 @@ def _plan(args: argparse.Namespace) -> list[RunTask]:
     if args.set and not args.replay:
         raise UsageError("--set changes the replayed controller: use it with --replay")
     _check_overrides(base.replay_overrides)
+    _guard_outputs(args)  # an input named as an output: refused as that, before "exists already"
     _check_outputs(args)
     window = Window.parse(args.window) if args.window else None
     thresholds = Thresholds(max_std_deviation_deg=args.max_std) if args.max_std is not None else None
     topic_map, target = _map_and_target(args)
-    _guard_outputs(args)
     return plan_campaign(
         args.paths,
         args.campaign,

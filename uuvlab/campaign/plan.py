@@ -219,12 +219,15 @@ def find_runs(paths: Sequence[str]) -> list[tuple[Path, Path]]:
     """``(root, log path)`` for every log named by PATHs (files, folders or globs).
 
     ``root`` is the folder the run's key is taken relative to. A PATH that
-    matches nothing, or a folder without logs, is an error.
+    matches nothing, or a folder without logs, is an error. A PATH that exists is
+    that file or folder, whatever characters its name holds (``run[1].bag`` is not
+    a pattern for ``run1.bag``); only a PATH that names nothing is a glob.
     """
     found: list[tuple[Path, Path]] = []
     seen = set()
     for text in paths:
-        matches = sorted(glob.glob(text, recursive=True)) if glob.has_magic(text) else [text]
+        literal = os.path.lexists(text) or not glob.has_magic(text)
+        matches = [text] if literal else sorted(glob.glob(text, recursive=True))
         matches = [m for m in matches if os.path.exists(m)]
         if not matches:
             raise SettingsError(text, "no such file or folder")

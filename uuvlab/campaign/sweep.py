@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -49,27 +50,65 @@ def _short(value: Any) -> str:
     return f"{value:.10g}" if isinstance(value, float) else str(value)
 
 
+#: the most settings a sweep runs (the product of its axes): each is a closed-loop run per log,
+#: about a second each; a grid above this is refused before any work (1e9 values ran out of memory)
+MAX_SWEEP_SETTINGS = 10_000
+
+
+def _axis(spec: str) -> list[float]:
+    """One ``--sweep`` axis's values (``LO:HI:N`` or ``V1,V2,...``), finite and at most MAX_SWEEP_SETTINGS."""
+    if ":" in spec:
+        lo, hi, n = spec.split(":")
+        count = int(n)
+        if not 1 <= count <= MAX_SWEEP_SETTINGS:
+            raise ValueError(f"N must be 1 to {MAX_SWEEP_SETTINGS}")
+        a, b = float(lo), float(hi)
+        values = [a] if count == 1 else [a + (b - a) * i / (count - 1) for i in range(count)]
+    else:
+        parts = spec.split(",")
+        if len(parts) > MAX_SWEEP_SETTINGS:
+            raise ValueError(f"more than {MAX_SWEEP_SETTINGS} values")
+        values = [float(v) for v in parts]
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError("values must be finite numbers (no nan or inf)")
+    return values
+
+
 def parse_sweep(items: Sequence[str]) -> dict[str, list[Any]]:
-    """``["pid.kp=0.4:0.8:5", "pid.kd=0,0.1"]`` -> ``{"pid.kp": [0.4, 0.5, ...], "pid.kd": [0.0, 0.1]}``."""
+    """``["pid.kp=0.4:0.8:5", "pid.kd=0,0.1"]`` -> ``{"pid.kp": [0.4, 0.5, ...], "pid.kd": [0.0, 0.1]}``.
+
+    Refused (UsageError, before any work): a malformed axis, a non-finite value, a key the
+    controller config does not take, a grid of more than ``MAX_SWEEP_SETTINGS`` settings.
+    """
+    from uuvlab.cliargs import quoted
+
     grid: dict[str, list[Any]] = {}
+    total = 1
     for item in items:
         key, sep, spec = item.partition("=")
         if not sep or not key.strip() or not spec.strip():
-            raise UsageError(f"--sweep {item!r}: expected KEY=LO:HI:N or KEY=V1,V2,...")
+            raise UsageError(f"--sweep {quoted(item)}: expected KEY=LO:HI:N or KEY=V1,V2,...")
         try:
-            if ":" in spec:
-                lo, hi, n = spec.split(":")
-                count = int(n)
-                if count < 1:
-                    raise ValueError("N must be >= 1")
-                a, b = float(lo), float(hi)
-                values: list[Any] = [a] if count == 1 else [a + (b - a) * i / (count - 1) for i in range(count)]
-            else:
-                values = [float(v) for v in spec.split(",")]
+            values = _axis(spec)
         except ValueError as err:
-            raise UsageError(f"--sweep {item!r}: {err}") from None
+            raise UsageError(f"--sweep {quoted(item)}: {quoted(str(err))[1:-1]}") from None
+        total *= len(values)
+        if total > MAX_SWEEP_SETTINGS:
+            raise UsageError(f"--sweep: the grid has more than {MAX_SWEEP_SETTINGS} settings (their product)")
         grid[key.strip()] = values
+    _check_keys(grid)
     return grid
+
+
+def _check_keys(grid: Mapping[str, Sequence[Any]]) -> None:
+    """Every swept key one the controller config takes, with its first value (a UsageError otherwise)."""
+    from uuvlab.errors import ConfigError
+    from uuvlab.onboard import ControllerConfig
+
+    try:
+        ControllerConfig().with_overrides({k: v[0] for k, v in grid.items() if v})
+    except ConfigError as err:
+        raise UsageError(f"--sweep: {err}") from None
 
 
 def sweep_campaign(base: str, setting: Mapping[str, Any]) -> str:
@@ -159,7 +198,8 @@ def _aggregate(runs: pd.DataFrame, by: str) -> tuple[pd.DataFrame, dict[str, Any
     rows = []
     for campaign, group in runs.groupby("campaign", sort=False):
         ok = group[group["status"] == "ok"]
-        values = ok[by].astype(float)
+        # no run scored: the rows of failed runs hold no figure columns at all
+        values = ok[by].astype(float) if by in ok else pd.Series([], dtype=float)
         score = values.abs().mean() if by == "mean_deviation_deg" else values.mean()
         rows.append(
             {

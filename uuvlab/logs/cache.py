@@ -122,14 +122,39 @@ def _read_entry(entry: Path, verify: bool) -> dict[str, pa.Buffer]:
     return blobs
 
 
+#: the Arrow type each column dtype is stored as (``pa.Table.from_pandas`` of a MissionLog table)
+_ARROW_TYPES = {"float64": pa.float64(), "int64": pa.int64(), "bool": pa.bool_(), "str": pa.large_string()}
+
+
+def _checked_arrow(name: str, data: pa.Buffer) -> pa.Table:
+    """The Arrow table of a table file, checked before any of it is used (else ValueError).
+
+    A digest only says the bytes are the ones written; an entry rewritten with its digests
+    recomputed passes it. So the file is never trusted for memory safety: its columns and
+    their Arrow types must be the schema's, with no pandas metadata (which could rebuild any
+    index), and ``validate(full=True)`` checks every buffer's lengths and offsets. Without it
+    a changed offset made ``to_pandas`` read outside the map (the process died, exit 139).
+    """
+    table = ipc.open_file(data).read_all()
+    cols = columns.TABLES[name]
+    if tuple(table.schema.names) != cols:
+        raise ValueError(f"{name}: columns differ")
+    for c, f in zip(cols, table.schema):
+        if f.type != _ARROW_TYPES.get(column_dtype(c)):
+            raise ValueError(f"{name}.{c}: Arrow type {f.type}")
+    table.validate(full=True)
+    return table.replace_schema_metadata(None)
+
+
 def _table(name: str, data: pa.Buffer) -> pd.DataFrame:
     """A table from its checked Arrow IPC bytes, with the schema's columns and dtypes (else ValueError).
 
     ``split_blocks``: one block per column, so the numeric columns stay views of the mapped file.
     """
-    df: pd.DataFrame = ipc.open_file(data).read_all().to_pandas(split_blocks=True)
+    table = _checked_arrow(name, data)
+    df: pd.DataFrame = table.to_pandas(split_blocks=True)
     cols = columns.TABLES[name]
-    if tuple(df.columns) != cols:
+    if tuple(df.columns) != cols or len(df) != table.num_rows:
         raise ValueError(f"{name}: columns differ")
     for c in cols:
         if str(df[c].dtype) != column_dtype(c):

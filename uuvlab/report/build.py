@@ -10,7 +10,6 @@ wall-clock start, and the page is checked for them before it is returned.
 from __future__ import annotations
 
 import itertools
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,10 +19,11 @@ from uuvlab.atomic import write_text_atomic
 
 from . import figures as rfig
 from . import sections
-from .content import RunContent, gather
+from .anonymous import alias, check_anonymous, scrub
+from .content import gather
 from .errors import ReportError
-from .manifest import default_command, manifest, wall_clock
-from .page import BUNDLE_ID, figure_block, page
+from .manifest import default_command, manifest
+from .page import figure_block, page
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
@@ -31,10 +31,6 @@ if TYPE_CHECKING:
     from uuvlab.logs.model import TargetSchedule
     from uuvlab.logs.topicmap import TopicMap
     from uuvlab.metrics.score import ScoreSettings
-
-
-_DAY_NS = 86_400 * 10**9
-_LONG_NUMBER = re.compile(r"(?<![\w.])\d{16,20}(?![\w.])")
 
 
 @dataclass(frozen=True)
@@ -72,8 +68,11 @@ def build_report(
     file), and ``ReportError`` when an anonymised page would still hold a path or
     an absolute time.
     """
-    main_run = gather(log, settings, name=name, topic_map=topic_map, target=target)
-    runs = [main_run, *(gather(p, settings, target=target) for p in compare)]
+    main_run = gather(log, settings, name=alias(0) if anonymise else name, topic_map=topic_map, target=target)
+    others = (
+        gather(p, settings, name=alias(i) if anonymise else None, target=target) for i, p in enumerate(compare, 1)
+    )
+    runs = [main_run, *others]
     if command is None:
         names = [r.name if anonymise else str(p) for r, p in zip(runs, (log, *compare), strict=True)]
         command = default_command(names[0], names[1:], "report.html", anonymise=anonymise)
@@ -97,45 +96,6 @@ def build_report(
         html = scrub(html, runs)
         check_anonymous(html, runs, log)
     return Report(html=html, manifest=man, figures=next(counter))
-
-
-def _private(runs: Sequence[RunContent]) -> list[str]:
-    """The texts an anonymised report must not hold: each log's path (as given and
-    resolved), its folder, and its start and end stamps (raw and as UTC)."""
-    out: list[str] = []
-    for r in runs:
-        m = r.log.meta
-        p = Path(m.path)
-        out += [str(p), str(p.resolve()), str(p.parent.resolve())]
-        if str(p.parent) not in ("", "."):
-            out.append(str(p.parent))
-        out += [str(m.start_ns), str(m.end_ns), wall_clock(m.start_ns)[:19]]
-    return [t for t in dict.fromkeys(out) if len(t) > 1]
-
-
-def scrub(html: str, runs: Sequence[RunContent]) -> str:
-    """``html`` with every log path written as the log's name (longest paths first)."""
-    names: dict[str, str] = {}
-    for r in runs:
-        p = Path(r.log.meta.path)
-        names[str(p.resolve())] = r.name
-        names[str(p)] = r.name
-    for path in sorted(names, key=len, reverse=True):
-        html = html.replace(path, names[path])
-    return html
-
-
-def check_anonymous(html: str, runs: Sequence[RunContent], log: str | Path) -> None:
-    """Raise ``ReportError`` when the page outside Plotly's bundle holds a private text."""
-    text = html.split(f'id="{BUNDLE_ID}"', 1)[0]
-    for private in _private(runs):
-        if private in text:
-            raise ReportError(log, f"the anonymised report would still hold {private!r}; not written")
-    # any other absolute stamp: a number of nanoseconds within a day of a log's span
-    spans = [(r.log.meta.start_ns - _DAY_NS, r.log.meta.end_ns + _DAY_NS) for r in runs]
-    for m in _LONG_NUMBER.finditer(text):
-        if any(lo <= int(m.group()) <= hi for lo, hi in spans):
-            raise ReportError(log, f"the anonymised report would still hold the stamp {m.group()}; not written")
 
 
 def write_report(report: Report, html_out: str | Path, pdf_out: str | Path | None = None) -> Path:

@@ -116,3 +116,96 @@ def test_h18_a_topic_map_that_is_a_device_or_fifo_is_refused(tmp_path: Path) -> 
         done = cli_bounded(["inspect", "--no-cache", "--topic-map", topic_map, str(log)], timeout_s=60)
         assert done.returncode == 2, done.stderr
         assert done.stderr.count("\n") == 1 and "not a regular file" in done.stderr
+
+
+_FLIP_CACHE = r"""
+import json, os, random, shutil, sys, zlib
+from pathlib import Path
+os.environ["UUVLAB_CACHE_DIR"] = sys.argv[1]
+from uuvlab.logs import cache
+from uuvlab.logs.open import open_log, sha256_of
+log_path = sys.argv[2]
+log = open_log(log_path)  # stores the entry
+sha = sha256_of(log_path)
+root = Path(sys.argv[1])
+entry = next(p for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
+good = root / "good"
+shutil.copytree(entry, good)
+rng = random.Random(26)
+served = dropped = 0
+for i in range(int(sys.argv[3])):
+    shutil.rmtree(entry, ignore_errors=True)
+    shutil.copytree(good, entry)
+    name = rng.choice(["plan", "heading", "ranges", "thrusters"]) + ".arrow"
+    f = entry / name
+    b = bytearray(f.read_bytes())
+    for _ in range(rng.randint(1, 4)):
+        b[rng.randrange(len(b))] = rng.randrange(256)
+    f.write_bytes(bytes(b))
+    digests = json.loads((entry / "digests.json").read_text())
+    digests["files"][name] = cache.file_digest(bytes(b))  # the digest recomputed: only validation is left
+    (entry / "digests.json").write_text(json.dumps(digests))
+    got = cache.load(entry.name, Path(log_path), sha256=sha)
+    if got is None:
+        dropped += 1
+        continue
+    served += 1
+    for df in got.tables.values():  # every value touched: a bad offset would read outside the map here
+        for c in df.columns:
+            list(df[c])
+print(json.dumps({"served": served, "dropped": dropped}))
+"""
+
+
+@pytest.mark.timeout(600)
+def test_h13_a_cache_table_rewritten_with_its_digest_is_validated_not_trusted(tmp_path: Path) -> None:
+    """Changed bytes in a cached table, digests recomputed: the entry is dropped or is still a sound table;
+    never a crash (score died with exit 139) or an ArrowException."""
+    import json
+    import subprocess
+    import sys
+
+    from ..paths import REPO
+
+    log = tmp_path / "run.bag"
+    shutil.copy(TURN3 / "check-toml-deep" / "run.bag", log)
+    done = subprocess.run(
+        [sys.executable, "-c", _FLIP_CACHE, str(tmp_path / "cache"), str(log), "150"],
+        capture_output=True,
+        text=True,
+        timeout=500,
+        cwd=REPO,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    counts = json.loads(done.stdout.splitlines()[-1])
+    assert counts["dropped"] > 0 and counts["served"] + counts["dropped"] == 150
+
+
+@pytest.mark.timeout(300)
+def test_h13_a_cache_table_of_another_type_is_dropped_and_the_log_read_again(tmp_path: Path, monkeypatch) -> None:
+    import json
+
+    import pyarrow as pa
+    import pyarrow.ipc as ipc
+
+    from uuvlab.logs import cache
+    from uuvlab.logs.open import open_log
+
+    monkeypatch.setenv("UUVLAB_CACHE_DIR", str(tmp_path / "cache"))
+    log = tmp_path / "run.bag"
+    shutil.copy(TURN3 / "check-toml-deep" / "run.bag", log)
+    first = open_log(log)
+    entry = next(p for p in (tmp_path / "cache").iterdir() if p.is_dir())
+    heading = first.tables["heading"]
+    bad = pa.table({c: pa.array([str(v) for v in heading[c]]) for c in heading.columns})  # every column text
+    sink = pa.BufferOutputStream()
+    with ipc.new_file(sink, bad.schema) as w:
+        w.write_table(bad)
+    data = sink.getvalue().to_pybytes()
+    (entry / "heading.arrow").write_bytes(data)
+    digests = json.loads((entry / "digests.json").read_text())
+    digests["files"]["heading.arrow"] = cache.file_digest(data)
+    (entry / "digests.json").write_text(json.dumps(digests))
+    again = open_log(log)
+    assert again.tables["heading"].equals(heading)
+    assert str(again.tables["heading"]["heading_deg"].dtype) == "float64"

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Protocol
 
 from ..detect import DATAFLASH, MCAP, ROS1, ROS2_DIR, SQLITE, TLOG, ZIP, ZSTD, detect
-from ..errors import LogFormatError, PathLike
+from ..errors import LogError, LogFormatError, PathLike
 from ..safezip import extracted
 from .base import RawLog
 from .dataflash import open_dataflash
@@ -54,6 +54,19 @@ def open_kind(path: Path, kind: str) -> RawLog:
     return reader(path)
 
 
+def in_archive(err: LogError, archive: Path, inner: Path) -> LogError:
+    """``err`` naming the archive's member (``run.zip:bag/x.db3``) instead of the temporary file it was
+    unpacked to, which is gone by the time the message is read; ``err`` itself when it names another path."""
+    if err.path != inner and inner not in err.path.parents:
+        return err
+    member = Path(inner.name) / err.path.relative_to(inner)
+    named = type(err).__new__(type(err))  # the same class (LogCorruptError stays one), not re-initialised
+    named.__dict__.update(vars(err))
+    named.path = Path(f"{archive}:{member.as_posix().removesuffix('/.')}")
+    named.args = (f"{named.path}: {err.problem}",)
+    return named
+
+
 @contextmanager
 def opened(p: Path, kind: str) -> Iterator[tuple[RawLog, str | None]]:
     """The RawLog of ``p`` of ``kind`` (a zip unpacked first) and the format to show (``zip:<format>``).
@@ -62,11 +75,14 @@ def opened(p: Path, kind: str) -> Iterator[tuple[RawLog, str | None]]:
     """
     if kind == ZIP:
         with extracted(p) as inner:
-            raw = open_kind(inner, detect(inner))
             try:
-                yield raw, f"zip:{raw.format}"
-            finally:
-                raw.close()
+                raw = open_kind(inner, detect(inner))
+                try:
+                    yield raw, f"zip:{raw.format}"
+                finally:
+                    raw.close()
+            except LogError as err:
+                raise in_archive(err, p, inner) from None
         return
     raw = open_kind(p, kind)
     try:
