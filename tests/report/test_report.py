@@ -82,7 +82,7 @@ def test_anonymise_drops_paths_and_absolute_times(plain: Made, anonymous: Made) 
     assert not {"path", "start_ns", "end_ns", "start_utc"} & set(run)
     assert run["name"] == "run" and run["sha256"] == plain.manifest["runs"][0]["sha256"]
     assert "case-1.bag" not in anonymous.outside_bundle  # the run is named by its alias, everywhere
-    assert anonymous.manifest["command"] == "uuvlab report case-1.bag --html anonymous.html --anonymise"
+    assert anonymous.manifest["command"] == "uuvlab report run --html anonymous.html --anonymise"
 
 
 def test_same_inputs_same_bytes(anonymous: Made) -> None:
