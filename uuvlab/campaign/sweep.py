@@ -199,7 +199,7 @@ def _aggregate(runs: pd.DataFrame, by: str) -> tuple[pd.DataFrame, dict[str, Any
     for campaign, group in runs.groupby("campaign", sort=False):
         ok = group[group["status"] == "ok"]
         # no run scored: the rows of failed runs hold no figure columns at all
-        values = ok[by].astype(float) if by in ok else pd.Series([], dtype=float)
+        values = (ok[by] if by in ok else pd.Series([], dtype=float)).astype(float)
         score = values.abs().mean() if by == "mean_deviation_deg" else values.mean()
         rows.append(
             {
