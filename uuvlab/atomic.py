@@ -3,8 +3,10 @@
 The text goes to a temporary name in the destination's folder (same file
 system, so the rename is atomic), then ``os.replace`` puts it in place; on any
 failure the temporary file is removed. A reader never sees half a file and an
-interrupted write leaves no partial output. Whether an existing file may be
-replaced is the caller's rule (it raises its own error before calling).
+interrupted write leaves no partial output. A replaced file keeps its mode (a
+private report stays private). Whether an existing file may be replaced is the
+caller's rule (it raises its own error before calling; ``uuvlab.cliargs.OutputGuard``
+says which paths never may: the inputs).
 Standard library only: the live vehicle node uses it under the system Python.
 """
 
