@@ -39,13 +39,16 @@ def _report_html(
     ``compare``: (path, sha256) of the runs shown beside it."""
     from uuvlab.logs.model import parse_target
     from uuvlab.logs.topicmap import parse_map
+    from uuvlab.report.anonymous import alias
     from uuvlab.report.build import build_report
 
     tm = parse_map(map_text, f"topic map of {name}") if map_text else None
-    out = report_file_name(name)
-    shown = name if anonymise else path
+    # anonymised, the runs are their aliases everywhere (an upload's name can be its date and time)
+    out = report_file_name(alias(0) if anonymise else name)
+    shown = alias(0) if anonymise else path
     others = [p for p, _ in compare]
-    command = default_command(shown, [Path(p).name if anonymise else p for p in others], out, anonymise=anonymise)
+    shown_others = [alias(i) if anonymise else p for i, p in enumerate(others, 1)]
+    command = default_command(shown, shown_others, out, anonymise=anonymise)
     target = None if target_deg is None else parse_target(target_deg)
     if target is not None:
         command += f" --target-deg {target_deg:g}"

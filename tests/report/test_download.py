@@ -73,7 +73,7 @@ def test_anonymised_toggle_gives_the_anonymised_report(app_env) -> None:
     assert not at.exception
     html = app_env["case-1-report.html"][0]().decode()
     assert str(CASE1.parent) not in html.split("uuvlab-plotly-bundle", 1)[0]
-    assert "uuvlab report case-1.bag --html case-1-report.html --anonymise" in html
+    assert "uuvlab report run --html run-report.html --anonymise" in html  # the run's alias, not its name
 
 
 def test_heading_only_log_reported_with_the_target_entered_on_the_page(app_env, tmp_path, monkeypatch) -> None:
