@@ -3,8 +3,10 @@
 The text goes to a temporary name in the destination's folder (same file
 system, so the rename is atomic), then ``os.replace`` puts it in place; on any
 failure the temporary file is removed. A reader never sees half a file and an
-interrupted write leaves no partial output. Whether an existing file may be
-replaced is the caller's rule (it raises its own error before calling).
+interrupted write leaves no partial output. A replaced file keeps its mode (a
+private report stays private). Whether an existing file may be replaced is the
+caller's rule (it raises its own error before calling; ``uuvlab.cliargs.OutputGuard``
+says which paths never may: the inputs).
 Standard library only: the live vehicle node uses it under the system Python.
 """
 
@@ -32,14 +34,23 @@ def _read_umask() -> int:
 NEW_FILE_MODE = 0o666 & ~_read_umask()
 
 
+def mode_for(path: Path) -> int:
+    """The mode a file written at ``path`` gets: that of the file it replaces, else a new file's."""
+    try:
+        return os.stat(path).st_mode & 0o7777  # a replaced report stays as readable (or private) as it was
+    except OSError:
+        return NEW_FILE_MODE
+
+
 def partial_beside(path: Path) -> tuple[int, str]:
-    """A new temporary file beside ``path`` (same file system), with a new file's usual mode.
+    """A new temporary file beside ``path`` (same file system), with the mode ``mode_for`` gives.
 
     Returns the open descriptor and its name, as ``tempfile.mkstemp`` does.
     """
     folder = path.parent if str(path.parent) else Path(".")
+    mode = mode_for(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=folder)
-    os.fchmod(fd, NEW_FILE_MODE)
+    os.fchmod(fd, mode)
     return fd, tmp
 
 

@@ -109,9 +109,12 @@ class CampaignToml:
 
 def read_campaign_toml(path: Path) -> CampaignToml:
     """Parse and check a campaign.toml; errors name the file and the key."""
+    from uuvlab.cliargs import read_text_input, require_inside
+
+    require_inside(path, path.parent, "campaign file")  # a campaign.toml symlinked from elsewhere is not read
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        data = tomllib.loads(read_text_input(path, "campaign file"))
+    except tomllib.TOMLDecodeError as err:
         raise SettingsError(str(path), f"cannot read campaign file: {err}") from err
     except RecursionError:
         raise SettingsError(str(path), "cannot read campaign file: nested too deeply") from None
@@ -160,14 +163,17 @@ def _run_meta(path: Path, name: str, meta: dict[str, Any]) -> dict[str, Any]:
 
 def _map_of(path: Path, key: str, value: object) -> MapText:
     """A ``topic_map`` value of campaign.toml: a file relative to its folder, or an inline table."""
+    from uuvlab.cliargs import require_inside
     from uuvlab.errors import UuvlabError
-    from uuvlab.logs.topicmap import load_map, parse_map
+    from uuvlab.logs.topicmap import parse_map, read_map_text
 
     try:
         if isinstance(value, str):
             f = path.parent / value
-            load_map(f)  # checked now, before anything is scored
-            return MapText(f.read_text(encoding="utf-8"), str(f))
+            require_inside(f, path.parent, "topic map")  # no absolute path, ../ or symlink out of the campaign
+            text = read_map_text(f)
+            parse_map(text, f)  # checked now, before anything is scored
+            return MapText(text, str(f))
         if isinstance(value, dict):
             text = _inline_map_text(value)
             parse_map(text, f"{path}: {key}")
@@ -213,12 +219,15 @@ def find_runs(paths: Sequence[str]) -> list[tuple[Path, Path]]:
     """``(root, log path)`` for every log named by PATHs (files, folders or globs).
 
     ``root`` is the folder the run's key is taken relative to. A PATH that
-    matches nothing, or a folder without logs, is an error.
+    matches nothing, or a folder without logs, is an error. A PATH that exists is
+    that file or folder, whatever characters its name holds (``run[1].bag`` is not
+    a pattern for ``run1.bag``); only a PATH that names nothing is a glob.
     """
     found: list[tuple[Path, Path]] = []
     seen = set()
     for text in paths:
-        matches = sorted(glob.glob(text, recursive=True)) if glob.has_magic(text) else [text]
+        literal = os.path.lexists(text) or not glob.has_magic(text)
+        matches = [text] if literal else sorted(glob.glob(text, recursive=True))
         matches = [m for m in matches if os.path.exists(m)]
         if not matches:
             raise SettingsError(text, "no such file or folder")
