@@ -58,7 +58,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 #: bump when the decoded content of a log (or the entry layout) would change
-CACHE_VERSION = 5
+CACHE_VERSION = 6
 #: the entry's list of file digests
 DIGESTS = "digests.json"
 DIGEST_ALGORITHM = "crc32"
