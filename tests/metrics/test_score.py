@@ -12,12 +12,16 @@ from uuvlab.metrics import FIGURE_NAMES, ScoreSettings, SettingsError, Threshold
 
 from .helpers import headings, make_log, table, targets
 
+#: The hand-computed series here are a few readings long, shorter than the default minimum window
+#: (10 readings over 1 s) on purpose: the arithmetic is the point, so the minimum is lowered.
+SHORT = ScoreSettings(min_window_samples=1, min_window_duration_s=0.0)
+
 
 def test_known_series_table6_figures():
     # Deviations 4, -2, 1, 3, 0 (358 is -2 from 0): max 4, mean 6/5 = 1.2,
     # population variance (2.8^2 + 3.2^2 + 0.2^2 + 1.8^2 + 1.2^2) / 5 = 22.8 / 5 = 4.56.
     log = make_log(heading=headings([0.1, 0.2, 0.3, 0.4, 0.5], [4, 358, 1, 3, 0]), target=targets([(0.0, 0.0)]))
-    s = score_run(log, window=Window.whole())
+    s = score_run(log, settings=SHORT, window=Window.whole())
     assert s.max_abs_deviation_deg == pytest.approx(4.0)
     assert s.mean_deviation_deg == pytest.approx(1.2)
     assert s.std_deviation_deg == pytest.approx(math.sqrt(4.56))
@@ -37,7 +41,7 @@ def test_nan_and_gaps_in_heading():
     t = [x for x in t if not (1.05 < x < 1.55)]
     h = [np.nan if x in (0.5, 0.6) else 1.0 for x in t]
     log = make_log(heading=headings(t, h), target=targets([(0.0, 0.0)]))
-    s = score_run(log, window=Window.whole())
+    s = score_run(log, settings=SHORT, window=Window.whole())
     assert s.nan_samples == 2
     assert s.heading_samples == len(t) - 2 == 13
     # Kept intervals: 0.1 s nominal; 0.4 -> 0.7 (0.3 s) is 3x nominal, not more: not a gap;
@@ -54,7 +58,7 @@ def test_arrival_window_settling_and_overshoot():
     e = [10, 6, 3, 1.5, -3, -1, 0.5, 0]
     t = [1, 2, 3, 4, 5, 6, 7, 8]
     log = make_log(heading=headings(t, [100 + x for x in e]), target=targets([(0.0, 100.0)]))
-    s = score_run(log)
+    s = score_run(log, settings=SHORT)
     assert s.window_start_s == 4.0 and s.window_end_s == 8.0 and s.window_samples == 5
     w = np.array([1.5, -3, -1, 0.5, 0])
     assert s.max_abs_deviation_deg == pytest.approx(3.0)
@@ -69,13 +73,13 @@ def test_arrival_window_settling_and_overshoot():
 def test_run_that_never_settles_or_arrives():
     e = [8, -7, 9, -6, 7]
     log = make_log(heading=headings([1, 2, 3, 4, 5], [x % 360 for x in e]), target=targets([(0.0, 0.0)]))
-    s = score_run(log)
+    s = score_run(log, settings=SHORT)
     assert s.settling_time_s is None
     assert s.window_samples == 0 and s.window_start_s is None
     assert s.max_abs_deviation_deg is None and s.std_deviation_deg is None
     assert not s.passed and "window is empty" in s.failures[0]
     # The whole-run window still gives figures; 7 at the end is outside 5 deg: never settles.
-    w = score_run(log, window=Window.whole())
+    w = score_run(log, settings=SHORT, window=Window.whole())
     assert w.max_abs_deviation_deg == pytest.approx(9.0) and w.settling_time_s is None
 
 
@@ -83,11 +87,11 @@ def test_window_from_time_and_interval():
     t = list(range(31))
     e = [20.0 if x < 20 else (1.0 if x % 2 else -1.0) for x in t]
     log = make_log(heading=headings(t, [x % 360 for x in e]), target=targets([(0.0, 0.0)]))
-    s = score_run(log, window=Window.from_time(20))
+    s = score_run(log, settings=SHORT, window=Window.from_time(20))
     # t = 20..30: 11 samples, -1 at even t (6 of them), +1 at odd (5): mean -1/11
     assert s.window_samples == 11 and s.mean_deviation_deg == pytest.approx(-1 / 11)
     assert s.max_abs_deviation_deg == pytest.approx(1.0)
-    iv = score_run(log, window=Window.interval(21, 22))
+    iv = score_run(log, settings=SHORT, window=Window.interval(21, 22))
     assert iv.window_samples == 2 and iv.mean_deviation_deg == pytest.approx(0.0)
     assert iv.std_deviation_deg == pytest.approx(1.0)
 
@@ -122,7 +126,10 @@ def test_alpha3_lateral_saturation_and_sonar_validity():
             {"t_s": 1, "probe": "stern_left", "range_m": 0.1, "min_range_m": 0.2, "max_range_m": 10.0},
         ],
     )
-    s = score_run(make_log(heading=h, target=targets([(0, 0)]), plan=plans, ground_truth=gt, thrusters=thr, ranges=rng))
+    s = score_run(
+        make_log(heading=h, target=targets([(0, 0)]), plan=plans, ground_truth=gt, thrusters=thr, ranges=rng),
+        settings=SHORT,
+    )
     # alpha3 of OK/ONE_SIDE plans: 25, 0.5, 1.2, -0.5 -> initial 25, under 1 deg for good from t=3.5.
     assert s.alpha3_initial_deg == 25.0 and s.alpha3_settle_time_s == 3.5 and s.alpha3_samples == 4
     # Window: arrival at t=1 (deviation 0) to t=4; plans in it with good status: 0.3, 0.05, -0.05
@@ -146,12 +153,12 @@ def test_thresholds_and_serialization():
     e = [0, 4, -4, 4, -4]
     log = make_log(heading=headings([1, 2, 3, 4, 5], [x % 360 for x in e]), target=targets([(0, 0)]))
     w = Window.interval(2, 5)
-    s = score_run(log, window=w)
+    s = score_run(log, settings=SHORT, window=w)
     assert s.std_deviation_deg == pytest.approx(4.0) and not s.passed
     assert "std deviation" in s.failures[0]
-    assert score_run(log, window=w, thresholds=Thresholds(max_std_deviation_deg=5.0)).passed
+    assert score_run(log, settings=SHORT, window=w, thresholds=Thresholds(max_std_deviation_deg=5.0)).passed
     assert not score_run(
-        log, window=w, thresholds=Thresholds(max_std_deviation_deg=5.0, max_abs_deviation_deg=3.5)
+        log, settings=SHORT, window=w, thresholds=Thresholds(max_std_deviation_deg=5.0, max_abs_deviation_deg=3.5)
     ).passed
     d = s.to_dict()
     text = json.dumps(d, allow_nan=False)
@@ -175,7 +182,7 @@ def test_every_figure_in_report_order_and_the_log_meta() -> None:
         path="/data/bend.mcap",
         duration_s=4.5,
     )
-    s = score_run(log, window=Window.whole())
+    s = score_run(log, settings=SHORT, window=Window.whole())
     assert tuple(s.figures) == FIGURE_NAMES
     assert (s.path, s.sha256, s.duration_s) == ("/data/bend.mcap", "ab" * 32, 4.5)
     assert s.target_changes == 1 and s.target_source == "topic"
@@ -194,7 +201,7 @@ def test_given_rerun_plans_are_scored_without_a_replay() -> None:
             {"t_s": 1.5, "alpha3_deg": 0.2, "status": "OK", "target_heading_deg": 0.0},
         ],
     )
-    s = score_run(make_log(heading=h, target=targets([(0, 0)])), rerun_plan=plans)
+    s = score_run(make_log(heading=h, target=targets([(0, 0)])), settings=SHORT, rerun_plan=plans)
     assert (s.rerun_alpha3_initial_deg, s.rerun_alpha3_settle_time_s) == (8.0, 1.5)
     assert s.alpha3_initial_deg is None and s.replay_verdict is None
 

@@ -30,7 +30,10 @@ def test_default_is_the_papers_std_limit() -> None:
     assert t.failures(_figures(std_deviation_deg=3.5)) == ["std deviation (deg) 3.500 > 3"]
     assert t.failures(_figures(std_deviation_deg=None)) == ["std deviation (deg) none > 3"]
     assert t.failures(_figures(std_deviation_deg=math.nan)) == ["std deviation (deg) nan > 3"]
-    assert t.failures(_figures(window_samples=0)) == ["evaluation window is empty (the heading never reached the band)"]
+    assert t.failures(_figures(window_samples=0)) == [
+        "evaluation window is empty: the heading never came within the band of the target "
+        "(--window whole scores every reading)"
+    ]
 
 
 def test_every_check() -> None:

@@ -52,6 +52,29 @@ MODES: dict[int, str] = {
     21: "SURFTRAK",
 }
 
+#: Whether each ArduSub mode has a heading controller engaged, and why (ArduSub's mode_*.cpp). Heading
+#: hold is what Table 6 measures: where the autopilot does not hold a heading, its yaw target (ATT.DesYaw)
+#: follows the vehicle or the pilot's stick and a deviation from it says nothing (DESIGN 7).
+HEADING_HOLD: dict[str, tuple[bool, str]] = {
+    "MANUAL": (False, "no heading controller: the pilot's sticks go straight to the motors"),
+    "ACRO": (False, "rate control: the yaw target is the integral of the pilot's yaw-rate stick"),
+    "SURFACE": (False, "yaw is rate-controlled from the pilot's stick, no heading hold"),
+    "MOTOR_DETECT": (False, "motor direction detection: no attitude control"),
+    "STABILIZE": (True, "holds the heading whenever the pilot gives no yaw input"),
+    "ALT_HOLD": (True, "holds the heading whenever the pilot gives no yaw input"),
+    "POSHOLD": (True, "holds the heading whenever the pilot gives no yaw input"),
+    "SURFTRAK": (True, "holds the heading whenever the pilot gives no yaw input"),
+    "AUTO": (True, "the mission's yaw (towards the next waypoint, or as the mission commands)"),
+    "GUIDED": (True, "the yaw the ground station commands"),
+    "CIRCLE": (True, "the yaw towards the circle's centre (a moving target)"),
+}
+
+
+def holds_heading(mode: str) -> tuple[bool, str]:
+    """Whether ArduSub mode ``mode`` (its name) holds a heading, and why; a mode uuvlab does not know does not."""
+    return HEADING_HOLD.get(mode, (False, "a mode uuvlab does not know: its heading control is unknown"))
+
+
 #: ArduSub's neutral output and half range (MOT_PWM_MIN/MAX defaults 1100/1900 us).
 PWM_NEUTRAL_US = 1500.0
 PWM_HALF_RANGE_US = 400.0
@@ -161,9 +184,11 @@ __all__ = [
     "DERIVED",
     "EVENTS",
     "EVENT_SOURCES",
+    "HEADING_HOLD",
     "MODES",
     "PARAMETER_SOURCES",
     "Derivation",
+    "holds_heading",
     "mode_name",
     "pwm_to_command",
     "thruster_command",

@@ -23,6 +23,10 @@ FIGURES: tuple[tuple[str, str], ...] = (
     ("window_start_s", "DOUBLE"),
     ("window_end_s", "DOUBLE"),
     ("window_samples", "BIGINT"),
+    ("window_duration_s", "DOUBLE"),
+    ("engaged_samples", "BIGINT"),
+    ("excluded_spans", "VARCHAR"),
+    ("window_note", "VARCHAR"),
     ("heading_samples", "BIGINT"),
     ("nan_samples", "BIGINT"),
     ("untargeted_samples", "BIGINT"),
@@ -53,6 +57,8 @@ FIGURES: tuple[tuple[str, str], ...] = (
     ("thruster_samples", "BIGINT"),
     *((f"sonar_valid_share_{p}", "DOUBLE") for p in PROBES),
     ("duration_s", "DOUBLE"),
+    ("evaluated", "BOOLEAN"),
+    ("not_evaluated_reason", "VARCHAR"),
     ("passed", "BOOLEAN"),
 )
 FIGURE_NAMES: tuple[str, ...] = tuple(name for name, _ in FIGURES)

@@ -57,6 +57,8 @@ class DeviationSeries:
     target_source: str
     gaps: tuple[Gap, ...] = field(default_factory=tuple)
     nominal_interval_s: float | None = None
+    #: first and last ``t_s`` of the readings dropped for want of a target (None: none dropped)
+    untargeted_span_s: tuple[float, float] | None = None
 
 
 def _sorted(frame: pd.DataFrame) -> pd.DataFrame:
@@ -147,7 +149,10 @@ def heading_deviation(log: MissionLog, gap_factor: float = 3.0) -> DeviationSeri
             log.meta.path,
             "no compass reading has a target heading (all precede the first /heading/target and there is no fallback)",
         )
-    t_s = heading["t_s"].to_numpy(dtype=float)[covered]
+    all_t = heading["t_s"].to_numpy(dtype=float)
+    dropped = all_t[~covered]
+    untargeted_span = (float(dropped.min()), float(dropped.max())) if dropped.size else None
+    t_s = all_t[covered]
     target = target[covered]
     # A segment is a stretch of constant target; a repeated identical target is not a change.
     change = np.concatenate([[False], np.diff(target) != 0])
@@ -162,4 +167,4 @@ def heading_deviation(log: MissionLog, gap_factor: float = 3.0) -> DeviationSeri
         }
     )
     gaps, nominal, _ = find_gaps(t_s, gap_factor)
-    return DeviationSeries(frame, nan_samples, untargeted, source, gaps, nominal)
+    return DeviationSeries(frame, nan_samples, untargeted, source, gaps, nominal, untargeted_span)

@@ -28,8 +28,14 @@ What each figure means (times ``t_s`` are seconds from the log's start):
   thruster commands; per probe ``sonar_valid_share_<probe>`` (a reading is
   valid when finite and within its own [min, max] range; None with no reading).
 
-``passed`` is the verdict against ``Thresholds``; a run with an empty window
-fails. ``score_run`` gathers the figure groups (``figures``: one pure function
+Only readings with a heading controller engaged are in the window (``engaged``: flight
+modes, a silent node, no target); ``engaged_samples`` counts them and ``excluded_spans``
+names the stretches left out. ``evaluated`` is False, with ``not_evaluated_reason``, when no
+reading had a controller engaged or the window is empty or shorter than the stated minimum
+(``windows.MIN_WINDOW_SAMPLES`` readings over ``windows.MIN_WINDOW_DURATION_S``); then the
+window's figures and ``passed`` are None: NOT EVALUATED, never a pass. ``passed`` is the
+verdict against ``Thresholds``; a run whose arrival window stays empty (the heading never
+reached the target) fails. ``score_run`` gathers the figure groups (``figures``: one pure function
 each) under the settings of ``settings``; the names and column types are
 ``catalog.FIGURES``.
 """
@@ -45,6 +51,8 @@ import pandas as pd
 
 from .catalog import FIGURE_NAMES, FIGURES
 from .deviation import DeviationSeries, Gap, find_gaps, heading_deviation
+from .engaged import Engagement, engagement
+from .events import Event
 from .errors import SettingsError
 from .figures import (
     GOOD_PLAN,
@@ -59,7 +67,7 @@ from .figures import (
     sonar_validity,
 )
 from .settings import ScoreSettings, Thresholds
-from .windows import Window
+from .windows import Window, effective_window, observed_s, too_short
 
 if TYPE_CHECKING:
     from uuvlab.logs.model import MissionLog
@@ -98,11 +106,18 @@ class RunScore:
     alpha3: pd.DataFrame
     rerun_alpha3: pd.DataFrame | None
     settings: ScoreSettings
+    #: the stretches left out of the window (``engaged.Engagement.excluded``: why, when, how many readings)
+    excluded: tuple[Event, ...] = ()
 
     @property
     def passed(self) -> bool:
-        """True when every configured threshold holds."""
+        """True when the run was evaluated and every configured threshold holds."""
         return bool(self.figures["passed"])
+
+    @property
+    def evaluated(self) -> bool:
+        """False when the run could not be evaluated (``not_evaluated_reason`` says why): never a pass."""
+        return bool(self.figures["evaluated"])
 
     def __getattr__(self, name: str) -> Any:
         # Figures read as attributes (score.std_deviation_deg); only called for unknown names.
@@ -178,6 +193,26 @@ def _with_overrides(
     return replace(s, window=window or s.window, thresholds=thresholds or s.thresholds)
 
 
+def _window_mask(window: Window, series: DeviationSeries, engaged: np.ndarray) -> np.ndarray:
+    """The readings of the window that had a heading controller engaged (an arrival counts only among them)."""
+    t = series.frame["t_s"].to_numpy(dtype=float)
+    e = series.frame["deviation_deg"].to_numpy(dtype=float)
+    mask, _, _ = window.mask(t, np.where(engaged, e, np.nan))
+    return mask & engaged
+
+
+#: The heading figures taken over the window: None when the run is not evaluated.
+WINDOW_FIGURES = (
+    "max_abs_deviation_deg",
+    "mean_deviation_deg",
+    "std_deviation_deg",
+    "rms_deviation_deg",
+    "iae_deg_s",
+    "within_2deg_share",
+    "within_5deg_share",
+)
+
+
 def _heading_figures(series: DeviationSeries, s: ScoreSettings, mask: np.ndarray) -> dict[str, Any]:
     """Table 6 and the other heading figures: over the window, and settling / overshoot over the run."""
     frame = series.frame
@@ -185,8 +220,11 @@ def _heading_figures(series: DeviationSeries, s: ScoreSettings, mask: np.ndarray
     e = frame["deviation_deg"].to_numpy(dtype=float)
     segments = frame["segment"].to_numpy()
     ew = e[mask]
+    _, _, is_gap = find_gaps(t, s.gap_factor)
+    pair, observed = observed_s(t, mask, is_gap if is_gap.size else np.zeros(max(t.size - 1, 0), dtype=bool))
     f: dict[str, Any] = {
         "window_samples": int(ew.size),
+        "window_duration_s": observed,
         "heading_samples": int(e.size),
         "nan_samples": series.nan_samples,
         "untargeted_samples": series.untargeted_samples,
@@ -198,20 +236,38 @@ def _heading_figures(series: DeviationSeries, s: ScoreSettings, mask: np.ndarray
         "overshoot_deg": overshoot(e, segments, 2.0),
     }
     if ew.size:
-        _, _, is_gap = find_gaps(t, s.gap_factor)
-        idx = np.flatnonzero(mask)
-        # Gap flags of the intervals between consecutive window samples (the window is contiguous).
-        w_gap = is_gap[idx[0] : idx[-1]] if is_gap.size else np.zeros(0, dtype=bool)
         f.update(
             max_abs_deviation_deg=float(np.abs(ew).max()),
             mean_deviation_deg=float(ew.mean()),
             std_deviation_deg=float(ew.std(ddof=0)),
             rms_deviation_deg=float(np.sqrt(np.mean(ew**2))),
-            iae_deg_s=iae(t[mask], ew, w_gap),
+            # only intervals with both ends in the window: an excluded span or a gap is never bridged
+            iae_deg_s=iae(t, e, ~pair),
             within_2deg_share=float((np.abs(ew) <= 2.0).mean()),
             within_5deg_share=float((np.abs(ew) <= 5.0).mean()),
         )
     return f
+
+
+def _not_evaluated(
+    eng: Engagement, window: Window, series: DeviationSeries, f: dict[str, Any], s: ScoreSettings
+) -> str | None:
+    """Why the run cannot be evaluated (no engaged reading, an empty or too short window), or None.
+
+    An arrival window that stays empty is not here: the heading never reached the target, a FAIL
+    (``Thresholds.failures`` says so)."""
+    if not eng.any_engaged:
+        return f"no heading controller engaged anywhere in the log: {eng.describe()}"
+    samples = int(f["window_samples"])
+    if samples == 0:
+        if window.kind == "arrival":
+            return None
+        t = series.frame["t_s"].to_numpy(dtype=float)[eng.engaged]
+        return (
+            f"the window ({window.describe()}) holds no reading with a heading controller engaged "
+            f"(those are at t = {t.min():.1f} .. {t.max():.1f} s): --window whole scores them all"
+        )
+    return too_short(samples, float(f["window_duration_s"]), s.min_window_samples, s.min_window_duration_s)
 
 
 def _rerun_plans(
@@ -271,12 +327,23 @@ def score_run(
     """
     s = _with_overrides(settings, window, thresholds)
     series = heading_deviation(log, s.gap_factor)
-    mask, w_start, w_end = s.window.mask(
-        series.frame["t_s"].to_numpy(dtype=float), series.frame["deviation_deg"].to_numpy(dtype=float)
-    )
+    eng = engagement(log, series, gap_factor=s.gap_factor)
+    rule, note = effective_window(s.window, series.frame["target_deg"].to_numpy(dtype=float))
+    mask = _window_mask(rule, series, eng.engaged)
     f: dict[str, Any] = dict.fromkeys(FIGURE_NAMES)  # every figure, in report order; None where it does not apply
-    f.update(window_start_s=w_start, window_end_s=w_end)
     f.update(_heading_figures(series, s, mask))
+    reason = _not_evaluated(eng, rule, series, f, s)
+    if reason is not None:  # no Table 6 beside NOT EVALUATED: a std of one reading would read as a result
+        f.update(dict.fromkeys(WINDOW_FIGURES))
+    sel = series.frame["t_s"].to_numpy(dtype=float)[mask]
+    w_start, w_end = (float(sel[0]), float(sel[-1])) if sel.size else (None, None)
+    f.update(
+        window_start_s=w_start,
+        window_end_s=w_end,
+        engaged_samples=int(eng.engaged.sum()),
+        excluded_spans=eng.describe() or None,
+        window_note=note,
+    )
     hist = alpha3_history(log.plan)
     rerun_plan, f["replay_verdict"] = _rerun_plans(log, s, rerun_plan)
     rerun_hist = None if rerun_plan is None else alpha3_history(rerun_plan)
@@ -285,16 +352,17 @@ def score_run(
     f.update(saturation(log.thrusters))
     f.update(sonar_validity(log.ranges))
     f["duration_s"] = float(log.meta.duration_s)
-    failures = tuple(s.thresholds.failures(f))
-    f["passed"] = not failures
+    failures = tuple(s.thresholds.failures(f)) if reason is None else ()
+    f.update(evaluated=reason is None, not_evaluated_reason=reason, passed=None if reason else not failures)
     return RunScore(
         path=str(log.meta.path),
         sha256=log.meta.sha256,
         figures={k: _plain(v) for k, v in f.items()},
         failures=failures,
         gaps=series.gaps,
-        deviation=series.frame.assign(in_window=mask),
+        deviation=series.frame.assign(in_window=mask, engaged=eng.engaged),
         alpha3=hist,
         rerun_alpha3=rerun_hist,
         settings=s,
+        excluded=eng.excluded,
     )

@@ -11,7 +11,18 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from .errors import SettingsError
-from .windows import Window
+from .windows import MIN_WINDOW_DURATION_S, MIN_WINDOW_SAMPLES, TRACKING_SHARE, TRACKING_STEP_DEG, Window
+
+#: The vehicle's thrust watchdog (``uuvlab live-test --command-timeout``, default 0.5 s): a node silent
+#: longer than this no longer controls the heading, so its readings are not scored (``engaged``).
+COMMAND_TIMEOUT_S = 0.5
+#: The fixed rules of what is evaluated (``engaged``, ``windows``): part of the config hash, so runs
+#: stored before these rules (a MANUAL log stored as a PASS) are scored again, not skipped.
+EVALUATION_RULES: dict[str, float] = {
+    "command_timeout_s": COMMAND_TIMEOUT_S,
+    "tracking_step_deg": TRACKING_STEP_DEG,
+    "tracking_share": TRACKING_SHARE,
+}
 
 
 def _failure_value(value: float | None) -> str:
@@ -60,7 +71,10 @@ class Thresholds:
         """The checks the figures fail, as readable sentences (empty: passed)."""
         out: list[str] = []
         if figures.get("window_samples", 0) == 0:
-            return ["evaluation window is empty (the heading never reached the band)"]
+            return [
+                "evaluation window is empty: the heading never came within the band of the target "
+                "(--window whole scores every reading)"
+            ]
 
         def over(limit: float | None, value: float | None, text: str) -> None:
             if limit is None:
@@ -91,6 +105,16 @@ class ScoreSettings:
     gap_factor: float = 3.0
     replay: bool = False
     replay_overrides: tuple[tuple[str, Any], ...] = ()
+    #: the least a window must hold to be evaluated (``windows``: 10 readings over 1 s)
+    min_window_samples: int = MIN_WINDOW_SAMPLES
+    min_window_duration_s: float = MIN_WINDOW_DURATION_S
+
+    def __post_init__(self) -> None:
+        n, d = self.min_window_samples, self.min_window_duration_s
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise SettingsError("min_window_samples", f"must be a whole number >= 1, got {n!r}")
+        if isinstance(d, bool) or not isinstance(d, (int, float)) or not math.isfinite(d) or d < 0:
+            raise SettingsError("min_window_duration_s", f"must be a number of seconds >= 0, got {d!r}")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready, canonical form."""
@@ -102,6 +126,9 @@ class ScoreSettings:
             "gap_factor": self.gap_factor,
             "replay": self.replay,
             "replay_overrides": [list(kv) for kv in self.replay_overrides],
+            "min_window_samples": self.min_window_samples,
+            "min_window_duration_s": self.min_window_duration_s,
+            "evaluation": dict(EVALUATION_RULES),
         }
 
     def config_hash(self) -> str:

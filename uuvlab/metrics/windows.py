@@ -11,7 +11,20 @@ Rules (all times are ``t_s``, seconds from the log's start):
   about 20 s).
 * ``interval``: samples with ``start_s <= t_s <= end_s``.
 
-The first arrival is taken once per run, not again after a target change.
+The first arrival is taken once per run, not again after a target change. Only readings
+with a heading controller engaged (``engaged.engagement``) are in a window, whatever its rule.
+
+What a window must hold (H8 of issue 26: one reading gave a "PASS" with std 0): at least
+``MIN_WINDOW_SAMPLES`` (10) readings over at least ``MIN_WINDOW_DURATION_S`` (1 s) of engaged
+time (the sum of the intervals between consecutive readings that are both in the window, gaps
+not counted). Ten readings are one second at the paper's 10 Hz compass, the least over which a
+standard deviation says anything about holding a heading (its relative standard error is
+about 1 / sqrt(2 (n - 1)): 24 % at 10 readings, 71 % at 2); a shorter window is not evaluated.
+``ScoreSettings.min_window_samples`` / ``min_window_duration_s`` change the minimum.
+
+A tracking reference (``is_tracking``: the target moves by ``TRACKING_STEP_DEG`` or more
+between more than half of the consecutive readings, e.g. a helix or a circle) has no "arrival"
+to wait for: there the ``arrival`` rule takes the whole run (``effective_window``), and says so.
 """
 
 from __future__ import annotations
@@ -26,6 +39,13 @@ import numpy as np
 from .errors import SettingsError
 
 KINDS = ("arrival", "whole", "from", "interval")
+#: The least a window must hold to be evaluated (see the module docstring).
+MIN_WINDOW_SAMPLES = 10
+MIN_WINDOW_DURATION_S = 1.0
+#: A target that moves by this much between most consecutive readings is a tracking reference; an
+#: ArduSub heading-hold target wanders by hundredths of a degree, a helix moves by tenths.
+TRACKING_STEP_DEG = 0.05
+TRACKING_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -138,6 +158,50 @@ class Window:
             return mask, None, None
         sel = t_s[mask]
         return mask, float(sel[0]), float(sel[-1])
+
+
+def is_tracking(target_deg: np.ndarray) -> bool:
+    """True when the target changes continuously (a tracking reference, see the module docstring)."""
+    target = np.asarray(target_deg, dtype=float)
+    if target.size < MIN_WINDOW_SAMPLES:
+        return False
+    step = np.abs((np.diff(target) + 180.0) % 360.0 - 180.0)  # wrapped: a circle crosses north
+    return bool((step >= TRACKING_STEP_DEG).mean() > TRACKING_SHARE)
+
+
+def effective_window(window: Window, target_deg: np.ndarray) -> tuple[Window, str | None]:
+    """The window to score with and a note when it is not the one asked for: ``arrival`` on a tracking
+    reference is the whole run (a moving target has no arrival to wait for)."""
+    if window.kind == "arrival" and is_tracking(target_deg):
+        note = (
+            "the target changes at nearly every reading (a tracking reference): the window is the whole log "
+            "(--window from:T or interval:T0:T1 chooses another)"
+        )
+        return Window.whole(), note
+    return window, None
+
+
+def observed_s(t_s: np.ndarray, mask: np.ndarray, is_gap: np.ndarray) -> tuple[np.ndarray, float]:
+    """The intervals between consecutive readings both in ``mask`` and not a gap, and their total (s)."""
+    if t_s.size < 2:
+        return np.zeros(0, dtype=bool), 0.0
+    pair = mask[:-1] & mask[1:] & ~is_gap
+    return pair, float(np.diff(t_s)[pair].sum())
+
+
+def too_short(
+    samples: int,
+    duration_s: float,
+    min_samples: int = MIN_WINDOW_SAMPLES,
+    min_duration_s: float = MIN_WINDOW_DURATION_S,
+) -> str | None:
+    """Why a window of ``samples`` readings over ``duration_s`` is too short to evaluate, or None."""
+    if samples >= min_samples and duration_s >= min_duration_s:
+        return None
+    return (
+        f"the window holds {samples} reading{'' if samples == 1 else 's'} over {duration_s:.3g} s: Table 6 needs "
+        f"at least {min_samples} readings over {min_duration_s:g} s (a longer window, e.g. --window whole)"
+    )
 
 
 def window_lines(windows: Mapping[str, str]) -> tuple[str, list[str]]:
