@@ -15,7 +15,7 @@ from views.report_button import report_download
 
 from uuvlab.campaign.compare import split_key
 from uuvlab.campaign.store import latest_per_run
-from uuvlab.campaign.verdict import ERROR, FAIL, PASS, RESULTS, verdict
+from uuvlab.campaign.verdict import ERROR, FAIL, NOT_EVALUATED, PASS, RESULTS, reason_text, verdict
 from uuvlab.metrics.windows import Window, window_lines
 from uuvlab.plots.campaign import distributions_figure
 
@@ -35,13 +35,14 @@ BOARD_COLUMNS = [
     "settling_time_s",
     "log_format",
     "path",
-    "error",
+    "why",
 ]
 SHOWN_COLUMNS = [c for c in BOARD_COLUMNS if c != "path"] + ["file", "digest"]
 
 RESULT_COLOURS = {
     PASS: "background-color: #d9f2d9",
     FAIL: "background-color: #f8d0d0",
+    NOT_EVALUATED: "background-color: #e4e4f4",
     ERROR: "background-color: #fde9c8",
 }
 #: How the scoreboard prints its figures (as ``uuvlab score`` does; '-' for none).
@@ -175,6 +176,11 @@ def board(campaigns: list[str]) -> pd.DataFrame:
         return pd.DataFrame(columns=BOARD_COLUMNS)
     runs = pd.concat(frames, ignore_index=True)
     runs["result"] = [verdict(s, p) for s, p in zip(runs["status"], runs["passed"])]
+    # why each run came out as it did, as text: the error, the reason it was not evaluated, the failed checks
+    reasons = runs["not_evaluated_reason"] if "not_evaluated_reason" in runs else [None] * len(runs)
+    runs["why"] = [
+        reason_text(s, e, f, r) for s, e, f, r in zip(runs["status"], runs["error"], runs["failures"], reasons)
+    ]
     runs["window"] = [run_window(j) for j in runs["score_json"]] if "score_json" in runs else ""
     return runs
 
@@ -219,7 +225,7 @@ def _colour(v: Any) -> str:
 def shown_frame(runs: pd.DataFrame) -> pd.DataFrame:
     """The scoreboard's rows as shown: the board columns, empty text for none, figures as numbers."""
     shown = runs.reindex(columns=BOARD_COLUMNS).reset_index(drop=True)
-    for c in ("case_name", "error", "expected", "log_format"):
+    for c in ("case_name", "why", "expected", "log_format"):
         shown[c] = shown[c].astype(object).where(shown[c].notna(), "")
     for c in FIGURE_FORMATS:
         shown[c] = pd.to_numeric(shown[c], errors="coerce")

@@ -12,7 +12,7 @@ import pandas as pd
 import streamlit as st
 from views.report_button import report_download
 
-from uuvlab.campaign.verdict import verdict
+from uuvlab.campaign.verdict import score_verdict
 from uuvlab.metrics.align import MODES, Alignment, RunAxis, align_run
 from uuvlab.metrics.events import KINDS, EventSet, mission_events
 from uuvlab.plots import compare as cfigs
@@ -44,8 +44,10 @@ def _entry(sha: str) -> LogEntry:
 def load_events(sha: str) -> EventSet:
     """The mission events of a library log, with its evaluation window (as ``uuvlab score`` takes it)."""
     entry = _entry(sha)
-    f = appkit.load_score(entry).figures
-    return mission_events(appkit.load_log(entry), window=(f["window_start_s"], f["window_end_s"]))
+    score = appkit.load_score(entry)
+    f = score.figures
+    window = (f["window_start_s"], f["window_end_s"])
+    return mission_events(appkit.load_log(entry), window=window, excluded=score.excluded)
 
 
 @st.cache_data(show_spinner=False, max_entries=64)
@@ -144,7 +146,7 @@ def table6(entries: list[LogEntry], names: dict[str, str], axes: dict[str, RunAx
                 "max |e| (deg)": appkit.fmt3(f["max_abs_deviation_deg"]),
                 "mean e (deg)": appkit.fmt3(f["mean_deviation_deg"]),
                 "std e (deg)": appkit.fmt3(f["std_deviation_deg"]),
-                "result": verdict("ok", s.passed),
+                "result": score_verdict(s),
                 "window": s.settings.window.describe(),
                 "settling time (s)": appkit.fmt3(f["settling_time_s"]),
                 "aligned at (s)": "-" if axis is None or axis.origin_s is None else appkit.fmt3(axis.origin_s),

@@ -9,7 +9,7 @@ import appkit
 import streamlit as st
 from views.report_button import report_download
 
-from uuvlab.campaign.verdict import verdict
+from uuvlab.campaign.verdict import score_verdict
 from uuvlab.metrics.windows import Window
 
 if TYPE_CHECKING:
@@ -55,7 +55,7 @@ def table6_card(score: RunScore, paper: bool = True) -> None:
         c[0].metric("max |e| (deg)", appkit.fmt3(f["max_abs_deviation_deg"]))
         c[1].metric("mean e (deg)", appkit.fmt3(f["mean_deviation_deg"]))
         c[2].metric("std e (deg)", appkit.fmt3(f["std_deviation_deg"]))
-        c[3].metric("result", verdict("ok", score.passed))  # a RunScore is a run scored "ok"
+        c[3].metric("result", score_verdict(score))  # PASS, FAIL or NOT EVALUATED
         if f["window_start_s"] is None:
             win = "empty (the heading never came within the band)"
         else:
@@ -67,6 +67,8 @@ def table6_card(score: RunScore, paper: bool = True) -> None:
         )
         if score.failures:
             st.error("Failed: " + "; ".join(score.failures))
+        for note in score.evaluation_notes():  # not evaluated, stretches left out, a window chosen for the log
+            st.warning(note)
 
 
 def _settling(value: float | None) -> str:
@@ -145,7 +147,7 @@ def plots_ui(entry: LogEntry, log: MissionLog, score: RunScore) -> None:
     from uuvlab.metrics.events import mission_events  # events on every time plot (issue 16), one call
     from uuvlab.plots.events import with_events
 
-    events = mission_events(log, window=(ws0, score.figures["window_end_s"]))
+    events = mission_events(log, window=(ws0, score.figures["window_end_s"]), excluded=score.excluded)
     figs = with_events("uuvlab.plots.mission", events)  # uuvlab.plots.mission, its builders drawing the events
     main = with_events("uuvlab.plots.timeline", events).timeline_figure(
         dev, log.plan, log.ground_truth, t0, t1, window_start_s=ws0, paper=paper

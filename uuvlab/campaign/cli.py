@@ -1,7 +1,8 @@
 """The ``uuvlab score`` and ``uuvlab compare`` verbs (registered in ``uuvlab.cli``).
 
 ``score`` exits 0 when every run of the campaign was scored (whether it
-passed or not), 1 when the store holds any of them as could not be opened or
+passed, failed or could not be evaluated: NOT EVALUATED is a result, with its reason, not an
+error), 1 when the store holds any of them as could not be opened or
 scored (``ERROR``; each stored with its error), whether this invocation scored
 it or found it already in the store; 2 on a usage or setup error (an existing
 ``--csv`` / ``--html`` among them: refused before anything is scored).
@@ -19,8 +20,9 @@ from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
 from uuvlab.metrics.format import fmt_value
 
+from .runner import IN_PROCESS_MAX_RUNS
 from .store import default_db
-from .verdict import ERROR, FAIL, PASS, as_expected, verdict
+from .verdict import ERROR, FAIL, NOT_EVALUATED, NOT_EVALUATED_STATUS, PASS, as_expected, reason_text, verdict
 
 if TYPE_CHECKING:  # the registrar stays light: pandas and the runner only when a verb runs
     import pandas as pd
@@ -58,10 +60,11 @@ def print_table6(runs: pd.DataFrame, out: TextIO) -> None:
     print("-" * len(header), file=out)
     for r in runs.itertuples():
         result: str = verdict(r.status, r.passed)
-        if result == ERROR:
-            result += f": {str(r.error)}"
-        elif as_expected(r.status, r.passed, r.expected) is False:
+        if as_expected(r.status, r.passed, r.expected) is False:
             result += f" (expected {str(r.expected)})"
+        why = reason_text(r.status, r.error, r.failures, getattr(r, "not_evaluated_reason", None))
+        if why:  # never a FAIL or NOT EVALUATED without its reason
+            result += f": {why}"
         case = r.case_name if isinstance(r.case_name, str) else ""
         print(
             f"{str(r.run_key)[:w]:<{w}} {case[:8]:<8} {fmt_value(r.max_abs_deviation_deg):>10} "
@@ -78,6 +81,8 @@ def _progress_line(res: dict[str, Any], out: TextIO) -> None:
         print(f"skipped {row['path']} (already scored)", file=out, flush=True)
     elif res["status"] == "error":
         print(f"error   {row['path']}: {row.get('error')}", file=out, flush=True)
+    elif res["status"] == NOT_EVALUATED_STATUS:
+        print(f"scored  {row['path']}: {NOT_EVALUATED}: {row.get('not_evaluated_reason')}", file=out, flush=True)
     else:
         result = verdict(res["status"], row.get("passed"))
         print(
@@ -102,7 +107,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
     from uuvlab.logs.errors import OutputExistsError
 
-    for option, out in (("--csv", args.csv), ("--html", args.html)):
+    for option, out in (("--csv", args.csv), ("--html", args.html), ("--junit", args.junit)):
         if out is None:
             continue
         path = Path(out)
@@ -174,14 +179,14 @@ def summary_line(runs: pd.DataFrame, result: CampaignResult) -> str:
     results = [verdict(s, p) for s, p in zip(runs["status"], runs["passed"])]
     return (
         f"{len(runs)} runs: {results.count(PASS)} passed, {results.count(FAIL)} failed, "
-        f"{results.count(ERROR)} could not be scored ({result.scored + result.failed} scored now, "
+        f"{results.count(NOT_EVALUATED)} not evaluated, {results.count(ERROR)} could not be scored ({result.scored + result.failed} scored now, "
         f"{result.skipped} already in the database)"
     )
 
 
 def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, window: str) -> None:
     """The --csv / --html outputs asked for."""
-    from .report import write_csv, write_html
+    from .report import write_csv, write_html, write_junit
     from .runner import CODE_VERSION
 
     if args.csv:
@@ -191,6 +196,9 @@ def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, 
         notes = [f"Evaluation window: {window}. uuvlab {CODE_VERSION}."]
         write_html(runs, args.html, f"uuvlab scoreboard: {campaign}", notes, overwrite=args.force)
         print(f"wrote {args.html}", file=sys.stdout)
+    if args.junit:
+        write_junit(runs, args.junit, f"uuvlab score: {campaign}", overwrite=args.force)
+        print(f"wrote {args.junit}", file=sys.stdout)
 
 
 def _cmd_score(args: argparse.Namespace) -> int:
@@ -305,12 +313,19 @@ def add_score(sub: Subparsers) -> None:
     )
     p.add_argument("--window", help="evaluation window: arrival[:BAND] (default), whole, from:T, interval:T0:T1")
     p.add_argument("--max-std", type=float, help="pass threshold on the std deviation, deg (default 3)")
-    p.add_argument("--workers", type=int, help="local Dask worker processes (default: CPU count; 0: no Dask)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        help=f"local Dask worker processes (default: CPU count, in-process for up to {IN_PROCESS_MAX_RUNS} runs; 0: no Dask)",
+    )
     p.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster, e.g. tcp://127.0.0.1:8786")
     p.add_argument("--db", default=default_db(), help=f"results database (default {default_db()}: the dashboard's)")
     p.add_argument("--csv", metavar="OUT", help="write one CSV row per run")
     p.add_argument("--html", metavar="OUT", help="write a self-contained HTML scoreboard")
-    p.add_argument("--force", action="store_true", help="replace existing --csv / --html outputs")
+    p.add_argument(
+        "--junit", metavar="OUT.xml", help="write a JUnit XML report (NOT EVALUATED runs as skipped, with the reason)"
+    )
+    p.add_argument("--force", action="store_true", help="replace existing --csv / --html / --junit outputs")
     p.add_argument("--rescore", action="store_true", help="score again runs already in the database")
     p.add_argument("--no-cache", action="store_true", help="do not use the log layer's cache")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

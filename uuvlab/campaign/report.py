@@ -20,7 +20,7 @@ from uuvlab.metrics.catalog import FIGURE_NAMES
 from uuvlab.metrics.format import fmt_value
 
 from .errors import StoreError
-from .verdict import ERROR, FAIL, PASS, as_expected, verdict
+from .verdict import ERROR, FAIL, NOT_EVALUATED, PASS, as_expected, reason_text, verdict
 
 #: The leading CSV columns (the rest of the figures follow).
 CSV_LEAD = (
@@ -80,12 +80,16 @@ def write_csv(runs: pd.DataFrame, path: str | Path, *, overwrite: bool = False) 
     return write_atomic(path, csv_frame(runs).to_csv(index=False), overwrite=overwrite)
 
 
+#: The page fits a 1280 px wide window: a fixed layout over the body's width, long names and
+#: reasons wrapped inside their cells (``overflow-wrap: anywhere``) instead of widening the table.
 _CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em;color:#222}
-h1{font-size:1.4em}table{border-collapse:collapse;font-size:.9em}
-th,td{border:1px solid #ccc;padding:.3em .6em;text-align:right}th{background:#f0f0f0}
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:1.5em;color:#222;max-width:1232px}
+h1{font-size:1.4em}table{border-collapse:collapse;font-size:.85em;table-layout:fixed;width:100%}
+th,td{border:1px solid #ccc;padding:.25em .4em;text-align:right;overflow-wrap:anywhere;vertical-align:top}
+th{background:#f0f0f0;font-weight:600}col.run{width:15%}col.why{width:25%}col.res{width:8%}
 td.l{text-align:left}.pass{background:#d9f2d9;font-weight:bold}.fail{background:#f8d0d0;font-weight:bold}
-.error{background:#fde9c8;font-weight:bold}.note{color:#666;font-size:.85em}
+.error{background:#fde9c8;font-weight:bold}.not-evaluated{background:#e4e4f4;font-weight:bold}
+.note{color:#666;font-size:.85em}
 """
 
 
@@ -111,27 +115,28 @@ def _row_html(r: Any, result: str) -> str:
     """One ``<tr>`` of the scoreboard for a ``runs`` row (an ``itertuples`` record)."""
     exp = as_expected(r.status, r.passed, r.expected)
     exp_text = "" if exp is None else ("yes" if exp else "<b>no</b>")
-    why = r.error if r.status != "ok" else (r.failures if isinstance(r.failures, str) else "")
-    why = "" if why in (None, "[]") or (isinstance(why, float) and pd.isna(why)) else why
+    why = reason_text(r.status, r.error, r.failures, getattr(r, "not_evaluated_reason", None))
     return (
         "<tr>"
-        f'<td class="l">{html.escape(str(r.run_key))}</td><td class="l">{_text(r.case_name)}</td>'
-        f'<td class="{result.lower()}">{result}</td><td>{_text(r.expected)}</td><td>{exp_text}</td>'
+        f'<td class="l">{html.escape(str(r.run_key))}<br><span class="note">{html.escape(str(r.path))} '
+        f'{html.escape(str(r.sha256)[:12])}</span></td><td class="l">{_text(r.case_name)}</td>'
+        f'<td class="{result.lower().replace(" ", "-")}">{result}</td><td>{_text(r.expected)}</td><td>{exp_text}</td>'
         f"<td>{_num(r.max_abs_deviation_deg)}</td><td>{_num(r.mean_deviation_deg)}</td>"
         f"<td>{_num(r.std_deviation_deg)}</td><td>{_num(r.settling_time_s, 1)}</td>"
         f"<td>{_frac(r.within_5deg_share)}</td><td>{_num(r.alpha3_initial_deg, 1)}</td>"
         f"<td>{_num(r.lateral_max_abs_m)}</td><td>{_frac(r.saturation_share)}</td>"
-        f'<td class="l">{html.escape(str(r.path))}<br><span class="note">{html.escape(str(r.sha256)[:12])}</span></td>'
-        f'<td class="l">{html.escape(str(why))}</td>'
+        f'<td class="l">{html.escape(why)}</td>'
         "</tr>"
     )
 
 
 _HEAD = (
-    "<tr><th>run</th><th>case</th><th>result</th><th>expected</th><th>as expected</th>"
+    '<colgroup><col class="run"><col><col class="res"><col><col><col><col><col><col><col><col><col><col>'
+    '<col class="why"></colgroup>'
+    "<tr><th>run (file, sha256)</th><th>case</th><th>result</th><th>expected</th><th>as expected</th>"
     "<th>max |e| (&deg;)</th><th>mean e (&deg;)</th><th>std e (&deg;)</th><th>settling (s)</th>"
     "<th>within 5&deg;</th><th>initial &alpha;3 (&deg;)</th><th>max |lateral| (m)</th>"
-    "<th>saturated</th><th>file</th><th>why</th></tr>"
+    "<th>saturated</th><th>why</th></tr>"
 )
 
 
@@ -140,18 +145,19 @@ def html_report(runs: pd.DataFrame, title: str, notes: Sequence[str] = ()) -> st
     records = list(runs.itertuples())
     results = [verdict(r.status, r.passed) for r in records]
     rows = "".join(_row_html(r, result) for r, result in zip(records, results))
-    counts = {v: results.count(v) for v in (PASS, FAIL, ERROR)}
+    counts = {v: results.count(v) for v in (PASS, FAIL, NOT_EVALUATED, ERROR)}
     note_html = "".join(f'<p class="note">{html.escape(n)}</p>' for n in notes)
     return (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
         f"<h1>{html.escape(title)}</h1>"
         f"<p>{len(runs)} runs: <b>{counts[PASS]} passed</b>, {counts[FAIL]} failed, "
-        f"{counts[ERROR]} could not be scored.</p>"
+        f"{counts[NOT_EVALUATED]} not evaluated, {counts[ERROR]} could not be scored.</p>"
         f"{note_html}<table>{_HEAD}{rows}</table>"
         '<p class="note">e = heading deviation from the target active at each instant; max / mean / std '
         "(population) over the evaluation window, as in Table 6 of the paper (JMSE 2023, 11(4), 740); "
-        "settling = first time from which |e| stays within 5&deg;.</p></body></html>\n"
+        "settling = first time from which |e| stays within 5&deg;. NOT EVALUATED: no reading with a heading "
+        "controller engaged, or a window too short to judge (the reason says which); never a pass.</p></body></html>\n"
     )
 
 
@@ -160,3 +166,33 @@ def write_html(
 ) -> Path:
     """Write the HTML scoreboard (see ``html_report``)."""
     return write_atomic(path, html_report(runs, title, notes), overwrite=overwrite)
+
+
+def junit_report(runs: pd.DataFrame, suite: str) -> str:
+    """One JUnit testsuite, one testcase per run: FAIL a failure, ERROR an error, NOT EVALUATED a
+    skipped testcase (CI shows it as neither passed nor failed), each with its reason as the message."""
+    from xml.etree import ElementTree as ET
+
+    records = list(runs.itertuples())
+    results = [verdict(r.status, r.passed) for r in records]
+    counts = {v: results.count(v) for v in (FAIL, NOT_EVALUATED, ERROR)}
+    root = ET.Element("testsuites", name=suite, tests=str(len(records)))
+    ts = ET.SubElement(root, "testsuite", name=suite, tests=str(len(records)))
+    for el in (root, ts):
+        el.set("failures", str(counts[FAIL]))
+        el.set("errors", str(counts[ERROR]))
+        el.set("skipped", str(counts[NOT_EVALUATED]))
+    for r, result in zip(records, results):
+        tc = ET.SubElement(ts, "testcase", name=str(r.run_key), classname="uuvlab.score")
+        why = reason_text(r.status, r.error, r.failures, getattr(r, "not_evaluated_reason", None))
+        kind = {FAIL: "failure", ERROR: "error", NOT_EVALUATED: "skipped"}.get(result)
+        if kind is not None:
+            el = ET.SubElement(tc, kind, message=why or str(result), type=str(result))
+            el.text = why
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def write_junit(runs: pd.DataFrame, path: str | Path, suite: str, *, overwrite: bool = False) -> Path:
+    """Write the JUnit report (see ``junit_report``)."""
+    return write_atomic(path, junit_report(runs, suite), overwrite=overwrite)

@@ -32,6 +32,7 @@ from uuvlab.onboard import __version__ as CODE_VERSION
 
 from .errors import WorkerError
 from .plan import RunTask, find_runs, plan_campaign, read_campaign_toml
+from .verdict import NOT_EVALUATED_STATUS, status_of
 
 if TYPE_CHECKING:
     from tqdm import tqdm
@@ -41,8 +42,16 @@ if TYPE_CHECKING:
 
     from .store import ResultStore
 
+#: Up to this many runs, the default (no ``workers``, no scheduler) scores in this process: starting
+#: the local Dask pool costs about 8 s and a run about 2 s, so with W workers n runs take about
+#: 8 + 2n/W s through the pool and 2n s here. For n <= 4 this process is as fast or faster on
+#: any number of cores (8 s at n = 4 against at least 9 s), and one file no longer takes 8-10 s
+#: (issue 23). Above it the pool wins from n = 9 on two cores and sooner on more.
+IN_PROCESS_MAX_RUNS = 4
+
 __all__ = [
     "CODE_VERSION",
+    "IN_PROCESS_MAX_RUNS",
     "CampaignResult",
     "RunTask",
     "base_row",
@@ -127,13 +136,13 @@ def score_task(task: RunTask) -> dict[str, Any]:
     d = score.to_dict()
     row.update({k: d[k] for k in FIGURE_NAMES})
     row.update(
-        status="ok",
+        status=status_of(score),  # "ok", or "not_evaluated" (nothing Table 6 can judge: never a pass)
         error=None,
         error_class=None,
         failures=list(score.failures),
         score_json=json.dumps(d, sort_keys=True, allow_nan=False),
     )
-    return {"status": "ok", "row": row, "issues": issues}
+    return {"status": row["status"], "row": row, "issues": issues}
 
 
 def _map_of(task: RunTask) -> TopicMap | None:
@@ -200,7 +209,8 @@ def run_campaign(
     ``scheduler`` (``tcp://host:port``) uses an existing Dask cluster;
     otherwise a local cluster of ``workers`` processes (default: the CPU
     count) bound to 127.0.0.1 is started and stopped. ``workers=0`` scores in
-    this process without Dask (debugging). ``rescore`` ignores the store.
+    this process without Dask, and so does the default for ``IN_PROCESS_MAX_RUNS`` (4) runs
+    or fewer (the pool's start costs more than it saves there). ``rescore`` ignores the store.
     Local worker processes are spawned: a script calling this needs the
     usual ``if __name__ == "__main__":`` guard.
     """
@@ -213,7 +223,7 @@ def run_campaign(
         else:
             res["row"]["scored_at"] = datetime.now(UTC).replace(tzinfo=None)
             store.write_run(res["row"], res["issues"])
-            if res["status"] == "ok":
+            if res["status"] in ("ok", NOT_EVALUATED_STATUS):
                 result.scored += 1
             else:
                 result.failed += 1
@@ -226,7 +236,8 @@ def run_campaign(
     # disable=None: a bar only when stderr is a terminal, never in pipes and log files.
     bar = tqdm(total=len(keyed), unit="run", disable=None if progress else True, dynamic_ncols=True)
     try:
-        if workers == 0 and scheduler is None:
+        in_process = workers == 0 or (workers is None and len(keyed) <= IN_PROCESS_MAX_RUNS)
+        if in_process and scheduler is None:
             for task in keyed:
                 take(score_task(task))
                 bar.update(1)

@@ -100,7 +100,8 @@ def _silent(log: MissionLog, t_s: np.ndarray, timeout_s: float, gap_factor: floa
     last = np.where(j >= 0, cmd[np.clip(j, 0, None)], -np.inf)
     # readings the node had since its last command, before this one: it had something to answer
     waiting = np.arange(t_s.size) - np.searchsorted(t_s, last, side="right")
-    return ((t_s - last) > limit) & (waiting >= 1)
+    silent: np.ndarray = ((t_s - last) > limit) & (waiting >= 1)
+    return silent
 
 
 def _spans(t_s: np.ndarray, labels: np.ndarray) -> tuple[Event, ...]:

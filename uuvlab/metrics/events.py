@@ -18,8 +18,10 @@
 * ``mode``: flight-mode changes, when the log has a ``modes`` table (ArduSub
   logs: columns ``t_s`` and ``mode``).
 
-and, when given: ``window`` (the evaluation window of a ``RunScore``, a span)
-and ``divergence`` (the first divergence of a ``ReplayResult``).
+and, when given: ``window`` (the evaluation window of a ``RunScore``, a span),
+``excluded`` (a ``RunScore.excluded``: the stretches left out of Table 6 because no heading
+controller was engaged, each a span labelled with why: a flight mode without heading hold,
+a silent node, no target yet) and ``divergence`` (the first divergence of a ``ReplayResult``).
 
 The log's issues have no time of their own: they are kept apart, as
 ``EventSet.notes``, for the page to list beside the plots.
@@ -44,7 +46,7 @@ if TYPE_CHECKING:
     from uuvlab.replay.comparison import Divergence
 
 #: Every event kind, in the order a legend lists them.
-KINDS = ("target", "status", "saturation", "gap", "mode", "window", "divergence")
+KINDS = ("target", "status", "saturation", "gap", "mode", "excluded", "window", "divergence")
 #: The least move of the target heading that is a target change: a target derived from a continuous
 #: signal (an ArduSub log's heading-hold target) wanders by hundredths of a degree.
 TARGET_STEP_DEG = 1.0
@@ -218,11 +220,12 @@ def mission_events(
     window: tuple[float | None, float | None] | None = None,
     divergence: Divergence | None = None,
     gap_factor: float = 3.0,
+    excluded: tuple[Event, ...] = (),
 ) -> EventSet:
     """Every event of a run (see the module docstring).
 
     ``window`` is ``(window_start_s, window_end_s)`` of a RunScore's figures;
-    ``divergence`` a ``ReplayResult.first_divergence``.
+    ``divergence`` a ``ReplayResult.first_divergence``; ``excluded`` a ``RunScore.excluded``.
     """
     found = (
         target_changes(log)
@@ -230,6 +233,7 @@ def mission_events(
         + saturation_spans(log)
         + gap_spans(log, gap_factor)
         + mode_changes(log)
+        + tuple(excluded)
         + (window_span(*window) if window is not None else ())
         + divergence_marker(divergence)
     )

@@ -52,8 +52,8 @@ import pandas as pd
 from .catalog import FIGURE_NAMES, FIGURES
 from .deviation import DeviationSeries, Gap, find_gaps, heading_deviation
 from .engaged import Engagement, engagement
-from .events import Event
 from .errors import SettingsError
+from .events import Event
 from .figures import (
     GOOD_PLAN,
     alpha3_history,
@@ -118,6 +118,19 @@ class RunScore:
     def evaluated(self) -> bool:
         """False when the run could not be evaluated (``not_evaluated_reason`` says why): never a pass."""
         return bool(self.figures["evaluated"])
+
+    def evaluation_notes(self) -> tuple[str, ...]:
+        """What a reader needs beside Table 6, as sentences: why the run was not evaluated, which
+        stretches were left out of the window and why, and a window other than the one asked for."""
+        f = self.figures
+        out = []
+        if f.get("not_evaluated_reason"):
+            out.append(f"Not evaluated: {f['not_evaluated_reason']}.")
+        elif f.get("excluded_spans"):
+            out.append(f"Left out (no heading controller engaged): {f['excluded_spans']}.")
+        if f.get("window_note"):
+            out.append(f"Window: {f['window_note']}.")
+        return tuple(out)
 
     def __getattr__(self, name: str) -> Any:
         # Figures read as attributes (score.std_deviation_deg); only called for unknown names.
@@ -198,7 +211,8 @@ def _window_mask(window: Window, series: DeviationSeries, engaged: np.ndarray) -
     t = series.frame["t_s"].to_numpy(dtype=float)
     e = series.frame["deviation_deg"].to_numpy(dtype=float)
     mask, _, _ = window.mask(t, np.where(engaged, e, np.nan))
-    return mask & engaged
+    inside: np.ndarray = mask & engaged
+    return inside
 
 
 #: The heading figures taken over the window: None when the run is not evaluated.

@@ -42,11 +42,12 @@ STYLES: dict[str, EventStyle] = {
     "saturation": EventStyle("saturated command", OKABE_ITO["vermillion"], opacity=0.18),
     "gap": EventStyle("gap (no data)", GREY, opacity=0.25),
     "mode": EventStyle("mode change", OKABE_ITO["reddish_purple"], "dot"),
+    "excluded": EventStyle("not scored (no heading controller)", OKABE_ITO["reddish_purple"], opacity=0.12),
     "window": EventStyle("evaluation window", OKABE_ITO["sky_blue"], opacity=0.08),
     "divergence": EventStyle("first divergence", OKABE_ITO["black"], "solid"),
 }
 #: Kinds shown from the start; the rest begin hidden (one click on the legend shows them).
-SHOWN_KINDS = ("target", "status", "gap", "mode", "window", "divergence")
+SHOWN_KINDS = ("target", "status", "gap", "mode", "excluded", "window", "divergence")
 #: At most this many shapes per kind: a long log's saturation flicker must not cost the page.
 MAX_PER_KIND = 300
 

@@ -50,7 +50,9 @@ def mission_figures(run: RunContent) -> list[go.Figure]:
     log, dev, f = run.log, run.score.deviation, run.score.figures
     paper, cfg = own_run(run), log.controller_config()
     first = None if run.replay is None else run.replay.first_divergence
-    events = mission_events(log, window=(f["window_start_s"], f["window_end_s"]), divergence=first)
+    events = mission_events(
+        log, window=(f["window_start_s"], f["window_end_s"]), divergence=first, excluded=run.score.excluded
+    )
     timeline = with_events("uuvlab.plots.timeline", events)
     figs = with_events("uuvlab.plots.mission", events)
     main = timeline.timeline_figure(dev, log.plan, log.ground_truth, window_start_s=f["window_start_s"], paper=paper)

@@ -12,7 +12,7 @@ import re
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
-from uuvlab.campaign.verdict import verdict
+from uuvlab.campaign.verdict import NOT_EVALUATED, score_verdict
 from uuvlab.logs.settings import log_settings
 from uuvlab.metrics.format import fmt_value
 from uuvlab.plots.compare import settings_diff
@@ -53,7 +53,7 @@ def _thresholds(run: RunContent) -> str:
 def table6_section(run: RunContent) -> str:
     """Table 6 (max |e|, mean e, std e over the evaluation window), the window and the result."""
     f = run.score.figures
-    result = verdict("ok", run.score.passed)
+    result = score_verdict(run.score)
     rows = [
         [fmt_value(f["max_abs_deviation_deg"]), fmt_value(f["mean_deviation_deg"]), fmt_value(f["std_deviation_deg"])]
     ]
@@ -65,12 +65,14 @@ def table6_section(run: RunContent) -> str:
             f"{f['window_samples']} compass readings"
         )
     failed = f"<p class='verdict bad'>Failed: {esc('; '.join(run.score.failures))}</p>" if run.score.failures else ""
+    failed += "".join(f"<p class='verdict warn'>{esc(n)}</p>" for n in run.score.evaluation_notes())
+    cls = "ok" if run.score.passed else ("warn" if result == NOT_EVALUATED else "bad")
     return (
         "<section id='table6' class='card'><h2>Table 6: heading deviation over the evaluation window</h2>"
         + table(["max |e| (deg)", "mean e (deg)", "std e (deg)"], rows, numeric=(0, 1, 2)).replace(
             "<table>", "<table class='big'>", 1
         )
-        + f"<p class='verdict {'ok' if run.score.passed else 'bad'}'>Result: {esc(result)}</p>{failed}"
+        + f"<p class='verdict {cls}'>Result: {esc(result)}</p>{failed}"
         + f"<p class='caption'>Window: {esc(run.settings.window.describe())}: {esc(win)}. "
         f"Settling time {esc(_settling(f['settling_time_s']))}; pass rule: {esc(_thresholds(run))}."
         f"{' ' + esc(PAPER_TABLE6) if run.log.controller_config() is not None else ''}</p></section>"
@@ -158,7 +160,7 @@ def compare_section(runs: Sequence[RunContent], add_figure: AddFigure, overlay: 
                 fmt_value(f["mean_deviation_deg"]),
                 fmt_value(f["std_deviation_deg"]),
                 fmt_value(f["settling_time_s"]),
-                verdict("ok", r.score.passed),
+                score_verdict(r.score),
                 r.verdict,
                 fmt_value(r.log.meta.duration_s, 1),
             ]
