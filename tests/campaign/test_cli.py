@@ -24,10 +24,14 @@ def _runs() -> pd.DataFrame:
         ("b.bag", math.nan, "ok", False, "pass", None, 5.0, -0.5, 3.9876, None),
         ("c.bag", "III", "ok", False, "fail", None, 6.0, 0.0, 4.0, 12.0),
         ("d.bag", None, "error", None, "pass", "cannot read d.bag", None, None, None, None),
+        ("e.BIN", None, "not_evaluated", None, None, None, None, None, None, None),
     ]
     cols = ["run_key", "case_name", "status", "passed", "expected", "error"]
     cols += ["max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg", "settling_time_s"]
-    return pd.DataFrame(rows, columns=cols)
+    frame = pd.DataFrame(rows, columns=cols)
+    frame["failures"] = [None, '["std deviation (deg) 3.988 > 3"]', '["std deviation (deg) 4.000 > 3"]', None, None]
+    frame["not_evaluated_reason"] = [None, None, None, None, "no heading controller engaged anywhere in the log"]
+    return frame
 
 
 def test_table6_printout() -> None:
@@ -52,10 +56,14 @@ def test_table6_printout() -> None:
     assert set(lines[1]) == {"-"} and len(lines[1]) == len(lines[0])
     # Three decimals for the figures, one for the settling time, "-" where there is none.
     assert lines[2].split() == ["a.bag", "I", "10.041", "1.028", "1.827", "3.5", "PASS"]
-    assert lines[3].split() == ["b.bag", "5.000", "-0.500", "3.988", "-", "FAIL", "(expected", "pass)"]
-    assert lines[4].split() == ["c.bag", "III", "6.000", "0.000", "4.000", "12.0", "FAIL"]  # expected to fail
+    # every FAIL and NOT EVALUATED says why, as text
+    assert lines[3].split()[:8] == ["b.bag", "5.000", "-0.500", "3.988", "-", "FAIL", "(expected", "pass):"]
+    assert lines[3].endswith("FAIL (expected pass): std deviation (deg) 3.988 > 3")
+    assert lines[4].split()[:7] == ["c.bag", "III", "6.000", "0.000", "4.000", "12.0", "FAIL:"]  # expected to fail
     assert lines[5].split()[-4:] == ["ERROR:", "cannot", "read", "d.bag"]
     assert lines[5].split()[1:5] == ["-", "-", "-", "-"]
+    assert lines[6].split()[1:5] == ["-", "-", "-", "-"]
+    assert lines[6].endswith("NOT EVALUATED: no heading controller engaged anywhere in the log")
 
 
 def test_progress_lines() -> None:

@@ -72,7 +72,7 @@ def test_html_scoreboard(runs: pd.DataFrame) -> None:
     page = html_report(runs, "board <1>", ["window: whole"])
     assert page.startswith("<!DOCTYPE html>") and "<script" not in page
     assert "<title>board &lt;1&gt;</title>" in page and '<p class="note">window: whole</p>' in page
-    assert "4 runs: <b>1 passed</b>, 2 failed, 1 could not be scored." in page
+    assert "4 runs: <b>1 passed</b>, 2 failed, 0 not evaluated, 1 could not be scored." in page
     assert page.count('<td class="pass">PASS</td>') == 1
     assert page.count('<td class="fail">FAIL</td>') == 2
     assert page.count('<td class="error">ERROR</td>') == 1

@@ -62,7 +62,7 @@ def print_table6(runs: pd.DataFrame, out: TextIO) -> None:
         result: str = verdict(r.status, r.passed)
         if as_expected(r.status, r.passed, r.expected) is False:
             result += f" (expected {str(r.expected)})"
-        why = reason_text(r.status, r.error, r.failures, getattr(r, "not_evaluated_reason", None))
+        why = reason_text(r.status, r.error, getattr(r, "failures", None), getattr(r, "not_evaluated_reason", None))
         if why:  # never a FAIL or NOT EVALUATED without its reason
             result += f": {why}"
         case = r.case_name if isinstance(r.case_name, str) else ""

@@ -115,7 +115,7 @@ def _row_html(r: Any, result: str) -> str:
     """One ``<tr>`` of the scoreboard for a ``runs`` row (an ``itertuples`` record)."""
     exp = as_expected(r.status, r.passed, r.expected)
     exp_text = "" if exp is None else ("yes" if exp else "<b>no</b>")
-    why = reason_text(r.status, r.error, r.failures, getattr(r, "not_evaluated_reason", None))
+    why = reason_text(r.status, r.error, getattr(r, "failures", None), getattr(r, "not_evaluated_reason", None))
     return (
         "<tr>"
         f'<td class="l">{html.escape(str(r.run_key))}<br><span class="note">{html.escape(str(r.path))} '
@@ -184,7 +184,7 @@ def junit_report(runs: pd.DataFrame, suite: str) -> str:
         el.set("skipped", str(counts[NOT_EVALUATED]))
     for r, result in zip(records, results):
         tc = ET.SubElement(ts, "testcase", name=str(r.run_key), classname="uuvlab.score")
-        why = reason_text(r.status, r.error, r.failures, getattr(r, "not_evaluated_reason", None))
+        why = reason_text(r.status, r.error, getattr(r, "failures", None), getattr(r, "not_evaluated_reason", None))
         kind = {FAIL: "failure", ERROR: "error", NOT_EVALUATED: "skipped"}.get(result)
         if kind is not None:
             el = ET.SubElement(tc, kind, message=why or str(result), type=str(result))
