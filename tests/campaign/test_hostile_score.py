@@ -28,7 +28,9 @@ from uuvlab.logs import errors as log_errors
 
 REPO = Path(__file__).resolve().parents[2]
 GOOD = (REPO / "datasets" / "paper" / "case-1.bag", REPO / "datasets" / "pool-campaign" / "04-compass-10hz.mcap")
-SUMMARY = re.compile(r"^(\d+) runs: (\d+) passed, (\d+) failed, (\d+) could not be scored \((\d+) scored now, (\d+) al")
+SUMMARY = re.compile(
+    r"^(\d+) runs: (\d+) passed, (\d+) failed, \d+ not evaluated, (\d+) could not be scored \((\d+) scored now, (\d+) al"
+)
 
 
 def score(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:

@@ -96,9 +96,13 @@ def test_one_score_run_scores_uuvlab_foreign_and_ardusub_logs(
     }, out
     for key, row in runs.iterrows():
         assert verdict(row["status"], row["passed"]) != ERROR, f"{key}: {row['error']}"
-        assert all(pd.notna(row[f]) for f in TABLE6), f"{key}: no Table 6 figures"
-    assert code == 0, out  # 1 would say a run could not be scored
-    assert "5 runs: 4 passed, 1 failed, 0 could not be scored" in out
+        if key.startswith("ardusub/"):  # both flown in MANUAL: no heading controller, nothing to judge
+            assert row["status"] == "not_evaluated" and "MANUAL" in row["not_evaluated_reason"], key
+            assert all(pd.isna(row[f]) for f in TABLE6), f"{key}: Table 6 beside NOT EVALUATED"
+        else:
+            assert all(pd.notna(row[f]) for f in TABLE6), f"{key}: no Table 6 figures"
+    assert code == 0, out  # 1 would say a run could not be scored; NOT EVALUATED is a result
+    assert "5 runs: 2 passed, 1 failed, 2 not evaluated, 0 could not be scored" in out
     # the 10 Hz compass run limit-cycles (std > 3 deg): the one FAIL, by design of the dataset
     assert not runs.loc["uuvlab/10hz.mcap", "passed"] and runs.loc["uuvlab/10hz.mcap", "std_deviation_deg"] > 3.0
     assert runs.loc[GZ_RUN, "target_source"] == "topic"

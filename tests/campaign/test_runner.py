@@ -60,7 +60,10 @@ def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Pa
     r = run_cli("score", str(campaign_dir), "--workers", "2", "--csv", "out.csv", "--html", "out.html", cwd=tmp_path)
     # The damaged bag is recorded with its error; the others are scored: exit 1.
     assert r.returncode == 1, r.stderr
-    assert "5 runs: 3 passed, 1 failed, 1 could not be scored (5 scored now, 0 already in the database)" in r.stdout
+    assert (
+        "5 runs: 3 passed, 1 failed, 0 not evaluated, 1 could not be scored (5 scored now, 0 already in the database)"
+        in r.stdout
+    )
     rows = db_rows(db)
     assert len(rows) == 5
     by_key = {row["run_key"]: row for row in rows}
@@ -102,8 +105,9 @@ def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Pa
     # Again: nothing is re-scored (the damaged file neither: same bytes, same error), and the
     # exit status still says a run of the campaign is ERROR in the store.
     again = run_cli("score", str(campaign_dir), "--workers", "1", cwd=tmp_path)
-    assert "5 runs: 3 passed, 1 failed, 1 could not be scored (0 scored now, 5 already in the database)" in (
-        again.stdout
+    assert (
+        "5 runs: 3 passed, 1 failed, 0 not evaluated, 1 could not be scored (0 scored now, 5 already in the database)"
+        in (again.stdout)
     ), again.stderr
     assert again.returncode == 1
     assert [(x["run_key"], x["scored_at"]) for x in db_rows(db)] == [(x["run_key"], x["scored_at"]) for x in rows]
@@ -175,7 +179,10 @@ def test_datasets_campaign_rescored_skipped_killed_and_finished(tmp_path: Path):
     # 04-compass-10hz fails by design (a limit cycle); a failed verdict is still a scored run.
     assert first.returncode == 0, first.stderr
     assert "campaign 'datasets'" in first.stdout and "FAIL" in first.stdout
-    assert f"{n} runs: {n - 1} passed, 1 failed, 0 could not be scored ({n} scored now, 0 already" in first.stdout
+    assert (
+        f"{n} runs: {n - 1} passed, 1 failed, 0 not evaluated, 0 could not be scored ({n} scored now, 0 already"
+        in first.stdout
+    )
     assert "paper/case-1.bag" in first.stdout and "max|e| deg" in first.stdout
     again = run_cli("score", str(campaign), "--workers", "1", cwd=tmp_path)
     assert f"(0 scored now, {n} already in the database)" in again.stdout, again.stderr
@@ -203,7 +210,8 @@ def test_datasets_campaign_rescored_skipped_killed_and_finished(tmp_path: Path):
     r = run_cli("score", str(campaign), "--db", str(db), "--workers", "1", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert (
-        f"{n} runs: {n - 1} passed, 1 failed, 0 could not be scored ({n - done} scored now, {done} already" in r.stdout
+        f"{n} runs: {n - 1} passed, 1 failed, 0 not evaluated, 0 could not be scored ({n - done} scored now, {done} already"
+        in r.stdout
     )
     after = db_rows(db)
     assert sorted(x["run_key"] for x in after) == sorted(p.relative_to(campaign).as_posix() for _, p in logs)

@@ -9,7 +9,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 from pymavlink import DFReader
 
@@ -87,16 +86,16 @@ def test_score_gives_table6_of_a_handmade_heading_hold(tmp_path: Path) -> None:
     assert float(t["max_abs_deviation_deg"]) == pytest.approx(math.degrees(0.01), abs=1e-4)
 
 
-def test_score_of_the_real_dataflash_matches_att_by_hand(tmp_path: Path) -> None:
-    """Table 6 over the whole run equals the deviation worked out from pymavlink's ATT records."""
+def test_score_of_the_real_dataflash_flown_in_manual_is_not_evaluated(tmp_path: Path) -> None:
+    """small.BIN was flown in MANUAL from its first MODE record (pymavlink's reading says so): no
+    heading controller, so Table 6 of its 237 ATT readings would judge nothing (issue 23)."""
     r = DFReader.DFReader_binary(str(BIN))
-    e = []
-    while (m := r.recv_match(type="ATT")) is not None:
-        e.append((m.Yaw - m.DesYaw + 180.0) % 360.0 - 180.0)
-    dev = np.asarray(e)
+    modes = []
+    while (m := r.recv_match(type="MODE")) is not None:
+        modes.append(int(m.ModeNum))
+    assert modes == [19]  # MANUAL
     row = _score(tmp_path, BIN, TLOG, window="whole")["small.BIN"]
-    assert row["status"] == "ok"
-    assert float(row["max_abs_deviation_deg"]) == pytest.approx(np.abs(dev).max(), abs=1e-9)
-    assert float(row["mean_deviation_deg"]) == pytest.approx(dev.mean(), abs=1e-9)
-    assert float(row["std_deviation_deg"]) == pytest.approx(dev.std(), abs=1e-9)
-    assert int(row["window_samples"]) == len(dev) == 237
+    assert row["status"] == "not_evaluated" and row["passed"] == "" and row["evaluated"] == "False"
+    assert row["not_evaluated_reason"].startswith("no heading controller engaged anywhere in the log: MANUAL")
+    assert row["std_deviation_deg"] == row["max_abs_deviation_deg"] == ""
+    assert int(row["heading_samples"]) == 237 and int(row["engaged_samples"]) == 0

@@ -54,6 +54,7 @@ def test_a_dataflash_log_flown_in_manual_is_not_evaluated(tmp_path: Path) -> Non
     assert reason.startswith("no heading controller engaged anywhere in the log") and "MANUAL" in reason
     # no Table 6 beside NOT EVALUATED, and no failure sentence either: it did not fail, it was not judged
     assert s.std_deviation_deg is None and s.max_abs_deviation_deg is None and s.failures == ()
+    assert s.settling_time_s is None and s.overshoot_deg is None
     assert s.engaged_samples == 0 and s.heading_samples == 200
     assert [e.label.split(" ")[0] for e in s.excluded] == ["MANUAL"]
 
@@ -74,7 +75,7 @@ def test_alt_hold_is_scored_and_a_manual_stretch_left_out_and_named(tmp_path: Pa
     assert s.std_deviation_deg == pytest.approx(kept.std(ddof=0), abs=1e-9)
     assert s.std_deviation_deg != pytest.approx(e.std(ddof=0), abs=1e-6)  # the MANUAL stretch would change it
     (gone,) = s.excluded
-    assert gone.label.startswith("MANUAL (no heading controller") and gone.detail == "60 readings"
+    assert gone.label == "MANUAL (the pilot's sticks go straight to the motors)" and gone.detail == "60 readings"
     assert "MANUAL" in s.figures["excluded_spans"]
     assert any(n.startswith("Left out (no heading controller engaged): MANUAL") for n in s.evaluation_notes())
     # the IAE bridges no excluded stretch: the trapezoids of the two ALT_HOLD stretches only

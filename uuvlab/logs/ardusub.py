@@ -56,7 +56,7 @@ MODES: dict[int, str] = {
 #: hold is what Table 6 measures: where the autopilot does not hold a heading, its yaw target (ATT.DesYaw)
 #: follows the vehicle or the pilot's stick and a deviation from it says nothing (DESIGN 7).
 HEADING_HOLD: dict[str, tuple[bool, str]] = {
-    "MANUAL": (False, "no heading controller: the pilot's sticks go straight to the motors"),
+    "MANUAL": (False, "the pilot's sticks go straight to the motors"),
     "ACRO": (False, "rate control: the yaw target is the integral of the pilot's yaw-rate stick"),
     "SURFACE": (False, "yaw is rate-controlled from the pilot's stick, no heading hold"),
     "MOTOR_DETECT": (False, "motor direction detection: no attitude control"),

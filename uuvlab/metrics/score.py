@@ -215,8 +215,11 @@ def _window_mask(window: Window, series: DeviationSeries, engaged: np.ndarray) -
     return inside
 
 
-#: The heading figures taken over the window: None when the run is not evaluated.
-WINDOW_FIGURES = (
+#: The heading figures that judge the run (over the window; settling and overshoot over the run):
+#: None when it is not evaluated (a settling time of a log flown in MANUAL judges nothing either).
+JUDGED_FIGURES = (
+    "settling_time_s",
+    "overshoot_deg",
     "max_abs_deviation_deg",
     "mean_deviation_deg",
     "std_deviation_deg",
@@ -348,7 +351,7 @@ def score_run(
     f.update(_heading_figures(series, s, mask))
     reason = _not_evaluated(eng, rule, series, f, s)
     if reason is not None:  # no Table 6 beside NOT EVALUATED: a std of one reading would read as a result
-        f.update(dict.fromkeys(WINDOW_FIGURES))
+        f.update(dict.fromkeys(JUDGED_FIGURES))
     sel = series.frame["t_s"].to_numpy(dtype=float)[mask]
     w_start, w_end = (float(sel[0]), float(sel[-1])) if sel.size else (None, None)
     f.update(
