@@ -22,4 +22,4 @@ def test_the_scoreboard_fits_1280_px(tmp_path: Path) -> None:
         table = drv.execute_script("return document.querySelector('table').getBoundingClientRect().right")
         why = drv.execute_script("return document.querySelector('tr:nth-child(3) td:last-child').textContent")
     assert inner <= 1280 and wide <= inner and table <= inner, (inner, wide, table)
-    assert why.startswith("no heading controller engaged") or why.startswith("std deviation")
+    assert why.startswith(("no heading controller engaged", "std deviation"))
