@@ -95,3 +95,19 @@ def test_junit_marks_not_evaluated_skipped_and_failures_failed(tmp_path: Path) -
     kinds = {c.get("name"): [e.tag for e in c] for c in root.iter("testcase")}
     assert kinds["manual.BIN"] == ["skipped"] and kinds["ok.bag"] == []
     assert [k for k, v in kinds.items() if v == ["failure"]] == [next(iter(kinds))]  # the long-named FAIL
+
+
+def test_score_names_the_stretches_it_left_out(tmp_path: Path) -> None:
+    from tests.metrics.test_engaged import ALT_HOLD, MANUAL, T0_US, _bin
+
+    modes = [(T0_US - 500, ALT_HOLD), (T0_US + 8_050_000, MANUAL), (T0_US + 14_050_000, ALT_HOLD)]
+    path, _, _ = _bin(tmp_path / "hold.BIN", modes)
+    db = tmp_path / "r.duckdb"
+    done = _uuvlab("score", str(path), "--db", str(db), "--window", "whole", "--no-cache", "--workers", "0")
+    assert done.returncode == 0 and done.stderr == "", done.stdout + done.stderr
+    line = next(ln for ln in done.stdout.splitlines() if ln.startswith("left out of hold.BIN"))
+    assert line == (
+        "left out of hold.BIN (no heading controller engaged): MANUAL (the pilot's sticks go straight to the motors) "
+        "8.1-14.1 s"
+    )
+    assert "1 runs: 1 passed, 0 failed, 0 not evaluated" in done.stdout

@@ -229,6 +229,7 @@ def _cmd_score(args: argparse.Namespace) -> int:
         print(line, file=out)
     print_table6(runs, out)
     _target_lines(runs, tasks, out)
+    _evaluation_lines(runs, out)
     print(summary_line(runs, result), file=out)
     _write_reports(args, runs, campaign, window)
     # The store's state decides, not what this invocation did: a run stored as ERROR stays one.
@@ -247,6 +248,19 @@ def _target_lines(runs: pd.DataFrame, tasks: list[RunTask], out: TextIO) -> None
             by_target.setdefault(describe_target(t.target), []).append(t.run_key)
     for text, keys in by_target.items():
         print(f"target given ({text}), the log has none: {', '.join(keys)}", file=out)
+
+
+def _evaluation_lines(runs: pd.DataFrame, out: TextIO) -> None:
+    """Per scored run, the stretches left out of its Table 6 and a window chosen for its log (NOT
+    EVALUATED runs say theirs in the table already)."""
+    for r in runs.itertuples():
+        if r.status != "ok":
+            continue
+        spans, note = getattr(r, "excluded_spans", None), getattr(r, "window_note", None)
+        if isinstance(spans, str) and spans:
+            print(f"left out of {r.run_key} (no heading controller engaged): {spans}", file=out)
+        if isinstance(note, str) and note:
+            print(f"window of {r.run_key}: {note}", file=out)
 
 
 def _yes_no(passed: object) -> str:
