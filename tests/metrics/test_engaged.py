@@ -184,3 +184,13 @@ def test_an_empty_window_says_why_and_what_to_do() -> None:
         "evaluation window is empty: the heading never came within the band of the target "
         "(--window whole scores every reading)",
     )
+
+
+def test_a_mode_number_that_is_no_number_holds_no_heading() -> None:
+    """H14 of issue 26 (a MODE record with ModeNum NaN or inf) reached the scorer once it read
+    modes: such a mode is named, not raised on, and holds no heading."""
+    from uuvlab.logs.ardusub import holds_heading, mode_name
+
+    assert mode_name(float("nan")) == mode_name(float("inf")) == mode_name(2.5) == "MODE_invalid"
+    assert mode_name(2.0) == "ALT_HOLD" and mode_name(77) == "MODE_77"
+    assert holds_heading("MODE_invalid") == (False, "a mode uuvlab does not know: its heading control is unknown")

@@ -84,7 +84,7 @@ def read_settings(path: str | Path) -> tuple[dict[str, float], str | None]:
 def _event(topic: str, msg: Any, last: dict[str, float]) -> tuple[str, float, str] | None:
     """(kind, code, text) of one message, or None (a heartbeat that changes nothing, a GCS's heartbeat)."""
     if topic == "/MODE":
-        return "mode", msg.ModeNum, f"{mode_name(int(msg.ModeNum))} (reason {int(msg.Rsn)})"
+        return "mode", msg.ModeNum, f"{mode_name(msg.ModeNum)} (reason {float(msg.Rsn):g})"
     if topic == "/EV":
         return "event", msg.Id, EVENTS.get(int(msg.Id), f"event {int(msg.Id)}")
     if topic == "/ARM":
@@ -96,7 +96,7 @@ def _event(topic: str, msg: Any, last: dict[str, float]) -> tuple[str, float, st
     armed = float(int(msg.base_mode) & _ARMED_BIT)
     if last.get("mode") != msg.custom_mode:
         last["mode"], last["armed"] = msg.custom_mode, armed
-        return "mode", msg.custom_mode, mode_name(int(msg.custom_mode))
+        return "mode", msg.custom_mode, mode_name(msg.custom_mode)
     if last.get("armed") != armed:
         last["armed"] = armed
         return "arm", float(armed > 0), "armed" if armed else "disarmed"
@@ -140,7 +140,7 @@ def modes_table(log: MissionLog) -> pd.DataFrame:
     except (UuvlabError, OSError):
         return empty
     ev = ev[ev.kind == "mode"].reset_index(drop=True)
-    modes = [mode_name(int(c)) for c in ev.code]
+    modes = [mode_name(c) for c in ev.code]
     return pd.DataFrame(
         {"t_s": ev.t_s, "stamp_ns": ev.stamp_ns, "mode": pd.Series(modes, dtype="str"), "code": ev.code}
     )

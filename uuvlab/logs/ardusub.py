@@ -84,9 +84,14 @@ RANGEFINDER_TOPIC = "/rangefinder"
 THRUSTER_COUNT = 4
 
 
-def mode_name(number: int) -> str:
-    """The ArduSub name of flight mode ``number`` (``MODE_<n>`` for numbers ArduSub does not define)."""
-    return MODES.get(int(number), f"MODE_{int(number)}")
+def mode_name(number: float) -> str:
+    """The ArduSub name of flight mode ``number`` (``MODE_<n>`` for numbers ArduSub does not define,
+    ``MODE_invalid`` for a value that is no mode number: NaN, inf, a fraction; a damaged record
+    must not stop the reading, and the scorer takes such a mode as holding no heading)."""
+    value = float(number)
+    if not math.isfinite(value) or value != int(value):
+        return "MODE_invalid"
+    return MODES.get(int(value), f"MODE_{int(value)}")
 
 
 def pwm_to_command(pwm_us: float) -> float:
