@@ -161,7 +161,9 @@ def test_a_log_that_cannot_be_replayed_is_still_reported(work, capsys) -> None:
     assert main(["report", str(log), "--html", str(out)]) == 0
     text = out.read_text(encoding="utf-8")
     assert "Not replayed: " in text and "no sonar ranges in the log" in text
-    assert "Table 6: heading deviation" in text and "Result: PASS" in text
+    # flown in MANUAL: no heading controller, so the report says NOT EVALUATED and why (issue 23)
+    assert "Table 6: heading deviation" in text and "Result: NOT EVALUATED" in text
+    assert "Not evaluated: no heading controller engaged anywhere in the log: MANUAL" in text
     run = Made(out, log, text).manifest["runs"][0]
     assert run["replay_verdict"] == "NOT REPLAYED" and run["sha256"] == hashlib.sha256(log.read_bytes()).hexdigest()
     # no empty plots: main figure (heading and deviation rows only), histogram, thrusts; no ranges, no path

@@ -157,7 +157,7 @@ class RunScore:
     def to_pandas(self, what: str = "summary") -> pd.DataFrame:
         """``"summary"`` (default): one row, ``path``, ``sha256`` and every flat figure;
         ``"deviation"``: one row per compass reading (``t_s, stamp_ns, heading_deg,
-        target_deg, deviation_deg, segment, in_window``); ``"alpha3"`` /
+        target_deg, deviation_deg, segment, in_window, engaged``); ``"alpha3"`` /
         ``"rerun_alpha3"``: ``t_s, alpha3_deg``."""
         if what == "summary":
             row = {"path": self.path, "sha256": self.sha256, **self.figures}
