@@ -166,8 +166,9 @@ def test_a_log_that_cannot_be_replayed_is_still_reported(work, capsys) -> None:
     assert "Not evaluated: no heading controller engaged anywhere in the log: MANUAL" in text
     run = Made(out, log, text).manifest["runs"][0]
     assert run["replay_verdict"] == "NOT REPLAYED" and run["sha256"] == hashlib.sha256(log.read_bytes()).hexdigest()
-    # no empty plots: main figure (heading and deviation rows only), histogram, thrusts; no ranges, no path
-    assert text.count('class="uuvlab-figure"') == 3
+    # no empty plots: main figure (heading and deviation rows only), thrusts; no histogram (nothing is in
+    # the window of a run not evaluated), no ranges, no path
+    assert text.count('class="uuvlab-figure"') == 2
 
 
 def test_a_heading_only_log_is_reported_against_the_target_given(work, capsys) -> None:
