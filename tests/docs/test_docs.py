@@ -115,7 +115,16 @@ def _known_names() -> set[str]:
 
     known = {f.name for cls in (Thresholds, ScoreSettings, Window) for f in dataclasses.fields(cls)}
     known |= set(SERIES_COLUMNS) | set(columns.TABLES) | {c for table in columns.TABLES.values() for c in table}
-    known |= {"in_window", "engaged", "not_evaluated", "alpha3_deg", "rerun_alpha3", "score_run", "open_loop_table6", "fmt_value"}
+    known |= {
+        "in_window",
+        "engaged",
+        "not_evaluated",
+        "alpha3_deg",
+        "rerun_alpha3",
+        "score_run",
+        "open_loop_table6",
+        "fmt_value",
+    }
     known |= {"to_pandas", "to_dict", "with_tables", "initial_target_heading_deg", "runs"}
     return known
 

@@ -112,3 +112,17 @@ def test_an_existing_out_is_refused_before_simulating(tmp_path: Path, capsys: py
     out.write_bytes(b"keep")
     assert main(["resim", str(dataset_path("case-3")), "--out", str(out)]) == 2
     assert "exists already" in capsys.readouterr().err and out.read_bytes() == b"keep"
+
+
+def test_a_recording_flown_in_manual_is_refused_with_the_reason(capsys: pytest.CaptureFixture[str]) -> None:
+    """small.BIN was flown in MANUAL: its Table 6 is NOT EVALUATED, so there is no baseline to judge a
+    world by; resim refuses in one line (exit 2) instead of a verdict on numbers that judge nothing."""
+    log = Path(__file__).resolve().parents[1] / "data" / "ardusub" / "small.BIN"
+    assert main(["resim", str(log), "--set", "pid.kp=0.8"]) == 2
+    got = capsys.readouterr()
+    assert got.out == ""
+    assert got.err.strip().endswith(
+        "cannot re-simulate: the recording's Table 6 is NOT EVALUATED: no heading controller engaged anywhere "
+        "in the log: MANUAL (the pilot's sticks go straight to the motors) 0.1-23.7 s"
+    )
+    assert len(got.err.strip().splitlines()) == 1

@@ -118,6 +118,11 @@ class Baseline:
 def baseline_of(log: MissionLog, world: str, seed: int | None, settings: ScoreSettings | None, name: str) -> Baseline:
     """The world of ``log``, its recording scored, the baseline simulated and judged against it."""
     recorded_score = _score(log, settings, name, "recording")
+    if not recorded_score.evaluated:
+        # a recording with nothing Table 6 can judge (flown in MANUAL, a window too short) gives no
+        # baseline to compare a world with: a refusal with the reason, not a verdict on no numbers
+        reason = recorded_score.figures["not_evaluated_reason"]
+        raise UnusableLogError(name, f"the recording's Table 6 is NOT EVALUATED: {reason}")
     used_world = world_of(log, world, name)
     scenario = used_world.scenario if seed is None else replace(used_world.scenario, seed=int(seed))
     base_cfg = log.controller_config() or scenario.controller_config()
