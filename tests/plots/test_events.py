@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import plotly.graph_objects as go
+import pytest
 
 from uuvlab.metrics.events import Event, EventSet
 from uuvlab.plots import events as pev
@@ -90,3 +91,27 @@ def test_with_events_puts_the_events_on_every_time_figure_of_a_module() -> None:
     assert pev.is_time_figure(alpha3) and not pev.is_time_figure(path)
     by_name = pev.with_events("uuvlab.plots.mission", es).alpha3_figure(plan)
     assert len(by_name.layout.shapes) == 2
+
+
+def test_a_mode_without_heading_hold_is_a_band_on_the_heading_plot(tmp_path) -> None:
+    """The stretches a score left out (an ArduSub MANUAL stretch here, from a DataFlash log written
+    by hand) are shaded bands across the timeline's rows, named, shown from the start."""
+    from tests.metrics.test_engaged import ALT_HOLD, MANUAL, T0_US, _bin
+    from uuvlab.logs import open_log
+    from uuvlab.metrics import Window, score_run
+    from uuvlab.metrics.events import mission_events
+    from uuvlab.plots.timeline import timeline_figure
+
+    modes = [(T0_US - 500, ALT_HOLD), (T0_US + 8_050_000, MANUAL), (T0_US + 14_050_000, ALT_HOLD)]
+    path, _, _ = _bin(tmp_path / "hold.BIN", modes)
+    log = open_log(path, cache=False)
+    s = score_run(log, window=Window.whole())
+    events = mission_events(log, excluded=s.excluded)
+    fig = timeline_figure(s.deviation, log.plan, log.ground_truth)
+    assert fig is not None
+    (band,) = _by_group(pev.add_events(fig, events))["event-excluded"]
+    # the first MANUAL reading (8.1 s after the first ATT), on the log's axis, which starts at the first MODE record
+    start = (T0_US + 8_100_000 - (T0_US - 500)) / 1e6
+    assert band.type == "rect" and band.yref == "paper" and band.visible is True
+    assert band.x0 == pytest.approx(s.excluded[0].start_s) and band.x1 == pytest.approx(s.excluded[0].end_s)
+    assert band.x0 == pytest.approx(start, abs=1e-6) and band.name == "not scored (no heading controller) (1)"
