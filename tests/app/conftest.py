@@ -37,5 +37,7 @@ def cli_table6(path: Path, tmp_path: Path) -> dict[str, str]:
     lines = out.splitlines()
     head = next(i for i, line in enumerate(lines) if line.startswith("run "))
     row = lines[head + 2]
-    nums = re.findall(r"-?\d+\.\d{3}", row)
-    return {"max": nums[0], "mean": nums[1], "std": nums[2], "result": "PASS" if "PASS" in row else "FAIL"}
+    # three decimals, or "-" where there is none (a run NOT EVALUATED has no Table 6)
+    nums = re.findall(r"(?<=\s)(-?\d+\.\d{3}|-)(?=\s)", row)
+    result = "NOT EVALUATED" if "NOT EVALUATED" in row else ("PASS" if "PASS" in row else "FAIL")
+    return {"max": nums[0], "mean": nums[1], "std": nums[2], "result": result}

@@ -40,6 +40,9 @@ def test_mission_page_renders_an_ardusub_log(workspace_env: Path, tmp_path: Path
     got = {m.label: m.value for m in at.metric}
     want = cli_table6(path, tmp_path)
     assert (got["max |e| (deg)"], got["mean e (deg)"], got["std e (deg)"]) == (want["max"], want["mean"], want["std"])
+    # both logs were flown in MANUAL: the page says NOT EVALUATED and why, as the command line does
+    assert got["result"] == want["result"] == "NOT EVALUATED"
+    assert any("Not evaluated: no heading controller engaged" in str(w.value) for w in at.warning)
     charts = at.get("plotly_chart")
     assert charts, "no figure on the Mission page"
     for chart in charts:

@@ -122,3 +122,14 @@ def test_compare_printout_counts_unmatched_apart_and_names_uploads(
         "matched 1 of 2 (A) / 3 (B) runs: 1 better, 0 worse, 0 same; mean 1.000 -> 0.500; "
         "passed 1 -> 1 of the 1 matched runs; not matched: 1 only in A (0 passed), 2 only in B (1 passed)"
     )
+
+
+def test_the_workers_help_says_the_in_process_threshold() -> None:
+    import argparse
+
+    from uuvlab.campaign.runner import IN_PROCESS_MAX_RUNS
+    from uuvlab.cli import build_parser
+
+    (verbs,) = [a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)]
+    (workers,) = [a for a in verbs.choices["score"]._actions if a.dest == "workers"]
+    assert f"in-process for up to {IN_PROCESS_MAX_RUNS} runs" in (workers.help or "")

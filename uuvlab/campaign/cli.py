@@ -20,7 +20,6 @@ from uuvlab.cliargs import Subparsers
 from uuvlab.errors import UsageError
 from uuvlab.metrics.format import fmt_value
 
-from .runner import IN_PROCESS_MAX_RUNS
 from .store import default_db
 from .verdict import ERROR, FAIL, NOT_EVALUATED, NOT_EVALUATED_STATUS, PASS, as_expected, reason_text, verdict
 
@@ -330,7 +329,8 @@ def add_score(sub: Subparsers) -> None:
     p.add_argument(
         "--workers",
         type=int,
-        help=f"local Dask worker processes (default: CPU count, in-process for up to {IN_PROCESS_MAX_RUNS} runs; 0: no Dask)",
+        # the 4 is runner.IN_PROCESS_MAX_RUNS, spelt out: importing the runner here would make the registrar heavy
+        help="local Dask worker processes (default: CPU count, in-process for up to 4 runs; 0: no Dask)",
     )
     p.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster, e.g. tcp://127.0.0.1:8786")
     p.add_argument("--db", default=default_db(), help=f"results database (default {default_db()}: the dashboard's)")
