@@ -156,7 +156,7 @@ def plots_ui(entry: LogEntry, log: MissionLog, score: RunScore) -> None:
         st.plotly_chart(main, key="fig_timeline")
     rows = timeline.timeline_rows(dev, log.plan, log.ground_truth)
     draw: dict[str, tuple[bool, Callable[[], Any]]] = {
-        MORE[0]: (bool(rows), lambda: figs.histogram_figure(dev, t0, t1)),
+        MORE[0]: (bool(rows) and bool(dev["in_window"].any()), lambda: figs.histogram_figure(dev, t0, t1)),
         MORE[1]: (figs.has_points(log.ranges, "range_m"), lambda: figs.ranges_figure(log.ranges, t0, t1, paper=paper)),
         MORE[2]: (
             figs.has_points(log.thrusters, "t1_n"),
@@ -171,6 +171,8 @@ def plots_ui(entry: LogEntry, log: MissionLog, score: RunScore) -> None:
     missing = missing_plots(rows, {name: ok for name, (ok, _) in draw.items()})
     if missing:
         st.caption("Not drawn, the log lacks their data: " + "; ".join(missing) + ".")
+    if rows and not draw[MORE[0]][0]:  # an empty histogram would say nothing (a run not evaluated, never arrived)
+        st.caption("No deviation histogram: no reading is in the evaluation window.")
     if not shown:
         return
     for tab, name in zip(st.tabs(shown, key=f"mission_tabs_{entry.sha256}", on_change="rerun"), shown):
