@@ -77,6 +77,8 @@ def test_alt_hold_is_scored_and_a_manual_stretch_left_out_and_named(tmp_path: Pa
     (gone,) = s.excluded
     assert gone.label == "MANUAL (the pilot's sticks go straight to the motors)" and gone.detail == "60 readings"
     assert "MANUAL" in s.figures["excluded_spans"]
+    (stored,) = s.to_dict()["excluded"]
+    assert stored["why"] == gone.label and stored["readings"] == "60 readings" and stored["start_s"] == gone.start_s
     assert any(n.startswith("Left out (no heading controller engaged): MANUAL") for n in s.evaluation_notes())
     # the IAE bridges no excluded stretch: the trapezoids of the two ALT_HOLD stretches only
     dt = 0.1

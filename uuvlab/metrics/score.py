@@ -140,12 +140,16 @@ class RunScore:
         raise AttributeError(name)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: ``path``, ``sha256``, every flat figure, ``failures``, ``gaps``,
+        """JSON-ready: ``path``, ``sha256``, every flat figure, ``failures``, ``gaps``, ``excluded``,
         ``settings`` and ``series`` (per series: samples, first/last t_s, min/max)."""
         out: dict[str, Any] = {"path": self.path, "sha256": self.sha256}
         out.update({k: _plain(v) for k, v in self.figures.items()})
         out["failures"] = list(self.failures)
         out["gaps"] = [{"start_s": g.start_s, "duration_s": g.duration_s} for g in self.gaps]
+        # the stretches left out of the window, each with why (its label) and how many readings
+        out["excluded"] = [
+            {"why": e.label, "start_s": e.start_s, "end_s": e.end_s, "readings": e.detail} for e in self.excluded
+        ]
         out["settings"] = self.settings.to_dict()
         out["series"] = {
             "deviation": _series_summary(self.deviation, "deviation_deg"),
