@@ -45,6 +45,9 @@ def test_mission_page_renders_an_ardusub_log(workspace_env: Path, tmp_path: Path
     if name == "small.BIN":  # its data fill the first 17 % of the log's time: the page says so (issue 23)
         want_note = "compass heading, thruster commands cover 0.1-23.7 s of the log's 135.6 s (17 %)"
         assert any(c.startswith(f"Time axis: {want_note}") for c in captions), captions
+    # both logs were flown in MANUAL: the page says NOT EVALUATED and why, as the command line does
+    assert got["result"] == want["result"] == "NOT EVALUATED"
+    assert any("Not evaluated: no heading controller engaged" in str(w.value) for w in at.warning)
     charts = at.get("plotly_chart")
     assert charts, "no figure on the Mission page"
     for chart in charts:

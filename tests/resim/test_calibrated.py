@@ -160,18 +160,31 @@ def test_a_sweep_ranks_settings_and_marks_ties_where_bands_overlap() -> None:
 ARDUSUB = Path(__file__).resolve().parents[1] / "data" / "ardusub"
 
 
-@pytest.mark.parametrize(
-    ("extra", "reason"),
-    [
-        ([], "thruster commands are normalised (not newtons)"),
-        (["--thrust-n-per-unit", "40"], "includes zero or negative inertia"),  # M_psi 36.9 [-731, 805] before
-    ],
-)
-def test_ardusub_small_bin_is_refused_with_the_reason(extra: list[str], reason: str) -> None:
-    out = subprocess.run(
-        [sys.executable, "-m", "uuvlab.cli", "resim", str(ARDUSUB / "small.BIN"), "--set", "pid.kp=0.35", *extra],
+def _resim_cli(path: Path, *extra: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "uuvlab.cli", "resim", str(path), "--set", "pid.kp=0.35", *extra],
         capture_output=True, text=True, check=False,
     )  # fmt: skip
+
+
+@pytest.mark.parametrize("extra", [[], ["--thrust-n-per-unit", "40"]])
+def test_ardusub_small_bin_is_refused_with_the_reason(extra: list[str]) -> None:
+    # flown in MANUAL: its Table 6 is NOT EVALUATED, so no baseline to judge a world by (before
+    # that, M_psi 36.9 [-731, 805] was called CLOSE)
+    out = _resim_cli(ARDUSUB / "small.BIN", *extra)
     assert out.returncode == 2 and out.stdout == ""
     lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and reason in lines[0], out.stderr
+    assert len(lines) == 1 and "the recording's Table 6 is NOT EVALUATED: no heading controller engaged" in lines[0]
+
+
+def test_a_what_if_in_newtons_on_normalised_commands_needs_a_thrust_curve(tmp_path: Path) -> None:
+    # A Gazebo-style bag whose thruster inputs are normalised commands in [-1, 1] (tests/logs/foreign.py)
+    from tests.logs.foreign import write_tracking_bag
+
+    bag = write_tracking_bag(tmp_path / "helix")
+    assert open_log(bag, cache=False).thrust_unit == "normalised"
+    out = _resim_cli(bag)
+    assert out.returncode == 2 and out.stdout == ""
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "thruster commands are normalised (not newtons)" in lines[0], out.stderr
+    assert "--thrust-n-per-unit" in lines[0]

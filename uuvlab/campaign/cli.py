@@ -1,7 +1,8 @@
 """The ``uuvlab score`` and ``uuvlab compare`` verbs (registered in ``uuvlab.cli``).
 
 ``score`` exits 0 when every run of the campaign was scored (whether it
-passed or not), 1 when the store holds any of them as could not be opened or
+passed, failed or could not be evaluated: NOT EVALUATED is a result, with its reason, not an
+error), 1 when the store holds any of them as could not be opened or
 scored (``ERROR``; each stored with its error), whether this invocation scored
 it or found it already in the store; 2 on a usage or setup error (an existing
 ``--csv`` / ``--html`` among them: refused before anything is scored).
@@ -21,7 +22,7 @@ from uuvlab.errors import UsageError
 from uuvlab.metrics.format import fmt_value
 
 from .store import default_db
-from .verdict import ERROR, FAIL, PASS, as_expected, verdict
+from .verdict import ERROR, FAIL, NOT_EVALUATED, NOT_EVALUATED_STATUS, PASS, as_expected, reason_text, verdict
 
 if TYPE_CHECKING:  # the registrar stays light: pandas and the runner only when a verb runs
     import pandas as pd
@@ -59,10 +60,11 @@ def print_table6(runs: pd.DataFrame, out: TextIO) -> None:
     print("-" * len(header), file=out)
     for r in runs.itertuples():
         result: str = verdict(r.status, r.passed)
-        if result == ERROR:
-            result += f": {str(r.error)}"
-        elif as_expected(r.status, r.passed, r.expected) is False:
+        if as_expected(r.status, r.passed, r.expected) is False:
             result += f" (expected {str(r.expected)})"
+        why = reason_text(r.status, r.error, getattr(r, "failures", None), getattr(r, "not_evaluated_reason", None))
+        if why:  # never a FAIL or NOT EVALUATED without its reason
+            result += f": {why}"
         case = r.case_name if isinstance(r.case_name, str) else ""
         print(
             f"{str(r.run_key)[:w]:<{w}} {case[:8]:<8} {fmt_value(r.max_abs_deviation_deg):>10} "
@@ -79,6 +81,8 @@ def _progress_line(res: dict[str, Any], out: TextIO) -> None:
         print(f"skipped {row['path']} (already scored)", file=out, flush=True)
     elif res["status"] == "error":
         print(f"error   {row['path']}: {row.get('error')}", file=out, flush=True)
+    elif res["status"] == NOT_EVALUATED_STATUS:
+        print(f"scored  {row['path']}: {NOT_EVALUATED}: {row.get('not_evaluated_reason')}", file=out, flush=True)
     else:
         result = verdict(res["status"], row.get("passed"))
         print(
@@ -103,7 +107,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
     from uuvlab.logs.errors import OutputExistsError
 
-    for option, out in (("--csv", args.csv), ("--html", args.html)):
+    for option, out in (("--csv", args.csv), ("--html", args.html), ("--junit", args.junit)):
         if out is None:
             continue
         path = Path(out)
@@ -188,14 +192,14 @@ def summary_line(runs: pd.DataFrame, result: CampaignResult) -> str:
     results = [verdict(s, p) for s, p in zip(runs["status"], runs["passed"])]
     return (
         f"{len(runs)} runs: {results.count(PASS)} passed, {results.count(FAIL)} failed, "
-        f"{results.count(ERROR)} could not be scored ({result.scored + result.failed} scored now, "
+        f"{results.count(NOT_EVALUATED)} not evaluated, {results.count(ERROR)} could not be scored ({result.scored + result.failed} scored now, "
         f"{result.skipped} already in the database)"
     )
 
 
 def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, window: str) -> None:
     """The --csv / --html outputs asked for."""
-    from .report import write_csv, write_html
+    from .report import write_csv, write_html, write_junit
     from .runner import CODE_VERSION
 
     if args.csv:
@@ -205,6 +209,9 @@ def _write_reports(args: argparse.Namespace, runs: pd.DataFrame, campaign: str, 
         notes = [f"Evaluation window: {window}. uuvlab {CODE_VERSION}."]
         write_html(runs, args.html, f"uuvlab scoreboard: {campaign}", notes, overwrite=args.force)
         print(f"wrote {args.html}", file=sys.stdout)
+    if args.junit:
+        write_junit(runs, args.junit, f"uuvlab score: {campaign}", overwrite=args.force)
+        print(f"wrote {args.junit}", file=sys.stdout)
 
 
 def _cmd_score(args: argparse.Namespace) -> int:
@@ -235,6 +242,7 @@ def _cmd_score(args: argparse.Namespace) -> int:
         print(line, file=out)
     print_table6(runs, out)
     _target_lines(runs, tasks, out)
+    _evaluation_lines(runs, out)
     print(summary_line(runs, result), file=out)
     _write_reports(args, runs, campaign, window)
     # The store's state decides, not what this invocation did: a run stored as ERROR stays one.
@@ -253,6 +261,19 @@ def _target_lines(runs: pd.DataFrame, tasks: list[RunTask], out: TextIO) -> None
             by_target.setdefault(describe_target(t.target), []).append(t.run_key)
     for text, keys in by_target.items():
         print(f"target given ({text}), the log has none: {', '.join(keys)}", file=out)
+
+
+def _evaluation_lines(runs: pd.DataFrame, out: TextIO) -> None:
+    """Per scored run, the stretches left out of its Table 6 and a window chosen for its log (NOT
+    EVALUATED runs say theirs in the table already)."""
+    for r in runs.itertuples():
+        if r.status != "ok":
+            continue
+        spans, note = getattr(r, "excluded_spans", None), getattr(r, "window_note", None)
+        if isinstance(spans, str) and spans:
+            print(f"left out of {r.run_key} (no heading controller engaged): {spans}", file=out)
+        if isinstance(note, str) and note:
+            print(f"window of {r.run_key}: {note}", file=out)
 
 
 def _yes_no(passed: object) -> str:
@@ -320,12 +341,20 @@ def add_score(sub: Subparsers) -> None:
     )
     p.add_argument("--window", help="evaluation window: arrival[:BAND] (default), whole, from:T, interval:T0:T1")
     p.add_argument("--max-std", type=float, help="pass threshold on the std deviation, deg (default 3)")
-    p.add_argument("--workers", type=int, help="local Dask worker processes (default: CPU count; 0: no Dask)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        # the 4 is runner.IN_PROCESS_MAX_RUNS, spelt out: importing the runner here would make the registrar heavy
+        help="local Dask worker processes (default: CPU count, in-process for up to 4 runs; 0: no Dask)",
+    )
     p.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster, e.g. tcp://127.0.0.1:8786")
     p.add_argument("--db", default=default_db(), help=f"results database (default {default_db()}: the dashboard's)")
     p.add_argument("--csv", metavar="OUT", help="write one CSV row per run")
     p.add_argument("--html", metavar="OUT", help="write a self-contained HTML scoreboard")
-    p.add_argument("--force", action="store_true", help="replace existing --csv / --html outputs")
+    p.add_argument(
+        "--junit", metavar="OUT.xml", help="write a JUnit XML report (NOT EVALUATED runs as skipped, with the reason)"
+    )
+    p.add_argument("--force", action="store_true", help="replace existing --csv / --html / --junit outputs")
     p.add_argument("--rescore", action="store_true", help="score again runs already in the database")
     p.add_argument("--no-cache", action="store_true", help="do not use the log layer's cache")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -94,16 +94,10 @@ def _whole(value: object) -> int | None:
     return int(v) if math.isfinite(v) else None
 
 
-def _mode_text(code: object) -> str:
-    """ArduSub's name of a mode number; "mode ?" for a code that is no number."""
-    n = _whole(code)
-    return "mode ?" if n is None else mode_name(n)
-
-
 def _event(topic: str, msg: Any, last: dict[str, float]) -> tuple[str, float, str] | None:
     """(kind, code, text) of one message, or None (a heartbeat that changes nothing, a GCS's heartbeat)."""
     if topic == "/MODE":
-        return "mode", msg.ModeNum, f"{_mode_text(msg.ModeNum)} (reason {_whole(msg.Rsn)})"
+        return "mode", msg.ModeNum, f"{mode_name(msg.ModeNum)} (reason {_whole(msg.Rsn)})"
     if topic == "/EV":
         ev = _whole(msg.Id)
         return "event", msg.Id, EVENTS.get(ev, f"event {ev}") if ev is not None else "event ?"
@@ -116,7 +110,7 @@ def _event(topic: str, msg: Any, last: dict[str, float]) -> tuple[str, float, st
     armed = float((_whole(msg.base_mode) or 0) & _ARMED_BIT)
     if last.get("mode") != msg.custom_mode:
         last["mode"], last["armed"] = msg.custom_mode, armed
-        return "mode", msg.custom_mode, _mode_text(msg.custom_mode)
+        return "mode", msg.custom_mode, mode_name(msg.custom_mode)
     if last.get("armed") != armed:
         last["armed"] = armed
         return "arm", float(armed > 0), "armed" if armed else "disarmed"
@@ -160,7 +154,7 @@ def modes_table(log: MissionLog) -> pd.DataFrame:
     except (UuvlabError, OSError):
         return empty
     ev = ev[ev.kind == "mode"].reset_index(drop=True)
-    modes = [_mode_text(c) for c in ev.code]
+    modes = [mode_name(c) for c in ev.code]
     return pd.DataFrame(
         {"t_s": ev.t_s, "stamp_ns": ev.stamp_ns, "mode": pd.Series(modes, dtype="str"), "code": ev.code}
     )

@@ -139,6 +139,11 @@ def baseline_of(
 
     ``options`` go to ``world_of`` (``use_ground_truth``, ``surge_mps``, ``thrust_n_per_unit``)."""
     recorded_score = _score(log, settings, name, "recording")
+    if not recorded_score.evaluated:
+        # a recording with nothing Table 6 can judge (flown in MANUAL, a window too short) gives no
+        # baseline to compare a world with: a refusal with the reason, not a verdict on no numbers
+        reason = recorded_score.figures["not_evaluated_reason"]
+        raise UnusableLogError(name, f"the recording's Table 6 is NOT EVALUATED: {reason}")
     used_world = world_of(log, world, name, **options)
     if used_world.kind == "log" and any(_missing(recorded_score.figures.get(k)) for k in TABLE6_FIGURES):
         raise UnusableLogError(

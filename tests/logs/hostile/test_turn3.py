@@ -84,7 +84,7 @@ def test_h14_a_mode_number_that_is_no_number_is_an_unknown_mode(name: str) -> No
     from uuvlab.logs.ardulog import modes_table
 
     modes = modes_table(open_log(TURN3 / name, cache=False))
-    assert list(modes["mode"]) == ["mode ?"]
+    assert list(modes["mode"]) == ["MODE_invalid"]
 
 
 @pytest.mark.timeout(300)
