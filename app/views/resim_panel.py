@@ -1,9 +1,10 @@
 """The closed-loop what-if panel of the Replay page: ``render_resim(entry, overrides)``.
 
 The log is re-simulated in its own world (``uuvlab.resim``): the credibility verdict
-comes first (how far to trust what follows), then the three Table 6 rows, the
+comes first (how far to trust what follows, why not CLOSE, and the mode of a log another
+controller flew), then the three Table 6 rows, the what-if's effect with its band, the
 identified model when the world was reconstructed, and recorded / baseline / what-if
-overlaid; an ensemble gives the band.
+overlaid; an ensemble gives the band. A refusal (``UnusableLogError``) is its one line.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import appkit
 import pandas as pd
 import streamlit as st
 
+from uuvlab.errors import UuvlabError
 from uuvlab.metrics.format import fmt_value
 from uuvlab.plots import resim as figs
 
@@ -43,6 +45,12 @@ def credibility_ui(result: ResimResult) -> None:
     c = result.credibility
     text = f"Credibility: **{c.verdict}**: {_VERDICT_TEXT[c.verdict]}."
     {"EXACT": st.success, "CLOSE": st.warning}.get(c.verdict, st.error)(text)
+    if result.world.controller == "foreign":
+        from uuvlab.resim.world import FOREIGN_MODE
+
+        st.info(f"Mode: {FOREIGN_MODE} (another controller flew this log: not a re-run of it).")
+    if c.reasons:
+        st.markdown("Why not CLOSE:\n" + "\n".join(f"- {r}" for r in c.reasons))
     d = c.table6_diff
     st.caption(
         f"World: {result.world.describe()[:400]}. Baseline - recorded: max |e| {fmt_value(d['max_abs_deviation_deg'])}, "
@@ -69,11 +77,22 @@ def render_resim(entry: LogEntry, overrides: dict[str, Any]) -> None:
             "Ensemble runs (the band)", min_value=0, max_value=10, value=0, step=1, key=f"resim_ensemble_{entry.sha256}"
         )
     )
-    result = _resim(entry.path, entry.sha256, json.dumps(overrides, sort_keys=True), ensemble)
+    try:
+        result = _resim(entry.path, entry.sha256, json.dumps(overrides, sort_keys=True), ensemble)
+    except UuvlabError as err:  # a refusal (a vehicle that cannot be identified, no newtons): its reason
+        st.error(f"No closed-loop what-if: {err}")
+        return
     credibility_ui(result)
     table = figs.table6_frame(result)
     numeric = list(figs.TABLE6_COLUMNS.values())
     st.dataframe(table.style.format(fmt_value, subset=pd.Index(numeric)), hide_index=True, width="stretch")
+    st.markdown("**Effect of the what-if** (what-if - baseline, with its band)")
+    effect = figs.effect_frame(result)
+    st.dataframe(
+        effect.style.format(fmt_value, subset=pd.Index(["effect (deg)", "band low", "band high"])),
+        hide_index=True,
+        width="stretch",
+    )
     model = figs.model_frame(result)
     if len(model):
         st.markdown("**Identified yaw model** (95 % intervals)")

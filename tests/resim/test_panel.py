@@ -78,6 +78,16 @@ def test_panel_shows_the_verdict_first_then_resims_three_rows_and_the_overlays(w
     charts = [e for e in els if type(e.proto).__name__ == "PlotlyChart" and "resim_" in e.proto.id]
     assert len(charts) == 5  # heading, deviation, alpha3, lateral offset, path
     assert any("PID gains cannot change" in i.value for i in at.info)
+    # the effect, what-if - baseline, per figure, as resim() gives it, with whether it is told from zero
+    effect = next(
+        getattr(d.value, "data", d.value) for d in at.dataframe if "effect (deg)" in getattr(d.value, "data", d.value)
+    )
+    full = resim(open_log(CASE1, cache=False), {"pid.kp": 0.8})
+    for row, fig in zip(
+        effect.to_dict(orient="records"), ("max_abs_deviation_deg", "mean_deviation_deg", "std_deviation_deg")
+    ):
+        assert fmt_value(row["effect (deg)"]) == fmt_value(want["whatif"][fig] - want["baseline"][fig])
+        assert row["distinguishable from zero"] == ("yes" if full.distinguishable[fig] else "no")
 
 
 def test_ensemble_adds_the_band_rows(workspace_env: Path) -> None:
@@ -86,3 +96,30 @@ def test_ensemble_adds_the_band_rows(workspace_env: Path) -> None:
     assert not at.exception
     runs = list(_table6(at)["run"])
     assert runs[-2:] == ["band low (ensemble of 2)", "band high (ensemble of 2)"]
+
+
+def test_a_refused_what_if_is_its_one_line_not_a_traceback(workspace_env: Path, tmp_path: Path) -> None:
+    # A run at constant heading, without its scenario or ground truth: the heading never moves, so the
+    # vehicle cannot be identified and resim refuses (issue 23); the page shows that one line.
+    from uuvlab.logs.writers import write_log
+    from uuvlab.sim import simulate
+    from uuvlab.sim.scenarios import Scenario
+    from uuvlab.workspace import Workspace
+
+    from .conftest import without_scenario
+
+    steady = Scenario(
+        "steady", "constant heading on the axis, no noise", mode="paper", duration_s=30.0,
+        legs=((160.0, 0.0),), initial_heading_deg=0.0, target_heading_deg=0.0,
+    )  # fmt: skip
+    records = [r for r in without_scenario(list(simulate(steady).records)) if not r.topic.startswith("/sim/")]
+    entry = Workspace(workspace_env).register(write_log(records, tmp_path / "steady.mcap", "mcap"))
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    at.sidebar.selectbox(key="log_sha").set_value(entry.sha256).run()
+    at.switch_page("views/replay.py").run()
+    at.number_input(key=f"wi_pid.kp_{entry.sha256}").set_value(0.8)
+    at.button[0].click().run()
+    assert not at.exception, at.exception
+    refusals = [e.value for e in at.error if e.value.startswith("No closed-loop what-if:")]
+    assert len(refusals) == 1 and "cannot be identified" in refusals[0], [e.value for e in at.error]

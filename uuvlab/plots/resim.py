@@ -61,6 +61,23 @@ def table6_frame(result: ResimResult) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["run", *TABLE6_COLUMNS.values(), "passed"])
 
 
+def effect_frame(result: ResimResult) -> pd.DataFrame:
+    """The what-if's effect (what-if - baseline) per Table 6 figure, its band, and whether the band
+    excludes zero (``ResimResult.effect_band`` / ``distinguishable``)."""
+    band, told = result.effect_band, result.distinguishable
+    rows = [
+        {
+            "figure": label,
+            "effect (deg)": result.effect[key],
+            "band low": band[key][0],
+            "band high": band[key][1],
+            "distinguishable from zero": "yes" if told[key] else "no",
+        }
+        for key, label in TABLE6_COLUMNS.items()
+    ]
+    return pd.DataFrame(rows, columns=["figure", "effect (deg)", "band low", "band high", "distinguishable from zero"])
+
+
 def model_frame(result: ResimResult) -> pd.DataFrame:
     """The identified yaw model, one row per parameter with its 95 % interval (empty without one)."""
     model = result.model
