@@ -29,7 +29,11 @@ def test_a_verb_without_its_extra_names_the_extra_in_one_line() -> None:
 
 
 def test_the_campaign_extra_is_named_for_score(tmp_path: Path) -> None:
+    # A handful of files is scored in this process (IN_PROCESS_MAX_RUNS): no Dask needed.
     done = _run("distributed", ["score", str(CASE1), "--db", str(tmp_path / "x.duckdb")])
+    assert done.returncode == 0, done.stderr
+    # The worker pool is the [campaign] extra's.
+    done = _run("distributed", ["score", str(CASE1), "--workers", "2", "--db", str(tmp_path / "y.duckdb")])
     assert done.returncode == 2, done.stderr
     assert "needs the [campaign] extra" in done.stderr and "Traceback" not in done.stderr
 

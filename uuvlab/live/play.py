@@ -45,9 +45,6 @@ if TYPE_CHECKING:
 
     from .ros2_io import Ros2IO
 
-#: The input topics a play can publish (``--topics`` names a subset).
-INPUT_TOPICS: tuple[str, ...] = (*SONAR_TOPICS.values(), COMPASS_TOPIC, TARGET_TOPIC)
-
 
 @dataclass(frozen=True)
 class PlayEvent:

@@ -18,12 +18,17 @@ import tempfile
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from uuvlab.onboard.topics import CONTROL_TOPIC, PLAN_TOPIC, THRUSTER_TOPIC
+from uuvlab.onboard.topics import CONTROL_TOPIC, INPUT_TOPICS, PLAN_TOPIC, THRUSTER_TOPIC
 
-from .play import INPUT_TOPICS, Comparison, collect_late, compare, events, log_max_age_s, play
 from .session import REPO_ROOT, LiveError
+
+if TYPE_CHECKING:
+    from .play import Comparison
+
+# uuvlab/cli.py registers this verb on every start, also in a bare install (`uuvlab demo` needs
+# nothing but the onboard package): .play (numpy, the log layer) is imported when the verb runs.
 
 
 def _start_node(log: Any, node_config: str | None, work: str) -> subprocess.Popen[bytes]:
@@ -69,6 +74,7 @@ def _cmd_play(args: argparse.Namespace) -> int:
     """Play the log; print what was sent and the comparison of the commands."""
     from uuvlab.logs import open_log
 
+    from .play import events
     from .ros2_env import free_domain_id
 
     if args.ros != 2:
@@ -109,6 +115,8 @@ def _cmd_play(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, log: Any, played: Any, topics: Any, work: str, node: Any) -> Comparison:
+    from .play import collect_late, compare, log_max_age_s, play
+
     """The player node's life: join, wait for the node under test, play, record, compare."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor

@@ -6,13 +6,15 @@ imports nothing else of uuvlab; the log layer's contract re-exports them.
 
 from __future__ import annotations
 
-from typing import Dict
+from typing import Dict, Tuple
 
 from .messages import PROBES
 
 SONAR_TOPICS: Dict[str, str] = {probe: "/sonar/" + probe for probe in PROBES}
 COMPASS_TOPIC = "/compass/heading"
 TARGET_TOPIC = "/heading/target"
+#: every topic the heading node subscribes to (what `uuvlab play` can publish)
+INPUT_TOPICS: Tuple[str, ...] = (*SONAR_TOPICS.values(), COMPASS_TOPIC, TARGET_TOPIC)
 PLAN_TOPIC = "/heading/plan"
 CONTROL_TOPIC = "/heading/control"
 THRUSTER_TOPIC = "/thrusters/command"
