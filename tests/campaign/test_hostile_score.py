@@ -212,11 +212,15 @@ def test_the_hostile_set_scored_as_a_campaign_gives_messages_not_python_text(tmp
     from tests.logs.hostile.bounded import cli_bounded
 
     db = tmp_path / "h.duckdb"
-    done = cli_bounded(["score", str(HOSTILE), "--db", str(db), "--workers", "0", "--quiet"], timeout_s=600)
+    # The first two rounds' reproducers; turn3's (campaign.toml files naming /dev/zero, /etc/passwd)
+    # are each tested by their H-number (tests/logs/hostile/test_turn3.py, test_hostile_turn3.py).
+    folder = shutil.copytree(HOSTILE, tmp_path / "hostile", ignore=shutil.ignore_patterns("turn3"))
+    done = cli_bounded(["score", str(folder), "--db", str(db), "--workers", "0", "--quiet"], timeout_s=600)
     assert done.returncode in (0, 1) and "Traceback" not in done.stderr, done.stderr[-3000:]
     stored = rows(db)
     n, passed, failed, errors, *_ = summary(done.stdout)
-    assert n == len(stored) and passed + failed + errors == n
+    not_evaluated = int(re.search(r"(\d+) not evaluated", done.stdout).group(1))  # type: ignore[union-attr]
+    assert n == len(stored) and passed + failed + not_evaluated + errors == n
     assert (done.returncode == 1) == (errors > 0)
     for x in stored:
         if x["status"] == "error":

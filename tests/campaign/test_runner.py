@@ -68,7 +68,9 @@ def test_campaign_scores_then_skips_and_reports(tmp_path: Path, campaign_dir: Pa
     assert len(rows) == 5
     by_key = {row["run_key"]: row for row in rows}
     broken = by_key["broken.bag"]
-    assert broken["status"] == "error" and "broken.bag" in broken["error"] and broken["std_deviation_deg"] is None
+    # the row names the file (run_key, path); its error says what is wrong without repeating it
+    assert broken["status"] == "error" and broken["error"] and broken["std_deviation_deg"] is None
+    assert "broken.bag" not in broken["error"]
     assert issubclass(getattr(log_errors, broken["error_class"]), log_errors.LogError) and "\n" not in broken["error"]
     # Every scored row equals scoring the same file directly, in this process, without the campaign machinery.
     # the result key: the settings, and the target campaign.toml gives (a changed target scores again)

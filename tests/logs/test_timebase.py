@@ -173,8 +173,11 @@ def test_public_ros2_coverage_bag_lies_in_its_span(tmp_path):
     log = open_log(bag, m, cache=False)
     assert len(log.heading) == 2
     _in_span(log)
+    # Two readings 61 ms apart: below Table 6's stated minimum (10 readings over 1 s), so not
+    # evaluated with the reason, never a PASS on a std of two samples (issue 26, H8)
     sc = score_run(log).figures
-    assert sc["max_abs_deviation_deg"] == 0.0
+    assert sc["max_abs_deviation_deg"] is None
+    assert sc["not_evaluated_reason"].startswith("the window holds 2 readings over 0.0606 s")
 
 
 def _shared_logs() -> list:

@@ -56,12 +56,13 @@ def _score(tmp_path: Path, name: str, map_text: str) -> dict[str, str]:
 def test_bare_names_score_like_slash_names(tmp_path: Path) -> None:
     bare = _score(tmp_path, "bare", SCORED.format(""))
     slash = _score(tmp_path, "slash", SCORED.format("/"))
-    assert bare["status"] == "ok"
+    # small.BIN was flown in MANUAL: no heading controller, so NOT EVALUATED with the reason (issue 23)
+    assert bare["status"] == "not_evaluated"
     assert {k: v for k, v in bare.items() if k not in _PER_RUN} == {k: v for k, v in slash.items() if k not in _PER_RUN}
-    # and the map was used: the deviation is AHR2.Yaw against ATT.DesYaw, worked out here
-    e = (_pymavlink("AHR2", "Yaw") % 360.0 - _pymavlink("ATT", "DesYaw") + 180.0) % 360.0 - 180.0
-    assert float(bare["max_abs_deviation_deg"]) == pytest.approx(np.abs(e).max(), abs=1e-6)
-    assert float(bare["std_deviation_deg"]) == pytest.approx(e.std(), abs=1e-6)
+    # and the map was used: the heading is AHR2.Yaw and the target ATT.DesYaw, worked out here
+    log = open_log(BIN, parse_map(SCORED.format("")), cache=False)
+    assert np.allclose(log.heading.heading_deg.to_numpy(), _pymavlink("AHR2", "Yaw") % 360.0)
+    assert np.allclose(log.target.heading_deg.to_numpy(), _pymavlink("ATT", "DesYaw") % 360.0)
 
 
 def test_bare_heading_reads_att_yaw() -> None:
